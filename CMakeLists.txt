@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.25)
+project(cpdip VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Cart-pole double inverted pendulum: power-based modelling, circuits, LQR, simulation")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CPDIP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CPDIP_BUILD_BENCH "Build the Google Benchmark program cpdip_bench" ON)
+option(CPDIP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CPDIP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+include(GNUInstallDirs)
+
+# warnings are errors everywhere in this project (the brief's non-negotiable)
+add_library(cpdip_warnings INTERFACE)
+target_compile_options(cpdip_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+
+option(CPDIP_PACKAGE_TEST "Test find_package(cpdip) from an outside project (needs an install)" ON)
+
+if(CPDIP_FUZZ)
+  # the library is instrumented for coverage; the fuzz target links libFuzzer itself
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(CPDIP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+add_subdirectory(src)
+
+if(NOT CPDIP_FUZZ)
+  find_package(CLI11 REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_subdirectory(apps/cpdip)
+  if(CPDIP_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+  endif()
+  if(CPDIP_BUILD_BENCH)
+    find_package(benchmark REQUIRED)
+    add_subdirectory(bench)
+  endif()
+else()
+  add_subdirectory(fuzz)
+endif()
+
+# installation and the find_package(cpdip) config
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/cpdip DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS cpdip EXPORT cpdipTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT cpdipTargets NAMESPACE cpdip:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpdip)
+configure_package_config_file(cmake/cpdipConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/cpdipConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpdip)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cpdipConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpdipConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/cpdipConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpdip)

@@ -1,0 +1,119 @@
+#include "cli_util.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <iostream>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/io/rig_file.hpp"
+
+namespace cpdip::cli {
+
+std::vector<double> ParseNumberList(std::string_view option, std::string_view text,
+                                    std::size_t count) {
+  std::vector<double> values;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    std::string_view item = text.substr(start, comma - start);
+    while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+    while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
+    if (!item.empty() && item.front() == '+') item.remove_prefix(1);
+    double v = 0.0;
+    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || ec != std::errc() || end != item.data() + item.size()) {
+      throw InputError(fmt::format("{}: item {} \"{}\" is not a number (in \"{}\")", option,
+                                   values.size() + 1, item, text));
+    }
+    if (!std::isfinite(v)) {
+      throw InputError(fmt::format("{}: item {} = {}: expected a finite number", option,
+                                   values.size() + 1, item));
+    }
+    values.push_back(v);
+    start = comma + 1;
+  }
+  if (count != 0 && values.size() != count) {
+    throw InputError(fmt::format("{}: expected {} comma-separated numbers, got {} (\"{}\")", option,
+                                 count, values.size(), text));
+  }
+  return values;
+}
+
+Rig LoadRigOption(const std::string& path) {
+  return path.empty() ? DefaultRig() : LoadRigFile(path);
+}
+
+namespace {
+void CheckFinite(const nlohmann::json& j, const std::string& where) {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) {
+    throw NumericalError(
+        fmt::format("internal error: non-finite number at {} in the output", where));
+  }
+  if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) CheckFinite(j[i], fmt::format("{}[{}]", where, i));
+  } else if (j.is_object()) {
+    for (const auto& [k, v] : j.items()) CheckFinite(v, where + "." + k);
+  }
+}
+}  // namespace
+
+void EmitJson(const nlohmann::json& doc) {
+  CheckFinite(doc, "$");
+  std::cout << doc.dump(2) << '\n';
+}
+
+nlohmann::json ToJson(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+nlohmann::json VectorJson(const Eigen::VectorXd& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v[i]);
+  return out;
+}
+
+nlohmann::json EigenvaluesJson(const std::vector<std::complex<double>>& eig) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& z : eig) out.push_back({{"re", z.real()}, {"im", z.imag()}});
+  return out;
+}
+
+std::vector<std::complex<double>> SortedEigenvalues(const Eigen::MatrixXd& a) {
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(a, false);
+  if (solver.info() != Eigen::Success) {
+    throw NumericalError("the eigenvalue solver did not converge");
+  }
+  std::vector<std::complex<double>> eig(solver.eigenvalues().begin(), solver.eigenvalues().end());
+  std::sort(eig.begin(), eig.end(), [](const auto& x, const auto& y) {
+    if (x.real() != y.real()) return x.real() > y.real();
+    return x.imag() > y.imag();
+  });
+  return eig;
+}
+
+std::string MatrixText(const Eigen::MatrixXd& m, std::string_view indent) {
+  std::string out;
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    out += indent;
+    for (Eigen::Index j = 0; j < m.cols(); ++j) out += fmt::format("{:>13.6g}", m(i, j));
+    out += '\n';
+  }
+  return out;
+}
+
+std::string ComplexText(std::complex<double> z) {
+  if (z.imag() == 0.0) return fmt::format("{:.6g}", z.real());
+  return fmt::format("{:.6g} {} {:.6g}i", z.real(), z.imag() < 0 ? '-' : '+', std::abs(z.imag()));
+}
+
+}  // namespace cpdip::cli

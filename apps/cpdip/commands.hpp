@@ -1,0 +1,12 @@
+#pragma once
+// The subcommands of `cpdip`, each registered on the CLI11 application by the
+// file that implements it.
+
+#include <CLI/CLI.hpp>
+
+namespace cpdip::cli {
+
+void AddModelCommands(CLI::App& app);     // dynamics, linearize, params
+void AddReproduceCommand(CLI::App& app);  // reproduce
+
+}  // namespace cpdip::cli

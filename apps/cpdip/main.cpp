@@ -1,0 +1,65 @@
+// cpdip: the command-line front end of the cpdip toolkit.
+//
+// Exit codes: 0 success; 2 bad input (options, files, values), message on
+// stderr; 3 a numerical failure that was caught instead of printing NaN.
+
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "commands.hpp"
+#include "cpdip/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "cpdip: the cart-pole double inverted pendulum toolkit (Yaren & Kizir's power-based "
+      "modelling, circuits, LQR, simulation).\nState order [x, th1, th2, xd, th1d, th2d] in m, "
+      "rad, m/s, rad/s; th1 from the upward vertical, th2 relative to link 1, CCW positive; "
+      "u = -Kx.",
+      "cpdip"};
+  app.require_subcommand(1);
+  cpdip::cli::AddModelCommands(app);
+  cpdip::cli::AddReproduceCommand(app);
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::cerr << "cpdip: unknown command \"" << argv[1] << "\"; expected one of: " << names
+                << '\n';
+      return 2;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::Error& e) {
+    std::cerr << "cpdip: " << e.what() << "\n(run 'cpdip --help' or 'cpdip COMMAND --help')\n";
+    return 2;
+  } catch (const cpdip::InputError& e) {
+    std::cerr << "cpdip: " << e.what() << '\n';
+    return 2;
+  } catch (const cpdip::NumericalError& e) {
+    std::cerr << "cpdip: numerical failure: " << e.what() << '\n';
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "cpdip: internal error: " << e.what() << '\n';
+    return 4;
+  }
+  std::cout.flush();
+  if (!std::cout) {
+    std::cerr << "cpdip: could not write the output\n";
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,18 @@
+#pragma once
+/// @file
+/// Fixed-size vector and matrix types used across cpdip (Eigen 3).
+///
+/// State order everywhere: x = [x, th1, th2, xd, th1d, th2d] (m, rad, rad,
+/// m/s, rad/s, rad/s); generalised coordinates q = [x, th1, th2].
+
+#include <Eigen/Core>
+
+namespace cpdip {
+
+using Vector3 = Eigen::Vector3d;              ///< q, qd, qdd or a generalised force
+using Matrix3 = Eigen::Matrix3d;              ///< M(q), C(q, qd), D
+using Vector6 = Eigen::Matrix<double, 6, 1>;  ///< a state or a 6-vector
+using Matrix6 = Eigen::Matrix<double, 6, 6>;  ///< a state matrix A
+using State = Vector6;                        ///< [x, th1, th2, xd, th1d, th2d]
+
+}  // namespace cpdip

@@ -1,0 +1,137 @@
+#pragma once
+/// @file
+/// The Euler-Lagrange model of the cart-pole double inverted pendulum.
+///
+/// Coordinates q = [x, th1, th2]: x the cart position (m, positive right), th1
+/// the bottom link from the upward vertical (rad, counter-clockwise positive),
+/// th2 the top link relative to the bottom link (rad, CCW positive). State
+/// x = [q, qd]. Input: the horizontal force F on the cart (N).
+///
+/// With \f$s_1 = \sin\theta_1\f$, \f$c_1 = \cos\theta_1\f$, \f$s_{12} =
+/// \sin(\theta_1+\theta_2)\f$ and so on, the centres of mass are at
+/// \f[ p_1 = (x - l_1 s_1,\ l_1 c_1), \qquad
+///     p_2 = (x - L_{p1} s_1 - l_2 s_{12},\ L_{p1} c_1 + l_2 c_{12}). \f]
+/// Kinetic energy \f$T = \tfrac12 \dot q^T M(q) \dot q\f$ (each link carries
+/// its inertia \f$I_i\f$ about its centre of mass, NOTES.md erratum 3) and
+/// potential energy (erratum 1: th2 relative)
+/// \f[ V(q) = K_1 c_1 + K_2 c_{12}, \quad K_1 = g(m_1 l_1 + m_2 L_{p1}),
+///     \quad K_2 = g m_2 l_2. \f]
+/// Writing \f$a = m_1 l_1 + m_2 L_{p1}\f$, \f$b = m_2 l_2\f$,
+/// \f$c = m_2 L_{p1} l_2\f$, \f$J_2 = m_2 l_2^2 + I_2\f$ and
+/// \f$J_{12} = m_1 l_1^2 + I_1 + m_2(L_{p1}^2 + l_2^2) + I_2\f$:
+/// \f[ M(q) = \begin{bmatrix}
+///       m_0+m_1+m_2 & -(a c_1 + b c_{12}) & -b c_{12}
+///       \\ \cdot & J_{12} + 2 c\, c_2 & J_2 + c\, c_2
+///       \\ \cdot & \cdot & J_2 \end{bmatrix} \f]
+/// (the paper's eq 7 when \f$I_1 = I_2 = 0\f$). The equations of motion are
+/// \f[ M(q)\ddot q + C(q,\dot q)\dot q + G(q) = e_1 F - D\dot q, \f]
+/// with the Coriolis and centrifugal forces
+/// \f[ C(q,\dot q)\dot q = \begin{bmatrix}
+///       a s_1 \dot\theta_1^2 + b s_{12}(\dot\theta_1+\dot\theta_2)^2
+///       \\ -c\, s_2 (2\dot\theta_1\dot\theta_2 + \dot\theta_2^2)
+///       \\ c\, s_2 \dot\theta_1^2 \end{bmatrix}, \f]
+/// the gravity forces \f$G = \partial V/\partial q = [0,\ -K_1 s_1 - K_2
+/// s_{12},\ -K_2 s_{12}]^T\f$, and the damping matrix D of FrictionModel.
+/// The total energy E = T + V obeys \f$\dot E = F\dot x - \dot q^T D \dot q\f$.
+
+#include <array>
+#include <string_view>
+
+#include "cpdip/core/types.hpp"
+#include "cpdip/model/rig.hpp"
+
+namespace cpdip {
+
+/// The four equilibria of the unforced CPDIP (qd = 0, x arbitrary, taken 0).
+/// Each link either points up or hangs down, in absolute terms.
+enum class Equilibrium {
+  kUpright,          ///< th1 = 0, th2 = 0: both links up (the controlled one)
+  kDown,             ///< th1 = pi, th2 = 0: both links hanging (stable)
+  kBottomUpTopDown,  ///< th1 = 0, th2 = pi: link 1 up, link 2 hanging
+  kBottomDownTopUp,  ///< th1 = pi, th2 = pi: link 1 hanging, link 2 up (th1 + th2 = 2 pi)
+};
+
+/// All four, in the order above.
+inline constexpr std::array<Equilibrium, 4> kAllEquilibria = {
+    Equilibrium::kUpright, Equilibrium::kDown, Equilibrium::kBottomUpTopDown,
+    Equilibrium::kBottomDownTopUp};
+
+/// The command-line name: "upright", "down", "up-down", "down-up".
+std::string_view ToString(Equilibrium eq);
+/// Parses a name of ToString() (also "up-up" and "down-down"); throws
+/// InputError naming the accepted values otherwise.
+Equilibrium ParseEquilibrium(std::string_view name);
+
+/// The state of an equilibrium: [0, th1, th2, 0, 0, 0].
+State EquilibriumState(Equilibrium eq);
+
+/// A linear model dx/dt = A dx + B dF about an equilibrium, in the state order
+/// above (dx = x - x_eq).
+struct Linearization {
+  Equilibrium equilibrium = Equilibrium::kUpright;
+  State x_eq = State::Zero();
+  Matrix6 A = Matrix6::Zero();
+  Vector6 B = Vector6::Zero();
+};
+
+/// The Euler-Lagrange model of one rig. Immutable once built: it keeps the rig
+/// and the constant coefficients a, b, c, K1, K2, J12, J2 and D derived from it;
+/// every method is const and allocation-free.
+class EulerLagrangeModel {
+ public:
+  /// Validates `rig` (throws InputError naming the bad keys).
+  explicit EulerLagrangeModel(const Rig& rig);
+
+  const Rig& rig() const { return rig_; }
+
+  /// M(q), symmetric positive definite. Depends on th1, th2 only.
+  Matrix3 MassMatrix(const Vector3& q) const;
+  /// \f$\partial M/\partial q_k\f$ for k = 0, 1, 2 (k = 0, the cart, is zero).
+  std::array<Matrix3, 3> MassMatrixDerivatives(const Vector3& q) const;
+  /// The Coriolis and centrifugal forces \f$C(q,\dot q)\dot q\f$.
+  Vector3 BiasForces(const Vector3& q, const Vector3& qd) const;
+  /// The Coriolis matrix from the Christoffel symbols of the first kind,
+  /// \f$C_{kj} = \sum_i \tfrac12(\partial_i M_{kj} + \partial_j M_{ki} -
+  /// \partial_k M_{ij})\dot q_i\f$, the choice for which \f$\dot M - 2C\f$ is
+  /// skew-symmetric.
+  Matrix3 CoriolisMatrix(const Vector3& q, const Vector3& qd) const;
+  /// \f$G(q) = \partial V/\partial q\f$.
+  Vector3 GravityForces(const Vector3& q) const;
+  /// \f$\partial G/\partial q\f$, the gravity stiffness (symmetric).
+  Matrix3 GravityStiffness(const Vector3& q) const;
+  /// D of the rig's FrictionModel: generalised friction forces are -D qd.
+  const Matrix3& DampingMatrix() const { return damping_; }
+
+  /// f(x, F) = [qd, qdd]: the state derivative under cart force F (N).
+  /// The hot path: one sincos per angle, the angle-sum identities for th1+th2,
+  /// and a closed-form symmetric 3x3 solve.
+  State Derivative(const State& x, double force_n) const;
+
+  double KineticEnergy(const State& x) const;      ///< T, J
+  double PotentialEnergy(const Vector3& q) const;  ///< V, J (zero with both links horizontal)
+  double TotalEnergy(const State& x) const;        ///< T + V, J
+  /// \f$\dot q^T D \dot q\f$, the power the dampers take out, W.
+  double DissipatedPower(const State& x) const;
+
+  /// The analytic linearisation about `eq`:
+  /// \f[ A = \begin{bmatrix} 0 & I \\ -M^{-1}\,\partial G/\partial q & -M^{-1} D
+  ///     \end{bmatrix}, \quad B = \begin{bmatrix} 0 \\ M^{-1} e_1 \end{bmatrix}, \f]
+  /// with M and \f$\partial G/\partial q\f$ at the equilibrium (the velocity
+  /// terms are quadratic in qd and drop out).
+  Linearization Linearize(Equilibrium eq) const;
+
+ private:
+  Rig rig_;
+  double m_total_;  // m0 + m1 + m2
+  double a_;        // m1 l1 + m2 Lp1
+  double b_;        // m2 l2
+  double c_;        // m2 Lp1 l2
+  double j12_;      // m1 l1^2 + I1 + m2 (Lp1^2 + l2^2) + I2
+  double j2_;       // m2 l2^2 + I2
+  double k1_;       // g a
+  double k2_;       // g b
+  Matrix3 damping_;
+  double d00_, d11_, d12_, d22_;  // the entries of damping_ that can be non-zero
+};
+
+}  // namespace cpdip

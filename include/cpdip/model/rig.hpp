@@ -1,0 +1,140 @@
+#pragma once
+/// @file
+/// The physical description of one cart-pole double inverted pendulum (CPDIP).
+///
+/// A Rig is constant data (Pinocchio's Model, MuJoCo's mjModel): models and
+/// simulators take it by `const Rig&` and never edit it; an estimator returns a
+/// new Rig. Every number is SI: kg, m, s, rad, N.
+///
+/// Geometry (see docs/CONVENTIONS.md): the cart moves along x (positive to the
+/// right); link 1 turns about a pivot on the cart, its angle th1 measured from
+/// the *upward* vertical, counter-clockwise positive; link 2 turns about the
+/// elbow at the far end of link 1, its angle th2 measured *relative to link 1*.
+///
+/// The fields of every rig-file section, with their meaning, unit and valid
+/// range, are described once in RigSchema(); the rig-file loader, the printer
+/// of `cpdip params` and Violations() all read that table, so a section is added
+/// by adding a struct member and a SectionSpec, without touching the others.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace cpdip {
+
+/// How joint friction enters the equations of motion (generalised forces
+/// \f$\tau_f = -D\,\dot q\f$).
+enum class FrictionModel {
+  /// NOTES.md erratum 2: each damper acts on its own joint's rate,
+  /// \f$D = \mathrm{diag}(c, b_1, b_2)\f$ (Rayleigh function
+  /// \f$\tfrac12(c\dot x^2 + b_1\dot\theta_1^2 + b_2\dot\theta_2^2)\f$). Default.
+  kPhysical,
+  /// The paper's eq 5 read literally, as if both angles were absolute:
+  /// \f$D = \begin{bmatrix} c&0&0\\0&b_1+b_2&-b_2\\0&-b_2&b_2\end{bmatrix}\f$.
+  /// Kept for comparison with the paper; it is still dissipative (D is PSD).
+  kPaper,
+};
+
+/// The cart on its rail.
+struct CartParams {
+  double mass_kg = 0.0;             ///< m0, mass of the cart, kg (> 0)
+  double friction_n_s_per_m = 0.0;  ///< c, viscous friction cart-rail, N s/m (>= 0)
+};
+
+/// One rigid link (pendulum arm).
+struct LinkParams {
+  double mass_kg = 0.0;  ///< m_i, kg (> 0)
+  double com_m =
+      0.0;  ///< l_i, pivot to centre of mass, m (0 <= l_i <= length; 0 needs inertia > 0)
+  double length_m = 0.0;                ///< Lp_i, pivot to the far end (elbow for link 1), m
+  double inertia_kg_m2 = 0.0;           ///< I_i, moment of inertia about the centre of mass, kg m^2
+  double friction_n_m_s_per_rad = 0.0;  ///< b_i, viscous friction of the joint, N m s/rad
+};
+
+/// A complete rig.
+struct Rig {
+  std::string name;               ///< free text, non-empty
+  double gravity_m_per_s2 = 0.0;  ///< g, m/s^2
+  CartParams cart;
+  LinkParams link1;  ///< the bottom link, pivot on the cart
+  LinkParams link2;  ///< the top link, pivot at link 1's far end
+  FrictionModel friction_model = FrictionModel::kPhysical;
+  /// Decisions taken where the source of the numbers was silent, printed with
+  /// every result that depends on them.
+  std::vector<std::string> assumptions;
+};
+
+/// The paper's rig (Yaren & Kizir) with the decisions of NOTES.md: Lp1 =
+/// 0.32 m, point masses, g = 9.80665 m/s^2, the physical friction model.
+Rig DefaultRig();
+
+// ---------------------------------------------------------------------------
+// The schema: what each rig-file key means and which values it accepts.
+
+/// The value a field holds, in its file form.
+using FieldValue = std::variant<double, std::int64_t, bool, std::string, std::vector<std::string>>;
+
+enum class FieldKind {
+  kNumber,    ///< a finite real in [min, max] (TOML float or integer)
+  kInteger,   ///< a whole number in [min, max]
+  kBoolean,   ///< true or false
+  kChoice,    ///< one string out of `choices`
+  kText,      ///< a non-empty string
+  kTextList,  ///< an array of strings
+};
+
+/// One key of a rig file.
+struct FieldSpec {
+  std::string_view key;      ///< the key inside its section, e.g. "mass"
+  std::string_view symbol;   ///< the paper's symbol, e.g. "m0" (may be empty)
+  std::string_view unit;     ///< SI unit as printed, e.g. "kg" (empty if none)
+  std::string_view meaning;  ///< one line for humans
+  FieldKind kind = FieldKind::kNumber;
+  double min = 0.0;                                ///< kNumber/kInteger: lower bound
+  double max = 0.0;                                ///< kNumber/kInteger: upper bound
+  bool min_open = false;                           ///< the lower bound itself is refused
+  bool required = true;                            ///< a file without it is refused
+  std::span<const std::string_view> choices = {};  ///< kChoice: accepted strings
+  FieldValue (*get)(const Rig&) = nullptr;
+  void (*set)(Rig&, const FieldValue&) = nullptr;
+};
+
+/// One table of a rig file; the root table has an empty name.
+struct SectionSpec {
+  std::string_view name;  ///< "" for the root, "cart", "link1", ...
+  std::string_view meaning;
+  bool required = true;  ///< optional sections take DefaultRig()'s values when absent
+  std::span<const FieldSpec> fields;
+};
+
+/// All sections, root first, in the order a rig file prints them.
+std::span<const SectionSpec> RigSchema();
+
+/// "link1.com" for a field of a named section, "gravity" for the root.
+std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field);
+
+/// Human text for a field's valid range, e.g. "> 0 and <= 1000 kg".
+std::string DescribeRange(const FieldSpec& field);
+
+/// One thing wrong with a rig: which key, which value, what was expected.
+struct RigViolation {
+  std::string key;       ///< qualified key, e.g. "link1.com"
+  std::string value;     ///< the offending value as text
+  std::string expected;  ///< what would have been accepted
+};
+
+/// Every range and consistency problem of a rig (empty when it is valid).
+/// Checks each field against its FieldSpec range, then the combinations a
+/// single field cannot see (a centre of mass beyond its link's length).
+std::vector<RigViolation> Violations(const Rig& rig);
+
+/// Throws InputError listing Violations(rig), prefixed by `source` (a file
+/// name or "built-in rig"), when there are any.
+void Validate(const Rig& rig, std::string_view source);
+
+std::string_view ToString(FrictionModel model);
+
+}  // namespace cpdip

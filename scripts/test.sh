@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds, and runs every test:
+#   1. the Release build's CTest suite (unit, command-line and packaging tests);
+#   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
+#   3. the rig-file loader under libFuzzer (clang) for a bounded time.
+# Exits non-zero on the first failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/deps.sh
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-60}"
+
+echo "== 1/3 Release build and tests =="
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j2
+ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
+
+echo "== 2/3 ASan+UBSan build and tests =="
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPDIP_SANITIZE=ON \
+      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF >/dev/null
+cmake --build build-asan -j2
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log
+
+echo "== 3/3 libFuzzer on the rig-file loader (${fuzz_seconds} s) =="
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPDIP_FUZZ=ON >/dev/null
+cmake --build build-fuzz -j2
+mkdir -p build-fuzz/corpus
+build-fuzz/fuzz/rig_file_fuzz -max_total_time="$fuzz_seconds" -max_len=4096 -timeout=10 \
+  -print_final_stats=1 build-fuzz/corpus fuzz/corpus 2>build-fuzz/fuzz.log \
+  || { tail -n 60 build-fuzz/fuzz.log; echo "fuzz: the rig-file loader crashed (see above)"; exit 1; }
+grep -E "^stat::number_of_executed_units" build-fuzz/fuzz.log || true
+echo "fuzz: no crash in ${fuzz_seconds} s"
+
+# one closing line over all three stages (set -o pipefail stopped us on any failure)
+count() { sed -n 's/.* tests failed out of \([0-9]*\).*/\1/p' "$1" | tail -n 1; }
+total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 1 ))
+echo "all: ${total} passed, 0 failed"

@@ -1,0 +1,15 @@
+add_library(cpdip
+  core/error.cpp
+  model/rig.cpp
+  model/euler_lagrange.cpp
+  io/rig_file.cpp
+)
+add_library(cpdip::cpdip ALIAS cpdip)
+target_include_directories(cpdip PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(cpdip PUBLIC cxx_std_20)
+target_link_libraries(cpdip
+  PUBLIC Eigen3::Eigen
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus $<BUILD_INTERFACE:cpdip_warnings>)
+set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,253 @@
+#include "cpdip/model/rig.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+
+#include "cpdip/core/error.hpp"
+
+namespace cpdip {
+namespace {
+
+// accessors for a number inside a sub-struct of Rig (cart, link1, ...)
+template <auto Outer, auto Inner>
+FieldSpec Number(std::string_view key, std::string_view symbol, std::string_view unit,
+                 std::string_view meaning, double min, bool min_open, double max) {
+  FieldSpec f;
+  f.key = key;
+  f.symbol = symbol;
+  f.unit = unit;
+  f.meaning = meaning;
+  f.kind = FieldKind::kNumber;
+  f.min = min;
+  f.min_open = min_open;
+  f.max = max;
+  f.get = [](const Rig& r) -> FieldValue { return (r.*Outer).*Inner; };
+  f.set = [](Rig& r, const FieldValue& v) { (r.*Outer).*Inner = std::get<double>(v); };
+  return f;
+}
+
+// the link sections are alike; only the symbols and the pointer differ
+template <auto Link>
+std::array<FieldSpec, 5> LinkFields(std::string_view m, std::string_view l, std::string_view lp,
+                                    std::string_view i, std::string_view b) {
+  return {
+      Number<Link, &LinkParams::mass_kg>("mass", m, "kg", "mass of the link", 0.0, true, 100.0),
+      Number<Link, &LinkParams::com_m>(
+          "com", l, "m", "distance from the link's pivot to its centre of mass", 0.0, false, 10.0),
+      Number<Link, &LinkParams::length_m>(
+          "length", lp, "m", "distance from the link's pivot to its far end (link 1: the elbow)",
+          0.0, true, 10.0),
+      Number<Link, &LinkParams::inertia_kg_m2>(
+          "inertia", i, "kg m^2", "moment of inertia about the centre of mass (0: point mass)", 0.0,
+          false, 100.0),
+      Number<Link, &LinkParams::friction_n_m_s_per_rad>(
+          "friction", b, "N m s/rad", "viscous friction coefficient of the link's joint", 0.0,
+          false, 100.0),
+  };
+}
+
+constexpr std::array<std::string_view, 2> kFrictionChoices = {"physical", "paper"};
+
+std::vector<FieldSpec> MakeRootFields() {
+  std::vector<FieldSpec> fields;
+  FieldSpec name;
+  name.key = "name";
+  name.meaning = "free text naming the rig";
+  name.kind = FieldKind::kText;
+  name.get = [](const Rig& r) -> FieldValue { return r.name; };
+  name.set = [](Rig& r, const FieldValue& v) { r.name = std::get<std::string>(v); };
+  fields.push_back(name);
+
+  FieldSpec g;
+  g.key = "gravity";
+  g.symbol = "g";
+  g.unit = "m/s^2";
+  g.meaning = "gravitational acceleration";
+  g.kind = FieldKind::kNumber;
+  g.min = 0.0;
+  g.max = 100.0;
+  g.get = [](const Rig& r) -> FieldValue { return r.gravity_m_per_s2; };
+  g.set = [](Rig& r, const FieldValue& v) { r.gravity_m_per_s2 = std::get<double>(v); };
+  fields.push_back(g);
+
+  FieldSpec fm;
+  fm.key = "friction_model";
+  fm.meaning =
+      "\"physical\": dampers on c xd, b1 th1d, b2 th2d (NOTES.md erratum 2); \"paper\": the "
+      "paper's eq 5 literally, b2 on (th1d - th2d)";
+  fm.kind = FieldKind::kChoice;
+  fm.required = false;
+  fm.choices = kFrictionChoices;
+  fm.get = [](const Rig& r) -> FieldValue { return std::string(ToString(r.friction_model)); };
+  fm.set = [](Rig& r, const FieldValue& v) {
+    r.friction_model =
+        std::get<std::string>(v) == "paper" ? FrictionModel::kPaper : FrictionModel::kPhysical;
+  };
+  fields.push_back(fm);
+
+  FieldSpec as;
+  as.key = "assumptions";
+  as.meaning = "decisions taken where the source of the numbers was silent";
+  as.kind = FieldKind::kTextList;
+  as.required = false;
+  as.get = [](const Rig& r) -> FieldValue { return r.assumptions; };
+  as.set = [](Rig& r, const FieldValue& v) {
+    r.assumptions = std::get<std::vector<std::string>>(v);
+  };
+  fields.push_back(as);
+  return fields;
+}
+
+struct Schema {
+  std::vector<FieldSpec> root = MakeRootFields();
+  std::array<FieldSpec, 2> cart = {
+      Number<&Rig::cart, &CartParams::mass_kg>("mass", "m0", "kg", "mass of the cart", 0.0, true,
+                                               1000.0),
+      Number<&Rig::cart, &CartParams::friction_n_s_per_m>(
+          "friction", "c", "N s/m", "viscous friction coefficient between cart and rail", 0.0,
+          false, 1.0e4),
+  };
+  std::array<FieldSpec, 5> link1 = LinkFields<&Rig::link1>("m1", "l1", "Lp1", "I1", "b1");
+  std::array<FieldSpec, 5> link2 = LinkFields<&Rig::link2>("m2", "l2", "Lp2", "I2", "b2");
+  std::array<SectionSpec, 4> sections = {
+      SectionSpec{"", "the rig as a whole", true, root},
+      SectionSpec{"cart", "the cart on its rail; x positive to the right", true, cart},
+      SectionSpec{"link1",
+                  "the bottom link; th1 from the upward vertical, counter-clockwise positive", true,
+                  link1},
+      SectionSpec{"link2", "the top link; th2 relative to link 1, counter-clockwise positive", true,
+                  link2},
+  };
+};
+
+const Schema& TheSchema() {
+  static const Schema schema;
+  return schema;
+}
+
+}  // namespace
+
+std::span<const SectionSpec> RigSchema() { return TheSchema().sections; }
+
+std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field) {
+  return section.name.empty() ? std::string(field.key)
+                              : fmt::format("{}.{}", section.name, field.key);
+}
+
+std::string DescribeRange(const FieldSpec& field) {
+  const std::string unit = field.unit.empty() ? "" : fmt::format(" {}", field.unit);
+  switch (field.kind) {
+    case FieldKind::kNumber:
+    case FieldKind::kInteger:
+      return fmt::format("a {} {} {} and <= {}{}",
+                         field.kind == FieldKind::kInteger ? "whole number" : "finite number",
+                         field.min_open ? ">" : ">=", FormatNumber(field.min),
+                         FormatNumber(field.max), unit);
+    case FieldKind::kBoolean:
+      return "true or false";
+    case FieldKind::kChoice: {
+      std::string s = "one of";
+      for (std::size_t i = 0; i < field.choices.size(); ++i) {
+        s += fmt::format("{} \"{}\"", i == 0 ? "" : ",", field.choices[i]);
+      }
+      return s;
+    }
+    case FieldKind::kText:
+      return "a non-empty string";
+    case FieldKind::kTextList:
+      return "an array of strings";
+  }
+  return "";
+}
+
+std::string_view ToString(FrictionModel model) {
+  return model == FrictionModel::kPaper ? "paper" : "physical";
+}
+
+Rig DefaultRig() {
+  Rig rig;
+  rig.name = "Yaren & Kizir CPDIP (Kocaeli University), paper values with NOTES.md decisions";
+  rig.gravity_m_per_s2 = 9.80665;
+  rig.cart = {1.095, 0.001};
+  rig.link1 = {0.096, 0.160, 0.32, 0.0, 0.000565};
+  rig.link2 = {0.120, 0.150, 0.30, 0.0, 0.000072};
+  rig.friction_model = FrictionModel::kPhysical;
+  rig.assumptions = {
+      "link1.length = 0.32 m: Lp1 is not given in the paper; the bottom link is taken as a "
+      "0.32 m rod with l1 = Lp1/2",
+      "link2.length = 0.30 m: Lp2 is not given; taken as 2 l2 (it does not enter the dynamics)",
+      "inertia = 0 for both links: point masses, as the paper's eq 7",
+      "gravity = 9.80665 m/s^2: not given; Table 2's C2 = 6.6388 F implies it",
+      "cart.friction = 0.001 N s/m: assumed by the paper's authors, not measured",
+      "friction_model = physical: the elbow damper acts on th2d (NOTES.md erratum 2), not the "
+      "paper's eq 5",
+  };
+  return rig;
+}
+
+std::vector<RigViolation> Violations(const Rig& rig) {
+  std::vector<RigViolation> out;
+  for (const SectionSpec& section : RigSchema()) {
+    for (const FieldSpec& field : section.fields) {
+      const FieldValue value = field.get(rig);
+      const std::string key = QualifiedKey(section, field);
+      switch (field.kind) {
+        case FieldKind::kNumber:
+        case FieldKind::kInteger: {
+          const double v = std::holds_alternative<double>(value)
+                               ? std::get<double>(value)
+                               : static_cast<double>(std::get<std::int64_t>(value));
+          const bool below = field.min_open ? !(v > field.min) : !(v >= field.min);
+          if (!std::isfinite(v) || below || !(v <= field.max)) {
+            out.push_back({key, FormatNumber(v), DescribeRange(field)});
+          }
+          break;
+        }
+        case FieldKind::kText:
+          if (std::get<std::string>(value).empty()) {
+            out.push_back({key, "\"\"", DescribeRange(field)});
+          }
+          break;
+        default:
+          break;
+      }
+    }
+  }
+  // combinations no single field can see
+  const auto com_within = [&out](const LinkParams& link, std::string_view name) {
+    if (link.com_m > link.length_m) {
+      out.push_back({fmt::format("{}.com", name), FormatNumber(link.com_m),
+                     fmt::format("at most {}.length = {} m (the centre of mass lies on the link)",
+                                 name, FormatNumber(link.length_m))});
+    }
+  };
+  com_within(rig.link1, "link1");
+  com_within(rig.link2, "link2");
+  // a link balanced on its pivot still needs rotational inertia, else M(q) is singular
+  const auto has_inertia = [&out](const LinkParams& link, std::string_view name) {
+    if (link.com_m == 0.0 && link.inertia_kg_m2 == 0.0) {
+      out.push_back({fmt::format("{}.inertia", name), "0",
+                     fmt::format("> 0 kg m^2 when {}.com = 0 (a point mass on its own pivot "
+                                 "has no rotational inertia of its own)",
+                                 name)});
+    }
+  };
+  has_inertia(rig.link1, "link1");
+  has_inertia(rig.link2, "link2");
+  return out;
+}
+
+void Validate(const Rig& rig, std::string_view source) {
+  const std::vector<RigViolation> violations = Violations(rig);
+  if (violations.empty()) return;
+  std::string message;
+  for (const RigViolation& v : violations) {
+    if (!message.empty()) message += '\n';
+    message += fmt::format("{}: {} = {}: expected {}", source, v.key, v.value, v.expected);
+  }
+  throw InputError(message);
+}
+
+}  // namespace cpdip

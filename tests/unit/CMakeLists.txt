@@ -1,0 +1,15 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(cpdip_tests
+  test_rig.cpp
+  test_model.cpp
+  test_cli.cpp
+)
+target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
+                      nlohmann_json::nlohmann_json cpdip_warnings)
+target_compile_definitions(cpdip_tests PRIVATE
+  CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
+  CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(cpdip_tests cpdip_cli)
+gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,163 @@
+// The `cpdip` program as a user runs it: JSON contracts, tables, refusals with
+// a non-zero exit and a message on stderr, never NaN on stdout.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "cpdip/io/rig_file.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+
+namespace cpdip {
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Result RunCli(const std::string& args) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto out = dir / ("cpdip_cli_out_" + std::to_string(::getpid()));
+  const auto err = dir / ("cpdip_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(CPDIP_CLI_PATH) + " " + args + " >" + out.string() + " 2>" +
+                          err.string() + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  r.out = Slurp(out);
+  r.err = Slurp(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(Cli, DynamicsJsonEqualsTheLibrary) {
+  const Result r = RunCli("dynamics --state=-0.6,1.2,-0.4,0.5,-2,3 --force=2.5 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.at("xdot").size(), 6u);
+  State x;
+  x << -0.6, 1.2, -0.4, 0.5, -2, 3;
+  const State f = EulerLagrangeModel(DefaultRig()).Derivative(x, 2.5);
+  // JSON carries 17 significant digits: the numbers come back exactly
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(j["xdot"][i].get<double>(), f[i]);
+}
+
+TEST(Cli, DynamicsTableIsReadable) {
+  const Result r = RunCli("dynamics --state=0,0.1,0,0,0,0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("dth1d /dt"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rad/s^2"), std::string::npos) << r.out;
+}
+
+TEST(Cli, LinearizeJsonContract) {
+  for (const char* eq : {"upright", "down", "up-down", "down-up"}) {
+    const Result r = RunCli(std::string("linearize --equilibrium ") + eq + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.at("A").size(), 6u);
+    for (const auto& row : j["A"]) EXPECT_EQ(row.size(), 6u);
+    EXPECT_EQ(j.at("B").size(), 6u);
+    ASSERT_EQ(j.at("eigenvalues").size(), 6u);
+    for (const auto& z : j["eigenvalues"]) {
+      EXPECT_TRUE(z.contains("re") && z.contains("im"));
+    }
+  }
+}
+
+TEST(Cli, ParamsPrintsAFileThatChecksAndReadsBack) {
+  const Result printed = RunCli("params");
+  ASSERT_EQ(printed.code, 0) << printed.err;
+  const auto path = WriteTemp("cpdip_cli_params.toml", printed.out);
+  const Result checked = RunCli("params --check " + path.string());
+  EXPECT_EQ(checked.code, 0) << checked.err;
+  EXPECT_NE(checked.out.find(": ok"), std::string::npos);
+  // and the rig it describes is the built-in one, key for key
+  const Result j1 = RunCli("params --json"), j2 = RunCli("params --json --params " + path.string());
+  EXPECT_EQ(nlohmann::json::parse(j1.out), nlohmann::json::parse(j2.out));
+  std::filesystem::remove(path);
+}
+
+TEST(Cli, ParamsFileChangesTheModel) {
+  Rig rig = DefaultRig();
+  rig.cart.mass_kg = 2.0;
+  const auto path = WriteTemp("cpdip_cli_heavy.toml", FormatRig(rig));
+  const Result r =
+      RunCli("dynamics --state=0,0,0,0,0,0 --force=1 --json --params " + path.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  // at rest and upright, point-mass links do not resist a horizontal push at
+  // first (the rods turn under them): xdd = F / m0, the cart-pole closed form
+  // xdd = F / (m0 + m sin^2 th) at th = 0; a few roundings of a 3x3 solve
+  EXPECT_NEAR(nlohmann::json::parse(r.out)["xdot"][3].get<double>(), 1.0 / 2.0, 8e-16);
+  std::filesystem::remove(path);
+}
+
+struct Refusal {
+  std::string args;
+  std::string message;
+};
+
+TEST(Cli, BadInputExitsNonZeroWithAMessage) {
+  std::string bad_rig = FormatRig(DefaultRig(), false);
+  const auto at = bad_rig.find("mass = 0.096");
+  bad_rig.replace(at, 12, "mass = -3");
+  const auto line = std::to_string(1 + std::count(bad_rig.begin(), bad_rig.begin() + at, '\n'));
+  const auto bad = WriteTemp("cpdip_cli_bad.toml", bad_rig);
+  const std::vector<Refusal> cases = {
+      {"dynamics --state=0,0,0", "--state: expected 6 comma-separated numbers, got 3"},
+      {"dynamics --state=0,0,x,0,0,0", "--state: item 3 \"x\" is not a number"},
+      {"dynamics --state=0,0,inf,0,0,0", "expected a finite number"},
+      {"dynamics --state=0,0,nan,0,0,0", "expected a finite number"},
+      {"dynamics", "--state is required"},
+      {"dynamics --state=0,0,0,0,0,0 --force=nan", "--force"},
+      {"linearize --equilibrium sideways", "equilibrium \"sideways\""},
+      {"linearize --params /nonexistent.toml", "/nonexistent.toml: cannot open"},
+      {"params --check " + bad.string(), bad.string() + ":" + line + ": link1.mass = -3"},
+      {"dynamics --state=0,0,0,0,0,0 --params " + bad.string(), "link1.mass = -3"},
+      {"frobnicate", "unknown command \"frobnicate\""},
+      {"", "subcommand"},
+  };
+  for (const Refusal& c : cases) {
+    const Result r = RunCli(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_EQ(r.out.find("nan"), std::string::npos) << c.args;
+  }
+  std::filesystem::remove(bad);
+}
+
+TEST(Cli, ReproduceReportsTheRigAndThePoles) {
+  const Result r = RunCli("reproduce");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("assumptions"), std::string::npos);
+  EXPECT_NE(r.out.find("open-loop poles"), std::string::npos);
+  const Result j = RunCli("reproduce --json");
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto doc = nlohmann::json::parse(j.out);
+  EXPECT_EQ(doc["stages"]["linearization"]["poles"]["upright"].size(), 6u);
+}
+
+}  // namespace
+}  // namespace cpdip
