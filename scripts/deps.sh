@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target
+  ngspice                    # the outside circuit simulator the SPICE tests run
 )
 
 missing=()

@@ -1,7 +1,10 @@
 add_library(cpdip
   core/error.cpp
+  numerics/linear_response.cpp
   model/rig.cpp
   model/euler_lagrange.cpp
+  model/brayton_moser.cpp
+  model/circuit.cpp
   io/rig_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)

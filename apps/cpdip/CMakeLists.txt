@@ -3,6 +3,8 @@ add_executable(cpdip_cli
   cli_util.cpp
   cmd_model.cpp
   cmd_reproduce.cpp
+  cmd_circuit.cpp
+  circuit_report.cpp
 )
 set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
 target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
+#include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 
 namespace cpdip::cli {
@@ -20,6 +21,7 @@ struct DynamicsOptions {
   std::string params;
   std::string state;
   double force_n = 0.0;
+  std::string form = "el";
   bool json = false;
 };
 
@@ -28,9 +30,23 @@ void RunDynamics(const DynamicsOptions& o) {
   if (!std::isfinite(o.force_n)) {
     throw InputError(fmt::format("--force = {}: expected a finite force in N", o.force_n));
   }
-  const EulerLagrangeModel model(LoadRigOption(o.params));
+  if (o.form != "el" && o.form != "bm") {
+    throw InputError(fmt::format(
+        "--form {}: expected \"el\" (Euler-Lagrange) or \"bm\" (Brayton-Moser)", o.form));
+  }
+  const Rig rig = LoadRigOption(o.params);
+  const EulerLagrangeModel model(rig);
   const State x = Eigen::Map<const State>(s.data());
-  const State xdot = model.Derivative(x, o.force_n);
+  State xdot;
+  if (o.form == "bm") {
+    try {
+      xdot = BraytonMoserModel(rig).MechanicalDerivative(x, o.force_n);
+    } catch (const BmDomainError& e) {
+      throw InputError(fmt::format("--state with --form bm: {}", e.what()));
+    }
+  } else {
+    xdot = model.Derivative(x, o.force_n);
+  }
   if (!xdot.allFinite()) {
     throw NumericalError("the state derivative is not finite at this state");
   }
@@ -38,11 +54,18 @@ void RunDynamics(const DynamicsOptions& o) {
     EmitJson({{"xdot", VectorJson(xdot)},
               {"state", VectorJson(x)},
               {"force", o.force_n},
-              {"form", "el"},
+              {"form", o.form},
               {"energy", model.TotalEnergy(x)}});
     return;
   }
-  std::cout << fmt::format("state derivative f(x, F), Euler-Lagrange form, F = {} N\n", o.force_n);
+  std::cout << fmt::format("state derivative f(x, F), {} form, F = {} N\n",
+                           o.form == "bm" ? "Brayton-Moser" : "Euler-Lagrange", o.force_n);
+  if (o.form == "bm") {
+    std::cout << fmt::format(
+        "  (through the BM equations with the virtual capacitor C1 = {} F: the cart also feels "
+        "-x/C1)\n",
+        rig.circuit.virtual_capacitance_f);
+  }
   for (int i = 0; i < 6; ++i) {
     std::cout << fmt::format("  d{:<5}/dt = {:>16.9g} {}\n", kStateNames[i], xdot[i],
                              kRateUnits[i]);
@@ -123,6 +146,9 @@ void AddModelCommands(CLI::App& app) {
                 "x,th1,th2,xd,th1d,th2d (m, rad, m/s, rad/s); write --state=-0.6,...")
       ->required();
   d->add_option("--force", dyn.force_n, "horizontal force on the cart, N (default 0)");
+  d->add_option("--form", dyn.form,
+                "el: Euler-Lagrange (default); bm: through the Brayton-Moser equations (needs "
+                "|th1| < pi/2, |th1 + th2| < pi/2)");
   d->add_option("--params", dyn.params, "rig file (TOML); the built-in rig when absent");
   d->add_flag("--json", dyn.json, "machine-readable JSON on stdout");
   d->callback([] { RunDynamics(dyn); });

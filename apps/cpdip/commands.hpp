@@ -8,5 +8,6 @@ namespace cpdip::cli {
 
 void AddModelCommands(CLI::App& app);     // dynamics, linearize, params
 void AddReproduceCommand(CLI::App& app);  // reproduce
+void AddCircuitCommand(CLI::App& app);    // circuit
 
 }  // namespace cpdip::cli

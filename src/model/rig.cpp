@@ -111,7 +111,22 @@ struct Schema {
   };
   std::array<FieldSpec, 5> link1 = LinkFields<&Rig::link1>("m1", "l1", "Lp1", "I1", "b1");
   std::array<FieldSpec, 5> link2 = LinkFields<&Rig::link2>("m2", "l2", "Lp2", "I2", "b2");
-  std::array<SectionSpec, 4> sections = {
+  std::array<FieldSpec, 4> circuit = {
+      Number<&Rig::circuit, &CircuitParams::virtual_capacitance_f>(
+          "virtual_capacitance", "C1", "F",
+          "the cart's virtual capacitor of eqs 10-11 (the paper: very large, 1e9)", 0.0, true,
+          1e300),
+      Number<&Rig::circuit, &CircuitParams::m12_h>(
+          "m12", "m12", "H", "mutual inductance cart - link 1 of the paper's circuit (Table 2)",
+          -100.0, false, 100.0),
+      Number<&Rig::circuit, &CircuitParams::m13_h>(
+          "m13", "m13", "H", "mutual inductance cart - link 2 of the paper's circuit (Table 2)",
+          -100.0, false, 100.0),
+      Number<&Rig::circuit, &CircuitParams::m23_h>(
+          "m23", "m23", "H", "mutual inductance link 1 - link 2 of the paper's circuit (Table 2)",
+          -100.0, false, 100.0),
+  };
+  std::array<SectionSpec, 5> sections = {
       SectionSpec{"", "the rig as a whole", true, root},
       SectionSpec{"cart", "the cart on its rail; x positive to the right", true, cart},
       SectionSpec{"link1",
@@ -119,6 +134,10 @@ struct Schema {
                   link1},
       SectionSpec{"link2", "the top link; th2 relative to link 1, counter-clockwise positive", true,
                   link2},
+      SectionSpec{"circuit",
+                  "the paper's equivalent circuit (Table 2): the elements the mechanics does not "
+                  "fix; optional, the paper's values when absent",
+                  false, circuit},
   };
 };
 
@@ -174,6 +193,7 @@ Rig DefaultRig() {
   rig.link1 = {0.096, 0.160, 0.32, 0.0, 0.000565};
   rig.link2 = {0.120, 0.150, 0.30, 0.0, 0.000072};
   rig.friction_model = FrictionModel::kPhysical;
+  rig.circuit = {1e9, 0.0514, 0.0, 0.0026};
   rig.assumptions = {
       "link1.length = 0.32 m: Lp1 is not given in the paper; the bottom link is taken as a "
       "0.32 m rod with l1 = Lp1/2",
@@ -183,6 +203,8 @@ Rig DefaultRig() {
       "cart.friction = 0.001 N s/m: assumed by the paper's authors, not measured",
       "friction_model = physical: the elbow damper acts on th2d (NOTES.md erratum 2), not the "
       "paper's eq 5",
+      "circuit.m12 = 0.0514 H, m13 = 0, m23 = 0.0026 H: as printed in Table 2, whose coupling "
+      "factors are not given",
   };
   return rig;
 }

@@ -5,6 +5,8 @@ add_executable(cpdip_tests
   test_rig.cpp
   test_model.cpp
   test_cli.cpp
+  test_brayton_moser.cpp
+  test_circuit.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

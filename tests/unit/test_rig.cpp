@@ -60,7 +60,10 @@ bool Rigs(const Rig& a, const Rig& b) {
          a.link2.mass_kg == b.link2.mass_kg && a.link2.com_m == b.link2.com_m &&
          a.link2.length_m == b.link2.length_m && a.link2.inertia_kg_m2 == b.link2.inertia_kg_m2 &&
          a.link2.friction_n_m_s_per_rad == b.link2.friction_n_m_s_per_rad &&
-         a.friction_model == b.friction_model && a.assumptions == b.assumptions;
+         a.friction_model == b.friction_model && a.assumptions == b.assumptions &&
+         a.circuit.virtual_capacitance_f == b.circuit.virtual_capacitance_f &&
+         a.circuit.m12_h == b.circuit.m12_h && a.circuit.m13_h == b.circuit.m13_h &&
+         a.circuit.m23_h == b.circuit.m23_h;
 }
 
 TEST(Rig, DefaultIsThePapersRigAndValid) {
@@ -94,6 +97,7 @@ TEST(RigFile, FormatThenParseRoundTripsExactly) {
   Rig rig = DefaultRig();
   rig.friction_model = FrictionModel::kPaper;
   rig.link1.inertia_kg_m2 = 1.0 / 3.0;  // needs all 17 digits to come back
+  rig.circuit.m13_h = -2.0 / 7.0;
   rig.name = "quotes \" and 'apostrophes' and a \\ backslash";
   for (bool commented : {true, false}) {
     const Rig back = ParseRig(FormatRig(rig, commented), "formatted");
@@ -132,7 +136,7 @@ TEST(RigFile, DocumentationShowsTheBuiltInRigAsPrinted) {
   ASSERT_NE(begin, std::string::npos);
   const auto end = text.find("```", begin + 8);
   EXPECT_EQ(text.substr(begin + 8, end - begin - 8), FormatRig(DefaultRig(), true))
-      << "regenerate the block with `cpdip params`";
+      << "regenerate the block: scripts/update-rig-doc.sh";
 }
 
 struct BadCase {
@@ -210,6 +214,22 @@ TEST(RigFile, EveryBadRigIsRefusedWithFileLineKeyValueAndExpectation) {
                                                     << message;
     }
   }
+}
+
+TEST(RigFile, OptionalCircuitSectionTakesThePapersValuesOrIsComplete) {
+  EXPECT_EQ(ParseRig(kGoodRig, "good.toml").circuit.m12_h, 0.0514);  // absent: Table 2
+  const Rig rig = ParseRig(std::string(kGoodRig) +
+                               "[circuit]\nvirtual_capacitance = 1e6\n"
+                               "m12 = 0.04\nm13 = 0.0\nm23 = 0.001\n",
+                           "c.toml");
+  EXPECT_EQ(rig.circuit.m12_h, 0.04);
+  EXPECT_EQ(rig.circuit.virtual_capacitance_f, 1e6);
+  const std::string partial = ErrorOf(std::string(kGoodRig) + "[circuit]\nm12 = 0.04\n");
+  EXPECT_NE(partial.find("bad.toml:18: missing key circuit.m13"), std::string::npos) << partial;
+  const std::string zero_c1 = ErrorOf(std::string(kGoodRig) +
+                                      "[circuit]\nvirtual_capacitance = 0\n"
+                                      "m12 = 0.04\nm13 = 0.0\nm23 = 0.001\n");
+  EXPECT_NE(zero_c1.find("circuit.virtual_capacitance = 0"), std::string::npos) << zero_c1;
 }
 
 TEST(RigFile, AllProblemsAreReportedAtOnce) {

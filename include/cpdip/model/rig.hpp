@@ -54,6 +54,16 @@ struct LinkParams {
   double friction_n_m_s_per_rad = 0.0;  ///< b_i, viscous friction of the joint, N m s/rad
 };
 
+/// Elements of the paper's equivalent circuit (Table 2) that do not follow
+/// from the mechanics: the paper prints the mutual inductances without their
+/// coupling factors, and the cart's capacitor is virtual (eqs 10-11).
+struct CircuitParams {
+  double virtual_capacitance_f = 1e9;  ///< C1, the cart's virtual capacitor, F (> 0)
+  double m12_h = 0.0514;               ///< mutual inductance cart - link 1, H
+  double m13_h = 0.0;                  ///< mutual inductance cart - link 2, H
+  double m23_h = 0.0026;               ///< mutual inductance link 1 - link 2, H
+};
+
 /// A complete rig.
 struct Rig {
   std::string name;               ///< free text, non-empty
@@ -62,6 +72,7 @@ struct Rig {
   LinkParams link1;  ///< the bottom link, pivot on the cart
   LinkParams link2;  ///< the top link, pivot at link 1's far end
   FrictionModel friction_model = FrictionModel::kPhysical;
+  CircuitParams circuit;  ///< optional section [circuit]
   /// Decisions taken where the source of the numbers was silent, printed with
   /// every result that depends on them.
   std::vector<std::string> assumptions;
