@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "baseline_plain_c.h"
+#include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/rk4.hpp"
 
@@ -85,5 +86,24 @@ void BM_Rk4StepBaselinePlainC(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_Rk4StepBaselinePlainC);
+
+}  // namespace
+
+namespace {
+
+// the state derivative through the Brayton-Moser equations (issue 5 offers it
+// as the simulator's plant); compare with BM_Dynamics in the same run
+void BM_DynamicsBraytonMoser(benchmark::State& st) {
+  const cpdip::BraytonMoserModel model(cpdip::DefaultRig());
+  State x = SwingState();
+  double force = 1.5;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(force);
+    State xd = model.MechanicalDerivative(x, force);
+    benchmark::DoNotOptimize(xd);
+  }
+}
+BENCHMARK(BM_DynamicsBraytonMoser);
 
 }  // namespace

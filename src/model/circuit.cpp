@@ -187,7 +187,7 @@ Circuit ExactCircuit(const EulerLagrangeModel& model, Equilibrium eq) {
       {"L2", "m1 l1^2 + I1 + m2 Lp1^2", l(1, 1), "H",
        "link 1 with link 2's mass at the elbow, about the pivot (kg m^2)"},
       {"L3", "m2 l2^2 + I2", l(2, 2), "H", "link 2 about the elbow (kg m^2)"},
-      {"C1", "inf (no capacitor: the cart has no restoring force)", cap(0), "F", "cart"},
+      {"C1", "inf (no capacitor)", cap(0), "F", "the cart has no restoring force"},
       {"C2", sign(up1, "-1/(g (m1 l1 + m2 Lp1))"), cap(1), "F",
        up1 ? "negative: link 1's weight tips it over (active element)"
            : "link 1's weight pulls it back (rad/(N m))"},

@@ -157,6 +157,101 @@ TEST(Cli, ReproduceReportsTheRigAndThePoles) {
   ASSERT_EQ(j.code, 0) << j.err;
   const auto doc = nlohmann::json::parse(j.out);
   EXPECT_EQ(doc["stages"]["linearization"]["poles"]["upright"].size(), 6u);
+  // stage 3: Table 2 beside the printed values, and the exact circuit
+  EXPECT_EQ(doc["stages"]["circuit"]["table2"].size(), 12u);
+  EXPECT_EQ(doc["stages"]["circuit"]["table2"][4]["printed"], "6.6388 F");
+  EXPECT_NE(r.out.find("Stage 3"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+TEST(CliCircuit, JsonContractForBothModes) {
+  for (const char* args : {"circuit --json", "circuit --mode paper --json",
+                           "circuit --mode exact --equilibrium down --json"}) {
+    const Result r = RunCli(args);
+    ASSERT_EQ(r.code, 0) << args << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    for (const char* key : {"mode", "elements", "A", "B", "warnings"}) {
+      EXPECT_TRUE(j.contains(key)) << args << " lacks " << key;
+    }
+    for (const char* e :
+         {"L1", "L2", "L3", "C1", "C2", "C3", "R1", "R2", "R3", "m12", "m13", "m23"}) {
+      EXPECT_TRUE(j["elements"].contains(e)) << args << " lacks " << e;
+    }
+    EXPECT_EQ(j["A"].size(), 6u);
+    EXPECT_EQ(j["B"].size(), 6u);
+  }
+  const auto exact = nlohmann::json::parse(RunCli("circuit --mode exact --json").out);
+  EXPECT_TRUE(exact["elements"]["C1"].is_null());  // infinite: JSON has no inf
+  EXPECT_LT(exact["elements"]["C2"].get<double>(), 0.0);
+  const auto paper = nlohmann::json::parse(RunCli("circuit --json").out);
+  EXPECT_EQ(paper["mode"], "paper");
+  EXPECT_FALSE(paper["warnings"].empty());
+}
+
+TEST(CliCircuit, TableIsLaidOutLikeTable2) {
+  const Result r = RunCli("circuit");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("1/(m1 g l1)"), std::string::npos);
+  EXPECT_NE(r.out.find("6.63878 F"), std::string::npos);
+  EXPECT_NE(r.out.find("warning:"), std::string::npos);
+}
+
+TEST(CliCircuit, SpiceFileRunsInNgspice) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto cir = dir / ("cpdip_cli_" + std::to_string(::getpid()) + ".cir");
+  const auto out = dir / ("cpdip_cli_" + std::to_string(::getpid()) + ".txt");
+  const Result r = RunCli("circuit --mode exact --equilibrium down --spice " + cir.string() +
+                          " --spice-output " + out.string() + " --t-stop 0.05 --x0=0,0.1,0,0,0,0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string cmd = "ngspice -b " + cir.string() + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(out);
+  std::string first;
+  std::getline(in, first);
+  double t = -1, q1 = -1, t2 = -1, q2 = -1;
+  std::istringstream(first) >> t >> q1 >> t2 >> q2;
+  EXPECT_EQ(t, 0.0);
+  // x0 = [0, th1 = 0.1, th2 = 0]: the charges are [x, th1, th1 + th2]
+  EXPECT_NEAR(q2, 0.1, 1e-9);
+  std::filesystem::remove(cir);
+  std::filesystem::remove(out);
+}
+
+TEST(CliDynamics, BraytonMoserFormAgreesWithEulerLagrange) {
+  const auto el =
+      nlohmann::json::parse(RunCli("dynamics --state=0,0.3,-0.2,0.1,0.5,-1 --force=1 --json").out);
+  const Result r = RunCli("dynamics --form bm --state=0,0.3,-0.2,0.1,0.5,-1 --force=1 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto bm = nlohmann::json::parse(r.out);
+  EXPECT_EQ(bm["form"], "bm");
+  for (int i = 0; i < 6; ++i) {
+    // x = 0, so the virtual capacitor exerts no force: round-off only
+    EXPECT_NEAR(bm["xdot"][i].get<double>(), el["xdot"][i].get<double>(), 1e-12);
+  }
+}
+
+TEST(CliCircuit, BadInputIsRefused) {
+  const std::vector<Refusal> cases = {
+      {"circuit --mode spice", "circuit mode \"spice\""},
+      {"circuit --mode paper --equilibrium down", "upright equilibrium only"},
+      {"circuit --equilibrium sideways --mode exact", "equilibrium \"sideways\""},
+      {"circuit --x0=0,0,0,0,0,0", "give --spice FILE too"},
+      {"circuit --mode exact --spice /nonexistent/dir/x.cir", "cannot write the netlist"},
+      {"circuit --mode exact --spice /tmp/cpdip_bad.cir --t-stop -1", "0 < t_step <= t_stop"},
+      {"dynamics --form bm --state=0,1.7,0,0,0,0", "outside the Brayton-Moser domain"},
+      {"dynamics --form bm --state=0,1.0,0.8,0,0,0", "th1 + th2 = 1.8 rad"},
+      {"dynamics --form xy --state=0,0,0,0,0,0", "--form xy"},
+  };
+  for (const Refusal& c : cases) {
+    const Result r = RunCli(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
 }
 
 }  // namespace
