@@ -36,6 +36,7 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(LAPACK REQUIRED)
 
 add_subdirectory(src)
 

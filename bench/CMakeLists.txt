@@ -2,5 +2,9 @@ add_executable(cpdip_bench
   bench_main.cpp
   bench_model.cpp
   baseline_plain_c.cpp
+  bench_lqr.cpp
 )
-target_link_libraries(cpdip_bench PRIVATE cpdip::cpdip benchmark::benchmark cpdip_warnings)
+# SLICOT only as the baseline SB02OD of BM_Care (Debian libslicot-dev)
+find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
+target_link_libraries(cpdip_bench PRIVATE cpdip::cpdip benchmark::benchmark ${SLICOT_LIBRARY}
+                      LAPACK::LAPACK cpdip_warnings)

@@ -1,10 +1,13 @@
 add_library(cpdip
   core/error.cpp
   numerics/linear_response.cpp
+  numerics/riccati.cpp
   model/rig.cpp
   model/euler_lagrange.cpp
   model/brayton_moser.cpp
   model/circuit.cpp
+  control/lqr.cpp
+  control/analysis.cpp
   io/rig_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
@@ -14,5 +17,5 @@ target_include_directories(cpdip PUBLIC
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus $<BUILD_INTERFACE:cpdip_warnings>)
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus LAPACK::LAPACK $<BUILD_INTERFACE:cpdip_warnings>)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
