@@ -16,9 +16,9 @@ extern "C" void sb02od_(const char* dico, const char* jobb, const char* fact, co
                         const int* ldr, const double* l, const int* ldl, double* rcond, double* x,
                         const int* ldx, double* alfar, double* alfai, double* beta, double* s,
                         const int* lds, double* t, const int* ldt, double* u, const int* ldu,
-                        const double* tol, int* iwork, double* dwork, const int* ldwork,
-                        int* bwork, int* info, std::size_t, std::size_t, std::size_t,
-                        std::size_t, std::size_t, std::size_t);
+                        const double* tol, int* iwork, double* dwork, const int* ldwork, int* bwork,
+                        int* info, std::size_t, std::size_t, std::size_t, std::size_t, std::size_t,
+                        std::size_t);
 
 namespace {
 

@@ -14,7 +14,7 @@
 namespace cpdip::cli {
 
 std::vector<double> ParseNumberList(std::string_view option, std::string_view text,
-                                    std::size_t count) {
+                                    std::size_t count, bool allow_inf) {
   std::vector<double> values;
   std::size_t start = 0;
   while (start <= text.size()) {
@@ -29,9 +29,9 @@ std::vector<double> ParseNumberList(std::string_view option, std::string_view te
       throw InputError(fmt::format("{}: item {} \"{}\" is not a number (in \"{}\")", option,
                                    values.size() + 1, item, text));
     }
-    if (!std::isfinite(v)) {
-      throw InputError(fmt::format("{}: item {} = {}: expected a finite number", option,
-                                   values.size() + 1, item));
+    if (std::isnan(v) || (std::isinf(v) && !(allow_inf && v > 0))) {
+      throw InputError(fmt::format("{}: item {} = {}: expected a finite number{}", option,
+                                   values.size() + 1, item, allow_inf ? " or inf" : ""));
     }
     values.push_back(v);
     start = comma + 1;

@@ -17,7 +17,7 @@ namespace cpdip::cli {
 /// Parses "a,b,c" into exactly `count` finite numbers (count 0: any number
 /// of them); throws InputError naming `option` and the bad item.
 std::vector<double> ParseNumberList(std::string_view option, std::string_view text,
-                                    std::size_t count);
+                                    std::size_t count, bool allow_inf = false);
 
 /// The rig of `--params FILE`, or the built-in default when `path` is empty.
 Rig LoadRigOption(const std::string& path);

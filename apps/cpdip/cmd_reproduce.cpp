@@ -2,18 +2,24 @@
 //
 // Stages so far: 1 the rig and its assumptions, 2 the linearisation and the
 // open-loop poles, 3 the equivalent circuits (Table 2 beside the paper's
-// printed values and the exact circuit). Each later part appends its stage.
+// printed values and the exact circuit), 4 the LQR design of Section 3 beside
+// the paper's two printed gains. Each later part appends its stage.
 
 #include <fmt/format.h>
 
+#include <Eigen/LU>
 #include <iostream>
+#include <limits>
 
 #include "circuit_report.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "cpdip/control/analysis.hpp"
+#include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "lqr_report.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -117,6 +123,117 @@ nlohmann::json StageCircuit(const Rig& rig, const EulerLagrangeModel& model, std
   return {{"table2", rows}, {"paper", CircuitJson(paper)}, {"exact", CircuitJson(exact)}};
 }
 
+// stage 4: the paper's LQR design, every K on every model, and erratum 9
+nlohmann::json StageController(const Rig& rig, std::ostream& out) {
+  Eigen::VectorXd qd(6);
+  qd << 10, 100, 2500, 0, 0.1, 0.1;
+  const Eigen::MatrixXd q = qd.asDiagonal(), r = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  out << "\n== Stage 4: the LQR design (Section 3, eqs 25-31) ==\n";
+  out << "the paper's weights Q = diag(10, 100, 2500, 0, 0.1, 0.1), R = 0.01; u = -K x\n";
+  const BrysonWeights bryson =
+      Bryson({0.3, 0.1, 0.02, std::numeric_limits<double>::infinity(), 1.0, 1.0}, 10.0);
+  out << fmt::format(
+      "(Bryson's rule with the printed errors 0.3, 0.1, 0.02 and u_max = 10 V gives Q11 = {:.4g}, "
+      "Q22 = {:.4g}, Q33 = {:.4g}, R = {:.4g}: the paper's Q11 = 10 is not 1/0.3^2, erratum 7)\n",
+      bryson.Q(0, 0), bryson.Q(1, 1), bryson.Q(2, 2), bryson.R(0, 0));
+
+  const DesignModel el = MakeDesignModel(rig, "el");
+  const DesignModel pc = MakeDesignModel(rig, "paper-circuit");
+  const DesignModel ec = MakeDesignModel(rig, "exact-circuit");
+  const auto design = [&](const DesignModel& m) {
+    return (Lqr(m.A, m.B, q, r).K * m.to_mechanical.inverse()).eval();
+  };
+  Eigen::MatrixXd k_printed(1, 6), k_eq31(1, 6);
+  k_printed << 31.6228, -154.0841, -364.6620, 51.1444, -35.3161, -40.3124;
+  k_eq31 << 31.6228, -152.2980, -363.5368, 28.6113, -40.1372, -25.3043;
+  struct Gain {
+    const char* name;
+    const char* what;
+    Eigen::MatrixXd k;
+  };
+  const std::vector<Gain> gains = {
+      {"K_el", "LQR on the mechanical linearisation", design(el)},
+      {"K_paper_circuit", "LQR on eqs 22-23 as printed", design(pc)},
+      {"K_exact_circuit", "LQR on the exact circuit (Q on its charges)", design(ec)},
+      {"K_printed", "printed before eq 31 (from Q, R)", k_printed},
+      {"K_eq31", "eq 31, tuned on the rig", k_eq31},
+  };
+  out << "gains on [x, th1, th2, xd, th1d, th2d]:\n";
+  nlohmann::json jg = nlohmann::json::object();
+  for (const Gain& g : gains) {
+    std::string ks;
+    for (int i = 0; i < 6; ++i) ks += fmt::format("{}{:9.4f}", i ? " " : "", g.k(0, i));
+    out << fmt::format("  {:<16} [{}]  {}\n", g.name, ks, g.what);
+    jg[g.name] = VectorJson(g.k.row(0).transpose());
+  }
+  // closed loops: each K (mechanical coordinates) on each model
+  const auto worst = [](const DesignModel& m, const Eigen::MatrixXd& k_mech) {
+    const auto poles = ClosedLoopPoles(m.A, m.B, k_mech * m.to_mechanical);
+    return poles.front();
+  };
+  out << "closed loop, the rightmost eigenvalue of each K on each model:\n";
+  out << fmt::format("  {:<16} {:>34} {:>34}\n", "", "mechanical model (= exact circuit)",
+                     "paper's circuit (eqs 22-23)");
+  nlohmann::json jcl = nlohmann::json::object();
+  for (const Gain& g : gains) {
+    const Pole a = worst(el, g.k), b = worst(pc, g.k);
+    const auto cell = [](const Pole& p) {
+      return fmt::format("{} {}", ComplexText(p.value), p.value.real() < 0 ? "stable" : "UNSTABLE");
+    };
+    out << fmt::format("  {:<16} {:>34} {:>34}\n", g.name, cell(a), cell(b));
+    nlohmann::json row;
+    for (const auto& [model, name] : {std::pair{&el, "el"}, std::pair{&pc, "paper_circuit"}}) {
+      nlohmann::json ev = nlohmann::json::array();
+      for (const Pole& p : ClosedLoopPoles(model->A, model->B, g.k * model->to_mechanical)) {
+        ev.push_back({{"re", p.value.real()}, {"im", p.value.imag()}});
+      }
+      row[name] = ev;
+    }
+    jcl[g.name] = row;
+  }
+
+  // erratum 9: can any reading of eqs 22-23 give the printed K?
+  out << "erratum 9, LQR on variants of the paper's circuit against the printed K:\n";
+  nlohmann::json jv = nlohmann::json::array();
+  Circuit base = PaperCircuit(rig);
+  for (int rounded = 0; rounded < 2; ++rounded) {
+    for (double sign : {-1.0, 1.0}) {
+      Circuit c = base;
+      if (rounded) {  // Table 2's printed L2 = 0.0025 H instead of m1 l1^2 = 0.0024576 H
+        c.inductance(1, 1) = 0.0025;
+      }
+      c.source_sign = sign;
+      RecomputeStateSpace(c);
+      const Eigen::MatrixXd k = Lqr(c.A, c.B, q, r).K;
+      const double rel = (k - k_printed).norm() / k_printed.norm();
+      const double rel_flip = (k + k_printed).norm() / k_printed.norm();
+      std::string ks;
+      for (int i = 0; i < 6; ++i) ks += fmt::format("{}{:9.4f}", i ? " " : "", k(0, i));
+      const std::string what =
+          fmt::format("{}, input {}", rounded ? "L2 = 0.0025 (printed)" : "L2 = m1 l1^2",
+                      sign < 0 ? "-E (as printed)" : "+E");
+      out << fmt::format(
+          "  {:<38} [{}]  |K - K_printed|/|K_printed| = {:.3f} (with K's sign flipped {:.3f})\n",
+          what, ks, rel, rel_flip);
+      jv.push_back({{"variant", what},
+                    {"K", VectorJson(k.row(0).transpose())},
+                    {"relative_distance", rel},
+                    {"relative_distance_sign_flipped", rel_flip}});
+    }
+  }
+  out << "  none of them is the printed K: the paper's K does not follow from its printed model\n"
+         "  (confirmed). With the source as -E, K1 = -31.6228: the sign convention of eq 23's "
+         "input is\n"
+         "  the opposite of u = -Kx on a force to the right; K1 = sqrt(Q11/R) = 31.6228 is the "
+         "only\n"
+         "  entry every variant shares (in magnitude), as it must for a free cart integrator.\n";
+  return {{"Q_diagonal", VectorJson(qd)},
+          {"R", 0.01},
+          {"gains", jg},
+          {"closed_loops", jcl},
+          {"erratum9_variants", jv}};
+}
+
 void RunReproduce(const ReproduceOptions& o) {
   const Rig rig = LoadRigOption(o.params);
   const EulerLagrangeModel model(rig);
@@ -128,6 +245,7 @@ void RunReproduce(const ReproduceOptions& o) {
   doc["stages"]["rig"] = StageRig(rig, text);
   doc["stages"]["linearization"] = StageLinearization(model, text);
   doc["stages"]["circuit"] = StageCircuit(rig, model, text);
+  doc["stages"]["controller"] = StageController(rig, text);
   if (o.json) {
     EmitJson(doc);
   } else {

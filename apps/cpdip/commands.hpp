@@ -9,5 +9,6 @@ namespace cpdip::cli {
 void AddModelCommands(CLI::App& app);     // dynamics, linearize, params
 void AddReproduceCommand(CLI::App& app);  // reproduce
 void AddCircuitCommand(CLI::App& app);    // circuit
+void AddLqrCommand(CLI::App& app);        // lqr
 
 }  // namespace cpdip::cli

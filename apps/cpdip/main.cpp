@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   cpdip::cli::AddModelCommands(app);
   cpdip::cli::AddCircuitCommand(app);
+  cpdip::cli::AddLqrCommand(app);
   cpdip::cli::AddReproduceCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

@@ -58,8 +58,8 @@ ControllabilityReport Controllability(const MatrixXd& A, const MatrixXd& B) {
   const Eigen::JacobiSVD<MatrixXd> svd(c);
   ControllabilityReport r;
   r.singular_values = svd.singularValues();
-  const double tol = std::max(c.rows(), c.cols()) * std::numeric_limits<double>::epsilon() *
-                     r.singular_values[0];
+  const double tol =
+      std::max(c.rows(), c.cols()) * std::numeric_limits<double>::epsilon() * r.singular_values[0];
   r.rank = static_cast<int>((r.singular_values.array() > tol).count());
   const double smin = r.singular_values[n - 1];
   r.condition = smin > 0 ? r.singular_values[0] / smin : std::numeric_limits<double>::infinity();
@@ -69,7 +69,8 @@ ControllabilityReport Controllability(const MatrixXd& A, const MatrixXd& B) {
     Eigen::MatrixXcd pbh(n, n + B.cols());
     pbh << A.cast<Complex>() - eig.eigenvalues()[k] * Eigen::MatrixXcd::Identity(n, n),
         B.cast<Complex>();
-    r.pbh_min = std::min(r.pbh_min, Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues()[n - 1]);
+    r.pbh_min =
+        std::min(r.pbh_min, Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues()[n - 1]);
   }
   return r;
 }
@@ -77,8 +78,8 @@ ControllabilityReport Controllability(const MatrixXd& A, const MatrixXd& B) {
 std::vector<Pole> ClosedLoopPoles(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K,
                                   double period_s) {
   if (K.rows() != B.cols() || K.cols() != A.rows()) {
-    throw InputError(fmt::format("gain K is {}x{}; expected {}x{}", K.rows(), K.cols(), B.cols(),
-                                 A.rows()));
+    throw InputError(
+        fmt::format("gain K is {}x{}; expected {}x{}", K.rows(), K.cols(), B.cols(), A.rows()));
   }
   const Eigen::EigenSolver<MatrixXd> eig(A - B * K, false);
   std::vector<Pole> poles;
@@ -99,8 +100,8 @@ std::vector<Pole> ClosedLoopPoles(const MatrixXd& A, const MatrixXd& B, const Ma
 
 Margins LoopMargins(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K, double period_s) {
   if (B.cols() != 1) {
-    throw InputError(fmt::format("margins: the loop must have one input, B has {} columns",
-                                 B.cols()));
+    throw InputError(
+        fmt::format("margins: the loop must have one input, B has {} columns", B.cols()));
   }
   Margins m;
   const std::vector<Pole> poles = ClosedLoopPoles(A, B, K, period_s);
@@ -136,9 +137,26 @@ Margins LoopMargins(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K, dou
     l[i] = Loop(A, B, K, w[i], period_s);
   }
   m.min_return_difference = std::numeric_limits<double>::infinity();
-  for (const Complex& x : l) m.min_return_difference = std::min(m.min_return_difference, std::abs(1.0 + x));
+  for (const Complex& x : l)
+    m.min_return_difference = std::min(m.min_return_difference, std::abs(1.0 + x));
 
   const auto loop = [&](double f) { return Loop(A, B, K, f, period_s); };
+  // L is real at w = 0 (where finite: A without an eigenvalue at s = 0, z = 1)
+  // and, in discrete time, at Nyquist (z = -1): crossings the grid cannot see
+  const auto real_point = [&](double f) {
+    const Complex lp = loop(f);
+    if (!std::isfinite(lp.real()) || std::abs(lp) > 1e12 || lp.real() >= 0) return;
+    m.phase_crossovers_rad_s.push_back(f);
+    const double k = 1.0 / std::abs(lp);
+    if (k > 1.0 && (!m.gain_upper || k < *m.gain_upper)) m.gain_upper = k;
+    if (k < 1.0 && (!m.gain_lower || k > *m.gain_lower)) m.gain_lower = k;
+  };
+  if (Eigen::FullPivLU<MatrixXd>(period_s > 0 ? MatrixXd(A - MatrixXd::Identity(A.rows(), A.rows()))
+                                              : A)
+          .rcond() > 1e-12) {
+    real_point(0.0);
+  }
+  if (period_s > 0) real_point(std::numbers::pi / period_s);
   for (int i = 0; i + 1 < kGrid; ++i) {
     // phase crossovers: Im L changes sign where Re L < 0
     if ((l[i].imag() < 0) != (l[i + 1].imag() < 0)) {
@@ -183,7 +201,8 @@ std::optional<MatrixXd> CostMatrixOfGain(const MatrixXd& A, const MatrixXd& B, c
     for (Eigen::Index j = 0; j < n; ++j) kron.block(i * n, j * n, n, n) = act(i, j) * act;
   }
   kron -= MatrixXd::Identity(n * n, n * n);
-  const Eigen::VectorXd x = kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
+  const Eigen::VectorXd x =
+      kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
   MatrixXd p = Eigen::Map<const MatrixXd>(x.data(), n, n);
   return MatrixXd(0.5 * (p + p.transpose()));
 }

@@ -19,9 +19,8 @@ LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::M
   return out;
 }
 
-LqrResult DiscreteLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                      const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                      const RiccatiOptions& options) {
+LqrResult DiscreteLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                      const Eigen::MatrixXd& R, const RiccatiOptions& options) {
   const RiccatiSolution s = SolveDare(A, B, Q, R, options);
   LqrResult out;
   out.P = s.P;
@@ -31,9 +30,8 @@ LqrResult DiscreteLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
   return out;
 }
 
-LqrResult SampledLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, double period_s,
-                     const RiccatiOptions& options) {
+LqrResult SampledLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                     const Eigen::MatrixXd& R, double period_s, const RiccatiOptions& options) {
   if (!(period_s > 0.0) || !std::isfinite(period_s)) {
     throw InputError(fmt::format("sample period {} s: expected a finite period > 0", period_s));
   }

@@ -11,10 +11,10 @@
 #include "cpdip/model/brayton_moser.hpp"
 
 namespace cpdip {
-namespace {
+namespace {}  // namespace
 
 // A, B of  qdot = i,  L idot = -diag(elastance) q - R i + s_E e1 E
-void FillStateSpace(Circuit& c) {
+void RecomputeStateSpace(Circuit& c) {
   const Matrix3 l_inv = c.inductance.inverse();
   c.A.setZero();
   c.A.topRightCorner<3, 3>().setIdentity();
@@ -24,6 +24,8 @@ void FillStateSpace(Circuit& c) {
   c.B.tail<3>() = c.source_sign * l_inv.col(0);
   c.A.array() += 0.0;  // -0 (from -L^-1 times a zero elastance) prints as 0
 }
+
+namespace {
 
 // warnings for what no passive network of coupled inductors can be
 void PassivityWarnings(Circuit& c) {
@@ -170,7 +172,7 @@ Circuit ExactCircuit(const EulerLagrangeModel& model, Equilibrium eq) {
   c.to_mechanical.setZero();
   c.to_mechanical.topLeftCorner<3, 3>() = t_inv;
   c.to_mechanical.bottomRightCorner<3, 3>() = t_inv;
-  FillStateSpace(c);
+  RecomputeStateSpace(c);
 
   const auto cap = [&](int j) -> std::optional<double> {
     if (c.elastance[j] == 0.0) return std::nullopt;

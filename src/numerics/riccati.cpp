@@ -105,7 +105,8 @@ MatrixXd SolveStein(const MatrixXd& ac, const MatrixXd& c) {
     for (Eigen::Index j = 0; j < n; ++j) kron.block(i * n, j * n, n, n) = act(i, j) * act;
   }
   kron -= MatrixXd::Identity(n * n, n * n);
-  const Eigen::VectorXd x = kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
+  const Eigen::VectorXd x =
+      kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
   MatrixXd out = Eigen::Map<const MatrixXd>(x.data(), n, n);
   return 0.5 * (out + out.transpose());
 }
@@ -144,7 +145,8 @@ MatrixXd SolveLyapunov(const MatrixXd& A, const MatrixXd& C) {
   int sdim = 0, info = 0;
   dgees_("V", "N", nullptr, &n, t.data(), &n, &sdim, wr.data(), wi.data(), u.data(), &n,
          work.data(), &lwork, nullptr, &info, 1, 1);
-  if (info != 0) throw RiccatiError(fmt::format("Lyapunov: the Schur form failed (dgees info {})", info));
+  if (info != 0)
+    throw RiccatiError(fmt::format("Lyapunov: the Schur form failed (dgees info {})", info));
   // A = U T U^T: T^T Y + Y T = -U^T C U with X = U Y U^T
   MatrixXd y = -(u.transpose() * C * u);
   double scale = 1.0;
@@ -213,10 +215,10 @@ RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
   if (!(lu.rcond() > 1e3 * kEps)) {
     // U11 singular: a mode that must be stabilised is out of B's reach
     CheckStabilisable(A, B, false, "CARE");
-    throw RiccatiError(fmt::format(
-        "CARE: the stable invariant subspace is not a graph (rcond(U11) = {:.3g}): no "
-        "stabilising solution, or too ill-conditioned to compute",
-        lu.rcond()));
+    throw RiccatiError(
+        fmt::format("CARE: the stable invariant subspace is not a graph (rcond(U11) = {:.3g}): no "
+                    "stabilising solution, or too ill-conditioned to compute",
+                    lu.rcond()));
   }
   MatrixXd p = lu.solve(u21.transpose()).transpose();
   p = 0.5 * (p + p.transpose());
@@ -238,8 +240,9 @@ RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
     }
   }
   if (!p.allFinite()) {
-    throw RiccatiError("CARE: the solution is not finite (U11 singular): the problem is too "
-                       "ill-conditioned to solve");
+    throw RiccatiError(
+        "CARE: the solution is not finite (U11 singular): the problem is too "
+        "ill-conditioned to solve");
   }
   sol.P = p;
   sol.residual = res.norm();
@@ -265,7 +268,8 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
          ai.data(), beta.data(), vsl.data(), &n2, vsr.data(), &n2, work.data(), &lwork,
          bwork.data(), &info, 1, 1, 1);
   if (info != 0 && info != n2 + 2) {
-    throw RiccatiError(fmt::format("DARE: the generalised Schur form failed (dgges info {})", info));
+    throw RiccatiError(
+        fmt::format("DARE: the generalised Schur form failed (dgges info {})", info));
   }
   double closest = std::numeric_limits<double>::infinity();
   std::complex<double> on_circle;
@@ -289,10 +293,10 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
   const Eigen::PartialPivLU<MatrixXd> lu(z11.transpose());
   if (!(lu.rcond() > 1e3 * kEps)) {
     CheckStabilisable(A, B, true, "DARE");
-    throw RiccatiError(fmt::format(
-        "DARE: the stable deflating subspace is not a graph (rcond(Z11) = {:.3g}): no "
-        "stabilising solution, or too ill-conditioned to compute",
-        lu.rcond()));
+    throw RiccatiError(
+        fmt::format("DARE: the stable deflating subspace is not a graph (rcond(Z11) = {:.3g}): no "
+                    "stabilising solution, or too ill-conditioned to compute",
+                    lu.rcond()));
   }
   MatrixXd p = lu.solve(z21.transpose()).transpose();
   p = 0.5 * (p + p.transpose());
@@ -314,8 +318,9 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
     }
   }
   if (!p.allFinite()) {
-    throw RiccatiError("DARE: the solution is not finite (Z11 singular): the problem is too "
-                       "ill-conditioned to solve");
+    throw RiccatiError(
+        "DARE: the solution is not finite (Z11 singular): the problem is too "
+        "ill-conditioned to solve");
   }
   sol.P = p;
   sol.residual = res.norm();

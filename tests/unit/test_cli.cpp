@@ -256,3 +256,101 @@ TEST(CliCircuit, BadInputIsRefused) {
 
 }  // namespace
 }  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+TEST(CliLqr, JsonContractAndThePapersDefaults) {
+  const Result r = RunCli("lqr --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key :
+       {"K", "P", "Q", "R", "closed_loop_eigenvalues", "care_residual", "margins"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["K"].size(), 6u);
+  EXPECT_EQ(j["P"].size(), 6u);
+  EXPECT_EQ(j["R"].get<double>(), 0.01);
+  EXPECT_EQ(j["Q"][2][2].get<double>(), 2500.0);
+  // K1 = sqrt(Q11 / R) for the free cart integrator: sqrt(10 / 0.01), the
+  // paper's 31.6228 (the cart position enters only through its weight)
+  EXPECT_NEAR(j["K"][0].get<double>(), std::sqrt(1000.0), 1e-9);
+  EXPECT_LE(j["care_residual"].get<double>(), 1e-12);
+  EXPECT_TRUE(j["margins"]["gain_upper"].is_null());  // LQR: unbounded
+  EXPECT_GE(j["margins"]["phase_deg"].get<double>(), 60.0);
+  for (const auto& p : j["closed_loop_eigenvalues"]) EXPECT_LT(p["re"].get<double>(), 0.0);
+}
+
+TEST(CliLqr, GivenGainIsAnalysedNotRedesigned) {
+  const Result r =
+      RunCli("lqr --json --gain=31.6228,-152.2980,-363.5368,28.6113,-40.1372,-25.3043");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["designed"].get<bool>());
+  EXPECT_EQ(j["K"][1].get<double>(), -152.2980);
+  EXPECT_TRUE(j["margins"]["closed_loop_stable"].get<bool>());  // NOTES.md: eq 31 stabilises
+  const auto untuned = nlohmann::json::parse(
+      RunCli("lqr --json --gain=31.6228,-154.0841,-364.6620,51.1444,-35.3161,-40.3124").out);
+  EXPECT_FALSE(untuned["margins"]["closed_loop_stable"].get<bool>());  // and the untuned K not
+  EXPECT_TRUE(untuned["P"].is_null());                                 // infinite cost
+}
+
+TEST(CliLqr, BrysonDiscreteAndModels) {
+  const auto b =
+      nlohmann::json::parse(RunCli("lqr --json --bryson=0.3,0.1,0.02,inf,1,1 --umax 10").out);
+  EXPECT_NEAR(b["Q"][0][0].get<double>(), 1 / 0.09, 1e-12);
+  EXPECT_EQ(b["Q"][3][3].get<double>(), 0.0);
+  const auto d = nlohmann::json::parse(RunCli("lqr --json --discrete --ts 0.001").out);
+  EXPECT_TRUE(d["discrete"].get<bool>());
+  for (const auto& p : d["closed_loop_eigenvalues"]) {
+    EXPECT_LT(std::hypot(p["re"].get<double>(), p["im"].get<double>()), 1.0);  // inside |z| < 1
+  }
+  const auto pc = nlohmann::json::parse(RunCli("lqr --json --model paper-circuit").out);
+  EXPECT_LT(pc["K"][0].get<double>(), 0.0);  // erratum 9: eq 23's input enters as -E
+  const auto ec = nlohmann::json::parse(RunCli("lqr --json --model exact-circuit").out);
+  EXPECT_EQ(ec["K_mechanical"].size(), 6u);
+}
+
+TEST(CliLqr, BadInputIsRefused) {
+  const std::vector<Refusal> cases = {
+      {"lqr --model spring", "--model spring"},
+      {"lqr --q=1,2,3", "--q: expected 6"},
+      {"lqr --q=1,2,3,4,5,-6", "Q is not positive semi-definite"},
+      {"lqr --r 0", "--r 0"},
+      {"lqr --r -1", "--r -1"},
+      {"lqr --bryson=0.3,0.1,0.02,inf,1,0", "largest error of state 6"},
+      {"lqr --bryson=0.3,0.1,0.02,inf,1,1 --q=1,1,1,1,1,1", "without --q and --r"},
+      {"lqr --umax 5", "give --bryson too"},
+      {"lqr --ts 0.01", "give --discrete too"},
+      {"lqr --discrete --ts 0", "--ts 0"},
+      {"lqr --gain=1,2,3", "--gain: expected 6"},
+      {"lqr --gain=1,2,3,4,5,inf", "expected a finite number"},
+      {"lqr --q=0,0,0,0,0,0", "eigenvalues on the imaginary axis"},
+  };
+  for (const Refusal& c : cases) {
+    const Result r = RunCli(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_EQ(r.out.find("nan"), std::string::npos) << c.args;
+  }
+}
+
+TEST(CliReproduce, ControllerStageShowsEveryGainOnEveryModel) {
+  const Result r = RunCli("reproduce --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(r.out)["stages"]["controller"];
+  for (const char* k : {"K_el", "K_paper_circuit", "K_exact_circuit", "K_printed", "K_eq31"}) {
+    EXPECT_EQ(s["gains"][k].size(), 6u) << k;
+    EXPECT_EQ(s["closed_loops"][k]["el"].size(), 6u) << k;
+    EXPECT_EQ(s["closed_loops"][k]["paper_circuit"].size(), 6u) << k;
+  }
+  // erratum 9: no variant of eqs 22-23 gives the printed K (all > 50% away)
+  for (const auto& v : s["erratum9_variants"]) {
+    EXPECT_GT(std::min(v["relative_distance"].get<double>(),
+                       v["relative_distance_sign_flipped"].get<double>()),
+              0.5);
+  }
+}
+
+}  // namespace
+}  // namespace cpdip

@@ -24,9 +24,9 @@
 namespace cpdip {
 
 struct ControllabilityReport {
-  int rank = 0;                    ///< numerical rank of [B, AB, ..., A^{n-1} B]
-  Eigen::VectorXd singular_values; ///< of the controllability matrix, descending
-  double condition = 0.0;          ///< largest / smallest singular value (inf if rank < n)
+  int rank = 0;                     ///< numerical rank of [B, AB, ..., A^{n-1} B]
+  Eigen::VectorXd singular_values;  ///< of the controllability matrix, descending
+  double condition = 0.0;           ///< largest / smallest singular value (inf if rank < n)
   /// smallest over the eigenvalues lambda of A of sigma_min([A - lambda I, B]):
   /// the PBH distance, scale-aware where the matrix's condition is not
   double pbh_min = 0.0;
@@ -34,9 +34,9 @@ struct ControllabilityReport {
 ControllabilityReport Controllability(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B);
 
 struct Pole {
-  std::complex<double> value;       ///< s (continuous) or z (discrete)
-  double damping = 0.0;             ///< zeta = -Re(s)/|s| (of s = ln(z)/Ts in discrete time)
-  double natural_frequency = 0.0;   ///< |s|, rad/s
+  std::complex<double> value;      ///< s (continuous) or z (discrete)
+  double damping = 0.0;            ///< zeta = -Re(s)/|s| (of s = ln(z)/Ts in discrete time)
+  double natural_frequency = 0.0;  ///< |s|, rad/s
 };
 /// Eigenvalues of A - B K, sorted by real part (largest first). With
 /// `period_s` > 0 the system is discrete and damping and frequency refer to
@@ -46,12 +46,12 @@ std::vector<Pole> ClosedLoopPoles(const Eigen::MatrixXd& A, const Eigen::MatrixX
 
 struct Margins {
   bool closed_loop_stable = false;
-  std::optional<double> gain_upper;     ///< factor > 1; empty: unbounded
-  std::optional<double> gain_lower;     ///< factor < 1; empty: none (gain can drop to 0)
-  std::optional<double> phase_deg;      ///< smallest phase margin; empty: no gain crossover
-  std::optional<double> gain_crossover_rad_s;   ///< where the phase margin is taken
-  std::vector<double> phase_crossovers_rad_s;   ///< where L crosses the negative real axis
-  double min_return_difference = 0.0;  ///< min over the grid of |1 + L|; LQR: >= 1
+  std::optional<double> gain_upper;            ///< factor > 1; empty: unbounded
+  std::optional<double> gain_lower;            ///< factor < 1; empty: none (gain can drop to 0)
+  std::optional<double> phase_deg;             ///< smallest phase margin; empty: no gain crossover
+  std::optional<double> gain_crossover_rad_s;  ///< where the phase margin is taken
+  std::vector<double> phase_crossovers_rad_s;  ///< where L crosses the negative real axis
+  double min_return_difference = 0.0;          ///< min over the grid of |1 + L|; LQR: >= 1
 };
 /// Margins of the loop broken at the (single) plant input. Continuous when
 /// `period_s` is 0, else A, B are the sampled plant (Phi, Gamma) at that period.

@@ -26,8 +26,8 @@
 namespace cpdip {
 
 struct LqrResult {
-  Eigen::MatrixXd K;  ///< m x n, u = -K x
-  Eigen::MatrixXd P;  ///< n x n, the Riccati solution (cost-to-go matrix)
+  Eigen::MatrixXd K;               ///< m x n, u = -K x
+  Eigen::MatrixXd P;               ///< n x n, the Riccati solution (cost-to-go matrix)
   double relative_residual = 0.0;  ///< of the Riccati equation, see riccati.hpp
 };
 
@@ -36,15 +36,13 @@ LqrResult Lqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::M
               const Eigen::MatrixXd& R, const RiccatiOptions& options = {});
 
 /// Discrete-time LQR for x_{k+1} = A x_k + B u_k (the plant already discrete).
-LqrResult DiscreteLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                      const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                      const RiccatiOptions& options = {});
+LqrResult DiscreteLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                      const Eigen::MatrixXd& R, const RiccatiOptions& options = {});
 
 /// Discrete-time LQR of the continuous plant (A, B) sampled with a zero-order
 /// hold at `period_s` (MATLAB: dlqr(c2d(ss(A,B,..), Ts).A, ..B, Q, R)).
-LqrResult SampledLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
-                     const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, double period_s,
-                     const RiccatiOptions& options = {});
+LqrResult SampledLqr(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                     const Eigen::MatrixXd& R, double period_s, const RiccatiOptions& options = {});
 
 /// Bryson's rule. `max_errors` may hold +inf (no weight on that state);
 /// every other entry must be finite and > 0, and u_max finite and > 0.

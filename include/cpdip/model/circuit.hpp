@@ -80,6 +80,12 @@ struct Circuit {
   const CircuitElement& element(std::string_view name) const;
 };
 
+/// Sets c.A and c.B from the mesh description (inductance, elastance,
+/// resistance, source_sign) by the formula at the top of this file; for the
+/// paper's circuit this equals eqs 22-23 (tested), so element variations can
+/// be studied without retyping them.
+void RecomputeStateSpace(Circuit& c);
+
 /// The paper's circuit: Table 2 from the rig, A and B typed in from eqs 22-23.
 Circuit PaperCircuit(const Rig& rig);
 

@@ -50,9 +50,9 @@ struct RiccatiOptions {
 };
 
 struct RiccatiSolution {
-  Eigen::MatrixXd P;               ///< the stabilising solution, symmetric
-  double residual = 0.0;           ///< ||R(P)||_F
-  double relative_residual = 0.0;  ///< ||R(P)||_F / sum of the terms' norms
+  Eigen::MatrixXd P;                     ///< the stabilising solution, symmetric
+  double residual = 0.0;                 ///< ||R(P)||_F
+  double relative_residual = 0.0;        ///< ||R(P)||_F / sum of the terms' norms
   double schur_relative_residual = 0.0;  ///< the same before the Newton step
 };
 
