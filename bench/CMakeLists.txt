@@ -3,6 +3,7 @@ add_executable(cpdip_bench
   bench_model.cpp
   baseline_plain_c.cpp
   bench_lqr.cpp
+  bench_sim.cpp
 )
 # SLICOT only as the baseline SB02OD of BM_Care (Debian libslicot-dev)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)

@@ -60,3 +60,16 @@ void plain_cpdip_rk4(const PlainCpdip* p, double* x, double force, double h) {
   for (int i = 0; i < 6; ++i) x[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 }
 }
+
+extern "C" double plain_cpdip_closed_loop(const PlainCpdip* p, const double* k, const double* x0,
+                                          double period, int substeps, long periods) {
+  double x[6];
+  for (int i = 0; i < 6; ++i) x[i] = x0[i];
+  const double h = period / substeps;
+  for (long n = 0; n < periods; ++n) {
+    double u = 0;
+    for (int i = 0; i < 6; ++i) u -= k[i] * x[i];
+    for (int s = 0; s < substeps; ++s) plain_cpdip_rk4(p, x, u, h);
+  }
+  return x[1];
+}

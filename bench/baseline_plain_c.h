@@ -19,3 +19,14 @@ void plain_cpdip_rk4(const PlainCpdip* p, double* x, double force, double h);
 #ifdef __cplusplus
 }
 #endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+/* the ideal sampled loop, plain C: u = -K x every period (held), `substeps`
+   RK4 steps per period; returns the final th1 so nothing is optimised away */
+double plain_cpdip_closed_loop(const PlainCpdip* p, const double* k, const double* x0,
+                               double period, int substeps, long periods);
+#ifdef __cplusplus
+}
+#endif

@@ -8,6 +8,8 @@ add_library(cpdip
   model/circuit.cpp
   control/lqr.cpp
   control/analysis.cpp
+  sim/signal_chain.cpp
+  sim/simulator.cpp
   io/rig_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
@@ -16,6 +18,6 @@ target_include_directories(cpdip PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt tomlplusplus::tomlplusplus LAPACK::LAPACK $<BUILD_INTERFACE:cpdip_warnings>)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

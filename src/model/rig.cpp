@@ -28,6 +28,34 @@ FieldSpec Number(std::string_view key, std::string_view symbol, std::string_view
   return f;
 }
 
+template <auto Outer, auto Inner>
+FieldSpec Integer(std::string_view key, std::string_view unit, std::string_view meaning, double min,
+                  double max) {
+  FieldSpec f;
+  f.key = key;
+  f.unit = unit;
+  f.meaning = meaning;
+  f.kind = FieldKind::kInteger;
+  f.min = min;
+  f.max = max;
+  f.get = [](const Rig& r) -> FieldValue { return (r.*Outer).*Inner; };
+  f.set = [](Rig& r, const FieldValue& v) { (r.*Outer).*Inner = std::get<std::int64_t>(v); };
+  return f;
+}
+
+template <auto Outer, auto Inner>
+FieldSpec Boolean(std::string_view key, std::string_view meaning) {
+  FieldSpec f;
+  f.key = key;
+  f.meaning = meaning;
+  f.kind = FieldKind::kBoolean;
+  f.get = [](const Rig& r) -> FieldValue { return (r.*Outer).*Inner; };
+  f.set = [](Rig& r, const FieldValue& v) { (r.*Outer).*Inner = std::get<bool>(v); };
+  return f;
+}
+
+constexpr std::array<std::string_view, 2> kActuatorChoices = {"force", "speed"};
+
 // the link sections are alike; only the symbols and the pointer differ
 template <auto Link>
 std::array<FieldSpec, 5> LinkFields(std::string_view m, std::string_view l, std::string_view lp,
@@ -126,7 +154,61 @@ struct Schema {
           "m23", "m23", "H", "mutual inductance link 1 - link 2 of the paper's circuit (Table 2)",
           -100.0, false, 100.0),
   };
-  std::array<SectionSpec, 5> sections = {
+  std::array<FieldSpec, 5> encoders = {
+      Integer<&Rig::encoders, &EncoderParams::cart_counts_per_rev>(
+          "cart_counts_per_rev", "lines/rev", "cart encoder lines per revolution (paper: 1024)", 1,
+          1e9),
+      Integer<&Rig::encoders, &EncoderParams::link1_counts_per_rev>(
+          "link1_counts_per_rev", "lines/rev", "link 1 encoder lines per revolution (paper: 1000)",
+          1, 1e9),
+      Integer<&Rig::encoders, &EncoderParams::link2_counts_per_rev>(
+          "link2_counts_per_rev", "lines/rev", "link 2 encoder lines per revolution (paper: 3000)",
+          1, 1e9),
+      Boolean<&Rig::encoders, &EncoderParams::quadrature>(
+          "quadrature", "x4 quadrature decoding, 4 counts per line (not stated in the paper)"),
+      Number<&Rig::encoders, &EncoderParams::cart_travel_per_rev_m>(
+          "cart_travel_per_rev", "", "m",
+          "cart travel per encoder revolution (belt pulley; not in the paper)", 0.0, true, 10.0),
+  };
+  std::array<FieldSpec, 3> filters = {
+      Number<&Rig::filters, &FilterParams::cart_cutoff_hz>(
+          "cart_cutoff", "fc", "Hz", "eq 32 derivative filter bandwidth for xd", 0.0, true, 1e5),
+      Number<&Rig::filters, &FilterParams::link_cutoff_hz>(
+          "link_cutoff", "fc", "Hz", "eq 32 derivative filter bandwidth for th1d, th2d", 0.0, true,
+          1e5),
+      Number<&Rig::filters, &FilterParams::damping>("damping", "zeta", "", "eq 32 damping ratio",
+                                                    0.0, true, 10.0),
+  };
+  std::array<FieldSpec, 5> actuator = {
+      Number<&Rig::actuator, &ActuatorParams::max_voltage_v>(
+          "max_voltage", "", "V", "the command saturates at +-this", 0.0, true, 1e4),
+      Number<&Rig::actuator, &ActuatorParams::newton_per_volt>(
+          "newton_per_volt", "", "N/V", "force mode: force per volt (the paper's circuit: 1)", 0.0,
+          true, 1e6),
+      [] {
+        FieldSpec f;
+        f.key = "model";
+        f.meaning =
+            "\"force\": F = newton_per_volt * u; \"speed\": the drive in speed mode, F = "
+            "speed_loop_gain * (speed_per_volt * u - xd)";
+        f.kind = FieldKind::kChoice;
+        f.choices = kActuatorChoices;
+        f.get = [](const Rig& r) -> FieldValue {
+          return std::string(r.actuator.model == ActuatorModel::kSpeed ? "speed" : "force");
+        };
+        f.set = [](Rig& r, const FieldValue& v) {
+          r.actuator.model =
+              std::get<std::string>(v) == "speed" ? ActuatorModel::kSpeed : ActuatorModel::kForce;
+        };
+        return f;
+      }(),
+      Number<&Rig::actuator, &ActuatorParams::speed_per_volt>(
+          "speed_per_volt", "", "m/s/V", "speed mode: commanded cart speed per volt", 0.0, true,
+          1e3),
+      Number<&Rig::actuator, &ActuatorParams::speed_loop_gain>(
+          "speed_loop_gain", "", "N s/m", "speed mode: force per unit speed error", 0.0, true, 1e6),
+  };
+  std::array<SectionSpec, 8> sections = {
       SectionSpec{"", "the rig as a whole", true, root},
       SectionSpec{"cart", "the cart on its rail; x positive to the right", true, cart},
       SectionSpec{"link1",
@@ -138,6 +220,11 @@ struct Schema {
                   "the paper's equivalent circuit (Table 2): the elements the mechanics does not "
                   "fix; optional, the paper's values when absent",
                   false, circuit},
+      SectionSpec{"encoders", "the incremental encoders; optional, the paper's when absent", false,
+                  encoders},
+      SectionSpec{"filters", "eq 32's derivative filters for the velocities; optional", false,
+                  filters},
+      SectionSpec{"actuator", "the servo drive and its +-10 V command; optional", false, actuator},
   };
 };
 
@@ -205,6 +292,10 @@ Rig DefaultRig() {
       "paper's eq 5",
       "circuit.m12 = 0.0514 H, m13 = 0, m23 = 0.0026 H: as printed in Table 2, whose coupling "
       "factors are not given",
+      "encoders.cart_travel_per_rev = 0.05 m (a 50 mm-per-turn belt pulley) and quadrature = "
+      "true: not given in the paper",
+      "actuator: force mode, 1 N per V, +-10 V, as the paper's circuit implies; the speed-mode "
+      "numbers (0.1 m/s/V, 30 N s/m) are placeholders for a rig that measures them",
   };
   return rig;
 }

@@ -64,6 +64,36 @@ struct CircuitParams {
   double m23_h = 0.0026;               ///< mutual inductance link 1 - link 2, H
 };
 
+/// The three incremental encoders (the paper's Section 4).
+struct EncoderParams {
+  std::int64_t cart_counts_per_rev = 1024;   ///< lines per revolution of the cart encoder
+  std::int64_t link1_counts_per_rev = 1000;  ///< lines per revolution, link 1
+  std::int64_t link2_counts_per_rev = 3000;  ///< lines per revolution, link 2
+  bool quadrature = true;                    ///< x4 decoding: 4 counts per line
+  double cart_travel_per_rev_m = 0.05;  ///< belt travel per encoder revolution (not in the paper)
+};
+
+/// The velocity estimators: eq 32's derivative filters
+/// H(s) = Wc^2 s / (s^2 + 2 zeta Wc s + Wc^2), Wc = 2 pi fc.
+struct FilterParams {
+  double cart_cutoff_hz = 50.0;
+  double link_cutoff_hz = 10.0;
+  double damping = 0.9;
+};
+
+/// How the control voltage becomes a force on the cart.
+enum class ActuatorModel {
+  kForce,  ///< F = gain * u (the paper's circuit: E = u, 1 N per V)
+  kSpeed,  ///< the servo drive in speed mode: F = loop_gain (speed_gain * u - xd)
+};
+struct ActuatorParams {
+  double max_voltage_v = 10.0;   ///< the command saturates at +-this
+  double newton_per_volt = 1.0;  ///< force mode: N per V
+  ActuatorModel model = ActuatorModel::kForce;
+  double speed_per_volt = 0.1;    ///< speed mode: commanded cart speed, m/s per V
+  double speed_loop_gain = 30.0;  ///< speed mode: drive stiffness, N s/m
+};
+
 /// A complete rig.
 struct Rig {
   std::string name;               ///< free text, non-empty
@@ -72,7 +102,10 @@ struct Rig {
   LinkParams link1;  ///< the bottom link, pivot on the cart
   LinkParams link2;  ///< the top link, pivot at link 1's far end
   FrictionModel friction_model = FrictionModel::kPhysical;
-  CircuitParams circuit;  ///< optional section [circuit]
+  CircuitParams circuit;    ///< optional section [circuit]
+  EncoderParams encoders;   ///< optional section [encoders]
+  FilterParams filters;     ///< optional section [filters]
+  ActuatorParams actuator;  ///< optional section [actuator]
   /// Decisions taken where the source of the numbers was silent, printed with
   /// every result that depends on them.
   std::vector<std::string> assumptions;

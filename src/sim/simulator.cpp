@@ -1,0 +1,285 @@
+#include "cpdip/sim/simulator.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/model/brayton_moser.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/rk4.hpp"
+
+namespace cpdip {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+void Check(const SimulationConfig& c) {
+  Validate(c.rig, "rig \"" + c.rig.name + "\"");
+  const auto finite_pos = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!finite_pos(c.duration_s) || c.duration_s > 1e6) {
+    throw InputError(
+        fmt::format("duration {} s: expected a finite duration > 0 (at most 1e6 s)", c.duration_s));
+  }
+  if (!finite_pos(c.period_s) || c.period_s > c.duration_s) {
+    throw InputError(
+        fmt::format("sample period {} s: expected > 0 and at most the duration", c.period_s));
+  }
+  if (c.substeps < 1 || c.substeps > 10000) {
+    throw InputError(
+        fmt::format("substeps {}: expected 1 to 10000 RK4 steps per period", c.substeps));
+  }
+  if (!c.K.allFinite() || !c.x0.allFinite() || !c.x_ref.allFinite()) {
+    throw InputError("the gain K, the initial state and the reference must be finite");
+  }
+  if (!(c.noise_variance.array() >= 0.0).all() || !c.noise_variance.allFinite()) {
+    throw InputError("noise variances must be finite and >= 0");
+  }
+  if (!finite_pos(c.angle_limit_rad) || !finite_pos(c.rail_limit_m)) {
+    throw InputError("the angle limit and the rail limit must be finite and > 0");
+  }
+  const Disturbances& d = c.disturbances;
+  if (!std::isfinite(d.impulse_amplitude_v) || !finite_pos(d.impulse_period_s) ||
+      !(d.impulse_width_s >= 0.0) || !std::isfinite(d.impulse_start_s) ||
+      !std::isfinite(d.pulse_force_n) || !std::isfinite(d.pulse_start_s) ||
+      !(d.pulse_duration_s >= 0.0) || !std::isfinite(d.pulse_duration_s) ||
+      !std::isfinite(d.impulse_width_s)) {
+    throw InputError("disturbances: amplitudes and times must be finite, periods > 0, widths >= 0");
+  }
+}
+
+struct Accumulator {
+  SimulationSummary s;
+  double sx = 0, s1 = 0, s2 = 0, su = 0;
+  double last_outside = 0.0;
+  bool any_outside = false;
+  long saturated = 0;
+  void Add(double t, const State& x, double u, bool sat, const State& ref) {
+    if (s.samples == 0) {
+      s.x_min = s.x_max = x[0];
+      s.th1_min = s.th1_max = x[1];
+      s.th2_min = s.th2_max = x[2];
+      s.u_min = s.u_max = u;
+    }
+    s.x_min = std::min(s.x_min, x[0]);
+    s.x_max = std::max(s.x_max, x[0]);
+    s.th1_min = std::min(s.th1_min, x[1]);
+    s.th1_max = std::max(s.th1_max, x[1]);
+    s.th2_min = std::min(s.th2_min, x[2]);
+    s.th2_max = std::max(s.th2_max, x[2]);
+    s.u_min = std::min(s.u_min, u);
+    s.u_max = std::max(s.u_max, u);
+    sx += x[0] * x[0];
+    s1 += x[1] * x[1];
+    s2 += x[2] * x[2];
+    su += u * u;
+    saturated += sat ? 1 : 0;
+    if (std::abs(x[0] - ref[0]) >= 0.01 || std::abs(x[1] - ref[1]) >= kDeg ||
+        std::abs(x[2] - ref[2]) >= kDeg) {
+      last_outside = t;
+      any_outside = true;
+    }
+    ++s.samples;
+  }
+  SimulationSummary Finish(bool fell, double period) {
+    const double n = static_cast<double>(std::max<long>(1, s.samples));
+    s.x_rms = std::sqrt(sx / n);
+    s.th1_rms = std::sqrt(s1 / n);
+    s.th2_rms = std::sqrt(s2 / n);
+    s.u_rms = std::sqrt(su / n);
+    s.saturated_fraction = static_cast<double>(saturated) / n;
+    if (!fell) s.settling_time_s = any_outside ? last_outside + period : 0.0;
+    return s;
+  }
+};
+
+}  // namespace
+
+SimulationResult Simulate(const SimulationConfig& c) {
+  Check(c);
+  const EulerLagrangeModel el(c.rig);
+  std::optional<BraytonMoserModel> bm;
+  if (c.plant == PlantForm::kBraytonMoser) bm.emplace(c.rig);
+  const Encoder enc_x = Encoder::Cart(c.rig.encoders);
+  const Encoder enc_1 = Encoder::Link(c.rig.encoders, c.rig.encoders.link1_counts_per_rev);
+  const Encoder enc_2 = Encoder::Link(c.rig.encoders, c.rig.encoders.link2_counts_per_rev);
+  DerivativeFilter f_x(c.rig.filters.cart_cutoff_hz, c.rig.filters.damping, c.period_s);
+  DerivativeFilter f_1(c.rig.filters.link_cutoff_hz, c.rig.filters.damping, c.period_s);
+  DerivativeFilter f_2 = f_1;
+  const Actuator act{c.rig.actuator};
+  GaussianNoise noise(c.seed);
+
+  const long steps = std::lround(c.duration_s / c.period_s);
+  const double h = c.period_s / c.substeps;
+  SimulationResult result;
+  if (c.record) result.trajectory.reserve(static_cast<std::size_t>(steps) + 1);
+  Accumulator acc;
+  State x = c.x0;
+
+  const auto measure = [&](const State& s) {
+    Eigen::Vector3d y(enc_x.Read(s[0]), enc_1.Read(s[1]), enc_2.Read(s[2]));
+    for (int i = 0; i < 3; ++i) y[i] += noise.Sample(c.noise_variance[i]);
+    return y;
+  };
+  Eigen::Vector3d y0 = Eigen::Vector3d::Zero();
+  if (!c.ideal) {
+    // the controller switches on with the rig at rest at x0: filters in steady state
+    y0 = measure(x);
+    f_x.Reset(y0[0]);
+    f_1.Reset(y0[1]);
+    f_2.Reset(y0[2]);
+  }
+  for (long k = 0; k <= steps; ++k) {
+    const double t = static_cast<double>(k) * c.period_s;
+    // a fall ends the run: angles from upright, the rail, a non-finite state
+    const double th12 = x[1] + x[2];
+    std::string reason;
+    if (!x.allFinite()) {
+      reason = "the state is no longer finite";
+    } else if (std::abs(x[1]) > c.angle_limit_rad) {
+      reason = fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit", std::abs(x[1]) / kDeg,
+                           c.angle_limit_rad / kDeg);
+    } else if (std::abs(th12) > c.angle_limit_rad) {
+      reason = fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
+                           std::abs(th12) / kDeg, c.angle_limit_rad / kDeg);
+    } else if (std::abs(x[0]) > c.rail_limit_m) {
+      reason = fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
+    }
+    if (!reason.empty()) {
+      result.fell = true;
+      result.fell_at_s = t;
+      result.fell_reason = reason;
+      break;
+    }
+
+    // the controller's sample
+    Sample s;
+    s.t = t;
+    s.x = x;
+    double u;
+    double force_extra = 0.0;
+    if (c.ideal) {
+      s.measured = x.head<3>();
+      s.estimated = x;
+      u = -(c.K * (x - c.x_ref))(0, 0);
+    } else {
+      s.measured = k == 0 ? y0 : measure(x);  // the switch-on reading is the first sample
+      s.estimated << s.measured, f_x.Step(s.measured[0]), f_1.Step(s.measured[1]),
+          f_2.Step(s.measured[2]);
+      u = act.Saturate(-(c.K * (s.estimated - c.x_ref))(0, 0) + c.disturbances.VoltageAt(t));
+      force_extra = c.disturbances.ForceAt(t);
+    }
+    s.u = u;
+    const bool sat = !c.ideal && std::abs(u) >= c.rig.actuator.max_voltage_v;
+    acc.Add(t, x, u, sat, c.x_ref);
+    if (c.record) result.trajectory.push_back(s);
+    if (k == steps) break;
+
+    // the plant over one period, the command held
+    if (bm) {
+      const auto f = [&](const State& z) {
+        const double force = c.ideal ? u : act.Force(u, z[3]) + force_extra;
+        return bm->MechanicalDerivative(z, force);
+      };
+      for (int i = 0; i < c.substeps; ++i) x = Rk4Step(f, x, h);
+    } else if (c.ideal || c.rig.actuator.model == ActuatorModel::kForce) {
+      const double force = c.ideal ? u : act.Force(u, 0.0) + force_extra;
+      const auto f = [&](const State& z) { return el.Derivative(z, force); };
+      for (int i = 0; i < c.substeps; ++i) x = Rk4Step(f, x, h);
+    } else {
+      const auto f = [&](const State& z) {
+        return el.Derivative(z, act.Force(u, z[3]) + force_extra);
+      };
+      for (int i = 0; i < c.substeps; ++i) x = Rk4Step(f, x, h);
+    }
+  }
+  result.summary = acc.Finish(result.fell, c.period_s);
+  return result;
+}
+
+std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
+                                            int threads) {
+  for (const SimulationConfig& c : configs) Check(c);  // refuse before starting any
+  std::vector<SimulationResult> out(configs.size());
+  const int n = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t i = next++; i < configs.size(); i = next++) out[i] = Simulate(configs[i]);
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  return out;
+}
+
+Eigen::Matrix<double, 1, 6> PaperEq31Gain() {
+  Eigen::Matrix<double, 1, 6> k;
+  k << 31.6228, -152.2980, -363.5368, 28.6113, -40.1372, -25.3043;
+  return k;
+}
+
+std::vector<std::string> PresetNames() { return {"fig3", "fig6", "fig7", "fig7-literal", "fig8"}; }
+
+SimulationConfig Preset(const std::string& name) {
+  SimulationConfig c;
+  c.K = PaperEq31Gain();
+  // the operator lifts the links by hand: a small offset at switch-on
+  c.x0 << 0.0, 0.02, -0.02, 0.0, 0.0, 0.0;
+  c.duration_s = 20.0;
+  if (name == "fig3") {
+    c.x0 << 0.0, -0.3, 0.5, 0.0, 0.0, 0.0;
+    c.duration_s = 2.0;
+    c.angle_limit_rad = 60.0 * kDeg;  // the test starts at th1 + th2 = 11.5 deg, th2 = 28.6 deg
+  } else if (name == "fig6") {
+  } else if (name == "fig7") {
+    c.noise_variance << 1e-6, 1e-5, 1e-5;
+  } else if (name == "fig7-literal") {
+    c.noise_variance << 1e-4, 1e-5, 1e-5;
+  } else if (name == "fig8") {
+    c.disturbances.impulse_amplitude_v = 1.0;
+    c.disturbances.impulse_period_s = 4.0;
+    c.disturbances.impulse_width_s = 0.2;
+    c.disturbances.impulse_start_s = 2.0;
+  } else {
+    std::string names;
+    for (const std::string& n : PresetNames()) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(fmt::format("preset \"{}\": expected one of {}", name, names));
+  }
+  return c;
+}
+
+std::vector<std::string> PresetAssumptions(const std::string& name) {
+  std::vector<std::string> a = {
+      "gains: the paper's eq 31, K = [31.6228, -152.2980, -363.5368, 28.6113, -40.1372, "
+      "-25.3043]",
+      "actuator: force mode, 1 N per V, +-10 V (the paper's circuit: E = u)",
+  };
+  if (name == "fig3") {
+    a.push_back("the Fig 3 test: switched on at [0, -0.3, 0.5, 0, 0, 0], 2 s, angle limit 60 deg");
+  } else {
+    a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand), 20 s");
+  }
+  if (name == "fig7") {
+    a.push_back(
+        "noise variances 1e-6 m^2 (cart, NOTES.md decision: 1 mm standard deviation), "
+        "1e-5 rad^2 (links, as printed)");
+  }
+  if (name == "fig7-literal") {
+    a.push_back(
+        "noise variances read literally: 1e-4 m^2 on the cart (10 mm standard "
+        "deviation), 1e-5 rad^2 on the links (NOTES.md erratum 11: expected to fall)");
+  }
+  if (name == "fig8") {
+    a.push_back(
+        "impulses of 1 V for 200 ms every 4 s from t = 2 s, added to the control signal "
+        "(the width is not in the paper)");
+  }
+  return a;
+}
+
+}  // namespace cpdip
