@@ -11,6 +11,7 @@ add_library(cpdip
   sim/signal_chain.cpp
   sim/simulator.cpp
   io/rig_file.cpp
+  io/scenario_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 target_include_directories(cpdip PUBLIC

@@ -3,13 +3,15 @@
 // Stages so far: 1 the rig and its assumptions, 2 the linearisation and the
 // open-loop poles, 3 the equivalent circuits (Table 2 beside the paper's
 // printed values and the exact circuit), 4 the LQR design of Section 3 beside
-// the paper's two printed gains. Each later part appends its stage.
+// the paper's two printed gains, 5 the experiments of Section 4 simulated.
+// Each later part appends its stage.
 
 #include <fmt/format.h>
 
 #include <Eigen/LU>
 #include <iostream>
 #include <limits>
+#include <numbers>
 
 #include "circuit_report.hpp"
 #include "cli_util.hpp"
@@ -19,7 +21,9 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/sim/simulator.hpp"
 #include "lqr_report.hpp"
+#include "simulate_report.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -234,6 +238,72 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
           {"erratum9_variants", jv}};
 }
 
+// stage 5: the experiments of Section 4 (Figs 3, 6-8) simulated on this rig
+nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
+  out << "\n== Stage 5: the experiments (Section 4, Figs 3 and 6-8), simulated ==\n";
+  out << "1 ms sampling, encoders 1024/1000/3000 lines x4, eq 32 filters (Tustin), +-10 V at 1 "
+         "N/V,\n"
+         "RK4 with 4 sub-steps, the eq 31 gains\n";
+  nlohmann::json j;
+  std::vector<std::string> names = {"fig6", "fig7", "fig7-literal", "fig8"};
+  std::vector<SimulationConfig> configs;
+  for (const std::string& n : names) {
+    SimulationConfig c = Preset(n);
+    c.rig = rig;
+    c.record = false;
+    configs.push_back(c);
+  }
+  const std::vector<SimulationResult> results = SimulateBatch(configs, 0);
+  out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "experiment", "cart x (mm)",
+                     "th1 (deg)", "th2 (deg)", "u (V)", "");
+  out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "Fig 6 (rig)", "-88 .. -55",
+                     "-2 .. 2.5", "-1.7 .. 0.97", "-", "measured, as printed");
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const SimulationSummary& m = results[i].summary;
+    const std::string status =
+        results[i].fell ? fmt::format("FELL at {:.3f} s", *results[i].fell_at_s) : "balanced 20 s";
+    out << fmt::format(
+        "  {:<13} {:>8.1f} .. {:<8.1f} {:>7.2f} .. {:<7.2f} {:>7.2f} .. {:<7.2f} "
+        "{:>6.2f} .. {:<7.2f}  {}\n",
+        names[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
+        m.th2_min * kDeg, m.th2_max * kDeg, m.u_min, m.u_max, status);
+    j[names[i]] = SummaryJson(PresetScenario(names[i]), results[i]);
+  }
+  // Fig 3: which way do the cart and the links move first?
+  out << "Fig 3 (switch-on at [0, -0.3, 0.5, 0, 0, 0]; the paper: cart and th1 move positive, th2 "
+         "negative):\n";
+  for (bool ideal : {false, true}) {
+    SimulationConfig c = Preset("fig3");
+    c.rig = rig;
+    c.ideal = ideal;
+    c.duration_s = 0.05;
+    const SimulationResult r = Simulate(c);
+    const State d = r.trajectory.back().x - c.x0;
+    const auto sign = [](double v) { return v > 0 ? "+" : "-"; };
+    out << fmt::format(
+        "  {:<40} after 50 ms: x {}, th1 {}, th2 {}{}\n",
+        ideal ? "unsaturated full-state loop (--ideal)" : "the rig model (+-10 N)", sign(d[0]),
+        sign(d[1]), sign(d[2]),
+        (d[0] > 0 && d[1] > 0 && d[2] < 0) ? "  (as the paper)" : "  (not as the paper)");
+    j[ideal ? "fig3_ideal_first_move" : "fig3_first_move"] = {d[0], d[1], d[2]};
+  }
+  out << "what the model leaves out that the rig had:\n"
+         "  - the drive: the paper's +-10 V is a speed command to a 400 W servo in speed mode; "
+         "the\n"
+         "    default actuator is 1 N/V force, far weaker (Fig 3 needs ~136 V = 136 N at "
+         "switch-on)\n"
+         "  - rail friction beyond viscous c (Coulomb, stiction) and belt compliance: the rig's "
+         "cart\n"
+         "    sits at -88..-55 mm, an offset no viscous model produces\n"
+         "  - the links' true lengths and inertias (Lp1 assumed, point masses; the identified J1, "
+         "J2\n"
+         "    are not used), encoder offsets at switch-on, the DS1103's computation delay\n"
+         "  - the cart noise of Fig 7 read literally falls within 0.5 s (erratum 11); fig7 uses 1 "
+         "mm\n";
+  return j;
+}
+
 void RunReproduce(const ReproduceOptions& o) {
   const Rig rig = LoadRigOption(o.params);
   const EulerLagrangeModel model(rig);
@@ -246,6 +316,7 @@ void RunReproduce(const ReproduceOptions& o) {
   doc["stages"]["linearization"] = StageLinearization(model, text);
   doc["stages"]["circuit"] = StageCircuit(rig, model, text);
   doc["stages"]["controller"] = StageController(rig, text);
+  doc["stages"]["simulation"] = StageSimulation(rig, text);
   if (o.json) {
     EmitJson(doc);
   } else {

@@ -10,5 +10,6 @@ void AddModelCommands(CLI::App& app);     // dynamics, linearize, params
 void AddReproduceCommand(CLI::App& app);  // reproduce
 void AddCircuitCommand(CLI::App& app);    // circuit
 void AddLqrCommand(CLI::App& app);        // lqr
+void AddSimulateCommands(CLI::App& app);  // simulate, batch
 
 }  // namespace cpdip::cli

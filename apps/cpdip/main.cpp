@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddModelCommands(app);
   cpdip::cli::AddCircuitCommand(app);
   cpdip::cli::AddLqrCommand(app);
+  cpdip::cli::AddSimulateCommands(app);
   cpdip::cli::AddReproduceCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

@@ -8,6 +8,7 @@ add_executable(cpdip_tests
   test_brayton_moser.cpp
   test_circuit.cpp
   test_lqr.cpp
+  test_sim.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

@@ -354,3 +354,109 @@ TEST(CliReproduce, ControllerStageShowsEveryGainOnEveryModel) {
 
 }  // namespace
 }  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+TEST(CliSimulate, JsonContractAndFiles) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cpdip_sim_" + std::to_string(::getpid()));
+  const Result r = RunCli("simulate --preset fig8 --duration 5 --json --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_TRUE(j["fell_at_s"].is_null());
+  for (const char* k : {"x_mm", "th1_deg", "th2_deg", "u_v"}) {
+    ASSERT_EQ(j["ranges"][k].size(), 2u) << k;
+    EXPECT_LE(j["ranges"][k][0].get<double>(), j["ranges"][k][1].get<double>()) << k;
+  }
+  EXPECT_LE(j["ranges"]["u_v"][1].get<double>(), 10.0);
+  std::ifstream csv(dir / "trajectory.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t,x,th1,th2,xd,th1d,th2d,u", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 5001);  // 0 .. 5 s at 1 ms
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliSimulate, FallIsReportedNotNan) {
+  const Result r = RunCli("simulate --preset fig7-literal --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["fell"].get<bool>());
+  EXPECT_GT(j["fell_at_s"].get<double>(), 0.0);
+  EXPECT_EQ(r.out.find("nan"), std::string::npos);
+}
+
+TEST(CliSimulate, ScenarioFileWithAnLqrDesign) {
+  const auto path =
+      WriteTemp("cpdip_scenario.toml",
+                "preset = \"fig6\"\nduration = 3.0\nseed = 7\n"
+                "initial_state = [0, 0.03, -0.01, 0, 0, 0]\n"
+                "[controller]\nmodel = \"el\"\nq = [10, 100, 2500, 0, 0.1, 0.1]\n"
+                "r = 0.01\ndiscrete = true\n[noise]\nvariance = [1e-6, 1e-5, 1e-5]\n");
+  const Result r = RunCli("simulate " + path.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["fell"].get<bool>());
+  EXPECT_EQ(j["seed"].get<int>(), 7);
+  // the scenario's [controller] is the same design as `cpdip lqr --discrete`
+  const auto lqr = nlohmann::json::parse(RunCli("lqr --discrete --ts 0.001 --json").out);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(j["gain"][i].get<double>(), lqr["K"][i].get<double>());
+  std::filesystem::remove(path);
+}
+
+TEST(CliSimulate, BadScenariosAndOptionsAreRefused) {
+  const auto bad = [](const std::string& name, const std::string& text) {
+    return WriteTemp(name, text).string();
+  };
+  const std::vector<Refusal> cases = {
+      {"simulate --preset fig9", "preset \"fig9\""},
+      {"simulate --duration -2", "--duration -2"},
+      {"simulate --gain=1,2", "--gain: expected 6"},
+      {"simulate /nonexistent.toml", "cannot open the scenario file"},
+      {"simulate " + bad("s1.toml", "duraton = 3\n"), "s1.toml:1: unknown key \"duraton\""},
+      {"simulate " + bad("s2.toml", "duration = -3\n"), "s2.toml:1: duration = -3"},
+      {"simulate " + bad("s3.toml", "initial_state = [0, 1]\n"), "an array of 6 numbers"},
+      {"simulate " + bad("s4.toml", "[noise]\nvariance = [1, -1, 0]\n"),
+       "s4.toml:2: noise.variance"},
+      {"simulate " + bad("s5.toml", "plant = \"spice\"\n"), "one of \"bm\", \"el\""},
+      {"simulate " + bad("s6.toml", "[controller]\ngain = [1,2,3,4,5,6]\nr = 1\n"), "not both"},
+      {"simulate " + bad("s7.toml", "[controller]\nq = [0,0,0,0,0,0]\n"), "[controller]"},
+      {"simulate " + bad("s8.toml", "preset = \"fig9\"\n"), "s8.toml:1: preset \"fig9\""},
+      {"simulate " + bad("s9.toml", "seed = 1.5\n"), "a whole number"},
+      {"simulate " + bad("s10.toml", "[limits]\nangle_deg = 0\n"), "limits.angle_deg"},
+      {"simulate --preset fig6 " + bad("s11.toml", "duration = 1\n"), "not both"},
+      {"batch --th1=0:1:0", "FROM:TO:N"},
+      {"batch --gains=1,2,3", "--gains: expected 6"},
+  };
+  for (const Refusal& c : cases) {
+    const Result r = RunCli(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
+}
+
+TEST(CliBatch, GridOnAllCores) {
+  const Result r =
+      RunCli("batch --ideal --duration 1 --th1=-0.05:0.05:3 --th2=-0.05:0.05:2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["count"].get<int>(), 6);
+  EXPECT_EQ(j["fell"].get<int>(), 0);
+  EXPECT_EQ(j["runs"][5]["th1_0"].get<double>(), 0.05);
+}
+
+TEST(CliReproduce, SimulationStageBesideThePaper) {
+  const Result r = RunCli("reproduce");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("Stage 5"), std::string::npos);
+  EXPECT_NE(r.out.find("-88 .. -55"), std::string::npos);
+  EXPECT_NE(r.out.find("leaves out"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cpdip

@@ -1,0 +1,211 @@
+// cpdip simulate | batch: the paper's experiments in software.
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+
+#include "cli_util.hpp"
+#include "commands.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/io/scenario_file.hpp"
+#include "simulate_report.hpp"
+
+namespace cpdip::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string scenario;
+  std::string preset;
+  std::string gain;
+  std::string x0;
+  double duration_s = 0.0;
+  bool ideal = false;
+  std::string out;
+  bool json = false;
+};
+
+// the scenario of a file or a preset (fig6 when neither), with the overrides
+Scenario ResolveScenario(const std::string& file, const std::string& preset,
+                         const std::string& gain, const std::string& x0, double duration,
+                         bool duration_given, bool ideal) {
+  if (!file.empty() && !preset.empty()) {
+    throw InputError("give a scenario file or --preset, not both");
+  }
+  Scenario s =
+      !file.empty() ? LoadScenarioFile(file) : PresetScenario(preset.empty() ? "fig6" : preset);
+  if (!gain.empty()) {
+    const std::vector<double> k = ParseNumberList("--gain", gain, 6);
+    s.config.K = Eigen::Map<const Eigen::Matrix<double, 1, 6>>(k.data());
+    s.assumptions.push_back("gain from --gain");
+  }
+  if (!x0.empty()) {
+    const std::vector<double> v = ParseNumberList("--x0", x0, 6);
+    s.config.x0 = Eigen::Map<const State>(v.data());
+  }
+  if (duration_given) {
+    if (!(duration > 0.0) || !std::isfinite(duration)) {
+      throw InputError(fmt::format("--duration {}: expected a finite duration > 0 s", duration));
+    }
+    s.config.duration_s = duration;
+  }
+  if (ideal) {
+    s.config.ideal = true;
+    s.config.substeps = 4;
+    s.assumptions.push_back(
+        "--ideal: exact full-state feedback, no sensors, filters, saturation or disturbance");
+  }
+  return s;
+}
+
+void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
+  Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,
+                               app.count("--duration") > 0, o.ideal);
+  s.config.record = !o.out.empty();
+  const SimulationResult r = Simulate(s.config);
+  const nlohmann::json summary = SummaryJson(s, r);
+  if (!o.out.empty()) WriteRunFiles(o.out, s, r, summary);
+  if (o.json) {
+    EmitJson(summary);
+  } else {
+    std::cout << SummaryText(summary);
+    if (!o.out.empty()) {
+      std::cout << fmt::format("wrote {0}/trajectory.csv and {0}/summary.json\n", o.out);
+    }
+  }
+}
+
+struct BatchOptions {
+  std::string scenario, preset, th1 = "-0.1:0.1:5", th2 = "-0.1:0.1:5", gains, out;
+  double duration_s = 0.0;
+  int threads = 0;
+  bool ideal = false, json = false;
+};
+
+// "a:b:n" -> n values from a to b
+std::vector<double> Range(const std::string& option, const std::string& text) {
+  std::string t = text;
+  for (char& ch : t) ch = ch == ':' ? ',' : ch;
+  const std::vector<double> v = ParseNumberList(option, t, 3);
+  if (v[2] < 1 || v[2] > 10000 || v[2] != std::floor(v[2])) {
+    throw InputError(
+        fmt::format("{} {}: expected FROM:TO:N with a whole N from 1 to 10000", option, text));
+  }
+  const int n = static_cast<int>(v[2]);
+  std::vector<double> out;
+  for (int i = 0; i < n; ++i) out.push_back(n == 1 ? v[0] : v[0] + (v[1] - v[0]) * i / (n - 1));
+  return out;
+}
+
+void RunBatch(const BatchOptions& o, const CLI::App& app) {
+  const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
+                                        app.count("--duration") > 0, o.ideal);
+  std::vector<Eigen::Matrix<double, 1, 6>> gains = {base.config.K};
+  if (!o.gains.empty()) {
+    gains.clear();
+    std::size_t start = 0;
+    while (start <= o.gains.size()) {
+      const std::size_t end = std::min(o.gains.find(';', start), o.gains.size());
+      const std::vector<double> k =
+          ParseNumberList("--gains", o.gains.substr(start, end - start), 6);
+      gains.push_back(Eigen::Map<const Eigen::Matrix<double, 1, 6>>(k.data()));
+      start = end + 1;
+    }
+  }
+  if (o.threads < 0)
+    throw InputError(fmt::format("--threads {}: expected >= 0 (0: all cores)", o.threads));
+  std::vector<SimulationConfig> configs;
+  std::vector<std::array<double, 3>> labels;  // gain index, th1(0), th2(0)
+  const std::vector<double> th1 = Range("--th1", o.th1), th2 = Range("--th2", o.th2);
+  for (std::size_t g = 0; g < gains.size(); ++g) {
+    for (double a : th1) {
+      for (double b : th2) {
+        SimulationConfig c = base.config;
+        c.K = gains[g];
+        c.x0[1] = a;
+        c.x0[2] = b;
+        c.record = false;
+        configs.push_back(c);
+        labels.push_back({static_cast<double>(g), a, b});
+      }
+    }
+  }
+  const std::vector<SimulationResult> results = SimulateBatch(configs, o.threads);
+  nlohmann::json runs = nlohmann::json::array();
+  int fell = 0;
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    nlohmann::json j = SummaryJson(base, results[i]);
+    j["gain_index"] = static_cast<int>(labels[i][0]);
+    j["th1_0"] = labels[i][1];
+    j["th2_0"] = labels[i][2];
+    fell += results[i].fell ? 1 : 0;
+    runs.push_back(j);
+  }
+  if (!o.out.empty()) {
+    std::ofstream csv(o.out);
+    csv << "gain_index,th1_0,th2_0,fell,fell_at_s,x_min_mm,x_max_mm,th1_min_deg,th1_max_deg,"
+           "th2_min_deg,th2_max_deg,u_min_v,u_max_v\n";
+    for (const auto& j : runs) {
+      const auto& rg = j["ranges"];
+      csv << fmt::format(
+          "{},{},{},{},{},{},{},{},{},{},{},{},{}\n", j["gain_index"].get<int>(),
+          j["th1_0"].get<double>(), j["th2_0"].get<double>(), j["fell"].get<bool>() ? 1 : 0,
+          j["fell_at_s"].is_null() ? "" : fmt::format("{}", j["fell_at_s"].get<double>()),
+          rg["x_mm"][0].get<double>(), rg["x_mm"][1].get<double>(), rg["th1_deg"][0].get<double>(),
+          rg["th1_deg"][1].get<double>(), rg["th2_deg"][0].get<double>(),
+          rg["th2_deg"][1].get<double>(), rg["u_v"][0].get<double>(), rg["u_v"][1].get<double>());
+    }
+    if (!csv) throw InputError(fmt::format("--out {}: cannot write", o.out));
+  }
+  if (o.json) {
+    EmitJson({{"runs", runs}, {"count", runs.size()}, {"fell", fell}});
+  } else {
+    std::cout << fmt::format("{} runs ({} gains x {} x {} initial angles), {} fell\n", runs.size(),
+                             gains.size(), th1.size(), th2.size(), fell);
+    for (const auto& j : runs) {
+      std::cout << fmt::format(
+          "  K#{} th1(0) = {:+.4f} th2(0) = {:+.4f} rad: {}\n", j["gain_index"].get<int>(),
+          j["th1_0"].get<double>(), j["th2_0"].get<double>(),
+          j["fell"].get<bool>() ? fmt::format("fell at {:.3f} s", j["fell_at_s"].get<double>())
+                                : "balanced");
+    }
+  }
+}
+
+}  // namespace
+
+void AddSimulateCommands(CLI::App& app) {
+  static SimulateOptions opt;
+  CLI::App* s = app.add_subcommand(
+      "simulate", "Simulate an experiment on the rig (1 ms sampling, encoders, filters, +-10 V)");
+  s->add_option("scenario", opt.scenario, "scenario file (TOML); see docs/simulation.md");
+  s->add_option("--preset", opt.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  s->add_option("--gain", opt.gain, "K on [x, th1, th2, xd, th1d, th2d] (u = -K (x - x_ref))");
+  s->add_option("--x0", opt.x0, "initial state x,th1,th2,xd,th1d,th2d; write --x0=-0.1,...");
+  s->add_option("--duration", opt.duration_s, "length of the run, s");
+  s->add_flag("--ideal", opt.ideal,
+              "exact full-state feedback: no sensors, filters, saturation, disturbance");
+  s->add_option("--out", opt.out, "write DIR/trajectory.csv and DIR/summary.json");
+  s->add_flag("--json", opt.json, "the summary as JSON on stdout");
+  s->callback([s] { RunSimulate(opt, *s); });
+
+  static BatchOptions b;
+  CLI::App* c = app.add_subcommand(
+      "batch", "Run a grid of initial angles (and a list of gains) on all cores");
+  c->add_option("scenario", b.scenario, "scenario file (TOML)");
+  c->add_option("--preset", b.preset, "the base scenario (default fig6)");
+  c->add_option("--th1", b.th1, "initial th1 grid FROM:TO:N, rad (default -0.1:0.1:5)");
+  c->add_option("--th2", b.th2, "initial th2 grid FROM:TO:N, rad (default -0.1:0.1:5)");
+  c->add_option("--gains", b.gains,
+                "gains to compare, 'k1,..,k6;k1,..,k6' (default the scenario's)");
+  c->add_option("--duration", b.duration_s, "length of each run, s");
+  c->add_option("--threads", b.threads, "threads (default 0: all cores)");
+  c->add_flag("--ideal", b.ideal, "exact full-state feedback");
+  c->add_option("--out", b.out, "write one CSV row per run here");
+  c->add_flag("--json", b.json, "all runs as JSON on stdout");
+  c->callback([c] { RunBatch(b, *c); });
+}
+
+}  // namespace cpdip::cli

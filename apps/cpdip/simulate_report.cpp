@@ -1,0 +1,93 @@
+#include "simulate_report.hpp"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "cli_util.hpp"
+#include "cpdip/core/error.hpp"
+
+namespace cpdip::cli {
+namespace {
+constexpr double kDeg = 180.0 / std::numbers::pi;
+}
+
+nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
+  const SimulationSummary& m = r.summary;
+  nlohmann::json j;
+  j["scenario"] = s.name;
+  j["fell"] = r.fell;
+  j["fell_at_s"] = r.fell_at_s ? nlohmann::json(*r.fell_at_s) : nlohmann::json(nullptr);
+  j["fell_reason"] = r.fell_reason;
+  j["ranges"] = {{"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
+                 {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
+                 {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}},
+                 {"u_v", {m.u_min, m.u_max}}};
+  j["rms"] = {{"x_mm", m.x_rms * 1e3},
+              {"th1_deg", m.th1_rms * kDeg},
+              {"th2_deg", m.th2_rms * kDeg},
+              {"u_v", m.u_rms}};
+  j["settling_time_s"] =
+      m.settling_time_s ? nlohmann::json(*m.settling_time_s) : nlohmann::json(nullptr);
+  j["saturated_fraction"] = m.saturated_fraction;
+  j["duration_s"] = s.config.duration_s;
+  j["samples"] = m.samples;
+  j["ideal"] = s.config.ideal;
+  j["seed"] = s.config.seed;
+  j["gain"] = VectorJson(s.config.K.transpose());
+  j["assumptions"] = s.assumptions;
+  return j;
+}
+
+std::string SummaryText(const nlohmann::json& j) {
+  const auto range = [&](const char* key, const char* unit) {
+    return fmt::format("{:>9.3f} .. {:<9.3f} {}", j["ranges"][key][0].get<double>(),
+                       j["ranges"][key][1].get<double>(), unit);
+  };
+  std::string out = fmt::format(
+      "scenario {}: {}\n", j["scenario"].get<std::string>(),
+      j["fell"].get<bool>() ? fmt::format("FELL at {:.3f} s ({})", j["fell_at_s"].get<double>(),
+                                          j["fell_reason"].get<std::string>())
+                            : "balanced to the end");
+  out += "  cart x  " + range("x_mm", "mm") + "\n";
+  out += "  th1     " + range("th1_deg", "deg") + "\n";
+  out += "  th2     " + range("th2_deg", "deg") + "\n";
+  out += "  u       " + range("u_v", "V") + "\n";
+  out += fmt::format("  rms: x {:.3f} mm, th1 {:.3f} deg, th2 {:.3f} deg, u {:.3f} V\n",
+                     j["rms"]["x_mm"].get<double>(), j["rms"]["th1_deg"].get<double>(),
+                     j["rms"]["th2_deg"].get<double>(), j["rms"]["u_v"].get<double>());
+  out += fmt::format("  settled (10 mm, 1 deg) from: {}; saturated {:.1f}% of the periods\n",
+                     j["settling_time_s"].is_null()
+                         ? std::string("never")
+                         : fmt::format("{:.3f} s", j["settling_time_s"].get<double>()),
+                     100.0 * j["saturated_fraction"].get<double>());
+  out += "  assumptions:\n";
+  for (const auto& a : j["assumptions"]) out += "    - " + a.get<std::string>() + "\n";
+  return out;
+}
+
+void WriteRunFiles(const std::string& dir, const Scenario& s, const SimulationResult& r,
+                   const nlohmann::json& summary) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec)
+    throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
+  std::ofstream csv(std::filesystem::path(dir) / "trajectory.csv");
+  csv << "t,x,th1,th2,xd,th1d,th2d,u,x_meas,th1_meas,th2_meas,x_est,th1_est,th2_est,xd_est,"
+         "th1d_est,th2d_est\n";
+  for (const Sample& p : r.trajectory) {
+    csv << fmt::format("{:.6f},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", p.t,
+                       p.x[0], p.x[1], p.x[2], p.x[3], p.x[4], p.x[5], p.u);
+    for (int i = 0; i < 3; ++i) csv << fmt::format(",{:.17g}", p.measured[i]);
+    for (int i = 0; i < 6; ++i) csv << fmt::format(",{:.17g}", p.estimated[i]);
+    csv << '\n';
+  }
+  std::ofstream js(std::filesystem::path(dir) / "summary.json");
+  js << summary.dump(2) << '\n';
+  if (!csv || !js) throw InputError(fmt::format("--out {}: cannot write the run's files", dir));
+  (void)s;
+}
+
+}  // namespace cpdip::cli

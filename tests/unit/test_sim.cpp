@@ -1,0 +1,266 @@
+// The sampled-data simulator and each piece of the signal chain, against the
+// exact discrete-time linear solution, RK4's order, eq 32's response,
+// statistics, and the paper's experiments.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/linear_response.hpp"
+#include "cpdip/sim/simulator.hpp"
+
+namespace cpdip {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Simulator, SmallIdealLoopFollowsTheExactDiscreteLinearSolution) {
+  SimulationConfig c = Preset("fig6");
+  c.ideal = true;
+  c.duration_s = 3.0;
+  c.x0 << 0.0, 1e-5, -1e-5, 0.0, 0.0, 0.0;
+  const SimulationResult r = Simulate(c);
+  ASSERT_FALSE(r.fell);
+  // x_{k+1} = Phi x_k + Gamma u_k, u_k = -K x_k (zero-order hold, matrix exponential)
+  const Linearization lin = EulerLagrangeModel(c.rig).Linearize(Equilibrium::kUpright);
+  const ZeroOrderHold d = DiscretizeZoh(lin.A, lin.B, c.period_s);
+  Eigen::VectorXd x = c.x0;
+  double worst = 0.0, peak = 0.0;
+  for (const Sample& s : r.trajectory) {
+    worst = std::max(worst, (s.x - x).cwiseAbs().maxCoeff());
+    peak = std::max(peak, x.cwiseAbs().maxCoeff());
+    const double u = -(c.K * x)(0, 0);
+    EXPECT_NEAR(s.u, u, 1e-9 * (1 + std::abs(u)));
+    x = d.Phi * x + d.Gamma * u;
+  }
+  // the nonlinear terms are O(|x|^2) ~ 1e-10 of |x| ~ 1e-5, RK4's error at
+  // h = 0.25 ms against the fastest pole (-58/s) is ~1e-11 relative: 1e-6
+  // relative to the largest state (a rate of ~1e-3) leaves a wide margin
+  EXPECT_LT(worst, 1e-6 * peak);
+}
+
+TEST(Simulator, Rk4ErrorFallsAsTheFourthPower) {
+  SimulationConfig c = Preset("fig6");
+  c.ideal = true;
+  c.duration_s = 1.0;
+  c.x0 << 0.0, 0.1, -0.1, 0.0, 0.0, 0.0;
+  const auto final_state = [&](int substeps) {
+    SimulationConfig k = c;
+    k.substeps = substeps;
+    return Simulate(k).trajectory.back().x;
+  };
+  const State reference = final_state(256);
+  const double e2 = (final_state(2) - reference).norm(), e4 = (final_state(4) - reference).norm(),
+               e8 = (final_state(8) - reference).norm();
+  // halving h divides the global error by 2^4 = 16 (12..20 allows the next term)
+  EXPECT_GT(e2 / e4, 12.0);
+  EXPECT_LT(e2 / e4, 20.0);
+  EXPECT_GT(e4 / e8, 12.0);
+  EXPECT_LT(e4 / e8, 20.0);
+}
+
+TEST(SignalChain, EncoderReadingsAreMultiplesOfTheResolution) {
+  const EncoderParams p = DefaultRig().encoders;
+  const Encoder e1 = Encoder::Link(p, p.link1_counts_per_rev);
+  EXPECT_DOUBLE_EQ(e1.resolution(), 2 * kPi / 4000.0);  // 1000 lines, x4 quadrature
+  EXPECT_DOUBLE_EQ(Encoder::Cart(p).resolution(), 0.05 / 4096.0);
+  EncoderParams single = p;
+  single.quadrature = false;
+  EXPECT_DOUBLE_EQ(Encoder::Link(single, 3000).resolution(), 2 * kPi / 3000.0);
+  for (double v = -0.7; v < 0.7; v += 0.0123) {
+    const double y = e1.Read(v);
+    const double counts = y / e1.resolution();
+    EXPECT_NEAR(counts, std::round(counts), 1e-9);  // a whole number of counts
+    EXPECT_LE(y, v);                                // floor: never ahead of the edge
+    EXPECT_GT(y, v - e1.resolution() * (1 + 1e-12));
+  }
+}
+
+TEST(SignalChain, DerivativeFilterMatchesEq32WithinTustinsWarp) {
+  const double ts = 1e-3, zeta = 0.9;
+  for (double fc : {10.0, 50.0}) {
+    const DerivativeFilter f(fc, zeta, ts);
+    const double wc = 2 * kPi * fc;
+    const auto h = [&](double w) {  // eq 32
+      const std::complex<double> s(0.0, w);
+      return wc * wc * s / (s * s + 2 * zeta * wc * s + wc * wc);
+    };
+    for (double hz : {0.5, 2.0, 10.0, 50.0, 200.0}) {
+      const double w = 2 * kPi * hz;
+      // Tustin: exactly eq 32 at the warped frequency (2/T) tan(wT/2)
+      const double warped = 2 / ts * std::tan(w * ts / 2);
+      EXPECT_LT(std::abs(f.Response(w) - h(warped)), 1e-12 * std::abs(h(warped))) << hz;
+      // and close to eq 32 itself: the warp moves the frequency by (wT)^2/12
+      const double warp = std::pow(w * ts, 2) / 12.0;
+      EXPECT_LT(std::abs(f.Response(w) - h(w)), 4 * warp * std::abs(h(w)) + 1e-12) << hz;
+    }
+  }
+}
+
+TEST(SignalChain, DerivativeFilterReadsRestAsZeroAndARampAsItsSlope) {
+  DerivativeFilter f(10.0, 0.9, 1e-3);
+  f.Reset(0.3);
+  for (int k = 0; k < 100; ++k) EXPECT_EQ(f.Step(0.3), 0.0);  // b0 + b2 = 0 exactly
+  double y = 0.0;
+  for (int k = 0; k < 2000; ++k) y = f.Step(0.3 + 0.5 * k * 1e-3);
+  EXPECT_NEAR(y, 0.5, 1e-9);  // unit DC gain of the derivative; transient e^-113 gone
+}
+
+TEST(SignalChain, NoiseHasTheSetVarianceAndRepeatsBitForBit) {
+  GaussianNoise a(99), b(99), c(100);
+  const int n = 100000;
+  const double var = 1e-5;
+  double sum = 0, sum2 = 0;
+  bool differs = false;
+  for (int k = 0; k < n; ++k) {
+    const double x = a.Sample(var);
+    EXPECT_EQ(x, b.Sample(var));  // same seed: the same sequence, bit for bit
+    differs = differs || x != c.Sample(var);
+    sum += x;
+    sum2 += x * x;
+  }
+  EXPECT_TRUE(differs);
+  const double mean = sum / n, sample_var = sum2 / n - mean * mean;
+  // 5 standard errors: sigma/sqrt(n) for the mean, var sqrt(2/n) for the variance
+  EXPECT_LT(std::abs(mean), 5 * std::sqrt(var / n));
+  EXPECT_LT(std::abs(sample_var - var), 5 * var * std::sqrt(2.0 / n));
+  EXPECT_EQ(a.Sample(0.0), 0.0);
+}
+
+TEST(SignalChain, SaturationHoldsAndTheActuatorLaws) {
+  const Actuator act{DefaultRig().actuator};
+  EXPECT_EQ(act.Saturate(25.0), 10.0);
+  EXPECT_EQ(act.Saturate(-25.0), -10.0);
+  EXPECT_EQ(act.Saturate(3.0), 3.0);
+  EXPECT_EQ(act.Force(3.0, 0.7), 3.0);  // 1 N per V, the speed does not matter
+  ActuatorParams speed = DefaultRig().actuator;
+  speed.model = ActuatorModel::kSpeed;
+  EXPECT_DOUBLE_EQ(Actuator{speed}.Force(2.0, 0.05), 30.0 * (0.1 * 2.0 - 0.05));
+  // in a run that saturates (fig7: the cart noise), the command never passes 10 V
+  const SimulationResult r = Simulate(Preset("fig7"));
+  EXPECT_GT(r.summary.saturated_fraction, 0.0);
+  for (const Sample& s : r.trajectory) EXPECT_LE(std::abs(s.u), 10.0);
+}
+
+TEST(SignalChain, DisturbancesAreWhereTheScenarioPutsThem) {
+  Disturbances d;
+  d.impulse_amplitude_v = 1.0;
+  EXPECT_EQ(d.VoltageAt(1.99), 0.0);
+  EXPECT_EQ(d.VoltageAt(2.0), 1.0);
+  EXPECT_EQ(d.VoltageAt(2.19), 1.0);
+  EXPECT_EQ(d.VoltageAt(2.21), 0.0);
+  EXPECT_EQ(d.VoltageAt(6.1), 1.0);  // every 4 s
+  d.pulse_force_n = 5.0;
+  EXPECT_EQ(d.ForceAt(1.05), 5.0);
+  EXPECT_EQ(d.ForceAt(1.2), 0.0);
+}
+
+TEST(Presets, ThePapersExperimentsStayBalancedWithEq31Gains) {
+  for (const char* name : {"fig6", "fig7", "fig8"}) {
+    const SimulationResult r = Simulate(Preset(name));
+    EXPECT_FALSE(r.fell) << name << ": " << r.fell_reason;
+    EXPECT_EQ(r.trajectory.size(), 20001u) << name;
+    // balanced within a few degrees, as in Figs 6-8 (the paper: within 2.5 deg)
+    EXPECT_LT(std::max(std::abs(r.summary.th1_min), std::abs(r.summary.th1_max)), 5 * kPi / 180);
+    EXPECT_LT(std::max(std::abs(r.summary.th2_min), std::abs(r.summary.th2_max)), 5 * kPi / 180);
+  }
+}
+
+TEST(Presets, LiteralFig7NoiseFallsAsErratum11Says) {
+  const SimulationResult r = Simulate(Preset("fig7-literal"));
+  EXPECT_TRUE(r.fell);
+  EXPECT_LT(*r.fell_at_s, 1.0);  // NOTES.md: within about 0.4 s
+  EXPECT_GT(r.summary.saturated_fraction, 0.5);
+}
+
+TEST(Presets, SeededRunsRepeatExactly) {
+  const SimulationResult a = Simulate(Preset("fig7")), b = Simulate(Preset("fig7"));
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (std::size_t k = 0; k < a.trajectory.size(); ++k) {
+    ASSERT_EQ(a.trajectory[k].x, b.trajectory[k].x) << k;
+    ASSERT_EQ(a.trajectory[k].measured, b.trajectory[k].measured) << k;
+  }
+  SimulationConfig other = Preset("fig7");
+  other.seed = 2;
+  EXPECT_NE(Simulate(other).trajectory[5].measured, a.trajectory[5].measured);
+}
+
+TEST(Simulator, BatchGivesTheSerialResultsOnAnyNumberOfThreads) {
+  std::vector<SimulationConfig> configs;
+  for (int i = 0; i < 6; ++i) {
+    SimulationConfig c = Preset("fig7");
+    c.duration_s = 1.0;
+    c.seed = static_cast<std::uint64_t>(i);
+    configs.push_back(c);
+  }
+  const auto one = SimulateBatch(configs, 1), two = SimulateBatch(configs, 2);
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    EXPECT_EQ(one[i].trajectory.back().x, two[i].trajectory.back().x);
+    EXPECT_EQ(one[i].trajectory.back().x, Simulate(configs[i]).trajectory.back().x);
+  }
+}
+
+TEST(Simulator, BraytonMoserPlantGivesTheSameRun) {
+  // ideal loop: no encoder can turn a round-off difference into a count
+  SimulationConfig c = Preset("fig6");
+  c.ideal = true;
+  c.duration_s = 4.0;
+  c.x0 << 0.05, 0.1, -0.1, 0.0, 0.0, 0.0;
+  const SimulationResult el = Simulate(c);
+  c.plant = PlantForm::kBraytonMoser;
+  const SimulationResult bm = Simulate(c);
+  ASSERT_EQ(el.trajectory.size(), bm.trajectory.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < el.trajectory.size(); ++k) {
+    worst = std::max(worst, (el.trajectory[k].x - bm.trajectory[k].x).cwiseAbs().maxCoeff());
+  }
+  // the BM form differs by the virtual capacitor's force -x/C1 (5e-11 N) and
+  // round-off, both damped by the stable closed loop: far below 1e-8
+  EXPECT_LT(worst, 1e-8);
+}
+
+TEST(Simulator, BadConfigurationsAreRefused) {
+  const auto refused = [](SimulationConfig c, const char* expect) {
+    try {
+      Simulate(c);
+    } catch (const InputError& e) {
+      return std::string(e.what()).find(expect) != std::string::npos;
+    }
+    return false;
+  };
+  SimulationConfig c = Preset("fig6");
+  c.duration_s = -1;
+  EXPECT_TRUE(refused(c, "duration"));
+  c = Preset("fig6");
+  c.substeps = 0;
+  EXPECT_TRUE(refused(c, "substeps"));
+  c = Preset("fig6");
+  c.x0[1] = std::nan("");
+  EXPECT_TRUE(refused(c, "finite"));
+  c = Preset("fig6");
+  c.noise_variance[0] = -1;
+  EXPECT_TRUE(refused(c, "noise"));
+  c = Preset("fig6");
+  c.period_s = 0;
+  EXPECT_TRUE(refused(c, "sample period"));
+  EXPECT_THROW(Preset("fig9"), InputError);
+}
+
+TEST(Simulator, AFallEndsTheRunWithATimeNotNan) {
+  SimulationConfig c = Preset("fig6");
+  c.K.setZero();  // no control: the links fall
+  const SimulationResult r = Simulate(c);
+  ASSERT_TRUE(r.fell);
+  EXPECT_GT(*r.fell_at_s, 0.1);
+  EXPECT_LT(*r.fell_at_s, 3.0);
+  for (const Sample& s : r.trajectory) EXPECT_TRUE(s.x.allFinite());
+  EXPECT_NE(r.fell_reason.find("limit"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cpdip
