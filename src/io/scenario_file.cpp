@@ -188,6 +188,10 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
   if (r.Text(root, "plant", "plant", plant, {"el", "bm"})) {
     c.plant = plant == "bm" ? PlantForm::kBraytonMoser : PlantForm::kEulerLagrange;
   }
+  std::string integrator;
+  if (r.Text(root, "integrator", "integrator", integrator, {"rk4", "dopri"})) {
+    c.integrator = integrator == "dopri" ? Integrator::kDormandPrince : Integrator::kRk4;
+  }
   r.Bool(root, "ideal", c.ideal);
   Eigen::VectorXd v;
   if (r.Vector(root, "initial_state", "initial_state", v, 6)) c.x0 = v;

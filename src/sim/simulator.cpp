@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <thread>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/rk4.hpp"
 
 namespace cpdip {
@@ -119,6 +121,7 @@ SimulationResult Simulate(const SimulationConfig& c) {
   if (c.record) result.trajectory.reserve(static_cast<std::size_t>(steps) + 1);
   Accumulator acc;
   State x = c.x0;
+  bool left_bm_domain = false;
 
   const auto measure = [&](const State& s) {
     Eigen::Vector3d y(enc_x.Read(s[0]), enc_1.Read(s[1]), enc_2.Read(s[2]));
@@ -138,7 +141,9 @@ SimulationResult Simulate(const SimulationConfig& c) {
     // a fall ends the run: angles from upright, the rail, a non-finite state
     const double th12 = x[1] + x[2];
     std::string reason;
-    if (!x.allFinite()) {
+    if (left_bm_domain) {
+      reason = "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
+    } else if (!x.allFinite()) {
       reason = "the state is no longer finite";
     } else if (std::abs(x[1]) > c.angle_limit_rad) {
       reason = fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit", std::abs(x[1]) / kDeg,
@@ -180,12 +185,28 @@ SimulationResult Simulate(const SimulationConfig& c) {
     if (k == steps) break;
 
     // the plant over one period, the command held
-    if (bm) {
+    if (c.integrator == Integrator::kDormandPrince) {
+      const auto f = [&](const State& z) {
+        const double force = c.ideal ? u : act.Force(u, z[3]) + force_extra;
+        return bm ? bm->MechanicalDerivative(z, force) : el.Derivative(z, force);
+      };
+      DopriOptions o;
+      o.initial_step = h;
+      try {
+        x = DopriIntegrate(f, x, c.period_s, o);
+      } catch (const BmDomainError&) {
+        left_bm_domain = true;
+      }
+    } else if (bm) {
       const auto f = [&](const State& z) {
         const double force = c.ideal ? u : act.Force(u, z[3]) + force_extra;
         return bm->MechanicalDerivative(z, force);
       };
-      for (int i = 0; i < c.substeps; ++i) x = Rk4Step(f, x, h);
+      try {
+        for (int i = 0; i < c.substeps; ++i) x = Rk4Step(f, x, h);
+      } catch (const BmDomainError&) {
+        left_bm_domain = true;
+      }
     } else if (c.ideal || c.rig.actuator.model == ActuatorModel::kForce) {
       const double force = c.ideal ? u : act.Force(u, 0.0) + force_extra;
       const auto f = [&](const State& z) { return el.Derivative(z, force); };

@@ -11,6 +11,7 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/sim/simulator.hpp"
 
@@ -260,6 +261,47 @@ TEST(Simulator, AFallEndsTheRunWithATimeNotNan) {
   EXPECT_LT(*r.fell_at_s, 3.0);
   for (const Sample& s : r.trajectory) EXPECT_TRUE(s.x.allFinite());
   EXPECT_NE(r.fell_reason.find("limit"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+TEST(Dopri, HarmonicOscillatorToItsTolerance) {
+  // x'' = -x from (1, 0): x(t) = cos t, exactly
+  using V = Eigen::Vector2d;
+  const auto f = [](const V& s) { return V(s[1], -s[0]); };
+  DopriStats stats;
+  DopriOptions o;
+  o.rtol = 1e-11;
+  o.atol = 1e-13;
+  const V x = DopriIntegrate(f, V(1.0, 0.0), 10.0, o, &stats);
+  // the global error of a local-error controller grows over ~1.6 periods to a
+  // few hundred times the tolerance at most
+  EXPECT_NEAR(x[0], std::cos(10.0), 1e-8);
+  EXPECT_NEAR(x[1], -std::sin(10.0), 1e-8);
+  EXPECT_GT(stats.accepted, 10);
+}
+
+TEST(Dopri, FourRk4SubstepsAreAccurateAgainstTheAdaptiveReference) {
+  // the accuracy check the adaptive integrator is for: the default loop
+  // (RK4, 4 sub-steps at 1 ms) against Dormand-Prince at rtol 1e-10
+  SimulationConfig c = Preset("fig8");
+  c.duration_s = 2.0;
+  c.ideal = true;  // no encoder can round a tiny difference to a whole count
+  c.x0 << 0.0, 0.1, -0.1, 0.0, 0.0, 0.0;
+  const SimulationResult rk4 = Simulate(c);
+  c.integrator = Integrator::kDormandPrince;
+  const SimulationResult dp = Simulate(c);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < rk4.trajectory.size(); ++k) {
+    worst = std::max(worst, (rk4.trajectory[k].x - dp.trajectory[k].x).cwiseAbs().maxCoeff());
+  }
+  // RK4's global error at h = 0.25 ms: ~(h lambda)^4 / 120 per unit time with
+  // |lambda| <= 60/s: 1e-9 on rates of ~1 rad/s; 1e-7 bounds it
+  EXPECT_LT(worst, 1e-7);
 }
 
 }  // namespace

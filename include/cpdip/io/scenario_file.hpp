@@ -10,6 +10,7 @@
 /// period = 0.001             # controller sample period, s
 /// substeps = 4               # RK4 steps per period
 /// plant = "el"               # "el" (Euler-Lagrange) or "bm" (Brayton-Moser)
+/// integrator = "rk4"         # "rk4" (substeps fixed steps) or "dopri" (adaptive, rtol 1e-10)
 /// ideal = false              # exact full-state feedback, no signal chain
 /// initial_state = [0, 0.02, -0.02, 0, 0, 0]   # x, th1, th2, xd, th1d, th2d (SI)
 /// reference = [0, 0, 0, 0, 0, 0]
@@ -25,8 +26,8 @@
 /// angle_deg = 30.0           # |th1| or |th1 + th2| beyond this: fallen
 /// rail = 0.5                 # |x| beyond this, m: off the rail
 /// ```
-/// Every key is optional; absent keys keep the preset's (or the default
-/// scenario's) value. Unknown keys, wrong types and bad values are refused as
+/// Every key is optional; absent keys keep the preset's value (fig6's when
+/// there is no `preset`). Unknown keys, wrong types and bad values are refused as
 /// `FILE:LINE: KEY = VALUE: expected WHAT`.
 
 #include <filesystem>

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// The sampled-data simulation of the rig: the nonlinear plant integrated by
-/// classical RK4 (a fixed number of sub-steps per sample period), and once per
-/// period the signal chain and the controller
+/// classical RK4 (a fixed number of sub-steps per sample period; adaptive
+/// Dormand-Prince as an option, for accuracy checks), and once per period the
+/// signal chain and the controller
 ///
 ///   y_k   = encoders(x(t_k)) + noise_k                  (x, th1, th2)
 ///   xh_k  = [y_k, derivative filters (eq 32) of y]      (the estimate)
@@ -30,6 +31,12 @@ namespace cpdip {
 
 enum class PlantForm { kEulerLagrange, kBraytonMoser };
 
+/// How the plant is integrated over each period (the command held).
+enum class Integrator {
+  kRk4,            ///< classical RK4, `substeps` fixed steps: the fast default
+  kDormandPrince,  ///< adaptive Dormand-Prince 5(4) to rtol 1e-10: for accuracy checks
+};
+
 struct SimulationConfig {
   Rig rig = DefaultRig();
   Eigen::Matrix<double, 1, 6> K = Eigen::Matrix<double, 1, 6>::Zero();  ///< u = -K (xh - x_ref)
@@ -40,6 +47,7 @@ struct SimulationConfig {
   int substeps = 4;        ///< RK4 steps per period
   bool ideal = false;
   PlantForm plant = PlantForm::kEulerLagrange;
+  Integrator integrator = Integrator::kRk4;
   Eigen::Vector3d noise_variance = Eigen::Vector3d::Zero();  ///< m^2, rad^2, rad^2
   Disturbances disturbances;
   std::uint64_t seed = 1;
