@@ -169,40 +169,6 @@ Matrix3 EulerLagrangeModel::GravityStiffness(const Vector3& q) const {
   return k;
 }
 
-State EulerLagrangeModel::Derivative(const State& x, double force_n) const {
-  const Trig t = MakeTrig(x[1], x[2]);
-  const double w0 = x[3], w1 = x[4], w2 = x[5], w12 = w1 + w2;
-
-  // mass matrix, upper triangle
-  const double m00 = m_total_;
-  const double m01 = -(a_ * t.c1 + b_ * t.c12);
-  const double m02 = -b_ * t.c12;
-  const double m11 = j12_ + 2.0 * c_ * t.c2;
-  const double m12 = j2_ + c_ * t.c2;
-  const double m22 = j2_;
-
-  // right-hand side: e1 F - D qd - C(q, qd) qd - G(q); D is diagonal but for
-  // the elbow coupling of the paper's friction model, d12 = d21
-  const double r0 = force_n - d00_ * w0 - (a_ * t.s1 * w1 * w1 + b_ * t.s12 * w12 * w12);
-  const double r1 =
-      -(d11_ * w1 + d12_ * w2) + c_ * t.s2 * (2.0 * w1 * w2 + w2 * w2) + k1_ * t.s1 + k2_ * t.s12;
-  const double r2 = -(d12_ * w1 + d22_ * w2) - c_ * t.s2 * w1 * w1 + k2_ * t.s12;
-
-  // symmetric 3x3 solve by the adjugate: qdd = adj(M) r / det(M)
-  const double a00 = m11 * m22 - m12 * m12;
-  const double a01 = m02 * m12 - m01 * m22;
-  const double a02 = m01 * m12 - m02 * m11;
-  const double a11 = m00 * m22 - m02 * m02;
-  const double a12 = m01 * m02 - m00 * m12;
-  const double a22 = m00 * m11 - m01 * m01;
-  const double inv_det = 1.0 / (m00 * a00 + m01 * a01 + m02 * a02);
-
-  State xd;
-  xd << w0, w1, w2, (a00 * r0 + a01 * r1 + a02 * r2) * inv_det,
-      (a01 * r0 + a11 * r1 + a12 * r2) * inv_det, (a02 * r0 + a12 * r1 + a22 * r2) * inv_det;
-  return xd;
-}
-
 double EulerLagrangeModel::KineticEnergy(const State& x) const {
   const Vector3 qd = x.tail<3>();
   return 0.5 * qd.dot(MassMatrix(x.head<3>()) * qd);
