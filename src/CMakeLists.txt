@@ -10,6 +10,7 @@ add_library(cpdip
   control/analysis.cpp
   sim/signal_chain.cpp
   sim/simulator.cpp
+  io/toml_input.cpp
   io/rig_file.cpp
   io/scenario_file.cpp
 )

@@ -193,18 +193,7 @@ std::optional<MatrixXd> CostMatrixOfGain(const MatrixXd& A, const MatrixXd& B, c
   const MatrixXd ac = A - B * K;
   const MatrixXd c = Q + K.transpose() * R * K;
   if (period_s <= 0) return SolveLyapunov(ac, c);
-  // Stein: Ac^T P Ac - P + C = 0, by the Kronecker product (n is small here)
-  const auto n = A.rows();
-  const MatrixXd act = ac.transpose();
-  MatrixXd kron(n * n, n * n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) kron.block(i * n, j * n, n, n) = act(i, j) * act;
-  }
-  kron -= MatrixXd::Identity(n * n, n * n);
-  const Eigen::VectorXd x =
-      kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
-  MatrixXd p = Eigen::Map<const MatrixXd>(x.data(), n, n);
-  return MatrixXd(0.5 * (p + p.transpose()));
+  return SolveStein(ac, c);
 }
 
 }  // namespace cpdip

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "cpdip/core/error.hpp"
+#include "toml_input.hpp"
 
 namespace cpdip {
 namespace {
@@ -382,14 +383,7 @@ Rig ParseRig(std::string_view text, std::string_view source) {
 }
 
 Rig LoadRigFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw InputError(fmt::format("{}: cannot open the rig file for reading", path.string()));
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw InputError(fmt::format("{}: read error", path.string()));
-  return ParseRig(text.str(), path.string());
+  return ParseRig(io_detail::ReadText(path, "rig"), path.string());
 }
 
 std::string FormatRig(const Rig& rig, bool commented) {

@@ -16,6 +16,7 @@
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/linear_response.hpp"
+#include "toml_input.hpp"
 
 namespace cpdip {
 namespace {
@@ -136,13 +137,7 @@ Scenario PresetScenario(const std::string& name) {
 
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table root = io_detail::ParseToml(text, source);
   const Reader r(root, source);
   r.Known(root, "",
           {"name", "preset", "rig", "duration", "seed", "period", "substeps", "plant", "ideal",
@@ -275,11 +270,7 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
 }
 
 Scenario LoadScenarioFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot open the scenario file", path.string()));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseScenario(text.str(), path.string(), path.parent_path());
+  return ParseScenario(io_detail::ReadText(path, "scenario"), path.string(), path.parent_path());
 }
 
 }  // namespace cpdip

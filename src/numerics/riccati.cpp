@@ -96,21 +96,6 @@ void CheckStabilisable(const MatrixXd& A, const MatrixXd& B, bool discrete, std:
   }
 }
 
-// Stein equation Ac^T X Ac - X + C = 0 by the Kronecker product (small n)
-MatrixXd SolveStein(const MatrixXd& ac, const MatrixXd& c) {
-  const auto n = ac.rows();
-  const MatrixXd act = ac.transpose();
-  MatrixXd kron(n * n, n * n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) kron.block(i * n, j * n, n, n) = act(i, j) * act;
-  }
-  kron -= MatrixXd::Identity(n * n, n * n);
-  const Eigen::VectorXd x =
-      kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
-  MatrixXd out = Eigen::Map<const MatrixXd>(x.data(), n, n);
-  return 0.5 * (out + out.transpose());
-}
-
 }  // namespace
 
 double CareRelativeResidual(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q,
@@ -134,6 +119,20 @@ double DareRelativeResidual(const MatrixXd& A, const MatrixXd& B, const MatrixXd
   if (residual) *residual = res;
   const double terms = atpa.norm() + P.norm() + corr.norm() + Q.norm();
   return terms > 0.0 ? res.norm() / terms : res.norm();
+}
+
+MatrixXd SolveStein(const MatrixXd& ac, const MatrixXd& c) {
+  const auto n = ac.rows();
+  const MatrixXd act = ac.transpose();
+  MatrixXd kron(n * n, n * n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) kron.block(i * n, j * n, n, n) = act(i, j) * act;
+  }
+  kron -= MatrixXd::Identity(n * n, n * n);
+  const Eigen::VectorXd x =
+      kron.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(c.data(), n * n));
+  MatrixXd out = Eigen::Map<const MatrixXd>(x.data(), n, n);
+  return 0.5 * (out + out.transpose());
 }
 
 MatrixXd SolveLyapunov(const MatrixXd& A, const MatrixXd& C) {

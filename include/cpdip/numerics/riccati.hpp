@@ -78,4 +78,8 @@ double DareRelativeResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 /// share an eigenvalue (no unique solution).
 Eigen::MatrixXd SolveLyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& C);
 
+/// Solves the Stein (discrete Lyapunov) equation A^T X A - X + C = 0 by the
+/// Kronecker product, an n^2 x n^2 LU: meant for the small n of this project.
+Eigen::MatrixXd SolveStein(const Eigen::MatrixXd& A, const Eigen::MatrixXd& C);
+
 }  // namespace cpdip
