@@ -66,7 +66,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   s.config.record = !o.out.empty();
   const SimulationResult r = Simulate(s.config);
   const nlohmann::json summary = SummaryJson(s, r);
-  if (!o.out.empty()) WriteRunFiles(o.out, s, r, summary);
+  if (!o.out.empty()) WriteRunFiles(o.out, r, summary);
   if (o.json) {
     EmitJson(summary);
   } else {

@@ -68,7 +68,7 @@ std::string SummaryText(const nlohmann::json& j) {
   return out;
 }
 
-void WriteRunFiles(const std::string& dir, const Scenario& s, const SimulationResult& r,
+void WriteRunFiles(const std::string& dir, const SimulationResult& r,
                    const nlohmann::json& summary) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -87,7 +87,6 @@ void WriteRunFiles(const std::string& dir, const Scenario& s, const SimulationRe
   std::ofstream js(std::filesystem::path(dir) / "summary.json");
   js << summary.dump(2) << '\n';
   if (!csv || !js) throw InputError(fmt::format("--out {}: cannot write the run's files", dir));
-  (void)s;
 }
 
 }  // namespace cpdip::cli

@@ -17,7 +17,7 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r);
 std::string SummaryText(const nlohmann::json& summary);
 /// DIR/trajectory.csv (t,x,th1,th2,xd,th1d,th2d,u, then the measured and the
 /// estimated signals) and DIR/summary.json; throws InputError if it cannot.
-void WriteRunFiles(const std::string& dir, const Scenario& s, const SimulationResult& r,
+void WriteRunFiles(const std::string& dir, const SimulationResult& r,
                    const nlohmann::json& summary);
 
 }  // namespace cpdip::cli

@@ -193,9 +193,10 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
   if (r.Vector(root, "reference", "reference", v, 6)) c.x_ref = v;
 
   if (const toml::table* t = r.Table("controller")) {
-    r.Known(*t, "controller.", {"gain", "model", "q", "r", "discrete"});
+    r.Known(*t, "controller.", {"gain", "model", "q", "r", "bryson", "umax", "discrete"});
     if (r.Vector(*t, "gain", "controller.gain", v, 6)) {
-      if (t->get("q") || t->get("r") || t->get("model") || t->get("discrete")) {
+      if (t->get("q") || t->get("r") || t->get("model") || t->get("discrete") || t->get("bryson") ||
+          t->get("umax")) {
         r.Fail(*t->get("gain"), "controller.gain",
                "either a gain or an LQR design (model, q, r, discrete), not both");
       }
@@ -206,9 +207,37 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       r.Text(*t, "model", "controller.model", model, {"el", "paper-circuit", "exact-circuit"});
       Eigen::VectorXd q(6);
       q << 10, 100, 2500, 0, 0.1, 0.1;
-      r.Vector(*t, "q", "controller.q", q, 6, true);
       double rr = 0.01;
-      r.Number(*t, "r", "controller.r", rr, 0.0, 1e12, true);
+      if (const toml::node* bn = t->get("bryson")) {
+        // Bryson's rule: the largest acceptable errors (inf: no weight) and umax
+        if (t->get("q") || t->get("r")) {
+          r.Fail(*bn, "controller.bryson", "Bryson's errors or q and r, not both");
+        }
+        const auto* a = bn->as_array();
+        if (!a || a->size() != 6)
+          r.Fail(*bn, "controller.bryson", "an array of 6 numbers (inf allowed)");
+        std::vector<double> errors;
+        for (const toml::node& e : *a) {
+          const auto* f = e.as_floating_point();
+          const auto* i = e.as_integer();
+          if (!f && !i) r.Fail(*bn, "controller.bryson", "an array of 6 numbers (inf allowed)");
+          errors.push_back(f ? f->get() : static_cast<double>(i->get()));
+        }
+        double umax = 10.0;
+        r.Number(*t, "umax", "controller.umax", umax, 0.0, 1e6, true);
+        try {
+          const BrysonWeights w = Bryson(errors, umax);
+          q = w.Q.diagonal();
+          rr = w.R(0, 0);
+        } catch (const InputError& e) {
+          throw InputError(fmt::format("{}: controller.bryson: {}", r.Where(*bn), e.what()));
+        }
+      } else if (t->get("umax")) {
+        r.Fail(*t->get("umax"), "controller.umax", "it only with controller.bryson");
+      } else {
+        r.Vector(*t, "q", "controller.q", q, 6, true);
+        r.Number(*t, "r", "controller.r", rr, 0.0, 1e12, true);
+      }
       bool discrete = false;
       r.Bool(*t, "discrete", discrete);
       Eigen::MatrixXd a, b, to_mech = Eigen::MatrixXd::Identity(6, 6);

@@ -152,7 +152,6 @@ Circuit PaperCircuit(const Rig& rig) {
 }
 
 Circuit ExactCircuit(const EulerLagrangeModel& model, Equilibrium eq) {
-  const Rig& rig = model.rig();
   const State x_eq = EquilibriumState(eq);
   const Vector3 q = x_eq.head<3>();
   const Matrix3 t = BraytonMoserModel::ChargeMap();
@@ -220,7 +219,6 @@ Circuit ExactCircuit(const EulerLagrangeModel& model, Equilibrium eq) {
         "a negative resistance: friction_model = \"paper\" (eq 5 applied to the relative angle) "
         "becomes a negative resistor in these meshes");
   }
-  (void)rig;
   return c;
 }
 

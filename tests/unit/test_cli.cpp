@@ -409,6 +409,19 @@ TEST(CliSimulate, ScenarioFileWithAnLqrDesign) {
   std::filesystem::remove(path);
 }
 
+TEST(CliSimulate, ScenarioWithBrysonWeights) {
+  const auto path = WriteTemp("cpdip_bryson.toml",
+                              "duration = 2.0\n[controller]\nbryson = [0.3, 0.1, 0.02, inf, 1, 1]\n"
+                              "umax = 10\n");
+  const Result r = RunCli("simulate " + path.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lqr =
+      nlohmann::json::parse(RunCli("lqr --json --bryson=0.3,0.1,0.02,inf,1,1 --umax 10").out);
+  const auto j = nlohmann::json::parse(r.out);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(j["gain"][i].get<double>(), lqr["K"][i].get<double>());
+  std::filesystem::remove(path);
+}
+
 TEST(CliSimulate, BadScenariosAndOptionsAreRefused) {
   const auto bad = [](const std::string& name, const std::string& text) {
     return WriteTemp(name, text).string();
@@ -430,6 +443,9 @@ TEST(CliSimulate, BadScenariosAndOptionsAreRefused) {
       {"simulate " + bad("s9.toml", "seed = 1.5\n"), "a whole number"},
       {"simulate " + bad("s10.toml", "[limits]\nangle_deg = 0\n"), "limits.angle_deg"},
       {"simulate --preset fig6 " + bad("s11.toml", "duration = 1\n"), "not both"},
+      {"simulate " + bad("s12.toml", "[controller]\nbryson = [1, 1, 0, 1, 1, 1]\n"),
+       "s12.toml:2: controller.bryson: Bryson's rule: largest error of state 3"},
+      {"simulate " + bad("s13.toml", "[controller]\numax = 5\n"), "only with controller.bryson"},
       {"batch --th1=0:1:0", "FROM:TO:N"},
       {"batch --gains=1,2,3", "--gains: expected 6"},
   };

@@ -16,7 +16,8 @@
 /// reference = [0, 0, 0, 0, 0, 0]
 /// [controller]               # either a gain ...
 /// gain = [31.6228, -152.298, -363.5368, 28.6113, -40.1372, -25.3043]
-/// # ... or an LQR design: model = "el", q = [6 numbers], r = 0.01, discrete = false
+/// # ... or an LQR design: model = "el", q = [6 numbers], r = 0.01, discrete = false,
+/// # with bryson = [0.3, 0.1, 0.02, inf, 1, 1] and umax = 10 in place of q and r
 /// [noise]
 /// variance = [1e-6, 1e-5, 1e-5]   # m^2, rad^2, rad^2
 /// [disturbance]
