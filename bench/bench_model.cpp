@@ -1,10 +1,10 @@
 // The Euler-Lagrange model's hot path: one f(x, u), one RK4 step.
 #include <benchmark/benchmark.h>
 
-#include "baseline_plain_c.h"
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "plain_from_rig.hpp"
 
 namespace {
 
@@ -14,21 +14,6 @@ State SwingState() {
   State x;
   x << 0.05, 0.3, -0.5, 0.2, 1.0, -1.5;  // away from any special angle
   return x;
-}
-
-PlainCpdip PlainFrom(const cpdip::Rig& r) {
-  return {r.cart.mass_kg,
-          r.link1.mass_kg,
-          r.link2.mass_kg,
-          r.link1.com_m,
-          r.link2.com_m,
-          r.link1.length_m,
-          r.link1.inertia_kg_m2,
-          r.link2.inertia_kg_m2,
-          r.cart.friction_n_s_per_m,
-          r.link1.friction_n_m_s_per_rad,
-          r.link2.friction_n_m_s_per_rad,
-          r.gravity_m_per_s2};
 }
 
 // BM_Dynamics: one evaluation of f(x, u) (issue 2 target: <= 35 ns)
@@ -47,7 +32,7 @@ BENCHMARK(BM_Dynamics);
 
 // the same f(x, u) written the plain C way: the baseline for BM_Dynamics
 void BM_DynamicsBaselinePlainC(benchmark::State& st) {
-  const PlainCpdip p = PlainFrom(cpdip::DefaultRig());
+  const PlainCpdip p = PlainFromRig(cpdip::DefaultRig());
   State x = SwingState();
   double force = 1.5;
   double xd[6];
@@ -75,7 +60,7 @@ BENCHMARK(BM_Rk4Step);
 
 // the issue's yardstick: "a plain C RK4 step of this model measured 164 ns"
 void BM_Rk4StepBaselinePlainC(benchmark::State& st) {
-  const PlainCpdip p = PlainFrom(cpdip::DefaultRig());
+  const PlainCpdip p = PlainFromRig(cpdip::DefaultRig());
   const State x0 = SwingState();
   State x = x0;
   for (auto _ : st) {

@@ -4,8 +4,8 @@
 
 #include <numbers>
 
-#include "baseline_plain_c.h"
 #include "cpdip/sim/simulator.hpp"
+#include "plain_from_rig.hpp"
 
 namespace {
 
@@ -28,19 +28,7 @@ BENCHMARK(BM_ClosedLoop10s)->Unit(benchmark::kMillisecond);
 
 // the same loop in plain C: the baseline for BM_ClosedLoop10s
 void BM_ClosedLoop10sBaselinePlainC(benchmark::State& st) {
-  const cpdip::Rig r = cpdip::DefaultRig();
-  const PlainCpdip p = {r.cart.mass_kg,
-                        r.link1.mass_kg,
-                        r.link2.mass_kg,
-                        r.link1.com_m,
-                        r.link2.com_m,
-                        r.link1.length_m,
-                        r.link1.inertia_kg_m2,
-                        r.link2.inertia_kg_m2,
-                        r.cart.friction_n_s_per_m,
-                        r.link1.friction_n_m_s_per_rad,
-                        r.link2.friction_n_m_s_per_rad,
-                        r.gravity_m_per_s2};
+  const PlainCpdip p = PlainFromRig(cpdip::DefaultRig());
   const cpdip::SimulationConfig c = IdealRun();
   double k[6], x0[6];
   for (int i = 0; i < 6; ++i) {
