@@ -197,33 +197,44 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
   }
 
   // erratum 9: can any reading of eqs 22-23 give the printed K?
-  out << "erratum 9, LQR on variants of the paper's circuit against the printed K:\n";
+  out << "erratum 9, LQR on readings of eqs 22-23 against the printed K (|K - K_printed| / "
+         "|K_printed|):\n";
   nlohmann::json jv = nlohmann::json::array();
-  Circuit base = PaperCircuit(rig);
-  for (int rounded = 0; rounded < 2; ++rounded) {
-    for (double sign : {-1.0, 1.0}) {
-      Circuit c = base;
-      if (rounded) {  // Table 2's printed L2 = 0.0025 H instead of m1 l1^2 = 0.0024576 H
-        c.inductance(1, 1) = 0.0025;
-      }
-      c.source_sign = sign;
-      RecomputeStateSpace(c);
-      const Eigen::MatrixXd k = Lqr(c.A, c.B, q, r).K;
-      const double rel = (k - k_printed).norm() / k_printed.norm();
-      const double rel_flip = (k + k_printed).norm() / k_printed.norm();
-      std::string ks;
-      for (int i = 0; i < 6; ++i) ks += fmt::format("{}{:9.4f}", i ? " " : "", k(0, i));
-      const std::string what =
-          fmt::format("{}, input {}", rounded ? "L2 = 0.0025 (printed)" : "L2 = m1 l1^2",
-                      sign < 0 ? "-E (as printed)" : "+E");
-      out << fmt::format(
-          "  {:<38} [{}]  |K - K_printed|/|K_printed| = {:.3f} (with K's sign flipped {:.3f})\n",
-          what, ks, rel, rel_flip);
-      jv.push_back({{"variant", what},
-                    {"K", VectorJson(k.row(0).transpose())},
-                    {"relative_distance", rel},
-                    {"relative_distance_sign_flipped", rel_flip}});
+  const Circuit base = PaperCircuit(rig);
+  struct Variant {
+    bool rounded;      // Table 2's printed L2 = 0.0025 H instead of m1 l1^2 = 0.0024576 H
+    double c2, c3, e;  // signs of mesh 2's and mesh 3's capacitor terms and of the source
+  };
+  // as printed (+C2, -C3 in eq 22, -E in eq 23), each sign flipped, and the printed L2
+  std::vector<Variant> variants;
+  for (double c2 : {1.0, -1.0}) {
+    for (double c3 : {-1.0, 1.0}) {
+      for (double e : {-1.0, 1.0}) variants.push_back({false, c2, c3, e});
     }
+  }
+  variants.push_back({true, 1.0, -1.0, -1.0});
+  for (const Variant& var : variants) {
+    Circuit c = base;
+    if (var.rounded) c.inductance(1, 1) = 0.0025;
+    c.elastance[1] = var.c2 * std::abs(base.elastance[1]);
+    c.elastance[2] = var.c3 * std::abs(base.elastance[2]);
+    c.source_sign = var.e;
+    RecomputeStateSpace(c);
+    const Eigen::MatrixXd k = Lqr(c.A, c.B, q, r).K;
+    const double rel = (k - k_printed).norm() / k_printed.norm();
+    const double rel_flip = (k + k_printed).norm() / k_printed.norm();
+    std::string ks;
+    for (int i = 0; i < 6; ++i) ks += fmt::format("{}{:9.4f}", i ? " " : "", k(0, i));
+    const std::string what = fmt::format(
+        "{}C2 {}C3 {}E{}", var.c2 > 0 ? "+" : "-", var.c3 > 0 ? "+" : "-", var.e > 0 ? "+" : "-",
+        var.rounded ? ", L2 = 0.0025"
+                    : (var.c2 > 0 && var.c3 < 0 && var.e < 0 ? " (as printed)" : ""));
+    out << fmt::format("  {:<28} [{}]  distance {:.3f}, sign-flipped {:.3f}\n", what, ks, rel,
+                       rel_flip);
+    jv.push_back({{"variant", what},
+                  {"K", VectorJson(k.row(0).transpose())},
+                  {"relative_distance", rel},
+                  {"relative_distance_sign_flipped", rel_flip}});
   }
   out << "  none of them is the printed K: the paper's K does not follow from its printed model\n"
          "  (confirmed). With the source as -E, K1 = -31.6228: the sign convention of eq 23's "

@@ -96,6 +96,26 @@ void CheckStabilisable(const MatrixXd& A, const MatrixXd& B, bool discrete, std:
   }
 }
 
+// P = X21 X11^-1 from the 2n x 2n basis whose first n columns span the stable
+// subspace; a singular X11 means a mode that must be stabilised is out of B's
+// reach (named by the PBH test) or a problem too ill-conditioned to solve
+MatrixXd SubspaceToSolution(const MatrixXd& basis, const MatrixXd& A, const MatrixXd& B,
+                            bool discrete) {
+  const auto n = A.rows();
+  const MatrixXd x11 = basis.topLeftCorner(n, n), x21 = basis.bottomLeftCorner(n, n);
+  const Eigen::PartialPivLU<MatrixXd> lu(x11.transpose());
+  const char* what = discrete ? "DARE" : "CARE";
+  if (!(lu.rcond() > 1e3 * kEps)) {
+    CheckStabilisable(A, B, discrete, what);
+    throw RiccatiError(fmt::format(
+        "{}: the stable {} subspace is not a graph (rcond({}11) = {:.3g}): no stabilising "
+        "solution, or too ill-conditioned to compute",
+        what, discrete ? "deflating" : "invariant", discrete ? "Z" : "U", lu.rcond()));
+  }
+  const MatrixXd p = lu.solve(x21.transpose()).transpose();
+  return 0.5 * (p + p.transpose());
+}
+
 }  // namespace
 
 double CareRelativeResidual(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q,
@@ -209,18 +229,7 @@ RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
 
   // undo the balancing on the stable subspace's basis, then P = U21 U11^-1
   for (int i = 0; i < n2; ++i) u.row(i) *= d[i];
-  const MatrixXd u11 = u.topLeftCorner(n, n), u21 = u.bottomLeftCorner(n, n);
-  const Eigen::PartialPivLU<MatrixXd> lu(u11.transpose());
-  if (!(lu.rcond() > 1e3 * kEps)) {
-    // U11 singular: a mode that must be stabilised is out of B's reach
-    CheckStabilisable(A, B, false, "CARE");
-    throw RiccatiError(
-        fmt::format("CARE: the stable invariant subspace is not a graph (rcond(U11) = {:.3g}): no "
-                    "stabilising solution, or too ill-conditioned to compute",
-                    lu.rcond()));
-  }
-  MatrixXd p = lu.solve(u21.transpose()).transpose();
-  p = 0.5 * (p + p.transpose());
+  MatrixXd p = SubspaceToSolution(u, A, B, false);
 
   RiccatiSolution sol;
   MatrixXd res;
@@ -288,17 +297,7 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
         "stabilising solution exists",
         Complex(on_circle)));
   }
-  const MatrixXd z11 = vsr.topLeftCorner(n, n), z21 = vsr.bottomLeftCorner(n, n);
-  const Eigen::PartialPivLU<MatrixXd> lu(z11.transpose());
-  if (!(lu.rcond() > 1e3 * kEps)) {
-    CheckStabilisable(A, B, true, "DARE");
-    throw RiccatiError(
-        fmt::format("DARE: the stable deflating subspace is not a graph (rcond(Z11) = {:.3g}): no "
-                    "stabilising solution, or too ill-conditioned to compute",
-                    lu.rcond()));
-  }
-  MatrixXd p = lu.solve(z21.transpose()).transpose();
-  p = 0.5 * (p + p.transpose());
+  MatrixXd p = SubspaceToSolution(vsr, A, B, true);
 
   RiccatiSolution sol;
   MatrixXd res;
