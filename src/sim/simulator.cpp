@@ -6,8 +6,11 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/brayton_moser.hpp"
@@ -99,10 +102,159 @@ struct Accumulator {
   }
 };
 
+// why the run ends at state x, or "" while it goes on: angles from upright,
+// the rail, a non-finite state
+std::string FallReason(const SimulationConfig& c, const State& x, bool left_bm_domain) {
+  const double th12 = x[1] + x[2];
+  if (left_bm_domain) {
+    return "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
+  }
+  if (!x.allFinite()) return "the state is no longer finite";
+  if (std::abs(x[1]) > c.angle_limit_rad) {
+    return fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit", std::abs(x[1]) / kDeg,
+                       c.angle_limit_rad / kDeg);
+  }
+  if (std::abs(th12) > c.angle_limit_rad) {
+    return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
+                       std::abs(th12) / kDeg, c.angle_limit_rad / kDeg);
+  }
+  if (std::abs(x[0]) > c.rail_limit_m) {
+    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
+  }
+  return {};
+}
+
+// ideal runs of the EL plant by RK4 go through IdealLane, one at a time or in
+// lockstep groups (SimulateBatch)
+bool IsLockstepRun(const SimulationConfig& c) {
+  return c.ideal && c.plant == PlantForm::kEulerLagrange && c.integrator == Integrator::kRk4;
+}
+
+// One ideal run (exact state feedback, no signal chain), advanced a period at a
+// time. Simulate drives one lane, SimulateBatch up to kLanes at once: the lanes'
+// arithmetic is independent, so the CPU overlaps their dependency chains (the
+// sincos calls and the 3x3 solve) that a single run must wait on. Each lane
+// evaluates exactly the same expressions in the same order whether alone or
+// grouped, so a run's result is bit-identical either way (tested).
+struct IdealLane {
+  explicit IdealLane(const SimulationConfig& config)
+      : c(config),
+        el(config.rig),
+        steps(std::lround(config.duration_s / config.period_s)),
+        h(config.period_s / config.substeps),
+        x(config.x0) {
+    if (c.record) result.trajectory.reserve(static_cast<std::size_t>(steps) + 1);
+  }
+
+  // Takes sample k (fall check, control, summary); returns whether the plant
+  // must now be advanced a period, and marks the run done otherwise.
+  bool Sample() {
+    const double t = static_cast<double>(k) * c.period_s;
+    std::string reason = FallReason(c, x, false);
+    if (!reason.empty()) {
+      result.fell = true;
+      result.fell_at_s = t;
+      result.fell_reason = std::move(reason);
+      done = true;
+      return false;
+    }
+    u = -(c.K * (x - c.x_ref))(0, 0);
+    acc.Add(t, x, u, false, c.x_ref);
+    if (c.record) {
+      cpdip::Sample s;
+      s.t = t;
+      s.x = x;
+      s.measured = x.head<3>();
+      s.estimated = x;
+      s.u = u;
+      result.trajectory.push_back(s);
+    }
+    done = k++ == steps;
+    return !done;
+  }
+
+  SimulationResult Finish() {
+    result.summary = acc.Finish(result.fell, c.period_s);
+    return std::move(result);
+  }
+
+  const SimulationConfig& c;
+  const EulerLagrangeModel el;
+  const long steps;
+  const double h;
+  State x;
+  double u = 0.0;
+  long k = 0;
+  bool done = false;
+  Accumulator acc;
+  SimulationResult result;
+};
+
+constexpr int kLanes = 4;  // 4 overlap best on the machines measured (docs/simulation.md)
+
+// one period of L lanes (sharing the number of sub-steps), the RK4 stages
+// interleaved lane by lane; the expressions are Rk4Step's (numerics/rk4.hpp)
+template <int L>
+void AdvanceLanes(const std::array<IdealLane*, kLanes>& lanes, int substeps) {
+  for (int i = 0; i < substeps; ++i) {
+    std::array<State, L> k1, k2, k3, k4;
+    for (int l = 0; l < L; ++l) k1[l] = lanes[l]->el.Derivative(lanes[l]->x, lanes[l]->u);
+    for (int l = 0; l < L; ++l) {
+      const IdealLane& a = *lanes[l];
+      k2[l] = a.el.Derivative(State(a.x + (0.5 * a.h) * k1[l]), a.u);
+    }
+    for (int l = 0; l < L; ++l) {
+      const IdealLane& a = *lanes[l];
+      k3[l] = a.el.Derivative(State(a.x + (0.5 * a.h) * k2[l]), a.u);
+    }
+    for (int l = 0; l < L; ++l) {
+      const IdealLane& a = *lanes[l];
+      k4[l] = a.el.Derivative(State(a.x + a.h * k3[l]), a.u);
+    }
+    for (int l = 0; l < L; ++l) {
+      IdealLane& a = *lanes[l];
+      a.x = a.x + (a.h / 6.0) * (k1[l] + 2.0 * k2[l] + 2.0 * k3[l] + k4[l]);
+    }
+  }
+}
+
+// runs up to kLanes lanes with equal sub-steps to their ends
+static_assert(kLanes == 4, "RunLockstep's switch covers 1 to 4 lanes");
+void RunLockstep(const std::vector<IdealLane*>& lanes) {
+  for (;;) {
+    std::array<IdealLane*, kLanes> active{};
+    int n = 0;
+    for (IdealLane* lane : lanes) {
+      if (!lane->done && lane->Sample()) active[static_cast<std::size_t>(n++)] = lane;
+    }
+    if (n == 0) return;
+    const int substeps = active[0]->c.substeps;
+    switch (n) {
+      case 1:
+        AdvanceLanes<1>(active, substeps);
+        break;
+      case 2:
+        AdvanceLanes<2>(active, substeps);
+        break;
+      case 3:
+        AdvanceLanes<3>(active, substeps);
+        break;
+      default:
+        AdvanceLanes<kLanes>(active, substeps);
+        break;
+    }
+  }
+}
+
 }  // namespace
 
 SimulationResult Simulate(const SimulationConfig& c) {
   Check(c);
+  if (IsLockstepRun(c)) {
+    IdealLane lane(c);
+    RunLockstep({&lane});
+    return lane.Finish();
+  }
   const EulerLagrangeModel el(c.rig);
   std::optional<BraytonMoserModel> bm;
   if (c.plant == PlantForm::kBraytonMoser) bm.emplace(c.rig);
@@ -139,21 +291,7 @@ SimulationResult Simulate(const SimulationConfig& c) {
   for (long k = 0; k <= steps; ++k) {
     const double t = static_cast<double>(k) * c.period_s;
     // a fall ends the run: angles from upright, the rail, a non-finite state
-    const double th12 = x[1] + x[2];
-    std::string reason;
-    if (left_bm_domain) {
-      reason = "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
-    } else if (!x.allFinite()) {
-      reason = "the state is no longer finite";
-    } else if (std::abs(x[1]) > c.angle_limit_rad) {
-      reason = fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit", std::abs(x[1]) / kDeg,
-                           c.angle_limit_rad / kDeg);
-    } else if (std::abs(th12) > c.angle_limit_rad) {
-      reason = fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
-                           std::abs(th12) / kDeg, c.angle_limit_rad / kDeg);
-    } else if (std::abs(x[0]) > c.rail_limit_m) {
-      reason = fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
-    }
+    std::string reason = FallReason(c, x, left_bm_domain);
     if (!reason.empty()) {
       result.fell = true;
       result.fell_at_s = t;
@@ -225,11 +363,41 @@ SimulationResult Simulate(const SimulationConfig& c) {
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads) {
   for (const SimulationConfig& c : configs) Check(c);  // refuse before starting any
+  // work items: ideal EL RK4 runs in groups of up to kLanes with equal
+  // sub-steps, run in lockstep; every other run alone
+  std::vector<std::vector<std::size_t>> items;
+  std::map<int, std::vector<std::size_t>> open;  // sub-steps -> the group being filled
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    if (!IsLockstepRun(configs[i])) {
+      items.push_back({i});
+      continue;
+    }
+    std::vector<std::size_t>& group = open[configs[i].substeps];
+    group.push_back(i);
+    if (group.size() == static_cast<std::size_t>(kLanes)) items.push_back(std::exchange(group, {}));
+  }
+  for (auto& [substeps, group] : open) {
+    if (!group.empty()) items.push_back(std::move(group));
+  }
+
   std::vector<SimulationResult> out(configs.size());
   const int n = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
-    for (std::size_t i = next++; i < configs.size(); i = next++) out[i] = Simulate(configs[i]);
+    for (std::size_t w = next++; w < items.size(); w = next++) {
+      const std::vector<std::size_t>& item = items[w];
+      if (!IsLockstepRun(configs[item[0]])) {
+        out[item[0]] = Simulate(configs[item[0]]);
+        continue;
+      }
+      std::vector<IdealLane> lanes;
+      lanes.reserve(item.size());
+      for (std::size_t i : item) lanes.emplace_back(configs[i]);
+      std::vector<IdealLane*> ptrs;
+      for (IdealLane& lane : lanes) ptrs.push_back(&lane);
+      RunLockstep(ptrs);
+      for (std::size_t j = 0; j < item.size(); ++j) out[item[j]] = lanes[j].Finish();
+    }
   };
   std::vector<std::thread> pool;
   for (int i = 1; i < n; ++i) pool.emplace_back(worker);

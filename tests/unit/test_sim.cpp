@@ -8,11 +8,13 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <vector>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/linear_response.hpp"
+#include "cpdip/numerics/rk4.hpp"
 #include "cpdip/sim/simulator.hpp"
 
 namespace cpdip {
@@ -203,6 +205,66 @@ TEST(Simulator, BatchGivesTheSerialResultsOnAnyNumberOfThreads) {
   for (std::size_t i = 0; i < configs.size(); ++i) {
     EXPECT_EQ(one[i].trajectory.back().x, two[i].trajectory.back().x);
     EXPECT_EQ(one[i].trajectory.back().x, Simulate(configs[i]).trajectory.back().x);
+  }
+}
+
+// SimulateBatch runs ideal EL RK4 configurations in lockstep groups of up to
+// four; each must come out bit for bit as Simulate gives it alone, and as the
+// plain RK4 loop of the issue's --ideal definition (Rk4Step, u = -K (x - x_ref)
+// held over 4 sub-steps) gives it: the same expressions in the same order, so
+// equality is exact, not within a tolerance.
+TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
+  std::vector<SimulationConfig> configs;
+  for (int i = 0; i < 11; ++i) {
+    SimulationConfig c = Preset("fig6");
+    c.ideal = true;
+    c.duration_s = 0.5 + 0.1 * i;       // lanes end at different samples
+    c.substeps = (i % 3 == 0) ? 8 : 4;  // two lockstep groups by sub-steps
+    c.x0 << 0.01 * i, 0.02 - 0.004 * i, 0.01, 0.0, 0.1, 0.0;
+    if (i == 5) c.x0[1] = 0.6;  // falls inside its group
+    if (i == 7) c.x_ref[0] = 0.05;
+    configs.push_back(c);
+  }
+  SimulationConfig bm = configs[1];
+  bm.plant = PlantForm::kBraytonMoser;  // not lockstep: runs alone
+  configs.push_back(bm);
+  SimulationConfig noisy = Preset("fig7");
+  noisy.duration_s = 0.5;
+  configs.push_back(noisy);
+
+  const std::vector<SimulationResult> batch = SimulateBatch(configs, 2);
+  ASSERT_EQ(batch.size(), configs.size());
+  int falls = 0;
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const SimulationResult one = Simulate(configs[i]);
+    EXPECT_EQ(batch[i].fell, one.fell) << i;
+    EXPECT_EQ(batch[i].fell_at_s, one.fell_at_s) << i;
+    EXPECT_EQ(batch[i].summary.samples, one.summary.samples) << i;
+    EXPECT_EQ(batch[i].summary.th1_max, one.summary.th1_max) << i;
+    EXPECT_EQ(batch[i].summary.u_rms, one.summary.u_rms) << i;
+    ASSERT_EQ(batch[i].trajectory.size(), one.trajectory.size()) << i;
+    for (std::size_t k = 0; k < one.trajectory.size(); ++k) {
+      ASSERT_EQ(batch[i].trajectory[k].x, one.trajectory[k].x) << i << " sample " << k;
+    }
+    falls += one.fell ? 1 : 0;
+  }
+  EXPECT_EQ(falls, 1);  // configuration 5, so a group really lost a lane mid-run
+
+  // the plain loop, for a configuration of each sub-step count, sample by sample
+  for (std::size_t i : {std::size_t{0}, std::size_t{7}}) {
+    const SimulationConfig& c = configs[i];
+    const EulerLagrangeModel el(c.rig);
+    State x = c.x0;
+    const long steps = std::lround(c.duration_s / c.period_s);
+    ASSERT_EQ(batch[i].trajectory.size(), static_cast<std::size_t>(steps) + 1) << i;
+    for (long k = 0; k < steps; ++k) {
+      ASSERT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].x, x) << i << " sample " << k;
+      const double u = -(c.K * (x - c.x_ref))(0, 0);
+      EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
+      const auto f = [&](const State& z) { return el.Derivative(z, u); };
+      for (int j = 0; j < c.substeps; ++j) x = Rk4Step(f, x, c.period_s / c.substeps);
+    }
+    EXPECT_EQ(batch[i].trajectory.back().x, x) << i;
   }
 }
 

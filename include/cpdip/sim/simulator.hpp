@@ -89,7 +89,9 @@ SimulationResult Simulate(const SimulationConfig& config);
 
 /// Runs every configuration, on `threads` threads (0: all cores); results in
 /// the order given. Each run has its own generator, so the results do not
-/// depend on the number of threads.
+/// depend on the number of threads. Ideal Euler-Lagrange RK4 runs go four at a
+/// time through a lockstep loop (docs/simulation.md) that gives each exactly
+/// the result Simulate gives it alone.
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads = 0);
 
