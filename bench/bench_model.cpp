@@ -1,6 +1,7 @@
 // The Euler-Lagrange model's hot path: one f(x, u), one RK4 step.
 #include <benchmark/benchmark.h>
 
+#include "bench_util.hpp"
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/rk4.hpp"
@@ -22,10 +23,10 @@ void BM_Dynamics(benchmark::State& st) {
   State x = SwingState();
   double force = 1.5;
   for (auto _ : st) {
-    benchmark::DoNotOptimize(x);
-    benchmark::DoNotOptimize(force);
+    cpdip_bench::Opaque(x);
+    cpdip_bench::Opaque(force);
     State xd = model.Derivative(x, force);
-    benchmark::DoNotOptimize(xd);
+    cpdip_bench::Opaque(xd);
   }
 }
 BENCHMARK(BM_Dynamics);
@@ -37,10 +38,10 @@ void BM_DynamicsBaselinePlainC(benchmark::State& st) {
   double force = 1.5;
   double xd[6];
   for (auto _ : st) {
-    benchmark::DoNotOptimize(x);
-    benchmark::DoNotOptimize(force);
+    cpdip_bench::Opaque(x);
+    cpdip_bench::Opaque(force);
     plain_cpdip_derivative(&p, x.data(), force, xd);
-    benchmark::DoNotOptimize(xd);
+    cpdip_bench::Opaque(xd);
   }
 }
 BENCHMARK(BM_DynamicsBaselinePlainC);
@@ -51,9 +52,9 @@ void BM_Rk4Step(benchmark::State& st) {
   State x = SwingState();
   const auto f = [&model](const State& s) { return model.Derivative(s, 1.5); };
   for (auto _ : st) {
-    benchmark::DoNotOptimize(x);
+    cpdip_bench::Opaque(x);
     State next = cpdip::Rk4Step(f, x, 2.5e-4);
-    benchmark::DoNotOptimize(next);
+    cpdip_bench::Opaque(next);
   }
 }
 BENCHMARK(BM_Rk4Step);
@@ -65,9 +66,9 @@ void BM_Rk4StepBaselinePlainC(benchmark::State& st) {
   State x = x0;
   for (auto _ : st) {
     x = x0;
-    benchmark::DoNotOptimize(x);
+    cpdip_bench::Opaque(x);
     plain_cpdip_rk4(&p, x.data(), 1.5, 2.5e-4);
-    benchmark::DoNotOptimize(x);
+    cpdip_bench::Opaque(x);
   }
 }
 BENCHMARK(BM_Rk4StepBaselinePlainC);
@@ -83,10 +84,10 @@ void BM_DynamicsBraytonMoser(benchmark::State& st) {
   State x = SwingState();
   double force = 1.5;
   for (auto _ : st) {
-    benchmark::DoNotOptimize(x);
-    benchmark::DoNotOptimize(force);
+    cpdip_bench::Opaque(x);
+    cpdip_bench::Opaque(force);
     State xd = model.MechanicalDerivative(x, force);
-    benchmark::DoNotOptimize(xd);
+    cpdip_bench::Opaque(xd);
   }
 }
 BENCHMARK(BM_DynamicsBraytonMoser);

@@ -4,6 +4,7 @@
 
 #include <numbers>
 
+#include "bench_util.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "plain_from_rig.hpp"
 
@@ -21,7 +22,7 @@ void BM_ClosedLoop10s(benchmark::State& st) {
   const cpdip::SimulationConfig c = IdealRun();
   for (auto _ : st) {
     const cpdip::SimulationResult r = cpdip::Simulate(c);
-    benchmark::DoNotOptimize(r.summary.th1_max);
+    cpdip_bench::Opaque(r.summary.th1_max);
   }
 }
 BENCHMARK(BM_ClosedLoop10s)->Unit(benchmark::kMillisecond);
@@ -53,7 +54,7 @@ void BM_Batch1024(benchmark::State& st) {
   }
   for (auto _ : st) {
     const auto results = cpdip::SimulateBatch(grid, 0);
-    benchmark::DoNotOptimize(results.back().summary.th1_max);
+    cpdip_bench::Opaque(results.back().summary.th1_max);
   }
 }
 BENCHMARK(BM_Batch1024)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
