@@ -38,6 +38,15 @@ find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(LAPACK REQUIRED)
 find_package(Threads REQUIRED)
+# Nelder-Mead for the swing fit (eq 24): Debian's libnlopt-cxx-dev gives
+# nlopt.hpp (a header over the C API) and two configs, NLopt::nlopt (C, which
+# has Nelder-Mead) and NLopt::nlopt_cxx; either serves.
+find_package(NLopt REQUIRED)
+if(TARGET NLopt::nlopt)
+  set(CPDIP_NLOPT_TARGET NLopt::nlopt)
+else()
+  set(CPDIP_NLOPT_TARGET NLopt::nlopt_cxx)
+endif()
 
 add_subdirectory(src)
 

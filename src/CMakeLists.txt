@@ -10,9 +10,12 @@ add_library(cpdip
   control/analysis.cpp
   sim/signal_chain.cpp
   sim/simulator.cpp
+  ident/pendulum_fit.cpp
+  ident/rig_update.cpp
   io/toml_input.cpp
   io/rig_file.cpp
   io/scenario_file.cpp
+  io/swing_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 target_include_directories(cpdip PUBLIC
@@ -21,5 +24,5 @@ target_include_directories(cpdip PUBLIC
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus LAPACK::LAPACK $<BUILD_INTERFACE:cpdip_warnings>)
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -9,6 +9,8 @@ add_executable(cpdip_cli
   lqr_report.cpp
   cmd_simulate.cpp
   simulate_report.cpp
+  cmd_identify.cpp
+  identify_report.cpp
 )
 set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
 target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -3,7 +3,8 @@
 // Stages so far: 1 the rig and its assumptions, 2 the linearisation and the
 // open-loop poles, 3 the equivalent circuits (Table 2 beside the paper's
 // printed values and the exact circuit), 4 the LQR design of Section 3 beside
-// the paper's two printed gains, 5 the experiments of Section 4 simulated.
+// the paper's two printed gains, 5 the experiments of Section 4 simulated,
+// 6 the free-swing identification of Section 2.3 (eq 24) on synthetic swings.
 // Each later part appends its stage.
 
 #include <fmt/format.h>
@@ -19,9 +20,12 @@
 #include "cpdip/control/analysis.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/ident/pendulum_fit.hpp"
+#include "cpdip/ident/rig_update.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "identify_report.hpp"
 #include "lqr_report.hpp"
 #include "simulate_report.hpp"
 
@@ -315,6 +319,60 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
   return j;
 }
 
+// stage 6: the two locked-joint swings of Section 2.3, synthesised with the
+// paper's fits and the rig's geometry and encoders, fitted back, and mapped
+// onto the rig
+nlohmann::json StageIdentification(const Rig& rig, std::ostream& out) {
+  out << "\n== Stage 6: identification from free swings (Section 2.3, eq 24) ==\n";
+  out << "synthetic records: the paper's J, b; released at rest from 90 deg 13 ms before the "
+         "first sample;\n20 s at 1 kHz, the rig's encoder (x4), Gaussian noise of variance 1e-5 "
+         "rad^2 (Fig 7's), seed 1\n";
+  nlohmann::json j;
+  out << fmt::format("  {:<14} {:>10} {:>10} {:>24} {:>9}  {:>11} {:>11} {:>24} {:>8}  {}\n",
+                     "experiment", "J paper", "J fit", "95% interval", "error", "b paper", "b fit",
+                     "95% interval", "error", "RMS resid.");
+  Rig updated = rig;
+  std::vector<std::string> refusals;
+  for (SwingExperiment e : {SwingExperiment::kBottomLocked, SwingExperiment::kElbowLocked}) {
+    const SwingValues paper = PaperSwingFit(e);
+    const PendulumFitOptions fo = ExperimentFitOptions(rig, e);
+    const PendulumFit f = FitPendulum(SynthesizeSwing(PaperSwingSynthesis(rig, e, 1)), fo);
+    out << fmt::format(
+        "  {:<14} {:>10.6f} {:>10.6f} {:>11.6f}..{:<11.6f} {:>+8.3f}%  {:>11.3e} {:>11.3e} "
+        "{:>11.3e}..{:<11.3e} {:>+7.2f}%  {:.2e} rad\n",
+        SwingExperimentName(e), paper.J, f.J, f.J_ci[0], f.J_ci[1], 100.0 * (f.J / paper.J - 1.0),
+        paper.b, f.b, f.b_ci[0], f.b_ci[1], 100.0 * (f.b / paper.b - 1.0), f.rms_residual_rad);
+    nlohmann::json je = FitJson(f, fo);
+    je["paper"] = {{"J", paper.J}, {"b", paper.b}};
+    try {
+      const RigUpdate u = ApplySwingFit(updated, e, f);
+      updated = u.rig;
+      je["rig_update"] = {{"inertia_kg_m2", u.inertia_kg_m2},
+                          {"friction_n_m_s_per_rad", u.friction_n_m_s_per_rad},
+                          {"note", u.note}};
+    } catch (const InputError& err) {
+      refusals.push_back(err.what());
+      je["rig_update"] = {{"refused", err.what()}};
+    }
+    j[std::string(SwingExperimentName(e))] = je;
+  }
+  out << fmt::format(
+      "onto the rig (the bottom-locked swing first; it gives I2 = J2 - m2 l2^2 and b2):\n"
+      "  link2.inertia = {:.4g} kg m^2, link2.friction = {:.4g} N m s/rad\n"
+      "  link1.friction = {:.4g} N m s/rad{}\n",
+      updated.link2.inertia_kg_m2, updated.link2.friction_n_m_s_per_rad,
+      updated.link1.friction_n_m_s_per_rad,
+      refusals.empty() ? fmt::format(", link1.inertia = {:.4g} kg m^2", updated.link1.inertia_kg_m2)
+                       : " (unchanged: the elbow-locked update was refused)");
+  for (const std::string& r : refusals) out << "  refused: " << r << "\n";
+  if (!refusals.empty()) {
+    out << "the paper's J1 is smaller than this geometry's point masses alone put about the "
+           "bottom pivot:\nits Lp1 (not printed; 0.32 m assumed) or its masses and centres of "
+           "mass differ from the rig's.\n";
+  }
+  return j;
+}
+
 void RunReproduce(const ReproduceOptions& o) {
   const Rig rig = LoadRigOption(o.params);
   const EulerLagrangeModel model(rig);
@@ -328,6 +386,7 @@ void RunReproduce(const ReproduceOptions& o) {
   doc["stages"]["circuit"] = StageCircuit(rig, model, text);
   doc["stages"]["controller"] = StageController(rig, text);
   doc["stages"]["simulation"] = StageSimulation(rig, text);
+  doc["stages"]["identification"] = StageIdentification(rig, text);
   if (o.json) {
     EmitJson(doc);
   } else {

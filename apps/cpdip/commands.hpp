@@ -11,5 +11,6 @@ void AddReproduceCommand(CLI::App& app);  // reproduce
 void AddCircuitCommand(CLI::App& app);    // circuit
 void AddLqrCommand(CLI::App& app);        // lqr
 void AddSimulateCommands(CLI::App& app);  // simulate, batch
+void AddIdentifyCommand(CLI::App& app);   // identify, identify synth
 
 }  // namespace cpdip::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddCircuitCommand(app);
   cpdip::cli::AddLqrCommand(app);
   cpdip::cli::AddSimulateCommands(app);
+  cpdip::cli::AddIdentifyCommand(app);
   cpdip::cli::AddReproduceCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

@@ -7,11 +7,13 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
@@ -472,6 +474,111 @@ TEST(CliReproduce, SimulationStageBesideThePaper) {
   EXPECT_NE(r.out.find("Stage 5"), std::string::npos);
   EXPECT_NE(r.out.find("-88 .. -55"), std::string::npos);
   EXPECT_NE(r.out.find("leaves out"), std::string::npos);
+}
+
+// identify: a synthetic swing written by `identify synth`, fitted back by
+// `identify`; the truth is what synth was given (the paper's bottom-locked
+// J2, b2 on the rig's top link), the bounds the (1 %, 5 %)
+TEST(CliIdentify, SynthThenFitRecoversTheSwingAndUpdatesTheRig) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cpdip_identify_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string csv = (dir / "top.csv").string();
+  Result r = RunCli(
+      "identify synth --experiment bottom-locked --noise-std 0.00316 --delay 0.01 "
+      "--units counts --out " +
+      csv);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("12000 counts/rev"), std::string::npos) << r.out;
+  const std::string fit_csv = (dir / "fit.csv").string();
+  r = RunCli("identify " + csv +
+             " --units counts --counts-per-rev 12000 --mass 0.12 --com 0.15 --json --fit-csv " +
+             fit_csv);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"J", "b", "J_ci", "b_ci", "rms_residual_rad", "iterations"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_NEAR(j["J"].get<double>(), 0.002972, 0.01 * 0.002972);
+  EXPECT_NEAR(j["b"].get<double>(), 0.000072, 0.05 * 0.000072);
+  EXPECT_LT(j["J_ci"][0].get<double>(), j["J"].get<double>());
+  EXPECT_GT(j["J_ci"][1].get<double>(), j["J"].get<double>());
+  EXPECT_GT(j["iterations"].get<int>(), 0);
+  // --fit-csv: the record beside the model; its residuals give the reported RMS
+  {
+    std::ifstream in(fit_csv);
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "t,theta,theta_fit,residual");
+    double sse = 0.0;
+    std::size_t rows = 0;
+    while (std::getline(in, line)) {
+      const double e = std::stod(line.substr(line.rfind(',') + 1));
+      sse += e * e;
+      ++rows;
+    }
+    EXPECT_EQ(rows, j["record"]["samples"].get<std::size_t>());
+    // residuals printed to 7 digits: the RMS agrees to 1e-6 relative
+    EXPECT_NEAR(std::sqrt(sse / static_cast<double>(rows)), j["rms_residual_rad"].get<double>(),
+                1e-6 * j["rms_residual_rad"].get<double>());
+  }
+
+  // the same record through --experiment and --update-rig: I2 = J2 - m2 l2^2
+  const std::string rig = (dir / "rig.toml").string(), in = (dir / "in.toml").string();
+  std::ofstream(in) << RunCli("params --plain").out;
+  r = RunCli("identify " + csv + " --units counts --counts-per-rev 12000 --experiment " +
+             "bottom-locked --update-rig " + in + " --out " + rig + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto u = nlohmann::json::parse(r.out);
+  const Rig updated = LoadRigFile(rig);
+  EXPECT_DOUBLE_EQ(updated.link2.inertia_kg_m2, u["J"].get<double>() - 0.12 * 0.15 * 0.15);
+  EXPECT_DOUBLE_EQ(updated.link2.friction_n_m_s_per_rad, u["b"].get<double>());
+  EXPECT_EQ(u["rig_update"]["link"], "link2");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliIdentify, BadRecordsAndOptionsAreRefused) {
+  const std::string bad = WriteTemp("cpdip_bad_swing.csv", "t,theta\n0,1\n0.001,x\n").string();
+  struct Refusal {
+    std::string args, message;
+  };
+  const std::vector<Refusal> cases = {
+      {"identify", "give a swing record"},
+      {"identify " + bad + " --mass 0.1 --com 0.1", "cpdip_bad_swing.csv:3: column 'theta'"},
+      {"identify " + bad, "--mass M --com LC"},
+      {"identify /nonexistent.csv --mass 0.1 --com 0.1", "cannot open"},
+      {"identify " + bad + " --mass 0.1 --com 0.1 --experiment elbow-locked", "not both"},
+      {"identify " + bad + " --experiment sideways", "--experiment \"sideways\""},
+      {"identify " + bad + " --mass 0.1 --com 0.1 --units grad", "--units \"grad\""},
+      {"identify " + bad + " --mass 0.1 --com 0.1 --units counts", "counts per revolution"},
+      {"identify " + bad + " --update-rig x.toml", "--update-rig FILE needs --experiment"},
+      {"identify " + bad + " --mass 0.1 --com 0.1 --params x.toml", "add --experiment"},
+      {"identify " + bad + " --mass 0.1 --com 0.1 --out x.toml", "needs --update-rig"},
+      {"identify synth --J 0.01 --b 0 --mass 0.1", "needs --com"},
+      {"identify synth --experiment elbow-locked", "--out FILE.csv is required"},
+      {"identify synth --J -1 --b 0 --mass 0.1 --com 0.1 --out /tmp/x.csv",
+       "must be finite and > 0"},
+  };
+  for (const Refusal& c : cases) {
+    const Result r = RunCli(c.args);
+    EXPECT_EQ(r.code, 2) << c.args;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << "\nstderr: " << r.err;
+  }
+}
+
+TEST(CliReproduce, IdentificationStageBesideThePaper) {
+  const Result r = RunCli("reproduce --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out)["stages"]["identification"];
+  for (const char* e : {"elbow-locked", "bottom-locked"}) {
+    const double J = j[e]["J"].get<double>(), Jp = j[e]["paper"]["J"].get<double>();
+    const double b = j[e]["b"].get<double>(), bp = j[e]["paper"]["b"].get<double>();
+    EXPECT_LT(std::abs(J / Jp - 1.0), 0.01) << e;
+    EXPECT_LT(std::abs(b / bp - 1.0), 0.05) << e;
+  }
+  // the paper's J1 cannot come from the default geometry (I1 < 0): refused, said so
+  EXPECT_TRUE(j["elbow-locked"]["rig_update"].contains("refused"));
+  EXPECT_GT(j["bottom-locked"]["rig_update"]["inertia_kg_m2"].get<double>(), 0.0);
 }
 
 }  // namespace

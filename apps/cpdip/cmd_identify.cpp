@@ -1,0 +1,269 @@
+// cpdip identify [synth]: eq 24's J and b from a recorded free swing, the rig
+// update they imply, and synthetic swings to try it on.
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <optional>
+
+#include "cli_util.hpp"
+#include "commands.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/ident/pendulum_fit.hpp"
+#include "cpdip/ident/rig_update.hpp"
+#include "cpdip/io/rig_file.hpp"
+#include "cpdip/io/swing_file.hpp"
+#include "identify_report.hpp"
+
+namespace cpdip::cli {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct IdentifyOptions {
+  std::string file, experiment, params, update_rig, out, fit_csv, units = "rad";
+  double mass = 0.0, com = 0.0, g = 9.80665, offset = 0.0, max_step_deviation = 0.01;
+  std::int64_t counts_per_rev = 0;
+  int extra_starts = 1;
+  bool json = false;
+};
+
+struct SynthOptions {
+  std::string experiment, params, out, units = "rad";
+  double J = 0.0, b = 0.0, mass = 0.0, com = 0.0, g = 9.80665;
+  double release_deg = 90.0, delay = 0.0, duration = 20.0, rate = 1000.0, noise_std = 0.0;
+  std::int64_t counts_per_rev = 0;  // absent: the rig's encoder with --experiment, else none
+  std::uint64_t seed = 1;
+};
+
+void RunIdentify(const IdentifyOptions& o, const CLI::App& app) {
+  if (o.file.empty()) {
+    throw InputError(
+        "identify: give a swing record (CSV with columns t, theta), or `identify synth` to "
+        "write one");
+  }
+  const bool has_body = app.count("--mass") > 0 || app.count("--com") > 0;
+  if (!o.update_rig.empty() && !o.params.empty()) {
+    throw InputError("give --params or --update-rig (the rig to read and update), not both");
+  }
+  if (!o.update_rig.empty() && (o.experiment.empty() || o.out.empty())) {
+    throw InputError(
+        "--update-rig FILE needs --experiment elbow-locked|bottom-locked (which link the swing "
+        "identifies) and --out NEW (where the updated rig goes)");
+  }
+  if (o.update_rig.empty() && !o.out.empty()) {
+    throw InputError("--out NEW writes an updated rig: it needs --update-rig FILE");
+  }
+  std::optional<SwingExperiment> exp;
+  std::optional<Rig> rig;
+  PendulumFitOptions fo;
+  fo.extra_starts = o.extra_starts;
+  if (!o.experiment.empty()) {
+    if (has_body || app.count("--g") > 0) {
+      throw InputError(
+          "give --mass/--com (and --g) or --experiment (which takes them from the rig), not both");
+    }
+    exp = ParseSwingExperiment(o.experiment, "--experiment");
+    rig = LoadRigOption(o.update_rig.empty() ? o.params : o.update_rig);
+    const PendulumFitOptions from_rig = ExperimentFitOptions(*rig, *exp);
+    fo.mass_kg = from_rig.mass_kg;
+    fo.com_m = from_rig.com_m;
+    fo.gravity_m_per_s2 = from_rig.gravity_m_per_s2;
+  } else {
+    if (!o.params.empty()) {
+      throw InputError(
+          "--params FILE gives the rig for --experiment: add --experiment, or drop it");
+    }
+    if (app.count("--mass") == 0 || app.count("--com") == 0) {
+      throw InputError(
+          "identify needs the swinging body's mass and centre of mass: --mass M --com LC, or "
+          "--experiment elbow-locked|bottom-locked to take them from the rig");
+    }
+    fo.mass_kg = o.mass;
+    fo.com_m = o.com;
+    fo.gravity_m_per_s2 = o.g;
+  }
+  SwingCsvOptions co;
+  co.unit = ParseAngleUnit(o.units, "--units");
+  co.counts_per_rev = o.counts_per_rev;
+  co.offset_rad = o.offset;
+  co.max_step_deviation = o.max_step_deviation;
+  const SwingRecord rec = LoadSwingCsv(o.file, co);
+  const PendulumFit fit = FitPendulum(rec, fo);
+
+  nlohmann::json doc = FitJson(fit, fo);
+  doc["record"] = {{"file", o.file},
+                   {"samples", fit.samples},
+                   {"sample_period_s", rec.period_s},
+                   {"duration_s", static_cast<double>(fit.samples - 1) * rec.period_s}};
+  if (exp) doc["experiment"] = std::string(SwingExperimentName(*exp));
+  if (!o.fit_csv.empty()) {
+    const std::vector<double> model = FittedSwing(fit, rec, fo);
+    std::string text = "t,theta,theta_fit,residual\n";
+    for (std::size_t i = 0; i < model.size(); ++i) {
+      text += fmt::format("{:.9g},{:.17g},{:.17g},{:.6e}\n",
+                          rec.t0_s + static_cast<double>(i) * rec.period_s, rec.theta_rad[i],
+                          model[i], rec.theta_rad[i] - model[i]);
+    }
+    std::ofstream f(o.fit_csv);
+    f << text;
+    if (!f) throw InputError(fmt::format("--fit-csv {}: cannot write", o.fit_csv));
+    doc["fit_csv"] = o.fit_csv;
+  }
+  std::optional<RigUpdate> update;
+  if (!o.update_rig.empty()) {
+    update = ApplySwingFit(*rig, *exp, fit);
+    std::ofstream f(o.out);
+    f << FormatRig(update->rig);
+    if (!f) throw InputError(fmt::format("--out {}: cannot write the updated rig", o.out));
+    const bool elbow = *exp == SwingExperiment::kElbowLocked;
+    doc["rig_update"] = {{"from", o.update_rig},
+                         {"written", o.out},
+                         {"link", elbow ? "link1" : "link2"},
+                         {"inertia_kg_m2", update->inertia_kg_m2},
+                         {"friction_n_m_s_per_rad", update->friction_n_m_s_per_rad},
+                         {"note", update->note}};
+  }
+  if (o.json) {
+    EmitJson(doc);
+    return;
+  }
+  std::cout << fmt::format("swing record {}: {} samples every {:.6g} s ({:.3f} s)\n", o.file,
+                           fit.samples, rec.period_s,
+                           static_cast<double>(fit.samples - 1) * rec.period_s);
+  if (exp) std::cout << fmt::format("experiment: {}\n", SwingExperimentName(*exp));
+  std::cout << FitText(fit, fo);
+  if (!o.fit_csv.empty()) std::cout << fmt::format("wrote {}\n", o.fit_csv);
+  if (update) {
+    std::cout << fmt::format("wrote {}: {}.inertia = {:.6g} kg m^2, friction = {:.6g} N m s/rad\n",
+                             o.out, doc["rig_update"]["link"].get<std::string>(),
+                             update->inertia_kg_m2, update->friction_n_m_s_per_rad);
+    if (!update->note.empty()) std::cout << "note: " << update->note << "\n";
+  }
+}
+
+void RunSynth(const SynthOptions& o, const CLI::App& app) {
+  SwingSynthesis s;
+  if (app.count("--counts-per-rev") > 0 && o.counts_per_rev < 0) {
+    throw InputError(fmt::format(
+        "--counts-per-rev {}: expected 0 (no quantisation) or the encoder's decoded counts per "
+        "revolution",
+        o.counts_per_rev));
+  }
+  std::int64_t counts = app.count("--counts-per-rev") > 0 ? o.counts_per_rev : -1;
+  if (!o.experiment.empty()) {
+    if (app.count("--mass") > 0 || app.count("--com") > 0 || app.count("--g") > 0) {
+      throw InputError(
+          "give --mass/--com (and --g) or --experiment (which takes them from the rig), not "
+          "both");
+    }
+    const SwingExperiment e = ParseSwingExperiment(o.experiment, "--experiment");
+    const Rig rig = LoadRigOption(o.params);
+    const LockedPendulum p = LockedGeometry(rig, e);
+    const SwingValues paper = PaperSwingFit(e);
+    s.mass_kg = p.mass_kg;
+    s.com_m = p.com_m;
+    s.gravity_m_per_s2 = rig.gravity_m_per_s2;
+    s.J = app.count("--J") > 0 ? o.J : paper.J;
+    s.b = app.count("--b") > 0 ? o.b : paper.b;
+    if (counts < 0) counts = ExperimentCountsPerRev(rig, e);
+  } else {
+    for (const char* opt : {"--J", "--b", "--mass", "--com"}) {
+      if (app.count(opt) == 0) {
+        throw InputError(fmt::format(
+            "identify synth needs {} (or --experiment to take the paper's swing and the rig's "
+            "geometry)",
+            opt));
+      }
+    }
+    s.J = o.J;
+    s.b = o.b;
+    s.mass_kg = o.mass;
+    s.com_m = o.com;
+    s.gravity_m_per_s2 = o.g;
+  }
+  s.release_rad = o.release_deg * kDeg;
+  s.record_delay_s = o.delay;
+  s.duration_s = o.duration;
+  s.rate_hz = o.rate;
+  s.counts_per_rev = std::max<std::int64_t>(counts, 0);
+  s.noise_std_rad = o.noise_std;
+  s.seed = o.seed;
+  const AngleUnit unit = ParseAngleUnit(o.units, "--units");
+  if (unit == AngleUnit::kCounts && s.counts_per_rev == 0) {
+    throw InputError("--units counts needs an encoder: --counts-per-rev N (> 0)");
+  }
+  SwingRecord rec = SynthesizeSwing(s);  // validates the swing's numbers
+  if (o.out.empty()) throw InputError("identify synth: --out FILE.csv is required");
+  std::ofstream f(o.out);
+  f << FormatSwingCsv(rec, unit, s.counts_per_rev);
+  if (!f) throw InputError(fmt::format("--out {}: cannot write", o.out));
+  std::cout << fmt::format(
+      "wrote {}: {} samples at {} Hz; J = {:.6g} kg m^2, b = {:.6g} N m s/rad, m = {:.6g} kg, "
+      "lc = {:.6g} m, released at rest from {} deg {} s before the first sample; encoder {} "
+      "counts/rev, noise std {} rad, seed {}\n",
+      o.out, rec.theta_rad.size(), o.rate, s.J, s.b, s.mass_kg, s.com_m, o.release_deg, o.delay,
+      s.counts_per_rev == 0 ? std::string("none (0)") : std::to_string(s.counts_per_rev),
+      o.noise_std, o.seed);
+}
+
+}  // namespace
+
+void AddIdentifyCommand(CLI::App& app) {
+  static IdentifyOptions opt;
+  CLI::App* c = app.add_subcommand(
+      "identify", "Fit eq 24 (J, b) to a free-swing record by Nelder-Mead; update a rig");
+  c->add_option("file", opt.file, "swing record: CSV with columns t (s) and theta");
+  c->add_option("--mass", opt.mass, "the swinging body's mass m, kg");
+  c->add_option("--com", opt.com, "pivot to the body's centre of mass lc, m");
+  c->add_option("--g", opt.g, "gravity, m/s^2 (default 9.80665; the rig's with --experiment)");
+  c->add_option("--experiment", opt.experiment,
+                "elbow-locked (J1, b1) or bottom-locked (J2, b2): m, lc from the rig");
+  c->add_option("--params", opt.params, "rig file for --experiment (built-in rig if absent)");
+  c->add_option("--update-rig", opt.update_rig,
+                "rig file to update with the experiment's link inertia and joint friction");
+  c->add_option("--out", opt.out, "where --update-rig writes the updated rig");
+  c->add_option("--units", opt.units, "theta in rad (default), deg or counts");
+  c->add_option("--counts-per-rev", opt.counts_per_rev,
+                "decoded encoder counts per revolution, for --units counts");
+  c->add_option("--offset", opt.offset,
+                "rad added to every angle (theta must be 0 with the pendulum hanging)");
+  c->add_option("--max-step-deviation", opt.max_step_deviation,
+                "largest sampling-step deviation from the mean, as a fraction (default 0.01)");
+  c->add_option("--extra-starts", opt.extra_starts,
+                "coarse-stage starts on either side of the frequency guess (default 1)");
+  c->add_option("--fit-csv", opt.fit_csv,
+                "write t,theta,theta_fit,residual (rad; the record beside the fitted model)");
+  c->add_flag("--json", opt.json, "the result as JSON");
+
+  static SynthOptions syn;
+  CLI::App* s = c->add_subcommand("synth", "Write a synthetic swing record (eq 24, seeded noise)");
+  s->add_option("--experiment", syn.experiment,
+                "elbow-locked or bottom-locked: the paper's J, b and the rig's m, lc, encoder");
+  s->add_option("--params", syn.params, "rig file for --experiment (built-in rig if absent)");
+  s->add_option("--J", syn.J, "moment of inertia about the pivot, kg m^2");
+  s->add_option("--b", syn.b, "viscous friction, N m s/rad");
+  s->add_option("--mass", syn.mass, "mass m, kg");
+  s->add_option("--com", syn.com, "pivot to centre of mass lc, m");
+  s->add_option("--g", syn.g, "gravity, m/s^2 (default 9.80665)");
+  s->add_option("--release-deg", syn.release_deg, "release angle from hanging, deg (default 90)");
+  s->add_option("--delay", syn.delay, "release to first sample, s (default 0)");
+  s->add_option("--duration", syn.duration, "record length, s (default 20)");
+  s->add_option("--rate", syn.rate, "sampling rate, Hz (default 1000)");
+  s->add_option("--counts-per-rev", syn.counts_per_rev,
+                "encoder counts per revolution (0: no quantisation; default: none, or the rig's "
+                "encoder with --experiment)");
+  s->add_option("--noise-std", syn.noise_std, "Gaussian noise std on the angle, rad (default 0)");
+  s->add_option("--seed", syn.seed, "noise seed (default 1)");
+  s->add_option("--units", syn.units, "write theta in rad (default), deg or counts");
+  s->add_option("--out", syn.out, "the CSV to write (required)");
+  s->callback([s] { RunSynth(syn, *s); });
+  c->callback([c, s] {
+    if (!s->parsed()) RunIdentify(opt, *c);
+  });
+}
+
+}  // namespace cpdip::cli

@@ -1,0 +1,85 @@
+// BM_IdentifySwing: the eq-24 fit of a 20 s free swing at 1 kHz (issue 6:
+// under 0.3 s), and BM_IdentifySwingSciPy, the same fit by SciPy's
+// Nelder-Mead with solve_ivp on the same record, timed once in the same run.
+#include <benchmark/benchmark.h>
+
+#include <unistd.h>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "bench_util.hpp"
+#include "cpdip/ident/pendulum_fit.hpp"
+#include "cpdip/ident/rig_update.hpp"
+#include "cpdip/io/swing_file.hpp"
+
+namespace {
+
+// the paper's elbow-locked experiment on the built-in rig: its encoder
+// (4000 counts/rev), Fig 7's link noise, a release 13 ms before the first sample
+struct Case {
+  cpdip::SwingRecord record;
+  cpdip::PendulumFitOptions options;
+};
+
+const Case& PaperCase() {
+  static const Case c = [] {
+    const cpdip::Rig rig = cpdip::DefaultRig();
+    const auto e = cpdip::SwingExperiment::kElbowLocked;
+    return Case{cpdip::SynthesizeSwing(cpdip::PaperSwingSynthesis(rig, e, 1)),
+                cpdip::ExperimentFitOptions(rig, e)};
+  }();
+  return c;
+}
+
+void BM_IdentifySwing(benchmark::State& st) {
+  const Case& c = PaperCase();
+  cpdip::PendulumFit f;
+  for (auto _ : st) {
+    f = cpdip::FitPendulum(c.record, c.options);
+    cpdip_bench::Opaque(f.J);
+  }
+  st.counters["evaluations"] = static_cast<double>(f.iterations);
+  st.counters["J_ppm_off"] =
+      1e6 * (f.J / cpdip::PaperSwingFit(cpdip::SwingExperiment::kElbowLocked).J - 1);
+}
+BENCHMARK(BM_IdentifySwing)->Unit(benchmark::kMillisecond);
+
+void BM_IdentifySwingSciPy(benchmark::State& st) {
+  const Case& c = PaperCase();
+  const cpdip::PendulumFit guess = cpdip::FitPendulum(c.record, c.options);  // for its first guess
+  const auto csv = std::filesystem::temp_directory_path() /
+                   ("cpdip_bench_swing_" + std::to_string(::getpid()) + ".csv");
+  std::ofstream(csv) << cpdip::FormatSwingCsv(c.record);
+  const auto out = std::filesystem::path(csv).replace_extension(".json");
+  // the same first guess: the frequency-based w_n and decay, theta and rate at the start
+  const std::string cmd = "/usr/bin/python3 " CPDIP_SOURCE_DIR "/bench/scipy_identify.py " +
+                          csv.string() + " " + std::to_string(c.options.mass_kg) + " " +
+                          std::to_string(c.options.com_m) + " " +
+                          std::to_string(c.options.gravity_m_per_s2) + " " +
+                          std::to_string(guess.guess_frequency_rad_s) + " " +
+                          std::to_string(guess.guess_decay_rate_per_s) + " " +
+                          std::to_string(c.record.theta_rad[0]) + " 0 > " + out.string();
+  for (auto _ : st) {
+    if (std::system(cmd.c_str()) != 0) {
+      st.SkipWithError("scipy_identify.py failed (needs Debian's python3-scipy)");
+      break;
+    }
+    std::ifstream in(out);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    double seconds = 0.0, evals = 0.0, J = 0.0, b = 0.0;
+    std::sscanf(text.c_str(), "{\"seconds\": %lf, \"evaluations\": %lf, \"J\": %lf, \"b\": %lf",
+                &seconds, &evals, &J, &b);
+    st.SetIterationTime(seconds);
+    st.counters["evaluations"] = evals;
+    st.counters["J_ppm_off"] =
+        1e6 * (J / cpdip::PaperSwingFit(cpdip::SwingExperiment::kElbowLocked).J - 1);
+  }
+  std::filesystem::remove(csv);
+  std::filesystem::remove(out);
+}
+BENCHMARK(BM_IdentifySwingSciPy)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
+
+}  // namespace
