@@ -162,14 +162,12 @@ void RunSynth(const SynthOptions& o, const CLI::App& app) {
     }
     const SwingExperiment e = ParseSwingExperiment(o.experiment, "--experiment");
     const Rig rig = LoadRigOption(o.params);
-    const LockedPendulum p = LockedGeometry(rig, e);
-    const SwingValues paper = PaperSwingFit(e);
-    s.mass_kg = p.mass_kg;
-    s.com_m = p.com_m;
-    s.gravity_m_per_s2 = rig.gravity_m_per_s2;
-    s.J = app.count("--J") > 0 ? o.J : paper.J;
-    s.b = app.count("--b") > 0 ? o.b : paper.b;
-    if (counts < 0) counts = ExperimentCountsPerRev(rig, e);
+    // the paper's J, b and the rig's m, lc, g and encoder; the record's
+    // delay, noise and sampling come from the options below
+    s = PaperSwingSynthesis(rig, e, o.seed);
+    if (app.count("--J") > 0) s.J = o.J;
+    if (app.count("--b") > 0) s.b = o.b;
+    if (counts < 0) counts = s.counts_per_rev;
   } else {
     for (const char* opt : {"--J", "--b", "--mass", "--com"}) {
       if (app.count(opt) == 0) {

@@ -135,15 +135,25 @@ void Integrate(double k, double beta, double th0, double w0, double h, std::size
   }
 }
 
+// parameters searched: x = (w_n, beta, theta0, omega0, delta), delta the
+// record's angle offset (measured = simulated + delta); reported and
+// differentiated as (J, b, theta0, omega0, delta)
+constexpr int kParams = 5;
+
+// the model's reading at every sample: eq 24 from (th0, w0) plus the offset,
+// with q = (J, b, th0, w0, offset) and mgl = m g lc
+std::vector<double> Reading(double mgl, const std::array<double, kParams>& q, double h,
+                            std::size_t n, int substeps) {
+  std::vector<double> th = SimulateSwing(mgl / q[0], q[1] / q[0], q[2], q[3], h, n, substeps);
+  for (double& v : th) v += q[4];
+  return th;
+}
+
 // The measured angles as points on the unit circle, for the chord error.
 struct Target {
   std::vector<double> cos_m, sin_m;
   double h;
 };
-
-// parameters searched: x = (w_n, beta, theta0, omega0, delta), delta the
-// record's angle offset (measured = simulated + delta)
-constexpr int kParams = 5;
 
 struct Stage {
   const Target* target;
@@ -198,9 +208,9 @@ StageResult RunSimplex(Stage& st, std::vector<double> x, const std::vector<doubl
   return {x, f, res != nlopt::MAXEVAL_REACHED};
 }
 
-}  // namespace
-
-void CheckSwingRecord(const SwingRecord& r) {
+// CheckSwingRecord's checks; returns the passes through hanging, which the
+// first guess reuses
+std::vector<double> CheckedPasses(const SwingRecord& r) {
   const std::string& src = r.source;
   const std::size_t n = r.theta_rad.size();
   if (n < kMinSwingSamples || n > kMaxSwingSamples) {
@@ -233,15 +243,20 @@ void CheckSwingRecord(const SwingRecord& r) {
     throw InputError(
         fmt::format("{}: theta is 0 throughout: the record never leaves hanging", src));
   }
-  const std::size_t passes = ZeroCrossings(r).size();
-  if (passes < 3) {
+  std::vector<double> passes = ZeroCrossings(r);
+  if (passes.size() < 3) {
     throw InputError(fmt::format(
         "{}: the swing passes through hanging (theta = 0) {} time(s) in {:.3f} s; the fit needs "
         "at least one full swing (3 passes). Record longer, or check the angle's zero: theta "
         "must be 0 with the pendulum hanging (--offset)",
-        src, passes, static_cast<double>(n - 1) * r.period_s));
+        src, passes.size(), static_cast<double>(n - 1) * r.period_s));
   }
+  return passes;
 }
+
+}  // namespace
+
+void CheckSwingRecord(const SwingRecord& r) { CheckedPasses(r); }
 
 std::vector<double> SimulateSwing(double k, double beta, double theta0, double omega0,
                                   double period_s, std::size_t samples, int substeps) {
@@ -273,10 +288,10 @@ PendulumFit FitPendulum(const SwingRecord& r, const PendulumFitOptions& o) {
   if (o.max_evaluations < 100) {
     throw InputError(fmt::format("evaluation limit {}: expected at least 100", o.max_evaluations));
   }
-  CheckSwingRecord(r);
+  const std::vector<double> passes = CheckedPasses(r);
   const std::size_t n = r.theta_rad.size();
   const double h = r.period_s, span = static_cast<double>(n - 1) * h;
-  const Guess g = FirstGuess(r, ZeroCrossings(r));
+  const Guess g = FirstGuess(r, passes);
 
   Target target{std::vector<double>(n), std::vector<double>(n), h};
   for (std::size_t i = 0; i < n; ++i) {
@@ -338,10 +353,7 @@ PendulumFit FitPendulum(const SwingRecord& r, const PendulumFitOptions& o) {
 
   // residuals and the sensitivity of the modelled reading to (J, b, th0, w0, delta)
   const auto simulate = [&](const std::array<double, kParams>& q) {
-    std::vector<double> th =
-        SimulateSwing(mgl / q[0], q[1] / q[0], q[2], q[3], h, n, full.substeps);
-    for (double& v : th) v += q[4];
-    return th;
+    return Reading(mgl, q, h, n, full.substeps);
   };
   const std::array<double, kParams> p = {fit.J, fit.b, fit.theta0_rad, fit.omega0_rad_s,
                                          fit.offset_rad};
@@ -400,12 +412,9 @@ PendulumFit FitPendulum(const SwingRecord& r, const PendulumFitOptions& o) {
 
 std::vector<double> FittedSwing(const PendulumFit& fit, const SwingRecord& r,
                                 const PendulumFitOptions& o) {
-  const double mgl = o.mass_kg * o.gravity_m_per_s2 * o.com_m;
-  std::vector<double> th =
-      SimulateSwing(mgl / fit.J, fit.b / fit.J, fit.theta0_rad, fit.omega0_rad_s, r.period_s,
-                    r.theta_rad.size(), std::max(1, fit.substeps));
-  for (double& v : th) v += fit.offset_rad;
-  return th;
+  return Reading(o.mass_kg * o.gravity_m_per_s2 * o.com_m,
+                 {fit.J, fit.b, fit.theta0_rad, fit.omega0_rad_s, fit.offset_rad}, r.period_s,
+                 r.theta_rad.size(), std::max(1, fit.substeps));
 }
 
 SwingRecord SynthesizeSwing(const SwingSynthesis& s) {

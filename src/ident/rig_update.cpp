@@ -130,8 +130,8 @@ RigUpdate ApplySwingFit(const Rig& rig, SwingExperiment e, const PendulumFit& fi
         }
       } else {
         hint = fmt::format(
-            " With I2 = 0 the swing's J/(m lc) = {:.4f} m is link2.com itself "
-            "(the rig has {:.4f} m).",
+            " With I2 = 0 the swing fits link2.com = J/(m lc) = {:.5f} m (the rig "
+            "has {:.4f} m).",
             r, rig.link2.com_m);
       }
       throw InputError(fmt::format(

@@ -178,6 +178,39 @@ MatrixXd SolveLyapunov(const MatrixXd& A, const MatrixXd& C) {
   return 0.5 * (x + x.transpose());
 }
 
+namespace {
+
+// The solution from the Schur step's P: its relative residual
+// (`residual(P, &R(P))`), one Newton step `P + newton(P, R(P))` when `refine`
+// and the residual is above round-off (kept only if it lowers the residual),
+// and a refusal of a non-finite P (`not_finite` says which block was singular).
+template <typename Residual, typename Newton>
+RiccatiSolution Refined(MatrixXd p, bool refine, const Residual& residual, const Newton& newton,
+                        const char* not_finite) {
+  RiccatiSolution sol;
+  MatrixXd res;
+  sol.schur_relative_residual = residual(p, &res);
+  sol.relative_residual = sol.schur_relative_residual;
+  if (refine && p.allFinite() && sol.schur_relative_residual > kRefineAbove) {
+    const MatrixXd p1 = p + newton(p, res);
+    MatrixXd res1;
+    const double rel1 = residual(p1, &res1);
+    if (p1.allFinite() && rel1 <= sol.schur_relative_residual) {
+      p = p1;
+      res = res1;
+      sol.relative_residual = rel1;
+    }
+  }
+  if (!p.allFinite()) {
+    throw RiccatiError(fmt::format("{}: the problem is too ill-conditioned to solve", not_finite));
+  }
+  sol.P = p;
+  sol.residual = res.norm();
+  return sol;
+}
+
+}  // namespace
+
 RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q_in,
                           const MatrixXd& R_in, const RiccatiOptions& options) {
   MatrixXd Q = Q_in, R = R_in;
@@ -229,32 +262,13 @@ RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
 
   // undo the balancing on the stable subspace's basis, then P = U21 U11^-1
   for (int i = 0; i < n2; ++i) u.row(i) *= d[i];
-  MatrixXd p = SubspaceToSolution(u, A, B, false);
-
-  RiccatiSolution sol;
-  MatrixXd res;
-  sol.schur_relative_residual = CareRelativeResidual(A, B, Q, R, p, &res);
-  sol.relative_residual = sol.schur_relative_residual;
-  if (options.refine && p.allFinite() && sol.schur_relative_residual > kRefineAbove) {
-    // Newton: (A - G P)^T D + D (A - G P) = -R(P)
-    const MatrixXd ac = A - g * p;
-    const MatrixXd p1 = p + SolveLyapunov(ac, res);
-    MatrixXd res1;
-    const double rel1 = CareRelativeResidual(A, B, Q, R, p1, &res1);
-    if (p1.allFinite() && rel1 <= sol.schur_relative_residual) {
-      p = p1;
-      res = res1;
-      sol.relative_residual = rel1;
-    }
-  }
-  if (!p.allFinite()) {
-    throw RiccatiError(
-        "CARE: the solution is not finite (U11 singular): the problem is too "
-        "ill-conditioned to solve");
-  }
-  sol.P = p;
-  sol.residual = res.norm();
-  return sol;
+  const MatrixXd p = SubspaceToSolution(u, A, B, false);
+  return Refined(
+      p, options.refine,
+      [&](const MatrixXd& x, MatrixXd* res) { return CareRelativeResidual(A, B, Q, R, x, res); },
+      // Newton: (A - G P)^T D + D (A - G P) = -R(P)
+      [&](const MatrixXd& x, const MatrixXd& res) { return SolveLyapunov(A - g * x, res); },
+      "CARE: the solution is not finite (U11 singular)");
 }
 
 RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q_in,
@@ -297,32 +311,16 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
         "stabilising solution exists",
         Complex(on_circle)));
   }
-  MatrixXd p = SubspaceToSolution(vsr, A, B, true);
-
-  RiccatiSolution sol;
-  MatrixXd res;
-  sol.schur_relative_residual = DareRelativeResidual(A, B, Q, R, p, &res);
-  sol.relative_residual = sol.schur_relative_residual;
-  if (options.refine && p.allFinite() && n <= 20 && sol.schur_relative_residual > kRefineAbove) {
-    // Newton: Ac^T D Ac - D + R(P) = 0 with Ac = A - B (R + B^T P B)^-1 B^T P A
-    const MatrixXd k = (R + B.transpose() * p * B).llt().solve(B.transpose() * p * A);
-    const MatrixXd p1 = p + SolveStein(A - B * k, res);
-    MatrixXd res1;
-    const double rel1 = DareRelativeResidual(A, B, Q, R, p1, &res1);
-    if (p1.allFinite() && rel1 <= sol.schur_relative_residual) {
-      p = p1;
-      res = res1;
-      sol.relative_residual = rel1;
-    }
-  }
-  if (!p.allFinite()) {
-    throw RiccatiError(
-        "DARE: the solution is not finite (Z11 singular): the problem is too "
-        "ill-conditioned to solve");
-  }
-  sol.P = p;
-  sol.residual = res.norm();
-  return sol;
+  const MatrixXd p = SubspaceToSolution(vsr, A, B, true);
+  return Refined(
+      p, options.refine && n <= 20,
+      [&](const MatrixXd& x, MatrixXd* res) { return DareRelativeResidual(A, B, Q, R, x, res); },
+      // Newton: Ac^T D Ac - D + R(P) = 0 with Ac = A - B (R + B^T P B)^-1 B^T P A
+      [&](const MatrixXd& x, const MatrixXd& res) {
+        const MatrixXd k = (R + B.transpose() * x * B).llt().solve(B.transpose() * x * A);
+        return SolveStein(A - B * k, res);
+      },
+      "DARE: the solution is not finite (Z11 singular)");
 }
 
 }  // namespace cpdip
