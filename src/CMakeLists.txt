@@ -8,6 +8,7 @@ add_library(cpdip
   model/circuit.cpp
   control/lqr.cpp
   control/analysis.cpp
+  control/design.cpp
   sim/signal_chain.cpp
   sim/simulator.cpp
   ident/pendulum_fit.cpp

@@ -65,11 +65,11 @@ void RunLqr(const LqrOptions& o, const CLI::App& app) {
   }
   const std::vector<double> x0 = ParseNumberList("--x0", o.x0, 6);
   rq.x0 = model.to_mechanical.inverse() * Eigen::Map<const Eigen::VectorXd>(x0.data(), 6);
-  const nlohmann::json j = DesignAndAnalyse(model, rq);
+  const DesignReport report = DesignAndAnalyse(model, rq);
   if (o.json) {
-    EmitJson(j);
+    EmitJson(DesignJson(report));
   } else {
-    std::cout << DesignText(j);
+    std::cout << DesignText(report);
   }
 }
 

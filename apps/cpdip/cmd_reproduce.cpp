@@ -18,6 +18,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/control/analysis.hpp"
+#include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"

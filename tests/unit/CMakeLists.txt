@@ -10,6 +10,7 @@ add_executable(cpdip_tests
   test_lqr.cpp
   test_sim.cpp
   test_ident.cpp
+  test_design.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

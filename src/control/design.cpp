@@ -1,0 +1,114 @@
+#include "cpdip/control/design.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/LU>
+#include <cmath>
+
+#include "cpdip/control/lqr.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/model/circuit.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/linear_response.hpp"
+
+namespace cpdip {
+namespace {
+
+// the plant the design and the analysis see: continuous, or sampled
+struct Plant {
+  Eigen::MatrixXd a, b;
+  double period_s = 0.0;  // 0: continuous (the analysis functions' convention)
+};
+
+Plant PlantOf(const DesignModel& model, bool discrete, double period_s) {
+  if (!discrete) return {model.A, model.B, 0.0};
+  const ZeroOrderHold d = DiscretizeZoh(model.A, model.B, period_s);
+  return {d.Phi, d.Gamma, period_s};
+}
+
+// LQR on that plant: the CARE, or the DARE of the sampled plant (= SampledLqr)
+LqrResult DesignOn(const Plant& p, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
+  return p.period_s > 0.0 ? DiscreteLqr(p.a, p.b, Q, R) : Lqr(p.a, p.b, Q, R);
+}
+
+// the gain on the mechanical state: u = -K x_model = -K S^-1 x_mech
+Eigen::Matrix<double, 1, 6> MechanicalGain(const DesignModel& model, const Eigen::MatrixXd& k) {
+  if (k.rows() != 1 || k.cols() != 6 || model.to_mechanical.rows() != 6 ||
+      model.to_mechanical.cols() != 6) {
+    throw InputError(fmt::format(
+        "model {}: K is {}x{} and to_mechanical {}x{}; expected 1x6 and 6x6", model.name, k.rows(),
+        k.cols(), model.to_mechanical.rows(), model.to_mechanical.cols()));
+  }
+  return (k * model.to_mechanical.inverse()).row(0);
+}
+
+}  // namespace
+
+DesignModel MakeDesignModel(const Rig& rig, std::string_view name, std::string_view what) {
+  DesignModel m;
+  m.name = std::string(name);
+  if (name == "el") {
+    const Linearization lin = EulerLagrangeModel(rig).Linearize(Equilibrium::kUpright);
+    m.A = lin.A;
+    m.B = lin.B;
+    m.to_mechanical = Eigen::MatrixXd::Identity(6, 6);
+  } else if (name == "paper-circuit") {
+    const Circuit c = PaperCircuit(rig);
+    m.A = c.A;
+    m.B = c.B;
+    m.to_mechanical = c.to_mechanical;
+  } else if (name == "exact-circuit") {
+    const Circuit c = ExactCircuit(EulerLagrangeModel(rig), Equilibrium::kUpright);
+    m.A = c.A;
+    m.B = c.B;
+    m.to_mechanical = c.to_mechanical;
+  } else {
+    throw InputError(fmt::format(
+        "{} {}: expected \"el\" (the Euler-Lagrange linearisation), \"paper-circuit\" (eqs "
+        "22-23 as printed) or \"exact-circuit\"",
+        what, name));
+  }
+  return m;
+}
+
+DesignReport DesignAndAnalyse(const DesignModel& model, const DesignRequest& rq) {
+  const Plant p = PlantOf(model, rq.discrete, rq.period_s);
+  DesignReport r;
+  r.model = model.name;
+  r.discrete = rq.discrete;
+  if (rq.discrete) r.period_s = rq.period_s;
+  r.Q = rq.Q;
+  r.R = rq.R;
+  // K and its cost matrix: designed, or the given K's
+  if (rq.given_gain) {
+    r.K = *rq.given_gain;
+    r.P = CostMatrixOfGain(p.a, p.b, r.K, rq.Q, rq.R, p.period_s);
+    r.designed = false;
+  } else {
+    LqrResult lq = DesignOn(p, rq.Q, rq.R);
+    r.K = std::move(lq.K);
+    r.P = std::move(lq.P);
+    r.designed = true;
+    r.riccati_relative_residual = lq.relative_residual;  // the DARE's when discrete
+  }
+  r.K_mechanical = MechanicalGain(model, r.K);
+  // the analysis of the closed loop on the same plant
+  r.closed_loop_poles = ClosedLoopPoles(p.a, p.b, r.K, p.period_s);
+  r.margins = LoopMargins(p.a, p.b, r.K, p.period_s);
+  r.controllability = Controllability(p.a, p.b);
+  r.x0 = rq.x0;
+  if (r.P) r.cost_to_go = rq.x0.dot(*r.P * rq.x0);
+  return r;
+}
+
+Eigen::Matrix<double, 1, 6> DesignGain(const Rig& rig, std::string_view model,
+                                       const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
+                                       bool discrete, double period_s) {
+  if (discrete && (!(period_s > 0.0) || !std::isfinite(period_s))) {
+    throw InputError(fmt::format("sample period {} s: expected a finite period > 0", period_s));
+  }
+  const DesignModel m = MakeDesignModel(rig, model);
+  return MechanicalGain(m, DesignOn(PlantOf(m, discrete, period_s), Q, R).K);
+}
+
+}  // namespace cpdip
