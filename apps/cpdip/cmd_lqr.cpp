@@ -1,6 +1,7 @@
 // cpdip lqr: design an LQR (continuous or sampled) or analyse a given K.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/LU>
 #include <iostream>
@@ -9,22 +10,31 @@
 #include "commands.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/paper/paper.hpp"
 #include "lqr_report.hpp"
 
 namespace cpdip::cli {
 namespace {
 
+// the paper's Q diagonal (Section 3) as the --q option writes it: "10,100,2500,0,0.1,0.1"
+std::string PaperQText() { return fmt::format("{}", fmt::join(paper::kQDiagonal, ",")); }
+// Fig 3's switch-on state as --x0 writes it: "0,-0.3,0.5,0,0,0"
+std::string Fig3Text() {
+  const Eigen::Matrix<double, 6, 1> x = paper::Fig3InitialState();
+  return fmt::format("{}", fmt::join(x.data(), x.data() + x.size(), ","));
+}
+
 struct LqrOptions {
   std::string params;
   std::string model = "el";
-  std::string q = "10,100,2500,0,0.1,0.1";
-  double r = 0.01;
+  std::string q = PaperQText();
+  double r = paper::kR;
   std::string bryson;
-  double umax = 10.0;
+  double umax = paper::kUMaxVolts;
   bool discrete = false;
-  double ts = 1e-3;
+  double ts = paper::kTs;
   std::string gain;
-  std::string x0 = "0,-0.3,0.5,0,0,0";
+  std::string x0 = Fig3Text();
   bool json = false;
 };
 
@@ -82,18 +92,23 @@ void AddLqrCommand(CLI::App& app) {
   c->add_option("--model", opt.model,
                 "el (default: the Euler-Lagrange linearisation), paper-circuit (eqs 22-23), "
                 "exact-circuit");
-  c->add_option("--q", opt.q, "diagonal of Q (default the paper's 10,100,2500,0,0.1,0.1)");
-  c->add_option("--r", opt.r, "R (default the paper's 0.01)");
+  c->add_option("--q", opt.q, fmt::format("diagonal of Q (default the paper's {})", PaperQText()));
+  c->add_option("--r", opt.r, fmt::format("R (default the paper's {})", paper::kR));
   c->add_option("--bryson", opt.bryson,
                 "largest acceptable error of each state (inf: no weight): Q = diag(1/e^2)");
-  c->add_option("--umax", opt.umax, "largest input for Bryson's rule, R = 1/umax^2 (default 10)");
+  c->add_option(
+      "--umax", opt.umax,
+      fmt::format("largest input for Bryson's rule, R = 1/umax^2 (default {})", paper::kUMaxVolts));
   c->add_flag("--discrete", opt.discrete,
               "design on the zero-order-hold plant at --ts (MATLAB dlqr convention)");
-  c->add_option("--ts", opt.ts, "sample period for --discrete, s (default 0.001)");
+  c->add_option(
+      "--ts", opt.ts,
+      fmt::format("sample period for --discrete, s (default {}, the paper's Ts)", paper::kTs));
   c->add_option("--gain", opt.gain,
                 "analyse this K (on [x, th1, th2, xd, th1d, th2d]) instead of designing one");
-  c->add_option("--x0", opt.x0,
-                "initial state for the cost-to-go, mechanical order (default 0,-0.3,0.5,0,0,0)");
+  c->add_option(
+      "--x0", opt.x0,
+      fmt::format("initial state for the cost-to-go, mechanical order (default {})", Fig3Text()));
   c->add_option("--params", opt.params, "rig file (TOML); the built-in rig when absent");
   c->add_flag("--json", opt.json, "machine-readable JSON on stdout");
   c->callback([c] { RunLqr(opt, *c); });

@@ -8,6 +8,7 @@
 // Each later part appends its stage.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/LU>
 #include <iostream>
@@ -25,6 +26,7 @@
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/paper/paper.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "identify_report.hpp"
 #include "lqr_report.hpp"
@@ -87,29 +89,20 @@ nlohmann::json StageLinearization(const EulerLagrangeModel& model, std::ostream&
 
 // stage 3: Table 2 computed from the rig, as printed, and the exact circuit
 nlohmann::json StageCircuit(const Rig& rig, const EulerLagrangeModel& model, std::ostream& out) {
-  struct Printed {
-    const char* name;
-    const char* value;
-  };
-  // Table 2 of the paper, as printed
-  constexpr Printed kTable2[] = {
-      {"L1", "1.095 H"},      {"L2", "0.0025 H"}, {"L3", "0.0027 H"},  {"C1", "1e9 F"},
-      {"C2", "6.6388 F"},     {"C3", "5.6651 F"}, {"R1", "0.001 Ohm"}, {"R2", "0.000565 Ohm"},
-      {"R3", "0.000072 Ohm"}, {"m12", "0.0514"},  {"m13", "0"},        {"m23", "0.0026"}};
   const Circuit paper = PaperCircuit(rig);
   const Circuit exact = ExactCircuit(model, Equilibrium::kUpright);
   out << "\n== Stage 3: the equivalent circuit (Table 2; eqs 22-23) ==\n";
   out << fmt::format("  {:<4} {:<16} {:>14} {:>14}   {:<28} {:>14}\n", "elem", "paper formula",
                      "from the rig", "printed", "exact circuit (upright)", "value");
   nlohmann::json rows = nlohmann::json::array();
-  for (const Printed& p : kTable2) {
-    const CircuitElement& pe = paper.element(p.name);
-    const CircuitElement& ee = exact.element(p.name);
-    out << fmt::format("  {:<4} {:<16} {:>14} {:>14}   {:<28} {:>14}\n", p.name, pe.expression,
-                       ElementValueText(pe), p.value, ee.expression, ElementValueText(ee));
-    rows.push_back({{"element", p.name},
+  for (const paper::Table2Element& p : paper::kTable2) {
+    const CircuitElement& pe = paper.element(p.element);
+    const CircuitElement& ee = exact.element(p.element);
+    out << fmt::format("  {:<4} {:<16} {:>14} {:>14}   {:<28} {:>14}\n", p.element, pe.expression,
+                       ElementValueText(pe), p.printed, ee.expression, ElementValueText(ee));
+    rows.push_back({{"element", p.element},
                     {"paper", pe.value ? nlohmann::json(*pe.value) : nlohmann::json(nullptr)},
-                    {"printed", p.value},
+                    {"printed", p.printed},
                     {"exact", ee.value ? nlohmann::json(*ee.value) : nlohmann::json(nullptr)}});
   }
   const CircuitElement& r4 = exact.element("R4");
@@ -134,17 +127,20 @@ nlohmann::json StageCircuit(const Rig& rig, const EulerLagrangeModel& model, std
 
 // stage 4: the paper's LQR design, every K on every model, and erratum 9
 nlohmann::json StageController(const Rig& rig, std::ostream& out) {
-  Eigen::VectorXd qd(6);
-  qd << 10, 100, 2500, 0, 0.1, 0.1;
-  const Eigen::MatrixXd q = qd.asDiagonal(), r = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  const Eigen::MatrixXd q = paper::Q(), r = paper::R();
   out << "\n== Stage 4: the LQR design (Section 3, eqs 25-31) ==\n";
-  out << "the paper's weights Q = diag(10, 100, 2500, 0, 0.1, 0.1), R = 0.01; u = -K x\n";
-  const BrysonWeights bryson =
-      Bryson({0.3, 0.1, 0.02, std::numeric_limits<double>::infinity(), 1.0, 1.0}, 10.0);
+  out << fmt::format("the paper's weights Q = diag({}), R = {}; u = -K x\n",
+                     fmt::join(paper::kQDiagonal, ", "), paper::kR);
+  // eqs 29-30 with the printed charge errors; the velocities' errors are not
+  // printed ("as low as possible"), 1 here
+  const auto& e = paper::kBrysonMaxErrors;
+  const BrysonWeights bryson = Bryson(
+      {e[0], e[1], e[2], std::numeric_limits<double>::infinity(), 1.0, 1.0}, paper::kUMaxVolts);
   out << fmt::format(
-      "(Bryson's rule with the printed errors 0.3, 0.1, 0.02 and u_max = 10 V gives Q11 = {:.4g}, "
-      "Q22 = {:.4g}, Q33 = {:.4g}, R = {:.4g}: the paper's Q11 = 10 is not 1/0.3^2, erratum 7)\n",
-      bryson.Q(0, 0), bryson.Q(1, 1), bryson.Q(2, 2), bryson.R(0, 0));
+      "(Bryson's rule with the printed errors {} and u_max = {} V gives Q11 = {:.4g}, "
+      "Q22 = {:.4g}, Q33 = {:.4g}, R = {:.4g}: the paper's Q11 = {} is not 1/{}^2, erratum 7)\n",
+      fmt::join(e, ", "), paper::kUMaxVolts, bryson.Q(0, 0), bryson.Q(1, 1), bryson.Q(2, 2),
+      bryson.R(0, 0), paper::kQDiagonal[0], e[0]);
 
   const DesignModel el = MakeDesignModel(rig, "el");
   const DesignModel pc = MakeDesignModel(rig, "paper-circuit");
@@ -152,9 +148,7 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
   const auto design = [&](const DesignModel& m) {
     return (Lqr(m.A, m.B, q, r).K * m.to_mechanical.inverse()).eval();
   };
-  Eigen::MatrixXd k_printed(1, 6), k_eq31(1, 6);
-  k_printed << 31.6228, -154.0841, -364.6620, 51.1444, -35.3161, -40.3124;
-  k_eq31 << 31.6228, -152.2980, -363.5368, 28.6113, -40.1372, -25.3043;
+  const Eigen::MatrixXd k_printed = paper::PrintedGain(), k_eq31 = paper::Eq31Gain();
   struct Gain {
     const char* name;
     const char* what;
@@ -220,7 +214,7 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
   variants.push_back({true, 1.0, -1.0, -1.0});
   for (const Variant& var : variants) {
     Circuit c = base;
-    if (var.rounded) c.inductance(1, 1) = 0.0025;
+    if (var.rounded) c.inductance(1, 1) = paper::Table2("L2").value;
     c.elastance[1] = var.c2 * std::abs(base.elastance[1]);
     c.elastance[2] = var.c3 * std::abs(base.elastance[2]);
     c.source_sign = var.e;
@@ -232,8 +226,8 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
     for (int i = 0; i < 6; ++i) ks += fmt::format("{}{:9.4f}", i ? " " : "", k(0, i));
     const std::string what = fmt::format(
         "{}C2 {}C3 {}E{}", var.c2 > 0 ? "+" : "-", var.c3 > 0 ? "+" : "-", var.e > 0 ? "+" : "-",
-        var.rounded ? ", L2 = 0.0025"
-                    : (var.c2 > 0 && var.c3 < 0 && var.e < 0 ? " (as printed)" : ""));
+        var.rounded ? fmt::format(", L2 = {}", paper::Table2("L2").value)
+                    : std::string(var.c2 > 0 && var.c3 < 0 && var.e < 0 ? " (as printed)" : ""));
     out << fmt::format("  {:<28} [{}]  distance {:.3f}, sign-flipped {:.3f}\n", what, ks, rel,
                        rel_flip);
     jv.push_back({{"variant", what},
@@ -247,8 +241,8 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
          "  the opposite of u = -Kx on a force to the right; K1 = sqrt(Q11/R) = 31.6228 is the "
          "only\n"
          "  entry every variant shares (in magnitude), as it must for a free cart integrator.\n";
-  return {{"Q_diagonal", VectorJson(qd)},
-          {"R", 0.01},
+  return {{"Q_diagonal", VectorJson(q.diagonal())},
+          {"R", paper::kR},
           {"gains", jg},
           {"closed_loops", jcl},
           {"erratum9_variants", jv}};
@@ -272,8 +266,10 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
   const std::vector<SimulationResult> results = SimulateBatch(configs, 0);
   out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "experiment", "cart x (mm)",
                      "th1 (deg)", "th2 (deg)", "u (V)", "");
-  out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "Fig 6 (rig)", "-88 .. -55",
-                     "-2 .. 2.5", "-1.7 .. 0.97", "-", "measured, as printed");
+  const auto range = [](const paper::Range& r) { return fmt::format("{} .. {}", r.min, r.max); };
+  out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "Fig 6 (rig)",
+                     range(paper::kFig6CartMm), range(paper::kFig6Th1Deg),
+                     range(paper::kFig6Th2Deg), "-", "measured, as printed");
   constexpr double kDeg = 180.0 / std::numbers::pi;
   for (std::size_t i = 0; i < names.size(); ++i) {
     const SimulationSummary& m = results[i].summary;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/paper/paper.hpp"
 
 namespace cpdip {
 
@@ -22,8 +23,9 @@ std::string_view SwingExperimentName(SwingExperiment e) {
 }
 
 SwingValues PaperSwingFit(SwingExperiment e) {
-  return e == SwingExperiment::kElbowLocked ? SwingValues{0.022962, 0.000565}
-                                            : SwingValues{0.002972, 0.000072};
+  // Section 2.3, after eq 24
+  return e == SwingExperiment::kElbowLocked ? SwingValues{paper::kJ1, paper::kB1}
+                                            : SwingValues{paper::kJ2, paper::kB2};
 }
 
 LockedPendulum LockedGeometry(const Rig& rig, SwingExperiment e) {
@@ -63,7 +65,7 @@ SwingSynthesis PaperSwingSynthesis(const Rig& rig, SwingExperiment e, std::uint6
   s.gravity_m_per_s2 = o.gravity_m_per_s2;
   s.record_delay_s = 0.013;
   s.counts_per_rev = ExperimentCountsPerRev(rig, e);
-  s.noise_std_rad = std::sqrt(1e-5);
+  s.noise_std_rad = std::sqrt(paper::kFig7LinkNoiseVariance);
   s.seed = seed;
   return s;
 }

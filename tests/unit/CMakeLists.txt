@@ -11,6 +11,7 @@ add_executable(cpdip_tests
   test_sim.cpp
   test_ident.cpp
   test_design.cpp
+  test_paper.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)
