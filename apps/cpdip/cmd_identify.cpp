@@ -101,16 +101,11 @@ void RunIdentify(const IdentifyOptions& o, const CLI::App& app) {
                    {"duration_s", static_cast<double>(fit.samples - 1) * rec.period_s}};
   if (exp) doc["experiment"] = std::string(SwingExperimentName(*exp));
   if (!o.fit_csv.empty()) {
-    const std::vector<double> model = FittedSwing(fit, rec, fo);
-    std::string text = "t,theta,theta_fit,residual\n";
-    for (std::size_t i = 0; i < model.size(); ++i) {
-      text += fmt::format("{:.9g},{:.17g},{:.17g},{:.6e}\n",
-                          rec.t0_s + static_cast<double>(i) * rec.period_s, rec.theta_rad[i],
-                          model[i], rec.theta_rad[i] - model[i]);
+    try {
+      WriteFitCsv(o.fit_csv, rec, FittedSwing(fit, rec, fo));
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("--fit-csv {}", e.what()));  // "--fit-csv PATH: cannot write"
     }
-    std::ofstream f(o.fit_csv);
-    f << text;
-    if (!f) throw InputError(fmt::format("--fit-csv {}: cannot write", o.fit_csv));
     doc["fit_csv"] = o.fit_csv;
   }
   std::optional<RigUpdate> update;

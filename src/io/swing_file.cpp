@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <optional>
 #include <vector>
@@ -233,6 +234,29 @@ std::string FormatSwingCsv(const SwingRecord& r, AngleUnit unit, std::int64_t co
     }
   }
   return out;
+}
+
+std::string FormatFitCsv(const SwingRecord& r, const std::vector<double>& model) {
+  if (model.size() != r.theta_rad.size()) {
+    throw InputError(fmt::format("fit CSV: {} model samples for a record of {}", model.size(),
+                                 r.theta_rad.size()));
+  }
+  std::string out = "t,theta,theta_fit,residual\n";
+  out.reserve(out.size() + 64 * model.size());
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    out +=
+        fmt::format("{:.9g},{:.17g},{:.17g},{:.6e}\n", r.t0_s + static_cast<double>(i) * r.period_s,
+                    r.theta_rad[i], model[i], r.theta_rad[i] - model[i]);
+  }
+  return out;
+}
+
+void WriteFitCsv(const std::filesystem::path& path, const SwingRecord& record,
+                 const std::vector<double>& model) {
+  const std::string text = FormatFitCsv(record, model);
+  std::ofstream f(path);
+  f << text;
+  if (!f) throw InputError(fmt::format("{}: cannot write", path.string()));
 }
 
 }  // namespace cpdip

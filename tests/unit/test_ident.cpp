@@ -417,5 +417,30 @@ TEST(SwingCsv, EveryBadRecordIsRefusedWithItsLine) {
   EXPECT_THROW(FitPendulum(ParseSwingCsv(GoodCsv(), "s"), bad), InputError);
 }
 
+TEST(SwingCsv, FitCsvIsTheRecordBesideTheModelAndReadsBack) {
+  const SwingRecord r = ParseSwingCsv(GoodCsv(), "swing.csv");
+  std::vector<double> model(r.theta_rad.size());
+  for (std::size_t i = 0; i < model.size(); ++i) model[i] = 0.999 * r.theta_rad[i];
+  const std::string csv = FormatFitCsv(r, model);
+  EXPECT_TRUE(csv.starts_with("t,theta,theta_fit,residual\n"));
+  // the t, theta columns read back as the record itself (17 digits: exact)
+  const SwingRecord back = ParseSwingCsv(csv, "fit.csv");
+  EXPECT_EQ(back.theta_rad, r.theta_rad);
+  EXPECT_EQ(back.t0_s, r.t0_s);
+  // the last line: theta_fit exact, the residual to its 7 printed digits
+  const std::string last = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  const std::size_t c2 = last.find(',', last.find(',') + 1), c3 = last.rfind(',');
+  EXPECT_EQ(std::stod(last.substr(c2 + 1, c3 - c2 - 1)), model.back());
+  const double residual = r.theta_rad.back() - model.back();
+  EXPECT_NEAR(std::stod(last.substr(c3 + 1)), residual, 1e-6 * std::abs(residual));
+  EXPECT_THROW(FormatFitCsv(r, std::vector<double>(3)), InputError);
+  try {
+    WriteFitCsv("/nonexistent/dir/fit.csv", r, model);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/dir/fit.csv: cannot write");
+  }
+}
+
 }  // namespace
 }  // namespace cpdip

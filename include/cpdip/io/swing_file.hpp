@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "cpdip/ident/pendulum_fit.hpp"
 
@@ -49,5 +50,15 @@ SwingRecord LoadSwingCsv(const std::filesystem::path& path, const SwingCsvOption
 /// rounded to the nearest count).
 std::string FormatSwingCsv(const SwingRecord& record, AngleUnit unit = AngleUnit::kRad,
                            std::int64_t counts_per_rev = 0);
+
+/// The record beside a fitted model as CSV, header `t,theta,theta_fit,residual`
+/// (s, rad, rad, rad; residual = theta - theta_fit), one line per sample:
+/// `model[i]` is the fit's angle at sample i (FittedSwing). InputError when
+/// `model` and the record differ in length.
+std::string FormatFitCsv(const SwingRecord& record, const std::vector<double>& model);
+
+/// Writes FormatFitCsv to `path`; InputError "PATH: cannot write" on failure.
+void WriteFitCsv(const std::filesystem::path& path, const SwingRecord& record,
+                 const std::vector<double>& model);
 
 }  // namespace cpdip
