@@ -5,7 +5,7 @@
 #include <numbers>
 
 #include "bench_util.hpp"
-#include "cpdip/sim/simulator.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "plain_from_rig.hpp"
 
 namespace {
@@ -33,7 +33,7 @@ void BM_ClosedLoop10sBaselinePlainC(benchmark::State& st) {
   const cpdip::SimulationConfig c = IdealRun();
   double k[6], x0[6];
   for (int i = 0; i < 6; ++i) {
-    k[i] = c.K(0, i);
+    k[i] = c.controller.K(0, i);
     x0[i] = c.x0[i];
   }
   for (auto _ : st) {

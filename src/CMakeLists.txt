@@ -8,9 +8,14 @@ add_library(cpdip
   model/circuit.cpp
   control/lqr.cpp
   control/analysis.cpp
+  control/controller.cpp
   control/design.cpp
-  sim/signal_chain.cpp
+  plant/sensors.cpp
+  plant/simulated_plant.cpp
+  loop/supervisor.cpp
+  loop/recorder.cpp
   sim/simulator.cpp
+  paper/presets.cpp
   ident/pendulum_fit.cpp
   ident/rig_update.cpp
   io/toml_input.cpp

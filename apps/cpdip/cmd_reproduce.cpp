@@ -27,7 +27,7 @@
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/paper.hpp"
-#include "cpdip/sim/simulator.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "identify_report.hpp"
 #include "lqr_report.hpp"
 #include "simulate_report.hpp"
@@ -259,7 +259,7 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
   std::vector<SimulationConfig> configs;
   for (const std::string& n : names) {
     SimulationConfig c = Preset(n);
-    c.rig = rig;
+    UseRig(c, rig);
     c.record = false;
     configs.push_back(c);
   }
@@ -287,7 +287,7 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
          "negative):\n";
   for (bool ideal : {false, true}) {
     SimulationConfig c = Preset("fig3");
-    c.rig = rig;
+    UseRig(c, rig);
     c.ideal = ideal;
     c.duration_s = 0.05;
     const SimulationResult r = Simulate(c);

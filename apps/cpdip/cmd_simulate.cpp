@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -38,7 +39,8 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
       !file.empty() ? LoadScenarioFile(file) : PresetScenario(preset.empty() ? "fig6" : preset);
   if (!gain.empty()) {
     const std::vector<double> k = ParseNumberList("--gain", gain, 6);
-    s.config.K = Eigen::Map<const Eigen::Matrix<double, 1, 6>>(k.data());
+    s.config.controller.K = Eigen::Map<const Gain>(k.data());
+    s.design.reset();
     s.assumptions.push_back("gain from --gain");
   }
   if (!x0.empty()) {
@@ -102,7 +104,7 @@ std::vector<double> Range(const std::string& option, const std::string& text) {
 void RunBatch(const BatchOptions& o, const CLI::App& app) {
   const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
                                         app.count("--duration") > 0, o.ideal);
-  std::vector<Eigen::Matrix<double, 1, 6>> gains = {base.config.K};
+  std::vector<Gain> gains = {base.config.controller.K};
   if (!o.gains.empty()) {
     gains.clear();
     std::size_t start = 0;
@@ -110,7 +112,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
       const std::size_t end = std::min(o.gains.find(';', start), o.gains.size());
       const std::vector<double> k =
           ParseNumberList("--gains", o.gains.substr(start, end - start), 6);
-      gains.push_back(Eigen::Map<const Eigen::Matrix<double, 1, 6>>(k.data()));
+      gains.push_back(Eigen::Map<const Gain>(k.data()));
       start = end + 1;
     }
   }
@@ -123,7 +125,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
     for (double a : th1) {
       for (double b : th2) {
         SimulationConfig c = base.config;
-        c.K = gains[g];
+        c.controller.K = gains[g];
         c.x0[1] = a;
         c.x0[2] = b;
         c.record = false;
@@ -174,9 +176,42 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
   }
 }
 
+struct ScenarioOptions {
+  std::string preset, check;
+  bool plain = false;
+};
+
+// cpdip scenario: a complete commented scenario file, or the problems of one
+void RunScenario(const ScenarioOptions& o) {
+  if (!o.check.empty()) {
+    if (!o.preset.empty()) throw InputError("give --check FILE or --preset NAME, not both");
+    try {
+      const Scenario s = LoadScenarioFile(o.check);
+      std::cout << fmt::format("{}: a valid scenario ({} s, {})\n", o.check, s.config.duration_s,
+                               s.design ? "an LQR-designed gain" : "a given gain");
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      const auto lines = static_cast<long>(std::count(what.begin(), what.end(), '\n')) + 1;
+      throw InputError(
+          fmt::format("{} problem{} in {}:\n{}", lines, lines == 1 ? "" : "s", o.check, what));
+    }
+    return;
+  }
+  std::cout << FormatScenario(PresetScenario(o.preset.empty() ? "fig6" : o.preset), !o.plain);
+}
+
 }  // namespace
 
 void AddSimulateCommands(CLI::App& app) {
+  static ScenarioOptions sc;
+  CLI::App* d = app.add_subcommand(
+      "scenario", "Print a complete, commented scenario file, or check one (--check FILE)");
+  d->add_option("--preset", sc.preset,
+                "the preset whose values to print: fig3, fig6 (default), fig7, fig7-literal, fig8");
+  d->add_option("--check", sc.check, "validate FILE and list every problem (exit 2 if any)");
+  d->add_flag("--plain", sc.plain, "the keys without their comments");
+  d->callback([] { RunScenario(sc); });
+
   static SimulateOptions opt;
   CLI::App* s = app.add_subcommand(
       "simulate", "Simulate an experiment on the rig (1 ms sampling, encoders, filters, +-10 V)");

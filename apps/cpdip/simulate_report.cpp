@@ -21,6 +21,10 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   j["fell"] = r.fell;
   j["fell_at_s"] = r.fell_at_s ? nlohmann::json(*r.fell_at_s) : nlohmann::json(nullptr);
   j["fell_reason"] = r.fell_reason;
+  j["tripped"] = r.tripped;
+  j["trip_at_s"] = r.trip_at_s ? nlohmann::json(*r.trip_at_s) : nlohmann::json(nullptr);
+  j["trip_reason"] = r.tripped ? nlohmann::json(r.trip_reason) : nlohmann::json(nullptr);
+  j["trip_detail"] = r.tripped ? nlohmann::json(r.trip_detail) : nlohmann::json(nullptr);
   j["ranges"] = {{"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
                  {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
                  {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}},
@@ -36,7 +40,7 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   j["samples"] = m.samples;
   j["ideal"] = s.config.ideal;
   j["seed"] = s.config.seed;
-  j["gain"] = VectorJson(s.config.K.transpose());
+  j["gain"] = VectorJson(s.config.controller.K.transpose());
   j["assumptions"] = s.assumptions;
   return j;
 }
@@ -51,6 +55,9 @@ std::string SummaryText(const nlohmann::json& j) {
       j["fell"].get<bool>() ? fmt::format("FELL at {:.3f} s ({})", j["fell_at_s"].get<double>(),
                                           j["fell_reason"].get<std::string>())
                             : "balanced to the end");
+  if (j["tripped"].get<bool>()) {
+    out += fmt::format("  supervisor TRIPPED: {}\n", j["trip_detail"].get<std::string>());
+  }
   out += "  cart x  " + range("x_mm", "mm") + "\n";
   out += "  th1     " + range("th1_deg", "deg") + "\n";
   out += "  th2     " + range("th2_deg", "deg") + "\n";

@@ -12,7 +12,7 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/numerics/dopri.hpp"
-#include "cpdip/sim/signal_chain.hpp"
+#include "cpdip/plant/sensors.hpp"
 
 namespace cpdip {
 namespace {
@@ -461,18 +461,16 @@ SwingRecord SynthesizeSwing(const SwingSynthesis& s) {
   rec.source = "synthetic swing";
   const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.rate_hz)) + 1;
   rec.theta_rad.reserve(n);
+  // the simulator's sensor model (plant/sensors.hpp): the encoder's whole
+  // counts, then the noise added to the measured signal
   GaussianNoise noise(s.seed);
-  const std::optional<Encoder> enc =
-      s.counts_per_rev > 0
-          ? std::optional<Encoder>(Encoder(2.0 * kPi / static_cast<double>(s.counts_per_rev)))
-          : std::nullopt;
+  SensorChannel sensor;
+  if (s.counts_per_rev > 0)
+    sensor.encoder = Encoder(2.0 * kPi / static_cast<double>(s.counts_per_rev));
+  sensor.noise_variance = s.noise_std_rad * s.noise_std_rad;
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0) y = DopriIntegrate(f, y, rec.period_s, opt);
-    // the noise moves the true angle before the encoder counts it: an
-    // encoder only ever reports whole counts
-    double th = y[0] + noise.Sample(s.noise_std_rad * s.noise_std_rad);
-    if (enc) th = enc->Read(th);
-    rec.theta_rad.push_back(th);
+    rec.theta_rad.push_back(sensor.Read(y[0], noise));
   }
   return rec;
 }

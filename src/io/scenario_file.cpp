@@ -3,23 +3,532 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
-#include <Eigen/LU>
+#include <algorithm>
+#include <array>
 #include <cmath>
-#include <fstream>
+#include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
 
+#include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
-#include "cpdip/model/circuit.hpp"
-#include "cpdip/model/euler_lagrange.hpp"
-#include "cpdip/numerics/linear_response.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "toml_input.hpp"
 
 namespace cpdip {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+using V = ScenarioValue;
+using Kind = ScenarioKind;
+
+std::vector<double> ToList(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+Eigen::VectorXd FromList(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+ControllerDesignSpec& Design(Scenario& s) {
+  if (!s.design) {
+    s.design.emplace();
+    s.design->q = Eigen::VectorXd(6);
+    s.design->q << 10, 100, 2500, 0, 0.1, 0.1;  // the paper's Q (Section 3)
+  }
+  return *s.design;
+}
+
+// builders for the table
+ScenarioField Field(std::string_view section, std::string_view key, std::string_view unit,
+                    std::string_view meaning, Kind kind) {
+  ScenarioField f;
+  f.section = section;
+  f.key = key;
+  f.unit = unit;
+  f.meaning = meaning;
+  f.kind = kind;
+  return f;
+}
+ScenarioField Number(std::string_view section, std::string_view key, std::string_view unit,
+                     std::string_view meaning, double min, bool min_open, double max) {
+  ScenarioField f = Field(section, key, unit, meaning, Kind::kNumber);
+  f.min = min;
+  f.min_open = min_open;
+  f.max = max;
+  f.allow_inf = max == kInf;
+  return f;
+}
+ScenarioField Vector(std::string_view section, std::string_view key, std::string_view unit,
+                     std::string_view meaning, int size, double min, double max) {
+  ScenarioField f = Field(section, key, unit, meaning, Kind::kVector);
+  f.size = size;
+  f.min = min;
+  f.max = max;
+  f.allow_inf = max == kInf;
+  return f;
+}
+
+constexpr std::array<std::string_view, 2> kPlants = {"bm", "el"};
+constexpr std::array<std::string_view, 2> kIntegrators = {"dopri", "rk4"};
+constexpr std::array<std::string_view, 3> kModels = {"el", "exact-circuit", "paper-circuit"};
+constexpr std::array<std::string_view, 5> kPresets = {"fig3", "fig6", "fig7", "fig7-literal",
+                                                      "fig8"};
+
+// a supervisor limit: absent means the simulator's automatic value; Scale is
+// the file's unit in SI (deg -> rad)
+template <auto Member, double Scale>
+ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::string_view meaning,
+                              std::string_view unset) {
+  ScenarioField f = Number("supervisor", key, unit, meaning, 0.0, true, kInf);
+  f.unset = unset;
+  f.get = [](const Scenario& s) -> std::optional<V> {
+    const std::optional<double>& v = s.config.supervisor.*Member;
+    if (!v) return std::nullopt;
+    return V(*v / Scale);
+  };
+  f.set = [](Scenario& s, const V& v) {
+    s.config.supervisor.*Member = std::get<double>(v) * Scale;
+  };
+  return f;
+}
+
+std::vector<ScenarioField> MakeSchema() {
+  std::vector<ScenarioField> t;
+  // the root table
+  {
+    ScenarioField f = Field("", "name", "", "free text naming the scenario", Kind::kText);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.name); };
+    f.set = [](Scenario& s, const V& v) { s.name = std::get<std::string>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Field("", "preset", "",
+              "a built-in experiment to start from; every key below overrides it (absent: fig6)",
+              Kind::kChoice);
+    f.choices = kPresets;
+    f.unset = "fig6's values";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (s.preset.empty()) return std::nullopt;
+      return V(s.preset);
+    };
+    t.push_back(f);  // read before the other keys (ParseScenario)
+  }
+  {
+    ScenarioField f = Field("", "rig", "",
+                            "a rig file (cpdip params), relative to this file; its [filters] and "
+                            "[actuator] max_voltage become the controller's",
+                            Kind::kText);
+    f.unset = "the built-in rig";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (s.rig.empty()) return std::nullopt;
+      return V(s.rig);
+    };
+    t.push_back(f);  // read before the other keys (ParseScenario)
+  }
+  {
+    ScenarioField f = Number("", "duration", "s", "length of the run", 0.0, true, 1e6);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.duration_s); };
+    f.set = [](Scenario& s, const V& v) { s.config.duration_s = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Field("", "seed", "", "the measurement noise's generator seed", Kind::kInteger);
+    f.min = 0;
+    f.max = 9007199254740992.0;  // 2^53: every whole number up to it is a double
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(static_cast<std::int64_t>(s.config.seed));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.seed = static_cast<std::uint64_t>(std::get<std::int64_t>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Number(
+        "", "period", "s", "the controller's sample period Ts (the paper's 1 ms)", 0.0, true, 1.0);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.controller.period_s); };
+    f.set = [](Scenario& s, const V& v) { s.config.controller.period_s = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Field("", "substeps", "", "RK4 steps per period (integrator = \"rk4\")", Kind::kInteger);
+    f.min = 1;
+    f.max = 10000;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(static_cast<std::int64_t>(s.config.substeps));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.substeps = static_cast<int>(std::get<std::int64_t>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Field("", "plant", "", "the plant's equations: \"el\" Euler-Lagrange, \"bm\" Brayton-Moser",
+              Kind::kChoice);
+    f.choices = kPlants;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(std::string(s.config.plant == PlantForm::kBraytonMoser ? "bm" : "el"));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.plant =
+          std::get<std::string>(v) == "bm" ? PlantForm::kBraytonMoser : PlantForm::kEulerLagrange;
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("", "integrator", "",
+                            "\"rk4\": `substeps` fixed steps per period; \"dopri\": adaptive "
+                            "Dormand-Prince to rtol 1e-10 (for accuracy checks)",
+                            Kind::kChoice);
+    f.choices = kIntegrators;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(std::string(s.config.integrator == Integrator::kDormandPrince ? "dopri" : "rk4"));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.integrator =
+          std::get<std::string>(v) == "dopri" ? Integrator::kDormandPrince : Integrator::kRk4;
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("", "ideal", "",
+                            "exact full-state feedback: no sensors, filters, limits or "
+                            "disturbances, the command taken as the force in N",
+                            Kind::kBoolean);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.ideal); };
+    f.set = [](Scenario& s, const V& v) { s.config.ideal = std::get<bool>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Vector("", "initial_state", "m, rad, rad, m/s, rad/s, rad/s",
+                             "x, th1, th2, xd, th1d, th2d at switch-on", 6, -kInf, kInf);
+    f.allow_inf = false;
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(ToList(s.config.x0)); };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.x0 = FromList(std::get<std::vector<double>>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Vector("", "reference", "m, rad, rad, m/s, rad/s, rad/s",
+                             "x_ref of u = -K (x - x_ref)", 6, -kInf, kInf);
+    f.allow_inf = false;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(ToList(s.config.controller.x_ref));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.x_ref = FromList(std::get<std::vector<double>>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("", "computation_delay", "s",
+               "the command written at t_k takes effect at t_k + this (the DS1103's computing "
+               "time); less than the period",
+               0.0, false, 1.0);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.computation_delay_s); };
+    f.set = [](Scenario& s, const V& v) { s.config.computation_delay_s = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("", "assumptions", "",
+                            "decisions the results depend on, printed with them (absent: the "
+                            "preset's, and what the keys imply)",
+                            Kind::kTextList);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.assumptions); };
+    f.set = [](Scenario& s, const V& v) { s.assumptions = std::get<std::vector<std::string>>(v); };
+    t.push_back(f);
+  }
+
+  // [controller]: the gain or its design, the filters, the limits
+  {
+    ScenarioField f = Vector("controller", "gain", "V per SI unit",
+                             "K of u = -K (x - x_ref) on [x, th1, th2, xd, th1d, th2d]; or the "
+                             "LQR design keys below, not both",
+                             6, -kInf, kInf);
+    f.allow_inf = false;
+    f.unset = "designed from the keys below";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (s.design) return std::nullopt;
+      return V(ToList(s.config.controller.K.transpose()));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.K = FromList(std::get<std::vector<double>>(v)).transpose();
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("controller", "model", "",
+                            "LQR design on this model's upright linearisation: \"el\" "
+                            "(mechanical), \"paper-circuit\" (eqs 22-23), \"exact-circuit\"",
+                            Kind::kChoice);
+    f.choices = kModels;
+    f.unset = "\"el\" (with a design)";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design) return std::nullopt;
+      return V(s.design->model);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).model = std::get<std::string>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Vector("controller", "q", "", "the diagonal of Q (Section 3's: 10, 100, 2500, 0, 0.1, 0.1)",
+               6, 0.0, kInf);
+    f.allow_inf = false;
+    f.unset = "the paper's 10, 100, 2500, 0, 0.1, 0.1";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design || s.design->bryson) return std::nullopt;
+      return V(ToList(s.design->q));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Design(s).q = FromList(std::get<std::vector<double>>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Number("controller", "r", "", "R (the paper's 0.01)", 0.0, true, 1e12);
+    f.unset = "the paper's 0.01";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design || s.design->bryson) return std::nullopt;
+      return V(s.design->r);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).r = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Vector("controller", "bryson", "SI units",
+                             "Bryson's rule in place of q and r: the largest acceptable error of "
+                             "each state (inf: no weight), Q = diag(1/e^2)",
+                             6, -kInf, kInf);
+    f.unset = "q and r";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design || !s.design->bryson) return std::nullopt;
+      return V(*s.design->bryson);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).bryson = std::get<std::vector<double>>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("controller", "umax", "V", "Bryson's largest input, R = 1/umax^2", 0.0, true, 1e6);
+    f.unset = "10 (with bryson)";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design || !s.design->bryson) return std::nullopt;
+      return V(s.design->umax);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).umax = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("controller", "discrete", "",
+                            "design by dlqr on the plant sampled with a zero-order hold at the "
+                            "period",
+                            Kind::kBoolean);
+    f.unset = "false (with a design)";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design) return std::nullopt;
+      return V(s.design->discrete);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).discrete = std::get<bool>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("controller", "cart_cutoff", "Hz",
+               "eq 32 filter bandwidth for xd (the rig's [filters] by default)", 0.0, true, 1e5);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.controller.filters.cart_cutoff_hz);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.filters.cart_cutoff_hz = std::get<double>(v);
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Number("controller", "link_cutoff", "Hz",
+                             "eq 32 filter bandwidth for th1d, th2d", 0.0, true, 1e5);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.controller.filters.link_cutoff_hz);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.filters.link_cutoff_hz = std::get<double>(v);
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("controller", "damping", "", "eq 32 damping ratio zeta", 0.0, true, 10.0);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.controller.filters.damping);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.filters.damping = std::get<double>(v);
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("controller", "max_voltage", "V",
+               "the command's limit +-this (the rig's [actuator] by default)", 0.0, true, 1e4);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.controller.max_voltage_v);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.max_voltage_v = std::get<double>(v);
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("controller", "slew_limit", "V/s",
+               "the command's largest change per second (inf: none)", 0.0, true, kInf);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.controller.max_slew_v_per_s);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.max_slew_v_per_s = std::get<double>(v);
+    };
+    t.push_back(f);
+  }
+
+  // [noise]
+  {
+    ScenarioField f = Vector("noise", "variance", "m^2, rad^2, rad^2",
+                             "white noise added to the measured x, th1, th2 (Fig 7)", 3, 0.0, 1e6);
+    f.allow_inf = false;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(ToList(s.config.noise_variance));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.noise_variance = FromList(std::get<std::vector<double>>(v));
+    };
+    t.push_back(f);
+  }
+
+  // [disturbance]: the test signal on the command and a force pulse on the cart
+  const auto impulse = [&t](std::string_view key, std::string_view unit, std::string_view meaning,
+                            double min, bool open, double max, auto get, auto set) {
+    ScenarioField f = Number("disturbance", key, unit, meaning, min, open, max);
+    f.get = get;
+    f.set = set;
+    t.push_back(f);
+  };
+  impulse(
+      "impulse_amplitude", "V",
+      "rectangular impulses added to the command before its limit (Fig 8; 0: none)", -1e4, false,
+      1e4,
+      [](const Scenario& s) -> std::optional<V> {
+        return V(s.config.controller.test_signal.impulse_amplitude_v);
+      },
+      [](Scenario& s, const V& v) {
+        s.config.controller.test_signal.impulse_amplitude_v = std::get<double>(v);
+      });
+  impulse(
+      "impulse_period", "s", "the impulses' period", 0.0, true, 1e6,
+      [](const Scenario& s) -> std::optional<V> {
+        return V(s.config.controller.test_signal.impulse_period_s);
+      },
+      [](Scenario& s, const V& v) {
+        s.config.controller.test_signal.impulse_period_s = std::get<double>(v);
+      });
+  impulse(
+      "impulse_width", "s", "each impulse's width", 0.0, false, 1e6,
+      [](const Scenario& s) -> std::optional<V> {
+        return V(s.config.controller.test_signal.impulse_width_s);
+      },
+      [](Scenario& s, const V& v) {
+        s.config.controller.test_signal.impulse_width_s = std::get<double>(v);
+      });
+  impulse(
+      "impulse_start", "s", "when the first impulse begins", 0.0, false, 1e6,
+      [](const Scenario& s) -> std::optional<V> {
+        return V(s.config.controller.test_signal.impulse_start_s);
+      },
+      [](Scenario& s, const V& v) {
+        s.config.controller.test_signal.impulse_start_s = std::get<double>(v);
+      });
+  impulse(
+      "pulse_force", "N", "a force pulse on the cart (0: none)", -1e6, false, 1e6,
+      [](const Scenario& s) -> std::optional<V> { return V(s.config.force_pulse.force_n); },
+      [](Scenario& s, const V& v) { s.config.force_pulse.force_n = std::get<double>(v); });
+  impulse(
+      "pulse_start", "s", "when the pulse begins", 0.0, false, 1e6,
+      [](const Scenario& s) -> std::optional<V> { return V(s.config.force_pulse.start_s); },
+      [](Scenario& s, const V& v) { s.config.force_pulse.start_s = std::get<double>(v); });
+  impulse(
+      "pulse_duration", "s", "how long the pulse lasts", 0.0, false, 1e6,
+      [](const Scenario& s) -> std::optional<V> { return V(s.config.force_pulse.duration_s); },
+      [](Scenario& s, const V& v) { s.config.force_pulse.duration_s = std::get<double>(v); });
+
+  // [limits]: the simulator's fall verdict, on the true state
+  {
+    ScenarioField f =
+        Number("limits", "angle_deg", "deg",
+               "fallen when |th1| or |th1 + th2| (true angles) passes this", 0.0, true, 180.0);
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(s.config.angle_limit_rad / kDeg);
+    };
+    f.set = [](Scenario& s, const V& v) { s.config.angle_limit_rad = std::get<double>(v) * kDeg; };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("limits", "rail", "m", "fallen off the rail when |x| passes this", 0.0, true, 1e3);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.rail_limit_m); };
+    f.set = [](Scenario& s, const V& v) { s.config.rail_limit_m = std::get<double>(v); };
+    t.push_back(f);
+  }
+
+  // [supervisor]: the safety state machine's trips, on the estimate
+  t.push_back(SupervisorLimit<&SupervisorConfig::cart_travel_m, 1.0>(
+      "cart_travel", "m", "trips when the estimated |x| passes this", "2 x limits.rail"));
+  t.push_back(SupervisorLimit<&SupervisorConfig::angle_window_rad, kDeg>(
+      "angle_window_deg", "deg", "trips when an estimated |th1| or |th1 + th2| passes this",
+      "max(90, 2 x limits.angle_deg)"));
+  t.push_back(SupervisorLimit<&SupervisorConfig::cart_rate_m_per_s, 1.0>(
+      "cart_rate", "m/s", "trips when the estimated |xd| passes this", "inf (none)"));
+  t.push_back(SupervisorLimit<&SupervisorConfig::link_rate_rad_per_s, 1.0>(
+      "link_rate", "rad/s", "trips when an estimated |th1d| or |th2d| passes this", "inf (none)"));
+  t.push_back(SupervisorLimit<&SupervisorConfig::stale_after_s, 1.0>(
+      "stale_after", "s", "trips when a measurement is older than this", "10 periods"));
+  return t;
+}
+
+const std::vector<ScenarioField>& Schema() {
+  static const std::vector<ScenarioField> schema = MakeSchema();
+  return schema;
+}
+
+constexpr std::array<ScenarioSection, 6> kSections = {
+    ScenarioSection{"", "the run as a whole"},
+    ScenarioSection{"controller",
+                    "the rig's computer: the gain (or its LQR design), eq 32's filters, the "
+                    "command's limits"},
+    ScenarioSection{"noise", "measurement noise (Fig 7)"},
+    ScenarioSection{"disturbance",
+                    "impulses added to the command (Fig 8) and a force pulse on the cart"},
+    ScenarioSection{"limits", "the simulator's fall verdict, on the true state"},
+    ScenarioSection{"supervisor",
+                    "the safety supervisor's trips, on the estimate (absent keys: the "
+                    "simulator's automatic limits, loose enough to trip no run before it falls)"},
+};
+
+std::string KeyName(const ScenarioField& f) {
+  return f.section.empty() ? std::string(f.key) : fmt::format("{}.{}", f.section, f.key);
+}
+
+// --------------------------------------------------------------------------
+// reading
 
 class Reader {
  public:
@@ -29,108 +538,291 @@ class Reader {
     return n.source().begin.line ? fmt::format("{}:{}", source_, n.source().begin.line)
                                  : std::string(source_);
   }
-  [[noreturn]] void Fail(const toml::node& n, const std::string& key,
-                         const std::string& what) const {
-    std::ostringstream v;
-    n.visit([&v](const auto& x) { v << x; });
-    throw InputError(fmt::format("{}: {} = {}: expected {}", Where(n), key, v.str(), what));
+  void Add(const std::string& message) { errors_.push_back(message); }
+  void Fail(const toml::node& n, const std::string& key, const std::string& what) {
+    Add(fmt::format("{}: {} = {}: expected {}", Where(n), key, io_detail::NodeText(n), what));
   }
-  // refuses keys of `table` not in `known`
-  void Known(const toml::table& table, const std::string& prefix,
-             const std::set<std::string>& known) const {
-    for (auto&& [k, v] : table) {
-      if (!known.count(std::string(k.str()))) {
-        std::string list;
-        for (const std::string& s : known) list += (list.empty() ? "" : ", ") + s;
-        throw InputError(
-            fmt::format("{}: unknown key \"{}{}\" (known: {})", Where(v), prefix, k.str(), list));
-      }
-    }
-  }
-  bool Number(const toml::table& t, const std::string& key, const std::string& full, double& out,
-              double min, double max, bool min_open = false) const {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    double v;
-    if (const auto* f = n->as_floating_point()) {
-      v = f->get();
-    } else if (const auto* i = n->as_integer()) {
-      v = static_cast<double>(i->get());
-    } else {
-      Fail(*n, full, "a number");
-    }
-    const bool below = min_open ? !(v > min) : !(v >= min);
-    if (!std::isfinite(v) || below || v > max) {
-      Fail(*n, full,
-           fmt::format("a finite number {} {} and <= {}", min_open ? ">" : ">=", min, max));
-    }
-    out = v;
-    return true;
-  }
-  bool Bool(const toml::table& t, const std::string& key, bool& out) const {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    if (!n->as_boolean()) Fail(*n, key, "true or false");
-    out = n->as_boolean()->get();
-    return true;
-  }
-  bool Text(const toml::table& t, const std::string& key, const std::string& full, std::string& out,
-            const std::set<std::string>& choices = {}) const {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    if (!n->as_string()) Fail(*n, full, "a string");
-    out = n->as_string()->get();
-    if (!choices.empty() && !choices.count(out)) {
-      std::string list;
-      for (const std::string& s : choices)
-        list += (list.empty() ? "" : ", ") + fmt::format("\"{}\"", s);
-      Fail(*n, full, "one of " + list);
-    }
-    return true;
-  }
-  bool Vector(const toml::table& t, const std::string& key, const std::string& full,
-              Eigen::VectorXd& out, int size, bool nonneg = false) const {
-    const toml::node* n = t.get(key);
-    if (!n) return false;
-    const auto* a = n->as_array();
-    if (!a || static_cast<int>(a->size()) != size)
-      Fail(*n, full, fmt::format("an array of {} numbers", size));
-    out.resize(size);
-    for (int i = 0; i < size; ++i) {
-      const toml::node& e = *a->get(static_cast<std::size_t>(i));
-      double v;
-      if (const auto* f = e.as_floating_point()) {
-        v = f->get();
-      } else if (const auto* k = e.as_integer()) {
-        v = static_cast<double>(k->get());
-      } else {
-        Fail(*n, full, fmt::format("an array of {} numbers (item {} is not one)", size, i + 1));
-      }
-      if (!std::isfinite(v) || (nonneg && v < 0)) {
-        Fail(*n, full,
-             fmt::format("{} numbers, finite{} (item {})", size, nonneg ? " and >= 0" : "", i + 1));
-      }
-      out[i] = v;
-    }
-    return true;
-  }
-  const toml::table* Table(const std::string& key) const {
-    const toml::node* n = root_.get(key);
-    if (!n) return nullptr;
-    if (!n->is_table()) Fail(*n, key, fmt::format("a table [{}]", key));
-    return n->as_table();
+  bool ok() const { return errors_.empty(); }
+  void Throw() const {
+    if (errors_.empty()) return;
+    std::string m;
+    for (const std::string& e : errors_) m += (m.empty() ? "" : "\n") + e;
+    throw InputError(m);
   }
 
+  const toml::node* Node(const ScenarioField& f) const {
+    if (f.section.empty()) return root_.get(f.key);
+    const toml::node* t = root_.get(f.section);
+    return t && t->is_table() ? t->as_table()->get(f.key) : nullptr;
+  }
+
+  // unknown sections and keys, with hints; sections that are not tables
+  void CheckKnown() {
+    std::vector<std::string> root_known;
+    for (const ScenarioField& f : Schema()) {
+      if (f.section.empty()) root_known.emplace_back(f.key);
+    }
+    for (const ScenarioSection& s : kSections) {
+      if (!s.name.empty()) root_known.push_back(fmt::format("[{}]", s.name));
+    }
+    for (auto&& [key, node] : root_) {
+      const std::string k(key.str());
+      const ScenarioSection* section = nullptr;
+      for (const ScenarioSection& s : kSections) {
+        if (!s.name.empty() && s.name == k) section = &s;
+      }
+      const bool root_key = std::any_of(Schema().begin(), Schema().end(), [&](const auto& f) {
+        return f.section.empty() && f.key == k;
+      });
+      if (!section && !root_key) {
+        Add(fmt::format("{}: unknown {} \"{}\": {}", Where(node),
+                        node.is_table() ? "section" : "key", k,
+                        io_detail::Hint(node.is_table() ? "[" + k + "]" : k, root_known)));
+        continue;
+      }
+      if (!section) continue;
+      if (!node.is_table()) {
+        Add(fmt::format("{}: {} = {}: expected a table [{}]", Where(node), k,
+                        io_detail::NodeText(node), k));
+        continue;
+      }
+      std::vector<std::string> known;
+      for (const ScenarioField& f : Schema()) {
+        if (f.section == k) known.emplace_back(f.key);
+      }
+      for (auto&& [sub, subnode] : *node.as_table()) {
+        if (std::find(known.begin(), known.end(), std::string(sub.str())) == known.end()) {
+          Add(fmt::format("{}: unknown key \"{}.{}\": {}", Where(subnode), k, sub.str(),
+                          io_detail::Hint(sub.str(), known)));
+        }
+      }
+    }
+  }
+
+  // the node as the field's kind, checked against its range; nullopt (and an
+  // error recorded) when it is not
+  std::optional<V> Read(const ScenarioField& f, const toml::node& n) {
+    const std::string key = KeyName(f);
+    const auto number = [](const toml::node& e) -> std::optional<double> {
+      if (const auto* d = e.as_floating_point()) return d->get();
+      if (const auto* i = e.as_integer()) return static_cast<double>(i->get());
+      return std::nullopt;
+    };
+    const auto in_range = [&f](double v) {
+      if (std::isnan(v)) return false;
+      if (std::isinf(v) && !f.allow_inf) return false;
+      const bool below = f.min_open ? !(v > f.min) : !(v >= f.min);
+      return !below && v <= f.max;
+    };
+    switch (f.kind) {
+      case Kind::kNumber: {
+        const std::optional<double> v = number(n);
+        if (!v || !in_range(*v)) {
+          Fail(n, key, DescribeScenarioRange(f));
+          return std::nullopt;
+        }
+        return V(*v);
+      }
+      case Kind::kInteger: {
+        const auto* i = n.as_integer();
+        if (!i || !in_range(static_cast<double>(i->get()))) {
+          Fail(n, key, DescribeScenarioRange(f));
+          return std::nullopt;
+        }
+        return V(static_cast<std::int64_t>(i->get()));
+      }
+      case Kind::kBoolean:
+        if (!n.as_boolean()) {
+          Fail(n, key, "true or false");
+          return std::nullopt;
+        }
+        return V(n.as_boolean()->get());
+      case Kind::kChoice:
+      case Kind::kText: {
+        const auto* s = n.as_string();
+        if (!s || (f.kind == Kind::kText && s->get().empty())) {
+          Fail(n, key, DescribeScenarioRange(f));
+          return std::nullopt;
+        }
+        if (f.kind == Kind::kChoice &&
+            std::find(f.choices.begin(), f.choices.end(), s->get()) == f.choices.end()) {
+          Fail(n, key, DescribeScenarioRange(f));
+          return std::nullopt;
+        }
+        return V(std::string(s->get()));
+      }
+      case Kind::kTextList: {
+        const auto* a = n.as_array();
+        std::vector<std::string> items;
+        if (a) {
+          for (const toml::node& e : *a) {
+            if (!e.as_string()) {
+              a = nullptr;
+              break;
+            }
+            items.push_back(e.as_string()->get());
+          }
+        }
+        if (!a) {
+          Fail(n, key, "an array of strings");
+          return std::nullopt;
+        }
+        return V(items);
+      }
+      case Kind::kVector: {
+        const auto* a = n.as_array();
+        if (!a || static_cast<int>(a->size()) != f.size) {
+          Fail(n, key, fmt::format("an array of {}", DescribeScenarioRange(f)));
+          return std::nullopt;
+        }
+        std::vector<double> items;
+        for (std::size_t i = 0; i < a->size(); ++i) {
+          const std::optional<double> v = number(*a->get(i));
+          if (!v) {
+            Fail(n, key, fmt::format("an array of {} numbers (item {} is not one)", f.size, i + 1));
+            return std::nullopt;
+          }
+          if (!in_range(*v)) {
+            Fail(n, key, fmt::format("{} (item {} is not)", DescribeScenarioRange(f), i + 1));
+            return std::nullopt;
+          }
+          items.push_back(*v);
+        }
+        return V(items);
+      }
+    }
+    return std::nullopt;
+  }
+
+ private:
   const toml::table& root_;
   std::string_view source_;
+  std::vector<std::string> errors_;
 };
 
+// --------------------------------------------------------------------------
+// writing
+
+std::string TomlString(const std::string& s) {
+  std::ostringstream os;
+  os << toml::value<std::string>(s);
+  return os.str();
+}
+
+// a TOML float: the shortest text that reads back to the same value (inf as inf)
+std::string TomlFloat(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = fmt::format("{}", v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+// the value's text; a number in a derived unit (degrees) gets the fewest
+// digits that give back the same stored value
+std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value) {
+  switch (f.kind) {
+    case Kind::kNumber: {
+      const double v = std::get<double>(value);
+      if (f.set && std::isfinite(v)) {
+        for (int digits = 15; digits <= 17; ++digits) {
+          const std::string text = fmt::format("{:.{}g}", v, digits);
+          Scenario copy = s;
+          f.set(copy, V(std::strtod(text.c_str(), nullptr)));
+          if (f.get(copy) == f.get(s)) return TomlFloat(std::strtod(text.c_str(), nullptr));
+        }
+      }
+      return TomlFloat(v);
+    }
+    case Kind::kInteger:
+      return fmt::format("{}", std::get<std::int64_t>(value));
+    case Kind::kBoolean:
+      return std::get<bool>(value) ? "true" : "false";
+    case Kind::kChoice:
+    case Kind::kText:
+      return TomlString(std::get<std::string>(value));
+    case Kind::kTextList: {
+      const auto& items = std::get<std::vector<std::string>>(value);
+      if (items.empty()) return "[]";
+      std::string out = "[\n";
+      for (const std::string& i : items) out += fmt::format("  {},\n", TomlString(i));
+      return out + "]";
+    }
+    case Kind::kVector: {
+      std::string out = "[";
+      for (double v : std::get<std::vector<double>>(value)) {
+        out += (out.size() > 1 ? ", " : "") + TomlFloat(v);
+      }
+      return out + "]";
+    }
+  }
+  return "";
+}
+
+// "# " + text, wrapped at word boundaries to lines of at most 88 characters
+std::string CommentBlock(std::string_view text) {
+  constexpr std::size_t kWidth = 88;
+  std::string out, line = "#";
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find(' ', start);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view word = text.substr(start, end - start);
+    if (line.size() > 2 && line.size() + 1 + word.size() > kWidth) {
+      out += line + "\n";
+      line = "#  ";
+    }
+    line += " ";
+    line += word;
+    start = end + 1;
+  }
+  return out + line + "\n";
+}
+
 }  // namespace
+
+std::span<const ScenarioSection> ScenarioSections() { return kSections; }
+std::span<const ScenarioField> ScenarioSchema() { return Schema(); }
+
+std::string DescribeScenarioRange(const ScenarioField& f) {
+  const std::string unit = f.unit.empty() ? "" : " " + std::string(f.unit);
+  switch (f.kind) {
+    case Kind::kNumber:
+    case Kind::kInteger:
+    case Kind::kVector: {
+      std::string what = f.kind == Kind::kInteger ? "a whole number"
+                         : f.allow_inf            ? "a number"
+                                                  : "a finite number";
+      if (f.min > -kInf) {
+        what += fmt::format(" {} {}", f.min_open ? ">" : ">=", FormatNumber(f.min));
+      }
+      if (f.max < kInf) what += fmt::format(" and <= {}", FormatNumber(f.max));
+      if (f.kind != Kind::kVector) what += unit;
+      if (f.allow_inf && f.max == kInf) what += " (inf: none)";
+      if (f.kind == Kind::kVector) return fmt::format("{} numbers, each {}", f.size, what);
+      return what;
+    }
+    case Kind::kBoolean:
+      return "true or false";
+    case Kind::kChoice: {
+      std::string s = "one of";
+      for (std::size_t i = 0; i < f.choices.size(); ++i) {
+        s += fmt::format("{} \"{}\"", i == 0 ? "" : ",", f.choices[i]);
+      }
+      return s;
+    }
+    case Kind::kText:
+      return "a non-empty string";
+    case Kind::kTextList:
+      return "an array of strings";
+  }
+  return "";
+}
 
 Scenario PresetScenario(const std::string& name) {
   Scenario s;
   s.config = Preset(name);
   s.name = name;
+  s.preset = name;
   s.assumptions = PresetAssumptions(name);
   return s;
 }
@@ -138,168 +830,178 @@ Scenario PresetScenario(const std::string& name) {
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir) {
   const toml::table root = io_detail::ParseToml(text, source);
-  const Reader r(root, source);
-  r.Known(root, "",
-          {"name", "preset", "rig", "duration", "seed", "period", "substeps", "plant", "ideal",
-           "initial_state", "reference", "controller", "noise", "disturbance", "limits"});
-  Scenario s;
-  std::string preset;
-  if (r.Text(root, "preset", "preset", preset)) {
-    try {
-      s = PresetScenario(preset);
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: {}", r.Where(*root.get("preset")), e.what()));
+  Reader r(root, source);
+  r.CheckKnown();
+  const std::vector<ScenarioField>& schema = Schema();
+  const auto field = [&](std::string_view section, std::string_view key) -> const ScenarioField& {
+    return *std::find_if(schema.begin(), schema.end(),
+                         [&](const auto& f) { return f.section == section && f.key == key; });
+  };
+
+  // the preset first, then the rig: the other keys override what they bring
+  Scenario s = PresetScenario("fig6");
+  s.preset.clear();
+  if (const toml::node* n = r.Node(field("", "preset"))) {
+    if (!n->as_string()) {
+      r.Read(field("", "preset"), *n);  // records the error
+    } else {
+      try {
+        s = PresetScenario(n->as_string()->get());  // refuses an unknown name, naming the presets
+      } catch (const InputError& e) {
+        r.Add(fmt::format("{}: {}", r.Where(*n), e.what()));
+      }
     }
-  } else {
-    s.config = Preset("fig6");
-    s.name = "scenario";
-    s.assumptions = PresetAssumptions("fig6");
   }
   s.name = std::string(source);
-  r.Text(root, "name", "name", s.name);
-  SimulationConfig& c = s.config;
-  std::string rig_path;
-  if (r.Text(root, "rig", "rig", rig_path)) {
-    const std::filesystem::path p = std::filesystem::path(rig_path).is_absolute()
-                                        ? std::filesystem::path(rig_path)
-                                        : base_dir / rig_path;
-    c.rig = LoadRigFile(p);
-    s.assumptions.push_back("rig: " + p.string());
-  }
-  r.Number(root, "duration", "duration", c.duration_s, 0.0, 1e6, true);
-  double seed = static_cast<double>(c.seed);
-  if (r.Number(root, "seed", "seed", seed, 0.0, 9.007199254740992e15)) {
-    if (seed != std::floor(seed)) r.Fail(*root.get("seed"), "seed", "a whole number >= 0");
-    c.seed = static_cast<std::uint64_t>(seed);
-  }
-  r.Number(root, "period", "period", c.period_s, 0.0, 1.0, true);
-  double sub = c.substeps;
-  if (r.Number(root, "substeps", "substeps", sub, 1.0, 10000.0)) {
-    if (sub != std::floor(sub))
-      r.Fail(*root.get("substeps"), "substeps", "a whole number from 1 to 10000");
-    c.substeps = static_cast<int>(sub);
-  }
-  std::string plant;
-  if (r.Text(root, "plant", "plant", plant, {"el", "bm"})) {
-    c.plant = plant == "bm" ? PlantForm::kBraytonMoser : PlantForm::kEulerLagrange;
-  }
-  std::string integrator;
-  if (r.Text(root, "integrator", "integrator", integrator, {"rk4", "dopri"})) {
-    c.integrator = integrator == "dopri" ? Integrator::kDormandPrince : Integrator::kRk4;
-  }
-  r.Bool(root, "ideal", c.ideal);
-  Eigen::VectorXd v;
-  if (r.Vector(root, "initial_state", "initial_state", v, 6)) c.x0 = v;
-  if (r.Vector(root, "reference", "reference", v, 6)) c.x_ref = v;
-
-  if (const toml::table* t = r.Table("controller")) {
-    r.Known(*t, "controller.", {"gain", "model", "q", "r", "bryson", "umax", "discrete"});
-    if (r.Vector(*t, "gain", "controller.gain", v, 6)) {
-      if (t->get("q") || t->get("r") || t->get("model") || t->get("discrete") || t->get("bryson") ||
-          t->get("umax")) {
-        r.Fail(*t->get("gain"), "controller.gain",
-               "either a gain or an LQR design (model, q, r, discrete), not both");
-      }
-      c.K = v.transpose();
-      s.assumptions.push_back("gain from the scenario file");
-    } else {
-      std::string model = "el";
-      r.Text(*t, "model", "controller.model", model, {"el", "paper-circuit", "exact-circuit"});
-      Eigen::VectorXd q(6);
-      q << 10, 100, 2500, 0, 0.1, 0.1;
-      double rr = 0.01;
-      if (const toml::node* bn = t->get("bryson")) {
-        // Bryson's rule: the largest acceptable errors (inf: no weight) and umax
-        if (t->get("q") || t->get("r")) {
-          r.Fail(*bn, "controller.bryson", "Bryson's errors or q and r, not both");
-        }
-        const auto* a = bn->as_array();
-        if (!a || a->size() != 6)
-          r.Fail(*bn, "controller.bryson", "an array of 6 numbers (inf allowed)");
-        std::vector<double> errors;
-        for (const toml::node& e : *a) {
-          const auto* f = e.as_floating_point();
-          const auto* i = e.as_integer();
-          if (!f && !i) r.Fail(*bn, "controller.bryson", "an array of 6 numbers (inf allowed)");
-          errors.push_back(f ? f->get() : static_cast<double>(i->get()));
-        }
-        double umax = 10.0;
-        r.Number(*t, "umax", "controller.umax", umax, 0.0, 1e6, true);
-        try {
-          const BrysonWeights w = Bryson(errors, umax);
-          q = w.Q.diagonal();
-          rr = w.R(0, 0);
-        } catch (const InputError& e) {
-          throw InputError(fmt::format("{}: controller.bryson: {}", r.Where(*bn), e.what()));
-        }
-      } else if (t->get("umax")) {
-        r.Fail(*t->get("umax"), "controller.umax", "it only with controller.bryson");
-      } else {
-        r.Vector(*t, "q", "controller.q", q, 6, true);
-        r.Number(*t, "r", "controller.r", rr, 0.0, 1e12, true);
-      }
-      bool discrete = false;
-      r.Bool(*t, "discrete", discrete);
-      Eigen::MatrixXd a, b, to_mech = Eigen::MatrixXd::Identity(6, 6);
-      if (model == "el") {
-        const Linearization lin = EulerLagrangeModel(c.rig).Linearize(Equilibrium::kUpright);
-        a = lin.A;
-        b = lin.B;
-      } else {
-        const Circuit circ = model == "paper-circuit"
-                                 ? PaperCircuit(c.rig)
-                                 : ExactCircuit(EulerLagrangeModel(c.rig), Equilibrium::kUpright);
-        a = circ.A;
-        b = circ.B;
-        to_mech = circ.to_mechanical;
-      }
-      const Eigen::MatrixXd qm = q.asDiagonal(), rm = Eigen::MatrixXd::Constant(1, 1, rr);
+  if (const toml::node* n = r.Node(field("", "rig"))) {
+    if (const std::optional<V> v = r.Read(field("", "rig"), *n)) {
+      s.rig = std::get<std::string>(*v);
+      const std::filesystem::path p = std::filesystem::path(s.rig).is_absolute()
+                                          ? std::filesystem::path(s.rig)
+                                          : base_dir / s.rig;
       try {
-        const LqrResult lq = discrete ? SampledLqr(a, b, qm, rm, c.period_s) : Lqr(a, b, qm, rm);
-        c.K = (lq.K * to_mech.inverse()).row(0);
+        UseRig(s.config, LoadRigFile(p));
+        s.assumptions.push_back("rig: " + p.string());
       } catch (const InputError& e) {
-        throw InputError(fmt::format("{}: [controller]: {}", r.Where(*t), e.what()));
+        r.Add(fmt::format("{}: rig = \"{}\": {}", r.Where(*n), s.rig, e.what()));
       }
-      s.assumptions.push_back(
-          fmt::format("gain: LQR on the {} model{}", model, discrete ? ", discrete" : ""));
     }
   }
-  if (const toml::table* t = r.Table("noise")) {
-    r.Known(*t, "noise.", {"variance"});
-    if (r.Vector(*t, "variance", "noise.variance", v, 3, true)) c.noise_variance = v;
-  }
-  if (const toml::table* t = r.Table("disturbance")) {
-    r.Known(*t, "disturbance.",
-            {"impulse_amplitude", "impulse_period", "impulse_width", "impulse_start", "pulse_force",
-             "pulse_start", "pulse_duration"});
-    Disturbances& d = c.disturbances;
-    r.Number(*t, "impulse_amplitude", "disturbance.impulse_amplitude", d.impulse_amplitude_v, -1e4,
-             1e4);
-    r.Number(*t, "impulse_period", "disturbance.impulse_period", d.impulse_period_s, 0.0, 1e6,
-             true);
-    r.Number(*t, "impulse_width", "disturbance.impulse_width", d.impulse_width_s, 0.0, 1e6);
-    r.Number(*t, "impulse_start", "disturbance.impulse_start", d.impulse_start_s, 0.0, 1e6);
-    r.Number(*t, "pulse_force", "disturbance.pulse_force", d.pulse_force_n, -1e6, 1e6);
-    r.Number(*t, "pulse_start", "disturbance.pulse_start", d.pulse_start_s, 0.0, 1e6);
-    r.Number(*t, "pulse_duration", "disturbance.pulse_duration", d.pulse_duration_s, 0.0, 1e6);
-  }
-  if (const toml::table* t = r.Table("limits")) {
-    r.Known(*t, "limits.", {"angle_deg", "rail"});
-    double deg = c.angle_limit_rad * 180.0 / std::numbers::pi;
-    if (r.Number(*t, "angle_deg", "limits.angle_deg", deg, 0.0, 180.0, true)) {
-      c.angle_limit_rad = deg * std::numbers::pi / 180.0;
+
+  // every other key, in the schema's order
+  std::set<std::string> given;
+  for (const ScenarioField& f : schema) {
+    if (!f.set) continue;  // preset, rig: read above
+    const toml::node* n = r.Node(f);
+    if (!n) continue;
+    if (const std::optional<V> v = r.Read(f, *n)) {
+      f.set(s, *v);
+      given.insert(KeyName(f));
     }
-    r.Number(*t, "rail", "limits.rail", c.rail_limit_m, 0.0, 1e3, true);
   }
-  if (c.period_s > c.duration_s) {
-    throw InputError(fmt::format("{}: period {} s is longer than the duration {} s", source,
-                                 c.period_s, c.duration_s));
+  const auto node = [&](const char* section, const char* key) {
+    return r.Node(field(section, key));
+  };
+
+  // the gain, or its design
+  const bool has_gain = given.count("controller.gain") > 0;
+  const bool has_design = std::any_of(given.begin(), given.end(), [](const std::string& k) {
+    return k == "controller.model" || k == "controller.q" || k == "controller.r" ||
+           k == "controller.bryson" || k == "controller.umax" || k == "controller.discrete";
+  });
+  if (has_gain && has_design) {
+    r.Fail(*node("controller", "gain"), "controller.gain",
+           "either a gain or an LQR design (model, q, r, discrete), not both");
+  } else if (has_design && s.design) {
+    ControllerDesignSpec& d = *s.design;
+    const bool qr = given.count("controller.q") || given.count("controller.r");
+    if (d.bryson && qr) {
+      r.Fail(*node("controller", "bryson"), "controller.bryson",
+             "Bryson's errors or q and r, not both");
+    } else if (!d.bryson && given.count("controller.umax")) {
+      r.Fail(*node("controller", "umax"), "controller.umax", "it only with controller.bryson");
+    } else if (r.ok()) {
+      Eigen::MatrixXd q = d.q.asDiagonal(), rr = Eigen::MatrixXd::Constant(1, 1, d.r);
+      bool weights = true;
+      if (d.bryson) {
+        try {
+          const BrysonWeights w = Bryson(*d.bryson, d.umax);
+          q = w.Q;
+          rr = w.R;
+        } catch (const InputError& e) {
+          r.Add(fmt::format("{}: controller.bryson: {}", r.Where(*node("controller", "bryson")),
+                            e.what()));
+          weights = false;
+        }
+      }
+      if (weights) {
+        try {
+          s.config.controller.K =
+              DesignGain(s.config.rig, d.model, q, rr, d.discrete, s.config.controller.period_s);
+          if (!given.count("assumptions")) {
+            s.assumptions.push_back(fmt::format("gain: LQR on the {} model{}", d.model,
+                                                d.discrete ? ", discrete" : ""));
+          }
+        } catch (const InputError& e) {
+          r.Add(fmt::format("{}: [controller]: {}", r.Where(*root.get("controller")), e.what()));
+        }
+      }
+    }
+  } else if (has_gain && !given.count("assumptions")) {
+    s.assumptions.push_back("gain from the scenario file");
   }
+  if (!has_design) s.design.reset();
+
+  // what no single key can see
+  if (r.ok()) {
+    const SimulationConfig& c = s.config;
+    const toml::node* period = node("", "period");
+    const toml::node* duration = node("", "duration");
+    const std::string at = period     ? r.Where(*period)
+                           : duration ? r.Where(*duration)
+                                      : std::string(source);
+    if (c.controller.period_s > c.duration_s) {
+      r.Add(fmt::format("{}: period {} s is longer than the duration {} s", at,
+                        c.controller.period_s, c.duration_s));
+    } else {
+      try {
+        ValidateSimulation(c);
+      } catch (const InputError& e) {
+        // the line of the key most likely at fault: a filter, the period, the delay
+        const toml::node* blame = nullptr;
+        const std::string what = e.what();
+        for (const char* key : {"cart_cutoff", "link_cutoff", "damping", "max_voltage"}) {
+          if (!blame && what.find("filter") != std::string::npos) blame = node("controller", key);
+        }
+        if (!blame && what.find("delay") != std::string::npos)
+          blame = node("", "computation_delay");
+        if (!blame) blame = period;
+        r.Add(fmt::format("{}: {}", blame ? r.Where(*blame) : std::string(source), what));
+      }
+    }
+  }
+  r.Throw();
   return s;
 }
 
 Scenario LoadScenarioFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(fmt::format("{}: is a directory, not a scenario file", path.string()));
+  }
   return ParseScenario(io_detail::ReadText(path, "scenario"), path.string(), path.parent_path());
+}
+
+std::string FormatScenario(const Scenario& s, bool commented) {
+  std::string out;
+  if (commented) {
+    out +=
+        "# cpdip scenario file: one simulated experiment (docs/scenario-files.md).\n"
+        "# SI units unless a key's name says otherwise; every key is optional, an absent key\n"
+        "# keeps the preset's value. State order [x, th1, th2, xd, th1d, th2d]; u = -K (x - "
+        "x_ref).\n";
+  }
+  for (const ScenarioSection& section : kSections) {
+    if (!section.name.empty()) {
+      out += "\n";
+      if (commented) out += CommentBlock(section.meaning);
+      out += fmt::format("[{}]\n", section.name);
+    }
+    for (const ScenarioField& f : Schema()) {
+      if (f.section != section.name) continue;
+      const std::optional<V> value = f.get(s);
+      if (commented) {
+        std::string head = f.unit.empty() ? "" : fmt::format("[{}] ", f.unit);
+        out += CommentBlock(fmt::format("{}{}; {}", head, f.meaning, DescribeScenarioRange(f)));
+      }
+      if (value) {
+        out += fmt::format("{} = {}\n", f.key, ValueText(f, s, *value));
+      } else if (commented) {
+        out += fmt::format("# {} = ...  (absent: {})\n", f.key, f.unset);
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace cpdip

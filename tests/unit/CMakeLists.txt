@@ -9,6 +9,8 @@ add_executable(cpdip_tests
   test_circuit.cpp
   test_lqr.cpp
   test_sim.cpp
+  test_loop.cpp
+  test_scenario.cpp
   test_ident.cpp
   test_design.cpp
   test_paper.cpp

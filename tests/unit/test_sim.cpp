@@ -15,6 +15,7 @@
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "cpdip/sim/simulator.hpp"
 
 namespace cpdip {
@@ -31,13 +32,13 @@ TEST(Simulator, SmallIdealLoopFollowsTheExactDiscreteLinearSolution) {
   ASSERT_FALSE(r.fell);
   // x_{k+1} = Phi x_k + Gamma u_k, u_k = -K x_k (zero-order hold, matrix exponential)
   const Linearization lin = EulerLagrangeModel(c.rig).Linearize(Equilibrium::kUpright);
-  const ZeroOrderHold d = DiscretizeZoh(lin.A, lin.B, c.period_s);
+  const ZeroOrderHold d = DiscretizeZoh(lin.A, lin.B, c.controller.period_s);
   Eigen::VectorXd x = c.x0;
   double worst = 0.0, peak = 0.0;
   for (const Sample& s : r.trajectory) {
     worst = std::max(worst, (s.x - x).cwiseAbs().maxCoeff());
     peak = std::max(peak, x.cwiseAbs().maxCoeff());
-    const double u = -(c.K * x)(0, 0);
+    const double u = -(c.controller.K * x)(0, 0);
     EXPECT_NEAR(s.u, u, 1e-9 * (1 + std::abs(u)));
     x = d.Phi * x + d.Gamma * u;
   }
@@ -136,10 +137,20 @@ TEST(SignalChain, NoiseHasTheSetVarianceAndRepeatsBitForBit) {
 }
 
 TEST(SignalChain, SaturationHoldsAndTheActuatorLaws) {
+  // the controller's +-10 V limit: a command of +-25 V and one of 3 V
+  ControllerParams p = ControllerParams::FromRig(DefaultRig());
+  p.K << 1.0, 0, 0, 0, 0, 0;
+  Controller ctl(p);
+  const auto command = [&ctl](double x) {
+    Measurement m;
+    m.positions << x, 0.0, 0.0;
+    ctl.Reset(m);
+    return ctl.Step(m).u_v;
+  };
+  EXPECT_EQ(command(-25.0), 10.0);
+  EXPECT_EQ(command(25.0), -10.0);
+  EXPECT_EQ(command(-3.0), 3.0);
   const Actuator act{DefaultRig().actuator};
-  EXPECT_EQ(act.Saturate(25.0), 10.0);
-  EXPECT_EQ(act.Saturate(-25.0), -10.0);
-  EXPECT_EQ(act.Saturate(3.0), 3.0);
   EXPECT_EQ(act.Force(3.0, 0.7), 3.0);  // 1 N per V, the speed does not matter
   ActuatorParams speed = DefaultRig().actuator;
   speed.model = ActuatorModel::kSpeed;
@@ -151,16 +162,17 @@ TEST(SignalChain, SaturationHoldsAndTheActuatorLaws) {
 }
 
 TEST(SignalChain, DisturbancesAreWhereTheScenarioPutsThem) {
-  Disturbances d;
+  TestSignal d;
   d.impulse_amplitude_v = 1.0;
   EXPECT_EQ(d.VoltageAt(1.99), 0.0);
   EXPECT_EQ(d.VoltageAt(2.0), 1.0);
   EXPECT_EQ(d.VoltageAt(2.19), 1.0);
   EXPECT_EQ(d.VoltageAt(2.21), 0.0);
   EXPECT_EQ(d.VoltageAt(6.1), 1.0);  // every 4 s
-  d.pulse_force_n = 5.0;
-  EXPECT_EQ(d.ForceAt(1.05), 5.0);
-  EXPECT_EQ(d.ForceAt(1.2), 0.0);
+  ForcePulse f;
+  f.force_n = 5.0;
+  EXPECT_EQ(f.ForceAt(1.05), 5.0);
+  EXPECT_EQ(f.ForceAt(1.2), 0.0);
 }
 
 TEST(Presets, ThePapersExperimentsStayBalancedWithEq31Gains) {
@@ -222,7 +234,7 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
     c.substeps = (i % 3 == 0) ? 8 : 4;  // two lockstep groups by sub-steps
     c.x0 << 0.01 * i, 0.02 - 0.004 * i, 0.01, 0.0, 0.1, 0.0;
     if (i == 5) c.x0[1] = 0.6;  // falls inside its group
-    if (i == 7) c.x_ref[0] = 0.05;
+    if (i == 7) c.controller.x_ref[0] = 0.05;
     configs.push_back(c);
   }
   SimulationConfig bm = configs[1];
@@ -255,14 +267,14 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
     const SimulationConfig& c = configs[i];
     const EulerLagrangeModel el(c.rig);
     State x = c.x0;
-    const long steps = std::lround(c.duration_s / c.period_s);
+    const long steps = std::lround(c.duration_s / c.controller.period_s);
     ASSERT_EQ(batch[i].trajectory.size(), static_cast<std::size_t>(steps) + 1) << i;
     for (long k = 0; k < steps; ++k) {
       ASSERT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].x, x) << i << " sample " << k;
-      const double u = -(c.K * (x - c.x_ref))(0, 0);
+      const double u = -(c.controller.K * (x - c.controller.x_ref))(0, 0);
       EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
       const auto f = [&](const State& z) { return el.Derivative(z, u); };
-      for (int j = 0; j < c.substeps; ++j) x = Rk4Step(f, x, c.period_s / c.substeps);
+      for (int j = 0; j < c.substeps; ++j) x = Rk4Step(f, x, c.controller.period_s / c.substeps);
     }
     EXPECT_EQ(batch[i].trajectory.back().x, x) << i;
   }
@@ -309,14 +321,14 @@ TEST(Simulator, BadConfigurationsAreRefused) {
   c.noise_variance[0] = -1;
   EXPECT_TRUE(refused(c, "noise"));
   c = Preset("fig6");
-  c.period_s = 0;
+  c.controller.period_s = 0;
   EXPECT_TRUE(refused(c, "sample period"));
   EXPECT_THROW(Preset("fig9"), InputError);
 }
 
 TEST(Simulator, AFallEndsTheRunWithATimeNotNan) {
   SimulationConfig c = Preset("fig6");
-  c.K.setZero();  // no control: the links fall
+  c.controller.K.setZero();  // no control: the links fall
   const SimulationResult r = Simulate(c);
   ASSERT_TRUE(r.fell);
   EXPECT_GT(*r.fell_at_s, 0.1);

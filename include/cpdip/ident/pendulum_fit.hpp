@@ -100,8 +100,10 @@ std::vector<double> FittedSwing(const PendulumFit& fit, const SwingRecord& recor
 /// A synthetic swing: eq 24 integrated by adaptive Dormand-Prince (rtol
 /// 1e-12, a different integrator and form than the fit's), released at rest
 /// from `release_rad` at t = -record_delay_s, sampled from t = 0; Gaussian
-/// noise (seeded, repeatable) added to the true angle and then, if
-/// counts_per_rev > 0, quantised by an encoder (whole counts: floor).
+/// the simulator's sensor model (plant/sensors.hpp): if counts_per_rev > 0,
+/// quantised by an encoder (whole counts: floor), then Gaussian noise (seeded,
+/// repeatable) added to the reading, as the paper added it to the measured
+/// signals.
 struct SwingSynthesis {
   double J = 0.0, b = 0.0, mass_kg = 0.0, com_m = 0.0;
   double gravity_m_per_s2 = 9.80665;

@@ -2,46 +2,56 @@
 /// @file
 /// Scenario files: one simulated experiment in TOML.
 ///
+/// One table, ScenarioSchema(), lists every key with its section, unit,
+/// meaning and valid range; the parser (file:line errors, did-you-mean hints,
+/// range checks), the commented printer of `cpdip scenario` and
+/// docs/scenario-files.md all follow it. Every key is optional; absent keys
+/// keep the preset's value (fig6's when there is no `preset`). A short file:
+///
 /// ```toml
-/// preset = "fig6"            # optional: start from a built-in scenario
-/// rig = "my-rig.toml"        # optional: a rig file, relative to this file
-/// duration = 20.0            # s
-/// seed = 1                   # noise generator seed (whole number >= 0)
-/// period = 0.001             # controller sample period, s
-/// substeps = 4               # RK4 steps per period
-/// plant = "el"               # "el" (Euler-Lagrange) or "bm" (Brayton-Moser)
-/// integrator = "rk4"         # "rk4" (substeps fixed steps) or "dopri" (adaptive, rtol 1e-10)
-/// ideal = false              # exact full-state feedback, no signal chain
-/// initial_state = [0, 0.02, -0.02, 0, 0, 0]   # x, th1, th2, xd, th1d, th2d (SI)
-/// reference = [0, 0, 0, 0, 0, 0]
-/// [controller]               # either a gain ...
-/// gain = [31.6228, -152.298, -363.5368, 28.6113, -40.1372, -25.3043]
-/// # ... or an LQR design: model = "el", q = [6 numbers], r = 0.01, discrete = false,
-/// # with bryson = [0.3, 0.1, 0.02, inf, 1, 1] and umax = 10 in place of q and r
-/// [noise]
-/// variance = [1e-6, 1e-5, 1e-5]   # m^2, rad^2, rad^2
-/// [disturbance]
-/// impulse_amplitude = 1.0    # V, added to the command; impulse_period, impulse_width,
-///                            # impulse_start (s); pulse_force (N), pulse_start, pulse_duration (s)
-/// [limits]
-/// angle_deg = 30.0           # |th1| or |th1 + th2| beyond this: fallen
-/// rail = 0.5                 # |x| beyond this, m: off the rail
+/// preset = "fig7"
+/// duration = 10.0                 # s
+/// initial_state = [0, 0.03, -0.01, 0, 0, 0]
+/// [controller]
+/// model = "el"                    # an LQR design in place of the preset's gain
+/// q = [10, 100, 2500, 0, 0.1, 0.1]
+/// r = 0.01
+/// discrete = true
 /// ```
-/// Every key is optional; absent keys keep the preset's value (fig6's when
-/// there is no `preset`). Unknown keys, wrong types and bad values are refused as
-/// `FILE:LINE: KEY = VALUE: expected WHAT`.
+///
+/// `cpdip scenario --preset NAME` prints every key with the preset's values;
+/// run with `cpdip simulate FILE`, that file gives exactly the preset's result.
 
+#include <Eigen/Core>
 #include <filesystem>
+#include <optional>
+#include <span>
 #include <string>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include "cpdip/sim/simulator.hpp"
 
 namespace cpdip {
 
+/// A scenario's LQR design ([controller] model, q, r or bryson and umax,
+/// discrete): the gain the run uses is designed from it.
+struct ControllerDesignSpec {
+  std::string model = "el";                   ///< "el", "paper-circuit", "exact-circuit"
+  Eigen::VectorXd q;                          ///< diagonal of Q (6), unless Bryson's rule
+  double r = 0.01;                            ///< R
+  std::optional<std::vector<double>> bryson;  ///< largest errors (inf: no weight)
+  double umax = 10.0;                         ///< Bryson's largest input, V
+  bool discrete = false;                      ///< dlqr on the ZOH plant at the period
+};
+
 struct Scenario {
   std::string name;
+  std::string preset;  ///< the preset it starts from ("" none)
+  std::string rig;     ///< the rig file as written in the scenario ("" the built-in rig)
   SimulationConfig config;
+  std::optional<ControllerDesignSpec> design;  ///< set when [controller] designs the gain
   std::vector<std::string> assumptions;
 };
 
@@ -49,9 +59,54 @@ struct Scenario {
 Scenario PresetScenario(const std::string& name);
 
 /// Parses scenario text; `source` names it in messages, `base_dir` resolves a
-/// relative `rig` path.
+/// relative `rig` path. Throws InputError listing every problem found, one
+/// `FILE:LINE: KEY = VALUE: expected WHAT` per line.
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir);
 Scenario LoadScenarioFile(const std::filesystem::path& path);
+
+/// The scenario as a TOML scenario file with every key: ParseScenario reads it
+/// back to the same configuration. With `commented`, each key is preceded by
+/// its unit, meaning and range; alternatives not in use (a gain beside an LQR
+/// design, the supervisor's automatic limits) are written as comments.
+std::string FormatScenario(const Scenario& scenario, bool commented = true);
+
+// ---------------------------------------------------------------------------
+// The schema
+
+using ScenarioValue = std::variant<double, std::int64_t, bool, std::string,
+                                   std::vector<std::string>, std::vector<double>>;
+
+enum class ScenarioKind { kNumber, kInteger, kBoolean, kChoice, kText, kTextList, kVector };
+
+/// One key of a scenario file.
+struct ScenarioField {
+  std::string_view section;  ///< "" for the root table
+  std::string_view key;
+  std::string_view unit;  ///< as printed, e.g. "s" (empty if none)
+  std::string_view meaning;
+  ScenarioKind kind = ScenarioKind::kNumber;
+  double min = 0.0, max = 0.0;  ///< kNumber, kInteger; every item of a kVector
+  bool min_open = false;        ///< the lower bound itself is refused
+  int size = 0;                 ///< kVector: the number of items
+  bool allow_inf = false;       ///< kNumber, kVector: +inf accepted (no limit, no weight)
+  std::span<const std::string_view> choices = {};  ///< kChoice
+  /// The value to print; nullopt: print the key commented out with `unset`.
+  std::optional<ScenarioValue> (*get)(const Scenario&) = nullptr;
+  void (*set)(Scenario&, const ScenarioValue&) = nullptr;
+  std::string_view unset = {};  ///< what an absent key means, e.g. "2 x limits.rail"
+};
+
+/// One table of a scenario file; the root has an empty name.
+struct ScenarioSection {
+  std::string_view name;
+  std::string_view meaning;
+};
+
+std::span<const ScenarioSection> ScenarioSections();
+/// Every key, section by section in the order a scenario file prints them.
+std::span<const ScenarioField> ScenarioSchema();
+/// Human text for a key's valid values, e.g. "a finite number > 0 and <= 1e6 s".
+std::string DescribeScenarioRange(const ScenarioField& field);
 
 }  // namespace cpdip

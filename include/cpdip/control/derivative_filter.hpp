@@ -1,0 +1,47 @@
+#pragma once
+/// @file
+/// Eq 32's derivative filter, the velocity estimator of the rig's computer.
+
+#include <complex>
+
+namespace cpdip {
+
+/// Eq 32's derivative filter H(s) = Wc^2 s / (s^2 + 2 zeta Wc s + Wc^2),
+/// discretised at the sample period T by the bilinear (Tustin) transform
+/// s = (2/T)(1 - z^-1)/(1 + z^-1). Tustin maps the stable s-plane onto the
+/// unit disc (the filter stays stable and keeps its zero at DC, so a resting
+/// position reads a zero rate exactly), and its only error is a known
+/// frequency warp: H_d(e^{jwT}) = H(j (2/T) tan(wT/2)), 3e-4 relative at
+/// 10 Hz with T = 1 ms. Direct form II transposed.
+///
+/// The coefficients are fixed at construction; the two delay states are the
+/// filter's working memory (Reset, Step). Step is noexcept and allocation-free.
+class DerivativeFilter {
+ public:
+  /// Throws InputError unless 0 < cutoff_hz < 0.5 / period_s (Nyquist),
+  /// damping > 0 and period_s > 0, all finite.
+  DerivativeFilter(double cutoff_hz, double damping, double period_s);
+  /// Starts from rest at `position` (as if it had been there forever).
+  void Reset(double position) noexcept {
+    // the steady state for a constant input u with y = 0: from y = b0 u + s1,
+    // s1' = -a1 y + s2, s2' = b2 u - a2 y follows s1 = s2 = b2 u (and b2 = -b0)
+    s1_ = s2_ = b2_ * position;
+  }
+  /// Feeds one sample, returns the rate estimate.
+  double Step(double u) noexcept {
+    const double y = b0_ * u + s1_;
+    s1_ = -a1_ * y + s2_;
+    s2_ = b2_ * u - a2_ * y;
+    return y;
+  }
+  /// The discrete frequency response at w (rad/s).
+  std::complex<double> Response(double w_rad_s) const;
+  double b0() const { return b0_; }
+
+ private:
+  double b0_, b2_, a1_, a2_;  // b1 = 0: the numerator is b0 (1 - z^-2)
+  double s1_ = 0.0, s2_ = 0.0;
+  double period_s_;
+};
+
+}  // namespace cpdip

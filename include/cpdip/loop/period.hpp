@@ -1,0 +1,40 @@
+#pragma once
+/// @file
+/// One sample period of the loop, the same for every clock and every plant
+/// (ros2_control's read -> update -> write):
+///
+///   1. m_k   = plant.Read()                    the measurement at t_k
+///   2. out_k = controller.Step(m_k)            estimate, command, saturation
+///   3. u_k   = supervisor.Update(m_k, out_k)   0 V unless running
+///   4. plant.Write(u_k)                        held until the next write
+///
+/// The caller records the period and moves its clock (a simulator advances
+/// the plant by Ts; a real-time loop sleeps to the next deadline).
+/// Nothing here allocates, locks or does I/O beyond the plant's own.
+
+#include "cpdip/control/controller.hpp"
+#include "cpdip/loop/supervisor.hpp"
+
+namespace cpdip {
+
+struct PeriodResult {
+  Measurement measurement;
+  ControllerOutput output;
+  double u_v = 0.0;  ///< what was written
+};
+
+/// `first`: the period the controller switches on in; its filters start at
+/// rest on this measurement. `now_s`: the loop's clock, for staleness.
+template <class PlantT>
+PeriodResult StepPeriod(PlantT& plant, Controller& controller, Supervisor& supervisor, bool first,
+                        double now_s) {
+  PeriodResult r;
+  r.measurement = plant.Read();
+  if (first) controller.Reset(r.measurement);
+  r.output = controller.Step(r.measurement);
+  r.u_v = supervisor.Update(r.measurement, r.output, now_s);
+  plant.Write(r.u_v);
+  return r;
+}
+
+}  // namespace cpdip

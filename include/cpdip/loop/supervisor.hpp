@@ -1,0 +1,102 @@
+#pragma once
+/// @file
+/// The safety supervisor: a latched state machine between the controller and
+/// the plant, as QUARC's watchdog (preset outputs, latched until cleared).
+///
+///   disarmed --Arm()--> armed --a measurement within limits--> running
+///       ^                 |                                       |
+///       |                 +----------- any check fails -----------+--> tripped
+///       +--------------------- Clear(), only within limits ------------+
+///
+/// It sees what a real rig's computer sees, never the true state: the
+/// controller's estimate, the command, and the plant's measurement (its
+/// health flag and its time stamp). Its checks, in this order:
+///   - unhealthy: the plant flags the measurement as not to be trusted;
+///   - stale: the measurement is older than `stale_after_s`;
+///   - non-finite: the estimate or the command is NaN or infinite;
+///   - cart travel: |x̂| > cart_travel_m (from the rail's centre);
+///   - angle window: |th1̂| or |th1̂ + th2̂| (the links' absolute angles from
+///     upright) > angle_window_rad;
+///   - rate limits: |xd̂| > cart_rate_m_per_s, |th1d̂| or |th2d̂| (the joints'
+///     rates) > link_rate_rad_per_s.
+/// Every command leaving it is 0 V unless it is running; a trip holds the
+/// reason, the time, the offending value and the limit. Update is noexcept
+/// and allocation-free.
+
+#include <limits>
+#include <string>
+#include <string_view>
+
+#include "cpdip/control/controller.hpp"
+
+namespace cpdip {
+
+enum class SupervisorState { kDisarmed, kArmed, kRunning, kTripped };
+
+enum class TripReason {
+  kNone,
+  kUnhealthy,
+  kStale,
+  kNonFinite,
+  kCartTravel,
+  kAngleWindow,
+  kCartRate,
+  kLinkRate,
+  kOverrun,   ///< the loop missed its deadlines (the runtime trips it)
+  kOperator,  ///< a stop asked for from outside
+};
+
+std::string_view ToString(SupervisorState s);
+std::string_view ToString(TripReason r);
+
+/// The limits; +inf switches a check off. Units in the names.
+struct SupervisorLimits {
+  double cart_travel_m = std::numeric_limits<double>::infinity();
+  double angle_window_rad = std::numeric_limits<double>::infinity();
+  double cart_rate_m_per_s = std::numeric_limits<double>::infinity();
+  double link_rate_rad_per_s = std::numeric_limits<double>::infinity();
+  double stale_after_s = std::numeric_limits<double>::infinity();
+  /// InputError unless every limit is > 0 (NaN refused).
+  void Validate() const;
+};
+
+struct Trip {
+  TripReason reason = TripReason::kNone;
+  double t_s = 0.0;    ///< the loop's time of the trip
+  double value = 0.0;  ///< what passed the limit (|x̂|, an angle, a rate, an age)
+  double limit = 0.0;
+};
+/// "estimated |th1| = 31.2 deg passed the 30 deg window at 0.512 s", etc.
+std::string Describe(const Trip& trip);
+
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorLimits& limits);
+  const SupervisorLimits& limits() const { return limits_; }
+  SupervisorState state() const { return state_; }
+  bool tripped() const { return state_ == SupervisorState::kTripped; }
+  const Trip& trip() const { return trip_; }
+
+  /// disarmed -> armed; nothing otherwise (a trip stays latched).
+  void Arm() noexcept;
+  /// The first failing check of a measurement and a controller output, as a
+  /// trip at `now_s` (reason kNone if all pass). Changes nothing.
+  Trip Check(const Measurement& m, const ControllerOutput& out, double now_s) const noexcept;
+  /// One period: runs the checks, moves the state (armed -> running when all
+  /// pass; armed or running -> tripped when one fails) and returns the
+  /// command to write: out.u_v while running, else 0 V.
+  double Update(const Measurement& m, const ControllerOutput& out, double now_s) noexcept;
+  /// Trips from outside (an overrun, an operator's stop), latched as any trip.
+  void TripNow(TripReason reason, double now_s, double value = 0.0, double limit = 0.0) noexcept;
+  /// tripped -> disarmed, only when the given measurement and output pass
+  /// every check; returns false (and stays tripped) otherwise. Clearing in
+  /// another state does nothing and returns true.
+  bool Clear(const Measurement& m, const ControllerOutput& out, double now_s) noexcept;
+
+ private:
+  SupervisorLimits limits_;
+  SupervisorState state_ = SupervisorState::kDisarmed;
+  Trip trip_;
+};
+
+}  // namespace cpdip

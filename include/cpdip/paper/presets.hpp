@@ -1,0 +1,21 @@
+#pragma once
+/// @file
+/// The paper's experiments as simulation configurations (Section 4): Fig 3's
+/// switch-on test and Figs 6-8, with the eq 31 gains on the built-in rig.
+/// The assumptions each one depends on travel with it.
+
+#include <string>
+#include <vector>
+
+#include "cpdip/sim/simulator.hpp"
+
+namespace cpdip {
+
+/// "fig3", "fig6", "fig7", "fig7-literal", "fig8".
+std::vector<std::string> PresetNames();
+/// The preset's configuration; InputError naming the presets otherwise.
+SimulationConfig Preset(const std::string& name);
+/// Each preset's assumptions, printed with its results.
+std::vector<std::string> PresetAssumptions(const std::string& name);
+
+}  // namespace cpdip

@@ -1,0 +1,101 @@
+#pragma once
+/// @file
+/// The simulated rig: what the rig's hardware did between the computer's
+/// samples. The nonlinear model (Euler-Lagrange or Brayton-Moser) integrated
+/// by RK4 (fixed sub-steps) or adaptive Dormand-Prince with the command held,
+/// the drive's volts to force, a force pulse, the encoders and the
+/// measurement noise, and an optional computation delay (the DS1103's: the
+/// command written at t_k takes effect at t_k + delay; 0 by default).
+///
+/// Parameters (SimulatedPlantParams, constant) are apart from the working
+/// memory (the state, the clock, the commands, the noise generator).
+
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "cpdip/model/brayton_moser.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/plant/actuator.hpp"
+#include "cpdip/plant/plant.hpp"
+#include "cpdip/plant/sensors.hpp"
+
+namespace cpdip {
+
+enum class PlantForm { kEulerLagrange, kBraytonMoser };
+
+/// How the plant is integrated over each period (the command held).
+enum class Integrator {
+  kRk4,            ///< classical RK4, `substeps` fixed steps: the fast default
+  kDormandPrince,  ///< adaptive Dormand-Prince 5(4) to rtol 1e-10: for accuracy checks
+};
+
+struct SimulatedPlantParams {
+  Rig rig = DefaultRig();
+  PlantForm form = PlantForm::kEulerLagrange;
+  Integrator integrator = Integrator::kRk4;
+  int substeps = 4;  ///< RK4 steps per Advance
+  /// Exact sensors (Read gives the full state) and the command taken as the
+  /// force itself (1 N per V, no drive law, no pulse): the ideal loop.
+  bool ideal = false;
+  Eigen::Vector3d noise_variance = Eigen::Vector3d::Zero();  ///< m^2, rad^2, rad^2
+  ForcePulse force_pulse;
+  double computation_delay_s = 0.0;  ///< in [0, the period)
+  std::uint64_t seed = 1;            ///< of the measurement noise
+  /// InputError naming what is wrong (the rig included).
+  void Validate() const;
+};
+
+class SimulatedPlant final : public Plant {
+ public:
+  /// Validates the parameters; the rig starts at rest in `x0` at t = 0.
+  SimulatedPlant(const SimulatedPlantParams& params, const State& x0);
+
+  /// The encoders (and noise) at the current time; ideal: the exact state.
+  Measurement Read() noexcept override;
+  /// The command from now on (after the computation delay, if any).
+  void Write(double u_v) noexcept override;
+  /// Integrates over dt with the command held. The clock reads t0 + n dt
+  /// after n steps of the same dt, so it equals k * Ts exactly.
+  void Advance(double dt);
+
+  const State& state() const { return x_; }
+  double time() const { return t_; }
+  /// The Brayton-Moser plant's state left its domain (|th1| or |th1 + th2|
+  /// reached pi/2): the plant stops there.
+  bool left_domain() const { return left_domain_; }
+  const SimulatedPlantParams& params() const { return params_; }
+
+  /// Whether Advance integrates the Euler-Lagrange model by RK4 with a force
+  /// constant over the step: such plants can advance in lockstep.
+  bool ConstantForceRk4() const { return lockstep_; }
+  /// Advances up to four ConstantForceRk4 plants with equal sub-steps by the
+  /// same dt, their RK4 stages interleaved plant by plant, so that the CPU
+  /// overlaps their dependency chains (sincos, the 3x3 solve). Each plant
+  /// evaluates exactly the expressions of its own Advance, in the same order:
+  /// its result does not depend on the others (bit for bit).
+  static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt);
+
+ private:
+  double ForceNow(double u_v, const State& z) const noexcept;
+  double HeldForce(double u_v) const noexcept;
+  void Integrate(double duration, double u_v);
+  void Tick(double dt);
+
+  const SimulatedPlantParams params_;
+  const EulerLagrangeModel el_;
+  std::optional<BraytonMoserModel> bm_;
+  const Actuator actuator_;
+  bool lockstep_ = false;
+  // working memory
+  SensorModel sensors_;
+  State x_;
+  double t_ = 0.0, t_base_ = 0.0, last_dt_ = 0.0;
+  long ticks_ = 0;
+  double u_active_ = 0.0, u_pending_ = 0.0;
+  bool pending_ = false;
+  double force_ = 0.0;  // constant-force plants: the force of this step
+  bool left_domain_ = false;
+};
+
+}  // namespace cpdip

@@ -1,0 +1,167 @@
+#include "cpdip/control/controller.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+
+#include "cpdip/core/error.hpp"
+
+namespace cpdip {
+
+DerivativeFilter::DerivativeFilter(double cutoff_hz, double damping, double period_s)
+    : period_s_(period_s) {
+  if (!(cutoff_hz > 0.0) || !(damping > 0.0) || !(period_s > 0.0) || !std::isfinite(cutoff_hz) ||
+      !std::isfinite(damping) || !std::isfinite(period_s)) {
+    throw InputError(fmt::format(
+        "derivative filter: cutoff {} Hz, damping {}, period {} s: expected finite values > 0",
+        cutoff_hz, damping, period_s));
+  }
+  if (cutoff_hz >= 0.5 / period_s) {
+    throw InputError(fmt::format(
+        "derivative filter: cutoff {} Hz is at or above the Nyquist frequency {} Hz of the "
+        "{} s sample period",
+        cutoff_hz, 0.5 / period_s, period_s));
+  }
+  const double w = 2.0 * std::numbers::pi * cutoff_hz, k = 2.0 / period_s;
+  // (K^2 + 2 zeta W K + W^2) + 2 (W^2 - K^2) z^-1 + (K^2 - 2 zeta W K + W^2) z^-2
+  const double a0 = k * k + 2.0 * damping * w * k + w * w;
+  b0_ = w * w * k / a0;
+  b2_ = -b0_;
+  a1_ = 2.0 * (w * w - k * k) / a0;
+  a2_ = (k * k - 2.0 * damping * w * k + w * w) / a0;
+}
+
+std::complex<double> DerivativeFilter::Response(double w) const {
+  const std::complex<double> zi = std::exp(std::complex<double>(0.0, -w * period_s_));  // z^-1
+  return b0_ * (1.0 - zi * zi) / (1.0 + a1_ * zi + a2_ * zi * zi);
+}
+
+double TestSignal::VoltageAt(double t) const noexcept {
+  if (impulse_amplitude_v == 0.0 || t < impulse_start_s) return 0.0;
+  const double phase = std::fmod(t - impulse_start_s, impulse_period_s);
+  return phase < impulse_width_s ? impulse_amplitude_v : 0.0;
+}
+
+ControllerParams ControllerParams::FromRig(const Rig& rig) {
+  ControllerParams p;
+  p.filters = rig.filters;
+  p.max_voltage_v = rig.actuator.max_voltage_v;
+  const EncoderParams& e = rig.encoders;
+  const double x4 = e.quadrature ? 4.0 : 1.0;
+  p.resolution << e.cart_travel_per_rev_m / (static_cast<double>(e.cart_counts_per_rev) * x4),
+      2.0 * std::numbers::pi / (static_cast<double>(e.link1_counts_per_rev) * x4),
+      2.0 * std::numbers::pi / (static_cast<double>(e.link2_counts_per_rev) * x4);
+  return p;
+}
+
+void ControllerParams::Validate() const {
+  if (!K.allFinite() || !x_ref.allFinite()) {
+    throw InputError("controller: the gain K and the reference x_ref must be finite");
+  }
+  if (!(period_s > 0.0) || !(period_s <= 1.0)) {
+    throw InputError(fmt::format(
+        "controller: sample period {} s: expected a finite period > 0 and <= 1 s", period_s));
+  }
+  if (!(max_voltage_v > 0.0)) {
+    throw InputError(
+        fmt::format("controller: max voltage {} V: expected > 0 V (inf: no limit)", max_voltage_v));
+  }
+  if (!(max_slew_v_per_s > 0.0)) {
+    throw InputError(fmt::format("controller: slew limit {} V/s: expected > 0 V/s (inf: no limit)",
+                                 max_slew_v_per_s));
+  }
+  if (!(resolution.array() > 0.0).all() || !resolution.allFinite()) {
+    throw InputError("controller: encoder resolutions must be finite and > 0");
+  }
+  const TestSignal& d = test_signal;
+  if (!std::isfinite(d.impulse_amplitude_v) || !(d.impulse_period_s > 0.0) ||
+      !std::isfinite(d.impulse_period_s) || !(d.impulse_width_s >= 0.0) ||
+      !std::isfinite(d.impulse_width_s) || !std::isfinite(d.impulse_start_s)) {
+    throw InputError(
+        "controller: test signal: amplitude and start must be finite, period > 0, width >= 0");
+  }
+  if (full_state) return;  // no filters to check
+  const double nyquist = 0.5 / period_s;
+  const auto cutoff = [&](double fc, const char* which) {
+    if (!(fc > 0.0) || !std::isfinite(fc)) {
+      throw InputError(fmt::format(
+          "controller: {} filter cutoff {} Hz: expected a finite value > 0", which, fc));
+    }
+    if (fc >= nyquist) {
+      throw InputError(fmt::format(
+          "controller: {} filter cutoff {} Hz is at or above the Nyquist frequency {} Hz of the "
+          "{} s sample period: expected a cutoff below it (or a shorter period)",
+          which, fc, nyquist, period_s));
+    }
+  };
+  cutoff(filters.cart_cutoff_hz, "cart");
+  cutoff(filters.link_cutoff_hz, "link");
+  if (!(filters.damping > 0.0) || !std::isfinite(filters.damping)) {
+    throw InputError(
+        fmt::format("controller: filter damping {}: expected a finite value > 0", filters.damping));
+  }
+}
+
+namespace {
+const ControllerParams& Validated(const ControllerParams& p) {
+  p.Validate();
+  return p;
+}
+// the full-state loop has no filters; any valid filter stands in, unused
+DerivativeFilter MakeFilter(const ControllerParams& p, double cutoff_hz) {
+  return p.full_state ? DerivativeFilter(0.1, 1.0, 1.0)
+                      : DerivativeFilter(cutoff_hz, p.filters.damping, p.period_s);
+}
+}  // namespace
+
+Controller::Controller(const ControllerParams& params)
+    : params_(Validated(params)),
+      memory_{MakeFilter(params_, params_.filters.cart_cutoff_hz),
+              MakeFilter(params_, params_.filters.link_cutoff_hz),
+              MakeFilter(params_, params_.filters.link_cutoff_hz), 0.0} {}
+
+Eigen::Vector3d Controller::Positions(const Measurement& m) const noexcept {
+  return m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(params_.resolution)) : m.positions;
+}
+
+void Controller::Reset(const Measurement& first) noexcept {
+  const Eigen::Vector3d y = Positions(first);
+  memory_.x.Reset(y[0]);
+  memory_.th1.Reset(y[1]);
+  memory_.th2.Reset(y[2]);
+  memory_.last_u_v = 0.0;
+}
+
+ControllerOutput Controller::Step(const Measurement& m) noexcept {
+  ControllerOutput out;
+  if (params_.full_state) {
+    // the ideal loop: exact state, the law alone (no limit, no test signal);
+    // a measurement without the state reads NaN, which the supervisor trips on
+    out.estimate =
+        m.has_full_state ? m.full_state : State::Constant(std::numeric_limits<double>::quiet_NaN());
+    out.u_v = Law(params_, out.estimate);
+    out.saturated = false;
+    memory_.last_u_v = out.u_v;
+    return out;
+  }
+  // the estimate: the readings and eq 32's rates of them
+  const Eigen::Vector3d y = Positions(m);
+  out.estimate << y, memory_.x.Step(y[0]), memory_.th1.Step(y[1]), memory_.th2.Step(y[2]);
+  // the law, the test signal, then the slew and range limits
+  const double v = Law(params_, out.estimate) + params_.test_signal.VoltageAt(m.t_s);
+  double u = v;
+  if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
+    const double step = params_.max_slew_v_per_s * params_.period_s;
+    u = std::clamp(u, memory_.last_u_v - step, memory_.last_u_v + step);
+  }
+  u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
+  out.u_v = u;
+  out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
+  memory_.last_u_v = u;
+  return out;
+}
+
+}  // namespace cpdip

@@ -1,0 +1,162 @@
+#include "cpdip/loop/supervisor.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "cpdip/core/error.hpp"
+
+namespace cpdip {
+
+std::string_view ToString(SupervisorState s) {
+  switch (s) {
+    case SupervisorState::kDisarmed:
+      return "disarmed";
+    case SupervisorState::kArmed:
+      return "armed";
+    case SupervisorState::kRunning:
+      return "running";
+    case SupervisorState::kTripped:
+      return "tripped";
+  }
+  return "?";
+}
+
+std::string_view ToString(TripReason r) {
+  switch (r) {
+    case TripReason::kNone:
+      return "none";
+    case TripReason::kUnhealthy:
+      return "unhealthy";
+    case TripReason::kStale:
+      return "stale";
+    case TripReason::kNonFinite:
+      return "non_finite";
+    case TripReason::kCartTravel:
+      return "cart_travel";
+    case TripReason::kAngleWindow:
+      return "angle_window";
+    case TripReason::kCartRate:
+      return "cart_rate";
+    case TripReason::kLinkRate:
+      return "link_rate";
+    case TripReason::kOverrun:
+      return "overrun";
+    case TripReason::kOperator:
+      return "operator";
+  }
+  return "?";
+}
+
+std::string Describe(const Trip& t) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  const std::string at = fmt::format("at {:.3f} s", t.t_s);
+  switch (t.reason) {
+    case TripReason::kNone:
+      return "no trip";
+    case TripReason::kUnhealthy:
+      return "the plant flagged the measurement unhealthy " + at;
+    case TripReason::kStale:
+      return fmt::format("the measurement was {:.6f} s old, over the {:.6f} s limit, {}", t.value,
+                         t.limit, at);
+    case TripReason::kNonFinite:
+      return "the estimate or the command was not finite " + at;
+    case TripReason::kCartTravel:
+      return fmt::format("estimated |x| = {:.4f} m passed the {} m travel limit {}", t.value,
+                         t.limit, at);
+    case TripReason::kAngleWindow:
+      return fmt::format("an estimated link angle {:.2f} deg passed the {:.2f} deg window {}",
+                         t.value * kDeg, t.limit * kDeg, at);
+    case TripReason::kCartRate:
+      return fmt::format("estimated |xd| = {:.4f} m/s passed the {} m/s limit {}", t.value, t.limit,
+                         at);
+    case TripReason::kLinkRate:
+      return fmt::format("an estimated joint rate {:.4f} rad/s passed the {} rad/s limit {}",
+                         t.value, t.limit, at);
+    case TripReason::kOverrun:
+      return fmt::format("{} consecutive overruns (limit {}) {}", t.value, t.limit, at);
+    case TripReason::kOperator:
+      return "stopped by the operator " + at;
+  }
+  return "?";
+}
+
+void SupervisorLimits::Validate() const {
+  const auto check = [](double v, const char* what, const char* unit) {
+    if (!(v > 0.0)) {
+      throw InputError(
+          fmt::format("supervisor: {} = {} {}: expected > 0 (inf: no limit)", what, v, unit));
+    }
+  };
+  check(cart_travel_m, "cart travel", "m");
+  check(angle_window_rad, "angle window", "rad");
+  check(cart_rate_m_per_s, "cart rate", "m/s");
+  check(link_rate_rad_per_s, "link rate", "rad/s");
+  check(stale_after_s, "stale after", "s");
+}
+
+Supervisor::Supervisor(const SupervisorLimits& limits) : limits_(limits) { limits_.Validate(); }
+
+void Supervisor::Arm() noexcept {
+  if (state_ == SupervisorState::kDisarmed) state_ = SupervisorState::kArmed;
+}
+
+Trip Supervisor::Check(const Measurement& m, const ControllerOutput& out,
+                       double now_s) const noexcept {
+  const SupervisorLimits& l = limits_;
+  const State& e = out.estimate;
+  const auto trip = [now_s](TripReason r, double value, double limit) {
+    return Trip{r, now_s, value, limit};
+  };
+  if (!m.healthy) return trip(TripReason::kUnhealthy, 0.0, 0.0);
+  const double age = now_s - m.t_s;
+  if (!(age <= l.stale_after_s)) return trip(TripReason::kStale, age, l.stale_after_s);
+  if (!e.allFinite() || !std::isfinite(out.u_v)) return trip(TripReason::kNonFinite, 0.0, 0.0);
+  if (std::abs(e[0]) > l.cart_travel_m) {
+    return trip(TripReason::kCartTravel, std::abs(e[0]), l.cart_travel_m);
+  }
+  for (const double angle : {e[1], e[1] + e[2]}) {
+    if (std::abs(angle) > l.angle_window_rad) {
+      return trip(TripReason::kAngleWindow, std::abs(angle), l.angle_window_rad);
+    }
+  }
+  if (std::abs(e[3]) > l.cart_rate_m_per_s) {
+    return trip(TripReason::kCartRate, std::abs(e[3]), l.cart_rate_m_per_s);
+  }
+  for (const double rate : {e[4], e[5]}) {
+    if (std::abs(rate) > l.link_rate_rad_per_s) {
+      return trip(TripReason::kLinkRate, std::abs(rate), l.link_rate_rad_per_s);
+    }
+  }
+  return trip(TripReason::kNone, 0.0, 0.0);
+}
+
+double Supervisor::Update(const Measurement& m, const ControllerOutput& out,
+                          double now_s) noexcept {
+  if (state_ == SupervisorState::kTripped || state_ == SupervisorState::kDisarmed) return 0.0;
+  const Trip t = Check(m, out, now_s);
+  if (t.reason != TripReason::kNone) {
+    trip_ = t;
+    state_ = SupervisorState::kTripped;
+    return 0.0;
+  }
+  state_ = SupervisorState::kRunning;
+  return out.u_v;
+}
+
+void Supervisor::TripNow(TripReason reason, double now_s, double value, double limit) noexcept {
+  if (state_ == SupervisorState::kTripped) return;  // the first reason stays
+  trip_ = Trip{reason, now_s, value, limit};
+  state_ = SupervisorState::kTripped;
+}
+
+bool Supervisor::Clear(const Measurement& m, const ControllerOutput& out, double now_s) noexcept {
+  if (state_ != SupervisorState::kTripped) return true;
+  if (Check(m, out, now_s).reason != TripReason::kNone) return false;
+  state_ = SupervisorState::kDisarmed;
+  trip_ = Trip{};
+  return true;
+}
+
+}  // namespace cpdip

@@ -1,0 +1,76 @@
+#include "cpdip/paper/presets.hpp"
+
+#include <fmt/format.h>
+
+#include <numbers>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/paper/paper.hpp"
+
+namespace cpdip {
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+}
+
+std::vector<std::string> PresetNames() { return {"fig3", "fig6", "fig7", "fig7-literal", "fig8"}; }
+
+SimulationConfig Preset(const std::string& name) {
+  SimulationConfig c;
+  c.controller.K = paper::Eq31Gain();
+  // the operator lifts the links by hand: a small offset at switch-on
+  c.x0 << 0.0, 0.02, -0.02, 0.0, 0.0, 0.0;
+  c.duration_s = 20.0;
+  if (name == "fig3") {
+    c.x0 = paper::Fig3InitialState();
+    c.duration_s = 2.0;
+    c.angle_limit_rad = 60.0 * kDeg;  // the test starts at th1 + th2 = 11.5 deg, th2 = 28.6 deg
+  } else if (name == "fig6") {
+  } else if (name == "fig7") {
+    // the cart's variance read as 1e-6 m^2 (NOTES.md), the links' as printed
+    c.noise_variance << 1e-6, paper::kFig7LinkNoiseVariance, paper::kFig7LinkNoiseVariance;
+  } else if (name == "fig7-literal") {
+    c.noise_variance << paper::kFig7CartNoiseVariance, paper::kFig7LinkNoiseVariance,
+        paper::kFig7LinkNoiseVariance;
+  } else if (name == "fig8") {
+    c.controller.test_signal.impulse_amplitude_v = paper::kFig8ImpulseV;
+    c.controller.test_signal.impulse_period_s = paper::kFig8ImpulsePeriodS;
+    c.controller.test_signal.impulse_width_s = 0.2;  // not in the paper (NOTES.md: 200 ms)
+    c.controller.test_signal.impulse_start_s = 2.0;  // not in the paper
+  } else {
+    std::string names;
+    for (const std::string& n : PresetNames()) names += (names.empty() ? "" : ", ") + n;
+    throw InputError(fmt::format("preset \"{}\": expected one of {}", name, names));
+  }
+  return c;
+}
+
+std::vector<std::string> PresetAssumptions(const std::string& name) {
+  std::vector<std::string> a = {
+      "gains: the paper's eq 31, K = [31.6228, -152.2980, -363.5368, 28.6113, -40.1372, "
+      "-25.3043]",
+      "actuator: force mode, 1 N per V, +-10 V (the paper's circuit: E = u)",
+  };
+  if (name == "fig3") {
+    a.push_back("the Fig 3 test: switched on at [0, -0.3, 0.5, 0, 0, 0], 2 s, angle limit 60 deg");
+  } else {
+    a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand), 20 s");
+  }
+  if (name == "fig7") {
+    a.push_back(
+        "noise variances 1e-6 m^2 (cart, NOTES.md decision: 1 mm standard deviation), "
+        "1e-5 rad^2 (links, as printed)");
+  }
+  if (name == "fig7-literal") {
+    a.push_back(
+        "noise variances read literally: 1e-4 m^2 on the cart (10 mm standard "
+        "deviation), 1e-5 rad^2 on the links (NOTES.md erratum 11: expected to fall)");
+  }
+  if (name == "fig8") {
+    a.push_back(
+        "impulses of 1 V for 200 ms every 4 s from t = 2 s, added to the control signal "
+        "(the width is not in the paper)");
+  }
+  return a;
+}
+
+}  // namespace cpdip

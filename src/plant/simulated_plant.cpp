@@ -1,0 +1,208 @@
+#include "cpdip/plant/simulated_plant.hpp"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/numerics/dopri.hpp"
+#include "cpdip/numerics/rk4.hpp"
+
+namespace cpdip {
+
+void SimulatedPlantParams::Validate() const {
+  cpdip::Validate(rig, "rig \"" + rig.name + "\"");
+  if (substeps < 1 || substeps > 10000) {
+    throw InputError(
+        fmt::format("substeps {}: expected 1 to 10000 RK4 steps per period", substeps));
+  }
+  if (!(noise_variance.array() >= 0.0).all() || !noise_variance.allFinite()) {
+    throw InputError("noise variances must be finite and >= 0");
+  }
+  if (!std::isfinite(force_pulse.force_n) || !std::isfinite(force_pulse.start_s) ||
+      !(force_pulse.duration_s >= 0.0) || !std::isfinite(force_pulse.duration_s)) {
+    throw InputError("force pulse: force and start must be finite, duration finite and >= 0");
+  }
+  if (!(computation_delay_s >= 0.0) || !std::isfinite(computation_delay_s)) {
+    throw InputError(
+        fmt::format("computation delay {} s: expected a finite delay >= 0", computation_delay_s));
+  }
+}
+
+namespace {
+const SimulatedPlantParams& Validated(const SimulatedPlantParams& p) {
+  p.Validate();
+  return p;
+}
+}  // namespace
+
+SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& x0)
+    : params_(Validated(params)),
+      el_(params_.rig),
+      actuator_{params_.rig.actuator},
+      sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
+               params_.seed),
+      x_(x0) {
+  if (!x0.allFinite()) throw InputError("the initial state must be finite");
+  if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
+  lockstep_ = params_.form == PlantForm::kEulerLagrange && params_.integrator == Integrator::kRk4 &&
+              (params_.ideal || !actuator_.DependsOnState()) && params_.computation_delay_s == 0.0;
+}
+
+Measurement SimulatedPlant::Read() noexcept {
+  Measurement m;
+  m.t_s = t_;
+  if (params_.ideal) {
+    m.positions = x_.head<3>();
+    m.full_state = x_;
+    m.has_full_state = true;
+  } else {
+    m.positions = sensors_.Read(x_.head<3>());
+  }
+  return m;
+}
+
+void SimulatedPlant::Write(double u_v) noexcept {
+  if (params_.computation_delay_s > 0.0) {
+    u_pending_ = u_v;
+    pending_ = true;
+  } else {
+    u_active_ = u_v;
+  }
+}
+
+// the force on the cart for command u in state z (the pulse at the step's start)
+double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
+  if (params_.ideal) return u_v;
+  return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
+}
+
+// the same, when it does not depend on the state
+double SimulatedPlant::HeldForce(double u_v) const noexcept {
+  return params_.ideal ? u_v : actuator_.Force(u_v, 0.0) + params_.force_pulse.ForceAt(t_);
+}
+
+void SimulatedPlant::Integrate(double duration, double u) {
+  if (left_domain_ || !(duration > 0.0)) return;
+  const double h = duration / params_.substeps;
+  if (params_.integrator == Integrator::kDormandPrince) {
+    const auto f = [&](const State& z) {
+      const double force = ForceNow(u, z);
+      return bm_ ? bm_->MechanicalDerivative(z, force) : el_.Derivative(z, force);
+    };
+    DopriOptions o;
+    o.initial_step = h;
+    try {
+      x_ = DopriIntegrate(f, x_, duration, o);
+    } catch (const BmDomainError&) {
+      left_domain_ = true;
+    }
+  } else if (bm_) {
+    const auto f = [&](const State& z) { return bm_->MechanicalDerivative(z, ForceNow(u, z)); };
+    try {
+      for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+    } catch (const BmDomainError&) {
+      left_domain_ = true;
+    }
+  } else if (lockstep_ || !actuator_.DependsOnState()) {
+    // the force is constant over the step: evaluated once
+    const double force = HeldForce(u);
+    const auto f = [&](const State& z) { return el_.Derivative(z, force); };
+    for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+  } else {
+    const auto f = [&](const State& z) { return el_.Derivative(z, ForceNow(u, z)); };
+    for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+  }
+}
+
+void SimulatedPlant::Tick(double dt) {
+  // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
+  if (dt != last_dt_) {
+    t_base_ = t_;
+    ticks_ = 0;
+    last_dt_ = dt;
+  }
+  ++ticks_;
+  t_ = t_base_ + static_cast<double>(ticks_) * dt;
+}
+
+void SimulatedPlant::Advance(double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw InputError(fmt::format("plant: advance by {} s: expected a finite step > 0", dt));
+  }
+  if (pending_) {
+    // the computation delay: the previous command until it has passed
+    const double delay = std::min(params_.computation_delay_s, dt);
+    Integrate(delay, u_active_);
+    u_active_ = u_pending_;
+    pending_ = false;
+    Integrate(dt - delay, u_active_);
+  } else {
+    Integrate(dt, u_active_);
+  }
+  Tick(dt);
+}
+
+namespace {
+
+// one step of L plants, the RK4 stages interleaved plant by plant; the
+// expressions are Rk4Step's (numerics/rk4.hpp), with the force held
+template <int L>
+void AdvanceLanes(const EulerLagrangeModel* const* el, State* const* x, const double* force,
+                  double h, int substeps) {
+  for (int i = 0; i < substeps; ++i) {
+    std::array<State, L> k1, k2, k3, k4;
+    for (int l = 0; l < L; ++l) k1[l] = el[l]->Derivative(*x[l], force[l]);
+    for (int l = 0; l < L; ++l)
+      k2[l] = el[l]->Derivative(State(*x[l] + (0.5 * h) * k1[l]), force[l]);
+    for (int l = 0; l < L; ++l)
+      k3[l] = el[l]->Derivative(State(*x[l] + (0.5 * h) * k2[l]), force[l]);
+    for (int l = 0; l < L; ++l) k4[l] = el[l]->Derivative(State(*x[l] + h * k3[l]), force[l]);
+    for (int l = 0; l < L; ++l) {
+      *x[l] = *x[l] + (h / 6.0) * (k1[l] + 2.0 * k2[l] + 2.0 * k3[l] + k4[l]);
+    }
+  }
+}
+
+}  // namespace
+
+void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt) {
+  constexpr std::size_t kMax = 4;
+  if (plants.empty()) return;
+  if (plants.size() > kMax) throw InputError("lockstep: at most 4 plants at once");
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw InputError(fmt::format("plant: advance by {} s: expected a finite step > 0", dt));
+  }
+  std::array<const EulerLagrangeModel*, kMax> el{};
+  std::array<State*, kMax> x{};
+  std::array<double, kMax> force{};
+  const int substeps = plants[0]->params_.substeps;
+  for (std::size_t l = 0; l < plants.size(); ++l) {
+    SimulatedPlant& p = *plants[l];
+    if (!p.lockstep_ || p.params_.substeps != substeps) {
+      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
+    }
+    el[l] = &p.el_;
+    x[l] = &p.x_;
+    force[l] = p.HeldForce(p.u_active_);
+  }
+  const double h = dt / substeps;
+  switch (plants.size()) {
+    case 1:
+      AdvanceLanes<1>(el.data(), x.data(), force.data(), h, substeps);
+      break;
+    case 2:
+      AdvanceLanes<2>(el.data(), x.data(), force.data(), h, substeps);
+      break;
+    case 3:
+      AdvanceLanes<3>(el.data(), x.data(), force.data(), h, substeps);
+      break;
+    default:
+      AdvanceLanes<4>(el.data(), x.data(), force.data(), h, substeps);
+      break;
+  }
+  for (SimulatedPlant* p : plants) p->Tick(dt);
+}
+
+}  // namespace cpdip
