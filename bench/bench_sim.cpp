@@ -2,9 +2,13 @@
 // against the same loop written in plain C (issue 5).
 #include <benchmark/benchmark.h>
 
+#include <array>
+#include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "bench_util.hpp"
+#include "cpdip/control/controller.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "plain_from_rig.hpp"
 
@@ -58,5 +62,77 @@ void BM_Batch1024(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_Batch1024)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+}  // namespace
+
+namespace {
+
+// 1024 readings of a slow swing, the same for both benchmarks below
+std::vector<std::array<double, 3>> Readings() {
+  std::vector<std::array<double, 3>> y(1024);
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const double t = 1e-3 * static_cast<double>(i);
+    y[i] = {1e-3 * std::sin(t), 0.01 * std::cos(t), -0.01 * std::sin(t)};
+  }
+  return y;
+}
+
+// one period of the rig's computer: three eq 32 filters, u = -K (xh - x_ref),
+// the +-10 V limit; the readings move so that nothing is constant-folded
+void BM_ControllerStep(benchmark::State& st) {
+  cpdip::ControllerParams p = cpdip::ControllerParams::FromRig(cpdip::DefaultRig());
+  p.K = cpdip::Preset("fig6").controller.K;
+  cpdip::Controller c(p);
+  const std::vector<std::array<double, 3>> y = Readings();
+  cpdip::Measurement m;
+  c.Reset(m);
+  std::size_t i = 0;
+  for (auto _ : st) {
+    i = (i + 1) & (y.size() - 1);
+    m.t_s = 1e-3 * static_cast<double>(i);
+    m.positions << y[i][0], y[i][1], y[i][2];
+    cpdip::ControllerOutput out = c.Step(m);
+    cpdip_bench::Opaque(out.u_v);
+  }
+}
+BENCHMARK(BM_ControllerStep);
+
+// the same period written plainly: three Direct Form II transposed biquads,
+// a six-term dot product, a clamp (the baseline for BM_ControllerStep)
+struct PlainFilter {
+  double b0, b2, a1, a2, s1, s2;
+  double Step(double u) {
+    const double y = b0 * u + s1;
+    s1 = -a1 * y + s2;
+    s2 = b2 * u - a2 * y;
+    return y;
+  }
+};
+PlainFilter MakePlainFilter(double fc, double zeta, double ts) {
+  const double w = 2.0 * std::numbers::pi * fc, k = 2.0 / ts;
+  const double a0 = k * k + 2.0 * zeta * w * k + w * w;
+  const double b0 = w * w * k / a0;
+  return {b0, -b0, 2.0 * (w * w - k * k) / a0, (k * k - 2.0 * zeta * w * k + w * w) / a0, 0, 0};
+}
+void BM_ControllerStepBaselinePlainC(benchmark::State& st) {
+  const cpdip::Gain kk = cpdip::Preset("fig6").controller.K;
+  double k[6];
+  for (int i = 0; i < 6; ++i) k[i] = kk(0, i);
+  PlainFilter f[3] = {MakePlainFilter(50, 0.9, 1e-3), MakePlainFilter(10, 0.9, 1e-3),
+                      MakePlainFilter(10, 0.9, 1e-3)};
+  // the state lives in memory from one period to the next, as a controller's
+  // does between a loop's I/O calls (and as the Controller's does here)
+  benchmark::DoNotOptimize(&f[0]);
+  const std::vector<std::array<double, 3>> y = Readings();
+  std::size_t n = 0;
+  for (auto _ : st) {
+    n = (n + 1) & (y.size() - 1);
+    double u = 0.0;
+    for (int i = 0; i < 3; ++i) u -= k[i] * y[n][i] + k[3 + i] * f[i].Step(y[n][i]);
+    u = u > 10.0 ? 10.0 : (u < -10.0 ? -10.0 : u);
+    cpdip_bench::Opaque(u);
+  }
+}
+BENCHMARK(BM_ControllerStepBaselinePlainC);
 
 }  // namespace

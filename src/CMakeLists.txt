@@ -22,6 +22,7 @@ add_library(cpdip
   io/rig_file.cpp
   io/scenario_file.cpp
   io/swing_file.cpp
+  io/trajectory_file.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 target_include_directories(cpdip PUBLIC

@@ -8,6 +8,7 @@
 
 #include "cli_util.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/io/trajectory_file.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -81,19 +82,10 @@ void WriteRunFiles(const std::string& dir, const SimulationResult& r,
   std::filesystem::create_directories(dir, ec);
   if (ec)
     throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
-  std::ofstream csv(std::filesystem::path(dir) / "trajectory.csv");
-  csv << "t,x,th1,th2,xd,th1d,th2d,u,x_meas,th1_meas,th2_meas,x_est,th1_est,th2_est,xd_est,"
-         "th1d_est,th2d_est\n";
-  for (const Sample& p : r.trajectory) {
-    csv << fmt::format("{:.6f},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", p.t,
-                       p.x[0], p.x[1], p.x[2], p.x[3], p.x[4], p.x[5], p.u);
-    for (int i = 0; i < 3; ++i) csv << fmt::format(",{:.17g}", p.measured[i]);
-    for (int i = 0; i < 6; ++i) csv << fmt::format(",{:.17g}", p.estimated[i]);
-    csv << '\n';
-  }
+  WriteTrajectoryCsv(std::filesystem::path(dir) / "trajectory.csv", r.trajectory);
   std::ofstream js(std::filesystem::path(dir) / "summary.json");
   js << summary.dump(2) << '\n';
-  if (!csv || !js) throw InputError(fmt::format("--out {}: cannot write the run's files", dir));
+  if (!js) throw InputError(fmt::format("--out {}: cannot write the run's files", dir));
 }
 
 }  // namespace cpdip::cli

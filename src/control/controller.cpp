@@ -39,12 +39,6 @@ std::complex<double> DerivativeFilter::Response(double w) const {
   return b0_ * (1.0 - zi * zi) / (1.0 + a1_ * zi + a2_ * zi * zi);
 }
 
-double TestSignal::VoltageAt(double t) const noexcept {
-  if (impulse_amplitude_v == 0.0 || t < impulse_start_s) return 0.0;
-  const double phase = std::fmod(t - impulse_start_s, impulse_period_s);
-  return phase < impulse_width_s ? impulse_amplitude_v : 0.0;
-}
-
 ControllerParams ControllerParams::FromRig(const Rig& rig) {
   ControllerParams p;
   p.filters = rig.filters;
@@ -122,46 +116,5 @@ Controller::Controller(const ControllerParams& params)
       memory_{MakeFilter(params_, params_.filters.cart_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz), 0.0} {}
-
-Eigen::Vector3d Controller::Positions(const Measurement& m) const noexcept {
-  return m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(params_.resolution)) : m.positions;
-}
-
-void Controller::Reset(const Measurement& first) noexcept {
-  const Eigen::Vector3d y = Positions(first);
-  memory_.x.Reset(y[0]);
-  memory_.th1.Reset(y[1]);
-  memory_.th2.Reset(y[2]);
-  memory_.last_u_v = 0.0;
-}
-
-ControllerOutput Controller::Step(const Measurement& m) noexcept {
-  ControllerOutput out;
-  if (params_.full_state) {
-    // the ideal loop: exact state, the law alone (no limit, no test signal);
-    // a measurement without the state reads NaN, which the supervisor trips on
-    out.estimate =
-        m.has_full_state ? m.full_state : State::Constant(std::numeric_limits<double>::quiet_NaN());
-    out.u_v = Law(params_, out.estimate);
-    out.saturated = false;
-    memory_.last_u_v = out.u_v;
-    return out;
-  }
-  // the estimate: the readings and eq 32's rates of them
-  const Eigen::Vector3d y = Positions(m);
-  out.estimate << y, memory_.x.Step(y[0]), memory_.th1.Step(y[1]), memory_.th2.Step(y[2]);
-  // the law, the test signal, then the slew and range limits
-  const double v = Law(params_, out.estimate) + params_.test_signal.VoltageAt(m.t_s);
-  double u = v;
-  if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
-    const double step = params_.max_slew_v_per_s * params_.period_s;
-    u = std::clamp(u, memory_.last_u_v - step, memory_.last_u_v + step);
-  }
-  u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
-  out.u_v = u;
-  out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
-  memory_.last_u_v = u;
-  return out;
-}
 
 }  // namespace cpdip

@@ -116,17 +116,6 @@ void SimulatedPlant::Integrate(double duration, double u) {
   }
 }
 
-void SimulatedPlant::Tick(double dt) {
-  // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
-  if (dt != last_dt_) {
-    t_base_ = t_;
-    ticks_ = 0;
-    last_dt_ = dt;
-  }
-  ++ticks_;
-  t_ = t_base_ + static_cast<double>(ticks_) * dt;
-}
-
 void SimulatedPlant::Advance(double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     throw InputError(fmt::format("plant: advance by {} s: expected a finite step > 0", dt));

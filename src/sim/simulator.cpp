@@ -143,13 +143,8 @@ class Run {
       return false;
     }
     const PeriodResult p = StepPeriod(plant_, controller_, supervisor_, k_ == 0, t);
-    Sample_ s;
-    s.t = t;
-    s.x = x;
-    s.u = p.u_v;
-    s.measured = p.measurement.positions;
-    s.estimated = p.output.estimate;
-    recorder_.Add(s, p.output.saturated && supervisor_.state() == SupervisorState::kRunning);
+    recorder_.Add(t, x, p.u_v, p.measurement.positions, p.output.estimate,
+                  p.output.saturated && supervisor_.state() == SupervisorState::kRunning);
     done_ = k_++ == steps_;
     return !done_;
   }
@@ -172,7 +167,6 @@ class Run {
   }
 
  private:
-  using Sample_ = cpdip::Sample;
   const SimulationConfig& c_;
   const long steps_;
   SimulatedPlant plant_;

@@ -380,3 +380,39 @@ TEST(Dopri, FourRk4SubstepsAreAccurateAgainstTheAdaptiveReference) {
 
 }  // namespace
 }  // namespace cpdip
+
+#include <sstream>
+
+#include "cpdip/io/trajectory_file.hpp"
+
+namespace cpdip {
+namespace {
+
+TEST(TrajectoryCsv, EverySampleReadsBackExactly) {
+  SimulationConfig c = Preset("fig7");
+  c.duration_s = 0.2;
+  const SimulationResult r = Simulate(c);
+  std::istringstream in(FormatTrajectoryCsv(r.trajectory));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, TrajectoryCsvHeader());
+  std::size_t k = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 17u);
+    ASSERT_LT(k, r.trajectory.size());
+    const Sample& s = r.trajectory[k++];
+    // 17 significant digits read back to the same double (the time has 6 decimals)
+    EXPECT_NEAR(v[0], s.t, 5e-7);
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(v[1 + i], s.x[i]);
+    EXPECT_EQ(v[7], s.u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(v[8 + i], s.measured[i]);
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(v[11 + i], s.estimated[i]);
+  }
+  EXPECT_EQ(k, r.trajectory.size());
+}
+
+}  // namespace
+}  // namespace cpdip

@@ -21,6 +21,8 @@
 /// allocation-free, so a real-time thread may call it.
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -55,7 +57,11 @@ struct TestSignal {
   double impulse_width_s = 0.2;
   double impulse_start_s = 2.0;  ///< the first impulse begins here
   /// The signal at time t: the amplitude while fmod(t - start, period) < width.
-  double VoltageAt(double t) const noexcept;
+  double VoltageAt(double t) const noexcept {
+    if (impulse_amplitude_v == 0.0 || t < impulse_start_s) return 0.0;
+    const double phase = std::fmod(t - impulse_start_s, impulse_period_s);
+    return phase < impulse_width_s ? impulse_amplitude_v : 0.0;
+  }
 };
 
 /// Everything constant about the controller. Units in the names, SI inside.
@@ -105,9 +111,20 @@ class Controller {
   ControllerOutput Step(const Measurement& m) noexcept;
 
   /// The law alone: -K (xh - x_ref), before any limit. The ideal loop and
-  /// Step evaluate exactly this expression.
+  /// Step evaluate exactly this expression, summed in a fixed order: the
+  /// order of Eigen's SSE2 dot product, ((k4 e4 + k2 e2) + k0 e0) +
+  /// ((k5 e5 + k3 e3) + k1 e1), so that results stay what they were when the
+  /// law was written as Eigen's product (tested bit for bit).
   static double Law(const ControllerParams& p, const State& xh) noexcept {
-    return -(p.K * (xh - p.x_ref))(0, 0);
+    return Law(p, xh[0], xh[1], xh[2], xh[3], xh[4], xh[5]);
+  }
+  static double Law(const ControllerParams& p, double x, double th1, double th2, double xd,
+                    double th1d, double th2d) noexcept {
+    const auto& k = p.K;
+    const auto& r = p.x_ref;
+    const double even = (k[4] * (th1d - r[4]) + k[2] * (th2 - r[2])) + k[0] * (x - r[0]);
+    const double odd = (k[5] * (th2d - r[5]) + k[3] * (xd - r[3])) + k[1] * (th1 - r[1]);
+    return -(even + odd);
   }
 
  private:
@@ -120,5 +137,54 @@ class Controller {
     double last_u_v = 0.0;
   } memory_;
 };
+
+// Inline so that a loop's period compiles into one piece: the estimate stays
+// in registers between the filters and the law.
+inline Eigen::Vector3d Controller::Positions(const Measurement& m) const noexcept {
+  return m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(params_.resolution)) : m.positions;
+}
+
+inline void Controller::Reset(const Measurement& first) noexcept {
+  const Eigen::Vector3d y = Positions(first);
+  memory_.x.Reset(y[0]);
+  memory_.th1.Reset(y[1]);
+  memory_.th2.Reset(y[2]);
+  memory_.last_u_v = 0.0;
+}
+
+inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
+  ControllerOutput out;
+  if (params_.full_state) {
+    // the ideal loop: exact state, the law alone (no limit, no test signal);
+    // a measurement without the state reads NaN, which the supervisor trips on
+    out.estimate =
+        m.has_full_state ? m.full_state : State::Constant(std::numeric_limits<double>::quiet_NaN());
+    out.u_v = Law(params_, out.estimate);
+    out.saturated = false;
+    memory_.last_u_v = out.u_v;
+    return out;
+  }
+  // the estimate: the readings and eq 32's rates of them, as scalars (a
+  // vector written element by element and read back whole stalls
+  // store-to-load forwarding)
+  const double* res = params_.resolution.data();
+  const double x = m.in_counts ? m.positions[0] * res[0] : m.positions[0];
+  const double th1 = m.in_counts ? m.positions[1] * res[1] : m.positions[1];
+  const double th2 = m.in_counts ? m.positions[2] * res[2] : m.positions[2];
+  const double xd = memory_.x.Step(x), th1d = memory_.th1.Step(th1), th2d = memory_.th2.Step(th2);
+  out.estimate << x, th1, th2, xd, th1d, th2d;
+  // the law, the test signal, then the slew and range limits
+  const double v = Law(params_, x, th1, th2, xd, th1d, th2d) + params_.test_signal.VoltageAt(m.t_s);
+  double u = v;
+  if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
+    const double step = params_.max_slew_v_per_s * params_.period_s;
+    u = std::clamp(u, memory_.last_u_v - step, memory_.last_u_v + step);
+  }
+  u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
+  out.u_v = u;
+  out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
+  memory_.last_u_v = u;
+  return out;
+}
 
 }  // namespace cpdip

@@ -5,7 +5,10 @@
 /// real-time runtime alike.
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -40,7 +43,10 @@ class Recorder {
   /// `keep`: store the samples; `reserve`: how many to expect (no
   /// reallocation in the loop up to that many).
   Recorder(bool keep, std::size_t reserve, const State& x_ref);
-  void Add(const Sample& s, bool saturated);
+  /// One period: t, the state, the command written, the readings, the
+  /// estimate, and whether the command was at a limit.
+  void Add(double t, const State& x, double u, const Eigen::Vector3d& measured,
+           const State& estimated, bool saturated);
   /// The summary; the settling time only for a run that did not fall.
   SimulationSummary Finish(bool fell, double period_s) const;
   std::vector<Sample>& samples() { return samples_; }
@@ -55,5 +61,37 @@ class Recorder {
   bool any_outside_ = false;
   long saturated_ = 0;
 };
+
+// Inline: it runs every period.
+inline void Recorder::Add(double t, const State& x, double u, const Eigen::Vector3d& measured,
+                          const State& estimated, bool saturated) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  if (s_.samples == 0) {
+    s_.x_min = s_.x_max = x[0];
+    s_.th1_min = s_.th1_max = x[1];
+    s_.th2_min = s_.th2_max = x[2];
+    s_.u_min = s_.u_max = u;
+  }
+  s_.x_min = std::min(s_.x_min, x[0]);
+  s_.x_max = std::max(s_.x_max, x[0]);
+  s_.th1_min = std::min(s_.th1_min, x[1]);
+  s_.th1_max = std::max(s_.th1_max, x[1]);
+  s_.th2_min = std::min(s_.th2_min, x[2]);
+  s_.th2_max = std::max(s_.th2_max, x[2]);
+  s_.u_min = std::min(s_.u_min, u);
+  s_.u_max = std::max(s_.u_max, u);
+  sx_ += x[0] * x[0];
+  s1_ += x[1] * x[1];
+  s2_ += x[2] * x[2];
+  su_ += u * u;
+  saturated_ += saturated ? 1 : 0;
+  if (std::abs(x[0] - x_ref_[0]) >= 0.01 || std::abs(x[1] - x_ref_[1]) >= kDeg ||
+      std::abs(x[2] - x_ref_[2]) >= kDeg) {
+    last_outside_ = t;
+    any_outside_ = true;
+  }
+  ++s_.samples;
+  if (keep_) samples_.push_back(Sample{t, x, u, measured, estimated});
+}
 
 }  // namespace cpdip

@@ -23,6 +23,7 @@
 /// reason, the time, the offending value and the limit. Update is noexcept
 /// and allocation-free.
 
+#include <cmath>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -98,5 +99,49 @@ class Supervisor {
   SupervisorState state_ = SupervisorState::kDisarmed;
   Trip trip_;
 };
+
+// Inline: the checks run every period, inside the loop.
+inline Trip Supervisor::Check(const Measurement& m, const ControllerOutput& out,
+                              double now_s) const noexcept {
+  const SupervisorLimits& l = limits_;
+  const State& e = out.estimate;
+  const auto trip = [now_s](TripReason r, double value, double limit) {
+    return Trip{r, now_s, value, limit};
+  };
+  if (!m.healthy) return trip(TripReason::kUnhealthy, 0.0, 0.0);
+  const double age = now_s - m.t_s;
+  if (!(age <= l.stale_after_s)) return trip(TripReason::kStale, age, l.stale_after_s);
+  if (!e.allFinite() || !std::isfinite(out.u_v)) return trip(TripReason::kNonFinite, 0.0, 0.0);
+  if (std::abs(e[0]) > l.cart_travel_m) {
+    return trip(TripReason::kCartTravel, std::abs(e[0]), l.cart_travel_m);
+  }
+  for (const double angle : {e[1], e[1] + e[2]}) {
+    if (std::abs(angle) > l.angle_window_rad) {
+      return trip(TripReason::kAngleWindow, std::abs(angle), l.angle_window_rad);
+    }
+  }
+  if (std::abs(e[3]) > l.cart_rate_m_per_s) {
+    return trip(TripReason::kCartRate, std::abs(e[3]), l.cart_rate_m_per_s);
+  }
+  for (const double rate : {e[4], e[5]}) {
+    if (std::abs(rate) > l.link_rate_rad_per_s) {
+      return trip(TripReason::kLinkRate, std::abs(rate), l.link_rate_rad_per_s);
+    }
+  }
+  return trip(TripReason::kNone, 0.0, 0.0);
+}
+
+inline double Supervisor::Update(const Measurement& m, const ControllerOutput& out,
+                                 double now_s) noexcept {
+  if (state_ == SupervisorState::kTripped || state_ == SupervisorState::kDisarmed) return 0.0;
+  const Trip t = Check(m, out, now_s);
+  if (t.reason != TripReason::kNone) {
+    trip_ = t;
+    state_ = SupervisorState::kTripped;
+    return 0.0;
+  }
+  state_ = SupervisorState::kRunning;
+  return out.u_v;
+}
 
 }  // namespace cpdip

@@ -80,7 +80,16 @@ class SimulatedPlant final : public Plant {
   double ForceNow(double u_v, const State& z) const noexcept;
   double HeldForce(double u_v) const noexcept;
   void Integrate(double duration, double u_v);
-  void Tick(double dt);
+  void Tick(double dt) noexcept {
+    // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
+    if (dt != last_dt_) {
+      t_base_ = t_;
+      ticks_ = 0;
+      last_dt_ = dt;
+    }
+    ++ticks_;
+    t_ = t_base_ + static_cast<double>(ticks_) * dt;
+  }
 
   const SimulatedPlantParams params_;
   const EulerLagrangeModel el_;
