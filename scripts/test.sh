@@ -2,12 +2,13 @@
 # Installs what is missing, builds, and runs every test:
 #   1. the Release build's CTest suite (unit, command-line and packaging tests);
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
-#   3. the rig-file loader under libFuzzer (clang) for a bounded time.
+#   3. the rig-file and scenario-file parsers under libFuzzer (clang), each for
+#      a bounded time (CPDIP_FUZZ_SECONDS, default 45).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-fuzz_seconds="${CPDIP_FUZZ_SECONDS:-60}"
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-45}"
 
 echo "== 1/3 Release build and tests =="
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -21,17 +22,21 @@ cmake --build build-asan -j2
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log
 
-echo "== 3/3 libFuzzer on the rig-file loader (${fuzz_seconds} s) =="
+echo "== 3/3 libFuzzer on the rig-file and scenario-file parsers (${fuzz_seconds} s each) =="
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPDIP_FUZZ=ON >/dev/null
 cmake --build build-fuzz -j2
-mkdir -p build-fuzz/corpus
-build-fuzz/fuzz/rig_file_fuzz -max_total_time="$fuzz_seconds" -max_len=4096 -timeout=10 \
-  -print_final_stats=1 build-fuzz/corpus fuzz/corpus 2>build-fuzz/fuzz.log \
-  || { tail -n 60 build-fuzz/fuzz.log; echo "fuzz: the rig-file loader crashed (see above)"; exit 1; }
-grep -E "^stat::number_of_executed_units" build-fuzz/fuzz.log || true
-echo "fuzz: no crash in ${fuzz_seconds} s"
+for target in rig_file scenario_file; do
+  corpus=fuzz/corpus
+  [ "$target" = scenario_file ] && corpus=fuzz/scenario_corpus
+  mkdir -p "build-fuzz/corpus-$target"
+  build-fuzz/fuzz/${target}_fuzz -max_total_time="$fuzz_seconds" -max_len=4096 -timeout=10 \
+    -print_final_stats=1 "build-fuzz/corpus-$target" "$corpus" 2>"build-fuzz/$target.log" \
+    || { tail -n 60 "build-fuzz/$target.log"; echo "fuzz: the $target parser crashed (see above)"; exit 1; }
+  grep -E "^stat::number_of_executed_units" "build-fuzz/$target.log" || true
+  echo "fuzz: $target: no crash in ${fuzz_seconds} s"
+done
 
 # one closing line over all three stages (set -o pipefail stopped us on any failure)
 count() { sed -n 's/.* tests failed out of \([0-9]*\).*/\1/p' "$1" | tail -n 1; }
-total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 1 ))
+total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 2 ))
 echo "all: ${total} passed, 0 failed"

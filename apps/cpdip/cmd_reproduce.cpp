@@ -146,7 +146,7 @@ nlohmann::json StageController(const Rig& rig, std::ostream& out) {
   const DesignModel pc = MakeDesignModel(rig, "paper-circuit");
   const DesignModel ec = MakeDesignModel(rig, "exact-circuit");
   const auto design = [&](const DesignModel& m) {
-    return (Lqr(m.A, m.B, q, r).K * m.to_mechanical.inverse()).eval();
+    return Eigen::MatrixXd(DesignGain(rig, m.name, q, r, false, paper::kTs));
   };
   const Eigen::MatrixXd k_printed = paper::PrintedGain(), k_eq31 = paper::Eq31Gain();
   struct Gain {
@@ -259,7 +259,7 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
   std::vector<SimulationConfig> configs;
   for (const std::string& n : names) {
     SimulationConfig c = Preset(n);
-    UseRig(c, rig);
+    c.rig = rig;
     c.record = false;
     configs.push_back(c);
   }
@@ -287,7 +287,7 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
          "negative):\n";
   for (bool ideal : {false, true}) {
     SimulationConfig c = Preset("fig3");
-    UseRig(c, rig);
+    c.rig = rig;
     c.ideal = ideal;
     c.duration_s = 0.05;
     const SimulationResult r = Simulate(c);

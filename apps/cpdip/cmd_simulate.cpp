@@ -41,11 +41,14 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
     const std::vector<double> k = ParseNumberList("--gain", gain, 6);
     s.config.controller.K = Eigen::Map<const Gain>(k.data());
     s.design.reset();
-    s.assumptions.push_back("gain from --gain");
+    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("gain"); });
+    s.assumptions.push_back("gain: from --gain");
   }
   if (!x0.empty()) {
     const std::vector<double> v = ParseNumberList("--x0", x0, 6);
     s.config.x0 = Eigen::Map<const State>(v.data());
+    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("switch-on"); });
+    s.assumptions.push_back("switch-on at --x0");
   }
   if (duration_given) {
     if (!(duration > 0.0) || !std::isfinite(duration)) {
@@ -116,8 +119,9 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
       start = end + 1;
     }
   }
-  if (o.threads < 0)
-    throw InputError(fmt::format("--threads {}: expected >= 0 (0: all cores)", o.threads));
+  if (o.threads < 0 || o.threads > 1024) {
+    throw InputError(fmt::format("--threads {}: expected 0 (all cores) to 1024", o.threads));
+  }
   std::vector<SimulationConfig> configs;
   std::vector<std::array<double, 3>> labels;  // gain index, th1(0), th2(0)
   const std::vector<double> th1 = Range("--th1", o.th1), th2 = Range("--th2", o.th2);

@@ -15,19 +15,19 @@ namespace cpdip {
 namespace {
 
 // the plant the design and the analysis see: continuous, or sampled
-struct Plant {
+struct DesignPlant {
   Eigen::MatrixXd a, b;
   double period_s = 0.0;  // 0: continuous (the analysis functions' convention)
 };
 
-Plant PlantOf(const DesignModel& model, bool discrete, double period_s) {
+DesignPlant PlantOf(const DesignModel& model, bool discrete, double period_s) {
   if (!discrete) return {model.A, model.B, 0.0};
   const ZeroOrderHold d = DiscretizeZoh(model.A, model.B, period_s);
   return {d.Phi, d.Gamma, period_s};
 }
 
 // LQR on that plant: the CARE, or the DARE of the sampled plant (= SampledLqr)
-LqrResult DesignOn(const Plant& p, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
+LqrResult DesignOn(const DesignPlant& p, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
   return p.period_s > 0.0 ? DiscreteLqr(p.a, p.b, Q, R) : Lqr(p.a, p.b, Q, R);
 }
 
@@ -72,7 +72,7 @@ DesignModel MakeDesignModel(const Rig& rig, std::string_view name, std::string_v
 }
 
 DesignReport DesignAndAnalyse(const DesignModel& model, const DesignRequest& rq) {
-  const Plant p = PlantOf(model, rq.discrete, rq.period_s);
+  const DesignPlant p = PlantOf(model, rq.discrete, rq.period_s);
   DesignReport r;
   r.model = model.name;
   r.discrete = rq.discrete;

@@ -1,5 +1,12 @@
 #include "cpdip/io/scenario_file.hpp"
 
+// GCC 12 misreads std::optional<std::variant<..., std::vector<...>>> returns
+// as possibly uninitialised under -O2 -fsanitize (a false positive: GCC
+// PR 107919); every such value here is constructed in place.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
@@ -16,6 +23,7 @@
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
+#include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "toml_input.hpp"
 
@@ -36,8 +44,8 @@ Eigen::VectorXd FromList(const std::vector<double>& v) {
 ControllerDesignSpec& Design(Scenario& s) {
   if (!s.design) {
     s.design.emplace();
-    s.design->q = Eigen::VectorXd(6);
-    s.design->q << 10, 100, 2500, 0, 0.1, 0.1;  // the paper's Q (Section 3)
+    s.design->q = Eigen::Map<const Eigen::VectorXd>(paper::kQDiagonal.data(), 6);  // Section 3
+    s.design->r = paper::kR;
   }
   return *s.design;
 }
@@ -80,7 +88,7 @@ constexpr std::array<std::string_view, 5> kPresets = {"fig3", "fig6", "fig7", "f
 
 // a supervisor limit: absent means the simulator's automatic value; Scale is
 // the file's unit in SI (deg -> rad)
-template <auto Member, double Scale>
+template <auto Member, auto Limit, double Scale>
 ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::string_view meaning,
                               std::string_view unset) {
   ScenarioField f = Number("supervisor", key, unit, meaning, 0.0, true, kInf);
@@ -93,6 +101,10 @@ ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::
   f.set = [](Scenario& s, const V& v) {
     s.config.supervisor.*Member = std::get<double>(v) * Scale;
   };
+  f.effective = [](const Scenario& s) -> std::optional<V> {
+    return V(EffectiveSupervisorLimits(s.config).*Limit / Scale);
+  };
+  f.converted = Scale != 1.0;
   return f;
 }
 
@@ -241,11 +253,19 @@ std::vector<ScenarioField> MakeSchema() {
   }
   {
     ScenarioField f = Field("", "assumptions", "",
-                            "decisions the results depend on, printed with them (absent: the "
-                            "preset's, and what the keys imply)",
+                            "decisions the results depend on, printed with them; in place of "
+                            "what the preset and the other keys imply",
                             Kind::kTextList);
-    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.assumptions); };
-    f.set = [](Scenario& s, const V& v) { s.assumptions = std::get<std::vector<std::string>>(v); };
+    f.unset = "what the preset and the other keys imply";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.own_assumptions) return std::nullopt;
+      return V(s.assumptions);
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.assumptions = std::get<std::vector<std::string>>(v);
+      s.own_assumptions = true;
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> { return V(s.assumptions); };
     t.push_back(f);
   }
 
@@ -257,6 +277,9 @@ std::vector<ScenarioField> MakeSchema() {
                              6, -kInf, kInf);
     f.allow_inf = false;
     f.unset = "designed from the keys below";
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(ToList(s.config.controller.K.transpose()));
+    };
     f.get = [](const Scenario& s) -> std::optional<V> {
       if (s.design) return std::nullopt;
       return V(ToList(s.config.controller.K.transpose()));
@@ -344,47 +367,63 @@ std::vector<ScenarioField> MakeSchema() {
   }
   {
     ScenarioField f =
-        Number("controller", "cart_cutoff", "Hz",
-               "eq 32 filter bandwidth for xd (the rig's [filters] by default)", 0.0, true, 1e5);
+        Number("controller", "cart_cutoff", "Hz", "eq 32 filter bandwidth for xd", 0.0, true, 1e5);
+    f.unset = "the rig's";
     f.get = [](const Scenario& s) -> std::optional<V> {
-      return V(s.config.controller.filters.cart_cutoff_hz);
+      if (!s.config.controller.cart_cutoff_hz) return std::nullopt;
+      return V(*s.config.controller.cart_cutoff_hz);
     };
     f.set = [](Scenario& s, const V& v) {
-      s.config.controller.filters.cart_cutoff_hz = std::get<double>(v);
+      s.config.controller.cart_cutoff_hz = std::get<double>(v);
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(EffectiveControllerParams(s.config).filters.cart_cutoff_hz);
     };
     t.push_back(f);
   }
   {
     ScenarioField f = Number("controller", "link_cutoff", "Hz",
                              "eq 32 filter bandwidth for th1d, th2d", 0.0, true, 1e5);
+    f.unset = "the rig's";
     f.get = [](const Scenario& s) -> std::optional<V> {
-      return V(s.config.controller.filters.link_cutoff_hz);
+      if (!s.config.controller.link_cutoff_hz) return std::nullopt;
+      return V(*s.config.controller.link_cutoff_hz);
     };
     f.set = [](Scenario& s, const V& v) {
-      s.config.controller.filters.link_cutoff_hz = std::get<double>(v);
+      s.config.controller.link_cutoff_hz = std::get<double>(v);
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(EffectiveControllerParams(s.config).filters.link_cutoff_hz);
     };
     t.push_back(f);
   }
   {
     ScenarioField f =
         Number("controller", "damping", "", "eq 32 damping ratio zeta", 0.0, true, 10.0);
+    f.unset = "the rig's";
     f.get = [](const Scenario& s) -> std::optional<V> {
-      return V(s.config.controller.filters.damping);
+      if (!s.config.controller.damping) return std::nullopt;
+      return V(*s.config.controller.damping);
     };
-    f.set = [](Scenario& s, const V& v) {
-      s.config.controller.filters.damping = std::get<double>(v);
+    f.set = [](Scenario& s, const V& v) { s.config.controller.damping = std::get<double>(v); };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(EffectiveControllerParams(s.config).filters.damping);
     };
     t.push_back(f);
   }
   {
     ScenarioField f =
-        Number("controller", "max_voltage", "V",
-               "the command's limit +-this (the rig's [actuator] by default)", 0.0, true, 1e4);
+        Number("controller", "max_voltage", "V", "the command's limit +-this", 0.0, true, 1e4);
+    f.unset = "the rig's";
     f.get = [](const Scenario& s) -> std::optional<V> {
-      return V(s.config.controller.max_voltage_v);
+      if (!s.config.controller.max_voltage_v) return std::nullopt;
+      return V(*s.config.controller.max_voltage_v);
     };
     f.set = [](Scenario& s, const V& v) {
       s.config.controller.max_voltage_v = std::get<double>(v);
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(EffectiveControllerParams(s.config).max_voltage_v);
     };
     t.push_back(f);
   }
@@ -479,6 +518,7 @@ std::vector<ScenarioField> MakeSchema() {
       return V(s.config.angle_limit_rad / kDeg);
     };
     f.set = [](Scenario& s, const V& v) { s.config.angle_limit_rad = std::get<double>(v) * kDeg; };
+    f.converted = true;
     t.push_back(f);
   }
   {
@@ -490,17 +530,23 @@ std::vector<ScenarioField> MakeSchema() {
   }
 
   // [supervisor]: the safety state machine's trips, on the estimate
-  t.push_back(SupervisorLimit<&SupervisorConfig::cart_travel_m, 1.0>(
-      "cart_travel", "m", "trips when the estimated |x| passes this", "2 x limits.rail"));
-  t.push_back(SupervisorLimit<&SupervisorConfig::angle_window_rad, kDeg>(
+  t.push_back(
+      SupervisorLimit<&SupervisorConfig::cart_travel_m, &SupervisorLimits::cart_travel_m, 1.0>(
+          "cart_travel", "m", "trips when the estimated |x| passes this", "2 x limits.rail"));
+  t.push_back(SupervisorLimit<&SupervisorConfig::angle_window_rad,
+                              &SupervisorLimits::angle_window_rad, kDeg>(
       "angle_window_deg", "deg", "trips when an estimated |th1| or |th1 + th2| passes this",
       "max(90, 2 x limits.angle_deg)"));
-  t.push_back(SupervisorLimit<&SupervisorConfig::cart_rate_m_per_s, 1.0>(
+  t.push_back(SupervisorLimit<&SupervisorConfig::cart_rate_m_per_s,
+                              &SupervisorLimits::cart_rate_m_per_s, 1.0>(
       "cart_rate", "m/s", "trips when the estimated |xd| passes this", "inf (none)"));
-  t.push_back(SupervisorLimit<&SupervisorConfig::link_rate_rad_per_s, 1.0>(
+  t.push_back(SupervisorLimit<&SupervisorConfig::link_rate_rad_per_s,
+                              &SupervisorLimits::link_rate_rad_per_s, 1.0>(
       "link_rate", "rad/s", "trips when an estimated |th1d| or |th2d| passes this", "inf (none)"));
-  t.push_back(SupervisorLimit<&SupervisorConfig::stale_after_s, 1.0>(
-      "stale_after", "s", "trips when a measurement is older than this", "10 periods"));
+  t.push_back(
+      SupervisorLimit<&SupervisorConfig::stale_after_s, &SupervisorLimits::stale_after_s, 1.0>(
+          "stale_after", "s", "trips when a measurement is older than this",
+          "10 periods (a simulated one is never late)"));
   return t;
 }
 
@@ -723,12 +769,13 @@ std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value)
   switch (f.kind) {
     case Kind::kNumber: {
       const double v = std::get<double>(value);
-      if (f.set && std::isfinite(v)) {
+      if (f.converted && f.set && std::isfinite(v)) {
+        Scenario exact = s, copy = s;
+        f.set(exact, V(v));
         for (int digits = 15; digits <= 17; ++digits) {
-          const std::string text = fmt::format("{:.{}g}", v, digits);
-          Scenario copy = s;
-          f.set(copy, V(std::strtod(text.c_str(), nullptr)));
-          if (f.get(copy) == f.get(s)) return TomlFloat(std::strtod(text.c_str(), nullptr));
+          const double shorter = std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
+          f.set(copy, V(shorter));
+          if (f.get(copy) == f.get(exact)) return TomlFloat(shorter);
         }
       }
       return TomlFloat(v);
@@ -827,6 +874,48 @@ Scenario PresetScenario(const std::string& name) {
   return s;
 }
 
+namespace {
+
+// The preset's assumptions by topic: when the file changes what one says, it
+// is replaced by a line saying so (an assumption never describes a value the
+// run does not use).
+void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool designed) {
+  const SimulationConfig& c = s.config;
+  const auto replace = [&s](std::string_view topic, std::string text) {
+    std::erase_if(s.assumptions, [&](const std::string& a) { return a.starts_with(topic); });
+    s.assumptions.push_back(std::move(text));
+  };
+  if (designed) {
+    const ControllerDesignSpec& d = *s.design;
+    replace("gain", fmt::format("gain: LQR on the {} model{}{}", d.model,
+                                d.discrete ? ", discrete" : "", d.bryson ? ", Bryson's rule" : ""));
+  } else if (c.controller.K != preset.controller.K) {
+    replace("gain", "gain: given in the scenario");
+  }
+  if (c.x0 != preset.x0) replace("switch-on", "switch-on at the scenario's initial_state");
+  if (c.noise_variance != preset.noise_variance) {
+    replace("noise",
+            fmt::format("noise variances {}, {}, {} (the scenario's)",
+                        FormatNumber(c.noise_variance[0]), FormatNumber(c.noise_variance[1]),
+                        FormatNumber(c.noise_variance[2])));
+  }
+  const TestSignal &a = c.controller.test_signal, &b = preset.controller.test_signal;
+  if (a.impulse_amplitude_v != b.impulse_amplitude_v || a.impulse_period_s != b.impulse_period_s ||
+      a.impulse_width_s != b.impulse_width_s || a.impulse_start_s != b.impulse_start_s) {
+    if (a.impulse_amplitude_v == 0.0) {
+      std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("impulses"); });
+    } else {
+      replace("impulses",
+              fmt::format("impulses of {} V for {} s every {} s from t = {} s, added "
+                          "to the command (the scenario's)",
+                          FormatNumber(a.impulse_amplitude_v), FormatNumber(a.impulse_width_s),
+                          FormatNumber(a.impulse_period_s), FormatNumber(a.impulse_start_s)));
+    }
+  }
+}
+
+}  // namespace
+
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir) {
   const toml::table root = io_detail::ParseToml(text, source);
@@ -837,11 +926,14 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
     return *std::find_if(schema.begin(), schema.end(),
                          [&](const auto& f) { return f.section == section && f.key == key; });
   };
+  const auto node = [&](std::string_view section, std::string_view key) {
+    return r.Node(field(section, key));
+  };
 
   // the preset first, then the rig: the other keys override what they bring
   Scenario s = PresetScenario("fig6");
   s.preset.clear();
-  if (const toml::node* n = r.Node(field("", "preset"))) {
+  if (const toml::node* n = node("", "preset")) {
     if (!n->as_string()) {
       r.Read(field("", "preset"), *n);  // records the error
     } else {
@@ -852,15 +944,16 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       }
     }
   }
+  const SimulationConfig preset = s.config;
   s.name = std::string(source);
-  if (const toml::node* n = r.Node(field("", "rig"))) {
+  if (const toml::node* n = node("", "rig")) {
     if (const std::optional<V> v = r.Read(field("", "rig"), *n)) {
       s.rig = std::get<std::string>(*v);
       const std::filesystem::path p = std::filesystem::path(s.rig).is_absolute()
                                           ? std::filesystem::path(s.rig)
                                           : base_dir / s.rig;
       try {
-        UseRig(s.config, LoadRigFile(p));
+        s.config.rig = LoadRigFile(p);
         s.assumptions.push_back("rig: " + p.string());
       } catch (const InputError& e) {
         r.Add(fmt::format("{}: rig = \"{}\": {}", r.Where(*n), s.rig, e.what()));
@@ -879,20 +972,24 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       given.insert(KeyName(f));
     }
   }
-  const auto node = [&](const char* section, const char* key) {
-    return r.Node(field(section, key));
-  };
 
-  // the gain, or its design
+  // the gain, or its design: any design key, or an empty [controller] (the
+  // paper's Q and R on the mechanical model)
+  const toml::node* controller = root.get("controller");
+  const bool empty_controller =
+      controller && controller->is_table() && controller->as_table()->empty();
   const bool has_gain = given.count("controller.gain") > 0;
-  const bool has_design = std::any_of(given.begin(), given.end(), [](const std::string& k) {
-    return k == "controller.model" || k == "controller.q" || k == "controller.r" ||
-           k == "controller.bryson" || k == "controller.umax" || k == "controller.discrete";
-  });
+  const bool has_design =
+      empty_controller || std::any_of(given.begin(), given.end(), [](const std::string& k) {
+        return k == "controller.model" || k == "controller.q" || k == "controller.r" ||
+               k == "controller.bryson" || k == "controller.umax" || k == "controller.discrete";
+      });
+  if (has_design) Design(s);
+  bool designed = false;
   if (has_gain && has_design) {
     r.Fail(*node("controller", "gain"), "controller.gain",
            "either a gain or an LQR design (model, q, r, discrete), not both");
-  } else if (has_design && s.design) {
+  } else if (has_design) {
     ControllerDesignSpec& d = *s.design;
     const bool qr = given.count("controller.q") || given.count("controller.r");
     if (d.bryson && qr) {
@@ -918,46 +1015,35 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
         try {
           s.config.controller.K =
               DesignGain(s.config.rig, d.model, q, rr, d.discrete, s.config.controller.period_s);
-          if (!given.count("assumptions")) {
-            s.assumptions.push_back(fmt::format("gain: LQR on the {} model{}", d.model,
-                                                d.discrete ? ", discrete" : ""));
-          }
+          designed = true;
         } catch (const InputError& e) {
-          r.Add(fmt::format("{}: [controller]: {}", r.Where(*root.get("controller")), e.what()));
+          r.Add(fmt::format("{}: [controller]: {}", r.Where(*controller), e.what()));
         }
       }
     }
-  } else if (has_gain && !given.count("assumptions")) {
-    s.assumptions.push_back("gain from the scenario file");
   }
   if (!has_design) s.design.reset();
+  if (!s.own_assumptions) RefreshAssumptions(s, preset, designed);
 
-  // what no single key can see
+  // what no single key can see: the configuration as a whole
   if (r.ok()) {
-    const SimulationConfig& c = s.config;
-    const toml::node* period = node("", "period");
-    const toml::node* duration = node("", "duration");
-    const std::string at = period     ? r.Where(*period)
-                           : duration ? r.Where(*duration)
-                                      : std::string(source);
-    if (c.controller.period_s > c.duration_s) {
-      r.Add(fmt::format("{}: period {} s is longer than the duration {} s", at,
-                        c.controller.period_s, c.duration_s));
-    } else {
-      try {
-        ValidateSimulation(c);
-      } catch (const InputError& e) {
-        // the line of the key most likely at fault: a filter, the period, the delay
-        const toml::node* blame = nullptr;
-        const std::string what = e.what();
-        for (const char* key : {"cart_cutoff", "link_cutoff", "damping", "max_voltage"}) {
-          if (!blame && what.find("filter") != std::string::npos) blame = node("controller", key);
-        }
-        if (!blame && what.find("delay") != std::string::npos)
-          blame = node("", "computation_delay");
-        if (!blame) blame = period;
-        r.Add(fmt::format("{}: {}", blame ? r.Where(*blame) : std::string(source), what));
-      }
+    try {
+      ValidateSimulation(s.config);
+    } catch (const InputError& e) {
+      // the line of the key most likely at fault
+      const std::string what = e.what();
+      const toml::node* blame = nullptr;
+      const auto about = [&what](const char* words) {
+        return what.find(words) != std::string::npos;
+      };
+      if (about("cart filter")) blame = node("controller", "cart_cutoff");
+      if (about("link filter")) blame = node("controller", "link_cutoff");
+      if (about("damping")) blame = node("controller", "damping");
+      if (about("delay")) blame = node("", "computation_delay");
+      if (about("duration")) blame = node("", "duration");
+      if (!blame) blame = node("", "period");
+      if (!blame) blame = node("", "duration");
+      r.Add(fmt::format("{}: {}", blame ? r.Where(*blame) : std::string(source), what));
     }
   }
   r.Throw();
@@ -996,9 +1082,23 @@ std::string FormatScenario(const Scenario& s, bool commented) {
       }
       if (value) {
         out += fmt::format("{} = {}\n", f.key, ValueText(f, s, *value));
-      } else if (commented) {
-        out += fmt::format("# {} = ...  (absent: {})\n", f.key, f.unset);
+        continue;
       }
+      if (!commented) continue;
+      // absent: commented out, with the value it takes
+      const std::optional<V> taken = f.effective ? f.effective(s) : std::nullopt;
+      if (!taken) {
+        out += fmt::format("# {} = ...  (absent: {})\n", f.key, f.unset);
+        continue;
+      }
+      std::string text = ValueText(f, s, *taken);
+      std::string lines;
+      for (std::size_t start = 0; start < text.size();) {
+        const std::size_t end = std::min(text.find('\n', start), text.size());
+        lines += (lines.empty() ? "" : "\n# ") + text.substr(start, end - start);
+        start = end + 1;
+      }
+      out += fmt::format("# {} = {}  (absent: {})\n", f.key, lines, f.unset);
     }
   }
   return out;

@@ -51,9 +51,9 @@ std::vector<std::string> PresetAssumptions(const std::string& name) {
       "actuator: force mode, 1 N per V, +-10 V (the paper's circuit: E = u)",
   };
   if (name == "fig3") {
-    a.push_back("the Fig 3 test: switched on at [0, -0.3, 0.5, 0, 0, 0], 2 s, angle limit 60 deg");
+    a.push_back("switch-on at [0, -0.3, 0.5, 0, 0, 0], the Fig 3 test; angle limit 60 deg");
   } else {
-    a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand), 20 s");
+    a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand)");
   }
   if (name == "fig7") {
     a.push_back(

@@ -30,6 +30,11 @@ void SimulatedPlantParams::Validate() const {
   }
 }
 
+bool SimulatedPlantParams::ConstantForceRk4() const {
+  return form == PlantForm::kEulerLagrange && integrator == Integrator::kRk4 &&
+         (ideal || rig.actuator.model == ActuatorModel::kForce) && computation_delay_s == 0.0;
+}
+
 namespace {
 const SimulatedPlantParams& Validated(const SimulatedPlantParams& p) {
   p.Validate();
@@ -46,8 +51,7 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
       x_(x0) {
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
-  lockstep_ = params_.form == PlantForm::kEulerLagrange && params_.integrator == Integrator::kRk4 &&
-              (params_.ideal || !actuator_.DependsOnState()) && params_.computation_delay_s == 0.0;
+  lockstep_ = params_.ConstantForceRk4();
 }
 
 Measurement SimulatedPlant::Read() noexcept {

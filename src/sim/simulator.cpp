@@ -18,16 +18,18 @@
 
 namespace cpdip {
 
-void UseRig(SimulationConfig& c, const Rig& rig) {
-  const ControllerParams from_rig = ControllerParams::FromRig(rig);
-  c.rig = rig;
-  c.controller.filters = from_rig.filters;
-  c.controller.max_voltage_v = from_rig.max_voltage_v;
-  c.controller.resolution = from_rig.resolution;
-}
-
 ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
-  ControllerParams p = c.controller;
+  const ControllerSettings& s = c.controller;
+  ControllerParams p = ControllerParams::FromRig(c.rig);
+  p.K = s.K;
+  p.x_ref = s.x_ref;
+  p.period_s = s.period_s;
+  p.max_slew_v_per_s = s.max_slew_v_per_s;
+  p.test_signal = s.test_signal;
+  p.filters.cart_cutoff_hz = s.cart_cutoff_hz.value_or(p.filters.cart_cutoff_hz);
+  p.filters.link_cutoff_hz = s.link_cutoff_hz.value_or(p.filters.link_cutoff_hz);
+  p.filters.damping = s.damping.value_or(p.filters.damping);
+  p.max_voltage_v = s.max_voltage_v.value_or(p.max_voltage_v);
   if (c.ideal) {
     // the ideal loop: the same law on the exact state, nothing else
     p.full_state = true;

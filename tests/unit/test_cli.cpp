@@ -583,3 +583,75 @@ TEST(CliReproduce, IdentificationStageBesideThePaper) {
 
 }  // namespace
 }  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+// cpdip scenario: the printed preset, run as a file, is the preset's run
+TEST(CliScenario, APrintedPresetRunsAsThePreset) {
+  for (const char* preset : {"fig3", "fig8"}) {
+    const Result printed = RunCli(std::string("scenario --preset ") + preset);
+    ASSERT_EQ(printed.code, 0) << printed.err;
+    const auto path = WriteTemp(std::string("cpdip_printed_") + preset + ".toml", printed.out);
+    const Result file = RunCli("simulate " + path.string() + " --json");
+    const Result direct = RunCli(std::string("simulate --preset ") + preset + " --json");
+    ASSERT_EQ(file.code, 0) << file.err;
+    auto a = nlohmann::json::parse(file.out), b = nlohmann::json::parse(direct.out);
+    a.erase("scenario");
+    b.erase("scenario");
+    EXPECT_EQ(a, b) << preset;
+    const Result check = RunCli("scenario --check " + path.string());
+    EXPECT_EQ(check.code, 0) << check.err;
+    EXPECT_NE(check.out.find("a valid scenario"), std::string::npos) << check.out;
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(CliScenario, CheckListsEveryProblemAndExitsTwo) {
+  const auto path =
+      WriteTemp("cpdip_check.toml", "duraton = 3\nsubsteps = 0\n[noise]\nvariance = [1, -1, 0]\n");
+  const Result r = RunCli("scenario --check " + path.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("3 problems in"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(":1: unknown key \"duraton\": did you mean \"duration\"?"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find(":2: substeps = 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(":4: noise.variance"), std::string::npos) << r.err;
+  std::filesystem::remove(path);
+  EXPECT_EQ(RunCli("scenario --preset fig9").code, 2);
+  EXPECT_EQ(RunCli("scenario --check /nonexistent.toml").code, 2);
+}
+
+// the case: a period whose Nyquist frequency is the cart filter's
+// cutoff killed `cpdip batch` with std::terminate; every bad scenario exits 2
+TEST(CliBatch, ABadScenarioExitsTwoWithItsMessage) {
+  const auto path = WriteTemp("cpdip_period.toml", "period = 0.01\n");
+  for (const std::string cmd : {"batch ", "simulate "}) {
+    const Result r = RunCli(cmd + path.string());
+    EXPECT_EQ(r.code, 2) << cmd << r.err;
+    EXPECT_NE(r.err.find("cutoff 50 Hz is at or above the Nyquist frequency 50 Hz"),
+              std::string::npos)
+        << cmd << r.err;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(CliSimulate, TheSupervisorsTripIsInTheJson) {
+  const auto path = WriteTemp(
+      "cpdip_trip.toml", "preset = \"fig6\"\nduration = 3\n[supervisor]\nangle_window_deg = 0.5\n");
+  const Result r = RunCli("simulate " + path.string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["tripped"].get<bool>());
+  EXPECT_EQ(j["trip_reason"].get<std::string>(), "angle_window");
+  EXPECT_GE(j["trip_at_s"].get<double>(), 0.0);
+  EXPECT_TRUE(j["fell"].get<bool>());  // 0 V from the trip on: the links fall
+  const auto ok = nlohmann::json::parse(RunCli("simulate --preset fig6 --duration 1 --json").out);
+  EXPECT_FALSE(ok["tripped"].get<bool>());
+  EXPECT_TRUE(ok["trip_reason"].is_null());
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace cpdip

@@ -98,6 +98,8 @@ TEST(Design, ContinuousReportIsLqrOnTheModelAndItsAnalysis) {
     // LQR's guarantees on a stable closed loop (continuous, one input)
     EXPECT_TRUE(r.margins.closed_loop_stable);
     EXPECT_FALSE(r.margins.gain_upper);  // unbounded upper gain margin
+    // Kalman's |1 + L| >= 1, up to the frequency grid's and the Riccati
+    // solution's round-off (1e-14 relative residual times the loop's gain)
     EXPECT_GE(r.margins.min_return_difference, 1.0 - 1e-9);
     for (const Pole& p : r.closed_loop_poles) EXPECT_LT(p.value.real(), 0.0);
     EXPECT_EQ(r.controllability.rank, 6);

@@ -101,6 +101,8 @@ TEST(Controller, ARampOnAnAngleReadsItsSlopeAsTheRate) {
   // through a filter of gain ~1/T: 1e-12 rad/s
   EXPECT_NEAR(out.estimate[5], a, 1e-10);
   EXPECT_NEAR(out.estimate[4], 0.0, 1e-12);
+  // the command: K3 th2 is ~330 V here, so its round-off (1e-13 V) and the
+  // rate's (1e-10 rad/s times K6 = 25) bound the error by 1e-8 V
   EXPECT_NEAR(out.u_v, -(p.K(0, 2) * a * t + p.K(0, 5) * a), 1e-8);
 }
 

@@ -37,7 +37,9 @@ TEST(Paper, WeightsAndGainsAgreeWithEachOther) {
   EXPECT_EQ((q - Eigen::Matrix<double, 6, 6>(q.diagonal().asDiagonal())).norm(), 0.0);
   // eq 30 with rho = 1
   EXPECT_DOUBLE_EQ(paper::R()(0, 0), 1.0 / (paper::kUMaxVolts * paper::kUMaxVolts));
-  // eq 29: Q22 and Q33 are 1/e^2 of the printed errors (Q11 is not: erratum 7)
+  // eq 29: Q22 and Q33 are 1/e^2 of the printed errors (Q11 is not: erratum 7);
+  // 0.1 and 0.02 are not exact in binary, so 1/e^2 is off by a few ulps of
+  // 100 and 2500: 1e-12 and 1e-9 are about 100 ulps of each
   EXPECT_NEAR(q(1, 1), 1.0 / std::pow(paper::kBrysonMaxErrors[1], 2), 1e-12);
   EXPECT_NEAR(q(2, 2), 1.0 / std::pow(paper::kBrysonMaxErrors[2], 2), 1e-9);
   EXPECT_GT(std::abs(q(0, 0) - 1.0 / std::pow(paper::kBrysonMaxErrors[0], 2)), 1.0);

@@ -3,37 +3,41 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 
+#include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/scenario_file.hpp"
+#include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 
 namespace cpdip {
 namespace {
 
-// every field of two configurations, bit for bit
+// every field of two configurations, bit for bit (the controller as it will
+// run: the rig's filters and limits with the scenario's overrides)
 void ExpectSameConfig(const SimulationConfig& a, const SimulationConfig& b, const std::string& w) {
-  EXPECT_EQ(a.controller.K, b.controller.K) << w;
-  EXPECT_EQ(a.controller.x_ref, b.controller.x_ref) << w;
-  EXPECT_EQ(a.controller.period_s, b.controller.period_s) << w;
-  EXPECT_EQ(a.controller.filters.cart_cutoff_hz, b.controller.filters.cart_cutoff_hz) << w;
-  EXPECT_EQ(a.controller.filters.link_cutoff_hz, b.controller.filters.link_cutoff_hz) << w;
-  EXPECT_EQ(a.controller.filters.damping, b.controller.filters.damping) << w;
-  EXPECT_EQ(a.controller.max_voltage_v, b.controller.max_voltage_v) << w;
-  EXPECT_EQ(a.controller.max_slew_v_per_s, b.controller.max_slew_v_per_s) << w;
-  EXPECT_EQ(a.controller.test_signal.impulse_amplitude_v,
-            b.controller.test_signal.impulse_amplitude_v)
-      << w;
-  EXPECT_EQ(a.controller.test_signal.impulse_period_s, b.controller.test_signal.impulse_period_s)
-      << w;
-  EXPECT_EQ(a.controller.test_signal.impulse_width_s, b.controller.test_signal.impulse_width_s)
-      << w;
-  EXPECT_EQ(a.controller.test_signal.impulse_start_s, b.controller.test_signal.impulse_start_s)
-      << w;
+  const ControllerParams pa = EffectiveControllerParams(a), pb = EffectiveControllerParams(b);
+  EXPECT_EQ(pa.K, pb.K) << w;
+  EXPECT_EQ(pa.x_ref, pb.x_ref) << w;
+  EXPECT_EQ(pa.period_s, pb.period_s) << w;
+  EXPECT_EQ(pa.filters.cart_cutoff_hz, pb.filters.cart_cutoff_hz) << w;
+  EXPECT_EQ(pa.filters.link_cutoff_hz, pb.filters.link_cutoff_hz) << w;
+  EXPECT_EQ(pa.filters.damping, pb.filters.damping) << w;
+  EXPECT_EQ(pa.max_voltage_v, pb.max_voltage_v) << w;
+  EXPECT_EQ(pa.max_slew_v_per_s, pb.max_slew_v_per_s) << w;
+  EXPECT_EQ(pa.resolution, pb.resolution) << w;
+  EXPECT_EQ(pa.full_state, pb.full_state) << w;
+  EXPECT_EQ(pa.test_signal.impulse_amplitude_v, pb.test_signal.impulse_amplitude_v) << w;
+  EXPECT_EQ(pa.test_signal.impulse_period_s, pb.test_signal.impulse_period_s) << w;
+  EXPECT_EQ(pa.test_signal.impulse_width_s, pb.test_signal.impulse_width_s) << w;
+  EXPECT_EQ(pa.test_signal.impulse_start_s, pb.test_signal.impulse_start_s) << w;
   EXPECT_EQ(a.x0, b.x0) << w;
   EXPECT_EQ(a.duration_s, b.duration_s) << w;
   EXPECT_EQ(a.substeps, b.substeps) << w;
@@ -48,8 +52,17 @@ void ExpectSameConfig(const SimulationConfig& a, const SimulationConfig& b, cons
   EXPECT_EQ(a.seed, b.seed) << w;
   EXPECT_EQ(a.angle_limit_rad, b.angle_limit_rad) << w;
   EXPECT_EQ(a.rail_limit_m, b.rail_limit_m) << w;
-  EXPECT_EQ(a.supervisor.cart_travel_m, b.supervisor.cart_travel_m) << w;
-  EXPECT_EQ(a.supervisor.angle_window_rad, b.supervisor.angle_window_rad) << w;
+  const SupervisorLimits sa = EffectiveSupervisorLimits(a), sb = EffectiveSupervisorLimits(b);
+  EXPECT_EQ(sa.cart_travel_m, sb.cart_travel_m) << w;
+  EXPECT_EQ(sa.angle_window_rad, sb.angle_window_rad) << w;
+  EXPECT_EQ(sa.cart_rate_m_per_s, sb.cart_rate_m_per_s) << w;
+  EXPECT_EQ(sa.link_rate_rad_per_s, sb.link_rate_rad_per_s) << w;
+  EXPECT_EQ(sa.stale_after_s, sb.stale_after_s) << w;
+}
+
+// whether `text` has a line starting with `prefix`
+bool HasLine(const std::string& text, const std::string& prefix) {
+  return text.rfind(prefix, 0) == 0 || text.find("\n" + prefix) != std::string::npos;
 }
 
 TEST(ScenarioFile, APrintedPresetGivesExactlyThePresetsRun) {
@@ -94,7 +107,8 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
   EXPECT_EQ(s.config.plant, PlantForm::kBraytonMoser);
   EXPECT_EQ(s.config.controller.period_s, 0.002);
   EXPECT_EQ(s.config.computation_delay_s, 0.0005);
-  EXPECT_EQ(s.config.controller.filters.link_cutoff_hz, 12.5);
+  EXPECT_EQ(*s.config.controller.link_cutoff_hz, 12.5);
+  EXPECT_EQ(EffectiveControllerParams(s.config).filters.link_cutoff_hz, 12.5);
   EXPECT_EQ(s.config.controller.max_slew_v_per_s, 5000.0);
   EXPECT_EQ(s.config.force_pulse.duration_s, 0.02);
   EXPECT_EQ(*s.config.supervisor.stale_after_s, 0.01);
@@ -103,8 +117,15 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
   EXPECT_EQ(s.design->model, "exact-circuit");
   const std::string printed = FormatScenario(s);
   for (const ScenarioField& f : ScenarioSchema()) {
-    EXPECT_NE(printed.find(std::string(f.key) + " = "), std::string::npos) << f.key;
+    // every key set above is printed as a key; its alternatives (a gain beside
+    // a design, q and r beside Bryson's rule) and the absent rig as comments
+    const std::string key(f.key);
+    const bool alternative = key == "gain" || key == "q" || key == "r" || key == "rig";
+    EXPECT_TRUE(HasLine(printed, (alternative ? "# " : "") + key + " = ")) << key;
   }
+  // the designed gain is shown with its value
+  const auto gain = s.config.controller.K;
+  EXPECT_TRUE(HasLine(printed, fmt::format("# gain = [{}, {}", gain(0, 0), gain(0, 1)))) << printed;
   const Scenario back = ParseScenario(printed, "printed.toml", ".");
   ExpectSameConfig(s.config, back.config, "all keys");
   EXPECT_EQ(back.config.supervisor.link_rate_rad_per_s, s.config.supervisor.link_rate_rad_per_s);
@@ -155,6 +176,79 @@ TEST(ScenarioFile, EveryProblemIsListedWithItsLine) {
       InputError);
   // the delay must be shorter than the period
   EXPECT_THROW(ParseScenario("computation_delay = 0.001\n", "d.toml", "."), InputError);
+}
+
+TEST(ScenarioFile, ThePresetsPrintedFileShowsWhatAbsentKeysTake) {
+  const std::string printed = FormatScenario(PresetScenario("fig6"));
+  // the rig's filters and limit, the supervisor's automatic limits, as comments
+  EXPECT_TRUE(HasLine(printed, "# cart_cutoff = 50.0  (absent: the rig's)")) << printed;
+  EXPECT_TRUE(HasLine(printed, "# max_voltage = 10.0  (absent: the rig's)")) << printed;
+  EXPECT_TRUE(HasLine(printed, "# cart_travel = 1.0  (absent: 2 x limits.rail)")) << printed;
+  EXPECT_TRUE(
+      HasLine(printed, "# angle_window_deg = 90.0  (absent: max(90, 2 x limits.angle_deg))"))
+      << printed;
+  EXPECT_TRUE(
+      HasLine(printed, "gain = [31.6228, -152.298, -363.5368, 28.6113, -40.1372, -25.3043]"));
+}
+
+TEST(ScenarioFile, TheRigIsTheControllersOneSourceUnlessTheFileSetsIt) {
+  // a rig file with its own filters and limit: the controller takes them
+  const auto dir = std::filesystem::temp_directory_path() / "cpdip_scenario_rig";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "rig.toml")
+      << "name = \"r\"\ngravity = 9.81\n[cart]\nmass = 1.0\nfriction = 0.0\n"
+         "[link1]\nmass = 0.1\ncom = 0.15\nlength = 0.3\ninertia = 0.0\n"
+         "friction = 0.0\n[link2]\nmass = 0.1\ncom = 0.15\nlength = 0.3\n"
+         "inertia = 0.0\nfriction = 0.0\n[filters]\ncart_cutoff = 30.0\n"
+         "link_cutoff = 8.0\ndamping = 0.7\n[actuator]\nmax_voltage = 5.0\n"
+         "newton_per_volt = 1.0\nmodel = \"force\"\nspeed_per_volt = 0.1\n"
+         "speed_loop_gain = 30.0\n";
+  const Scenario a = ParseScenario("rig = \"rig.toml\"\n", "a.toml", dir);
+  const ControllerParams pa = EffectiveControllerParams(a.config);
+  EXPECT_EQ(pa.filters.cart_cutoff_hz, 30.0);
+  EXPECT_EQ(pa.filters.damping, 0.7);
+  EXPECT_EQ(pa.max_voltage_v, 5.0);
+  // a key in [controller] overrides the rig's; the rest stays the rig's
+  const Scenario b =
+      ParseScenario("rig = \"rig.toml\"\n[controller]\nlink_cutoff = 9.0\n", "b.toml", dir);
+  const ControllerParams pb = EffectiveControllerParams(b.config);
+  EXPECT_EQ(pb.filters.link_cutoff_hz, 9.0);
+  EXPECT_EQ(pb.filters.cart_cutoff_hz, 30.0);
+  // cutoffs alone in [controller] keep the preset's gain; an empty table
+  // designs the paper's LQR (Q, R of Section 3) on the mechanical model
+  EXPECT_EQ(b.config.controller.K, PresetScenario("fig6").config.controller.K);
+  EXPECT_FALSE(b.design);
+  const Scenario c = ParseScenario("[controller]\n", "c.toml", dir);
+  ASSERT_TRUE(c.design);
+  EXPECT_EQ(c.config.controller.K,
+            DesignGain(DefaultRig(), "el", paper::Q(), paper::R(), false, 1e-3));
+  // a design on the rig of the file uses that rig's model
+  const Scenario d =
+      ParseScenario("rig = \"rig.toml\"\n[controller]\nmodel = \"el\"\n", "d.toml", dir);
+  EXPECT_EQ(d.config.controller.K,
+            DesignGain(d.config.rig, "el", paper::Q(), paper::R(), false, 1e-3));
+  EXPECT_NE(d.config.controller.K, c.config.controller.K);
+  // the assumptions say where the gain came from, once
+  const auto gains = std::count_if(d.assumptions.begin(), d.assumptions.end(),
+                                   [](const std::string& x) { return x.starts_with("gain"); });
+  EXPECT_EQ(gains, 1);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
+  const auto message = [](const std::string& text) {
+    try {
+      ParseScenario(text, "e.toml", ".");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  // the link filter above Nyquist: its own line, not the cart filter's
+  EXPECT_NE(message("[controller]\ncart_cutoff = 40.0\nlink_cutoff = 600.0\n")
+                .find("e.toml:3: controller: link filter cutoff 600 Hz"),
+            std::string::npos);
+  EXPECT_NE(message("duration = 0.0005\n").find("e.toml:1: sample period"), std::string::npos);
 }
 
 TEST(ScenarioFile, TheDocumentationShowsThePrintedScenario) {

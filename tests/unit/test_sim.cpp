@@ -220,11 +220,14 @@ TEST(Simulator, BatchGivesTheSerialResultsOnAnyNumberOfThreads) {
   }
 }
 
-// SimulateBatch runs ideal EL RK4 configurations in lockstep groups of up to
-// four; each must come out bit for bit as Simulate gives it alone, and as the
-// plain RK4 loop of the issue's --ideal definition (Rk4Step, u = -K (x - x_ref)
-// held over 4 sub-steps) gives it: the same expressions in the same order, so
-// equality is exact, not within a tolerance.
+// SimulateBatch runs constant-force EL RK4 configurations (ideal ones, and the
+// force-mode rig with its signal chain) in lockstep groups of up to four; each
+// must come out bit for bit as Simulate gives it alone, and as the plain RK4
+// loop of the issue's --ideal definition (Rk4Step, u = -K (x - x_ref) held
+// over 4 sub-steps) gives it: the same expressions in the same order, so
+// equality is exact, not within a tolerance. The law's sum is written out in
+// the order the controller documents (Controller::Law), which is also the
+// order of Eigen's SSE2 dot product the law was first written with.
 TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
   std::vector<SimulationConfig> configs;
   for (int i = 0; i < 11; ++i) {
@@ -271,7 +274,10 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
     ASSERT_EQ(batch[i].trajectory.size(), static_cast<std::size_t>(steps) + 1) << i;
     for (long k = 0; k < steps; ++k) {
       ASSERT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].x, x) << i << " sample " << k;
-      const double u = -(c.controller.K * (x - c.controller.x_ref))(0, 0);
+      const auto& kk = c.controller.K;
+      const State d = x - c.controller.x_ref;
+      const double u = -(((kk[4] * d[4] + kk[2] * d[2]) + kk[0] * d[0]) +
+                         ((kk[5] * d[5] + kk[3] * d[3]) + kk[1] * d[1]));
       EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
       const auto f = [&](const State& z) { return el.Derivative(z, u); };
       for (int j = 0; j < c.substeps; ++j) x = Rk4Step(f, x, c.controller.period_s / c.substeps);

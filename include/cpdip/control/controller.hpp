@@ -128,8 +128,6 @@ class Controller {
   }
 
  private:
-  Eigen::Vector3d Positions(const Measurement& m) const noexcept;
-
   const ControllerParams params_;
   // working memory
   struct Memory {
@@ -140,12 +138,10 @@ class Controller {
 
 // Inline so that a loop's period compiles into one piece: the estimate stays
 // in registers between the filters and the law.
-inline Eigen::Vector3d Controller::Positions(const Measurement& m) const noexcept {
-  return m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(params_.resolution)) : m.positions;
-}
-
 inline void Controller::Reset(const Measurement& first) noexcept {
-  const Eigen::Vector3d y = Positions(first);
+  const Eigen::Vector3d y = first.in_counts
+                                ? Eigen::Vector3d(first.positions.cwiseProduct(params_.resolution))
+                                : first.positions;
   memory_.x.Reset(y[0]);
   memory_.th1.Reset(y[1]);
   memory_.th2.Reset(y[2]);

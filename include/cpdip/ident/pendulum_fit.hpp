@@ -99,7 +99,7 @@ std::vector<double> FittedSwing(const PendulumFit& fit, const SwingRecord& recor
 
 /// A synthetic swing: eq 24 integrated by adaptive Dormand-Prince (rtol
 /// 1e-12, a different integrator and form than the fit's), released at rest
-/// from `release_rad` at t = -record_delay_s, sampled from t = 0; Gaussian
+/// from `release_rad` at t = -record_delay_s, sampled from t = 0 and read by
 /// the simulator's sensor model (plant/sensors.hpp): if counts_per_rev > 0,
 /// quantised by an encoder (whole counts: floor), then Gaussian noise (seeded,
 /// repeatable) added to the reading, as the paper added it to the measured

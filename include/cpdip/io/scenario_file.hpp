@@ -53,6 +53,7 @@ struct Scenario {
   SimulationConfig config;
   std::optional<ControllerDesignSpec> design;  ///< set when [controller] designs the gain
   std::vector<std::string> assumptions;
+  bool own_assumptions = false;  ///< the file's `assumptions` key replaced them
 };
 
 /// The built-in preset as a Scenario (config, name, assumptions).
@@ -67,8 +68,9 @@ Scenario LoadScenarioFile(const std::filesystem::path& path);
 
 /// The scenario as a TOML scenario file with every key: ParseScenario reads it
 /// back to the same configuration. With `commented`, each key is preceded by
-/// its unit, meaning and range; alternatives not in use (a gain beside an LQR
-/// design, the supervisor's automatic limits) are written as comments.
+/// its unit, meaning and range; keys that are absent (alternatives not in use,
+/// values the rig or the fall limits give, the assumptions the other keys
+/// imply) are written as comments with the value they take.
 std::string FormatScenario(const Scenario& scenario, bool commented = true);
 
 // ---------------------------------------------------------------------------
@@ -91,10 +93,16 @@ struct ScenarioField {
   int size = 0;                 ///< kVector: the number of items
   bool allow_inf = false;       ///< kNumber, kVector: +inf accepted (no limit, no weight)
   std::span<const std::string_view> choices = {};  ///< kChoice
-  /// The value to print; nullopt: print the key commented out with `unset`.
+  /// The value to print; nullopt: the key is absent and is printed commented
+  /// out, with `unset` and the value it takes then (`effective`).
   std::optional<ScenarioValue> (*get)(const Scenario&) = nullptr;
   void (*set)(Scenario&, const ScenarioValue&) = nullptr;
   std::string_view unset = {};  ///< what an absent key means, e.g. "2 x limits.rail"
+  /// The value an absent key takes (shown in the comment); null: none to show.
+  std::optional<ScenarioValue> (*effective)(const Scenario&) = nullptr;
+  /// The file's unit is not the stored one (degrees): print the fewest digits
+  /// that give back the stored value.
+  bool converted = false;
 };
 
 /// One table of a scenario file; the root has an empty name.

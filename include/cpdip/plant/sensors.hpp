@@ -72,7 +72,6 @@ class SensorModel {
   /// The rig's encoders, with the given noise variances (m^2, rad^2, rad^2).
   SensorModel(const Rig& rig, const Eigen::Vector3d& noise_variance, std::uint64_t seed);
   Eigen::Vector3d Read(const Eigen::Vector3d& q) noexcept;
-  const std::array<SensorChannel, 3>& channels() const { return channels_; }
 
  private:
   std::array<SensorChannel, 3> channels_;

@@ -44,6 +44,10 @@ struct SimulatedPlantParams {
   std::uint64_t seed = 1;            ///< of the measurement noise
   /// InputError naming what is wrong (the rig included).
   void Validate() const;
+  /// Whether Advance integrates the Euler-Lagrange model by RK4 with a force
+  /// constant over the step (ideal, or the force-mode drive; no delay): such
+  /// plants can advance in lockstep.
+  bool ConstantForceRk4() const;
 };
 
 class SimulatedPlant final : public Plant {
@@ -66,9 +70,6 @@ class SimulatedPlant final : public Plant {
   bool left_domain() const { return left_domain_; }
   const SimulatedPlantParams& params() const { return params_; }
 
-  /// Whether Advance integrates the Euler-Lagrange model by RK4 with a force
-  /// constant over the step: such plants can advance in lockstep.
-  bool ConstantForceRk4() const { return lockstep_; }
   /// Advances up to four ConstantForceRk4 plants with equal sub-steps by the
   /// same dt, their RK4 stages interleaved plant by plant, so that the CPU
   /// overlaps their dependency chains (sincos, the 3x3 solve). Each plant

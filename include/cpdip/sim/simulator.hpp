@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,11 +46,23 @@ struct SupervisorConfig {
       stale_after_s;
 };
 
+/// The controller of a simulation: the law, its period and limits. The rig
+/// gives the eq 32 filters, the voltage limit and the encoder resolutions
+/// (its [filters], [actuator] max_voltage, [encoders]) unless set here, so a
+/// configuration has one source for each (EffectiveControllerParams).
+struct ControllerSettings {
+  Gain K = Gain::Zero();                                              ///< u = -K (xh - x_ref)
+  State x_ref = State::Zero();                                        ///< the state to hold
+  double period_s = 1e-3;                                             ///< Ts
+  double max_slew_v_per_s = std::numeric_limits<double>::infinity();  ///< inf: none
+  TestSignal test_signal;  ///< added to the command before its limit (Fig 8)
+  std::optional<double> cart_cutoff_hz, link_cutoff_hz, damping;  ///< absent: the rig's
+  std::optional<double> max_voltage_v;                            ///< absent: the rig's
+};
+
 struct SimulationConfig {
   Rig rig = DefaultRig();  ///< the plant's physics, sensors and drive
-  /// K, x_ref, Ts, the eq 32 filters, the limits, the test signal; the rig's
-  /// [filters] and [actuator] max_voltage by default (UseRig keeps them in step)
-  ControllerParams controller = ControllerParams::FromRig(DefaultRig());
+  ControllerSettings controller;
   State x0 = State::Zero();
   double duration_s = 10.0;
   int substeps = 4;  ///< RK4 steps per period
@@ -65,10 +78,6 @@ struct SimulationConfig {
   double rail_limit_m = 0.5;                    ///< |x| beyond this: off the rail
   bool record = true;                           ///< keep every sample
 };
-
-/// Puts `rig` in the configuration and takes the controller's rig-given
-/// parameters (filters, voltage limit, encoder resolutions) from it.
-void UseRig(SimulationConfig& config, const Rig& rig);
 
 /// What each part of the loop is built from.
 ControllerParams EffectiveControllerParams(const SimulationConfig& config);
