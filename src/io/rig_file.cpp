@@ -21,8 +21,11 @@ std::string Where(std::string_view source, const toml::source_region& region) {
   return fmt::format("{}:{}", source, region.begin.line);
 }
 
+using io_detail::CommentBlock;
 using io_detail::Hint;
 using io_detail::NodeText;
+using io_detail::TomlFloat;
+using io_detail::TomlString;
 using io_detail::TypeName;
 
 class Reader {
@@ -250,23 +253,10 @@ class Reader {
   std::vector<std::string> errors_;
 };
 
-// a TOML float that reads back to the same double; never an integer literal
-std::string TomlNumber(double v) {
-  std::string s = fmt::format("{}", v);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
-std::string TomlString(const std::string& s) {
-  std::ostringstream os;
-  os << toml::value<std::string>(s);
-  return os.str();
-}
-
 std::string ValueText(const FieldSpec& field, const FieldValue& value) {
   switch (field.kind) {
     case FieldKind::kNumber:
-      return TomlNumber(std::get<double>(value));
+      return TomlFloat(std::get<double>(value));
     case FieldKind::kInteger:
       return fmt::format("{}", std::get<std::int64_t>(value));
     case FieldKind::kBoolean:
@@ -283,26 +273,6 @@ std::string ValueText(const FieldSpec& field, const FieldValue& value) {
     }
   }
   return "";
-}
-
-// "# " + text, wrapped at word boundaries to lines of at most 88 characters
-std::string CommentBlock(std::string_view text) {
-  constexpr std::size_t kWidth = 88;
-  std::string out, line = "#";
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find(' ', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view word = text.substr(start, end - start);
-    if (line.size() > 2 && line.size() + 1 + word.size() > kWidth) {
-      out += line + "\n";
-      line = "#  ";
-    }
-    line += " ";
-    line += word;
-    start = end + 1;
-  }
-  return out + line + "\n";
 }
 
 }  // namespace

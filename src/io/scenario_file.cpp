@@ -34,6 +34,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 using V = ScenarioValue;
+using io_detail::CommentBlock;
+using io_detail::TomlFloat;
+using io_detail::TomlString;
 using Kind = ScenarioKind;
 
 std::vector<double> ToList(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
@@ -86,12 +89,14 @@ constexpr std::array<std::string_view, 3> kModels = {"el", "exact-circuit", "pap
 constexpr std::array<std::string_view, 5> kPresets = {"fig3", "fig6", "fig7", "fig7-literal",
                                                       "fig8"};
 
-// a supervisor limit: absent means the simulator's automatic value; Scale is
-// the file's unit in SI (deg -> rad)
-template <auto Member, auto Limit, double Scale>
+// a supervisor limit: absent means the simulator's automatic value; Degrees:
+// the file's unit is deg, the stored one rad (a bool, not the scale itself:
+// clang 14 takes no floating-point template arguments)
+template <auto Member, auto Limit, bool Degrees>
 ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::string_view meaning,
                               std::string_view unset) {
   ScenarioField f = Number("supervisor", key, unit, meaning, 0.0, true, kInf);
+  static constexpr double Scale = Degrees ? kDeg : 1.0;
   f.unset = unset;
   f.get = [](const Scenario& s) -> std::optional<V> {
     const std::optional<double>& v = s.config.supervisor.*Member;
@@ -104,7 +109,7 @@ ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::
   f.effective = [](const Scenario& s) -> std::optional<V> {
     return V(EffectiveSupervisorLimits(s.config).*Limit / Scale);
   };
-  f.converted = Scale != 1.0;
+  f.converted = Degrees;
   return f;
 }
 
@@ -531,20 +536,20 @@ std::vector<ScenarioField> MakeSchema() {
 
   // [supervisor]: the safety state machine's trips, on the estimate
   t.push_back(
-      SupervisorLimit<&SupervisorConfig::cart_travel_m, &SupervisorLimits::cart_travel_m, 1.0>(
+      SupervisorLimit<&SupervisorConfig::cart_travel_m, &SupervisorLimits::cart_travel_m, false>(
           "cart_travel", "m", "trips when the estimated |x| passes this", "2 x limits.rail"));
   t.push_back(SupervisorLimit<&SupervisorConfig::angle_window_rad,
-                              &SupervisorLimits::angle_window_rad, kDeg>(
+                              &SupervisorLimits::angle_window_rad, true>(
       "angle_window_deg", "deg", "trips when an estimated |th1| or |th1 + th2| passes this",
       "max(90, 2 x limits.angle_deg)"));
   t.push_back(SupervisorLimit<&SupervisorConfig::cart_rate_m_per_s,
-                              &SupervisorLimits::cart_rate_m_per_s, 1.0>(
+                              &SupervisorLimits::cart_rate_m_per_s, false>(
       "cart_rate", "m/s", "trips when the estimated |xd| passes this", "inf (none)"));
   t.push_back(SupervisorLimit<&SupervisorConfig::link_rate_rad_per_s,
-                              &SupervisorLimits::link_rate_rad_per_s, 1.0>(
+                              &SupervisorLimits::link_rate_rad_per_s, false>(
       "link_rate", "rad/s", "trips when an estimated |th1d| or |th2d| passes this", "inf (none)"));
   t.push_back(
-      SupervisorLimit<&SupervisorConfig::stale_after_s, &SupervisorLimits::stale_after_s, 1.0>(
+      SupervisorLimit<&SupervisorConfig::stale_after_s, &SupervisorLimits::stale_after_s, false>(
           "stale_after", "s", "trips when a measurement is older than this",
           "10 periods (a simulated one is never late)"));
   return t;
@@ -749,20 +754,6 @@ class Reader {
 // --------------------------------------------------------------------------
 // writing
 
-std::string TomlString(const std::string& s) {
-  std::ostringstream os;
-  os << toml::value<std::string>(s);
-  return os.str();
-}
-
-// a TOML float: the shortest text that reads back to the same value (inf as inf)
-std::string TomlFloat(double v) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  std::string s = fmt::format("{}", v);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 // the value's text; a number in a derived unit (degrees) gets the fewest
 // digits that give back the same stored value
 std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value) {
@@ -805,33 +796,13 @@ std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value)
   return "";
 }
 
-// "# " + text, wrapped at word boundaries to lines of at most 88 characters
-std::string CommentBlock(std::string_view text) {
-  constexpr std::size_t kWidth = 88;
-  std::string out, line = "#";
-  std::size_t start = 0;
-  while (start < text.size()) {
-    std::size_t end = text.find(' ', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view word = text.substr(start, end - start);
-    if (line.size() > 2 && line.size() + 1 + word.size() > kWidth) {
-      out += line + "\n";
-      line = "#  ";
-    }
-    line += " ";
-    line += word;
-    start = end + 1;
-  }
-  return out + line + "\n";
-}
-
 }  // namespace
 
 std::span<const ScenarioSection> ScenarioSections() { return kSections; }
 std::span<const ScenarioField> ScenarioSchema() { return Schema(); }
 
 std::string DescribeScenarioRange(const ScenarioField& f) {
-  const std::string unit = f.unit.empty() ? "" : " " + std::string(f.unit);
+  const std::string unit = f.unit.empty() ? std::string() : fmt::format(" {}", f.unit);
   switch (f.kind) {
     case Kind::kNumber:
     case Kind::kInteger:

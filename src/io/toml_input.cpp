@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -99,6 +100,38 @@ std::string Hint(std::string_view key, const std::vector<std::string>& known) {
   for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
   if (best_d <= 2) return fmt::format("did you mean \"{}\"? (known: {})", best, list);
   return fmt::format("known: {}", list);
+}
+
+std::string TomlString(const std::string& s) {
+  std::ostringstream os;
+  os << toml::value<std::string>(s);
+  return os.str();
+}
+
+std::string TomlFloat(double v) {
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = fmt::format("{}", v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string CommentBlock(std::string_view text) {
+  constexpr std::size_t kWidth = 88;
+  std::string out, line = "#";
+  std::size_t start = 0;
+  while (start < text.size()) {
+    std::size_t end = text.find(' ', start);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view word = text.substr(start, end - start);
+    if (line.size() > 2 && line.size() + 1 + word.size() > kWidth) {
+      out += line + "\n";
+      line = "#  ";
+    }
+    line += " ";
+    line += word;
+    start = end + 1;
+  }
+  return out + line + "\n";
 }
 
 }  // namespace cpdip::io_detail

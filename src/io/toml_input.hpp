@@ -26,4 +26,15 @@ std::string NodeText(const toml::node& node);
 /// "a table", "an integer", ... for messages.
 std::string_view TypeName(const toml::node& node);
 
+/// A TOML string literal for `s` (quoted and escaped as toml++ writes it).
+std::string TomlString(const std::string& s);
+
+/// A TOML float: the shortest text that reads back to the same double, never
+/// an integer literal; inf as inf.
+std::string TomlFloat(double v);
+
+/// "# " + text, wrapped at word boundaries to lines of at most 88 characters
+/// (continuation lines indented), for the commented printers.
+std::string CommentBlock(std::string_view text);
+
 }  // namespace cpdip::io_detail

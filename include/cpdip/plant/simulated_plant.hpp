@@ -104,7 +104,6 @@ class SimulatedPlant final : public Plant {
   long ticks_ = 0;
   double u_active_ = 0.0, u_pending_ = 0.0;
   bool pending_ = false;
-  double force_ = 0.0;  // constant-force plants: the force of this step
   bool left_domain_ = false;
 };
 
