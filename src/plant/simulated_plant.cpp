@@ -109,7 +109,7 @@ void SimulatedPlant::Integrate(double duration, double u) {
     } catch (const BmDomainError&) {
       left_domain_ = true;
     }
-  } else if (lockstep_ || !actuator_.DependsOnState()) {
+  } else if (params_.ideal || !actuator_.DependsOnState()) {
     // the force is constant over the step: evaluated once
     const double force = HeldForce(u);
     const auto f = [&](const State& z) { return el_.Derivative(z, force); };

@@ -9,6 +9,8 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -94,13 +96,9 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// the simulator's own verdict, from the true state: whether the run ends
-bool Fell(const SimulationConfig& c, const State& x, bool left_domain) {
-  return left_domain || !x.allFinite() || std::abs(x[1]) > c.angle_limit_rad ||
-         std::abs(x[1] + x[2]) > c.angle_limit_rad || std::abs(x[0]) > c.rail_limit_m;
-}
-
-std::string FallReason(const SimulationConfig& c, const State& x, bool left_domain) {
+// the simulator's own verdict, from the true state: why the run ends here,
+// or null while it goes on (the text is built only for a fall)
+std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain) {
   const double th12 = x[1] + x[2];
   if (left_domain) {
     return "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
@@ -114,7 +112,10 @@ std::string FallReason(const SimulationConfig& c, const State& x, bool left_doma
     return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
                        std::abs(th12) / kDeg, c.angle_limit_rad / kDeg);
   }
-  return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
+  if (std::abs(x[0]) > c.rail_limit_m) {
+    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
+  }
+  return std::nullopt;
 }
 
 // One run: a simulated clock over the plant, the controller, the supervisor
@@ -137,10 +138,10 @@ class Run {
   bool Sample() {
     const double t = static_cast<double>(k_) * c_.controller.period_s;
     const State& x = plant_.state();
-    if (Fell(c_, x, plant_.left_domain())) {
+    if (std::optional<std::string> reason = FallReason(c_, x, plant_.left_domain())) {
       result_.fell = true;
       result_.fell_at_s = t;
-      result_.fell_reason = FallReason(c_, x, plant_.left_domain());
+      result_.fell_reason = std::move(*reason);
       done_ = true;
       return false;
     }
@@ -180,12 +181,8 @@ class Run {
   SimulationResult result_;
 };
 
-// runs that may share a lockstep group: constant-force EL RK4 plants with the
-// same sub-steps and period
-bool Lockstep(const SimulationConfig& c) {
-  return c.plant == PlantForm::kEulerLagrange && c.integrator == Integrator::kRk4 &&
-         (c.ideal || c.rig.actuator.model == ActuatorModel::kForce) && c.computation_delay_s == 0.0;
-}
+// runs that may share a lockstep group (with the same sub-steps and period)
+bool Lockstep(const SimulationConfig& c) { return EffectivePlantParams(c).ConstantForceRk4(); }
 
 constexpr std::size_t kLanes = 4;  // 4 overlap best on the machines measured (docs/simulation.md)
 
@@ -239,8 +236,10 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
   }
 
   std::vector<SimulationResult> out(configs.size());
-  const int n =
-      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // no more threads than work items
+  const std::size_t wanted = threads > 0 ? static_cast<std::size_t>(threads)
+                                         : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t n = std::max<std::size_t>(1, std::min(wanted, items.size()));
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -267,7 +266,11 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
     }
   };
   std::vector<std::thread> pool;
-  for (int i = 1; i < n; ++i) pool.emplace_back(worker);
+  try {
+    for (std::size_t i = 1; i < n; ++i) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // the system gave fewer threads than asked: the ones started do the work
+  }
   worker();
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
