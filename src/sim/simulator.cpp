@@ -78,6 +78,14 @@ void ValidateSimulation(const SimulationConfig& c) {
   if (!finite_pos(ts) || ts > c.duration_s) {
     throw InputError(fmt::format("sample period {} s: expected > 0 and at most the duration", ts));
   }
+  // a recorded run keeps every sample (~150 bytes): refuse what no memory holds
+  constexpr double kMaxRecorded = 5e7;
+  if (c.record && c.duration_s / ts + 1.0 > kMaxRecorded) {
+    throw InputError(fmt::format(
+        "recording {:.3g} samples ({} s at {} s): expected at most {:.0e} (about 7.5 GB); "
+        "shorten the run, or run it without recording the trajectory",
+        c.duration_s / ts + 1.0, c.duration_s, ts, kMaxRecorded));
+  }
   if (!c.x0.allFinite()) throw InputError("the initial state must be finite");
   if (!finite_pos(c.angle_limit_rad) || !finite_pos(c.rail_limit_m)) {
     throw InputError("the angle limit and the rail limit must be finite and > 0");

@@ -373,6 +373,14 @@ TEST(Simulator, BatchRefusesABadConfigurationBeforeRunningAny) {
   }
 }
 
+TEST(Simulator, ARecordingNoMemoryHoldsIsRefused) {
+  SimulationConfig c = Preset("fig6");
+  c.duration_s = 1e6;  // 1e9 samples of ~150 bytes
+  EXPECT_THROW(ValidateSimulation(c), InputError);
+  c.record = false;  // a summary alone needs no memory per sample
+  EXPECT_NO_THROW(ValidateSimulation(c));
+}
+
 TEST(Loop, ThePeriodStepAllocatesNothing) {
   SimulationConfig c = Preset("fig7");
   SimulatedPlant plant(EffectivePlantParams(c), c.x0);
