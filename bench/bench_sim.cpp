@@ -31,6 +31,20 @@ void BM_ClosedLoop10s(benchmark::State& st) {
 }
 BENCHMARK(BM_ClosedLoop10s)->Unit(benchmark::kMillisecond);
 
+// the rig's whole loop, 10 s of fig6: encoders, the eq 32 filters, the +-10 V
+// limit, the supervisor, the force-mode drive (against BM_ClosedLoop10s in the
+// same run: what the signal chain and the safety checks cost)
+void BM_ClosedLoop10sRig(benchmark::State& st) {
+  cpdip::SimulationConfig c = cpdip::Preset("fig6");
+  c.duration_s = 10.0;
+  c.record = false;
+  for (auto _ : st) {
+    const cpdip::SimulationResult r = cpdip::Simulate(c);
+    cpdip_bench::Opaque(r.summary.th1_max);
+  }
+}
+BENCHMARK(BM_ClosedLoop10sRig)->Unit(benchmark::kMillisecond);
+
 // the same loop in plain C: the baseline for BM_ClosedLoop10s
 void BM_ClosedLoop10sBaselinePlainC(benchmark::State& st) {
   const PlainCpdip p = PlainFromRig(cpdip::DefaultRig());
