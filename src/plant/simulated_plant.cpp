@@ -51,7 +51,6 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
       x_(x0) {
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
-  lockstep_ = params_.ConstantForceRk4();
 }
 
 Measurement SimulatedPlant::Read() noexcept {
@@ -82,11 +81,6 @@ double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
   return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
 }
 
-// the same, when it does not depend on the state
-double SimulatedPlant::HeldForce(double u_v) const noexcept {
-  return params_.ideal ? u_v : actuator_.Force(u_v, 0.0) + params_.force_pulse.ForceAt(t_);
-}
-
 void SimulatedPlant::Integrate(double duration, double u) {
   if (left_domain_ || !(duration > 0.0)) return;
   const double h = duration / params_.substeps;
@@ -110,8 +104,8 @@ void SimulatedPlant::Integrate(double duration, double u) {
       left_domain_ = true;
     }
   } else if (params_.ideal || !actuator_.DependsOnState()) {
-    // the force is constant over the step: evaluated once
-    const double force = HeldForce(u);
+    // the force does not depend on the state: evaluated once for the step
+    const double force = ForceNow(u, x_);
     const auto f = [&](const State& z) { return el_.Derivative(z, force); };
     for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
   } else {
@@ -173,12 +167,12 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   const int substeps = plants[0]->params_.substeps;
   for (std::size_t l = 0; l < plants.size(); ++l) {
     SimulatedPlant& p = *plants[l];
-    if (!p.lockstep_ || p.params_.substeps != substeps) {
+    if (!p.params_.ConstantForceRk4() || p.params_.substeps != substeps) {
       throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
     }
     el[l] = &p.el_;
     x[l] = &p.x_;
-    force[l] = p.HeldForce(p.u_active_);
+    force[l] = p.ForceNow(p.u_active_, p.x_);
   }
   const double h = dt / substeps;
   switch (plants.size()) {

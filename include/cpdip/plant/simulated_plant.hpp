@@ -79,7 +79,6 @@ class SimulatedPlant final : public Plant {
 
  private:
   double ForceNow(double u_v, const State& z) const noexcept;
-  double HeldForce(double u_v) const noexcept;
   void Integrate(double duration, double u_v);
   void Tick(double dt) noexcept {
     // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
@@ -96,7 +95,6 @@ class SimulatedPlant final : public Plant {
   const EulerLagrangeModel el_;
   std::optional<BraytonMoserModel> bm_;
   const Actuator actuator_;
-  bool lockstep_ = false;
   // working memory
   SensorModel sensors_;
   State x_;
