@@ -38,6 +38,9 @@ find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(LAPACK REQUIRED)
 find_package(Threads REQUIRED)
+# CRC-32 (the network protocol) and CRC-32C (the runtime's log) from Boost.CRC,
+# header-only: Debian's libboost-dev
+find_package(Boost 1.74 REQUIRED)
 # Nelder-Mead for the swing fit (eq 24): Debian's libnlopt-cxx-dev gives
 # nlopt.hpp (a header over the C API) and two configs, NLopt::nlopt (C, which
 # has Nelder-Mead) and NLopt::nlopt_cxx; either serves.

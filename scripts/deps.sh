@@ -7,6 +7,7 @@ packages=(
   cmake make g++ pkg-config
   liblapack-dev libslicot-dev python3-scipy
   libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24)
+  libboost-dev               # Boost.CRC: CRC-32 of the network protocol, CRC-32C of the log
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target

@@ -15,6 +15,12 @@ add_library(cpdip
   loop/supervisor.cpp
   loop/recorder.cpp
   sim/simulator.cpp
+  runtime/protocol.cpp
+  runtime/log.cpp
+  runtime/realtime.cpp
+  runtime/udp.cpp
+  runtime/runner.cpp
+  runtime/plant_server.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp
   ident/rig_update.cpp
@@ -31,5 +37,5 @@ target_include_directories(cpdip PUBLIC
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>)
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

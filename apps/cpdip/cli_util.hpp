@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip::cli {
@@ -21,6 +22,23 @@ std::vector<double> ParseNumberList(std::string_view option, std::string_view te
 
 /// The rig of `--params FILE`, or the built-in default when `path` is empty.
 Rig LoadRigOption(const std::string& path);
+
+/// The scenario of a file or a preset (fig6 when neither), with the
+/// --gain, --x0, --duration and --ideal overrides of `simulate` (empty or
+/// false: none); InputError naming the option otherwise.
+Scenario ResolveScenario(const std::string& file, const std::string& preset,
+                         const std::string& gain, const std::string& x0, double duration,
+                         bool duration_given, bool ideal);
+
+/// "cpdip 0.1.0 (revision 2fa56b2c1d3e)": the version and the git revision
+/// the program was built from (`cpdip --version`, the runtime log's header).
+std::string VersionText();
+
+/// Thrown by a command that has printed its output and must exit with
+/// `code` (5: `cpdip run` ended by a trip); main returns it.
+struct ExitStatus {
+  int code = 0;
+};
 
 /// Writes `doc` to stdout, indented; throws NumericalError if any number in
 /// it is not finite (stdout never carries NaN or inf).

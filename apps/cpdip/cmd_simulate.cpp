@@ -15,20 +15,7 @@
 #include "simulate_report.hpp"
 
 namespace cpdip::cli {
-namespace {
 
-struct SimulateOptions {
-  std::string scenario;
-  std::string preset;
-  std::string gain;
-  std::string x0;
-  double duration_s = 0.0;
-  bool ideal = false;
-  std::string out;
-  bool json = false;
-};
-
-// the scenario of a file or a preset (fig6 when neither), with the overrides
 Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
                          bool duration_given, bool ideal) {
@@ -64,6 +51,19 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
   }
   return s;
 }
+
+namespace {
+
+struct SimulateOptions {
+  std::string scenario;
+  std::string preset;
+  std::string gain;
+  std::string x0;
+  double duration_s = 0.0;
+  bool ideal = false;
+  std::string out;
+  bool json = false;
+};
 
 void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,

@@ -12,5 +12,7 @@ void AddCircuitCommand(CLI::App& app);    // circuit
 void AddLqrCommand(CLI::App& app);        // lqr
 void AddSimulateCommands(CLI::App& app);  // simulate, batch
 void AddIdentifyCommand(CLI::App& app);   // identify, identify synth
+void AddRunCommands(CLI::App& app);       // run, plant serve, rt-check
+void AddLogCommand(CLI::App& app);        // log check | recover | export
 
 }  // namespace cpdip::cli

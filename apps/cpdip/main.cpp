@@ -1,7 +1,9 @@
 // cpdip: the command-line front end of the cpdip toolkit.
 //
 // Exit codes: 0 success; 2 bad input (options, files, values), message on
-// stderr; 3 a numerical failure that was caught instead of printing NaN.
+// stderr; 3 a numerical failure that was caught instead of printing NaN;
+// 4 an internal error; 5 `cpdip run` ended by a supervisor trip; 1 `cpdip
+// log check` found a damaged log.
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -11,6 +13,7 @@
 #include <iostream>
 #include <string>
 
+#include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 
@@ -21,6 +24,8 @@ int main(int argc, char** argv) {
       "rad, m/s, rad/s; th1 from the upward vertical, th2 relative to link 1, CCW positive; "
       "u = -Kx.",
       "cpdip"};
+  app.set_version_flag("--version", cpdip::cli::VersionText(),
+                       "print the version and the source revision, then exit");
   app.require_subcommand(1);
   cpdip::cli::AddModelCommands(app);
   cpdip::cli::AddCircuitCommand(app);
@@ -28,6 +33,8 @@ int main(int argc, char** argv) {
   cpdip::cli::AddSimulateCommands(app);
   cpdip::cli::AddIdentifyCommand(app);
   cpdip::cli::AddReproduceCommand(app);
+  cpdip::cli::AddRunCommands(app);
+  cpdip::cli::AddLogCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;
@@ -43,6 +50,11 @@ int main(int argc, char** argv) {
   }
   try {
     app.parse(argc, argv);
+  } catch (const cpdip::cli::ExitStatus& e) {
+    std::cout.flush();
+    return e.code;
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

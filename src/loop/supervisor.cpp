@@ -45,6 +45,8 @@ std::string_view ToString(TripReason r) {
       return "overrun";
     case TripReason::kOperator:
       return "operator";
+    case TripReason::kSilent:
+      return "plant_silent";
   }
   return "?";
 }
@@ -78,6 +80,9 @@ std::string Describe(const Trip& t) {
       return fmt::format("{} consecutive overruns (limit {}) {}", t.value, t.limit, at);
     case TripReason::kOperator:
       return "stopped by the operator " + at;
+    case TripReason::kSilent:
+      return fmt::format("plant silent: no valid measurement for {} periods (limit {}) {}", t.value,
+                         t.limit, at);
   }
   return "?";
 }

@@ -131,6 +131,18 @@ void SimulatedPlant::Advance(double dt) {
   Tick(dt);
 }
 
+void SimulatedPlant::Hold(double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw InputError(fmt::format("plant: hold for {} s: expected a finite step > 0", dt));
+  }
+  x_.tail<3>().setZero();
+  if (pending_) {
+    u_active_ = u_pending_;
+    pending_ = false;
+  }
+  Tick(dt);
+}
+
 namespace {
 
 // one step of L plants, the RK4 stages interleaved plant by plant; the

@@ -22,3 +22,13 @@ target_compile_definitions(cpdip_tests PRIVATE
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cpdip_tests cpdip_cli)
 gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
+
+# the real-time runtime: unit tests and the loopback fault tests, one at a
+# time (two real-time loops must not share a core)
+add_executable(cpdip_runtime_tests test_runtime.cpp)
+target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
+                      nlohmann_json::nlohmann_json cpdip_warnings)
+target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>")
+add_dependencies(cpdip_runtime_tests cpdip_cli)
+gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES RESOURCE_LOCK realtime TIMEOUT 120)

@@ -45,6 +45,7 @@ enum class TripReason {
   kLinkRate,
   kOverrun,   ///< the loop missed its deadlines (the runtime trips it)
   kOperator,  ///< a stop asked for from outside
+  kSilent,    ///< a network plant sent no valid measurement for too long
 };
 
 std::string_view ToString(SupervisorState s);

@@ -62,6 +62,9 @@ class SimulatedPlant final : public Plant {
   /// Integrates over dt with the command held. The clock reads t0 + n dt
   /// after n steps of the same dt, so it equals k * Ts exactly.
   void Advance(double dt);
+  /// Moves the clock by dt with the rig held still where it is (the
+  /// operator's hand before a run is armed): positions kept, rates zeroed.
+  void Hold(double dt);
 
   const State& state() const { return x_; }
   double time() const { return t_; }

@@ -1,0 +1,564 @@
+// cpdip run | plant serve | rt-check: the controller in real time.
+
+#include <fmt/format.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <thread>
+
+#include "cli_util.hpp"
+#include "commands.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/io/rig_file.hpp"
+#include "cpdip/io/scenario_file.hpp"
+#include "cpdip/runtime/log.hpp"
+#include "cpdip/runtime/plant_server.hpp"
+#include "cpdip/runtime/runner.hpp"
+#include "cpdip/runtime/udp.hpp"
+
+namespace cpdip::cli {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+// set by SIGINT and SIGTERM; lock-free, so a handler may store to it
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void OnStopSignal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+void InstallStopHandlers() {
+  g_stop.store(false);
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+nlohmann::json RangeJson(const rt::Range& r, double scale) {
+  if (!r.any) return nullptr;
+  return {r.min * scale, r.max * scale};
+}
+
+nlohmann::json RealtimeJson(const rt::RealtimeStatus& s) {
+  return {{"sched_fifo", s.sched_fifo},
+          {"priority", s.priority},
+          {"memory_locked", s.memory_locked},
+          {"cpu", s.cpu < 0 ? nlohmann::json(nullptr) : nlohmann::json(s.cpu)},
+          {"notes", s.notes}};
+}
+
+double Us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
+
+nlohmann::json LatencyJson(const rt::Histogram& h, bool p999) {
+  nlohmann::json j = {
+      {"p50", Us(h.QuantileNs(0.5))}, {"p99", Us(h.QuantileNs(0.99))}, {"max", Us(h.max_ns())}};
+  if (p999) j["p999"] = Us(h.QuantileNs(0.999));
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& [edge, count] : h.Summary()) rows.push_back({Us(edge), count});
+  j["histogram"] = rows;  // [upper edge us, count]
+  return j;
+}
+
+std::string UtcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
+  rt::RealtimeRequest r;
+  if (no_rt) {
+    r.lock_memory = false;
+    r.fifo_priority = 0;
+    r.cpu = -2;
+    return r;
+  }
+  if (priority < 0 || priority > 99) {
+    throw InputError(fmt::format("--priority {}: expected 0 (SCHED_OTHER) to 99", priority));
+  }
+  const std::vector<int> cpus = rt::AllowedCpus();
+  if (cpu >= 0 && std::find(cpus.begin(), cpus.end(), cpu) == cpus.end()) {
+    std::string list;
+    for (int c : cpus) list += (list.empty() ? "" : ", ") + std::to_string(c);
+    throw InputError(fmt::format("--cpu {}: not a core this process may use ({})", cpu, list));
+  }
+  if (cpu < -1) throw InputError(fmt::format("--cpu {}: expected a core number", cpu));
+  r.fifo_priority = priority;
+  r.cpu = cpu;
+  return r;
+}
+
+// ---------------------------------------------------------------- run
+
+struct RunOptions {
+  std::string scenario, preset, plant = "sim", log, arm;
+  double duration_s = 0.0;  // the scenario's unless given
+  double arm_window_deg = 5.0;
+  int max_overruns = 20, silence_limit = 20, priority = 80, cpu = -1;
+  bool json = false, no_rt = false;
+};
+
+nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
+                       const runlog::Writer* log, const std::string& plant,
+                       const rt::SimulatedLoopPlant* sim, const std::string& arm) {
+  nlohmann::json j;
+  j["cycles"] = r.cycles;
+  j["executed"] = r.executed;
+  j["overruns"] = r.overruns;
+  j["skipped"] = r.skipped;
+  j["predicted"] = r.predicted;
+  j["plant"] = plant;
+  j["arm"] = arm;
+  j["armed_at_s"] = r.armed_at_s ? nlohmann::json(*r.armed_at_s) : nlohmann::json(nullptr);
+  const bool tripped = r.trip.reason != TripReason::kNone;
+  j["tripped"] = tripped;
+  j["trip_reason"] = tripped ? nlohmann::json(ToString(r.trip.reason)) : nlohmann::json(nullptr);
+  j["trip_at_s"] = tripped ? nlohmann::json(r.trip.t_s) : nlohmann::json(nullptr);
+  j["trip_detail"] = tripped ? nlohmann::json(Describe(r.trip)) : nlohmann::json(nullptr);
+  j["stopped_by"] = rt::ToString(r.stopped_by);
+  j["latency_us"] = LatencyJson(r.latency, true);
+  j["compute_us"] = LatencyJson(r.compute, false);
+  const rt::PacketCounts& p = r.packets;
+  j["packets"] = {{"sent", p.sent},
+                  {"received", p.received},
+                  {"lost", p.lost},
+                  {"late", p.late},
+                  {"rejected", p.rejected},
+                  {"lost_measurements", p.lost_measurements},
+                  {"send_failed", p.send_failed}};
+  j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
+                 {"th1_deg", RangeJson(r.th1_rad, kDeg)},
+                 {"th2_deg", RangeJson(r.th2_rad, kDeg)},
+                 {"u_v", RangeJson(r.u_v, 1.0)}};
+  (void)sim;
+  j["realtime"] = RealtimeJson(rts);
+  if (log != nullptr) {
+    const runlog::Writer::Stats s = log->stats();
+    j["log"] = {{"path", log->path().string()},
+                {"records", s.records},
+                {"bytes", s.bytes},
+                {"dropped", s.dropped},
+                {"syncs", s.syncs},
+                {"max_sync_gap_ms", s.max_sync_gap_s * 1e3},
+                {"write_errors", s.write_errors}};
+  } else {
+    j["log"] = nullptr;
+  }
+  return j;
+}
+
+std::string RunText(const nlohmann::json& j) {
+  std::string out = fmt::format(
+      "cpdip run: {} cycles against {}, stopped by {}{}\n", j["cycles"].get<std::uint64_t>(),
+      j["plant"].get<std::string>(), j["stopped_by"].get<std::string>(),
+      j["tripped"].get<bool>() ? ": " + j["trip_detail"].get<std::string>() : "");
+  const auto& l = j["latency_us"];
+  const auto& c = j["compute_us"];
+  out += fmt::format(
+      "  wake-up latency  p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us\n",
+      l["p50"].get<double>(), l["p99"].get<double>(), l["p999"].get<double>(),
+      l["max"].get<double>());
+  out += fmt::format("  compute time     p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
+                     c["p50"].get<double>(), c["p99"].get<double>(), c["max"].get<double>());
+  out += fmt::format("  overruns {} (periods skipped {}), periods on prediction {}\n",
+                     j["overruns"].get<std::uint64_t>(), j["skipped"].get<std::uint64_t>(),
+                     j["predicted"].get<std::uint64_t>());
+  const auto& p = j["packets"];
+  if (j["plant"].get<std::string>() != "sim") {
+    out += fmt::format("  packets: sent {}, received {}, lost {}, late {}, rejected {}\n",
+                       p["sent"].get<std::uint64_t>(), p["received"].get<std::uint64_t>(),
+                       p["lost"].get<std::uint64_t>(), p["late"].get<std::uint64_t>(),
+                       p["rejected"].get<std::uint64_t>());
+  }
+  const auto range = [&](const char* key, const char* unit) {
+    const auto& r = j["ranges"][key];
+    return r.is_null()
+               ? std::string("-")
+               : fmt::format("{:.3f} .. {:.3f} {}", r[0].get<double>(), r[1].get<double>(), unit);
+  };
+  out += fmt::format("  measured x {}, th1 {}, th2 {}; command {}\n", range("x_mm", "mm"),
+                     range("th1_deg", "deg"), range("th2_deg", "deg"), range("u_v", "V"));
+  const auto& rt = j["realtime"];
+  out += fmt::format("  real time: SCHED_FIFO {}, memory locked {}, cpu {}\n",
+                     rt["sched_fifo"].get<bool>() ? "yes" : "no",
+                     rt["memory_locked"].get<bool>() ? "yes" : "no",
+                     rt["cpu"].is_null() ? std::string("not pinned") : rt["cpu"].dump());
+  for (const auto& n : rt["notes"]) out += "  note: " + n.get<std::string>() + "\n";
+  if (!j["log"].is_null()) {
+    out += fmt::format(
+        "  log {}: {} records, {} bytes, {} dropped\n", j["log"]["path"].get<std::string>(),
+        j["log"]["records"].get<std::uint64_t>(), j["log"]["bytes"].get<std::uint64_t>(),
+        j["log"]["dropped"].get<std::uint64_t>());
+  }
+  return out;
+}
+
+void RunRun(const RunOptions& o, const CLI::App& app) {
+  const Scenario s = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
+                                     app.count("--duration") > 0, false);
+  ValidateSimulation(s.config);
+  const bool sim = o.plant == "sim";
+  std::optional<rt::Endpoint> peer;
+  if (!sim) {
+    if (!o.plant.starts_with("udp://")) {
+      throw InputError(fmt::format("--plant {}: expected sim or udp://HOST:PORT", o.plant));
+    }
+    peer = rt::ParseEndpoint(std::string_view(o.plant).substr(6), "--plant");
+    if (s.config.ideal) {
+      throw InputError(
+          "--plant udp: the scenario is ideal (full-state feedback); a network "
+          "plant sends encoder counts");
+    }
+  }
+  rt::RunnerConfig cfg;
+  cfg.controller = EffectiveControllerParams(s.config);
+  cfg.limits = EffectiveSupervisorLimits(s.config);
+  cfg.duration_s = s.config.duration_s;
+  const std::string arm = o.arm.empty() ? (sim ? "immediate" : "auto") : o.arm;
+  if (arm != "immediate" && arm != "auto") {
+    throw InputError(fmt::format("--arm {}: expected immediate or auto", arm));
+  }
+  cfg.arm = arm == "auto" ? rt::ArmMode::kAuto : rt::ArmMode::kImmediate;
+  cfg.arm_window_rad = o.arm_window_deg / kDeg;
+  cfg.max_overruns = o.max_overruns;
+  cfg.silence_limit = o.silence_limit;
+  rt::SetPrediction(cfg, s.config.rig);
+  cfg.Validate();
+  const rt::RealtimeRequest request = Request(o.no_rt, o.priority, o.cpu);
+
+  std::unique_ptr<rt::LoopPlant> plant;
+  rt::SimulatedLoopPlant* sim_plant = nullptr;
+  if (sim) {
+    auto p = std::make_unique<rt::SimulatedLoopPlant>(EffectivePlantParams(s.config), s.config.x0);
+    sim_plant = p.get();
+    plant = std::move(p);
+  } else {
+    auto p = std::make_unique<rt::UdpPlant>(*peer);
+    std::cerr << fmt::format("cpdip run: to {} from local port {}\n", peer->text, p->local_port())
+              << std::flush;
+    plant = std::move(p);
+  }
+
+  // real time first, so that the log's writer thread starts off the loop's core
+  const std::vector<int> cpus = rt::AllowedCpus();
+  const rt::RealtimeStatus rts = rt::ApplyRealtime(request);
+  std::vector<int> writer_cpus;
+  for (int c : cpus) {
+    if (c != rts.cpu) writer_cpus.push_back(c);
+  }
+  std::unique_ptr<runlog::Writer> log;
+  if (!o.log.empty()) {
+    nlohmann::json h;
+    h["format"] = "cpdip-runtime-log";
+    h["format_version"] = 1;
+    h["program"] = VersionText();
+    h["started_utc"] = UtcNow();
+    h["plant"] = o.plant;
+    h["arm"] = arm;
+    h["scenario_name"] = s.name;
+    h["scenario"] = FormatScenario(s, false);
+    h["rig"] = FormatRig(s.config.rig, false);
+    h["gain"] = VectorJson(cfg.controller.K.transpose());
+    h["x_ref"] = VectorJson(cfg.controller.x_ref);
+    h["period_s"] = cfg.controller.period_s;
+    h["duration_s"] = cfg.duration_s;
+    h["max_overruns"] = cfg.max_overruns;
+    h["silence_limit"] = cfg.silence_limit;
+    h["realtime"] = RealtimeJson(rts);
+    log = std::make_unique<runlog::Writer>(o.log, h.dump(), writer_cpus);
+  }
+  InstallStopHandlers();
+  rt::RunnerResult r;
+  rt::RunLoop(cfg, *plant, log.get(), &g_stop, r);
+  if (log) log->Close();
+  const nlohmann::json j = RunJson(r, rts, log.get(), o.plant, sim_plant, arm);
+  if (o.json) {
+    EmitJson(j);
+  } else {
+    std::cout << RunText(j);
+  }
+  if (r.stopped_by == rt::StoppedBy::kTrip) throw ExitStatus{5};
+}
+
+// ---------------------------------------------------------------- plant serve
+
+struct ServeOptions {
+  std::string params, scenario, preset, listen = "127.0.0.1:9000";
+  double loss = 0, delay_ms = 0, jitter_ms = 0, duplicate = 0, duration_s = 0;
+  double freeze_at = -1, jump_at = -1, crash_at = -1;
+  int jump_counts = 100, watchdog = 20, priority = 70, cpu = -1;
+  std::uint64_t seed = 1;
+  bool json = false, no_rt = false;
+};
+
+void RunServe(const ServeOptions& o) {
+  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false);
+  if (!o.params.empty()) s.config.rig = LoadRigOption(o.params);
+  ValidateSimulation(s.config);
+  rt::PlantServerConfig cfg;
+  cfg.plant = EffectivePlantParams(s.config);
+  cfg.plant.ideal = false;
+  cfg.x0 = s.config.x0;
+  cfg.listen = rt::ParseEndpoint(o.listen, "--listen");
+  cfg.period_s = s.config.controller.period_s;
+  cfg.duration_s = o.duration_s;
+  cfg.watchdog_periods = o.watchdog;
+  cfg.faults.loss = o.loss;
+  cfg.faults.delay_s = o.delay_ms * 1e-3;
+  cfg.faults.jitter_s = o.jitter_ms * 1e-3;
+  cfg.faults.duplicate = o.duplicate;
+  cfg.faults.freeze_at_s = o.freeze_at;
+  cfg.faults.jump_at_s = o.jump_at;
+  cfg.faults.jump_counts = o.jump_counts;
+  cfg.faults.crash_at_s = o.crash_at;
+  cfg.faults.seed = o.seed;
+  // the first core by default: a runner on the same machine takes the last
+  const std::vector<int> cpus = rt::AllowedCpus();
+  cfg.realtime = Request(o.no_rt, o.priority, o.cpu == -1 && !cpus.empty() ? cpus.front() : o.cpu);
+  InstallStopHandlers();
+  rt::PlantServerResult r;
+  rt::ServePlant(cfg, &g_stop, r, [&](std::uint16_t port) {
+    std::cerr << fmt::format("cpdip plant serve: listening on {} port {}\n", o.listen, port)
+              << std::flush;
+  });
+  nlohmann::json j;
+  j["periods"] = r.periods;
+  j["port"] = r.port;
+  j["commands"] = {{"received", r.commands.received},
+                   {"applied", r.commands.applied},
+                   {"late", r.commands.late},
+                   {"rejected", r.commands.rejected},
+                   {"dropped", r.commands.dropped}};
+  j["measurements"] = {{"sent", r.measurements.sent},
+                       {"dropped", r.measurements.dropped},
+                       {"duplicated", r.measurements.duplicated}};
+  const auto opt = [](const std::optional<double>& v) {
+    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+  };
+  j["armed_at_s"] = opt(r.first_armed_at_s);
+  j["watchdog"] = {{"trips", r.watchdog_trips},
+                   {"at_s", opt(r.watchdog_at_s)},
+                   {"last_command_at_s", opt(r.watchdog_last_command_at_s)},
+                   {"periods", cfg.watchdog_periods}};
+  j["crashed_at_s"] = opt(r.crashed_at_s);
+  j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
+                 {"th1_deg", RangeJson(r.th1_rad, kDeg)},
+                 {"th2_deg", RangeJson(r.th2_rad, kDeg)},
+                 {"u_v", RangeJson(r.u_v, 1.0)}};
+  j["realtime"] = RealtimeJson(r.realtime);
+  if (o.json) {
+    EmitJson(j);
+  } else {
+    std::cout << fmt::format(
+        "cpdip plant serve: {} periods; commands received {}, applied {}, rejected {}; "
+        "measurements sent {}; watchdog trips {}\n",
+        r.periods, r.commands.received, r.commands.applied, r.commands.rejected,
+        r.measurements.sent, r.watchdog_trips);
+  }
+}
+
+// ---------------------------------------------------------------- rt-check
+
+struct RtCheckOptions {
+  double seconds = 5.0;
+  int priority = 80, cpu = -1;
+  bool json = false;
+};
+
+// cyclictest's histogram (-h) as {latency us, count} rows, and its max
+std::optional<nlohmann::json> Cyclictest(double seconds, int priority, int cpu) {
+  if (std::system("command -v cyclictest >/dev/null 2>&1") != 0) return std::nullopt;
+  const std::string cmd = fmt::format("cyclictest -q -m -t1 -p{} -i1000 -h2000 -D{} {} 2>/dev/null",
+                                      priority, std::max(1, static_cast<int>(std::lround(seconds))),
+                                      cpu >= 0 ? fmt::format("-a{}", cpu) : "");
+  FILE* f = ::popen(cmd.c_str(), "r");
+  if (f == nullptr) return std::nullopt;
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof(buf), f) != nullptr) text += buf;
+  if (::pclose(f) != 0) return std::nullopt;
+  std::istringstream in(text);
+  std::string line;
+  std::vector<std::pair<long, std::uint64_t>> rows;
+  long max_us = -1;
+  std::uint64_t total = 0;
+  while (std::getline(in, line)) {
+    if (line.starts_with("# Max Latencies:")) {
+      max_us = std::strtol(line.c_str() + 16, nullptr, 10);
+    } else if (!line.empty() && line[0] != '#') {
+      long us = 0;
+      unsigned long long count = 0;
+      if (std::sscanf(line.c_str(), "%ld %llu", &us, &count) == 2 && count > 0) {
+        rows.emplace_back(us, count);
+        total += count;
+      }
+    }
+  }
+  if (total == 0) return std::nullopt;
+  const auto quantile = [&](double q) {
+    const auto rank = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(total)));
+    std::uint64_t seen = 0;
+    for (const auto& [us, count] : rows) {
+      seen += count;
+      if (seen >= rank) return static_cast<double>(us);
+    }
+    return static_cast<double>(rows.back().first);
+  };
+  return nlohmann::json{{"p50_us", quantile(0.5)},
+                        {"p99_us", quantile(0.99)},
+                        {"max_us", max_us >= 0 ? static_cast<double>(max_us)
+                                               : static_cast<double>(rows.back().first)}};
+}
+
+void RunRtCheck(const RtCheckOptions& o) {
+  if (!(o.seconds >= 0.5 && o.seconds <= 3600)) {
+    throw InputError(fmt::format("--seconds {}: expected 0.5 to 3600", o.seconds));
+  }
+  const rt::RealtimeRequest request = Request(false, o.priority, o.cpu);
+  const rt::RealtimeStatus rts = rt::ApplyRealtime(request);
+  // 1. the timer alone, as cyclictest measures it: absolute 1 ms sleeps
+  rt::Histogram timer;
+  const std::int64_t period = 1'000'000;
+  const auto n = static_cast<std::int64_t>(std::llround(o.seconds * 1e3));
+  const std::int64_t t0 = rt::NowNs() + period;
+  for (std::int64_t k = 0; k < n; ++k) {
+    const std::int64_t deadline = t0 + k * period;
+    rt::SleepUntilNs(deadline);
+    timer.Add(rt::NowNs() - deadline);
+  }
+  // 2. cyclictest, when installed, on the same core
+  const std::optional<nlohmann::json> ct = Cyclictest(o.seconds, o.priority, rts.cpu);
+  // 3. the loop against the simulated rig (fig6), no log
+  const Scenario s = PresetScenario("fig6");
+  rt::RunnerConfig cfg;
+  cfg.controller = EffectiveControllerParams(s.config);
+  cfg.limits = EffectiveSupervisorLimits(s.config);
+  cfg.duration_s = o.seconds;
+  rt::SetPrediction(cfg, s.config.rig);
+  rt::SimulatedLoopPlant plant(EffectivePlantParams(s.config), s.config.x0);
+  InstallStopHandlers();
+  rt::RunnerResult r;
+  rt::RunLoop(cfg, plant, nullptr, &g_stop, r);
+  const double timer_p99 = Us(timer.QuantileNs(0.99));
+  const double loop_p99 = Us(r.latency.QuantileNs(0.99));
+  nlohmann::json j;
+  j["seconds"] = o.seconds;
+  j["timer"] = {
+      {"p50_us", Us(timer.QuantileNs(0.5))}, {"p99_us", timer_p99}, {"max_us", Us(timer.max_ns())}};
+  j["cyclictest"] = ct ? *ct : nlohmann::json(nullptr);
+  j["loop"] = {{"latency_us", LatencyJson(r.latency, false)},
+               {"compute_us", LatencyJson(r.compute, false)},
+               {"overruns", r.overruns},
+               {"stopped_by", rt::ToString(r.stopped_by)}};
+  j["ratio_p99"] = timer_p99 > 0.0 ? nlohmann::json(loop_p99 / timer_p99) : nlohmann::json(nullptr);
+  j["realtime"] = RealtimeJson(rts);
+  if (o.json) {
+    EmitJson(j);
+    return;
+  }
+  std::cout << fmt::format("cpdip rt-check: {} s each\n", o.seconds);
+  std::cout << fmt::format(
+      "  timer (clock_nanosleep, 1 ms)  p50 {:8.1f} us  p99 {:8.1f} us  max {:8.1f} us\n",
+      j["timer"]["p50_us"].get<double>(), timer_p99, j["timer"]["max_us"].get<double>());
+  if (ct) {
+    std::cout << fmt::format(
+        "  cyclictest                     p50 {:8.1f} us  p99 {:8.1f} us  max {:8.1f} us\n",
+        (*ct)["p50_us"].get<double>(), (*ct)["p99_us"].get<double>(),
+        (*ct)["max_us"].get<double>());
+  } else {
+    std::cout << "  cyclictest                     not installed (apt-get install rt-tests)\n";
+  }
+  std::cout << fmt::format(
+      "  loop wake-up latency           p50 {:8.1f} us  p99 {:8.1f} us  max {:8.1f} us\n",
+      Us(r.latency.QuantileNs(0.5)), loop_p99, Us(r.latency.max_ns()));
+  std::cout << fmt::format(
+      "  loop compute time              p50 {:8.1f} us  p99 {:8.1f} us  max {:8.1f} us\n",
+      Us(r.compute.QuantileNs(0.5)), Us(r.compute.QuantileNs(0.99)), Us(r.compute.max_ns()));
+  std::cout << fmt::format(
+      "  ratio of p99s (loop / timer): {:.2f} (target <= 1.5); compute p99 "
+      "target < 50 us\n",
+      timer_p99 > 0 ? loop_p99 / timer_p99 : 0.0);
+  std::cout << fmt::format("  real time: SCHED_FIFO {}, memory locked {}, cpu {}\n",
+                           rts.sched_fifo ? "yes" : "no", rts.memory_locked ? "yes" : "no",
+                           rts.cpu < 0 ? std::string("not pinned") : std::to_string(rts.cpu));
+  for (const std::string& note : rts.notes) std::cout << "  note: " << note << '\n';
+}
+
+}  // namespace
+
+void AddRunCommands(CLI::App& app) {
+  static RunOptions ro;
+  CLI::App* r = app.add_subcommand(
+      "run",
+      "Run the controller in real time (1 kHz) against the simulated rig or a network plant");
+  r->add_option("scenario", ro.scenario, "scenario file (TOML); default the fig6 preset");
+  r->add_option("--preset", ro.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  r->add_option("--plant", ro.plant, "sim (in process, default) or udp://HOST:PORT");
+  r->add_option("--duration", ro.duration_s, "length of the run, s (default the scenario's)");
+  r->add_option("--log", ro.log, "the crash-safe log to write (cpdip log check|recover|export)");
+  r->add_option("--arm", ro.arm,
+                "immediate (default for sim) or auto (default for udp: armed once the links "
+                "stay within the arming window for 100 ms)");
+  r->add_option("--arm-window-deg", ro.arm_window_deg, "the arming window around upright, deg (5)");
+  r->add_option("--max-overruns", ro.max_overruns, "consecutive late periods that trip (20)");
+  r->add_option("--silence-limit", ro.silence_limit,
+                "periods a silent plant is bridged by prediction before the trip (20)");
+  r->add_option("--priority", ro.priority, "SCHED_FIFO priority, 1..99 (80); 0: SCHED_OTHER");
+  r->add_option("--cpu", ro.cpu, "the core to pin the loop to (default the last one)");
+  r->add_flag("--no-rt", ro.no_rt, "ask for no SCHED_FIFO, no locked memory, no pinning");
+  r->add_flag("--json", ro.json, "the summary as JSON on stdout");
+  r->callback([r] { RunRun(ro, *r); });
+
+  static ServeOptions so;
+  CLI::App* p = app.add_subcommand("plant", "The plant side of the network protocol");
+  p->require_subcommand(1);
+  CLI::App* s =
+      p->add_subcommand("serve",
+                        "Serve the simulated rig at real time over UDP (cpdip's stand-in for the "
+                        "rig's microcontroller), with faults to inject");
+  s->add_option("scenario", so.scenario, "scenario file (TOML): the rig, x0, noise; default fig6");
+  s->add_option("--preset", so.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  s->add_option("--params", so.params, "rig parameter file (TOML), over the scenario's rig");
+  s->add_option("--listen", so.listen, "address to bind (default 127.0.0.1:9000; port 0: any)");
+  s->add_option("--duration", so.duration_s, "serve this long, s (default 0: until a signal)");
+  s->add_option("--loss", so.loss, "drop each datagram, either way, with this probability");
+  s->add_option("--delay-ms", so.delay_ms, "delay each measurement by this much, ms");
+  s->add_option("--jitter-ms", so.jitter_ms, "plus a uniform random delay up to this, ms");
+  s->add_option("--duplicate", so.duplicate, "send a measurement twice with this probability");
+  s->add_option("--freeze-at", so.freeze_at, "the encoders stop counting at this time, s");
+  s->add_option("--jump-at", so.jump_at, "the link-1 encoder jumps at this time, s");
+  s->add_option("--jump-counts", so.jump_counts, "by this many counts (100)");
+  s->add_option("--crash-at", so.crash_at, "stop answering at this time, s");
+  s->add_option("--watchdog", so.watchdog, "periods without a valid command before 0 V (20)");
+  s->add_option("--seed", so.seed, "seed of the fault generator");
+  s->add_option("--priority", so.priority, "SCHED_FIFO priority (70); 0: SCHED_OTHER");
+  s->add_option("--cpu", so.cpu, "the core to pin to (default the first one)");
+  s->add_flag("--no-rt", so.no_rt, "ask for no SCHED_FIFO, no locked memory, no pinning");
+  s->add_flag("--json", so.json, "the summary as JSON on stdout");
+  s->callback([] { RunServe(so); });
+
+  static RtCheckOptions co;
+  CLI::App* c = app.add_subcommand(
+      "rt-check", "Measure this machine's timer latency (and cyclictest's), then the loop's");
+  c->add_option("--seconds", co.seconds, "length of each measurement, s (5)");
+  c->add_option("--priority", co.priority, "SCHED_FIFO priority (80)");
+  c->add_option("--cpu", co.cpu, "the core to measure on (default the last one)");
+  c->add_flag("--json", co.json, "the figures as JSON on stdout");
+  c->callback([] { RunRtCheck(co); });
+}
+
+}  // namespace cpdip::cli

@@ -1,0 +1,70 @@
+#pragma once
+/// @file
+/// The plant as the wall-clock loop drives it: the Plant of plant/plant.hpp
+/// (Read, Write) plus what only a real-time loop needs: the run's epoch,
+/// the arm flag that travels with the command, whether this period brought a
+/// new measurement, the passage of time for a simulated rig, and the link's
+/// packet counts.
+
+#include <cstdint>
+
+#include "cpdip/plant/plant.hpp"
+#include "cpdip/plant/simulated_plant.hpp"
+
+namespace cpdip::rt {
+
+/// The link's datagram counts (zero for an in-process plant).
+struct PacketCounts {
+  std::uint64_t sent = 0;      ///< commands sent
+  std::uint64_t received = 0;  ///< valid measurements (newest or late)
+  std::uint64_t lost = 0;      ///< measurements never received, plus failed sends
+  std::uint64_t lost_measurements = 0;
+  std::uint64_t send_failed = 0;
+  std::uint64_t late = 0;      ///< valid but older than one already used
+  std::uint64_t rejected = 0;  ///< bad size, magic, version, type, CRC, peer; replays
+};
+
+class LoopPlant : public Plant {
+ public:
+  /// The run's t = 0 on CLOCK_MONOTONIC.
+  virtual void Begin(std::int64_t epoch_ns) { (void)epoch_ns; }
+  /// Before each Write: whether the supervisor lets the drive follow.
+  virtual void SetArmed(bool armed) noexcept { (void)armed; }
+  /// Whether the last Read brought a new measurement (false: the plant was silent).
+  virtual bool fresh() const noexcept { return true; }
+  /// A simulated rig advances by `dt` with the last command held (held
+  /// still by hand while `held`); a real one moves by itself.
+  virtual void Elapse(double dt, bool held) { (void)dt, (void)held; }
+  /// The simulated rig's true state; nullptr for a real one.
+  virtual const State* true_state() const noexcept { return nullptr; }
+  virtual std::uint32_t measurement_sequence() const noexcept { return 0; }
+  virtual PacketCounts packets() const noexcept { return {}; }
+  /// The end of a run: 0 V, disarmed, sent `times` times on a lossy link.
+  virtual void Disarm(int times) noexcept {
+    (void)times;
+    SetArmed(false);
+    Write(0.0);
+  }
+};
+
+/// The simulated rig in process, advanced by the loop at real time.
+class SimulatedLoopPlant final : public LoopPlant {
+ public:
+  SimulatedLoopPlant(const SimulatedPlantParams& params, const State& x0) : plant_(params, x0) {}
+  Measurement Read() noexcept override { return plant_.Read(); }
+  void Write(double u_v) noexcept override { plant_.Write(u_v); }
+  void Elapse(double dt, bool held) override {
+    if (held) {
+      plant_.Hold(dt);
+    } else {
+      plant_.Advance(dt);
+    }
+  }
+  const State* true_state() const noexcept override { return &plant_.state(); }
+  const SimulatedPlant& plant() const { return plant_; }
+
+ private:
+  SimulatedPlant plant_;
+};
+
+}  // namespace cpdip::rt

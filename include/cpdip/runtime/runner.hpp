@@ -1,0 +1,90 @@
+#pragma once
+/// @file
+/// The real-time loop: loop/period.hpp's read -> controller -> supervisor ->
+/// write on a wall clock, against a LoopPlant (the simulated rig in process,
+/// or a plant on the network). docs/realtime.md describes it for users.
+///
+/// Period k has the absolute deadline t0 + k Ts (CLOCK_MONOTONIC). Each period:
+///
+///   sleep until the deadline; latency = wake - deadline
+///   a simulated rig advances to the deadline (held by hand until armed)
+///   m = plant.Read()      (a silent network plant: the controller's prediction,
+///                          x̂_{k+1} = Ad x̂_k + Bd u_k, for up to `silence_limit` periods)
+///   out = controller.Step(m); u = supervisor.Update(m, out); plant.Write(u)
+///   compute = write done - read start; one cycle record to the log's ring
+///   done after the next deadline: an overrun, counted; the schedule moves on
+///   to the next deadline still ahead (whole periods skipped);
+///   `max_overruns` in a row trip the supervisor.
+///
+/// Arming: immediately, or (kAuto) once the estimated link angles |th1| and
+/// |th1 + th2| stay within `arm_window_rad` for `arm_hold_s` (an operator
+/// lifting the links by hand). The run ends at its duration, at a stop request
+/// (a signal: 0 V at once, one last cycle record with the 0 V command) or at
+/// a trip (0 V, latched, the reason kept). Nothing in the loop allocates, locks
+/// a contended mutex, logs or does I/O beyond the plant's own.
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cpdip/control/controller.hpp"
+#include "cpdip/loop/supervisor.hpp"
+#include "cpdip/runtime/log.hpp"
+#include "cpdip/runtime/loop_plant.hpp"
+#include "cpdip/runtime/realtime.hpp"
+
+namespace cpdip::rt {
+
+enum class ArmMode { kImmediate, kAuto };
+
+struct RunnerConfig {
+  ControllerParams controller;
+  SupervisorLimits limits;
+  double duration_s = 10.0;  ///< periods run: round(duration / Ts)
+  ArmMode arm = ArmMode::kImmediate;
+  double arm_window_rad = 0.08726646259971647;  ///< 5 deg around upright
+  double arm_hold_s = 0.1;                      ///< within the window this long
+  int max_overruns = 20;                        ///< consecutive late periods that trip (>= 1)
+  int silence_limit = 20;  ///< periods a silent plant is bridged by prediction (>= 0)
+  /// The prediction over one period, about upright: x_{k+1} = Ad x_k + Bd u_k
+  /// (the linearised rig with its drive, zero-order hold at Ts).
+  Eigen::Matrix<double, 6, 6> predict_A = Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix<double, 6, 1> predict_B = Eigen::Matrix<double, 6, 1>::Zero();
+  /// InputError naming what is wrong.
+  void Validate() const;
+};
+
+/// Ad, Bd of RunnerConfig for a rig: the Euler-Lagrange linearisation about
+/// upright, the drive's volts-to-force law (its derivatives at rest), ZOH at Ts.
+void SetPrediction(RunnerConfig& config, const Rig& rig);
+
+enum class StoppedBy { kDuration, kSignal, kTrip };
+std::string_view ToString(StoppedBy s);
+
+struct RunnerResult {
+  std::uint64_t cycles = 0;     ///< periods from the start to the last one (skipped ones too)
+  std::uint64_t executed = 0;   ///< periods run
+  std::uint64_t overruns = 0;   ///< periods that ended after the next deadline
+  std::uint64_t skipped = 0;    ///< deadlines passed over after overruns
+  std::uint64_t predicted = 0;  ///< periods run on the prediction (a silent plant)
+  std::optional<double> armed_at_s;
+  Trip trip;  ///< reason kNone when none
+  StoppedBy stopped_by = StoppedBy::kDuration;
+  Histogram latency, compute;
+  PacketCounts packets;
+  Range x_m, th1_rad, th2_rad, u_v;  ///< as measured (and commanded), from the first measurement
+};
+
+/// Runs the loop on the calling thread, which the caller has made real-time
+/// (ApplyRealtime) before starting the log's writer, so that the writer's
+/// thread does not inherit the loop's core.
+/// `log` may be null; `stop` is polled once per period (a signal handler sets it).
+/// `result` is filled as the run goes (its histograms are allocated by the
+/// caller, outside the loop).
+void RunLoop(const RunnerConfig& config, LoopPlant& plant, runlog::Writer* log,
+             const std::atomic<bool>* stop, RunnerResult& result);
+
+}  // namespace cpdip::rt

@@ -1,0 +1,415 @@
+#include "cpdip/runtime/log.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <pthread.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include <boost/crc.hpp>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/loop/supervisor.hpp"
+#include "wire.hpp"
+
+namespace cpdip::runlog {
+
+std::uint32_t Crc32c(std::span<const std::uint8_t> bytes) noexcept {
+  boost::crc_optimal<32, 0x1EDC6F41, 0xFFFFFFFF, 0xFFFFFFFF, true, true> crc;
+  crc.process_bytes(bytes.data(), bytes.size());
+  return crc.checksum();
+}
+
+void AppendRecord(std::vector<std::uint8_t>& out, RecordType type, std::uint64_t seq,
+                  std::span<const std::uint8_t> payload) {
+  const std::size_t at = out.size();
+  out.resize(at + kFrameBytes + payload.size());
+  std::uint8_t* p = out.data() + at;
+  wire::Put32(p, kMagic);
+  wire::Put32(p + 4, static_cast<std::uint32_t>(payload.size()));
+  wire::Put16(p + 8, static_cast<std::uint16_t>(type));
+  wire::Put16(p + 10, 0);
+  wire::Put64(p + 12, seq);
+  if (!payload.empty()) std::memcpy(p + 20, payload.data(), payload.size());
+  const std::size_t body = 16 + payload.size();  // bytes 4 .. 20+n
+  wire::Put32(p + 20 + payload.size(), Crc32c({p + 4, body}));
+}
+
+void EncodePayload(const CycleRecord& c, std::uint8_t* p) noexcept {
+  wire::Put64(p, c.cycle);
+  wire::PutF64(p + 8, c.t_s);
+  std::uint8_t* q = p + 16;
+  for (double v : c.measured) q = (wire::PutF64(q, v), q + 8);
+  for (double v : c.estimate) q = (wire::PutF64(q, v), q + 8);
+  wire::PutF64(q, c.u_controller_v);
+  wire::PutF64(q + 8, c.u_v);
+  q += 16;
+  for (double v : c.true_state) q = (wire::PutF64(q, v), q + 8);
+  wire::PutF32(q, c.latency_us);
+  wire::PutF32(q + 4, c.compute_us);
+  wire::Put32(q + 8, c.measurement_sequence);
+  q[12] = c.supervisor;
+  q[13] = c.trip;
+  q[14] = c.flags;
+}
+
+void EncodePayload(const EventRecord& e, std::uint8_t* p) noexcept {
+  wire::Put64(p, e.cycle);
+  wire::PutF64(p + 8, e.t_s);
+  wire::Put16(p + 16, static_cast<std::uint16_t>(e.kind));
+  wire::Put16(p + 18, e.reason);
+  wire::PutF64(p + 20, e.value);
+  wire::PutF64(p + 28, e.limit);
+}
+
+namespace {
+
+CycleRecord DecodeCycle(const std::uint8_t* p) noexcept {
+  CycleRecord c;
+  c.cycle = wire::Get64(p);
+  c.t_s = wire::GetF64(p + 8);
+  const std::uint8_t* q = p + 16;
+  for (double& v : c.measured) q = (v = wire::GetF64(q), q + 8);
+  for (double& v : c.estimate) q = (v = wire::GetF64(q), q + 8);
+  c.u_controller_v = wire::GetF64(q);
+  c.u_v = wire::GetF64(q + 8);
+  q += 16;
+  for (double& v : c.true_state) q = (v = wire::GetF64(q), q + 8);
+  c.latency_us = wire::GetF32(q);
+  c.compute_us = wire::GetF32(q + 4);
+  c.measurement_sequence = wire::Get32(q + 8);
+  c.supervisor = q[12];
+  c.trip = q[13];
+  c.flags = q[14];
+  return c;
+}
+
+EventRecord DecodeEvent(const std::uint8_t* p) noexcept {
+  EventRecord e;
+  e.cycle = wire::Get64(p);
+  e.t_s = wire::GetF64(p + 8);
+  e.kind = static_cast<EventKind>(wire::Get16(p + 16));
+  e.reason = wire::Get16(p + 18);
+  e.value = wire::GetF64(p + 20);
+  e.limit = wire::GetF64(p + 28);
+  return e;
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- the ring
+
+Ring::Ring(std::size_t capacity_pow2) : slots_(capacity_pow2), mask_(capacity_pow2 - 1) {
+  if (capacity_pow2 < 2 || (capacity_pow2 & mask_) != 0) {
+    throw InputError(
+        fmt::format("log ring: capacity {}: expected a power of two >= 2", capacity_pow2));
+  }
+  // touch every page now, so that the real-time thread never faults one in
+  std::memset(static_cast<void*>(slots_.data()), 0, slots_.size() * sizeof(Item));
+}
+
+bool Ring::Push(const Item& item) noexcept {
+  const std::size_t head = head_.load(std::memory_order_relaxed);
+  if (head - tail_.load(std::memory_order_acquire) >= slots_.size()) return false;
+  slots_[head & mask_] = item;
+  head_.store(head + 1, std::memory_order_release);
+  return true;
+}
+
+bool Ring::Pop(Item& item) noexcept {
+  const std::size_t tail = tail_.load(std::memory_order_relaxed);
+  if (tail == head_.load(std::memory_order_acquire)) return false;
+  item = slots_[tail & mask_];
+  tail_.store(tail + 1, std::memory_order_release);
+  return true;
+}
+
+// ---------------------------------------------------------------- the writer
+
+Writer::Writer(const std::filesystem::path& path, const std::string& header_json,
+               std::vector<int> cpus, std::size_t ring_capacity, double sync_period_s)
+    : path_(path), cpus_(std::move(cpus)), ring_(ring_capacity), sync_period_s_(sync_period_s) {
+  if (header_json.size() > kMaxPayload) throw InputError("log: the header is too large");
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw InputError(
+        fmt::format("--log {}: cannot create: {}", path.string(), std::strerror(errno)));
+  }
+  buffer_.reserve(1u << 20);
+  AppendRecord(buffer_, RecordType::kHeader, 0,
+               {reinterpret_cast<const std::uint8_t*>(header_json.data()), header_json.size()});
+  stats_.records = 1;
+  Flush();
+  if (stats_.write_errors > 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(
+        fmt::format("--log {}: cannot write: {}", path.string(), std::strerror(errno)));
+  }
+  thread_ = std::thread([this] { Run(); });
+}
+
+Writer::~Writer() {
+  try {
+    Close();
+  } catch (...) {
+    // a destructor must not throw; Close reports its errors in stats()
+  }
+}
+
+void Writer::Push(const CycleRecord& c) noexcept {
+  Ring::Item item;
+  item.type = RecordType::kCycle;
+  item.cycle = c;
+  if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Writer::Push(const EventRecord& e) noexcept {
+  Ring::Item item;
+  item.type = RecordType::kEvent;
+  item.event = e;
+  if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Writer::Drain() {
+  Ring::Item item;
+  std::uint8_t payload[kCyclePayload];
+  std::uint64_t last_cycle = 0;
+  double last_t = 0.0;
+  while (ring_.Pop(item)) {
+    if (item.type == RecordType::kCycle) {
+      EncodePayload(item.cycle, payload);
+      AppendRecord(buffer_, RecordType::kCycle, seq_++, {payload, kCyclePayload});
+      last_cycle = item.cycle.cycle;
+      last_t = item.cycle.t_s;
+    } else {
+      EncodePayload(item.event, payload);
+      AppendRecord(buffer_, RecordType::kEvent, seq_++, {payload, kEventPayload});
+    }
+    ++stats_.records;
+  }
+  // records the ring refused: one event saying how many
+  const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
+  if (dropped > dropped_logged_) {
+    EventRecord e;
+    e.cycle = last_cycle;
+    e.t_s = last_t;
+    e.kind = EventKind::kDropout;
+    e.value = static_cast<double>(dropped - dropped_logged_);
+    EncodePayload(e, payload);
+    AppendRecord(buffer_, RecordType::kEvent, seq_++, {payload, kEventPayload});
+    ++stats_.records;
+    dropped_logged_ = dropped;
+  }
+}
+
+// writes the buffer whole (a short write goes on where it stopped) and syncs
+void Writer::Flush() {
+  std::size_t done = 0;
+  while (done < buffer_.size()) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ++stats_.write_errors;
+      break;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  stats_.bytes += done;
+  buffer_.clear();
+  if (::fdatasync(fd_) != 0) {
+    ++stats_.write_errors;
+  } else {
+    ++stats_.syncs;
+  }
+}
+
+void Writer::Run() {
+  // an ordinary thread, off the loop's core, whatever the thread that started it
+  sched_param none{};
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &none);
+  if (!cpus_.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : cpus_) CPU_SET(c, &set);
+    pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+  }
+  auto last_sync = std::chrono::steady_clock::now();
+  while (!stop_.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    Drain();
+    const double gap = SecondsSince(last_sync);
+    if (gap >= sync_period_s_) {
+      Flush();
+      stats_.max_sync_gap_s = std::max(stats_.max_sync_gap_s, SecondsSince(last_sync));
+      last_sync = std::chrono::steady_clock::now();
+    }
+  }
+}
+
+void Writer::Close() {
+  if (closed_) return;
+  closed_ = true;
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+  Drain();
+  Flush();
+  if (fd_ >= 0 && ::close(fd_) != 0) ++stats_.write_errors;
+  fd_ = -1;
+}
+
+Writer::Stats Writer::stats() const {
+  Stats s = stats_;
+  s.dropped = dropped_.load(std::memory_order_relaxed);
+  return s;
+}
+
+// ---------------------------------------------------------------- the reader
+
+Scan ScanBytes(std::span<const std::uint8_t> b) {
+  Scan s;
+  s.file_bytes = b.size();
+  std::size_t at = 0;
+  std::optional<std::uint64_t> last_seq;
+  std::optional<std::uint64_t> last_cycle;
+  const auto damaged = [&](std::string what, bool torn) {
+    s.first_damaged_byte = at;
+    s.damage = std::move(what);
+    s.torn_tail = torn;
+  };
+  while (at < b.size()) {
+    const std::size_t left = b.size() - at;
+    const std::uint8_t* p = b.data() + at;
+    if (left < 8) {
+      // too short even for magic and length: a write cut short, if what is
+      // there is the start of a frame
+      const bool frame = left < 4 || wire::Get32(p) == kMagic;
+      damaged(fmt::format("{} bytes, less than a record's frame", left), frame);
+      break;
+    }
+    if (wire::Get32(p) != kMagic) {
+      damaged("no record magic", false);
+      break;
+    }
+    const std::uint32_t n = wire::Get32(p + 4);
+    if (n > kMaxPayload) {
+      damaged(fmt::format("payload length {} over the {} limit", n, kMaxPayload), false);
+      break;
+    }
+    if (left < kFrameBytes + n) {
+      damaged(fmt::format("the file ends {} bytes into a {}-byte record", left, kFrameBytes + n),
+              true);
+      break;
+    }
+    if (wire::Get32(p + 20 + n) != Crc32c({p + 4, 16u + n})) {
+      damaged("CRC-32C mismatch", false);
+      break;
+    }
+    const auto type = static_cast<RecordType>(wire::Get16(p + 8));
+    const std::uint64_t seq = wire::Get64(p + 12);
+    const std::uint8_t* payload = p + 20;
+    if (type == RecordType::kHeader && at == 0) {
+      s.header_json.assign(reinterpret_cast<const char*>(payload), n);
+    } else if (type == RecordType::kCycle && n == kCyclePayload) {
+      const CycleRecord c = DecodeCycle(payload);
+      if (last_cycle && c.cycle > *last_cycle + 1) s.skipped_cycles += c.cycle - *last_cycle - 1;
+      last_cycle = c.cycle;
+      s.cycles.push_back(c);
+    } else if (type == RecordType::kEvent && n == kEventPayload) {
+      s.events.push_back(DecodeEvent(payload));
+    } else {
+      damaged(fmt::format("record type {} with a {}-byte payload", static_cast<int>(type), n),
+              false);
+      break;
+    }
+    if (last_seq && seq != *last_seq + 1) {
+      s.sequence_gaps.emplace_back(*last_seq, seq > *last_seq ? seq - *last_seq - 1 : 0);
+    }
+    last_seq = seq;
+    ++s.records;
+    at += kFrameBytes + n;
+    s.valid_bytes = at;
+  }
+  return s;
+}
+
+namespace {
+std::vector<std::uint8_t> ReadAll(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError(fmt::format("{}: cannot read", path.string()));
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)),
+                                  std::istreambuf_iterator<char>());
+  if (f.bad()) throw InputError(fmt::format("{}: cannot read", path.string()));
+  return bytes;
+}
+}  // namespace
+
+Scan ScanFile(const std::filesystem::path& path) {
+  const std::vector<std::uint8_t> bytes = ReadAll(path);
+  if (bytes.size() < 4 || wire::Get32(bytes.data()) != kMagic) {
+    throw InputError(
+        fmt::format("{}: not a cpdip log (no \"CPLG\" record at byte 0)", path.string()));
+  }
+  return ScanBytes(bytes);
+}
+
+Scan Recover(const std::filesystem::path& in, const std::filesystem::path& out) {
+  const std::vector<std::uint8_t> bytes = ReadAll(in);
+  if (bytes.size() < 4 || wire::Get32(bytes.data()) != kMagic) {
+    throw InputError(
+        fmt::format("{}: not a cpdip log (no \"CPLG\" record at byte 0)", in.string()));
+  }
+  Scan s = ScanBytes(bytes);
+  std::ofstream f(out, std::ios::binary | std::ios::trunc);
+  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(s.valid_bytes));
+  f.close();
+  if (!f) throw InputError(fmt::format("--out {}: cannot write", out.string()));
+  return s;
+}
+
+std::string_view CsvHeader() {
+  return "t,x,th1,th2,xd,th1d,th2d,u,x_meas,th1_meas,th2_meas,x_est,th1_est,th2_est,xd_est,"
+         "th1d_est,th2d_est,cycle,u_controller,latency_us,compute_us,supervisor,trip,fresh,"
+         "predicted,saturated,overrun,measurement_sequence";
+}
+
+std::string FormatCsv(const Scan& scan) {
+  std::string out(CsvHeader());
+  out += '\n';
+  auto it = std::back_inserter(out);
+  // a number, or an empty cell where there is none (never "nan" in a CSV)
+  const auto cell = [&](double v, bool present = true) {
+    if (present && std::isfinite(v)) {
+      fmt::format_to(it, ",{:.17g}", v);
+    } else {
+      out += ',';
+    }
+  };
+  for (const CycleRecord& c : scan.cycles) {
+    fmt::format_to(it, "{:.6f}", c.t_s);
+    for (double v : c.true_state) cell(v, (c.flags & kCycleTrueState) != 0);
+    cell(c.u_v);
+    for (double v : c.measured) cell(v);
+    for (double v : c.estimate) cell(v);
+    fmt::format_to(it, ",{}", c.cycle);
+    cell(c.u_controller_v);
+    fmt::format_to(it, ",{:.3f},{:.3f},{},{},{},{},{},{},{}\n", c.latency_us, c.compute_us,
+                   ToString(static_cast<SupervisorState>(c.supervisor)),
+                   ToString(static_cast<TripReason>(c.trip)), (c.flags & kCycleFresh) ? 1 : 0,
+                   (c.flags & kCyclePredicted) ? 1 : 0, (c.flags & kCycleSaturated) ? 1 : 0,
+                   (c.flags & kCycleOverrun) ? 1 : 0, c.measurement_sequence);
+  }
+  return out;
+}
+
+}  // namespace cpdip::runlog

@@ -1,0 +1,226 @@
+#include "cpdip/runtime/plant_server.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "cpdip/control/controller.hpp"
+#include "cpdip/core/error.hpp"
+
+namespace cpdip::rt {
+
+void PlantFaults::Validate() const {
+  const auto prob = [](double p, const char* option) {
+    if (!(p >= 0.0 && p <= 1.0)) {
+      throw InputError(fmt::format("{} {}: expected a probability from 0 to 1", option, p));
+    }
+  };
+  prob(loss, "--loss");
+  prob(duplicate, "--duplicate");
+  const auto ms = [](double s, const char* option) {
+    if (!(s >= 0.0 && s <= 10.0)) {
+      throw InputError(fmt::format("{} {}: expected 0 to 10000 ms", option, s * 1e3));
+    }
+  };
+  ms(delay_s, "--delay-ms");
+  ms(jitter_s, "--jitter-ms");
+  for (const double t : {freeze_at_s, jump_at_s, crash_at_s}) {
+    if (!std::isfinite(t)) throw InputError("fault times must be finite (negative: never)");
+  }
+}
+
+namespace {
+
+struct Pending {
+  std::int64_t release_ns = 0;
+  std::array<std::uint8_t, protocol::kMeasurementSize> bytes{};
+};
+
+bool Reached(double at_s, double t_s) { return at_s >= 0.0 && t_s >= at_s; }
+
+}  // namespace
+
+void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
+                    PlantServerResult& r, void (*announce)(void*, std::uint16_t), void* context) {
+  cfg.faults.Validate();
+  if (!(cfg.period_s > 0.0 && cfg.period_s <= 1.0)) {
+    throw InputError(fmt::format("plant period {} s: expected 0 < Ts <= 1 s", cfg.period_s));
+  }
+  if (!(cfg.duration_s >= 0.0) || !std::isfinite(cfg.duration_s)) {
+    throw InputError(
+        fmt::format("--duration {}: expected a finite duration >= 0 s (0: until a "
+                    "signal)",
+                    cfg.duration_s));
+  }
+  if (cfg.watchdog_periods < 1) {
+    throw InputError(fmt::format("watchdog {} periods: expected at least 1", cfg.watchdog_periods));
+  }
+  SimulatedPlant plant(cfg.plant, cfg.x0);
+  const Eigen::Vector3d res = ControllerParams::FromRig(cfg.plant.rig).resolution;
+  UdpSocket socket(cfg.listen);
+  r.port = socket.local_port();
+  std::mt19937_64 rng(cfg.faults.seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<Pending> pending;
+  pending.reserve(4096);
+  r.realtime = ApplyRealtime(cfg.realtime);
+  announce(context, r.port);
+
+  const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.period_s * 1e9));
+  const std::int64_t t0 = NowNs() + period_ns;
+  const std::uint64_t periods =
+      cfg.duration_s > 0.0 ? static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))
+                           : UINT64_MAX;
+  std::optional<Endpoint> peer;
+  protocol::SequenceWindow window;
+  bool armed = false, watchdog = false, released = false;
+  double u_v = 0.0;
+  std::uint32_t applied_seq = 0, meas_seq = 0;
+  std::uint64_t since_command = 0;
+  std::optional<double> last_command_s;
+  std::array<std::int32_t, 3> frozen{};
+  bool frozen_taken = false;
+  std::array<std::uint8_t, 256> buffer;
+
+  for (std::uint64_t k = 0; k < periods; ++k) {
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
+    const std::int64_t deadline = t0 + static_cast<std::int64_t>(k) * period_ns;
+    SleepUntilNs(deadline);
+    const double t_s = static_cast<double>(k) * cfg.period_s;
+    ++r.periods;
+    const bool crashed = Reached(cfg.faults.crash_at_s, t_s);
+    if (crashed && !r.crashed_at_s) r.crashed_at_s = t_s;
+
+    // every queued command; the newest valid one from the peer counts
+    Endpoint from;
+    for (long n; !crashed && (n = socket.Receive(buffer, from)) >= 0;) {
+      protocol::CommandDatagram c;
+      const bool whole = n <= static_cast<long>(buffer.size());
+      if (!whole || protocol::Decode(
+                        std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                        c) != protocol::DecodeError::kNone) {
+        ++r.commands.rejected;
+        continue;
+      }
+      // a new peer only when none is live (never yet, or the watchdog zeroed the drive)
+      if (!peer || (!(from == *peer) && (watchdog || !armed))) {
+        if (peer && !(from == *peer)) window = protocol::SequenceWindow{};
+        peer = from;
+      } else if (!(from == *peer)) {
+        ++r.commands.rejected;
+        continue;
+      }
+      if (uniform(rng) < cfg.faults.loss) {
+        ++r.commands.dropped;
+        continue;
+      }
+      const auto verdict = window.Accept(c.sequence);
+      if (verdict == protocol::SequenceWindow::Verdict::kLate) {
+        ++r.commands.received;
+        ++r.commands.late;
+        continue;
+      }
+      if (verdict != protocol::SequenceWindow::Verdict::kNewest || !std::isfinite(c.command_v)) {
+        ++r.commands.rejected;
+        continue;
+      }
+      ++r.commands.received;
+      ++r.commands.applied;
+      since_command = 0;
+      last_command_s = t_s;
+      applied_seq = c.sequence;
+      armed = (c.flags & protocol::kFlagArm) != 0;
+      if (armed) watchdog = false;
+      u_v = armed ? std::clamp(static_cast<double>(c.command_v),
+                               -cfg.plant.rig.actuator.max_voltage_v,
+                               cfg.plant.rig.actuator.max_voltage_v)
+                  : 0.0;
+      if (armed && !released) {
+        released = true;
+        r.first_armed_at_s = t_s;
+      }
+    }
+    // the watchdog: no valid command for too long zeroes the drive
+    if (++since_command > static_cast<std::uint64_t>(cfg.watchdog_periods) && armed) {
+      armed = false;
+      watchdog = true;
+      u_v = 0.0;
+      ++r.watchdog_trips;
+      if (!r.watchdog_at_s) {
+        r.watchdog_at_s = t_s;
+        r.watchdog_last_command_at_s = last_command_s;
+      }
+    }
+
+    // the rig moves through the period with the drive's command held
+    plant.Write(u_v);
+    if (released) {
+      plant.Advance(cfg.period_s);
+    } else {
+      plant.Hold(cfg.period_s);
+    }
+    if (armed) {
+      const State& x = plant.state();
+      r.x_m.Add(x[0]);
+      r.th1_rad.Add(x[1]);
+      r.th2_rad.Add(x[2]);
+      r.u_v.Add(u_v);
+    }
+
+    // the encoders, through their faults, out to the peer
+    const Measurement m = plant.Read();
+    std::array<std::int32_t, 3> counts{};
+    for (int i = 0; i < 3; ++i) {
+      const double c = std::round(m.positions[i] / res[i]);
+      counts[i] = static_cast<std::int32_t>(std::clamp(c, -2147483648.0, 2147483647.0));
+    }
+    if (Reached(cfg.faults.freeze_at_s, t_s)) {
+      if (!frozen_taken) frozen = counts, frozen_taken = true;
+      counts = frozen;
+    }
+    if (Reached(cfg.faults.jump_at_s, t_s)) counts[1] += cfg.faults.jump_counts;
+    if (crashed || !peer) continue;
+    protocol::MeasurementDatagram d;
+    d.sequence = ++meas_seq;
+    d.status = protocol::kStatusHealthy | (armed ? protocol::kStatusArmed : 0u) |
+               (watchdog ? protocol::kStatusWatchdog : 0u) |
+               (released ? 0u : protocol::kStatusHeld);
+    d.plant_time_ns = static_cast<std::uint64_t>(deadline - t0);
+    d.counts = counts;
+    d.command_sequence = applied_seq;
+    d.applied_v = static_cast<float>(u_v);
+    const int copies = uniform(rng) < cfg.faults.duplicate ? 2 : 1;
+    if (copies == 2) ++r.measurements.duplicated;
+    for (int copy = 0; copy < copies; ++copy) {
+      if (uniform(rng) < cfg.faults.loss) {
+        ++r.measurements.dropped;
+        continue;
+      }
+      Pending p;
+      p.release_ns = NowNs() + static_cast<std::int64_t>(
+                                   (cfg.faults.delay_s + cfg.faults.jitter_s * uniform(rng)) * 1e9);
+      protocol::Encode(d, p.bytes);
+      if (pending.size() < pending.capacity()) {
+        pending.push_back(p);
+      } else {
+        ++r.measurements.dropped;
+      }
+    }
+    // what is due leaves now (a later one may overtake an earlier one: reordering)
+    const std::int64_t now = NowNs();
+    std::size_t keep = 0;
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      if (pending[i].release_ns <= now) {
+        if (socket.SendTo(*peer, pending[i].bytes)) ++r.measurements.sent;
+      } else {
+        pending[keep++] = pending[i];
+      }
+    }
+    pending.resize(keep);
+  }
+}
+
+}  // namespace cpdip::rt

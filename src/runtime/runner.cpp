@@ -1,0 +1,260 @@
+#include "cpdip/runtime/runner.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/linear_response.hpp"
+#include "cpdip/plant/actuator.hpp"
+
+namespace cpdip::rt {
+
+std::string_view ToString(StoppedBy s) {
+  switch (s) {
+    case StoppedBy::kDuration:
+      return "duration";
+    case StoppedBy::kSignal:
+      return "signal";
+    case StoppedBy::kTrip:
+      return "trip";
+  }
+  return "?";
+}
+
+void RunnerConfig::Validate() const {
+  controller.Validate();
+  limits.Validate();
+  const double periods = duration_s / controller.period_s;
+  if (!(duration_s > 0.0) || !std::isfinite(duration_s) || periods > 1e10) {
+    throw InputError(fmt::format(
+        "--duration {}: expected a finite duration > 0 s (at most 1e10 periods)", duration_s));
+  }
+  if (!(arm_window_rad > 0.0) || !(arm_window_rad <= 1.5707963267948966)) {
+    throw InputError(
+        fmt::format("arming window {} rad: expected 0 < window <= pi/2", arm_window_rad));
+  }
+  if (!(arm_hold_s >= 0.0) || !std::isfinite(arm_hold_s)) {
+    throw InputError(fmt::format("arming hold {} s: expected a finite time >= 0", arm_hold_s));
+  }
+  if (max_overruns < 1) {
+    throw InputError(fmt::format("--max-overruns {}: expected at least 1", max_overruns));
+  }
+  if (silence_limit < 0) {
+    throw InputError(fmt::format("--silence-limit {}: expected 0 or more periods", silence_limit));
+  }
+  if (!predict_A.allFinite() || !predict_B.allFinite()) {
+    throw InputError("the prediction model is not finite");
+  }
+}
+
+void SetPrediction(RunnerConfig& config, const Rig& rig) {
+  const Linearization lin = EulerLagrangeModel(rig).Linearize(Equilibrium::kUpright);
+  // the drive at rest: F = dF/du u + dF/dxd xd (exact for both of its laws)
+  const Actuator drive{rig.actuator};
+  const double per_volt = drive.Force(1.0, 0.0) - drive.Force(0.0, 0.0);
+  const double per_speed = drive.Force(0.0, 1.0) - drive.Force(0.0, 0.0);
+  Eigen::MatrixXd A = lin.A;
+  A.col(3) += lin.B * per_speed;
+  const Eigen::MatrixXd B = lin.B * per_volt;
+  const ZeroOrderHold zoh = DiscretizeZoh(A, B, config.controller.period_s);
+  config.predict_A = zoh.Phi;
+  config.predict_B = zoh.Gamma;
+}
+
+namespace {
+
+runlog::EventRecord Event(std::uint64_t k, double t, runlog::EventKind kind,
+                          std::uint16_t reason = 0, double value = 0.0, double limit = 0.0) {
+  runlog::EventRecord e;
+  e.cycle = k;
+  e.t_s = t;
+  e.kind = kind;
+  e.reason = reason;
+  e.value = value;
+  e.limit = limit;
+  return e;
+}
+
+}  // namespace
+
+void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
+             const std::atomic<bool>* stop, RunnerResult& r) {
+  cfg.Validate();
+  Controller controller(cfg.controller);
+  Supervisor supervisor(cfg.limits);
+
+  const double ts = cfg.controller.period_s;
+  const auto period_ns = static_cast<std::int64_t>(std::llround(ts * 1e9));
+  const auto periods = static_cast<std::uint64_t>(std::llround(cfg.duration_s / ts));
+  const Eigen::Vector3d& res = cfg.controller.resolution;
+  const auto push = [log](const runlog::EventRecord& e) {
+    if (log) log->Push(e);
+  };
+
+  // the first deadline a few periods ahead, so that the set-up is behind us
+  const std::int64_t t0 = NowNs() + 5 * period_ns;
+  plant.Begin(t0);
+  if (cfg.arm == ArmMode::kImmediate) {
+    supervisor.Arm();
+    r.armed_at_s = 0.0;
+    push(Event(0, 0.0, runlog::EventKind::kArm));
+  }
+
+  bool started = false;  // a first measurement has come: the controller runs
+  int silent = 0, late_in_a_row = 0;
+  double within_since = -1.0;  // since when the links are in the window; < 0: not now
+  State prediction = State::Zero();
+  double last_u = 0.0;
+  std::uint64_t k = 0, prev_k = 0;
+  while (k < periods) {
+    const std::int64_t deadline = t0 + static_cast<std::int64_t>(k) * period_ns;
+    SleepUntilNs(deadline);
+    const std::int64_t wake = NowNs();
+    const bool stopping = stop != nullptr && stop->load(std::memory_order_relaxed);
+    const double now_s = static_cast<double>(k) * ts;
+    const bool was_tripped = supervisor.tripped();
+
+    // a simulated rig catches up to the deadline (held by hand until armed)
+    if (k > 0)
+      plant.Elapse(static_cast<double>(k - prev_k) * ts,
+                   supervisor.state() == SupervisorState::kDisarmed);
+
+    const std::int64_t t_read = NowNs();
+    Measurement m = plant.Read();
+    const bool fresh = plant.fresh();
+    const bool live = supervisor.state() == SupervisorState::kArmed ||
+                      supervisor.state() == SupervisorState::kRunning;
+    ControllerOutput out;
+    bool predicted = false;
+    if (fresh) {
+      if (silent > 0) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 0.0, silent));
+      silent = 0;
+      if (!started) controller.Reset(m);
+      started = true;
+      out = controller.Step(m);
+      prediction = out.estimate;
+    } else {
+      if (++silent == 1) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 1.0));
+      if (live && silent > cfg.silence_limit) {
+        supervisor.TripNow(TripReason::kSilent, now_s, silent, cfg.silence_limit);
+      }
+      if (started) {
+        // bridge the silence: the linear rig driven by the last command
+        prediction = cfg.predict_A * prediction + cfg.predict_B * last_u;
+        m = Measurement{};
+        m.t_s = now_s;
+        m.positions = prediction.head<3>();
+        out = controller.Step(m);
+        predicted = true;
+        ++r.predicted;
+      }
+    }
+
+    // arming by hand: the links held within the window for the hold time
+    if (cfg.arm == ArmMode::kAuto && supervisor.state() == SupervisorState::kDisarmed && fresh) {
+      const double a1 = out.estimate[1], a2 = out.estimate[1] + out.estimate[2];
+      if (std::abs(a1) < cfg.arm_window_rad && std::abs(a2) < cfg.arm_window_rad) {
+        if (within_since < 0.0) within_since = now_s;
+        if (now_s - within_since >= cfg.arm_hold_s - 1e-9) {
+          supervisor.Arm();
+          r.armed_at_s = now_s;
+          push(Event(k, now_s, runlog::EventKind::kArm));
+        }
+      } else {
+        within_since = -1.0;
+      }
+    }
+
+    double u = started ? supervisor.Update(m, out, now_s) : 0.0;
+    if (stopping || supervisor.tripped()) u = 0.0;
+    plant.SetArmed(!stopping && (supervisor.state() == SupervisorState::kArmed ||
+                                 supervisor.state() == SupervisorState::kRunning));
+    plant.Write(u);
+    last_u = u;
+    const std::int64_t t_done = NowNs();
+
+    // what this period did
+    const std::int64_t latency = wake - deadline, compute = t_done - t_read;
+    r.latency.Add(latency);
+    r.compute.Add(compute);
+    ++r.executed;
+    const Eigen::Vector3d y =
+        m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(res)) : Eigen::Vector3d(m.positions);
+    if (fresh) {
+      r.x_m.Add(y[0]);
+      r.th1_rad.Add(y[1]);
+      r.th2_rad.Add(y[2]);
+    }
+    r.u_v.Add(u);
+    const bool overran = t_done > deadline + period_ns;
+    if (log) {
+      runlog::CycleRecord c;
+      c.cycle = k;
+      c.t_s = now_s;
+      for (int i = 0; i < 3; ++i) c.measured[i] = y[i];
+      for (int i = 0; i < 6; ++i) c.estimate[i] = out.estimate[i];
+      c.u_controller_v = out.u_v;
+      c.u_v = u;
+      if (const State* x = plant.true_state()) {
+        for (int i = 0; i < 6; ++i) c.true_state[i] = (*x)[i];
+        c.flags |= runlog::kCycleTrueState;
+      }
+      c.latency_us = static_cast<float>(latency * 1e-3);
+      c.compute_us = static_cast<float>(compute * 1e-3);
+      c.measurement_sequence = plant.measurement_sequence();
+      c.supervisor = static_cast<std::uint8_t>(supervisor.state());
+      c.trip = static_cast<std::uint8_t>(supervisor.trip().reason);
+      c.flags |= (fresh ? runlog::kCycleFresh : 0) | (predicted ? runlog::kCyclePredicted : 0) |
+                 (out.saturated ? runlog::kCycleSaturated : 0) |
+                 (overran ? runlog::kCycleOverrun : 0);
+      log->Push(c);
+    }
+    if (supervisor.tripped() && !was_tripped) {
+      const Trip& t = supervisor.trip();
+      push(Event(k, now_s, runlog::EventKind::kTrip, static_cast<std::uint16_t>(t.reason), t.value,
+                 t.limit));
+    }
+    prev_k = k;
+    if (stopping) {
+      r.stopped_by = StoppedBy::kSignal;
+      break;
+    }
+    if (supervisor.tripped()) {
+      r.stopped_by = StoppedBy::kTrip;
+      break;
+    }
+
+    // the schedule: the next deadline still ahead
+    std::uint64_t next = k + 1;
+    if (overran) {
+      ++r.overruns;
+      const auto behind = static_cast<std::uint64_t>((t_done - t0) / period_ns) + 1;
+      r.skipped += behind - next;
+      push(Event(k, now_s, runlog::EventKind::kOverrun, 0, static_cast<double>(behind - next)));
+      next = behind;
+      if (++late_in_a_row >= cfg.max_overruns) {
+        supervisor.TripNow(TripReason::kOverrun, now_s, late_in_a_row, cfg.max_overruns);
+        plant.SetArmed(false);
+        plant.Write(0.0);
+        const Trip& t = supervisor.trip();
+        push(Event(k, now_s, runlog::EventKind::kTrip, static_cast<std::uint16_t>(t.reason),
+                   t.value, t.limit));
+        r.stopped_by = StoppedBy::kTrip;
+        break;
+      }
+    } else {
+      late_in_a_row = 0;
+    }
+    k = next;
+  }
+  r.cycles = r.executed == 0 ? 0 : prev_k + 1;
+  r.trip = supervisor.trip();
+  plant.Disarm(3);
+  r.packets = plant.packets();
+  push(Event(prev_k, static_cast<double>(prev_k) * ts, runlog::EventKind::kStop,
+             static_cast<std::uint16_t>(r.stopped_by)));
+}
+
+}  // namespace cpdip::rt

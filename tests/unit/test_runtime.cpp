@@ -1,0 +1,628 @@
+// The real-time runtime: the protocol's and the log's framing against their
+// published check values, the faults of issue 11 on loopback (a lossy link, a
+// killed plant, a killed runner, SIGKILL and SIGTERM mid-run, garbage and
+// replays), and `cpdip run` against `cpdip simulate` of the same scenario.
+//
+// The process tests run real time on loopback (127.0.0.1 only), each bounded
+// by its --duration and a wait limit; CTest runs them one at a time
+// (RESOURCE_LOCK realtime) so that two loops never share a core.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/paper/presets.hpp"
+#include "cpdip/plant/simulated_plant.hpp"
+#include "cpdip/runtime/log.hpp"
+#include "cpdip/runtime/plant_server.hpp"
+#include "cpdip/runtime/protocol.hpp"
+#include "cpdip/runtime/realtime.hpp"
+#include "cpdip/runtime/runner.hpp"
+#include "cpdip/runtime/udp.hpp"
+#include "cpdip/sim/simulator.hpp"
+
+extern char** environ;
+
+namespace cpdip {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+std::span<const std::uint8_t> Bytes(const char* s) {
+  return {reinterpret_cast<const std::uint8_t*>(s), std::strlen(s)};
+}
+
+// ---------------------------------------------------------------- checksums
+
+TEST(Crc, PublishedCheckValues) {
+  // the "check" values of the CRC catalogue (Greg Cook's reveng) for "123456789"
+  EXPECT_EQ(protocol::Crc32(Bytes("123456789")), 0xCBF43926u);
+  EXPECT_EQ(runlog::Crc32c(Bytes("123456789")), 0xE3069283u);
+}
+
+// ---------------------------------------------------------------- datagrams
+
+protocol::MeasurementDatagram SomeMeasurement() {
+  protocol::MeasurementDatagram m;
+  m.sequence = 0xDEADBEEF;
+  m.status = protocol::kStatusHealthy | protocol::kStatusArmed;
+  m.plant_time_ns = 0x0123456789ABCDEFull;
+  m.counts = {-123456, 7, 2147483647};
+  m.command_sequence = 42;
+  m.applied_v = -9.5f;
+  return m;
+}
+
+TEST(Protocol, RoundTripsAndTheLayoutIsLittleEndian) {
+  std::array<std::uint8_t, protocol::kMeasurementSize> b;
+  protocol::Encode(SomeMeasurement(), b);
+  // the bytes docs/protocol.md specifies: "CPDP", version 1, type 1, size 48
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(b.data()), 4), "CPDP");
+  EXPECT_EQ(b[4], 1);
+  EXPECT_EQ(b[5], 1);
+  EXPECT_EQ(b[6], 48);
+  EXPECT_EQ(b[7], 0);
+  EXPECT_EQ(b[8], 0xEF);  // sequence 0xDEADBEEF, low byte first
+  EXPECT_EQ(b[11], 0xDE);
+  // the trailing CRC is CRC-32 of the 44 bytes before it, little-endian
+  const std::uint32_t crc = protocol::Crc32({b.data(), 44});
+  EXPECT_EQ(b[44] | (b[45] << 8) | (b[46] << 16) | (static_cast<std::uint32_t>(b[47]) << 24), crc);
+  protocol::MeasurementDatagram d;
+  ASSERT_EQ(protocol::Decode(b, d), protocol::DecodeError::kNone);
+  EXPECT_EQ(d.sequence, 0xDEADBEEFu);
+  EXPECT_EQ(d.plant_time_ns, 0x0123456789ABCDEFull);
+  EXPECT_EQ(d.counts[0], -123456);
+  EXPECT_EQ(d.counts[2], 2147483647);
+  EXPECT_EQ(d.applied_v, -9.5f);
+
+  protocol::CommandDatagram c{7, protocol::kFlagArm, 99, 3.25f}, e;
+  std::array<std::uint8_t, protocol::kCommandSize> cb;
+  protocol::Encode(c, cb);
+  ASSERT_EQ(protocol::Decode(cb, e), protocol::DecodeError::kNone);
+  EXPECT_EQ(e.sequence, 7u);
+  EXPECT_EQ(e.flags, protocol::kFlagArm);
+  EXPECT_EQ(e.command_v, 3.25f);
+}
+
+TEST(Protocol, EverySingleBitErrorAndEveryTruncationIsRejected) {
+  std::array<std::uint8_t, protocol::kMeasurementSize> b;
+  protocol::Encode(SomeMeasurement(), b);
+  protocol::MeasurementDatagram d;
+  // a CRC detects every single-bit error; the header checks come first
+  for (std::size_t bit = 0; bit < 8 * b.size(); ++bit) {
+    auto f = b;
+    f[bit / 8] ^= static_cast<std::uint8_t>(1u << (bit % 8));
+    EXPECT_NE(protocol::Decode(f, d), protocol::DecodeError::kNone) << "bit " << bit;
+  }
+  for (std::size_t n = 0; n < b.size(); ++n) {
+    EXPECT_EQ(protocol::Decode({b.data(), n}, d), protocol::DecodeError::kSize) << n;
+  }
+  // a command is not a measurement
+  std::array<std::uint8_t, protocol::kCommandSize> cb;
+  protocol::Encode(protocol::CommandDatagram{}, cb);
+  EXPECT_EQ(protocol::Decode(cb, d), protocol::DecodeError::kSize);
+  auto v = b;
+  v[4] = 2;  // another version
+  EXPECT_EQ(protocol::Decode(v, d), protocol::DecodeError::kVersion);
+}
+
+TEST(Protocol, TheSequenceWindowTellsNewLateAndReplayed) {
+  using V = protocol::SequenceWindow::Verdict;
+  protocol::SequenceWindow w;
+  EXPECT_EQ(w.Accept(10), V::kNewest);
+  EXPECT_EQ(w.Accept(12), V::kNewest);
+  EXPECT_EQ(w.Accept(11), V::kLate);       // reordered
+  EXPECT_EQ(w.Accept(11), V::kDuplicate);  // and replayed
+  EXPECT_EQ(w.Accept(12), V::kDuplicate);
+  EXPECT_EQ(w.Accept(200), V::kNewest);
+  EXPECT_EQ(w.Accept(136), V::kTooOld);  // 64 behind
+  EXPECT_EQ(w.Accept(137), V::kLate);
+  EXPECT_EQ(w.span(), 191u);  // 10 .. 200
+  // serial arithmetic across the 32-bit wrap
+  protocol::SequenceWindow wrap;
+  EXPECT_EQ(wrap.Accept(0xFFFFFFFE), V::kNewest);
+  EXPECT_EQ(wrap.Accept(1), V::kNewest);
+  EXPECT_EQ(wrap.Accept(0xFFFFFFFF), V::kLate);
+  EXPECT_EQ(wrap.span(), 4u);
+}
+
+// ---------------------------------------------------------------- the log
+
+fs::path Temp(const std::string& name) {
+  return fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+}
+
+std::vector<std::uint8_t> ReadBytes(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+TEST(RuntimeLog, RecordsReadBackAndEveryTruncationKeepsTheWholeOnes) {
+  const fs::path path = Temp("cpdip_log_unit");
+  {
+    runlog::Writer w(path, R"({"program":"test"})");
+    for (std::uint64_t k = 0; k < 50; ++k) {
+      runlog::CycleRecord c;
+      c.cycle = k;
+      c.t_s = 1e-3 * static_cast<double>(k);
+      c.u_v = -0.5 * static_cast<double>(k);
+      c.estimate[5] = 1.0 / (1.0 + static_cast<double>(k));
+      w.Push(c);
+    }
+    w.Push(runlog::EventRecord{49, 0.049, runlog::EventKind::kStop, 1, 0.0, 0.0});
+    w.Close();
+    EXPECT_EQ(w.stats().records, 52u);
+    EXPECT_EQ(w.stats().dropped, 0u);
+  }
+  const std::vector<std::uint8_t> bytes = ReadBytes(path);
+  const runlog::Scan s = runlog::ScanBytes(bytes);
+  ASSERT_FALSE(s.first_damaged_byte.has_value()) << s.damage;
+  EXPECT_EQ(s.header_json, R"({"program":"test"})");
+  ASSERT_EQ(s.cycles.size(), 50u);
+  EXPECT_EQ(s.cycles[49].u_v, -24.5);
+  EXPECT_EQ(s.cycles[7].estimate[5], 1.0 / 8.0);
+  EXPECT_EQ(s.events.size(), 1u);
+  EXPECT_TRUE(s.sequence_gaps.empty());
+  // the file cut at every byte of its last two records: what is whole stays,
+  // and the rest is a torn tail that starts where the last whole record ends
+  const std::size_t record = runlog::kFrameBytes + runlog::kCyclePayload;
+  const std::size_t event = runlog::kFrameBytes + runlog::kEventPayload;
+  for (std::size_t cut = bytes.size() - event - record; cut < bytes.size(); ++cut) {
+    const runlog::Scan t = runlog::ScanBytes({bytes.data(), cut});
+    const std::size_t whole_end =
+        cut >= bytes.size() - event ? bytes.size() - event : bytes.size() - event - record;
+    EXPECT_EQ(t.valid_bytes, whole_end) << cut;
+    EXPECT_EQ(t.torn_tail, cut != whole_end) << cut;
+    EXPECT_EQ(t.first_damaged_byte.has_value(), cut != whole_end) << cut;
+  }
+  // a flipped byte inside record 10 is damage there, not a torn tail
+  auto damaged = bytes;
+  const std::size_t header = s.valid_bytes - 50 * record - event;
+  damaged[header + 10 * record + 40] ^= 0x10;
+  const runlog::Scan d = runlog::ScanBytes(damaged);
+  ASSERT_TRUE(d.first_damaged_byte.has_value());
+  EXPECT_EQ(*d.first_damaged_byte, header + 10 * record);
+  EXPECT_FALSE(d.torn_tail);
+  EXPECT_EQ(d.cycles.size(), 10u);
+  fs::remove(path);
+}
+
+TEST(RuntimeLog, AFullRingRefusesInsteadOfWaiting) {
+  runlog::Ring ring(4);
+  runlog::Ring::Item item;
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(ring.Push(item));
+  EXPECT_FALSE(ring.Push(item));  // full: the caller counts a dropout
+  EXPECT_TRUE(ring.Pop(item));
+  EXPECT_TRUE(ring.Push(item));
+  EXPECT_THROW(runlog::Ring(3), InputError);
+}
+
+// ---------------------------------------------------------------- the histogram
+
+TEST(Histogram, QuantilesAgreeWithTheSortedSampleWithinABin) {
+  std::mt19937_64 gen(7);
+  std::lognormal_distribution<double> dist(10.0, 1.0);  // around 22 us, a long tail
+  std::vector<std::int64_t> v;
+  rt::Histogram h;
+  for (int i = 0; i < 20000; ++i) {
+    const auto ns = static_cast<std::int64_t>(dist(gen));
+    v.push_back(ns);
+    h.Add(ns);
+  }
+  std::sort(v.begin(), v.end());
+  for (const double q : {0.5, 0.9, 0.99, 0.999}) {
+    const std::int64_t exact = v[static_cast<std::size_t>(std::ceil(q * v.size())) - 1];
+    const std::int64_t bin = exact < 2'000'000 ? 100 : 10'000;  // the bin widths
+    EXPECT_GE(h.QuantileNs(q), exact) << q;
+    EXPECT_LE(h.QuantileNs(q), exact + bin) << q;
+  }
+  EXPECT_EQ(h.max_ns(), v.back());
+  std::uint64_t total = 0;
+  for (const auto& row : h.Summary()) total += row.second;
+  EXPECT_EQ(total, v.size());
+}
+
+// ---------------------------------------------------------------- the prediction
+
+TEST(Runner, ThePredictionMatchesTheNonlinearRigOverOnePeriod) {
+  // Ad x + Bd u against the simulated rig's own RK4 over 1 ms from a small
+  // state: they differ by the linearisation's error, second order in the
+  // state (|x| ~ 1e-3 gives ~1e-6 relative to the step), far below the change
+  const Rig rig = DefaultRig();
+  rt::RunnerConfig cfg;
+  rt::SetPrediction(cfg, rig);
+  SimulatedPlantParams p;
+  p.rig = rig;
+  p.substeps = 50;
+  State x0;
+  x0 << 0.001, 0.002, -0.0015, 0.01, -0.02, 0.03;
+  SimulatedPlant plant(p, x0);
+  const double u = 1.5;
+  plant.Write(u);
+  plant.Advance(1e-3);
+  const State predicted = cfg.predict_A * x0 + cfg.predict_B * u;
+  const double change = (plant.state() - x0).norm();
+  EXPECT_LT((predicted - plant.state()).norm(), 1e-3 * change);
+}
+
+// ---------------------------------------------------------------- loopback, in process
+
+// the test as the plant: a socket that answers a UdpPlant
+TEST(UdpPlant, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
+  rt::UdpSocket fake_plant(rt::ParseEndpoint("127.0.0.1:0", "test"));
+  const rt::Endpoint plant_at =
+      rt::ParseEndpoint("127.0.0.1:" + std::to_string(fake_plant.local_port()), "test");
+  rt::UdpPlant runner(plant_at);
+  runner.Begin(rt::NowNs());
+  const rt::Endpoint runner_at =
+      rt::ParseEndpoint("127.0.0.1:" + std::to_string(runner.local_port()), "test");
+  rt::UdpSocket stranger(rt::ParseEndpoint("127.0.0.1:0", "test"));
+
+  std::array<std::uint8_t, protocol::kMeasurementSize> good;
+  protocol::MeasurementDatagram m = SomeMeasurement();
+  m.sequence = 5;
+  m.counts = {10, 20, 30};
+  protocol::Encode(m, good);
+  ASSERT_TRUE(fake_plant.SendTo(runner_at, good));
+  std::this_thread::sleep_for(20ms);
+  Measurement first = runner.Read();
+  ASSERT_TRUE(runner.fresh());
+  EXPECT_EQ(first.positions[1], 20.0);
+
+  // replayed, truncated, garbage, another version, and a good one from a stranger
+  auto old_version = good;
+  old_version[4] = 0;
+  std::array<std::uint8_t, 13> garbage{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
+  EXPECT_TRUE(fake_plant.SendTo(runner_at, good));
+  EXPECT_TRUE(fake_plant.SendTo(runner_at, {good.data(), 30}));
+  EXPECT_TRUE(fake_plant.SendTo(runner_at, garbage));
+  EXPECT_TRUE(fake_plant.SendTo(runner_at, old_version));
+  protocol::MeasurementDatagram foreign = m;
+  foreign.sequence = 6;
+  foreign.counts = {0, 999, 0};
+  std::array<std::uint8_t, protocol::kMeasurementSize> fb;
+  protocol::Encode(foreign, fb);
+  EXPECT_TRUE(stranger.SendTo(runner_at, fb));
+  std::this_thread::sleep_for(20ms);
+  const Measurement after = runner.Read();
+  EXPECT_FALSE(runner.fresh());         // nothing new was taken
+  EXPECT_EQ(after.positions[1], 20.0);  // and nothing changed
+  EXPECT_EQ(runner.packets().rejected, 5u);
+  EXPECT_EQ(runner.packets().received, 1u);
+}
+
+// the test as the runner: a command, then garbage and replays at the plant server
+TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
+  rt::PlantServerConfig cfg;
+  cfg.plant = EffectivePlantParams(Preset("fig6"));
+  cfg.x0 = Preset("fig6").x0;
+  cfg.listen = rt::ParseEndpoint("127.0.0.1:0", "test");
+  cfg.duration_s = 0.4;
+  cfg.realtime.fifo_priority = 0;
+  cfg.realtime.lock_memory = false;
+  cfg.realtime.cpu = -2;
+  rt::PlantServerResult r;
+  std::atomic<std::uint16_t> port{0};
+  std::thread server(
+      [&] { rt::ServePlant(cfg, nullptr, r, [&](std::uint16_t p) { port.store(p); }); });
+  while (port.load() == 0) std::this_thread::sleep_for(1ms);
+  const rt::Endpoint plant_at = rt::ParseEndpoint("127.0.0.1:" + std::to_string(port.load()), "t");
+  rt::UdpSocket runner(rt::ParseEndpoint("127.0.0.1:0", "test"));
+  std::array<std::uint8_t, protocol::kCommandSize> cmd;
+  protocol::Encode(protocol::CommandDatagram{1, protocol::kFlagArm, 0, 0.5f}, cmd);
+  ASSERT_TRUE(runner.SendTo(plant_at, cmd));
+  std::this_thread::sleep_for(50ms);
+  // replays of the same command, a truncated one and garbage: none applied
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(runner.SendTo(plant_at, cmd));
+  ASSERT_TRUE(runner.SendTo(plant_at, {cmd.data(), 31}));
+  std::array<std::uint8_t, 32> garbage{};
+  garbage.fill(0xA5);
+  ASSERT_TRUE(runner.SendTo(plant_at, garbage));
+  server.join();
+  EXPECT_EQ(r.commands.applied, 1u);
+  EXPECT_EQ(r.commands.rejected, 5u);
+  // the one armed command released the links; after 20 periods without a
+  // valid command the watchdog zeroed the drive, in the 20th
+  ASSERT_TRUE(r.first_armed_at_s && r.watchdog_at_s && r.watchdog_last_command_at_s);
+  EXPECT_EQ(r.watchdog_trips, 1u);
+  EXPECT_NEAR(*r.watchdog_at_s - *r.watchdog_last_command_at_s, 20 * 1e-3, 1e-9);
+}
+
+// ---------------------------------------------------------------- the program
+
+struct Proc {
+  pid_t pid = -1;
+  fs::path out, err;
+};
+
+Proc Spawn(const std::string& name, const std::vector<std::string>& args) {
+  Proc p;
+  p.out = Temp("cpdip_rt_" + name + "_out");
+  p.err = Temp("cpdip_rt_" + name + "_err");
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, p.out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, p.err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  std::vector<std::string> all = {CPDIP_CLI_PATH};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  EXPECT_EQ(posix_spawn(&p.pid, CPDIP_CLI_PATH, &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return p;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// the exit code, or 128 + the signal; gives up (kills) after `limit`
+int Wait(const Proc& p, std::chrono::seconds limit = 60s) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  int status = 0;
+  while (waitpid(p.pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > until) {
+      kill(p.pid, SIGKILL);
+      waitpid(p.pid, &status, 0);
+      ADD_FAILURE() << "a process outlived its " << limit.count() << " s limit";
+      break;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+nlohmann::json Json(const Proc& p) {
+  const std::string text = Slurp(p.out);
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  EXPECT_FALSE(j.is_discarded()) << "stdout: " << text << "\nstderr: " << Slurp(p.err);
+  return j;
+}
+
+// the port a `plant serve` announced on stderr
+std::string ServedPort(const Proc& p) {
+  for (int i = 0; i < 1000; ++i) {
+    const std::string e = Slurp(p.err);
+    const std::size_t at = e.find(" port ");
+    if (at != std::string::npos && e.find('\n', at) != std::string::npos) {
+      return e.substr(at + 6, e.find('\n', at) - at - 6);
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  ADD_FAILURE() << "plant serve announced no port: " << Slurp(p.err);
+  return "0";
+}
+
+TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
+  const Proc p = Spawn("run_sim", {"run", "--preset", "fig6", "--duration", "10", "--json"});
+  ASSERT_EQ(Wait(p), 0) << Slurp(p.err);
+  const nlohmann::json run = Json(p);
+  const Proc q = Spawn("sim", {"simulate", "--preset", "fig6", "--duration", "10", "--json"});
+  ASSERT_EQ(Wait(q), 0) << Slurp(q.err);
+  const nlohmann::json sim = Json(q);
+  EXPECT_EQ(run["stopped_by"], "duration");
+  EXPECT_FALSE(run["tripped"].get<bool>());
+  EXPECT_EQ(run["cycles"].get<int>(), 10000);
+  // run's ranges are the encoders' (floor-quantised) readings, simulate's the
+  // true state: they differ by up to one count, and no more unless a late
+  // period moved the schedule (each overrun holds the command for whole
+  // periods more; allow 5% of the range then, what such a hold can move)
+  const Rig rig = DefaultRig();
+  const ControllerParams cp = ControllerParams::FromRig(rig);
+  const bool late = run["overruns"].get<int>() > 0;
+  const auto check = [&](const char* key, double count) {
+    for (int i = 0; i < 2; ++i) {
+      const double a = run["ranges"][key][i].get<double>(), b = sim["ranges"][key][i].get<double>();
+      const double span = sim["ranges"][key][1].get<double>() - sim["ranges"][key][0].get<double>();
+      EXPECT_NEAR(a, b, count + (late ? 0.05 * span : 0.0)) << key << "[" << i << "]";
+    }
+  };
+  check("x_mm", cp.resolution[0] * 1e3 * 1.0001);
+  check("th1_deg", cp.resolution[1] * kDeg * 1.0001);
+  check("th2_deg", cp.resolution[2] * kDeg * 1.0001);
+  // the commands are computed from the same readings: equal but for late periods
+  const double u_tol = late ? 0.05 * 10.0 : 1e-12;
+  EXPECT_NEAR(run["ranges"]["u_v"][0].get<double>(), sim["ranges"]["u_v"][0].get<double>(), u_tol);
+  EXPECT_NEAR(run["ranges"]["u_v"][1].get<double>(), sim["ranges"]["u_v"][1].get<double>(), u_tol);
+  EXPECT_GT(run["latency_us"]["max"].get<double>(), 0.0);
+  EXPECT_LT(run["compute_us"]["p99"].get<double>(), 1000.0);  // well inside the period
+}
+
+struct Pair {
+  nlohmann::json runner, plant;
+  int runner_code = -1, plant_code = -1;
+};
+
+Pair RunAgainstServe(const std::vector<std::string>& serve_args, double run_s,
+                     const std::string& log = "") {
+  std::vector<std::string> sa = {"plant",
+                                 "serve",
+                                 "--listen",
+                                 "127.0.0.1:0",
+                                 "--json",
+                                 "--duration",
+                                 std::to_string(run_s + 1.5)};
+  sa.insert(sa.end(), serve_args.begin(), serve_args.end());
+  const Proc plant = Spawn("serve", sa);
+  const std::string port = ServedPort(plant);
+  std::vector<std::string> ra = {
+      "run", "--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"};
+  if (!log.empty()) ra.insert(ra.end(), {"--log", log});
+  const Proc runner = Spawn("runner", ra);
+  Pair r;
+  r.runner_code = Wait(runner);
+  r.plant_code = Wait(plant);
+  r.runner = Json(runner);
+  r.plant = Json(plant);
+  EXPECT_EQ(r.runner_code, 0) << Slurp(runner.err);
+  EXPECT_EQ(r.plant_code, 0) << Slurp(plant.err);
+  return r;
+}
+
+void ExpectBalanced(const nlohmann::json& j) {
+  EXPECT_EQ(j["stopped_by"], "duration") << j.dump(1);
+  EXPECT_FALSE(j["tripped"].get<bool>()) << j["trip_detail"];
+  ASSERT_FALSE(j["armed_at_s"].is_null());
+  for (const char* key : {"th1_deg", "th2_deg"}) {
+    EXPECT_LT(std::abs(j["ranges"][key][0].get<double>()), 5.0) << key;
+    EXPECT_LT(std::abs(j["ranges"][key][1].get<double>()), 5.0) << key;
+  }
+}
+
+TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {
+  const Pair clean = RunAgainstServe({}, 4.0);
+  ExpectBalanced(clean.runner);
+  // the fig6 switch-on state is within the 5 deg window: armed after 100 ms held
+  EXPECT_NEAR(clean.runner["armed_at_s"].get<double>(), 0.1, 0.05);
+  EXPECT_EQ(clean.runner["packets"]["rejected"], 0);
+  // every command the runner sent reached the plant (loopback loses nothing)
+  EXPECT_EQ(clean.runner["packets"]["sent"], clean.plant["commands"]["received"]);
+
+  const Pair lossy = RunAgainstServe({"--loss", "0.1", "--seed", "3"}, 4.0);
+  ExpectBalanced(lossy.runner);
+  const auto& rp = lossy.runner["packets"];
+  const auto& pc = lossy.plant["commands"];
+  // commands: each the runner sent was received or dropped by the 10% fault
+  EXPECT_EQ(rp["sent"].get<std::uint64_t>(), pc["received"].get<std::uint64_t>() +
+                                                 pc["dropped"].get<std::uint64_t>() +
+                                                 pc["rejected"].get<std::uint64_t>());
+  const double n = static_cast<double>(rp["sent"].get<std::uint64_t>());
+  // binomial: 10% +- 4 sigma, sigma = sqrt(0.1 * 0.9 / n)
+  const double four_sigma = 4.0 * std::sqrt(0.09 / n);
+  EXPECT_NEAR(pc["dropped"].get<double>() / n, 0.1, four_sigma);
+  // measurements: of the sequence numbers the runner saw go by, received plus
+  // lost is all of them, and about 10% were lost
+  const double got = rp["received"].get<double>(), lost = rp["lost_measurements"].get<double>();
+  EXPECT_NEAR(lost / (got + lost), 0.1, 4.0 * std::sqrt(0.09 / (got + lost)));
+  EXPECT_LE(got + lost, lossy.plant["measurements"]["sent"].get<double>() +
+                            lossy.plant["measurements"]["dropped"].get<double>());
+  EXPECT_GT(lossy.runner["predicted"].get<int>(), 0);  // the silences were bridged
+}
+
+TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
+  const Proc plant =
+      Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--duration", "10"});
+  const std::string port = ServedPort(plant);
+  const fs::path log = Temp("cpdip_rt_silent.log");
+  const Proc runner = Spawn("runner", {"run", "--plant", "udp://127.0.0.1:" + port, "--duration",
+                                       "8", "--json", "--log", log.string()});
+  std::this_thread::sleep_for(1500ms);
+  kill(plant.pid, SIGKILL);
+  Wait(plant);
+  ASSERT_EQ(Wait(runner), 5) << Slurp(runner.err);
+  const nlohmann::json j = Json(runner);
+  EXPECT_EQ(j["trip_reason"], "plant_silent");
+  EXPECT_EQ(j["stopped_by"], "trip");
+  // in the log: the trip came in the 21st silent period after the last measurement
+  const runlog::Scan s = runlog::ScanFile(log);
+  ASSERT_FALSE(s.cycles.empty());
+  std::uint64_t last_fresh = 0;
+  for (const auto& c : s.cycles) {
+    if (c.flags & runlog::kCycleFresh) last_fresh = c.cycle;
+  }
+  EXPECT_EQ(s.cycles.back().cycle - last_fresh, 21u);
+  EXPECT_EQ(s.cycles.back().u_v, 0.0);
+  fs::remove(log);
+}
+
+TEST(CliRun, AKilledRunnerLeavesThePlantsWatchdogToZeroTheDrive) {
+  const Proc plant =
+      Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--duration", "3.5", "--json"});
+  const std::string port = ServedPort(plant);
+  const Proc runner =
+      Spawn("runner", {"run", "--plant", "udp://127.0.0.1:" + port, "--duration", "10"});
+  std::this_thread::sleep_for(1500ms);
+  kill(runner.pid, SIGKILL);
+  EXPECT_EQ(Wait(runner), 128 + SIGKILL);
+  ASSERT_EQ(Wait(plant), 0) << Slurp(plant.err);
+  const nlohmann::json j = Json(plant);
+  ASSERT_FALSE(j["watchdog"]["at_s"].is_null()) << j.dump(1);
+  // 0 V in the 20th period without a command (times are k Ts on the plant's
+  // clock: exact to rounding)
+  EXPECT_NEAR(
+      j["watchdog"]["at_s"].get<double>() - j["watchdog"]["last_command_at_s"].get<double>(), 0.020,
+      1e-9);
+  EXPECT_EQ(j["watchdog"]["trips"], 1);
+}
+
+// the last cycle a live log holds, read the way `cpdip log check` reads it
+std::uint64_t LastCycle(const fs::path& log) {
+  const runlog::Scan s = runlog::ScanBytes(ReadBytes(log));
+  return s.cycles.empty() ? 0 : s.cycles.back().cycle;
+}
+
+TEST(CliRun, SigkillLosesAtMostTheLastFlushAndRecoverKeepsTheRest) {
+  const fs::path log = Temp("cpdip_rt_kill.log");
+  const fs::path kept = Temp("cpdip_rt_kept.log");
+  const Proc runner = Spawn("runner", {"run", "--duration", "20", "--log", log.string()});
+  std::this_thread::sleep_for(1000ms);
+  const std::uint64_t before = LastCycle(log);
+  std::this_thread::sleep_for(300ms);
+  kill(runner.pid, SIGKILL);
+  EXPECT_EQ(Wait(runner), 128 + SIGKILL);
+  const runlog::Scan s = runlog::ScanFile(log);
+  // a torn tail or none; nothing damaged inside
+  if (s.first_damaged_byte) {
+    EXPECT_TRUE(s.torn_tail) << s.damage;
+  }
+  const runlog::Scan r = runlog::Recover(log, kept);
+  const runlog::Scan k = runlog::ScanFile(kept);
+  EXPECT_FALSE(k.first_damaged_byte.has_value());
+  EXPECT_EQ(k.cycles.size(), s.cycles.size());
+  ASSERT_FALSE(k.cycles.empty());
+  // at kill time the loop was at least 300 periods past `before`; the log
+  // syncs every 50 ms (at most 100 ms promised): at most 100 periods lost,
+  // plus 50 for this test's own reading and scheduling
+  EXPECT_GE(k.cycles.back().cycle, before + 300 - 100 - 50);
+  EXPECT_TRUE(k.sequence_gaps.empty());
+  fs::remove(log);
+  fs::remove(kept);
+}
+
+TEST(CliRun, SigtermLosesNothingAndTheLastCommandIsZero) {
+  const fs::path log = Temp("cpdip_rt_term.log");
+  const Proc runner = Spawn("runner", {"run", "--duration", "20", "--json", "--log", log.string()});
+  std::this_thread::sleep_for(1200ms);
+  kill(runner.pid, SIGTERM);
+  ASSERT_EQ(Wait(runner), 0) << Slurp(runner.err);
+  const nlohmann::json j = Json(runner);
+  EXPECT_EQ(j["stopped_by"], "signal");
+  const runlog::Scan s = runlog::ScanFile(log);
+  EXPECT_FALSE(s.first_damaged_byte.has_value()) << s.damage;
+  EXPECT_TRUE(s.sequence_gaps.empty());
+  // every period the loop ran is in the log, the last with 0 V written
+  EXPECT_EQ(s.cycles.size(), j["executed"].get<std::size_t>());
+  EXPECT_EQ(s.records, j["log"]["records"].get<std::uint64_t>());
+  ASSERT_FALSE(s.cycles.empty());
+  EXPECT_EQ(s.cycles.back().u_v, 0.0);
+  EXPECT_NE(s.cycles[s.cycles.size() / 2].u_v, 0.0);  // it was driving before
+  fs::remove(log);
+}
+
+}  // namespace
+}  // namespace cpdip
