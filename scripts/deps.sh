@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target
   ngspice                    # the outside circuit simulator the SPICE tests run
+  rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
 )
 
 missing=()

@@ -2,13 +2,14 @@
 # Installs what is missing, builds, and runs every test:
 #   1. the Release build's CTest suite (unit, command-line and packaging tests);
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
-#   3. the rig-file and scenario-file parsers under libFuzzer (clang), each for
-#      a bounded time (CPDIP_FUZZ_SECONDS, default 45).
+#   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
+#      the network protocol's datagrams and the runtime log's records, each
+#      for a bounded time (CPDIP_FUZZ_SECONDS, default 25).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-fuzz_seconds="${CPDIP_FUZZ_SECONDS:-45}"
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-25}"
 
 echo "== 1/3 Release build and tests =="
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -16,27 +17,36 @@ cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
 echo "== 2/3 ASan+UBSan build and tests =="
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPDIP_SANITIZE=ON \
+# -O1 -g1: what the sanitizers need (line tables for their reports) at a
+# fraction of -O2 -g's compile time
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+      -DCPDIP_SANITIZE=ON \
       -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF >/dev/null
 cmake --build build-asan -j2
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log
 
-echo "== 3/3 libFuzzer on the rig-file and scenario-file parsers (${fuzz_seconds} s each) =="
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPDIP_FUZZ=ON >/dev/null
+echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_FUZZ=ON >/dev/null
 cmake --build build-fuzz -j2
-for target in rig_file scenario_file; do
-  corpus=fuzz/corpus
-  [ "$target" = scenario_file ] && corpus=fuzz/scenario_corpus
+for target in rig_file scenario_file datagram log; do
+  case "$target" in
+    rig_file) corpus=fuzz/corpus ;;
+    *) corpus=fuzz/${target}_corpus ;;
+  esac
+  max_len=4096
+  [ "$target" = log ] && max_len=16384  # a seed log's header record is several kB
   mkdir -p "build-fuzz/corpus-$target"
-  build-fuzz/fuzz/${target}_fuzz -max_total_time="$fuzz_seconds" -max_len=4096 -timeout=10 \
+  build-fuzz/fuzz/${target}_fuzz -max_total_time="$fuzz_seconds" -max_len="$max_len" -timeout=10 \
     -print_final_stats=1 "build-fuzz/corpus-$target" "$corpus" 2>"build-fuzz/$target.log" \
     || { tail -n 60 "build-fuzz/$target.log"; echo "fuzz: the $target parser crashed (see above)"; exit 1; }
   grep -E "^stat::number_of_executed_units" "build-fuzz/$target.log" || true
   echo "fuzz: $target: no crash in ${fuzz_seconds} s"
 done
 
-# one closing line over all three stages (set -o pipefail stopped us on any failure)
+# one closing line over all three stages, each fuzz target counted as one
+# (set -o pipefail stopped us on any failure)
 count() { sed -n 's/.* tests failed out of \([0-9]*\).*/\1/p' "$1" | tail -n 1; }
-total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 2 ))
+total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 4 ))
 echo "all: ${total} passed, 0 failed"

@@ -104,6 +104,15 @@ rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
 
 // ---------------------------------------------------------------- run
 
+// A rig's real limits where the scenario sets none: cart travel = the rail's
+// limit, angle window = the fall angle (the simulator's defaults are looser,
+// to let its own fall verdict speak first)
+SimulationConfig RuntimeLimits(SimulationConfig c) {
+  if (!c.supervisor.cart_travel_m) c.supervisor.cart_travel_m = c.rail_limit_m;
+  if (!c.supervisor.angle_window_rad) c.supervisor.angle_window_rad = c.angle_limit_rad;
+  return c;
+}
+
 struct RunOptions {
   std::string scenario, preset, plant = "sim", log, arm;
   double duration_s = 0.0;  // the scenario's unless given
@@ -226,7 +235,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   }
   rt::RunnerConfig cfg;
   cfg.controller = EffectiveControllerParams(s.config);
-  cfg.limits = EffectiveSupervisorLimits(s.config);
+  cfg.limits = EffectiveSupervisorLimits(RuntimeLimits(s.config));
   cfg.duration_s = s.config.duration_s;
   const std::string arm = o.arm.empty() ? (sim ? "immediate" : "auto") : o.arm;
   if (arm != "immediate" && arm != "auto") {
@@ -278,6 +287,11 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
     h["duration_s"] = cfg.duration_s;
     h["max_overruns"] = cfg.max_overruns;
     h["silence_limit"] = cfg.silence_limit;
+    h["limits"] = {{"cart_travel_m", cfg.limits.cart_travel_m},
+                   {"angle_window_rad", cfg.limits.angle_window_rad},
+                   {"cart_rate_m_per_s", cfg.limits.cart_rate_m_per_s},
+                   {"link_rate_rad_per_s", cfg.limits.link_rate_rad_per_s},
+                   {"stale_after_s", cfg.limits.stale_after_s}};
     h["realtime"] = RealtimeJson(rts);
     log = std::make_unique<runlog::Writer>(o.log, h.dump(), writer_cpus);
   }
@@ -446,7 +460,7 @@ void RunRtCheck(const RtCheckOptions& o) {
   const Scenario s = PresetScenario("fig6");
   rt::RunnerConfig cfg;
   cfg.controller = EffectiveControllerParams(s.config);
-  cfg.limits = EffectiveSupervisorLimits(s.config);
+  cfg.limits = EffectiveSupervisorLimits(RuntimeLimits(s.config));
   cfg.duration_s = o.seconds;
   rt::SetPrediction(cfg, s.config.rig);
   rt::SimulatedLoopPlant plant(EffectivePlantParams(s.config), s.config.x0);

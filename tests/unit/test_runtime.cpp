@@ -624,5 +624,108 @@ TEST(CliRun, SigtermLosesNothingAndTheLastCommandIsZero) {
   fs::remove(log);
 }
 
+struct Ran {
+  int code;
+  std::string out, err;
+};
+Ran RunCli(const std::vector<std::string>& args) {
+  const Proc p = Spawn("cli", args);
+  const int code = Wait(p);
+  return {code, Slurp(p.out), Slurp(p.err)};
+}
+
+TEST(CliRun, BadInputIsRefusedWithTheOptionAndTheValue) {
+  const struct {
+    std::vector<std::string> args;
+    std::string says;
+  } cases[] = {
+      {{"run", "--plant", "tcp://x:1"}, "--plant tcp://x:1: expected sim or udp://HOST:PORT"},
+      {{"run", "--plant", "udp://127.0.0.1"}, "no port"},
+      {{"run", "--plant", "udp://127.0.0.1:70000"}, "the port must be 0 to 65535"},
+      {{"run", "--arm", "maybe"}, "--arm maybe: expected immediate or auto"},
+      {{"run", "--max-overruns", "0"}, "--max-overruns 0: expected at least 1"},
+      {{"run", "--silence-limit", "-1"}, "--silence-limit -1"},
+      {{"run", "--duration", "-1"}, "--duration -1"},
+      {{"run", "--priority", "120"}, "--priority 120: expected 0 (SCHED_OTHER) to 99"},
+      {{"run", "--cpu", "4096"}, "--cpu 4096: not a core this process may use"},
+      {{"run", "--log", "/nonexistent-dir/run.log", "--duration", "0.01"}, "cannot create"},
+      {{"plant", "serve", "--loss", "1.5"}, "--loss 1.5: expected a probability from 0 to 1"},
+      {{"plant", "serve", "--delay-ms", "-3"}, "--delay-ms -3"},
+      {{"plant", "serve", "--listen", "localhost"}, "no port"},
+      {{"plant", "serve", "--watchdog", "0"}, "watchdog 0 periods"},
+      {{"rt-check", "--seconds", "0.1"}, "--seconds 0.1: expected 0.5 to 3600"},
+      {{"log", "check", "/nonexistent.log"}, "cannot read"},
+  };
+  for (const auto& c : cases) {
+    const Ran r = RunCli(c.args);
+    std::string line;
+    for (const auto& a : c.args) line += a + " ";
+    EXPECT_EQ(r.code, 2) << line << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << line << "\nstderr: " << r.err;
+    EXPECT_TRUE(r.out.empty()) << line;
+  }
+  // a file that is not a log, and a damaged one (exit 1, what and where)
+  const fs::path junk = Temp("cpdip_rt_junk.log");
+  std::ofstream(junk) << "not a log\n";
+  Ran r = RunCli({"log", "check", junk.string()});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("not a cpdip log"), std::string::npos) << r.err;
+  const fs::path log = Temp("cpdip_rt_short.log");
+  ASSERT_EQ(RunCli({"run", "--duration", "0.05", "--log", log.string()}).code, 0);
+  fs::resize_file(log, fs::file_size(log) - 7);
+  r = RunCli({"log", "check", log.string(), "--json"});
+  EXPECT_EQ(r.code, 1) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["whole"].get<bool>());
+  EXPECT_TRUE(j["torn_tail"].get<bool>());
+  EXPECT_EQ(j["header"]["format"], "cpdip-runtime-log");
+  fs::remove(junk);
+  fs::remove(log);
+}
+
+TEST(CliRun, ExportHasTrajectoryColumnsThenTheRuntimes) {
+  const fs::path log = Temp("cpdip_rt_export.log"), csv = Temp("cpdip_rt_export.csv");
+  const Ran run = RunCli({"run", "--duration", "0.2", "--log", log.string(), "--json"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const Ran r = RunCli({"log", "export", log.string(), "--csv", csv.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(csv);
+  std::string header, first;
+  std::getline(in, header);
+  std::getline(in, first);
+  EXPECT_TRUE(header.starts_with(
+      "t,x,th1,th2,xd,th1d,th2d,u,x_meas,th1_meas,th2_meas,x_est,th1_est,th2_est,xd_est,"
+      "th1d_est,th2d_est,"))
+      << header;
+  EXPECT_NE(header.find("latency_us,compute_us,supervisor,trip"), std::string::npos);
+  // the first row: the fig6 switch-on state as the simulated rig's true state
+  EXPECT_TRUE(first.starts_with("0.000000,0,0.02,-0.02,0,0,0,")) << first;
+  int rows = 1;
+  for (std::string line; std::getline(in, line);) ++rows;
+  // one row per period run (an overrun passes deadlines over: cycles - executed)
+  EXPECT_EQ(rows, nlohmann::json::parse(run.out)["executed"].get<int>());
+  fs::remove(log);
+  fs::remove(csv);
+}
+
+TEST(CliRtCheck, ReportsTheTimerTheLoopAndTheirRatio) {
+  const Ran r = RunCli({"rt-check", "--seconds", "1", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const double timer_p99 = j["timer"]["p99_us"].get<double>();
+  const double loop_p99 = j["loop"]["latency_us"]["p99"].get<double>();
+  EXPECT_GT(timer_p99, 0.0);
+  EXPECT_LE(j["timer"]["p50_us"].get<double>(), timer_p99);
+  EXPECT_LE(timer_p99, j["timer"]["max_us"].get<double>());
+  EXPECT_NEAR(j["ratio_p99"].get<double>(), loop_p99 / timer_p99, 1e-12);
+  // cyclictest's figures when rt-tests is installed (scripts/deps.sh installs it)
+  if (std::system("command -v cyclictest >/dev/null 2>&1") == 0) {
+    ASSERT_FALSE(j["cyclictest"].is_null());
+    EXPECT_LE(j["cyclictest"]["p50_us"].get<double>(), j["cyclictest"]["max_us"].get<double>());
+  } else {
+    EXPECT_TRUE(j["cyclictest"].is_null());
+  }
+}
+
 }  // namespace
 }  // namespace cpdip
