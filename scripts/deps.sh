@@ -10,6 +10,7 @@ packages=(
   libboost-dev               # Boost.CRC: CRC-32 of the network protocol, CRC-32C of the log
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  zlib1g-dev                 # zlib's crc32: the baseline of the protocol's CRC benchmark
   clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target
   ngspice                    # the outside circuit simulator the SPICE tests run
   rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer

@@ -103,7 +103,9 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   }
 
   bool started = false;  // a first measurement has come: the controller runs
-  int silent = 0, late_in_a_row = 0;
+  // periods since the last measurement (skipped ones too: silence is time)
+  std::uint64_t silent = 0, last_fresh_k = 0;
+  int late_in_a_row = 0;
   double within_since = -1.0;  // since when the links are in the window; < 0: not now
   State prediction = State::Zero();
   double last_u = 0.0;
@@ -129,16 +131,21 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     ControllerOutput out;
     bool predicted = false;
     if (fresh) {
-      if (silent > 0) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 0.0, silent));
+      if (silent > 0) {
+        push(Event(k, now_s, runlog::EventKind::kSilence, 0, 0.0, static_cast<double>(silent)));
+      }
       silent = 0;
+      last_fresh_k = k;
       if (!started) controller.Reset(m);
       started = true;
       out = controller.Step(m);
       prediction = out.estimate;
     } else {
-      if (++silent == 1) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 1.0));
-      if (live && silent > cfg.silence_limit) {
-        supervisor.TripNow(TripReason::kSilent, now_s, silent, cfg.silence_limit);
+      if (silent == 0) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 1.0));
+      silent = started ? k - last_fresh_k : k + 1;
+      if (live && silent > static_cast<std::uint64_t>(cfg.silence_limit)) {
+        supervisor.TripNow(TripReason::kSilent, now_s, static_cast<double>(silent),
+                           cfg.silence_limit);
       }
       if (started) {
         // bridge the silence: the linear rig driven by the last command

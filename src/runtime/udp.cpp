@@ -73,9 +73,18 @@ Endpoint ParseEndpoint(std::string_view text, std::string_view what) {
   addrinfo* res = nullptr;
   const int e = getaddrinfo(host.c_str(), port.c_str(), &hints, &res);
   if (e != 0 || res == nullptr) throw bad(fmt::format("cannot resolve: {}", gai_strerror(e)));
+  // a name with both kinds of address: IPv4 first, as `plant serve` binds
+  // 127.0.0.1 by default (localhost may resolve to ::1 first)
+  const addrinfo* pick = res;
+  for (const addrinfo* a = res; a != nullptr; a = a->ai_next) {
+    if (a->ai_family == AF_INET) {
+      pick = a;
+      break;
+    }
+  }
   Endpoint ep;
-  std::memcpy(&ep.addr, res->ai_addr, res->ai_addrlen);
-  ep.len = static_cast<socklen_t>(res->ai_addrlen);
+  std::memcpy(&ep.addr, pick->ai_addr, pick->ai_addrlen);
+  ep.len = static_cast<socklen_t>(pick->ai_addrlen);
   ep.text = std::string(text);
   freeaddrinfo(res);
   return ep;

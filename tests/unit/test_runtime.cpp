@@ -19,15 +19,20 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <new>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "cpdip/loop/period.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
@@ -40,6 +45,23 @@
 #include "cpdip/sim/simulator.hpp"
 
 extern char** environ;
+
+// allocations made on a thread while it counts them (the loop's promise).
+// GCC cannot see that the replaced new and delete pair malloc with free.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+namespace {
+thread_local bool t_counting = false;
+thread_local long t_allocations = 0;
+}  // namespace
+void* operator new(std::size_t n) {
+  if (t_counting) ++t_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace cpdip {
 namespace {
@@ -265,18 +287,112 @@ TEST(Runner, ThePredictionMatchesTheNonlinearRigOverOnePeriod) {
   EXPECT_LT((predicted - plant.state()).norm(), 1e-3 * change);
 }
 
+// ---------------------------------------------------------------- the loop, in process
+
+rt::RunnerConfig Fig6Runner(double duration_s) {
+  const SimulationConfig c = Preset("fig6");
+  rt::RunnerConfig cfg;
+  cfg.controller = EffectiveControllerParams(c);
+  cfg.limits = EffectiveSupervisorLimits(c);
+  cfg.duration_s = duration_s;
+  rt::SetPrediction(cfg, c.rig);
+  return cfg;
+}
+
+TEST(Runner, ALoopPeriodAllocatesNothingOnTheLoopsThread) {
+  const SimulationConfig c = Preset("fig6");
+  rt::RunnerConfig cfg = Fig6Runner(0.3);
+  rt::SimulatedLoopPlant plant(EffectivePlantParams(c), c.x0);
+  const fs::path path = Temp("cpdip_rt_alloc.log");
+  runlog::Writer log(path, "{}");
+  rt::RunnerResult r;
+  t_allocations = 0;
+  t_counting = true;
+  rt::RunLoop(cfg, plant, &log, nullptr, r);
+  t_counting = false;
+  log.Close();
+  EXPECT_EQ(t_allocations, 0);
+  EXPECT_EQ(r.executed + r.skipped, 300u);
+  EXPECT_EQ(log.stats().records, 1 + r.executed + 2 + r.overruns);  // header, cycles, arm, stop
+  fs::remove(path);
+}
+
+// a plant whose read takes 1.6 ms: every period ends after the next deadline
+class SlowPlant final : public rt::LoopPlant {
+ public:
+  Measurement Read() noexcept override {
+    const std::int64_t until = rt::NowNs() + 1'600'000;
+    while (rt::NowNs() < until) {
+    }
+    Measurement m;
+    m.t_s = 0.0;
+    return m;
+  }
+  void Write(double) noexcept override {}
+};
+
+TEST(Runner, ConsecutiveOverrunsSkipWholePeriodsThenTrip) {
+  rt::RunnerConfig cfg = Fig6Runner(1.0);
+  cfg.max_overruns = 5;
+  cfg.limits.stale_after_s = std::numeric_limits<double>::infinity();
+  SlowPlant plant;
+  rt::RunnerResult r;
+  rt::RunLoop(cfg, plant, nullptr, nullptr, r);
+  EXPECT_EQ(r.stopped_by, rt::StoppedBy::kTrip);
+  EXPECT_EQ(r.trip.reason, TripReason::kOverrun);
+  EXPECT_EQ(r.overruns, 5u);
+  EXPECT_EQ(r.executed, 5u);
+  // each 1.6 ms period passes over at least the one deadline inside it
+  EXPECT_GE(r.skipped, 5u);
+  // cycles run to the last period run; the deadlines its overrun passed over come after
+  EXPECT_GT(r.cycles, r.executed);
+  EXPECT_LE(r.cycles, r.executed + r.skipped);
+  EXPECT_GE(r.compute.QuantileNs(0.5), 1'600'000);
+}
+
+TEST(RuntimeLog, AFullRingDropsAndTheLogSaysHowMany) {
+  const fs::path path = Temp("cpdip_rt_dropout.log");
+  runlog::Writer w(path, "{}", {}, 4);
+  runlog::CycleRecord c;
+  for (int i = 0; i < 1000; ++i) {
+    c.cycle = static_cast<std::uint64_t>(i);
+    w.Push(c);  // far faster than a writer that drains every 5 ms
+  }
+  w.Close();
+  const std::uint64_t dropped = w.stats().dropped;
+  EXPECT_GT(dropped, 0u);
+  const runlog::Scan s = runlog::ScanFile(path);
+  ASSERT_FALSE(s.first_damaged_byte.has_value());
+  EXPECT_EQ(s.cycles.size() + dropped, 1000u);
+  double logged = 0.0;
+  for (const auto& e : s.events) {
+    if (e.kind == runlog::EventKind::kDropout) logged += e.value;
+  }
+  EXPECT_EQ(logged, static_cast<double>(dropped));
+  fs::remove(path);
+}
+
 // ---------------------------------------------------------------- loopback, in process
 
 // the test as the plant: a socket that answers a UdpPlant
-TEST(UdpPlant, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
-  rt::UdpSocket fake_plant(rt::ParseEndpoint("127.0.0.1:0", "test"));
+class UdpPlantOn : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(UdpPlantOn, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
+  const std::string host = GetParam();  // 127.0.0.1 or [::1]
+  std::optional<rt::UdpSocket> bound;
+  try {
+    bound.emplace(rt::ParseEndpoint(host + ":0", "test"));
+  } catch (const InputError& e) {
+    GTEST_SKIP() << "no " << host << " on this machine: " << e.what();
+  }
+  rt::UdpSocket& fake_plant = *bound;
   const rt::Endpoint plant_at =
-      rt::ParseEndpoint("127.0.0.1:" + std::to_string(fake_plant.local_port()), "test");
+      rt::ParseEndpoint(host + ":" + std::to_string(fake_plant.local_port()), "test");
   rt::UdpPlant runner(plant_at);
   runner.Begin(rt::NowNs());
   const rt::Endpoint runner_at =
-      rt::ParseEndpoint("127.0.0.1:" + std::to_string(runner.local_port()), "test");
-  rt::UdpSocket stranger(rt::ParseEndpoint("127.0.0.1:0", "test"));
+      rt::ParseEndpoint(host + ":" + std::to_string(runner.local_port()), "test");
+  rt::UdpSocket stranger(rt::ParseEndpoint(host + ":0", "test"));
 
   std::array<std::uint8_t, protocol::kMeasurementSize> good;
   protocol::MeasurementDatagram m = SomeMeasurement();
@@ -310,6 +426,8 @@ TEST(UdpPlant, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
   EXPECT_EQ(runner.packets().rejected, 5u);
   EXPECT_EQ(runner.packets().received, 1u);
 }
+INSTANTIATE_TEST_SUITE_P(Loopback, UdpPlantOn, ::testing::Values("127.0.0.1", "[::1]"),
+                         [](const auto& info) { return info.index == 0 ? "IPv4" : "IPv6"; });
 
 // the test as the runner: a command, then garbage and replays at the plant server
 TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
@@ -419,7 +537,9 @@ std::string ServedPort(const Proc& p) {
 }
 
 TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
-  const Proc p = Spawn("run_sim", {"run", "--preset", "fig6", "--duration", "10", "--json"});
+  const fs::path log = Temp("cpdip_rt_sim.log");
+  const Proc p = Spawn(
+      "run_sim", {"run", "--preset", "fig6", "--duration", "10", "--json", "--log", log.string()});
   ASSERT_EQ(Wait(p), 0) << Slurp(p.err);
   const nlohmann::json run = Json(p);
   const Proc q = Spawn("sim", {"simulate", "--preset", "fig6", "--duration", "10", "--json"});
@@ -428,29 +548,76 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
   EXPECT_EQ(run["stopped_by"], "duration");
   EXPECT_FALSE(run["tripped"].get<bool>());
   EXPECT_EQ(run["cycles"].get<int>(), 10000);
-  // run's ranges are the encoders' (floor-quantised) readings, simulate's the
-  // true state: they differ by up to one count, and no more unless a late
-  // period moved the schedule (each overrun holds the command for whole
-  // periods more; allow 5% of the range then, what such a hold can move)
-  const Rig rig = DefaultRig();
-  const ControllerParams cp = ControllerParams::FromRig(rig);
-  const bool late = run["overruns"].get<int>() > 0;
-  const auto check = [&](const char* key, double count) {
-    for (int i = 0; i < 2; ++i) {
-      const double a = run["ranges"][key][i].get<double>(), b = sim["ranges"][key][i].get<double>();
-      const double span = sim["ranges"][key][1].get<double>() - sim["ranges"][key][0].get<double>();
-      EXPECT_NEAR(a, b, count + (late ? 0.05 * span : 0.0)) << key << "[" << i << "]";
-    }
-  };
-  check("x_mm", cp.resolution[0] * 1e3 * 1.0001);
-  check("th1_deg", cp.resolution[1] * kDeg * 1.0001);
-  check("th2_deg", cp.resolution[2] * kDeg * 1.0001);
-  // the commands are computed from the same readings: equal but for late periods
-  const double u_tol = late ? 0.05 * 10.0 : 1e-12;
-  EXPECT_NEAR(run["ranges"]["u_v"][0].get<double>(), sim["ranges"]["u_v"][0].get<double>(), u_tol);
-  EXPECT_NEAR(run["ranges"]["u_v"][1].get<double>(), sim["ranges"]["u_v"][1].get<double>(), u_tol);
-  EXPECT_GT(run["latency_us"]["max"].get<double>(), 0.0);
+  // the JSON contract of issue 11
+  for (const char* key : {"cycles", "overruns", "tripped", "trip_reason", "trip_at_s", "stopped_by",
+                          "latency_us", "compute_us", "packets", "ranges", "realtime", "log"}) {
+    EXPECT_TRUE(run.contains(key)) << key;
+  }
+  for (const char* key : {"p50", "p99", "p999", "max"}) {
+    EXPECT_TRUE(run["latency_us"].contains(key)) << key;
+  }
+  for (const char* key : {"p50", "p99", "max"}) EXPECT_TRUE(run["compute_us"].contains(key));
+  for (const char* key : {"sent", "received", "lost", "late", "rejected"}) {
+    EXPECT_TRUE(run["packets"].contains(key)) << key;
+  }
+  for (const char* key : {"sched_fifo", "memory_locked", "cpu"}) {
+    EXPECT_TRUE(run["realtime"].contains(key)) << key;
+  }
   EXPECT_LT(run["compute_us"]["p99"].get<double>(), 1000.0);  // well inside the period
+
+  // What the clock's jitter explains, exactly: replay the periods the loop
+  // ran (their indices in the log: an overrun passes deadlines over, and the
+  // rig then moves through them on the held command) with the library's own
+  // plant, controller and supervisor. The true state and the command of every
+  // record must be what the replay gives, bit for bit.
+  const SimulationConfig c = Preset("fig6");
+  const runlog::Scan s = runlog::ScanFile(log);
+  ASSERT_EQ(s.cycles.size(), run["executed"].get<std::size_t>());
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  Controller controller(EffectiveControllerParams(c));
+  // the limits the run used, from its log's header (null: none, +inf)
+  const nlohmann::json header = nlohmann::json::parse(s.header_json);
+  const auto limit = [&](const char* key) {
+    const auto& v = header["limits"][key];
+    return v.is_null() ? std::numeric_limits<double>::infinity() : v.get<double>();
+  };
+  SupervisorLimits limits;
+  limits.cart_travel_m = limit("cart_travel_m");
+  limits.angle_window_rad = limit("angle_window_rad");
+  limits.cart_rate_m_per_s = limit("cart_rate_m_per_s");
+  limits.link_rate_rad_per_s = limit("link_rate_rad_per_s");
+  limits.stale_after_s = limit("stale_after_s");
+  EXPECT_EQ(limits.angle_window_rad, c.angle_limit_rad);  // the rig's real limits by default
+  Supervisor supervisor(limits);
+  supervisor.Arm();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
+    const runlog::CycleRecord& rec = s.cycles[i];
+    if (i > 0) plant.Advance(static_cast<double>(rec.cycle - s.cycles[i - 1].cycle) * 1e-3);
+    const double t = static_cast<double>(rec.cycle) * 1e-3;
+    const PeriodResult r = StepPeriod(plant, controller, supervisor, i == 0, t);
+    for (int j = 0; j < 6; ++j) differ += plant.state()[j] != rec.true_state[j] ? 1 : 0;
+    differ += r.u_v != rec.u_v ? 1 : 0;
+  }
+  EXPECT_EQ(differ, 0u) << "of " << s.cycles.size() << " records";
+
+  // and with no period passed over, the run is simulate's: its ranges are
+  // the encoders' floor-quantised readings of simulate's true ones (within a
+  // count), its commands the same numbers
+  if (run["skipped"].get<int>() == 0) {
+    const ControllerParams cp = ControllerParams::FromRig(c.rig);
+    const auto check = [&](const char* key, double count) {
+      for (int i = 0; i < 2; ++i) {
+        EXPECT_NEAR(run["ranges"][key][i].get<double>(), sim["ranges"][key][i].get<double>(), count)
+            << key << "[" << i << "]";
+      }
+    };
+    check("x_mm", cp.resolution[0] * 1e3 * 1.0001);
+    check("th1_deg", cp.resolution[1] * kDeg * 1.0001);
+    check("th2_deg", cp.resolution[2] * kDeg * 1.0001);
+    check("u_v", 0.0);
+  }
+  fs::remove(log);
 }
 
 struct Pair {
@@ -472,6 +639,10 @@ Pair RunAgainstServe(const std::vector<std::string>& serve_args, double run_s,
   const std::string port = ServedPort(plant);
   std::vector<std::string> ra = {
       "run", "--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"};
+  // --silence-limit 100: a virtual machine may stop both processes at once for
+  // 10-20 ms (seen on this project's 2-core VMs, at SCHED_FIFO); these tests are
+  // about loss and balance, the silence limit has a test of its own
+  ra.insert(ra.end(), {"--silence-limit", "100"});
   if (!log.empty()) ra.insert(ra.end(), {"--log", log});
   const Proc runner = Spawn("runner", ra);
   Pair r;
@@ -538,14 +709,21 @@ TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
   const nlohmann::json j = Json(runner);
   EXPECT_EQ(j["trip_reason"], "plant_silent");
   EXPECT_EQ(j["stopped_by"], "trip");
-  // in the log: the trip came in the 21st silent period after the last measurement
+  // in the log: the trip came in the first period more than 20 periods after
+  // the last measurement (periods an overrun passed over count: silence is time)
   const runlog::Scan s = runlog::ScanFile(log);
-  ASSERT_FALSE(s.cycles.empty());
-  std::uint64_t last_fresh = 0;
-  for (const auto& c : s.cycles) {
-    if (c.flags & runlog::kCycleFresh) last_fresh = c.cycle;
+  ASSERT_GE(s.cycles.size(), 2u);
+  std::size_t fresh_at = 0;
+  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
+    if (s.cycles[i].flags & runlog::kCycleFresh) fresh_at = i;
   }
-  EXPECT_EQ(s.cycles.back().cycle - last_fresh, 21u);
+  const std::uint64_t last_fresh = s.cycles[fresh_at].cycle;
+  ASSERT_LT(fresh_at + 1, s.cycles.size());
+  EXPECT_GE(s.cycles.back().cycle - last_fresh, 21u);
+  EXPECT_LE(s.cycles[s.cycles.size() - 2].cycle - last_fresh, 20u);
+  for (std::size_t i = fresh_at + 1; i < s.cycles.size(); ++i) {
+    EXPECT_TRUE(s.cycles[i].flags & runlog::kCyclePredicted) << i;  // bridged, then tripped
+  }
   EXPECT_EQ(s.cycles.back().u_v, 0.0);
   fs::remove(log);
 }
