@@ -107,7 +107,8 @@ void AddLogCommand(CLI::App& app) {
   recover->add_option("--out", o.out, "the recovered log")->required();
   recover->add_flag("--json", o.json, "what was kept, as JSON on stdout");
   recover->callback([] {
-    if (std::filesystem::exists(o.out) && std::filesystem::equivalent(o.file, o.out)) {
+    std::error_code same_error;
+    if (std::filesystem::equivalent(o.file, o.out, same_error)) {
       throw InputError(fmt::format("--out {}: the same file as the input", o.out));
     }
     const runlog::Scan s = runlog::Recover(o.file, o.out);

@@ -183,6 +183,15 @@ std::string RunText(const nlohmann::json& j) {
       l["max"].get<double>());
   out += fmt::format("  compute time     p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
                      c["p50"].get<double>(), c["p99"].get<double>(), c["max"].get<double>());
+  std::string rows;
+  for (const auto& row : l["histogram"]) {
+    rows += fmt::format("{}{}: {}", rows.empty() ? "" : ", ",
+                        row[0].get<double>() >= 1e3
+                            ? fmt::format("<= {:g} ms", row[0].get<double>() * 1e-3)
+                            : fmt::format("<= {:g} us", row[0].get<double>()),
+                        row[1].get<std::uint64_t>());
+  }
+  out += "  latency histogram: " + rows + "\n";
   out += fmt::format("  overruns {} (periods skipped {}), periods on prediction {}\n",
                      j["overruns"].get<std::uint64_t>(), j["skipped"].get<std::uint64_t>(),
                      j["predicted"].get<std::uint64_t>());
@@ -207,6 +216,12 @@ std::string RunText(const nlohmann::json& j) {
                      rt["memory_locked"].get<bool>() ? "yes" : "no",
                      rt["cpu"].is_null() ? std::string("not pinned") : rt["cpu"].dump());
   for (const auto& n : rt["notes"]) out += "  note: " + n.get<std::string>() + "\n";
+  if (j["plant"].get<std::string>() != "sim" &&
+      j["packets"]["received"].get<std::uint64_t>() == 0) {
+    out +=
+        "  note: the plant never answered (no valid measurement): is it running, and at that "
+        "address?\n";
+  }
   if (!j["log"].is_null()) {
     out += fmt::format(
         "  log {}: {} records, {} bytes, {} dropped\n", j["log"]["path"].get<std::string>(),
@@ -351,6 +366,7 @@ void RunServe(const ServeOptions& o) {
   });
   nlohmann::json j;
   j["periods"] = r.periods;
+  j["skipped"] = r.skipped;
   j["port"] = r.port;
   j["commands"] = {{"received", r.commands.received},
                    {"applied", r.commands.applied},

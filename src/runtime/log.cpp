@@ -7,12 +7,14 @@
 #include <unistd.h>
 
 #include <boost/crc.hpp>
+#include <cassert>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/loop/supervisor.hpp"
@@ -149,14 +151,43 @@ Writer::Writer(const std::filesystem::path& path, const std::string& header_json
   AppendRecord(buffer_, RecordType::kHeader, 0,
                {reinterpret_cast<const std::uint8_t*>(header_json.data()), header_json.size()});
   stats_.records = 1;
-  Flush();
+  Write();
+  Sync();
   if (stats_.write_errors > 0) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    fd_ = -1;
+    throw InputError(fmt::format("--log {}: cannot write: {}", path.string(), why));
+  }
+  // an ordinary thread from its first instruction: SCHED_OTHER, on `cpus`,
+  // whatever the starting thread's policy and core (the loop's, perhaps)
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+  pthread_attr_setschedpolicy(&attr, SCHED_OTHER);
+  sched_param none{};
+  pthread_attr_setschedparam(&attr, &none);
+  if (!cpus_.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : cpus_) CPU_SET(c, &set);
+    pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+  }
+  const int e = pthread_create(
+      &thread_, &attr,
+      [](void* self) -> void* {
+        static_cast<Writer*>(self)->Run();
+        return nullptr;
+      },
+      this);
+  pthread_attr_destroy(&attr);
+  if (e != 0) {
     ::close(fd_);
     fd_ = -1;
     throw InputError(
-        fmt::format("--log {}: cannot write: {}", path.string(), std::strerror(errno)));
+        fmt::format("--log {}: cannot start the writer: {}", path.string(), std::strerror(e)));
   }
-  thread_ = std::thread([this] { Run(); });
+  running_ = true;
 }
 
 Writer::~Writer() {
@@ -187,6 +218,11 @@ void Writer::Drain() {
   std::uint64_t last_cycle = 0;
   double last_t = 0.0;
   while (ring_.Pop(item)) {
+    if (buffer_.size() > kMaxBuffered) {
+      // the file has refused our writes for long: what cannot be kept is dropped
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
     if (item.type == RecordType::kCycle) {
       EncodePayload(item.cycle, payload);
       AppendRecord(buffer_, RecordType::kCycle, seq_++, {payload, kCyclePayload});
@@ -200,7 +236,7 @@ void Writer::Drain() {
   }
   // records the ring refused: one event saying how many
   const std::uint64_t dropped = dropped_.load(std::memory_order_relaxed);
-  if (dropped > dropped_logged_) {
+  if (dropped > dropped_logged_ && buffer_.size() <= kMaxBuffered) {
     EventRecord e;
     e.cycle = last_cycle;
     e.t_s = last_t;
@@ -213,8 +249,10 @@ void Writer::Drain() {
   }
 }
 
-// writes the buffer whole (a short write goes on where it stopped) and syncs
-void Writer::Flush() {
+// writes what is buffered; a short or failed write keeps the rest for the
+// next try, so the file only ever grows by whole bytes in order (a failure
+// leaves at worst a torn tail, never a hole)
+void Writer::Write() {
   std::size_t done = 0;
   while (done < buffer_.size()) {
     const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
@@ -226,7 +264,10 @@ void Writer::Flush() {
     done += static_cast<std::size_t>(n);
   }
   stats_.bytes += done;
-  buffer_.clear();
+  buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(done));
+}
+
+void Writer::Sync() {
   if (::fdatasync(fd_) != 0) {
     ++stats_.write_errors;
   } else {
@@ -235,22 +276,15 @@ void Writer::Flush() {
 }
 
 void Writer::Run() {
-  // an ordinary thread, off the loop's core, whatever the thread that started it
-  sched_param none{};
-  pthread_setschedparam(pthread_self(), SCHED_OTHER, &none);
-  if (!cpus_.empty()) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    for (int c : cpus_) CPU_SET(c, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
-  }
+  // every 5 ms the ring goes to the file (the page cache survives the
+  // process: a SIGKILL loses only the ring); every sync period to the disk
   auto last_sync = std::chrono::steady_clock::now();
   while (!stop_.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
     Drain();
-    const double gap = SecondsSince(last_sync);
-    if (gap >= sync_period_s_) {
-      Flush();
+    Write();
+    if (SecondsSince(last_sync) >= sync_period_s_) {
+      Sync();
       stats_.max_sync_gap_s = std::max(stats_.max_sync_gap_s, SecondsSince(last_sync));
       last_sync = std::chrono::steady_clock::now();
     }
@@ -261,14 +295,17 @@ void Writer::Close() {
   if (closed_) return;
   closed_ = true;
   stop_.store(true, std::memory_order_release);
-  if (thread_.joinable()) thread_.join();
+  if (running_) pthread_join(thread_, nullptr);
+  running_ = false;
   Drain();
-  Flush();
+  Write();
+  Sync();
   if (fd_ >= 0 && ::close(fd_) != 0) ++stats_.write_errors;
   fd_ = -1;
 }
 
 Writer::Stats Writer::stats() const {
+  assert(closed_ && "Writer::stats() is final only after Close()");
   Stats s = stats_;
   s.dropped = dropped_.load(std::memory_order_relaxed);
   return s;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -64,8 +65,12 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   r.port = socket.local_port();
   std::mt19937_64 rng(cfg.faults.seed);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  // room for every measurement in flight through the delay fault, twice over
+  // (duplicates), so that a delay is never a loss
   std::vector<Pending> pending;
-  pending.reserve(4096);
+  pending.reserve(
+      static_cast<std::size_t>(2.0 * (cfg.faults.delay_s + cfg.faults.jitter_s) / cfg.period_s) +
+      64);
   r.realtime = ApplyRealtime(cfg.realtime);
   announce(context, r.port);
 
@@ -74,29 +79,44 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   const std::uint64_t periods =
       cfg.duration_s > 0.0 ? static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))
                            : UINT64_MAX;
+  const auto watchdog_periods = static_cast<std::uint64_t>(cfg.watchdog_periods);
+  const double vmax = cfg.plant.rig.actuator.max_voltage_v;
   std::optional<Endpoint> peer;
   protocol::SequenceWindow window;
   bool armed = false, watchdog = false, released = false;
   double u_v = 0.0;
   std::uint32_t applied_seq = 0, meas_seq = 0;
-  std::uint64_t since_command = 0;
-  std::optional<double> last_command_s;
+  std::optional<std::uint64_t> last_command_k;  // the period of the last valid command
   std::array<std::int32_t, 3> frozen{};
   bool frozen_taken = false;
   std::array<std::uint8_t, 256> buffer;
+  const auto advance = [&] {
+    plant.Write(u_v);
+    if (released) {
+      plant.Advance(cfg.period_s);
+    } else {
+      plant.Hold(cfg.period_s);
+    }
+  };
 
-  for (std::uint64_t k = 0; k < periods; ++k) {
+  std::uint64_t k = 0, prev_k = 0;
+  while (k < periods) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
     const std::int64_t deadline = t0 + static_cast<std::int64_t>(k) * period_ns;
     SleepUntilNs(deadline);
     const double t_s = static_cast<double>(k) * cfg.period_s;
     ++r.periods;
+    // after a stall the rig has gone on through the missed periods, the
+    // command held (it is a rig: time does not wait)
+    for (std::uint64_t j = prev_k + 1; j < k; ++j) advance();
     const bool crashed = Reached(cfg.faults.crash_at_s, t_s);
     if (crashed && !r.crashed_at_s) r.crashed_at_s = t_s;
 
-    // every queued command; the newest valid one from the peer counts
+    // every queued command (up to a bound); the newest valid one from the peer counts
     Endpoint from;
-    for (long n; !crashed && (n = socket.Receive(buffer, from)) >= 0;) {
+    long n = 0;
+    for (int reads = 0; !crashed && reads < 256 && (n = socket.Receive(buffer, from)) >= 0;
+         ++reads) {
       protocol::CommandDatagram c;
       const bool whole = n <= static_cast<long>(buffer.size());
       if (!whole || protocol::Decode(
@@ -105,17 +125,19 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
         ++r.commands.rejected;
         continue;
       }
-      // a new peer only when none is live (never yet, or the watchdog zeroed the drive)
-      if (!peer || (!(from == *peer) && (watchdog || !armed))) {
-        if (peer && !(from == *peer)) window = protocol::SequenceWindow{};
-        peer = from;
-      } else if (!(from == *peer)) {
+      // another sender takes over only from a peer gone quiet for the watchdog's time
+      const bool from_peer = peer && from == *peer;
+      if (!from_peer && peer && last_command_k && k - *last_command_k < watchdog_periods) {
         ++r.commands.rejected;
         continue;
       }
       if (uniform(rng) < cfg.faults.loss) {
         ++r.commands.dropped;
         continue;
+      }
+      if (!from_peer) {
+        peer = from;
+        window = protocol::SequenceWindow{};
       }
       const auto verdict = window.Accept(c.sequence);
       if (verdict == protocol::SequenceWindow::Verdict::kLate) {
@@ -129,39 +151,30 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       }
       ++r.commands.received;
       ++r.commands.applied;
-      since_command = 0;
-      last_command_s = t_s;
+      last_command_k = k;
       applied_seq = c.sequence;
       armed = (c.flags & protocol::kFlagArm) != 0;
       if (armed) watchdog = false;
-      u_v = armed ? std::clamp(static_cast<double>(c.command_v),
-                               -cfg.plant.rig.actuator.max_voltage_v,
-                               cfg.plant.rig.actuator.max_voltage_v)
-                  : 0.0;
+      u_v = armed ? std::clamp(static_cast<double>(c.command_v), -vmax, vmax) : 0.0;
       if (armed && !released) {
         released = true;
         r.first_armed_at_s = t_s;
       }
     }
-    // the watchdog: no valid command for too long zeroes the drive
-    if (++since_command > static_cast<std::uint64_t>(cfg.watchdog_periods) && armed) {
+    // the watchdog: no valid command for `watchdog_periods` periods zeroes the drive
+    if (armed && last_command_k && k - *last_command_k >= watchdog_periods) {
       armed = false;
       watchdog = true;
       u_v = 0.0;
       ++r.watchdog_trips;
       if (!r.watchdog_at_s) {
         r.watchdog_at_s = t_s;
-        r.watchdog_last_command_at_s = last_command_s;
+        r.watchdog_last_command_at_s = static_cast<double>(*last_command_k) * cfg.period_s;
       }
     }
 
     // the rig moves through the period with the drive's command held
-    plant.Write(u_v);
-    if (released) {
-      plant.Advance(cfg.period_s);
-    } else {
-      plant.Hold(cfg.period_s);
-    }
+    advance();
     if (armed) {
       const State& x = plant.state();
       r.x_m.Add(x[0]);
@@ -170,7 +183,7 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       r.u_v.Add(u_v);
     }
 
-    // the encoders, through their faults, out to the peer
+    // the encoders at the period's end, through their faults, out to the peer
     const Measurement m = plant.Read();
     std::array<std::int32_t, 3> counts{};
     for (int i = 0; i < 3; ++i) {
@@ -181,45 +194,58 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       if (!frozen_taken) frozen = counts, frozen_taken = true;
       counts = frozen;
     }
-    if (Reached(cfg.faults.jump_at_s, t_s)) counts[1] += cfg.faults.jump_counts;
-    if (crashed || !peer) continue;
-    protocol::MeasurementDatagram d;
-    d.sequence = ++meas_seq;
-    d.status = protocol::kStatusHealthy | (armed ? protocol::kStatusArmed : 0u) |
-               (watchdog ? protocol::kStatusWatchdog : 0u) |
-               (released ? 0u : protocol::kStatusHeld);
-    d.plant_time_ns = static_cast<std::uint64_t>(deadline - t0);
-    d.counts = counts;
-    d.command_sequence = applied_seq;
-    d.applied_v = static_cast<float>(u_v);
-    const int copies = uniform(rng) < cfg.faults.duplicate ? 2 : 1;
-    if (copies == 2) ++r.measurements.duplicated;
-    for (int copy = 0; copy < copies; ++copy) {
-      if (uniform(rng) < cfg.faults.loss) {
-        ++r.measurements.dropped;
-        continue;
-      }
-      Pending p;
-      p.release_ns = NowNs() + static_cast<std::int64_t>(
-                                   (cfg.faults.delay_s + cfg.faults.jitter_s * uniform(rng)) * 1e9);
-      protocol::Encode(d, p.bytes);
-      if (pending.size() < pending.capacity()) {
-        pending.push_back(p);
-      } else {
-        ++r.measurements.dropped;
-      }
+    if (Reached(cfg.faults.jump_at_s, t_s)) {
+      counts[1] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+          std::int64_t{counts[1]} + cfg.faults.jump_counts, INT32_MIN, INT32_MAX));
     }
-    // what is due leaves now (a later one may overtake an earlier one: reordering)
-    const std::int64_t now = NowNs();
-    std::size_t keep = 0;
-    for (std::size_t i = 0; i < pending.size(); ++i) {
-      if (pending[i].release_ns <= now) {
-        if (socket.SendTo(*peer, pending[i].bytes)) ++r.measurements.sent;
-      } else {
-        pending[keep++] = pending[i];
+    if (!crashed && peer) {
+      protocol::MeasurementDatagram d;
+      d.sequence = ++meas_seq;
+      d.status = protocol::kStatusHealthy | (armed ? protocol::kStatusArmed : 0u) |
+                 (watchdog ? protocol::kStatusWatchdog : 0u) |
+                 (released ? 0u : protocol::kStatusHeld);
+      d.plant_time_ns = static_cast<std::uint64_t>(std::llround(m.t_s * 1e9));
+      d.counts = counts;
+      d.command_sequence = applied_seq;
+      d.applied_v = static_cast<float>(u_v);
+      const int copies = uniform(rng) < cfg.faults.duplicate ? 2 : 1;
+      if (copies == 2) ++r.measurements.duplicated;
+      for (int copy = 0; copy < copies; ++copy) {
+        if (uniform(rng) < cfg.faults.loss) {
+          ++r.measurements.dropped;
+          continue;
+        }
+        Pending p;
+        p.release_ns =
+            NowNs() + static_cast<std::int64_t>(
+                          (cfg.faults.delay_s + cfg.faults.jitter_s * uniform(rng)) * 1e9);
+        protocol::Encode(d, p.bytes);
+        if (pending.size() < pending.capacity()) {
+          pending.push_back(p);
+        } else {
+          ++r.measurements.dropped;
+        }
       }
+      // what is due leaves now (a later one may overtake an earlier one: reordering)
+      const std::int64_t now = NowNs();
+      std::size_t keep = 0;
+      for (std::size_t i = 0; i < pending.size(); ++i) {
+        if (pending[i].release_ns <= now) {
+          if (socket.SendTo(*peer, pending[i].bytes)) ++r.measurements.sent;
+        } else {
+          pending[keep++] = pending[i];
+        }
+      }
+      pending.resize(keep);
     }
-    pending.resize(keep);
+
+    // the next deadline still ahead: a stall passes missed ones over
+    prev_k = k;
+    const std::int64_t done = NowNs();
+    k = done > t0 + static_cast<std::int64_t>(k + 1) * period_ns
+            ? static_cast<std::uint64_t>((done - t0) / period_ns) + 1
+            : k + 1;
+    r.skipped += k - prev_k - 1;
   }
 }
 

@@ -130,21 +130,24 @@ std::int64_t Histogram::QuantileNs(double q) const noexcept {
 std::vector<std::pair<std::int64_t, std::uint64_t>> Histogram::Summary() const {
   std::vector<std::pair<std::int64_t, std::uint64_t>> out;
   if (count_ == 0) return out;
-  // rows at 1, 2, 5, 10, 20, 50 ... us
+  // rows at 1, 2, 5, 10, 20, 50 ... us over the binned range (to 200 ms)
+  constexpr int kBinned = kFine + kCoarse;
   std::int64_t decade = 1000;
   int step = 0;
-  std::uint64_t counted = 0;
-  std::size_t b = 0;
-  while (counted < count_ && b < bins_.size()) {
+  int b = 0;
+  while (b < kBinned) {
     const std::int64_t edge = decade * (step == 0 ? 1 : step == 1 ? 2 : 5);
     std::uint64_t acc = 0;
-    while (b < bins_.size() && UpperEdge(static_cast<int>(b)) <= edge) acc += bins_[b++];
+    while (b < kBinned && UpperEdge(b) <= edge) acc += bins_[static_cast<std::size_t>(b++)];
     if (acc > 0) out.emplace_back(edge, acc);
-    counted += acc;
     if (++step == 3) {
       step = 0;
-      decade = decade > INT64_MAX / 100 ? INT64_MAX / 5 : decade * 10;
+      decade *= 10;  // the last row's edge, 500 ms, is past the binned range
     }
+  }
+  // the overflow bin (200 ms and over) as one row up to the largest value
+  if (const std::uint64_t over = bins_[static_cast<std::size_t>(kBinned)]; over > 0) {
+    out.emplace_back(max_ns_, over);
   }
   return out;
 }

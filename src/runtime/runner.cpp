@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <exception>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
@@ -26,10 +28,10 @@ std::string_view ToString(StoppedBy s) {
 void RunnerConfig::Validate() const {
   controller.Validate();
   limits.Validate();
-  const double periods = duration_s / controller.period_s;
-  if (!(duration_s > 0.0) || !std::isfinite(duration_s) || periods > 1e10) {
-    throw InputError(fmt::format(
-        "--duration {}: expected a finite duration > 0 s (at most 1e10 periods)", duration_s));
+  // the deadlines k Ts, in ns, stay far inside int64 (1e8 s: three years)
+  if (!(duration_s > 0.0) || !(duration_s <= 1e8)) {
+    throw InputError(
+        fmt::format("--duration {}: expected a duration > 0 s, at most 1e8 s", duration_s));
   }
   if (!(arm_window_rad > 0.0) || !(arm_window_rad <= 1.5707963267948966)) {
     throw InputError(
@@ -87,7 +89,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
 
   const double ts = cfg.controller.period_s;
   const auto period_ns = static_cast<std::int64_t>(std::llround(ts * 1e9));
-  const auto periods = static_cast<std::uint64_t>(std::llround(cfg.duration_s / ts));
+  const auto periods =
+      std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(cfg.duration_s / ts)));
   const Eigen::Vector3d& res = cfg.controller.resolution;
   const auto push = [log](const runlog::EventRecord& e) {
     if (log) log->Push(e);
@@ -119,9 +122,15 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     const bool was_tripped = supervisor.tripped();
 
     // a simulated rig catches up to the deadline (held by hand until armed)
-    if (k > 0)
-      plant.Elapse(static_cast<double>(k - prev_k) * ts,
-                   supervisor.state() == SupervisorState::kDisarmed);
+    if (k > 0) {
+      try {
+        plant.Elapse(static_cast<int>(k - prev_k), ts,
+                     supervisor.state() == SupervisorState::kDisarmed);
+      } catch (const std::exception&) {
+        // the simulated rig could not be advanced (its integrator failed)
+        supervisor.TripNow(TripReason::kNonFinite, now_s);
+      }
+    }
 
     const std::int64_t t_read = NowNs();
     Measurement m = plant.Read();
@@ -233,14 +242,12 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       break;
     }
 
-    // the schedule: the next deadline still ahead
+    // the schedule: the next deadline still ahead (none past the run's end)
     std::uint64_t next = k + 1;
     if (overran) {
       ++r.overruns;
-      const auto behind = static_cast<std::uint64_t>((t_done - t0) / period_ns) + 1;
-      r.skipped += behind - next;
-      push(Event(k, now_s, runlog::EventKind::kOverrun, 0, static_cast<double>(behind - next)));
-      next = behind;
+      const auto behind = std::min<std::uint64_t>(
+          static_cast<std::uint64_t>((t_done - t0) / period_ns) + 1, periods);
       if (++late_in_a_row >= cfg.max_overruns) {
         supervisor.TripNow(TripReason::kOverrun, now_s, late_in_a_row, cfg.max_overruns);
         plant.SetArmed(false);
@@ -251,12 +258,16 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
         r.stopped_by = StoppedBy::kTrip;
         break;
       }
+      push(Event(k, now_s, runlog::EventKind::kOverrun, 0, static_cast<double>(behind - next)));
+      r.skipped += behind - next;
+      next = behind;
     } else {
       late_in_a_row = 0;
     }
     k = next;
   }
-  r.cycles = r.executed == 0 ? 0 : prev_k + 1;
+  // every period from the start: run, or passed over after an overrun
+  r.cycles = r.executed + r.skipped;
   r.trip = supervisor.trip();
   plant.Disarm(3);
   r.packets = plant.packets();

@@ -148,7 +148,9 @@ Measurement UdpPlant::Read() noexcept {
   fresh_ = false;
   std::array<std::uint8_t, 256> buffer;
   Endpoint from;
-  for (;;) {
+  // every queued datagram, up to a bound: a flood must not hold the loop
+  // (what is left waits for the next period)
+  for (int reads = 0; reads < kMaxReadsPerPeriod; ++reads) {
     const long n = socket_.Receive(buffer, from);
     if (n < 0) break;
     protocol::MeasurementDatagram d;

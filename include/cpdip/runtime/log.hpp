@@ -16,6 +16,7 @@
 /// fails: a torn tail (the file ends inside a record, as after a crash during
 /// a write) or damage. Nothing before that byte depends on anything after it.
 
+#include <pthread.h>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -23,7 +24,6 @@
 #include <optional>
 #include <span>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace cpdip::runlog {
@@ -43,7 +43,7 @@ enum CycleFlags : std::uint8_t {
   kCycleTrueState = 1u << 4,  ///< `true_state` holds the simulated plant's state
 };
 
-/// One period of the loop (208 bytes of payload). SI units: m, rad, V, s.
+/// One period of the loop (kCyclePayload = 167 bytes). SI units: m, rad, V, s.
 struct CycleRecord {
   std::uint64_t cycle = 0;                 ///< the period's index from the start of the run
   double t_s = 0.0;                        ///< its deadline, from the start
@@ -142,13 +142,16 @@ class Writer {
     std::uint64_t write_errors = 0;
     double max_sync_gap_s = 0.0;  ///< the longest time between two fdatasyncs
   };
-  Stats stats() const;  ///< after Close: final
+  Stats stats() const;  ///< only after Close (asserted): the writer's thread keeps them
   const std::filesystem::path& path() const { return path_; }
 
  private:
   void Run();
   void Drain();
-  void Flush();
+  void Write();
+  void Sync();
+  /// beyond this much unwritten (a file that refuses writes), records are dropped
+  static constexpr std::size_t kMaxBuffered = 64u << 20;
 
   std::filesystem::path path_;
   std::vector<int> cpus_;
@@ -161,8 +164,8 @@ class Writer {
   std::uint64_t seq_ = 1;
   std::vector<std::uint8_t> buffer_;
   Stats stats_;
-  std::thread thread_;
-  bool closed_ = false;
+  pthread_t thread_{};
+  bool running_ = false, closed_ = false;
 };
 
 /// What a reader found in a log.

@@ -32,9 +32,12 @@ class LoopPlant : public Plant {
   virtual void SetArmed(bool armed) noexcept { (void)armed; }
   /// Whether the last Read brought a new measurement (false: the plant was silent).
   virtual bool fresh() const noexcept { return true; }
-  /// A simulated rig advances by `dt` with the last command held (held
+  /// A simulated rig advances by `periods` periods of `period_s` (more than
+  /// one after an overrun), one at a time, with the last command held (held
   /// still by hand while `held`); a real one moves by itself.
-  virtual void Elapse(double dt, bool held) { (void)dt, (void)held; }
+  virtual void Elapse(int periods, double period_s, bool held) {
+    (void)periods, (void)period_s, (void)held;
+  }
   /// The simulated rig's true state; nullptr for a real one.
   virtual const State* true_state() const noexcept { return nullptr; }
   virtual std::uint32_t measurement_sequence() const noexcept { return 0; }
@@ -53,11 +56,13 @@ class SimulatedLoopPlant final : public LoopPlant {
   SimulatedLoopPlant(const SimulatedPlantParams& params, const State& x0) : plant_(params, x0) {}
   Measurement Read() noexcept override { return plant_.Read(); }
   void Write(double u_v) noexcept override { plant_.Write(u_v); }
-  void Elapse(double dt, bool held) override {
-    if (held) {
-      plant_.Hold(dt);
-    } else {
-      plant_.Advance(dt);
+  void Elapse(int periods, double period_s, bool held) override {
+    for (int i = 0; i < periods; ++i) {
+      if (held) {
+        plant_.Hold(period_s);
+      } else {
+        plant_.Advance(period_s);
+      }
     }
   }
   const State* true_state() const noexcept override { return &plant_.state(); }

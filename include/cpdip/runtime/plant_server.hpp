@@ -12,9 +12,11 @@
 ///     armed command it is held still at the initial state (the operator's hand)
 ///   the encoders' counts go out as a measurement, through the faults
 ///
-/// The peer is the first address that sends a valid command; another is
-/// rejected while that one is live, and may take over once the watchdog has
-/// zeroed the drive.
+/// The peer is the first address that sends a valid command. Another sender
+/// is rejected while the peer is live, and takes over only once the peer has
+/// sent no valid command for `watchdog_periods`. After a stall (the process
+/// held up past its deadlines) the rig moves through the missed periods with
+/// the command held, and the schedule goes on at the next deadline ahead.
 
 #include <atomic>
 #include <cstdint>
@@ -56,6 +58,7 @@ struct PlantServerConfig {
 
 struct PlantServerResult {
   std::uint64_t periods = 0;
+  std::uint64_t skipped = 0;  ///< periods passed over after a stall (the rig moved through them)
   struct {
     std::uint64_t received = 0, applied = 0, late = 0, rejected = 0, dropped = 0;
   } commands;  ///< dropped: by the loss fault

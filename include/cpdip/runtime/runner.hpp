@@ -65,10 +65,10 @@ enum class StoppedBy { kDuration, kSignal, kTrip };
 std::string_view ToString(StoppedBy s);
 
 struct RunnerResult {
-  std::uint64_t cycles = 0;     ///< periods from the start to the last one (skipped ones too)
+  std::uint64_t cycles = 0;     ///< periods from the start: executed + skipped
   std::uint64_t executed = 0;   ///< periods run
   std::uint64_t overruns = 0;   ///< periods that ended after the next deadline
-  std::uint64_t skipped = 0;    ///< deadlines passed over after overruns
+  std::uint64_t skipped = 0;    ///< deadlines passed over after overruns (within the run)
   std::uint64_t predicted = 0;  ///< periods run on the prediction (a silent plant)
   std::optional<double> armed_at_s;
   Trip trip;  ///< reason kNone when none

@@ -59,6 +59,7 @@ class UdpSocket {
 /// period (the newest valid one is used), sends one command per period.
 class UdpPlant final : public LoopPlant {
  public:
+  static constexpr int kMaxReadsPerPeriod = 256;
   /// The measurements arrive in counts (the controller's resolutions apply).
   explicit UdpPlant(const Endpoint& peer);
   void Begin(std::int64_t epoch_ns) override { epoch_ns_ = epoch_ns; }
