@@ -226,17 +226,17 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
           ++r.measurements.dropped;
         }
       }
-      // what is due leaves now (a later one may overtake an earlier one: reordering)
+      // what is due leaves now, in the order of its release times: with
+      // jitter a later measurement may overtake an earlier one (reordering)
       const std::int64_t now = NowNs();
-      std::size_t keep = 0;
-      for (std::size_t i = 0; i < pending.size(); ++i) {
-        if (pending[i].release_ns <= now) {
-          if (socket.SendTo(*peer, pending[i].bytes)) ++r.measurements.sent;
-        } else {
-          pending[keep++] = pending[i];
-        }
+      const auto due = std::partition(pending.begin(), pending.end(),
+                                      [now](const Pending& q) { return q.release_ns <= now; });
+      std::sort(pending.begin(), due,
+                [](const Pending& a, const Pending& b) { return a.release_ns < b.release_ns; });
+      for (auto it = pending.begin(); it != due; ++it) {
+        if (socket.SendTo(*peer, it->bytes)) ++r.measurements.sent;
       }
-      pending.resize(keep);
+      pending.erase(pending.begin(), due);
     }
 
     // the next deadline still ahead: a stall passes missed ones over

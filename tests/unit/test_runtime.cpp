@@ -706,6 +706,21 @@ TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {
   EXPECT_GT(lossy.runner["predicted"].get<int>(), 0);  // the silences were bridged
 }
 
+TEST(CliRun, DuplicatedAndReorderedMeasurementsAreCountedAndChangeNothing) {
+  // every measurement sent twice with probability 0.2, and each held back by
+  // up to 2 ms (two periods): copies are rejected, overtaken ones are late
+  const Pair p = RunAgainstServe({"--duplicate", "0.2", "--jitter-ms", "2", "--seed", "5"}, 3.0);
+  ExpectBalanced(p.runner);
+  const auto& rp = p.runner["packets"];
+  const double got = rp["received"].get<double>();
+  // binomial: the copies are 20% +- 4 sigma of what the runner received
+  EXPECT_NEAR(rp["rejected"].get<double>() / got, 0.2, 4.0 * std::sqrt(0.16 / got));
+  EXPECT_GT(rp["late"].get<double>(), 0.0);
+  // loopback loses nothing and late is not lost: only what was still held
+  // back when the run ended (at most the 2 ms of jitter: two measurements)
+  EXPECT_LE(rp["lost_measurements"].get<int>(), 2);
+}
+
 TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
   const Proc plant =
       Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--duration", "10"});
