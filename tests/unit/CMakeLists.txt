@@ -28,7 +28,8 @@ gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 add_executable(cpdip_runtime_tests test_runtime.cpp)
 target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)
-target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>")
+target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
+  CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")
 add_dependencies(cpdip_runtime_tests cpdip_cli)
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES RESOURCE_LOCK realtime TIMEOUT 120)

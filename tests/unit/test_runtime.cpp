@@ -912,6 +912,30 @@ TEST(CliRun, ExportHasTrajectoryColumnsThenTheRuntimes) {
   fs::remove(csv);
 }
 
+TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
+  const Ran v = RunCli({"--version"});
+  ASSERT_EQ(v.code, 0) << v.err;
+  // the revision git gives for the source tree (the build's own is from
+  // `git describe` at build time: the same commit in a fresh checkout)
+  std::string rev = "unknown";
+  const std::string cmd =
+      std::string("git -C '") + CPDIP_SOURCE_DIR + "' rev-parse --short=12 HEAD 2>/dev/null";
+  if (FILE* f = ::popen(cmd.c_str(), "r")) {
+    char buf[64] = {};
+    if (std::fgets(buf, sizeof(buf), f) != nullptr) rev = std::string(buf, std::strcspn(buf, "\n"));
+    ::pclose(f);
+  }
+  EXPECT_TRUE(v.out.starts_with("cpdip " CPDIP_VERSION " (revision " + rev)) << v.out;
+  const fs::path log = Temp("cpdip_rt_version.log");
+  ASSERT_EQ(RunCli({"run", "--duration", "0.01", "--log", log.string()}).code, 0);
+  const nlohmann::json header = nlohmann::json::parse(runlog::ScanFile(log).header_json);
+  EXPECT_EQ(header["program"].get<std::string>() + "\n", v.out);
+  for (const char* key : {"rig", "scenario", "gain", "realtime", "limits", "period_s"}) {
+    EXPECT_TRUE(header.contains(key)) << key;
+  }
+  fs::remove(log);
+}
+
 TEST(CliRtCheck, ReportsTheTimerTheLoopAndTheirRatio) {
   const Ran r = RunCli({"rt-check", "--seconds", "1", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
