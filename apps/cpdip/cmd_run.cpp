@@ -114,7 +114,7 @@ SimulationConfig RuntimeLimits(SimulationConfig c) {
 }
 
 struct RunOptions {
-  std::string scenario, preset, plant = "sim", log, arm;
+  std::string scenario, preset, params, plant = "sim", log, arm;
   double duration_s = 0.0;  // the scenario's unless given
   double arm_window_deg = 5.0;
   int max_overruns = 20, silence_limit = 20, priority = 80, cpu = -1;
@@ -232,8 +232,13 @@ std::string RunText(const nlohmann::json& j) {
 }
 
 void RunRun(const RunOptions& o, const CLI::App& app) {
-  const Scenario s = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                     app.count("--duration") > 0, false);
+  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
+                               app.count("--duration") > 0, false);
+  if (!o.params.empty()) {
+    // the rig file's physics, sensors and drive under the scenario's gain
+    s.config.rig = LoadRigOption(o.params);
+    s.assumptions.push_back("rig: from --params " + o.params);
+  }
   ValidateSimulation(s.config);
   const bool sim = o.plant == "sim";
   std::optional<rt::Endpoint> peer;
@@ -537,6 +542,9 @@ void AddRunCommands(CLI::App& app) {
       "Run the controller in real time (1 kHz) against the simulated rig or a network plant");
   r->add_option("scenario", ro.scenario, "scenario file (TOML); default the fig6 preset");
   r->add_option("--preset", ro.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  r->add_option("--params", ro.params,
+                "rig parameter file (TOML), over the scenario's rig: the simulated rig's "
+                "physics, and for any plant the encoders, filters and voltage limit");
   r->add_option("--plant", ro.plant, "sim (in process, default) or udp://HOST:PORT");
   r->add_option("--duration", ro.duration_s, "length of the run, s (default the scenario's)");
   r->add_option("--log", ro.log, "the crash-safe log to write (cpdip log check|recover|export)");

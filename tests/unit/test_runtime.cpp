@@ -936,6 +936,28 @@ TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
   fs::remove(log);
 }
 
+TEST(CliRun, ARigFileSetsTheLimitTheRunObeys) {
+  // fig6's first command is -4.55 V (simulate's, on the built-in rig); a rig
+  // file with a 3 V drive limit must clip it there
+  const Ran rig = RunCli({"params", "--plain"});
+  ASSERT_EQ(rig.code, 0) << rig.err;
+  std::string text = rig.out;
+  const std::size_t at = text.find("max_voltage = 10.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 18, "max_voltage = 3.0");
+  const fs::path file = Temp("cpdip_rt_rig.toml");
+  std::ofstream(file) << text;
+  const Ran r = RunCli({"run", "--params", file.string(), "--duration", "0.5", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["ranges"]["u_v"][0].get<double>(), -3.0);
+  EXPECT_LE(j["ranges"]["u_v"][1].get<double>(), 3.0);
+  const Ran bad = RunCli({"run", "--params", "/nonexistent-rig.toml"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("/nonexistent-rig.toml"), std::string::npos) << bad.err;
+  fs::remove(file);
+}
+
 TEST(CliRtCheck, ReportsTheTimerTheLoopAndTheirRatio) {
   const Ran r = RunCli({"rt-check", "--seconds", "1", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
