@@ -925,7 +925,8 @@ TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
     if (std::fgets(buf, sizeof(buf), f) != nullptr) rev = std::string(buf, std::strcspn(buf, "\n"));
     ::pclose(f);
   }
-  EXPECT_TRUE(v.out.starts_with("cpdip " CPDIP_VERSION " (revision " + rev)) << v.out;
+  EXPECT_TRUE(v.out.starts_with("cpdip " CPDIP_VERSION " (revision " + rev))
+      << v.out << "(source HEAD " << rev << "; built from another revision? rebuild)";
   const fs::path log = Temp("cpdip_rt_version.log");
   ASSERT_EQ(RunCli({"run", "--duration", "0.01", "--log", log.string()}).code, 0);
   const nlohmann::json header = nlohmann::json::parse(runlog::ScanFile(log).header_json);
