@@ -104,13 +104,21 @@ rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
 
 // ---------------------------------------------------------------- run
 
-// A rig's real limits where the scenario sets none: cart travel = the rail's
-// limit, angle window = the fall angle (the simulator's defaults are looser,
-// to let its own fall verdict speak first)
-SimulationConfig RuntimeLimits(SimulationConfig c) {
+// The loop's configuration for a scenario: its controller and duration, the
+// prediction from its rig, and the supervisor with the rig's real limits
+// where the scenario sets none (cart travel = the rail's limit, angle window
+// = the fall angle; the simulator's defaults are looser, to let its own fall
+// verdict speak first). The arming and overrun options keep their defaults.
+rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
+  SimulationConfig c = config;
   if (!c.supervisor.cart_travel_m) c.supervisor.cart_travel_m = c.rail_limit_m;
   if (!c.supervisor.angle_window_rad) c.supervisor.angle_window_rad = c.angle_limit_rad;
-  return c;
+  rt::RunnerConfig cfg;
+  cfg.controller = EffectiveControllerParams(c);
+  cfg.limits = EffectiveSupervisorLimits(c);
+  cfg.duration_s = c.duration_s;
+  rt::SetPrediction(cfg, c.rig);
+  return cfg;
 }
 
 struct RunOptions {
@@ -123,7 +131,7 @@ struct RunOptions {
 
 nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
                        const runlog::Writer* log, const std::string& plant,
-                       const rt::SimulatedLoopPlant* sim, const std::string& arm) {
+                       const std::string& arm) {
   nlohmann::json j;
   j["cycles"] = r.cycles;
   j["executed"] = r.executed;
@@ -153,7 +161,6 @@ nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
                  {"th1_deg", RangeJson(r.th1_rad, kDeg)},
                  {"th2_deg", RangeJson(r.th2_rad, kDeg)},
                  {"u_v", RangeJson(r.u_v, 1.0)}};
-  (void)sim;
   j["realtime"] = RealtimeJson(rts);
   if (log != nullptr) {
     const runlog::Writer::Stats s = log->stats();
@@ -253,10 +260,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
           "plant sends encoder counts");
     }
   }
-  rt::RunnerConfig cfg;
-  cfg.controller = EffectiveControllerParams(s.config);
-  cfg.limits = EffectiveSupervisorLimits(RuntimeLimits(s.config));
-  cfg.duration_s = s.config.duration_s;
+  rt::RunnerConfig cfg = RunnerConfigFor(s.config);
   const std::string arm = o.arm.empty() ? (sim ? "immediate" : "auto") : o.arm;
   if (arm != "immediate" && arm != "auto") {
     throw InputError(fmt::format("--arm {}: expected immediate or auto", arm));
@@ -265,16 +269,12 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   cfg.arm_window_rad = o.arm_window_deg / kDeg;
   cfg.max_overruns = o.max_overruns;
   cfg.silence_limit = o.silence_limit;
-  rt::SetPrediction(cfg, s.config.rig);
   cfg.Validate();
   const rt::RealtimeRequest request = Request(o.no_rt, o.priority, o.cpu);
 
   std::unique_ptr<rt::LoopPlant> plant;
-  rt::SimulatedLoopPlant* sim_plant = nullptr;
   if (sim) {
-    auto p = std::make_unique<rt::SimulatedLoopPlant>(EffectivePlantParams(s.config), s.config.x0);
-    sim_plant = p.get();
-    plant = std::move(p);
+    plant = std::make_unique<rt::SimulatedLoopPlant>(EffectivePlantParams(s.config), s.config.x0);
   } else {
     auto p = std::make_unique<rt::UdpPlant>(*peer);
     std::cerr << fmt::format("cpdip run: to {} from local port {}\n", peer->text, p->local_port())
@@ -319,7 +319,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   rt::RunnerResult r;
   rt::RunLoop(cfg, *plant, log.get(), &g_stop, r);
   if (log) log->Close();
-  const nlohmann::json j = RunJson(r, rts, log.get(), o.plant, sim_plant, arm);
+  const nlohmann::json j = RunJson(r, rts, log.get(), o.plant, arm);
   if (o.json) {
     EmitJson(j);
   } else {
@@ -479,11 +479,8 @@ void RunRtCheck(const RtCheckOptions& o) {
   const std::optional<nlohmann::json> ct = Cyclictest(o.seconds, o.priority, rts.cpu);
   // 3. the loop against the simulated rig (fig6), no log
   const Scenario s = PresetScenario("fig6");
-  rt::RunnerConfig cfg;
-  cfg.controller = EffectiveControllerParams(s.config);
-  cfg.limits = EffectiveSupervisorLimits(RuntimeLimits(s.config));
+  rt::RunnerConfig cfg = RunnerConfigFor(s.config);
   cfg.duration_s = o.seconds;
-  rt::SetPrediction(cfg, s.config.rig);
   rt::SimulatedLoopPlant plant(EffectivePlantParams(s.config), s.config.x0);
   InstallStopHandlers();
   rt::RunnerResult r;

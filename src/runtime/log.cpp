@@ -381,31 +381,25 @@ Scan ScanBytes(std::span<const std::uint8_t> b) {
 }
 
 namespace {
-std::vector<std::uint8_t> ReadAll(const std::filesystem::path& path) {
+// the bytes of a file that starts like a log; InputError otherwise
+std::vector<std::uint8_t> ReadLog(const std::filesystem::path& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(fmt::format("{}: cannot read", path.string()));
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)),
                                   std::istreambuf_iterator<char>());
   if (f.bad()) throw InputError(fmt::format("{}: cannot read", path.string()));
-  return bytes;
-}
-}  // namespace
-
-Scan ScanFile(const std::filesystem::path& path) {
-  const std::vector<std::uint8_t> bytes = ReadAll(path);
   if (bytes.size() < 4 || wire::Get32(bytes.data()) != kMagic) {
     throw InputError(
         fmt::format("{}: not a cpdip log (no \"CPLG\" record at byte 0)", path.string()));
   }
-  return ScanBytes(bytes);
+  return bytes;
 }
+}  // namespace
+
+Scan ScanFile(const std::filesystem::path& path) { return ScanBytes(ReadLog(path)); }
 
 Scan Recover(const std::filesystem::path& in, const std::filesystem::path& out) {
-  const std::vector<std::uint8_t> bytes = ReadAll(in);
-  if (bytes.size() < 4 || wire::Get32(bytes.data()) != kMagic) {
-    throw InputError(
-        fmt::format("{}: not a cpdip log (no \"CPLG\" record at byte 0)", in.string()));
-  }
+  const std::vector<std::uint8_t> bytes = ReadLog(in);
   Scan s = ScanBytes(bytes);
   std::ofstream f(out, std::ios::binary | std::ios::trunc);
   f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(s.valid_bytes));

@@ -65,22 +65,6 @@ void SetPrediction(RunnerConfig& config, const Rig& rig) {
   config.predict_B = zoh.Gamma;
 }
 
-namespace {
-
-runlog::EventRecord Event(std::uint64_t k, double t, runlog::EventKind kind,
-                          std::uint16_t reason = 0, double value = 0.0, double limit = 0.0) {
-  runlog::EventRecord e;
-  e.cycle = k;
-  e.t_s = t;
-  e.kind = kind;
-  e.reason = reason;
-  e.value = value;
-  e.limit = limit;
-  return e;
-}
-
-}  // namespace
-
 void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
              const std::atomic<bool>* stop, RunnerResult& r) {
   cfg.Validate();
@@ -102,7 +86,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   if (cfg.arm == ArmMode::kImmediate) {
     supervisor.Arm();
     r.armed_at_s = 0.0;
-    push(Event(0, 0.0, runlog::EventKind::kArm));
+    push(runlog::EventRecord{0, 0.0, runlog::EventKind::kArm});
   }
 
   bool started = false;  // a first measurement has come: the controller runs
@@ -141,7 +125,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     bool predicted = false;
     if (fresh) {
       if (silent > 0) {
-        push(Event(k, now_s, runlog::EventKind::kSilence, 0, 0.0, static_cast<double>(silent)));
+        push(runlog::EventRecord{k, now_s, runlog::EventKind::kSilence, 0, 0.0,
+                                 static_cast<double>(silent)});
       }
       silent = 0;
       last_fresh_k = k;
@@ -150,7 +135,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       out = controller.Step(m);
       prediction = out.estimate;
     } else {
-      if (silent == 0) push(Event(k, now_s, runlog::EventKind::kSilence, 0, 1.0));
+      if (silent == 0) push(runlog::EventRecord{k, now_s, runlog::EventKind::kSilence, 0, 1.0});
       silent = started ? k - last_fresh_k : k + 1;
       if (live && silent > static_cast<std::uint64_t>(cfg.silence_limit)) {
         supervisor.TripNow(TripReason::kSilent, now_s, static_cast<double>(silent),
@@ -176,7 +161,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
         if (now_s - within_since >= cfg.arm_hold_s - 1e-9) {
           supervisor.Arm();
           r.armed_at_s = now_s;
-          push(Event(k, now_s, runlog::EventKind::kArm));
+          push(runlog::EventRecord{k, now_s, runlog::EventKind::kArm});
         }
       } else {
         within_since = -1.0;
@@ -229,8 +214,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     }
     if (supervisor.tripped() && !was_tripped) {
       const Trip& t = supervisor.trip();
-      push(Event(k, now_s, runlog::EventKind::kTrip, static_cast<std::uint16_t>(t.reason), t.value,
-                 t.limit));
+      push(runlog::EventRecord{k, now_s, runlog::EventKind::kTrip,
+                               static_cast<std::uint16_t>(t.reason), t.value, t.limit});
     }
     prev_k = k;
     if (stopping) {
@@ -253,12 +238,13 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
         plant.SetArmed(false);
         plant.Write(0.0);
         const Trip& t = supervisor.trip();
-        push(Event(k, now_s, runlog::EventKind::kTrip, static_cast<std::uint16_t>(t.reason),
-                   t.value, t.limit));
+        push(runlog::EventRecord{k, now_s, runlog::EventKind::kTrip,
+                                 static_cast<std::uint16_t>(t.reason), t.value, t.limit});
         r.stopped_by = StoppedBy::kTrip;
         break;
       }
-      push(Event(k, now_s, runlog::EventKind::kOverrun, 0, static_cast<double>(behind - next)));
+      push(runlog::EventRecord{k, now_s, runlog::EventKind::kOverrun, 0,
+                               static_cast<double>(behind - next)});
       r.skipped += behind - next;
       next = behind;
     } else {
@@ -271,8 +257,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   r.trip = supervisor.trip();
   plant.Disarm(3);
   r.packets = plant.packets();
-  push(Event(prev_k, static_cast<double>(prev_k) * ts, runlog::EventKind::kStop,
-             static_cast<std::uint16_t>(r.stopped_by)));
+  push(runlog::EventRecord{prev_k, static_cast<double>(prev_k) * ts, runlog::EventKind::kStop,
+                           static_cast<std::uint16_t>(r.stopped_by)});
 }
 
 }  // namespace cpdip::rt

@@ -177,7 +177,6 @@ Measurement UdpPlant::Read() noexcept {
     }
   }
   if (fresh_) {
-    any_ = true;
     measurement_.t_s = static_cast<double>(NowNs() - epoch_ns_) * 1e-9;
     for (int i = 0; i < 3; ++i) measurement_.positions[i] = last_.counts[i];
     measurement_.in_counts = true;
@@ -199,11 +198,6 @@ void UdpPlant::Write(double u_v) noexcept {
   } else {
     ++counts_.send_failed;
   }
-}
-
-void UdpPlant::Disarm(int times) noexcept {
-  armed_ = false;
-  for (int i = 0; i < times; ++i) Write(0.0);
 }
 
 PacketCounts UdpPlant::packets() const noexcept {

@@ -43,10 +43,9 @@ class LoopPlant : public Plant {
   virtual std::uint32_t measurement_sequence() const noexcept { return 0; }
   virtual PacketCounts packets() const noexcept { return {}; }
   /// The end of a run: 0 V, disarmed, sent `times` times on a lossy link.
-  virtual void Disarm(int times) noexcept {
-    (void)times;
+  void Disarm(int times) noexcept {
     SetArmed(false);
-    Write(0.0);
+    for (int i = 0; i < times; ++i) Write(0.0);
   }
 };
 

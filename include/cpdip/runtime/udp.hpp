@@ -69,8 +69,6 @@ class UdpPlant final : public LoopPlant {
   bool fresh() const noexcept override { return fresh_; }
   std::uint32_t measurement_sequence() const noexcept override { return last_.sequence; }
   PacketCounts packets() const noexcept override;
-  /// Sends the disarmed 0 V command `times` times (the end of a run).
-  void Disarm(int times) noexcept override;
   std::uint16_t local_port() const { return socket_.local_port(); }
 
  private:
@@ -80,7 +78,7 @@ class UdpPlant final : public LoopPlant {
   protocol::SequenceWindow window_;
   protocol::MeasurementDatagram last_;
   Measurement measurement_;
-  bool any_ = false, fresh_ = false, armed_ = false;
+  bool fresh_ = false, armed_ = false;
   std::uint32_t command_seq_ = 0;
   PacketCounts counts_;
 };
