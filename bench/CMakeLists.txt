@@ -6,6 +6,7 @@ add_executable(cpdip_bench
   bench_sim.cpp
   bench_ident.cpp
   bench_runtime.cpp
+  bench_report.cpp
 )
 target_compile_definitions(cpdip_bench PRIVATE CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # SLICOT only as the baseline SB02OD of BM_Care (Debian libslicot-dev)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages cpdip builds and tests with, when missing.
+# Installs the Debian 12 packages cpdip builds and tests with, when missing,
+# and web/'s npm packages (npm ci).
 # Idempotent: does nothing (and needs no network) when all are present.
 set -euo pipefail
 
@@ -14,7 +15,13 @@ packages=(
   clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target
   ngspice                    # the outside circuit simulator the SPICE tests run
   rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
+  gnuplot-nox librsvg2-bin   # cpdip plot: gnuplot draws the SVG, rsvg-convert the PNG
+  chromium                   # the browser the report and plot tests load the pages in
 )
+# Node.js and npm fetch web/'s packages (uPlot, embedded in the report page;
+# playwright-core and pngjs for the browser tests): Debian's, unless a node
+# and npm are already there
+command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -22,7 +29,24 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+
+# web/node_modules from web/package-lock.json, unless it is already there
+# and no older than the lock file (then no network is needed)
+web_modules() {
+  local web
+  web="$(cd "$(dirname "$0")/.." && pwd)/web"
+  if [ -f "$web/node_modules/.package-lock.json" ] && [ -f "$web/node_modules/uplot/dist/uPlot.iife.min.js" ] \
+     && [ ! "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; then
+    return 0
+  fi
+  echo "deps.sh: npm ci in $web"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+}
+
+if [ ${#missing[@]} -eq 0 ]; then
+  web_modules
+  exit 0
+fi
 
 sudo=""
 if [ "$(id -u)" -ne 0 ]; then
@@ -35,3 +59,4 @@ if ! $sudo apt-get install -y --no-install-recommends "${missing[@]}"; then
   $sudo apt-get update
   $sudo apt-get install -y --no-install-recommends "${missing[@]}"
 fi
+web_modules

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # The main job: install what is missing, build (Release), and run
-# `cpdip reproduce` on the built-in default rig. Extra arguments go to it.
+# `cpdip reproduce` on the built-in default rig (extra arguments go to it),
+# then writes the same pipeline as figures in build/report/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j2
-exec build/apps/cpdip/cpdip reproduce "$@"
+build/apps/cpdip/cpdip reproduce "$@"
+# the same pipeline as figures: build/report/report.html, offline in any browser
+build/apps/cpdip/cpdip report --out build/report

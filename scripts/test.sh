@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
-#   1. the Release build's CTest suite (unit, command-line and packaging tests);
+#   1. the Release build's CTest suite (unit, command-line, packaging and
+#      browser tests);
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
 #      the network protocol's datagrams and the runtime log's records, each
@@ -21,7 +22,7 @@ echo "== 2/3 ASan+UBSan build and tests =="
 # fraction of -O2 -g's compile time
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
       -DCPDIP_SANITIZE=ON \
-      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF >/dev/null
+      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF >/dev/null
 cmake --build build-asan -j2
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log

@@ -29,6 +29,8 @@ add_library(cpdip
   io/scenario_file.cpp
   io/swing_file.cpp
   io/trajectory_file.cpp
+  io/csv_table.cpp
+  io/decimate.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 target_include_directories(cpdip PUBLIC

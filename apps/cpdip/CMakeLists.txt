@@ -6,7 +6,34 @@ add_custom_target(cpdip_version
   BYPRODUCTS ${CPDIP_VERSION_HEADER}
   COMMENT "cpdip_version.hpp from git describe")
 
+# the report page's assets: uPlot from npm (scripts/deps.sh runs `npm ci` in
+# web/) and the page's own template, script and styles, embedded in the program
+set(CPDIP_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
+find_file(CPDIP_UPLOT_JS uPlot.iife.min.js PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
+          NO_DEFAULT_PATH NO_CACHE)
+find_file(CPDIP_UPLOT_CSS uPlot.min.css PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
+          NO_DEFAULT_PATH NO_CACHE)
+if(NOT CPDIP_UPLOT_JS OR NOT CPDIP_UPLOT_CSS)
+  message(FATAL_ERROR "uPlot (the report page's charting library) is not in "
+          "${CPDIP_WEB_DIR}/node_modules/uplot: run scripts/deps.sh, or `npm ci` in web/")
+endif()
+set(CPDIP_ASSET_FILES ${CPDIP_WEB_DIR}/report.html ${CPDIP_WEB_DIR}/report.js
+    ${CPDIP_WEB_DIR}/report.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
+set(CPDIP_ASSETS "report_html=${CPDIP_WEB_DIR}/report.html|report_js=${CPDIP_WEB_DIR}/report.js|\
+report_css=${CPDIP_WEB_DIR}/report.css|uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
+set(CPDIP_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.cpp)
+add_custom_command(OUTPUT ${CPDIP_ASSETS_CPP}
+  COMMAND ${CMAKE_COMMAND} "-DASSETS=${CPDIP_ASSETS}" -DOUT=${CPDIP_ASSETS_CPP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${CPDIP_ASSET_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "report_assets.cpp: the report page's template, script, styles and uPlot"
+  VERBATIM)
+
 add_executable(cpdip_cli
+  ${CPDIP_ASSETS_CPP}
+  cmd_report.cpp
+  cmd_plot.cpp
+  plot.cpp
   main.cpp
   version.cpp
   cli_util.cpp

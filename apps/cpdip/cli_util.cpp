@@ -47,19 +47,22 @@ Rig LoadRigOption(const std::string& path) {
   return path.empty() ? DefaultRig() : LoadRigFile(path);
 }
 
-namespace {
 void CheckFinite(const nlohmann::json& j, const std::string& where) {
   if (j.is_number_float() && !std::isfinite(j.get<double>())) {
     throw NumericalError(
         fmt::format("internal error: non-finite number at {} in the output", where));
   }
   if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) CheckFinite(j[i], fmt::format("{}[{}]", where, i));
+    // the path of an element only when it is needed: long series stay cheap
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      const nlohmann::json& e = j[i];
+      if (e.is_number_float() && std::isfinite(e.get<double>())) continue;
+      if (e.is_number_float() || e.is_structured()) CheckFinite(e, fmt::format("{}[{}]", where, i));
+    }
   } else if (j.is_object()) {
     for (const auto& [k, v] : j.items()) CheckFinite(v, where + "." + k);
   }
 }
-}  // namespace
 
 void EmitJson(const nlohmann::json& doc) {
   CheckFinite(doc, "$");

@@ -43,6 +43,9 @@ struct ExitStatus {
 /// Writes `doc` to stdout, indented; throws NumericalError if any number in
 /// it is not finite (stdout never carries NaN or inf).
 void EmitJson(const nlohmann::json& doc);
+/// Throws NumericalError naming the path (`where` and below) of the first
+/// number in `j` that is not finite.
+void CheckFinite(const nlohmann::json& j, const std::string& where);
 
 nlohmann::json ToJson(const Eigen::MatrixXd& m);      ///< rows of numbers
 nlohmann::json VectorJson(const Eigen::VectorXd& v);  ///< a flat list

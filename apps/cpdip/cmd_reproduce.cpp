@@ -30,6 +30,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "identify_report.hpp"
 #include "lqr_report.hpp"
+#include "reproduce.hpp"
 #include "simulate_report.hpp"
 
 namespace cpdip::cli {
@@ -372,8 +373,19 @@ nlohmann::json StageIdentification(const Rig& rig, std::ostream& out) {
 
 void RunReproduce(const ReproduceOptions& o) {
   const Rig rig = LoadRigOption(o.params);
-  const EulerLagrangeModel model(rig);
   std::ostringstream text;
+  const nlohmann::json doc = ReproduceDocument(rig, text);
+  if (o.json) {
+    EmitJson(doc);
+  } else {
+    std::cout << "cpdip reproduce: " << doc["paper"].get<std::string>() << "\n\n" << text.str();
+  }
+}
+
+}  // namespace
+
+nlohmann::json ReproduceDocument(const Rig& rig, std::ostream& text) {
+  const EulerLagrangeModel model(rig);
   nlohmann::json doc;
   doc["paper"] =
       "Yaren & Kizir, Power-based modelling and control: experimental results on a cart-pole "
@@ -384,14 +396,8 @@ void RunReproduce(const ReproduceOptions& o) {
   doc["stages"]["controller"] = StageController(rig, text);
   doc["stages"]["simulation"] = StageSimulation(rig, text);
   doc["stages"]["identification"] = StageIdentification(rig, text);
-  if (o.json) {
-    EmitJson(doc);
-  } else {
-    std::cout << "cpdip reproduce: " << doc["paper"].get<std::string>() << "\n\n" << text.str();
-  }
+  return doc;
 }
-
-}  // namespace
 
 void AddReproduceCommand(CLI::App& app) {
   static ReproduceOptions rep;

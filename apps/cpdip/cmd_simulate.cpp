@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/scenario_file.hpp"
+#include "plot.hpp"
 #include "simulate_report.hpp"
 
 namespace cpdip::cli {
@@ -71,13 +72,29 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   s.config.record = !o.out.empty();
   const SimulationResult r = Simulate(s.config);
   const nlohmann::json summary = SummaryJson(s, r);
-  if (!o.out.empty()) WriteRunFiles(o.out, r, summary);
+  bool figure = false;
+  if (!o.out.empty()) {
+    WriteRunFiles(o.out, r, summary);
+    // the figure of x, th1, th2 and u, without a browser; a missing gnuplot
+    // costs the figure, not the run
+    PlotRequest plot;
+    plot.csv = (std::filesystem::path(o.out) / "trajectory.csv").string();
+    plot.out = (std::filesystem::path(o.out) / "trajectory.svg").string();
+    plot.title = fmt::format("cpdip simulate: {}", s.name);
+    try {
+      PlotCsv(plot);
+      figure = true;
+    } catch (const ToolError& e) {
+      std::cerr << "cpdip: warning: no trajectory.svg: " << e.what() << '\n';
+    }
+  }
   if (o.json) {
     EmitJson(summary);
   } else {
     std::cout << SummaryText(summary);
     if (!o.out.empty()) {
-      std::cout << fmt::format("wrote {0}/trajectory.csv and {0}/summary.json\n", o.out);
+      std::cout << fmt::format("wrote {0}/trajectory.csv, {1}{0}/summary.json\n", o.out,
+                               figure ? fmt::format("{}/trajectory.svg and ", o.out) : "");
     }
   }
 }

@@ -14,5 +14,7 @@ void AddSimulateCommands(CLI::App& app);  // simulate, batch
 void AddIdentifyCommand(CLI::App& app);   // identify, identify synth
 void AddRunCommands(CLI::App& app);       // run, plant serve, rt-check
 void AddLogCommand(CLI::App& app);        // log check | recover | export
+void AddReportCommand(CLI::App& app);     // report
+void AddPlotCommand(CLI::App& app);       // plot
 
 }  // namespace cpdip::cli

@@ -16,6 +16,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "plot.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
   cpdip::cli::AddReproduceCommand(app);
   cpdip::cli::AddRunCommands(app);
   cpdip::cli::AddLogCommand(app);
+  cpdip::cli::AddReportCommand(app);
+  cpdip::cli::AddPlotCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;
@@ -65,6 +68,9 @@ int main(int argc, char** argv) {
   } catch (const cpdip::InputError& e) {
     std::cerr << "cpdip: " << e.what() << '\n';
     return 2;
+  } catch (const cpdip::cli::ToolError& e) {
+    std::cerr << "cpdip: " << e.what() << '\n';
+    return 6;
   } catch (const cpdip::NumericalError& e) {
     std::cerr << "cpdip: numerical failure: " << e.what() << '\n';
     return 3;

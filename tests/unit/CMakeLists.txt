@@ -14,6 +14,7 @@ add_executable(cpdip_tests
   test_ident.cpp
   test_design.cpp
   test_paper.cpp
+  test_report.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

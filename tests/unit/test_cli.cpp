@@ -15,39 +15,16 @@
 #include <string>
 #include <vector>
 
+#include "cli_run.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 
 namespace cpdip {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-Result RunCli(const std::string& args) {
-  const auto dir = std::filesystem::temp_directory_path();
-  const auto out = dir / ("cpdip_cli_out_" + std::to_string(::getpid()));
-  const auto err = dir / ("cpdip_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(CPDIP_CLI_PATH) + " " + args + " >" + out.string() + " 2>" +
-                          err.string() + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
+using testing::Result;
+using testing::RunCli;
+using testing::Slurp;
 
 std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {
   const auto p = std::filesystem::temp_directory_path() / name;

@@ -1,0 +1,31 @@
+#pragma once
+// The report page: its embedded assets and how its series are decimated,
+// shared by `cpdip report` and the tests that read the page back.
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace cpdip::cli {
+
+/// Min/max buckets per figure (io/decimate.hpp): a series of more than twice
+/// this many samples is decimated for the page; its CSV keeps every sample.
+inline constexpr std::size_t kReportBuckets = 1000;
+/// The animation shows every kFrameStride-th sample (100 frames/s at 1 kHz).
+inline constexpr std::size_t kFrameStride = 10;
+inline constexpr std::string_view kDecimationText =
+    "Each figure's series is decimated by min/max over 1000 equal time buckets: the samples "
+    "where any plotted column takes its minimum or maximum in a bucket, and the first and the "
+    "last sample, whole rows in time order (series of at most 2000 samples are kept whole). "
+    "The CSV beside the page keeps every sample. The animation shows every 10th sample.";
+
+/// A file embedded at build time (cmake/embed.cmake): "report_html",
+/// "report_js", "report_css", "uplot_js", "uplot_css".
+std::string_view ReportAsset(std::string_view name);
+
+/// The page: the template with the assets and `data` inlined.
+std::string ReportHtml(const nlohmann::json& data);
+
+}  // namespace cpdip::cli

@@ -1,0 +1,18 @@
+#pragma once
+// The paper's pipeline, stage by stage: what `cpdip reproduce` prints and
+// what `cpdip report` draws.
+
+#include <nlohmann/json.hpp>
+
+#include <ostream>
+
+#include "cpdip/model/rig.hpp"
+
+namespace cpdip::cli {
+
+/// Runs the six stages on `rig`, writes their text to `text` and returns
+/// {"paper", "stages": {"rig", "linearization", "circuit", "controller",
+/// "simulation", "identification"}} (the JSON of `cpdip reproduce --json`).
+nlohmann::json ReproduceDocument(const Rig& rig, std::ostream& text);
+
+}  // namespace cpdip::cli
