@@ -51,11 +51,13 @@ else()
   set(CPDIP_NLOPT_TARGET NLopt::nlopt_cxx)
 endif()
 
+# nlohmann-json: the program's JSON, and the live server's client messages
+# (header-only, so the installed library needs nothing of it)
+find_package(nlohmann_json 3 REQUIRED)
 add_subdirectory(src)
 
 if(NOT CPDIP_FUZZ)
   find_package(CLI11 REQUIRED)
-  find_package(nlohmann_json 3 REQUIRED)
   add_subdirectory(apps/cpdip)
   if(CPDIP_BUILD_TESTS)
     enable_testing()

@@ -21,6 +21,7 @@ add_library(cpdip
   runtime/udp.cpp
   runtime/runner.cpp
   runtime/plant_server.cpp
+  live/server.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp
   ident/rig_update.cpp
@@ -39,5 +40,6 @@ target_include_directories(cpdip PUBLIC
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>)
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>
+          $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -11,24 +11,33 @@ if(CPDIP_PACKAGE_TEST)
   set_tests_properties(package.find_package PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 endif()
 
-# The report page and the figures in a real browser: Debian's chromium driven
-# by playwright-core, and pngjs, from web/node_modules (scripts/deps.sh runs
-# `npm ci` there). One at a time beside the real-time tests (a browser's load
-# would disturb their deadlines).
-option(CPDIP_BROWSER_TESTS "the report and plot tests in headless Chromium" ON)
+# The report page, the figures and the live view with real clients: Debian's
+# chromium driven by playwright-core, pngjs, @foxglove/ws-protocol and ws,
+# from web/node_modules (scripts/deps.sh runs `npm ci` there). One at a time
+# beside the real-time tests (a browser's load would disturb their deadlines).
+# web.live needs no browser, so it runs in the sanitizer build too: the live
+# server under ASan and UBSan with a real Foxglove client.
+option(CPDIP_BROWSER_TESTS "the report, plot and live page tests in headless Chromium" ON)
+find_program(CPDIP_NODE node)
+find_program(CPDIP_CHROMIUM chromium)
+set(CPDIP_WEB_MODULES ${PROJECT_SOURCE_DIR}/web/node_modules)
+set(cpdip_web_tests)
+if(CPDIP_NODE AND EXISTS ${CPDIP_WEB_MODULES}/@foxglove/ws-protocol AND EXISTS ${CPDIP_WEB_MODULES}/ws)
+  list(APPEND cpdip_web_tests live)
+else()
+  message(WARNING "web.live left out: it needs node and web/node_modules (scripts/deps.sh)")
+endif()
 if(CPDIP_BROWSER_TESTS)
-  find_program(CPDIP_NODE node)
-  find_program(CPDIP_CHROMIUM chromium)
-  set(CPDIP_WEB_MODULES ${PROJECT_SOURCE_DIR}/web/node_modules)
-  if(NOT CPDIP_NODE OR NOT CPDIP_CHROMIUM OR NOT EXISTS ${CPDIP_WEB_MODULES}/playwright-core
-     OR NOT EXISTS ${CPDIP_WEB_MODULES}/pngjs)
+  if(CPDIP_NODE AND CPDIP_CHROMIUM AND EXISTS ${CPDIP_WEB_MODULES}/playwright-core
+     AND EXISTS ${CPDIP_WEB_MODULES}/pngjs)
+    list(APPEND cpdip_web_tests report plot live_page)
+  else()
     message(WARNING "browser tests left out: they need node, chromium and web/node_modules "
             "(scripts/deps.sh installs all three)")
-  else()
-    foreach(t report plot)
-      add_test(NAME web.${t} COMMAND ${CPDIP_NODE} ${PROJECT_SOURCE_DIR}/web/test/${t}.test.mjs)
-      set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RESOURCE_LOCK realtime
-        ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM}")
-    endforeach()
   endif()
 endif()
+foreach(t IN LISTS cpdip_web_tests)
+  add_test(NAME web.${t} COMMAND ${CPDIP_NODE} ${PROJECT_SOURCE_DIR}/web/test/${t}.test.mjs)
+  set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RESOURCE_LOCK realtime
+    ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM}")
+endforeach()

@@ -18,9 +18,12 @@ if(NOT CPDIP_UPLOT_JS OR NOT CPDIP_UPLOT_CSS)
           "${CPDIP_WEB_DIR}/node_modules/uplot: run scripts/deps.sh, or `npm ci` in web/")
 endif()
 set(CPDIP_ASSET_FILES ${CPDIP_WEB_DIR}/report.html ${CPDIP_WEB_DIR}/report.js
-    ${CPDIP_WEB_DIR}/report.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
+    ${CPDIP_WEB_DIR}/report.css ${CPDIP_WEB_DIR}/live.html ${CPDIP_WEB_DIR}/live.js
+    ${CPDIP_WEB_DIR}/live.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
 set(CPDIP_ASSETS "report_html=${CPDIP_WEB_DIR}/report.html|report_js=${CPDIP_WEB_DIR}/report.js|\
-report_css=${CPDIP_WEB_DIR}/report.css|uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
+report_css=${CPDIP_WEB_DIR}/report.css|live_html=${CPDIP_WEB_DIR}/live.html|\
+live_js=${CPDIP_WEB_DIR}/live.js|live_css=${CPDIP_WEB_DIR}/live.css|\
+uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
 set(CPDIP_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.cpp)
 add_custom_command(OUTPUT ${CPDIP_ASSETS_CPP}
   COMMAND ${CMAKE_COMMAND} "-DASSETS=${CPDIP_ASSETS}" -DOUT=${CPDIP_ASSETS_CPP}
@@ -34,6 +37,7 @@ add_executable(cpdip_cli
   cmd_report.cpp
   cmd_plot.cpp
   plot.cpp
+  live_view.cpp
   main.cpp
   version.cpp
   cli_util.cpp

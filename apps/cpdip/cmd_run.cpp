@@ -23,6 +23,7 @@
 #include "cpdip/runtime/plant_server.hpp"
 #include "cpdip/runtime/runner.hpp"
 #include "cpdip/runtime/udp.hpp"
+#include "live_view.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -122,6 +123,7 @@ rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
 }
 
 struct RunOptions {
+  LiveRequest live;
   std::string scenario, preset, params, plant = "sim", log, arm;
   double duration_s = 0.0;  // the scenario's unless given
   double arm_window_deg = 5.0;
@@ -282,6 +284,13 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
     plant = std::move(p);
   }
 
+  // the live view before real time (its thread then moves off the loop's core)
+  InstallStopHandlers();
+  std::unique_ptr<live::Server> server;
+  if (o.live.on(app)) {
+    server = StartLive(o.live, fmt::format("run {} ({})", s.name, o.plant), s.config.rig,
+                       s.config.rail_limit_m, cfg.controller.period_s, true, &g_stop);
+  }
   // real time first, so that the log's writer thread starts off the loop's core
   const std::vector<int> cpus = rt::AllowedCpus();
   const rt::RealtimeStatus rts = rt::ApplyRealtime(request);
@@ -289,6 +298,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   for (int c : cpus) {
     if (c != rts.cpu) writer_cpus.push_back(c);
   }
+  if (server) server->PinTo(writer_cpus);
   std::unique_ptr<runlog::Writer> log;
   if (!o.log.empty()) {
     nlohmann::json h;
@@ -315,11 +325,16 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
     h["realtime"] = RealtimeJson(rts);
     log = std::make_unique<runlog::Writer>(o.log, h.dump(), writer_cpus);
   }
-  InstallStopHandlers();
   rt::RunnerResult r;
-  rt::RunLoop(cfg, *plant, log.get(), &g_stop, r);
+  rt::RunLoop(cfg, *plant, log.get(), &g_stop, r, server.get());
   if (log) log->Close();
-  const nlohmann::json j = RunJson(r, rts, log.get(), o.plant, arm);
+  nlohmann::json j = RunJson(r, rts, log.get(), o.plant, arm);
+  if (server) {
+    server->Close(1.0);
+    if (server->stop_requested() && r.stopped_by == rt::StoppedBy::kSignal)
+      j["stopped_by"] = "page";
+    j["live"] = LiveJson(*server);
+  }
   if (o.json) {
     EmitJson(j);
   } else {
@@ -556,6 +571,7 @@ void AddRunCommands(CLI::App& app) {
   r->add_option("--cpu", ro.cpu, "the core to pin the loop to (default the last one)");
   r->add_flag("--no-rt", ro.no_rt, "ask for no SCHED_FIFO, no locked memory, no pinning");
   r->add_flag("--json", ro.json, "the summary as JSON on stdout");
+  AddLiveOptions(r, ro.live);
   r->callback([r] { RunRun(ro, *r); });
 
   static ServeOptions so;

@@ -12,6 +12,8 @@
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/scenario_file.hpp"
+#include "cpdip/runtime/realtime.hpp"
+#include "live_view.hpp"
 #include "plot.hpp"
 #include "simulate_report.hpp"
 
@@ -64,13 +66,63 @@ struct SimulateOptions {
   bool ideal = false;
   std::string out;
   bool json = false;
+  LiveRequest live;
+  double speed = 1.0;
 };
+
+// the live view's record of one simulated period
+runlog::CycleRecord LiveRecord(const PeriodView& v) {
+  runlog::CycleRecord c;
+  c.cycle = static_cast<std::uint64_t>(v.k);
+  c.t_s = v.t;
+  for (int i = 0; i < 3; ++i) c.measured[i] = v.measured[i];
+  for (int i = 0; i < 6; ++i) {
+    c.estimate[i] = v.estimate[i];
+    c.true_state[i] = v.x[i];
+  }
+  c.u_controller_v = v.u_controller;
+  c.u_v = v.u;
+  c.supervisor = static_cast<std::uint8_t>(v.supervisor);
+  c.trip = static_cast<std::uint8_t>(v.trip);
+  c.flags =
+      runlog::kCycleTrueState | runlog::kCycleFresh | (v.saturated ? runlog::kCycleSaturated : 0);
+  return c;
+}
 
 void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,
                                app.count("--duration") > 0, o.ideal);
   s.config.record = !o.out.empty();
-  const SimulationResult r = Simulate(s.config);
+  const bool live = o.live.on(app);
+  if (!live && app.count("--speed") > 0)
+    throw InputError("--speed: paces a --live run; add --live");
+  if (!(o.speed > 0.0) || o.speed > 1000.0) {
+    throw InputError(fmt::format("--speed {}: expected more than 0 and at most 1000", o.speed));
+  }
+  std::unique_ptr<live::Server> server;
+  SimulationResult r;
+  if (live) {
+    ValidateSimulation(s.config);
+    server = StartLive(o.live, "simulate " + s.name, s.config.rig, s.config.rail_limit_m,
+                       s.config.controller.period_s, false, nullptr);
+    // paced at `speed` times real time: period k is handed on at start + t_k / speed
+    const std::int64_t start = rt::NowNs();
+    std::int64_t last_wake = start;
+    r = Simulate(s.config, [&](const PeriodView& v) {
+      runlog::CycleRecord c = LiveRecord(v);
+      const std::int64_t worked = rt::NowNs();
+      const std::int64_t deadline = start + std::llround(v.t / o.speed * 1e9);
+      rt::SleepUntilNs(deadline);
+      const std::int64_t wake = rt::NowNs();
+      c.latency_us = static_cast<float>(std::max<std::int64_t>(0, wake - deadline) * 1e-3);
+      c.compute_us = static_cast<float>((worked - last_wake) * 1e-3);
+      last_wake = wake;
+      server->Push(c);
+    });
+    server->Close(1.0);
+  } else {
+    r = Simulate(s.config);
+  }
   const nlohmann::json summary = SummaryJson(s, r);
   bool figure = false;
   if (!o.out.empty()) {
@@ -89,7 +141,9 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
     }
   }
   if (o.json) {
-    EmitJson(summary);
+    nlohmann::json j = summary;
+    if (server) j["live"] = LiveJson(*server);
+    EmitJson(j);
   } else {
     std::cout << SummaryText(summary);
     if (!o.out.empty()) {
@@ -245,6 +299,8 @@ void AddSimulateCommands(CLI::App& app) {
               "exact full-state feedback: no sensors, filters, saturation, disturbance");
   s->add_option("--out", opt.out, "write DIR/trajectory.csv and DIR/summary.json");
   s->add_flag("--json", opt.json, "the summary as JSON on stdout");
+  AddLiveOptions(s, opt.live);
+  s->add_option("--speed", opt.speed, "with --live: X times real time (default 1)");
   s->callback([s] { RunSimulate(opt, *s); });
 
   static BatchOptions b;

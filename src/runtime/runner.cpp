@@ -66,7 +66,7 @@ void SetPrediction(RunnerConfig& config, const Rig& rig) {
 }
 
 void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
-             const std::atomic<bool>* stop, RunnerResult& r) {
+             const std::atomic<bool>* stop, RunnerResult& r, CycleTap* tap) {
   cfg.Validate();
   Controller controller(cfg.controller);
   Supervisor supervisor(cfg.limits);
@@ -190,7 +190,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     }
     r.u_v.Add(u);
     const bool overran = t_done > deadline + period_ns;
-    if (log) {
+    if (log || tap) {
       runlog::CycleRecord c;
       c.cycle = k;
       c.t_s = now_s;
@@ -210,7 +210,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       c.flags |= (fresh ? runlog::kCycleFresh : 0) | (predicted ? runlog::kCyclePredicted : 0) |
                  (out.saturated ? runlog::kCycleSaturated : 0) |
                  (overran ? runlog::kCycleOverrun : 0);
-      log->Push(c);
+      if (log) log->Push(c);
+      if (tap) tap->Push(c);
     }
     if (supervisor.tripped() && !was_tripped) {
       const Trip& t = supervisor.trip();

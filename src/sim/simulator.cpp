@@ -131,8 +131,9 @@ std::optional<std::string> FallReason(const SimulationConfig& c, const State& x,
 // four in lockstep (their plants' RK4 stages interleaved).
 class Run {
  public:
-  explicit Run(const SimulationConfig& config)
+  explicit Run(const SimulationConfig& config, const PeriodObserver* observer = nullptr)
       : c_(config),
+        observer_(observer),
         steps_(std::lround(config.duration_s / config.controller.period_s)),
         plant_(EffectivePlantParams(config), config.x0),
         controller_(EffectiveControllerParams(config)),
@@ -156,6 +157,20 @@ class Run {
     const PeriodResult p = StepPeriod(plant_, controller_, supervisor_, k_ == 0, t);
     recorder_.Add(t, x, p.u_v, p.measurement.positions, p.output.estimate,
                   p.output.saturated && supervisor_.state() == SupervisorState::kRunning);
+    if (observer_ != nullptr && *observer_) {
+      PeriodView v;
+      v.k = k_;
+      v.t = t;
+      v.x = x;
+      v.u = p.u_v;
+      v.u_controller = p.output.u_v;
+      v.measured = p.measurement.positions;
+      v.estimate = p.output.estimate;
+      v.supervisor = supervisor_.state();
+      v.trip = supervisor_.trip().reason;
+      v.saturated = p.output.saturated;
+      (*observer_)(v);
+    }
     done_ = k_++ == steps_;
     return !done_;
   }
@@ -179,6 +194,7 @@ class Run {
 
  private:
   const SimulationConfig& c_;
+  const PeriodObserver* observer_;
   const long steps_;
   SimulatedPlant plant_;
   Controller controller_;
@@ -209,9 +225,11 @@ void RunLockstep(std::vector<Run>& runs, double period_s) {
 
 }  // namespace
 
-SimulationResult Simulate(const SimulationConfig& c) {
+SimulationResult Simulate(const SimulationConfig& c) { return Simulate(c, PeriodObserver{}); }
+
+SimulationResult Simulate(const SimulationConfig& c, const PeriodObserver& observer) {
   ValidateSimulation(c);
-  Run run(c);
+  Run run(c, &observer);
   while (run.Sample()) run.Advance();
   return run.Finish();
 }

@@ -420,5 +420,30 @@ TEST(TrajectoryCsv, EverySampleReadsBackExactly) {
   EXPECT_EQ(k, r.trajectory.size());
 }
 
+// the live view's hook: an observer sees every period as the recorder keeps
+// it, in order, and changes nothing (the result equals the run without one)
+TEST(Simulator, AnObserverSeesEveryPeriodAndChangesNothing) {
+  SimulationConfig c = Preset("fig8");
+  c.duration_s = 2.0;
+  const SimulationResult plain = Simulate(c);
+  std::vector<PeriodView> seen;
+  const SimulationResult observed = Simulate(c, [&](const PeriodView& v) { seen.push_back(v); });
+  ASSERT_EQ(seen.size(), plain.trajectory.size());
+  ASSERT_EQ(observed.trajectory.size(), plain.trajectory.size());
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    const Sample& s = plain.trajectory[i];
+    ASSERT_EQ(seen[i].k, static_cast<long>(i));
+    ASSERT_EQ(seen[i].t, s.t);
+    ASSERT_EQ(seen[i].x, s.x);
+    ASSERT_EQ(seen[i].u, s.u);
+    ASSERT_EQ(seen[i].measured, s.measured);
+    ASSERT_EQ(seen[i].estimate, s.estimated);
+    ASSERT_EQ(observed.trajectory[i].x, s.x);
+    ASSERT_NE(seen[i].supervisor, SupervisorState::kTripped);
+  }
+  EXPECT_EQ(seen.back().supervisor, SupervisorState::kRunning);
+  EXPECT_EQ(observed.summary.u_rms, plain.summary.u_rms);
+}
+
 }  // namespace
 }  // namespace cpdip

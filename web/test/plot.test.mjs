@@ -6,25 +6,15 @@
 // exported runtime log plots; bad input exits 2 naming what was wrong.
 //
 // env: CPDIP_CLI, OUT (a scratch folder), CHROMIUM (default /usr/bin/chromium)
-import { chromium } from 'playwright-core';
 import { PNG } from 'pngjs';
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
-import assert from 'node:assert/strict';
 import { decimate } from './decimate.mjs';
+import { setup, launchChromium } from './harness.mjs';
 
-const cli = process.env.CPDIP_CLI;
-const out = path.resolve(process.env.OUT || 'plot-test');
-assert.ok(cli, 'set CPDIP_CLI to the cpdip program');
-fs.rmSync(out, { recursive: true, force: true });
-fs.mkdirSync(out, { recursive: true });
-const failures = [];
-const check = (ok, what) => {
-  if (!ok) failures.push(what);
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
-};
+const { cli, out, check, finish } = setup('plot-test');
 const cpdip = (...args) => spawnSync(cli, args, { encoding: 'utf8', timeout: 120000 });
 
 function readCsv(file) {
@@ -35,11 +25,7 @@ function readCsv(file) {
   return cols;
 }
 
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-});
+const browser = await launchChromium();
 const tab = await browser.newPage();
 
 // the curves of an SVG figure, as the browser parsed it
@@ -142,8 +128,4 @@ for (const [args, re] of bad) {
 }
 
 await browser.close();
-if (failures.length) {
-  console.log(`\n${failures.length} check(s) failed:\n  ${failures.join('\n  ')}`);
-  process.exit(1);
-}
-console.log('\nall checks passed');
+finish();

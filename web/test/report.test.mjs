@@ -8,25 +8,15 @@
 //
 // env: CPDIP_CLI (the cpdip program), OUT (a scratch folder),
 //      CHROMIUM (default /usr/bin/chromium)
-import { chromium } from 'playwright-core';
 import { spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
 import assert from 'node:assert/strict';
 import { decimate } from './decimate.mjs';
+import { setup, launchChromium } from './harness.mjs';
 
-const cli = process.env.CPDIP_CLI;
-const out = path.resolve(process.env.OUT || 'report-test');
-const browserPath = process.env.CHROMIUM || '/usr/bin/chromium';
-assert.ok(cli, 'set CPDIP_CLI to the cpdip program');
-fs.rmSync(out, { recursive: true, force: true });
-
-const failures = [];
-const check = (ok, what) => {
-  if (!ok) failures.push(what);
-  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
-};
+const { cli, out, check, finish } = setup('report-test');
 
 // 1. the report, as a user writes it
 const run = spawnSync(cli, ['report', '--out', out, '--json'], { encoding: 'utf8', timeout: 300000 });
@@ -41,11 +31,7 @@ const html = fs.readFileSync(page, 'utf8');
 check(!/\b(src|href)\s*=\s*["']?(https?:)?\/\//i.test(html), 'no script, style or link refers to another address');
 
 // 2. the page in chromium, offline
-const browser = await chromium.launch({
-  executablePath: browserPath,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-});
+const browser = await launchChromium();
 const context = await browser.newContext({ viewport: { width: 1200, height: 900 }, offline: true });
 const tab = await context.newPage();
 const consoleErrors = [];
@@ -189,8 +175,4 @@ for (const s of sources) {
 }
 
 await browser.close();
-if (failures.length) {
-  console.log(`\n${failures.length} check(s) failed:\n  ${failures.join('\n  ')}`);
-  process.exit(1);
-}
-console.log(`\nall checks passed; screenshots in ${path.join(out, 'screens')}`);
+finish(`screenshots in ${path.join(out, 'screens')}`);

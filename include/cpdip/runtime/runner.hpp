@@ -78,13 +78,23 @@ struct RunnerResult {
   Range x_m, th1_rad, th2_rad, u_v;  ///< as measured (and commanded), from the first measurement
 };
 
+/// A second consumer of the loop's cycle records besides the log (the live
+/// view): called on the loop's thread once per period, so it must not block,
+/// lock or allocate (a lock-free ring that drops when full, say).
+class CycleTap {
+ public:
+  virtual ~CycleTap() = default;
+  virtual void Push(const runlog::CycleRecord& cycle) noexcept = 0;
+};
+
 /// Runs the loop on the calling thread, which the caller has made real-time
 /// (ApplyRealtime) before starting the log's writer, so that the writer's
 /// thread does not inherit the loop's core.
-/// `log` may be null; `stop` is polled once per period (a signal handler sets it).
+/// `log` and `tap` may be null; `stop` is polled once per period (a signal
+/// handler, or the live view's stop button, sets it).
 /// `result` is filled as the run goes (its histograms are allocated by the
 /// caller, outside the loop).
 void RunLoop(const RunnerConfig& config, LoopPlant& plant, runlog::Writer* log,
-             const std::atomic<bool>* stop, RunnerResult& result);
+             const std::atomic<bool>* stop, RunnerResult& result, CycleTap* tap = nullptr);
 
 }  // namespace cpdip::rt

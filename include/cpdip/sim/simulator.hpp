@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -101,6 +102,26 @@ struct SimulationResult {
 
 /// Validates the configuration (InputError naming what is wrong) and runs it.
 SimulationResult Simulate(const SimulationConfig& config);
+
+/// One period of a simulation as it happened, for an observer (the live view).
+struct PeriodView {
+  long k = 0;                 ///< the period's index
+  double t = 0.0;             ///< its time, s
+  State x = State::Zero();    ///< the true state at t
+  double u = 0.0;             ///< the command written, V
+  double u_controller = 0.0;  ///< the controller's command before the supervisor
+  Eigen::Vector3d measured = Eigen::Vector3d::Zero();  ///< what the sensors read
+  State estimate = State::Zero();                      ///< the controller's estimate
+  SupervisorState supervisor = SupervisorState::kDisarmed;
+  TripReason trip = TripReason::kNone;
+  bool saturated = false;
+};
+using PeriodObserver = std::function<void(const PeriodView&)>;
+
+/// Simulate, calling `observer` (if set) after every period on the calling
+/// thread: it may pace the run against a clock or hand the period on. The
+/// result is the same as without it.
+SimulationResult Simulate(const SimulationConfig& config, const PeriodObserver& observer);
 
 /// Runs every configuration, on `threads` threads (0: all cores); results in
 /// the order given. Every configuration is validated before any runs; an
