@@ -52,7 +52,7 @@ else()
 endif()
 
 # nlohmann-json: the program's JSON, and the live server's client messages
-# (header-only, so the installed library needs nothing of it)
+# (header-only: the installed libraries need nothing of it)
 find_package(nlohmann_json 3 REQUIRED)
 add_subdirectory(src)
 
@@ -74,7 +74,11 @@ endif()
 # installation and the find_package(cpdip) config
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/cpdip DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS cpdip EXPORT cpdipTargets
+set(cpdip_installed cpdip)
+if(TARGET cpdip_live)
+  list(APPEND cpdip_installed cpdip_live)
+endif()
+install(TARGETS ${cpdip_installed} EXPORT cpdipTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

@@ -21,7 +21,6 @@ add_library(cpdip
   runtime/udp.cpp
   runtime/runner.cpp
   runtime/plant_server.cpp
-  live/server.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp
   ident/rig_update.cpp
@@ -41,5 +40,17 @@ target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>
-          $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+)
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# the live view's server (Boost.Beast), a library of its own: what links the
+# core library (the fuzz targets, an outside project) does not compile Beast
+if(NOT CPDIP_FUZZ)
+  add_library(cpdip_live live/server.cpp)
+  add_library(cpdip::live ALIAS cpdip_live)
+  set_target_properties(cpdip_live PROPERTIES EXPORT_NAME live POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(cpdip_live
+    PUBLIC cpdip
+    PRIVATE fmt::fmt Boost::headers Threads::Threads $<BUILD_INTERFACE:cpdip_warnings>
+            $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+endif()

@@ -521,6 +521,7 @@
     const runs = [];
     for (const g of data.experiments) {
       for (const r of g.runs) {
+        if (!r.frames.t.length) continue;  // a run that fell before its first sample
         const end = r.fell ? `, falls at ${num(r.fell_at_s)} s` : '';
         runs.push({ id: r.id, fell: r.fell, label: `${g.figure}: ${r.label}${end}`, frames: r.frames });
       }
@@ -553,6 +554,10 @@
     const fig = el('figure', { class: 'figure', id: 'fig-animation', 'data-figure': 'animation' });
     fig.append(scene);
     s.append(fig);
+    if (!runs.length) {
+      s.append(el('p', { class: 'note', text: 'No trajectory has a sample to animate.' }));
+      return;
+    }
     let run = runs[first], k = 0, playing = false, last = null;
     const A = (R.animation = { frame: 0, time: 0, playing: false, cartX: 0, run: run.id, frames: run.frames.t.length });
     function draw() {

@@ -38,6 +38,7 @@ add_executable(cpdip_cli
   cmd_plot.cpp
   plot.cpp
   live_view.cpp
+  cmd_study.cpp
   main.cpp
   version.cpp
   cli_util.cpp
@@ -57,6 +58,6 @@ add_executable(cpdip_cli
 add_dependencies(cpdip_cli cpdip_version)
 set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
 target_include_directories(cpdip_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
                       cpdip_warnings)
 install(TARGETS cpdip_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -27,6 +27,7 @@ std::string Fig3Text() {
 struct LqrOptions {
   std::string params;
   std::string model = "el";
+  std::string actuator;  // "": the model's input is the force (1 V = 1 N)
   std::string q = PaperQText();
   double r = paper::kR;
   std::string bryson;
@@ -48,7 +49,11 @@ void RunLqr(const LqrOptions& o, const CLI::App& app) {
   if (app.count("--ts") && !o.discrete) {
     throw InputError("--ts is the sample period of a discrete design: give --discrete too");
   }
-  const DesignModel model = MakeDesignModel(LoadRigOption(o.params), o.model);
+  const Rig rig = LoadRigOption(o.params);
+  DesignModel model = MakeDesignModel(rig, o.model);
+  if (!o.actuator.empty()) {
+    model = WithDrive(model, rig.actuator, ParseActuatorModel(o.actuator, "--actuator"));
+  }
   DesignRequest rq;
   if (!o.bryson.empty()) {
     const BrysonWeights w = Bryson(ParseNumberList("--bryson", o.bryson, 6, true), o.umax);
@@ -110,6 +115,9 @@ void AddLqrCommand(CLI::App& app) {
       "--x0", opt.x0,
       fmt::format("initial state for the cost-to-go, mechanical order (default {})", Fig3Text()));
   c->add_option("--params", opt.params, "rig file (TOML); the built-in rig when absent");
+  c->add_option("--actuator", opt.actuator,
+                "design for the drive: force (newton_per_volt) or speed (the rig's speed loop, "
+                "input the speed command in V); default: the input is the force, 1 V = 1 N");
   c->add_flag("--json", opt.json, "machine-readable JSON on stdout");
   c->callback([c] { RunLqr(opt, *c); });
 }

@@ -148,9 +148,14 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
         for (std::size_t c = 0; c < 4; ++c) frames[f.names[c]].push_back(f.values[c][k]);
       }
       jr["frames"] = std::move(frames);
-      if (runs[i].group == "fig3") {
+      if (runs[i].group == "fig3" && r.trajectory.empty()) {
+        jr["first_movement"] = {{"x", "-"}, {"th1", "-"}, {"th2", "-"}};  // fell at t = 0
+      } else if (runs[i].group == "fig3") {
         // the paper's test: the sign of each coordinate's change after 50 ms
-        const State d = r.trajectory.at(50).x - runs[i].config.x0;
+        // (or at the last sample of a run that fell before)
+        const std::size_t at = std::min<std::size_t>(50, r.trajectory.size() - 1);
+        const State d = r.trajectory.at(at).x - runs[i].config.x0;
+        jr["first_movement_at_s"] = r.trajectory.at(at).t;
         const auto sign = [](double v) { return v > 0 ? "+" : (v < 0 ? "-" : "0"); };
         jr["first_movement"] = {{"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}};
       }

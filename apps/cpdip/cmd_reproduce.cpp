@@ -32,6 +32,7 @@
 #include "lqr_report.hpp"
 #include "reproduce.hpp"
 #include "simulate_report.hpp"
+#include "study.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -300,6 +301,45 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
         sign(d[1]), sign(d[2]),
         (d[0] > 0 && d[1] > 0 && d[2] < 0) ? "  (as the paper)" : "  (not as the paper)");
     j[ideal ? "fig3_ideal_first_move" : "fig3_first_move"] = {d[0], d[1], d[2]};
+  }
+  // rail friction beyond viscous: can stiction hold the cart off centre?
+  out << "Fig 6 with rail friction (Coulomb Fc, stiction Fs = 1.5 Fc; cart.coulomb_friction, "
+         "cart.static_friction):\n";
+  nlohmann::json jf = nlohmann::json::array();
+  {
+    std::vector<SimulationConfig> fc_runs;
+    const std::vector<double> levels = {0.25, 0.5, 1.0, 2.0};
+    for (double fc : levels) {
+      SimulationConfig c = Preset("fig6");
+      c.rig = rig;
+      c.rig.cart.coulomb_friction_n = fc;
+      c.rig.cart.static_friction_n = 1.5 * fc;
+      c.record = false;
+      fc_runs.push_back(c);
+    }
+    const std::vector<SimulationResult> fr = SimulateBatch(fc_runs, 0);
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      const SimulationSummary& m = fr[i].summary;
+      out << fmt::format(
+          "  Fc = {:<5} N  x {:>7.1f} .. {:<7.1f} mm  th1 {:>6.2f} .. {:<6.2f} deg  th2 {:>6.2f} "
+          ".. "
+          "{:<6.2f} deg  {}\n",
+          levels[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
+          m.th2_min * kDeg, m.th2_max * kDeg,
+          fr[i].fell ? fmt::format("FELL at {:.3f} s", *fr[i].fell_at_s) : "balanced 20 s");
+      jf.push_back({{"coulomb_friction_n", levels[i]},
+                    {"static_friction_n", 1.5 * levels[i]},
+                    {"fell", fr[i].fell},
+                    {"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
+                    {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
+                    {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}}});
+    }
+  }
+  j["rail_friction"] = jf;
+  {
+    const nlohmann::json study = DriveStudy(rig);
+    out << DriveStudySummary(study);
+    j["drive_study"] = {{"holding", study["holding"]}, {"chosen", study["chosen"]}};
   }
   out << "what the model leaves out that the rig had:\n"
          "  - the drive: the paper's +-10 V is a speed command to a 400 W servo in speed mode; "

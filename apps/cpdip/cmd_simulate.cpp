@@ -58,6 +58,7 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
 namespace {
 
 struct SimulateOptions {
+  std::string params;
   std::string scenario;
   std::string preset;
   std::string gain;
@@ -92,6 +93,11 @@ runlog::CycleRecord LiveRecord(const PeriodView& v) {
 void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,
                                app.count("--duration") > 0, o.ideal);
+  if (!o.params.empty()) {
+    // the rig file's physics, sensors and drive under the scenario's gain
+    s.config.rig = LoadRigOption(o.params);
+    s.assumptions.push_back("rig: from --params " + o.params);
+  }
   s.config.record = !o.out.empty();
   const bool live = o.live.on(app);
   if (!live && app.count("--speed") > 0)
@@ -100,30 +106,46 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
     throw InputError(fmt::format("--speed {}: expected more than 0 and at most 1000", o.speed));
   }
   std::unique_ptr<live::Server> server;
-  SimulationResult r;
   if (live) {
     ValidateSimulation(s.config);
     server = StartLive(o.live, "simulate " + s.name, s.config.rig, s.config.rail_limit_m,
                        s.config.controller.period_s, false, nullptr);
-    // paced at `speed` times real time: period k is handed on at start + t_k / speed
-    const std::int64_t start = rt::NowNs();
-    std::int64_t last_wake = start;
-    r = Simulate(s.config, [&](const PeriodView& v) {
-      runlog::CycleRecord c = LiveRecord(v);
-      const std::int64_t worked = rt::NowNs();
-      const std::int64_t deadline = start + std::llround(v.t / o.speed * 1e9);
-      rt::SleepUntilNs(deadline);
-      const std::int64_t wake = rt::NowNs();
-      c.latency_us = static_cast<float>(std::max<std::int64_t>(0, wake - deadline) * 1e-3);
-      c.compute_us = static_cast<float>((worked - last_wake) * 1e-3);
-      last_wake = wake;
-      server->Push(c);
-    });
-    server->Close(1.0);
-  } else {
-    r = Simulate(s.config);
   }
-  const nlohmann::json summary = SummaryJson(s, r);
+  // the first movement as the paper tests Fig 3: the state 50 ms in (or the
+  // last one of a run that fell before); with --live each period paced at
+  // `speed` times real time (handed on at start + t_k / speed) and handed on
+  const long k_first = std::lround(0.05 / s.config.controller.period_s);
+  PeriodView first_view;
+  bool have_first = false;
+  const std::int64_t start = rt::NowNs();
+  std::int64_t last_wake = start;
+  const SimulationResult r = Simulate(s.config, [&](const PeriodView& v) {
+    if (v.k <= k_first) {
+      first_view = v;
+      have_first = true;
+    }
+    if (!server) return;
+    runlog::CycleRecord c = LiveRecord(v);
+    const std::int64_t worked = rt::NowNs();
+    const std::int64_t deadline = start + std::llround(v.t / o.speed * 1e9);
+    rt::SleepUntilNs(deadline);
+    const std::int64_t wake = rt::NowNs();
+    c.latency_us = static_cast<float>(std::max<std::int64_t>(0, wake - deadline) * 1e-3);
+    c.compute_us = static_cast<float>((worked - last_wake) * 1e-3);
+    last_wake = wake;
+    server->Push(c);
+  });
+  if (server) server->Close(1.0);
+  nlohmann::json summary = SummaryJson(s, r);
+  const auto sign = [](double d) { return d > 0 ? "+" : (d < 0 ? "-" : "0"); };
+  if (have_first) {
+    const State d = first_view.x - s.config.x0;
+    summary["first_movement"] = {
+        {"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}, {"at_s", first_view.t}};
+  } else {
+    summary["first_movement"] = nullptr;  // fell before its first sample
+  }
+  summary["caught"] = !r.fell;
   bool figure = false;
   if (!o.out.empty()) {
     WriteRunFiles(o.out, r, summary);
@@ -146,6 +168,14 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
     EmitJson(j);
   } else {
     std::cout << SummaryText(summary);
+    if (have_first) {
+      const auto& f = summary["first_movement"];
+      std::cout << fmt::format(
+          "first movement (after {:.3f} s): x {}, th1 {}, th2 {} (the paper's Fig 3: +, +, -); "
+          "the links {}\n",
+          f["at_s"].get<double>(), f["x"].get<std::string>(), f["th1"].get<std::string>(),
+          f["th2"].get<std::string>(), r.fell ? "fell" : "were caught");
+    }
     if (!o.out.empty()) {
       std::cout << fmt::format("wrote {0}/trajectory.csv, {1}{0}/summary.json\n", o.out,
                                figure ? fmt::format("{}/trajectory.svg and ", o.out) : "");
@@ -154,6 +184,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
 }
 
 struct BatchOptions {
+  std::string params;
   std::string scenario, preset, th1 = "-0.1:0.1:5", th2 = "-0.1:0.1:5", gains, out;
   double duration_s = 0.0;
   int threads = 0;
@@ -178,6 +209,8 @@ std::vector<double> Range(const std::string& option, const std::string& text) {
 void RunBatch(const BatchOptions& o, const CLI::App& app) {
   const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
                                         app.count("--duration") > 0, o.ideal);
+  Scenario with_rig = base;
+  if (!o.params.empty()) with_rig.config.rig = LoadRigOption(o.params);
   std::vector<Gain> gains = {base.config.controller.K};
   if (!o.gains.empty()) {
     gains.clear();
@@ -199,7 +232,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
   for (std::size_t g = 0; g < gains.size(); ++g) {
     for (double a : th1) {
       for (double b : th2) {
-        SimulationConfig c = base.config;
+        SimulationConfig c = with_rig.config;
         c.controller.K = gains[g];
         c.x0[1] = a;
         c.x0[2] = b;
@@ -292,6 +325,7 @@ void AddSimulateCommands(CLI::App& app) {
       "simulate", "Simulate an experiment on the rig (1 ms sampling, encoders, filters, +-10 V)");
   s->add_option("scenario", opt.scenario, "scenario file (TOML); see docs/simulation.md");
   s->add_option("--preset", opt.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  s->add_option("--params", opt.params, "rig file (TOML) under the scenario's gain (rigs/*.toml)");
   s->add_option("--gain", opt.gain, "K on [x, th1, th2, xd, th1d, th2d] (u = -K (x - x_ref))");
   s->add_option("--x0", opt.x0, "initial state x,th1,th2,xd,th1d,th2d; write --x0=-0.1,...");
   s->add_option("--duration", opt.duration_s, "length of the run, s");
@@ -308,6 +342,7 @@ void AddSimulateCommands(CLI::App& app) {
       "batch", "Run a grid of initial angles (and a list of gains) on all cores");
   c->add_option("scenario", b.scenario, "scenario file (TOML)");
   c->add_option("--preset", b.preset, "the base scenario (default fig6)");
+  c->add_option("--params", b.params, "rig file (TOML) under the scenario's gain");
   c->add_option("--th1", b.th1, "initial th1 grid FROM:TO:N, rad (default -0.1:0.1:5)");
   c->add_option("--th2", b.th2, "initial th2 grid FROM:TO:N, rad (default -0.1:0.1:5)");
   c->add_option("--gains", b.gains,

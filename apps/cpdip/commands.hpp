@@ -16,5 +16,6 @@ void AddRunCommands(CLI::App& app);       // run, plant serve, rt-check
 void AddLogCommand(CLI::App& app);        // log check | recover | export
 void AddReportCommand(CLI::App& app);     // report
 void AddPlotCommand(CLI::App& app);       // plot
+void AddStudyCommand(CLI::App& app);      // study drive
 
 }  // namespace cpdip::cli

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddLogCommand(app);
   cpdip::cli::AddReportCommand(app);
   cpdip::cli::AddPlotCommand(app);
+  cpdip::cli::AddStudyCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

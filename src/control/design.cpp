@@ -44,6 +44,29 @@ Eigen::Matrix<double, 1, 6> MechanicalGain(const DesignModel& model, const Eigen
 
 }  // namespace
 
+ActuatorModel ParseActuatorModel(std::string_view text, std::string_view what) {
+  if (text == "force") return ActuatorModel::kForce;
+  if (text == "speed") return ActuatorModel::kSpeed;
+  throw InputError(fmt::format("{} {}: expected force or speed", what, text));
+}
+
+DesignModel WithDrive(const DesignModel& m, const ActuatorParams& drive, ActuatorModel mode) {
+  DesignModel out = m;
+  const Eigen::Index n = m.A.rows();
+  // dF/du and dF/dx on the mechanical state [x, th1, th2, xd, th1d, th2d]
+  Eigen::RowVectorXd per_state = Eigen::RowVectorXd::Zero(n);
+  double per_volt = drive.newton_per_volt;
+  if (mode == ActuatorModel::kSpeed) {
+    per_volt = drive.speed_loop_gain * drive.speed_per_volt;
+    per_state(3) = -drive.speed_loop_gain;
+  }
+  // x_mech = to_mechanical x: F = per_volt u + per_state to_mechanical x
+  out.A = m.A + m.B * per_state * m.to_mechanical;
+  out.B = m.B * per_volt;
+  out.name = m.name + (mode == ActuatorModel::kSpeed ? "+speed" : "+force");
+  return out;
+}
+
 DesignModel MakeDesignModel(const Rig& rig, std::string_view name, std::string_view what) {
   DesignModel m;
   m.name = std::string(name);
@@ -103,11 +126,13 @@ DesignReport DesignAndAnalyse(const DesignModel& model, const DesignRequest& rq)
 
 Eigen::Matrix<double, 1, 6> DesignGain(const Rig& rig, std::string_view model,
                                        const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                                       bool discrete, double period_s) {
+                                       bool discrete, double period_s,
+                                       std::optional<ActuatorModel> drive) {
   if (discrete && (!(period_s > 0.0) || !std::isfinite(period_s))) {
     throw InputError(fmt::format("sample period {} s: expected a finite period > 0", period_s));
   }
-  const DesignModel m = MakeDesignModel(rig, model);
+  DesignModel m = MakeDesignModel(rig, model);
+  if (drive) m = WithDrive(m, rig.actuator, *drive);
   return MechanicalGain(m, DesignOn(PlantOf(m, discrete, period_s), Q, R).K);
 }
 

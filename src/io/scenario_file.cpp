@@ -86,6 +86,7 @@ ScenarioField Vector(std::string_view section, std::string_view key, std::string
 constexpr std::array<std::string_view, 2> kPlants = {"bm", "el"};
 constexpr std::array<std::string_view, 2> kIntegrators = {"dopri", "rk4"};
 constexpr std::array<std::string_view, 3> kModels = {"el", "exact-circuit", "paper-circuit"};
+constexpr std::array<std::string_view, 2> kDrives = {"force", "speed"};
 constexpr std::array<std::string_view, 5> kPresets = {"fig3", "fig6", "fig7", "fig7-literal",
                                                       "fig8"};
 
@@ -306,6 +307,21 @@ std::vector<ScenarioField> MakeSchema() {
       return V(s.design->model);
     };
     f.set = [](Scenario& s, const V& v) { Design(s).model = std::get<std::string>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Field("controller", "actuator", "",
+                            "design with the rig's drive folded into the model: \"force\" "
+                            "(newton_per_volt) or \"speed\" (its speed loop; the input is the "
+                            "speed command)",
+                            Kind::kChoice);
+    f.choices = kDrives;
+    f.unset = "the model's input is the force, 1 V = 1 N";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.design || s.design->actuator.empty()) return std::nullopt;
+      return V(s.design->actuator);
+    };
+    f.set = [](Scenario& s, const V& v) { Design(s).actuator = std::get<std::string>(v); };
     t.push_back(f);
   }
   {
@@ -952,8 +968,9 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
   const bool has_gain = given.count("controller.gain") > 0;
   const bool has_design =
       empty_controller || std::any_of(given.begin(), given.end(), [](const std::string& k) {
-        return k == "controller.model" || k == "controller.q" || k == "controller.r" ||
-               k == "controller.bryson" || k == "controller.umax" || k == "controller.discrete";
+        return k == "controller.model" || k == "controller.actuator" || k == "controller.q" ||
+               k == "controller.r" || k == "controller.bryson" || k == "controller.umax" ||
+               k == "controller.discrete";
       });
   if (has_design) Design(s);
   bool designed = false;
@@ -985,7 +1002,10 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       if (weights) {
         try {
           s.config.controller.K =
-              DesignGain(s.config.rig, d.model, q, rr, d.discrete, s.config.controller.period_s);
+              DesignGain(s.config.rig, d.model, q, rr, d.discrete, s.config.controller.period_s,
+                         d.actuator.empty() ? std::nullopt
+                                            : std::optional<ActuatorModel>(ParseActuatorModel(
+                                                  d.actuator, "controller.actuator")));
           designed = true;
         } catch (const InputError& e) {
           r.Add(fmt::format("{}: [controller]: {}", r.Where(*controller), e.what()));

@@ -130,12 +130,28 @@ std::vector<FieldSpec> MakeRootFields() {
 
 struct Schema {
   std::vector<FieldSpec> root = MakeRootFields();
-  std::array<FieldSpec, 2> cart = {
+  std::array<FieldSpec, 4> cart = {
       Number<&Rig::cart, &CartParams::mass_kg>("mass", "m0", "kg", "mass of the cart", 0.0, true,
                                                1000.0),
       Number<&Rig::cart, &CartParams::friction_n_s_per_m>(
           "friction", "c", "N s/m", "viscous friction coefficient between cart and rail", 0.0,
           false, 1.0e4),
+      [] {
+        FieldSpec f = Number<&Rig::cart, &CartParams::coulomb_friction_n>(
+            "coulomb_friction", "Fc", "N",
+            "Coulomb (sliding) friction of the rail, -Fc sign(xd) while the cart moves; 0: none",
+            0.0, false, 1.0e4);
+        f.required = false;
+        return f;
+      }(),
+      [] {
+        FieldSpec f = Number<&Rig::cart, &CartParams::static_friction_n>(
+            "static_friction", "Fs", "N",
+            "stiction: a cart at rest stays while it needs at most this to stay; 0: Fc", 0.0, false,
+            1.0e4);
+        f.required = false;
+        return f;
+      }(),
   };
   std::array<FieldSpec, 5> link1 = LinkFields<&Rig::link1>("m1", "l1", "Lp1", "I1", "b1");
   std::array<FieldSpec, 5> link2 = LinkFields<&Rig::link2>("m2", "l2", "Lp2", "I2", "b2");
@@ -179,7 +195,7 @@ struct Schema {
       Number<&Rig::filters, &FilterParams::damping>("damping", "zeta", "", "eq 32 damping ratio",
                                                     0.0, true, 10.0),
   };
-  std::array<FieldSpec, 5> actuator = {
+  std::array<FieldSpec, 6> actuator = {
       Number<&Rig::actuator, &ActuatorParams::max_voltage_v>(
           "max_voltage", "", "V", "the command saturates at +-this", 0.0, true, 1e4),
       Number<&Rig::actuator, &ActuatorParams::newton_per_volt>(
@@ -207,6 +223,14 @@ struct Schema {
           1e3),
       Number<&Rig::actuator, &ActuatorParams::speed_loop_gain>(
           "speed_loop_gain", "", "N s/m", "speed mode: force per unit speed error", 0.0, true, 1e6),
+      [] {
+        FieldSpec f = Number<&Rig::actuator, &ActuatorParams::force_limit_n>(
+            "force_limit", "", "N",
+            "the drive's largest force either way (its current limit), in both modes; 1e6: none",
+            0.0, true, 1e6);
+        f.required = false;
+        return f;
+      }(),
   };
   std::array<SectionSpec, 8> sections = {
       SectionSpec{"", "the rig as a whole", true, root},
@@ -349,6 +373,13 @@ std::vector<RigViolation> Violations(const Rig& rig) {
   };
   has_inertia(rig.link1, "link1");
   has_inertia(rig.link2, "link2");
+  if (rig.cart.static_friction_n > 0.0 &&
+      rig.cart.static_friction_n < rig.cart.coulomb_friction_n) {
+    out.push_back({"cart.static_friction", FormatNumber(rig.cart.static_friction_n),
+                   fmt::format("at least cart.coulomb_friction = {} N (sticking holds at least "
+                               "what sliding loses), or 0 for equal",
+                               FormatNumber(rig.cart.coulomb_friction_n))});
+  }
   return out;
 }
 

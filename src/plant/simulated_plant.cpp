@@ -24,6 +24,12 @@ void SimulatedPlantParams::Validate() const {
       !(force_pulse.duration_s >= 0.0) || !std::isfinite(force_pulse.duration_s)) {
     throw InputError("force pulse: force and start must be finite, duration finite and >= 0");
   }
+  if (rig.cart.HasRailFriction() && !ideal &&
+      (form != PlantForm::kEulerLagrange || integrator != Integrator::kRk4)) {
+    throw InputError(
+        "cart.coulomb_friction / cart.static_friction: the stick-slip rail needs the "
+        "Euler-Lagrange plant by RK4");
+  }
   if (!(computation_delay_s >= 0.0) || !std::isfinite(computation_delay_s)) {
     throw InputError(
         fmt::format("computation delay {} s: expected a finite delay >= 0", computation_delay_s));
@@ -32,7 +38,8 @@ void SimulatedPlantParams::Validate() const {
 
 bool SimulatedPlantParams::ConstantForceRk4() const {
   return form == PlantForm::kEulerLagrange && integrator == Integrator::kRk4 &&
-         (ideal || rig.actuator.model == ActuatorModel::kForce) && computation_delay_s == 0.0;
+         (ideal || rig.actuator.model == ActuatorModel::kForce) && computation_delay_s == 0.0 &&
+         (ideal || !rig.cart.HasRailFriction());
 }
 
 namespace {
@@ -46,10 +53,12 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
     : params_(Validated(params)),
       el_(params_.rig),
       actuator_{params_.rig.actuator},
+      stick_slip_(params_.rig.cart.HasRailFriction() && !params_.ideal),
       sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
                params_.seed),
       x_(x0) {
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
+  stuck_ = stick_slip_ && x0[3] == 0.0;
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
 }
 
@@ -81,9 +90,57 @@ double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
   return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
 }
 
+// Rail friction beyond viscous, as a hybrid model over each RK4 step (no
+// sign function to chatter): a stuck cart stays while the force that holds
+// it (the one that makes xdd = 0; xdd is affine in the force) is within
+// Fs, the links moving on; past Fs it breaks away the way the rest pushes
+// it. A moving cart feels -Fc sign(xd); a step over which xd would change
+// sign ends with the cart stopped and stuck, to be judged again at the next.
+void SimulatedPlant::IntegrateStickSlip(double h, double u) {
+  const double fc = params_.rig.cart.coulomb_friction_n;
+  const double fs = params_.rig.cart.StaticLimit();
+  // the force on the cart, beyond the drive's, that holds it still
+  const auto holding = [&](const State& z) {
+    const double drive = ForceNow(u, z);
+    const double a = el_.Derivative(z, drive)[3];
+    const double b = el_.Derivative(z, drive + 1.0)[3] - a;
+    return -a / b;
+  };
+  if (stuck_) {
+    State z = x_;
+    z[3] = 0.0;
+    const double need = holding(z);
+    if (std::abs(need) <= fs) {
+      const auto f = [&](const State& s) {
+        State d = el_.Derivative(s, ForceNow(u, s) + holding(s));
+        d[0] = 0.0;
+        d[3] = 0.0;
+        return d;
+      };
+      x_ = Rk4Step(f, z, h);
+      x_[3] = 0.0;
+      return;
+    }
+    stuck_ = false;
+    slip_dir_ = need > 0.0 ? -1.0 : 1.0;  // it moves against the force that could not hold it
+  }
+  const double dir = x_[3] > 0.0 ? 1.0 : (x_[3] < 0.0 ? -1.0 : slip_dir_);
+  const auto f = [&](const State& s) { return el_.Derivative(s, ForceNow(u, s) - fc * dir); };
+  State next = Rk4Step(f, x_, h);
+  if (next[3] * dir <= 0.0) {
+    next[3] = 0.0;
+    stuck_ = true;
+  }
+  x_ = next;
+}
+
 void SimulatedPlant::Integrate(double duration, double u) {
   if (left_domain_ || !(duration > 0.0)) return;
   const double h = duration / params_.substeps;
+  if (stick_slip_) {
+    for (int i = 0; i < params_.substeps; ++i) IntegrateStickSlip(h, u);
+    return;
+  }
   if (params_.integrator == Integrator::kDormandPrince) {
     const auto f = [&](const State& z) {
       const double force = ForceNow(u, z);
@@ -136,6 +193,7 @@ void SimulatedPlant::Hold(double dt) {
     throw InputError(fmt::format("plant: hold for {} s: expected a finite step > 0", dt));
   }
   x_.tail<3>().setZero();
+  stuck_ = stick_slip_;
   if (pending_) {
     u_active_ = u_pending_;
     pending_ = false;

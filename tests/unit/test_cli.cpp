@@ -630,5 +630,68 @@ TEST(CliSimulate, TheSupervisorsTripIsInTheJson) {
   std::filesystem::remove(path);
 }
 
+// Fig 3 as the paper tests it: the sign of each coordinate's change after
+// 50 ms, read again from the run's own trajectory.csv, and whether the links
+// were caught (the run did not fall)
+TEST(Cli, SimulateSaysTheFirstMovementAndWhetherTheLinksWereCaught) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cpdip_fig3_" + std::to_string(::getpid()));
+  for (const bool ideal : {false, true}) {
+    const Result r =
+        RunCli("simulate --preset fig3 --json --out " + dir.string() + (ideal ? " --ideal" : ""));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_TRUE(j["first_movement"].is_object());
+    const double at = j["first_movement"]["at_s"].get<double>();
+    EXPECT_LE(at, 0.05 + 1e-12);
+    EXPECT_EQ(j["caught"].get<bool>(), !j["fell"].get<bool>());
+    std::ifstream csv(dir / "trajectory.csv");
+    std::string line, header;
+    std::getline(csv, header);
+    std::vector<std::vector<double>> rows;
+    while (std::getline(csv, line)) {
+      std::vector<double> v;
+      std::stringstream ss(line);
+      std::string cell;
+      while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+      rows.push_back(v);
+    }
+    const auto k = static_cast<std::size_t>(std::lround(at / 1e-3));
+    ASSERT_LT(k, rows.size());
+    const double x0[3] = {0.0, -0.3, 0.5};  // the fig3 preset's start
+    const char* names[3] = {"x", "th1", "th2"};
+    for (int c = 0; c < 3; ++c) {
+      const double d = rows[k][1 + c] - x0[c];
+      EXPECT_EQ(j["first_movement"][names[c]].get<std::string>(), d > 0 ? "+" : "-")
+          << names[c] << (ideal ? " (ideal)" : "");
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// the shipped rig files, under every command that takes a rig
+TEST(Cli, EveryCommandTakesTheShippedRigFiles) {
+  for (const char* rig : {"paper", "identified"}) {
+    const std::string p = std::string(" --params ") + CPDIP_SOURCE_DIR + "/rigs/" + rig + ".toml";
+    for (const std::string& cmd :
+         {std::string("params --json"), std::string("linearize --json"),
+          std::string("circuit --json"), std::string("lqr --json"),
+          std::string("dynamics --state=0,0.1,0,0,0,0 --json"),
+          std::string("simulate --preset fig6 --duration 0.5 --json"),
+          std::string("batch --th1=0:0.05:2 --th2=0:0:1 --duration 0.5 --json"),
+          std::string("run --plant sim --duration 0.2 --no-rt --json")}) {
+      const Result r = RunCli(cmd + p);
+      EXPECT_EQ(r.code, 0) << cmd << p << ": " << r.err;
+      EXPECT_TRUE(nlohmann::json::accept(r.out)) << cmd << p;
+    }
+  }
+  // the identified rig's geometry reaches the simulation: a different run
+  const std::string base = "simulate --preset fig6 --duration 2 --json";
+  const auto a = nlohmann::json::parse(RunCli(base).out);
+  const auto b = nlohmann::json::parse(
+      RunCli(base + " --params " + CPDIP_SOURCE_DIR + "/rigs/identified.toml").out);
+  EXPECT_NE(a["ranges"]["th2_deg"], b["ranges"]["th2_deg"]);
+}
+
 }  // namespace
 }  // namespace cpdip

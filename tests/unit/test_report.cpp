@@ -12,7 +12,6 @@
 #include <fstream>
 #include <numbers>
 #include <random>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -158,7 +157,15 @@ TEST(ReportCommand, WritesOneSelfContainedPageAndItsCsvFiles) {
   EXPECT_EQ(j["bytes"].get<std::size_t>(), html.size());
   EXPECT_LT(html.size(), 10'000'000U);
   // nothing to fetch: no element points elsewhere, and the policy forbids it
-  EXPECT_FALSE(std::regex_search(html, std::regex(R"((src|href)\s*=\s*["']?(https?:)?//)")));
+  // (a plain search: std::regex trips GCC 12's -Wmaybe-uninitialized at -O1)
+  for (const char* attr : {"src=", "href="}) {
+    for (const char* quote : {"\"", "'", ""}) {
+      for (const char* scheme : {"http://", "https://", "//"}) {
+        const std::string bad = std::string(attr) + quote + scheme;
+        EXPECT_EQ(html.find(bad), std::string::npos) << bad;
+      }
+    }
+  }
   EXPECT_NE(html.find("Content-Security-Policy\" content=\"default-src 'none'"), std::string::npos);
   EXPECT_EQ(html.find("{{"), std::string::npos) << "a template marker left in the page";
   const nlohmann::json data = PageData(html);

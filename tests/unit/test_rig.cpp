@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/rig_file.hpp"
+#include "cpdip/paper/paper.hpp"
 
 namespace cpdip {
 namespace {
@@ -254,6 +256,42 @@ TEST(RigFile, LoadsFromDisk) {
   std::ofstream(path) << kGoodRig;
   EXPECT_EQ(LoadRigFile(path).name, "test rig");
   std::filesystem::remove(path);
+}
+
+// rigs/paper.toml is the built-in rig, key for key
+TEST(RigFiles, PaperTomlIsTheBuiltInRig) {
+  const Rig r = LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "paper.toml");
+  EXPECT_EQ(FormatRig(r, false), FormatRig(DefaultRig(), false));
+}
+
+// rigs/identified.toml: its inertias about the pivots, by the closed forms of
+// the locked-joint swings, are the paper's identified J1 and J2 (Section 2.3)
+TEST(RigFiles, IdentifiedRigHasThePapersInertiasAboutThePivots) {
+  const Rig r = LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "identified.toml");
+  const double m1 = r.link1.mass_kg, l1 = r.link1.com_m, I1 = r.link1.inertia_kg_m2;
+  const double m2 = r.link2.mass_kg, l2 = r.link2.com_m, I2 = r.link2.inertia_kg_m2;
+  const double lp1 = r.link1.length_m;
+  // J2 about the elbow with the bottom link locked; J1 about the bottom pivot
+  // with the elbow locked straight
+  const double j2 = m2 * l2 * l2 + I2;
+  const double j1 = m1 * l1 * l1 + I1 + m2 * (lp1 + l2) * (lp1 + l2) + I2;
+  // the file gives link1.length to 9 significant digits and I2 to 3 (exact
+  // here: J2 - m2 l2^2 = 0.000272): J1 within 1e-8 relative, J2 to rounding
+  EXPECT_NEAR(j1 / paper::kJ1 - 1.0, 0.0, 1e-8);
+  EXPECT_NEAR(j2 / paper::kJ2 - 1.0, 0.0, 1e-12);
+  // the printed masses and centres of mass are kept; only Lp1 and I2 differ
+  const Rig d = DefaultRig();
+  EXPECT_EQ(m1, d.link1.mass_kg);
+  EXPECT_EQ(l1, d.link1.com_m);
+  EXPECT_EQ(m2, d.link2.mass_kg);
+  EXPECT_EQ(l2, d.link2.com_m);
+  EXPECT_LT(lp1, d.link1.length_m);
+  // the identification stage's own locked geometry gives the same pivots' J
+  // once its unknown inertia (I1, I2) is added
+  const LockedPendulum elbow = LockedGeometry(r, SwingExperiment::kElbowLocked);
+  const LockedPendulum bottom = LockedGeometry(r, SwingExperiment::kBottomLocked);
+  EXPECT_NEAR(elbow.known_J_kg_m2 + I1, j1, 1e-15);
+  EXPECT_NEAR(bottom.known_J_kg_m2 + I2, j2, 1e-15);
 }
 
 }  // namespace

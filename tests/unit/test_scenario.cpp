@@ -92,7 +92,8 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
       "substeps = 3\nplant = \"bm\"\nintegrator = \"dopri\"\nideal = false\n"
       "initial_state = [0.01, 0.02, -0.03, 0.0, 0.1, 0.0]\nreference = [0.02, 0, 0, 0, 0, 0]\n"
       "computation_delay = 0.0005\nassumptions = [\"a\", \"b\"]\n"
-      "[controller]\nmodel = \"exact-circuit\"\nbryson = [0.3, 0.1, 0.02, inf, 1, 1]\n"
+      "[controller]\nmodel = \"exact-circuit\"\nactuator = \"speed\"\n"
+      "bryson = [0.3, 0.1, 0.02, inf, 1, 1]\n"
       "umax = 12.0\ndiscrete = true\ncart_cutoff = 40.0\nlink_cutoff = 12.5\ndamping = 0.8\n"
       "max_voltage = 9.0\nslew_limit = 5000.0\n"
       "[noise]\nvariance = [1e-7, 2e-6, 3e-6]\n"
@@ -115,6 +116,7 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
   EXPECT_EQ(s.assumptions, (std::vector<std::string>{"a", "b"}));
   ASSERT_TRUE(s.design);
   EXPECT_EQ(s.design->model, "exact-circuit");
+  EXPECT_EQ(s.design->actuator, "speed");
   const std::string printed = FormatScenario(s);
   for (const ScenarioField& f : ScenarioSchema()) {
     // every key set above is printed as a key; its alternatives (a gain beside

@@ -10,12 +10,15 @@
 #include <numbers>
 #include <vector>
 
+#include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/numerics/rk4.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "cpdip/plant/actuator.hpp"
+#include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/sim/simulator.hpp"
 
 namespace cpdip {
@@ -443,6 +446,154 @@ TEST(Simulator, AnObserverSeesEveryPeriodAndChangesNothing) {
   }
   EXPECT_EQ(seen.back().supervisor, SupervisorState::kRunning);
   EXPECT_EQ(observed.summary.u_rms, plain.summary.u_rms);
+}
+
+// The speed-mode drive, on a cart whose links weigh next to nothing (1e-9
+// kg: their pull on the cart is below 1e-8 N), hanging at rest, undamped
+SimulationConfig SpeedServoCart(double gain, double limit) {
+  SimulationConfig c = Preset("fig6");
+  c.rig.link1.mass_kg = 1e-9;
+  c.rig.link2.mass_kg = 1e-9;
+  // no joint dampers: on links this light they would be stiff beyond RK4's reach
+  c.rig.link1.friction_n_m_s_per_rad = 0.0;
+  c.rig.link2.friction_n_m_s_per_rad = 0.0;
+  c.rig.actuator.model = ActuatorModel::kSpeed;
+  c.rig.actuator.speed_per_volt = 0.1;
+  c.rig.actuator.speed_loop_gain = gain;
+  c.rig.actuator.force_limit_n = limit;
+  c.x0 << 0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0;
+  c.noise_variance.setZero();
+  return c;
+}
+
+// a step of the command: the cart's speed is the first-order response of the
+// velocity loop, M v' = Kv (spv u - v) - c v: final value Kv spv u / (Kv + c),
+// time constant M / (Kv + c)
+TEST(SpeedServo, AStepGivesTheFirstOrderResponseOfTheVelocityLoop) {
+  const SimulationConfig c = SpeedServoCart(30.0, 1e6);
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  const double u = 2.0, kv = 30.0, visc = c.rig.cart.friction_n_s_per_m;
+  const double m = c.rig.cart.mass_kg + 2e-9;
+  const double final_v = kv * 0.1 * u / (kv + visc), tau = m / (kv + visc);
+  plant.Write(u);
+  for (int k = 1; k <= 300; ++k) {
+    plant.Advance(1e-3);
+    const double t = 1e-3 * k;
+    const double want = final_v * (1.0 - std::exp(-t / tau));
+    // RK4 at 0.25 ms on tau = 36 ms: ~1e-9 relative; the links' 1e-9 kg
+    // move the answer by ~1e-9 relative too
+    ASSERT_NEAR(plant.state()[3], want, 1e-7 * final_v) << "t = " << t;
+  }
+  EXPECT_NEAR(tau, 0.0365, 1e-4);  // 1.095 kg / 30 N s/m: a 4.4 Hz loop
+}
+
+// with a force limit below what the loop asks, the cart accelerates at the
+// limit: M v' = F_max - c v, v = (F_max / c)(1 - exp(-c t / M))
+TEST(SpeedServo, AtItsForceLimitTheCartAcceleratesAtTheLimit) {
+  const double limit = 2.0;
+  const SimulationConfig c = SpeedServoCart(1e4, limit);
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  const double visc = c.rig.cart.friction_n_s_per_m, m = c.rig.cart.mass_kg + 2e-9;
+  plant.Write(2.0);  // asks for 0.2 m/s at once: 2000 N
+  for (int k = 1; k <= 50; ++k) {
+    plant.Advance(1e-3);
+    const double t = 1e-3 * k;
+    const double want = limit / visc * (1.0 - std::exp(-visc * t / m));
+    // a constant force: RK4 is exact to rounding on this first-order law
+    ASSERT_NEAR(plant.state()[3], want, 1e-9) << "t = " << t;
+  }
+  EXPECT_LT(plant.state()[3], 0.2);  // still short of the commanded speed at 50 ms
+}
+
+// the design model with the drive folded in equals central differences of
+// the nonlinear model driven through the drive's law, about upright
+TEST(SpeedServo, TheDesignModelOfTheSpeedDriveIsTheLinearisationThroughTheDrive) {
+  Rig rig = DefaultRig();
+  rig.actuator.model = ActuatorModel::kSpeed;
+  const DesignModel m = WithDrive(MakeDesignModel(rig, "el"), rig.actuator, ActuatorModel::kSpeed);
+  const EulerLagrangeModel el(rig);
+  const Actuator drive{rig.actuator};
+  const auto f = [&](const State& x, double u) { return el.Derivative(x, drive.Force(u, x[3])); };
+  const double h = 1e-6;
+  for (int j = 0; j < 6; ++j) {
+    State a = State::Zero(), b = State::Zero();
+    a[j] = h;
+    b[j] = -h;
+    const State col = (f(a, 0.0) - f(b, 0.0)) / (2 * h);
+    // central differences: truncation h^2 |f'''| ~ 1e-10, rounding 1e-16 |f| / h ~ 1e-8
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(m.A(i, j), col[i], 1e-6) << i << "," << j;
+  }
+  const State du = (f(State::Zero(), h) - f(State::Zero(), -h)) / (2 * h);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(m.B(i, 0), du[i], 1e-6) << i;
+  EXPECT_EQ(m.name, "el+speed");
+  // the force mode only scales the input
+  const DesignModel force =
+      WithDrive(MakeDesignModel(rig, "el"), rig.actuator, ActuatorModel::kForce);
+  EXPECT_EQ(force.A, MakeDesignModel(rig, "el").A);
+}
+
+// A block on a rail (the links weigh 1e-9 kg) under a ramp force, 10 N/s in
+// 1 ms steps through the 1 N/V drive, with Fc = 1 N and Fs = 1.5 N and no
+// viscous friction: it stays where it is until the force passes the static
+// limit, then m v' = F - Fc (the force constant over each period)
+TEST(RailFriction, ABlockUnderARampForceStartsWhenTheForcePassesTheStaticLimit) {
+  SimulationConfig c = SpeedServoCart(30.0, 1e6);
+  c.rig.actuator.model = ActuatorModel::kForce;
+  c.rig.cart.friction_n_s_per_m = 0.0;
+  c.rig.cart.coulomb_friction_n = 1.0;
+  c.rig.cart.static_friction_n = 1.5;
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  const double m = c.rig.cart.mass_kg + 2e-9, ts = 1e-3;
+  double v = 0.0, x = 0.0;
+  int started = -1;
+  for (int k = 0; k < 400; ++k) {
+    const double f = 0.01 * k;  // N over period k
+    plant.Write(f);
+    if (started < 0 && f > 1.5) started = k;
+    if (started >= 0) {
+      const double a = (f - 1.0) / m;
+      x += v * ts + 0.5 * a * ts * ts;
+      v += a * ts;
+    }
+    plant.Advance(ts);
+    // the links' 1e-9 kg pull on the cart moves it by ~1e-9 relative
+    ASSERT_NEAR(plant.state()[3], v, 1e-8) << "period " << k;
+    ASSERT_NEAR(plant.state()[0], x, 1e-8) << "period " << k;
+    if (started < 0) {
+      ASSERT_EQ(plant.state()[0], 0.0) << "stuck, period " << k;
+    }
+  }
+  EXPECT_EQ(started, 151);  // 1.51 N is the first force past 1.5 N
+}
+
+// a cart sliding at 0.5 m/s with no force stops where Coulomb friction stops
+// it, x = m v0^2 / (2 Fc) at t = m v0 / Fc, and stays there: no chatter
+TEST(RailFriction, ASlidingCartStopsAndStays) {
+  SimulationConfig c = SpeedServoCart(30.0, 1e6);
+  c.rig.actuator.model = ActuatorModel::kForce;
+  c.rig.cart.friction_n_s_per_m = 0.0;
+  c.rig.cart.coulomb_friction_n = 2.0;
+  c.x0[3] = 0.5;
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  const double m = c.rig.cart.mass_kg + 2e-9;
+  const double t_stop = m * 0.5 / 2.0, x_stop = m * 0.25 / 4.0;
+  plant.Write(0.0);
+  double x_after = 0.0;
+  for (int k = 1; k <= 600; ++k) {
+    plant.Advance(1e-3);
+    const double t = 1e-3 * k;
+    if (t < t_stop - 1e-3) {
+      ASSERT_NEAR(plant.state()[3], 0.5 - 2.0 / m * t, 1e-8) << "t = " << t;
+    } else if (t > t_stop + 1e-3) {
+      ASSERT_EQ(plant.state()[3], 0.0) << "t = " << t;
+      if (x_after == 0.0) x_after = plant.state()[0];
+      ASSERT_EQ(plant.state()[0], x_after) << "t = " << t;
+    }
+  }
+  // the sub-step that passes the stop ends at rest; its constant deceleration
+  // a = Fc/m carried past the stop moves x back by at most a h^2 / 2 = 6e-8 m
+  // (h = 0.25 ms)
+  EXPECT_NEAR(x_after, x_stop, 1e-7);
 }
 
 }  // namespace

@@ -40,6 +40,15 @@ struct DesignModel {
 DesignModel MakeDesignModel(const Rig& rig, std::string_view name,
                             std::string_view what = "--model");
 
+/// The model with the drive's law (the rig's ActuatorParams in `mode`) folded
+/// in, so that its input is the command in volts: force mode B newton_per_volt;
+/// speed mode, F = speed_loop_gain (speed_per_volt u - xd), A + B dF/dx (the
+/// loop's damping on the mechanical xd) and B dF/du. The force limit is left
+/// out (a linear model). The name gains "+force" or "+speed".
+DesignModel WithDrive(const DesignModel& model, const ActuatorParams& drive, ActuatorModel mode);
+/// "force" or "speed"; InputError naming `what` otherwise.
+ActuatorModel ParseActuatorModel(std::string_view text, std::string_view what);
+
 struct DesignRequest {
   Eigen::MatrixXd Q, R;  ///< weights on the model's state (n x n) and the input (1 x 1)
   /// design on the zero-order-hold plant at period_s (MATLAB dlqr on c2d)
@@ -82,8 +91,10 @@ DesignReport DesignAndAnalyse(const DesignModel& model, const DesignRequest& req
 /// [controller] asks for. Bit for bit the K_mechanical of DesignAndAnalyse (and `cpdip lqr --json`)
 /// for the same model, weights and period; the model name is checked with
 /// what = "--model".
+/// `drive`: the rig's drive folded into the model first (WithDrive).
 Eigen::Matrix<double, 1, 6> DesignGain(const Rig& rig, std::string_view model,
                                        const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
-                                       bool discrete, double period_s);
+                                       bool discrete, double period_s,
+                                       std::optional<ActuatorModel> drive = std::nullopt);
 
 }  // namespace cpdip

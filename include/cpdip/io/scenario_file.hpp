@@ -44,6 +44,7 @@ struct ControllerDesignSpec {
   std::optional<std::vector<double>> bryson;  ///< largest errors (inf: no weight)
   double umax = 10.0;                         ///< Bryson's largest input, V
   bool discrete = false;                      ///< dlqr on the ZOH plant at the period
+  std::string actuator;  ///< "force", "speed": the drive folded into the model; "": 1 V = 1 N
 };
 
 struct Scenario {

@@ -42,6 +42,16 @@ enum class FrictionModel {
 struct CartParams {
   double mass_kg = 0.0;             ///< m0, mass of the cart, kg (> 0)
   double friction_n_s_per_m = 0.0;  ///< c, viscous friction cart-rail, N s/m (>= 0)
+  /// Fc, Coulomb (sliding) friction of the rail, N (>= 0; 0: none): -Fc sign(xd) while moving
+  double coulomb_friction_n = 0.0;
+  /// Fs, static friction (stiction), N: a cart at rest stays at rest while the
+  /// force it needs to stay there is at most this; 0: equal to Fc
+  double static_friction_n = 0.0;
+  /// whether the rail has friction beyond viscous (a hybrid stick-slip model)
+  bool HasRailFriction() const { return coulomb_friction_n > 0.0 || static_friction_n > 0.0; }
+  double StaticLimit() const {
+    return static_friction_n > 0.0 ? static_friction_n : coulomb_friction_n;
+  }
 };
 
 /// One rigid link (pendulum arm).
@@ -92,6 +102,9 @@ struct ActuatorParams {
   ActuatorModel model = ActuatorModel::kForce;
   double speed_per_volt = 0.1;    ///< speed mode: commanded cart speed, m/s per V
   double speed_loop_gain = 30.0;  ///< speed mode: drive stiffness, N s/m
+  /// the drive's largest force either way, N (its current limit); the default
+  /// 1e6 N limits nothing a rig of this size reaches
+  double force_limit_n = 1e6;
 };
 
 /// A complete rig.

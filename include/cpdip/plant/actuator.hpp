@@ -3,6 +3,8 @@
 /// From the command to the cart: the servo drive's volts-to-force law, and a
 /// force pulse pushing the cart (a disturbance from outside the loop).
 
+#include <algorithm>
+
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip {
@@ -12,13 +14,16 @@ namespace cpdip {
 struct Actuator {
   ActuatorParams params;
   /// The force on the cart, N, for a command (V) and the cart speed (m/s):
-  /// force mode newton_per_volt * u; speed mode
-  /// speed_loop_gain * (speed_per_volt * u - xd).
+  /// force mode newton_per_volt * u; speed mode, a proportional velocity loop,
+  /// speed_loop_gain * (speed_per_volt * u - xd); either limited to
+  /// +-force_limit. The speed loop alone on a cart of mass M with viscous
+  /// friction c is first order: time constant M / (speed_loop_gain + c),
+  /// bandwidth (speed_loop_gain + c) / (2 pi M).
   double Force(double volts, double cart_speed) const noexcept {
-    if (params.model == ActuatorModel::kSpeed) {
-      return params.speed_loop_gain * (params.speed_per_volt * volts - cart_speed);
-    }
-    return params.newton_per_volt * volts;
+    const double f = params.model == ActuatorModel::kSpeed
+                         ? params.speed_loop_gain * (params.speed_per_volt * volts - cart_speed)
+                         : params.newton_per_volt * volts;
+    return std::clamp(f, -params.force_limit_n, params.force_limit_n);
   }
   /// Whether the force depends on the state (the speed mode does).
   bool DependsOnState() const { return params.model == ActuatorModel::kSpeed; }

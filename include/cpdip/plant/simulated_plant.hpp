@@ -83,6 +83,7 @@ class SimulatedPlant final : public Plant {
  private:
   double ForceNow(double u_v, const State& z) const noexcept;
   void Integrate(double duration, double u_v);
+  void IntegrateStickSlip(double h, double u_v);
   void Tick(double dt) noexcept {
     // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
     if (dt != last_dt_) {
@@ -98,6 +99,8 @@ class SimulatedPlant final : public Plant {
   const EulerLagrangeModel el_;
   std::optional<BraytonMoserModel> bm_;
   const Actuator actuator_;
+  const bool
+      stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
   // working memory
   SensorModel sensors_;
   State x_;
@@ -106,6 +109,8 @@ class SimulatedPlant final : public Plant {
   double u_active_ = 0.0, u_pending_ = 0.0;
   bool pending_ = false;
   bool left_domain_ = false;
+  bool stuck_ = false;     ///< rail friction: the cart held by stiction
+  double slip_dir_ = 0.0;  ///< rail friction: the way a cart breaking away moves
 };
 
 }  // namespace cpdip
