@@ -13,8 +13,8 @@ endif()
 
 # The report page, the figures and the live view with real clients: Debian's
 # chromium driven by playwright-core, pngjs, @foxglove/ws-protocol and ws,
-# from web/node_modules (scripts/deps.sh runs `npm ci` there). One at a time
-# beside the real-time tests (a browser's load would disturb their deadlines).
+# from web/node_modules (scripts/deps.sh runs `npm ci` there). Each runs
+# alone (a browser's load would disturb the real-time tests' deadlines).
 # web.live needs no browser, so it runs in the sanitizer build too: the live
 # server under ASan and UBSan with a real Foxglove client.
 option(CPDIP_BROWSER_TESTS "the report, plot and live page tests in headless Chromium" ON)
@@ -38,6 +38,7 @@ if(CPDIP_BROWSER_TESTS)
 endif()
 foreach(t IN LISTS cpdip_web_tests)
   add_test(NAME web.${t} COMMAND ${CPDIP_NODE} ${PROJECT_SOURCE_DIR}/web/test/${t}.test.mjs)
-  set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RESOURCE_LOCK realtime
+  # alone: a loaded machine would make their real-time runs and timed windows miss
+  set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
     ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM}")
 endforeach()

@@ -4,7 +4,8 @@
 // open-loop poles, 3 the equivalent circuits (Table 2 beside the paper's
 // printed values and the exact circuit), 4 the LQR design of Section 3 beside
 // the paper's two printed gains, 5 the experiments of Section 4 simulated,
-// 6 the free-swing identification of Section 2.3 (eq 24) on synthetic swings.
+// 6 the free-swing identification of Section 2.3 (eq 24) on synthetic swings,
+// 7 the design and the experiments on this rig beside the identified geometry.
 // Each later part appends its stage.
 
 #include <fmt/format.h>
@@ -422,6 +423,91 @@ void RunReproduce(const ReproduceOptions& o) {
   }
 }
 
+// stage 7: the design and the experiments on this rig and on the geometry
+// that gives the paper's identified J1, J2 (rigs/identified.toml)
+nlohmann::json StageGeometries(const Rig& rig, std::ostream& out) {
+  out << "\n== Stage 7: this rig beside the geometry of the identified J1, J2 "
+         "(rigs/identified.toml) ==\n";
+  Rig identified;
+  try {
+    identified = IdentifiedRig(rig);
+  } catch (const InputError& e) {
+    out << "  " << e.what() << '\n';
+    return {{"refused", e.what()}};
+  }
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  const std::vector<std::pair<std::string, const Rig*>> rigs = {{"this rig", &rig},
+                                                                {"identified", &identified}};
+  const std::vector<std::string> figs = {"fig6", "fig7", "fig8"};
+  std::vector<SimulationConfig> runs;
+  for (const auto& [name, r] : rigs) {
+    for (const std::string& f : figs) {
+      SimulationConfig c = Preset(f);
+      c.rig = *r;
+      c.record = false;
+      runs.push_back(c);
+    }
+    SimulationConfig c3 = Preset("fig3");
+    c3.rig = *r;
+    c3.duration_s = 0.05;
+    runs.push_back(c3);
+  }
+  const std::vector<SimulationResult> res = SimulateBatch(runs, 0);
+  nlohmann::json j = nlohmann::json::object();
+  const std::size_t per = figs.size() + 1;
+  for (std::size_t i = 0; i < rigs.size(); ++i) {
+    const Rig& r = *rigs[i].second;
+    const EulerLagrangeModel model(r);
+    const Linearization up = model.Linearize(Equilibrium::kUpright);
+    std::vector<double> unstable;
+    for (const auto& z : SortedEigenvalues(up.A)) {
+      if (z.real() > 1e-9) unstable.push_back(z.real());
+    }
+    const Eigen::MatrixXd k_el = DesignGain(r, "el", paper::Q(), paper::R(), false, paper::kTs);
+    const Pole worst = ClosedLoopPoles(up.A, up.B, paper::Eq31Gain()).front();
+    out << fmt::format(
+        "  {}: link1.length = {:.6g} m, link1.inertia = {:.4g}, link2.inertia = {:.4g} "
+        "kg m^2\n",
+        rigs[i].first, r.link1.length_m, r.link1.inertia_kg_m2, r.link2.inertia_kg_m2);
+    out << fmt::format(
+        "    unstable poles upright {:.4g} 1/s; K_el [{:.4g}]; eq 31's rightmost closed-loop "
+        "pole {}\n",
+        fmt::join(unstable, ", "),
+        fmt::join(std::vector<double>(k_el.data(), k_el.data() + k_el.size()), ", "),
+        ComplexText(worst.value));
+    nlohmann::json jr = {
+        {"link1_length_m", r.link1.length_m},
+        {"link2_inertia_kg_m2", r.link2.inertia_kg_m2},
+        {"unstable_poles", unstable},
+        {"K_el", VectorJson(k_el.row(0).transpose())},
+        {"eq31_rightmost_pole", {{"re", worst.value.real()}, {"im", worst.value.imag()}}}};
+    for (std::size_t f = 0; f < figs.size(); ++f) {
+      const SimulationResult& x = res[i * per + f];
+      const SimulationSummary& m = x.summary;
+      out << fmt::format(
+          "    {:<5} x {:>6.1f} .. {:<6.1f} mm  th1 {:>6.2f} .. {:<6.2f} deg  th2 "
+          "{:>6.2f} .. {:<6.2f} deg  {}\n",
+          figs[f], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
+          m.th2_min * kDeg, m.th2_max * kDeg,
+          x.fell ? fmt::format("FELL at {:.3f} s", *x.fell_at_s) : "balanced");
+      jr[figs[f]] = {{"fell", x.fell},
+                     {"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
+                     {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
+                     {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}}};
+    }
+    const SimulationResult& f3 = res[i * per + figs.size()];
+    if (!f3.trajectory.empty()) {
+      const State d = f3.trajectory.back().x - runs[i * per + figs.size()].x0;
+      const auto sign = [](double v) { return v > 0 ? "+" : "-"; };
+      out << fmt::format("    fig3  first movement x {}, th1 {}, th2 {}\n", sign(d[0]), sign(d[1]),
+                         sign(d[2]));
+      jr["fig3_first_movement"] = {{"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}};
+    }
+    j[i == 0 ? "this" : "identified"] = jr;
+  }
+  return j;
+}
+
 }  // namespace
 
 nlohmann::json ReproduceDocument(const Rig& rig, std::ostream& text) {
@@ -436,6 +522,7 @@ nlohmann::json ReproduceDocument(const Rig& rig, std::ostream& text) {
   doc["stages"]["controller"] = StageController(rig, text);
   doc["stages"]["simulation"] = StageSimulation(rig, text);
   doc["stages"]["identification"] = StageIdentification(rig, text);
+  doc["stages"]["geometries"] = StageGeometries(rig, text);
   return doc;
 }
 

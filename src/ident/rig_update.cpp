@@ -28,6 +28,31 @@ SwingValues PaperSwingFit(SwingExperiment e) {
                                             : SwingValues{paper::kJ2, paper::kB2};
 }
 
+Rig IdentifiedRig(const Rig& base) {
+  Rig rig = base;
+  const double m1 = rig.link1.mass_kg, l1 = rig.link1.com_m;
+  const double m2 = rig.link2.mass_kg, l2 = rig.link2.com_m;
+  const double i2 = paper::kJ2 - m2 * l2 * l2;
+  if (!(i2 >= 0.0)) {
+    throw InputError(fmt::format(
+        "the identified rig: J2 = {} kg m^2 is below m2 l2^2 = {} kg m^2 of this rig's link 2",
+        paper::kJ2, m2 * l2 * l2));
+  }
+  const double reach2 = (paper::kJ1 - i2 - m1 * l1 * l1) / m2;  // (Lp1 + l2)^2, with I1 = 0
+  const double lp1 = reach2 > 0.0 ? std::sqrt(reach2) - l2 : -1.0;
+  if (!(lp1 >= l1)) {
+    throw InputError(fmt::format(
+        "the identified rig: J1 = {} kg m^2 needs link1.length = {:.4g} m, short of link1.com = {} "
+        "m (this rig's masses are too heavy for the paper's J1)",
+        paper::kJ1, lp1, l1));
+  }
+  rig.link1.length_m = lp1;
+  rig.link1.inertia_kg_m2 = 0.0;
+  rig.link2.inertia_kg_m2 = i2;
+  rig.name = base.name + ", geometry from the identified J1, J2";
+  return rig;
+}
+
 LockedPendulum LockedGeometry(const Rig& rig, SwingExperiment e) {
   const LinkParams &l1 = rig.link1, &l2 = rig.link2;
   if (e == SwingExperiment::kBottomLocked) {

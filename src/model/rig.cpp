@@ -320,6 +320,9 @@ Rig DefaultRig() {
       "true: not given in the paper",
       "actuator: force mode, 1 N per V, +-10 V, as the paper's circuit implies; the speed-mode "
       "numbers (0.1 m/s/V, 30 N s/m) are placeholders for a rig that measures them",
+      "the default after the drive study (docs/simulation.md): force mode and Lp1 = 0.32 m are "
+      "kept; of 100 plausible speed drives 3 make Fig 3 and Fig 6 hold together, none gives "
+      "Fig 6's cart offset, and rigs/identified.toml's geometry changes Figs 6 and 8 little",
   };
   return rig;
 }

@@ -1,6 +1,7 @@
 // The `cpdip` program as a user runs it: JSON contracts, tables, refusals with
 // a non-zero exit and a message on stderr, never NaN on stdout.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -691,6 +693,54 @@ TEST(Cli, EveryCommandTakesTheShippedRigFiles) {
   const auto b = nlohmann::json::parse(
       RunCli(base + " --params " + CPDIP_SOURCE_DIR + "/rigs/identified.toml").out);
   EXPECT_NE(a["ranges"]["th2_deg"], b["ranges"]["th2_deg"]);
+}
+
+// cpdip study drive: the contract of its JSON, and its verdict on a drive
+// read again through `cpdip simulate` on a rig file with that drive
+TEST(Cli, TheDriveStudysVerdictsAreWhatSimulateSaysOfThatDrive) {
+  const Result r = RunCli("study drive --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["rows"].size(), 100U);
+  for (const auto& row : j["rows"]) {
+    for (const char* k : {"speed_per_volt", "bandwidth_hz", "force_limit_n", "eq31_stable",
+                          "fig3_first_movement", "fig3_caught", "fig6_ranges"}) {
+      ASSERT_TRUE(row.contains(k)) << k;
+    }
+  }
+  ASSERT_TRUE(j.contains("chosen"));
+  // two rows, one caught and one not, through simulate on a rig file
+  std::vector<nlohmann::json> picks;
+  if (!j["chosen"].is_null()) picks.push_back(j["chosen"]);
+  for (const auto& row : j["rows"]) {
+    if (!row["fig3_caught"].get<bool>()) {
+      picks.push_back(row);
+      break;
+    }
+  }
+  const double m = 1.095 + 0.096 + 0.12, c = 0.001;  // the built-in rig's moving mass, friction
+  for (const auto& row : picks) {
+    std::string rig = RunCli("params --plain").out;
+    const auto set = [&](const std::string& key, const std::string& value) {
+      const std::size_t at = rig.find("\n" + key + " = ");
+      ASSERT_NE(at, std::string::npos) << key;
+      const std::size_t end = rig.find('\n', at + 1);
+      rig.replace(at, end - at, "\n" + key + " = " + value);
+    };
+    const double kv = 2.0 * std::numbers::pi * row["bandwidth_hz"].get<double>() * m - c;
+    set("model", "'speed'");
+    set("speed_per_volt", fmt::format("{:.17g}", row["speed_per_volt"].get<double>()));
+    set("speed_loop_gain", fmt::format("{:.17g}", kv));
+    set("force_limit", fmt::format("{:.17g}", row["force_limit_n"].get<double>()));
+    const auto path = WriteTemp("cpdip_drive_rig.toml", rig);
+    const Result sim =
+        RunCli("simulate --preset fig3 --duration 2 --json --params " + path.string());
+    ASSERT_EQ(sim.code, 0) << sim.err;
+    const auto s = nlohmann::json::parse(sim.out);
+    EXPECT_EQ(s["caught"].get<bool>(), row["fig3_caught"].get<bool>()) << row.dump();
+    EXPECT_EQ(s["first_movement"]["x"], row["fig3_first_movement"]["x"]) << row.dump();
+    EXPECT_EQ(s["first_movement"]["th2"], row["fig3_first_movement"]["th2"]) << row.dump();
+  }
 }
 
 }  // namespace

@@ -292,6 +292,26 @@ TEST(RigFiles, IdentifiedRigHasThePapersInertiasAboutThePivots) {
   const LockedPendulum bottom = LockedGeometry(r, SwingExperiment::kBottomLocked);
   EXPECT_NEAR(elbow.known_J_kg_m2 + I1, j1, 1e-15);
   EXPECT_NEAR(bottom.known_J_kg_m2 + I2, j2, 1e-15);
+  // and the file is IdentifiedRig of the built-in rig, number for number (the
+  // file's 9 significant digits of link1.length: within 1e-8 relative)
+  const Rig computed = IdentifiedRig(DefaultRig());
+  for (const SectionSpec& section : RigSchema()) {
+    for (const FieldSpec& field : section.fields) {
+      if (field.kind != FieldKind::kNumber) continue;
+      const double a = std::get<double>(field.get(r)), b = std::get<double>(field.get(computed));
+      EXPECT_NEAR(a, b, 1e-8 * std::max(1.0, std::abs(b))) << QualifiedKey(section, field);
+    }
+  }
+}
+
+TEST(RigFiles, IdentifiedRigRefusesMassesThatCannotGiveTheInertias) {
+  Rig heavy = DefaultRig();
+  heavy.link2.mass_kg = 0.5;  // m2 l2^2 = 0.01125 > J2
+  EXPECT_THROW(IdentifiedRig(heavy), InputError);
+  Rig long_com = DefaultRig();
+  long_com.link1.com_m = 0.3;
+  long_com.link1.length_m = 0.32;  // J1 would need Lp1 < l1
+  EXPECT_THROW(IdentifiedRig(long_com), InputError);
 }
 
 }  // namespace

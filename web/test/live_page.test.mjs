@@ -11,8 +11,10 @@ import { setup, sleep, launchChromium } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('live-page-test');
 
-const proc = spawn(cli, ['run', '--preset', 'fig6', '--plant', 'sim', '--duration', '120', '--no-rt',
-  '--live', '127.0.0.1:0', '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
+// real time where permitted, and no overrun trip: the test is of the page,
+// not of this machine's timing
+const proc = spawn(cli, ['run', '--preset', 'fig6', '--plant', 'sim', '--duration', '120',
+  '--max-overruns', '100000', '--live', '127.0.0.1:0', '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
 let stdout = '', stderr = '';
 proc.stdout.on('data', (d) => (stdout += d));
 let exitCode = null;

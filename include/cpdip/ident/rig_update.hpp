@@ -63,6 +63,13 @@ PendulumFitOptions ExperimentFitOptions(const Rig& rig, SwingExperiment e);
 /// at 1 kHz.
 SwingSynthesis PaperSwingSynthesis(const Rig& rig, SwingExperiment e, std::uint64_t seed);
 
+/// The rig with the geometry that makes the paper's identified inertias hold
+/// about their pivots (rigs/identified.toml; docs/rig-files.md): the printed
+/// masses and centres of mass kept, I2 = J2 - m2 l2^2, I1 = 0 (eq 7's point
+/// mass), and Lp1 from J1 = m1 l1^2 + I1 + m2 (Lp1 + l2)^2 + I2. InputError
+/// when the rig's masses cannot give J1, J2 (I2 < 0, or Lp1 < l1).
+Rig IdentifiedRig(const Rig& rig);
+
 /// What an update did.
 struct RigUpdate {
   Rig rig;
