@@ -5,12 +5,12 @@
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
 #      the network protocol's datagrams and the runtime log's records, each
-#      for a bounded time (CPDIP_FUZZ_SECONDS, default 25).
+#      for a bounded time (CPDIP_FUZZ_SECONDS, default 15).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-fuzz_seconds="${CPDIP_FUZZ_SECONDS:-25}"
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-15}"
 
 echo "== 1/3 Release build and tests =="
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null

@@ -269,11 +269,14 @@ std::string SpiceNetlist(const Circuit& c, const Vector6& x0, const SpiceTransie
     }
     const double e = c.elastance[j];
     const std::string end = to;
-    if (e > 0.0) {
-      n += fmt::format("C{} {} {} {:.17g} IC={:.17g}\n", m, node, end, 1.0 / e, e * x0[j]);
-    } else if (e < 0.0) {
-      n += fmt::format("* C{} = {:.6g} F < 0: active element, V = q/C from the charge node q{}\n",
-                       m, 1.0 / e, m);
+    // every capacitor is the voltage q/C of its mesh's charge node: one state
+    // per mesh. A real capacitor beside the charge meter holds the charge
+    // twice, and under `uic` ngspice starts such a loop with mesh currents of
+    // tens of amperes against the inductors' IC=0 (then "timestep too small":
+    // the hanging circuit, NOTES of issue 16)
+    if (e != 0.0) {
+      n += fmt::format("* C{} = {:.6g} F{}: V = q/C from the charge node q{}\n", m, 1.0 / e,
+                       e < 0.0 ? " < 0, an active element" : "", m);
       n += fmt::format("BC{} {} {} V = {:.17g} * V(q{})\n", m, node, end, e, m);
     } else {
       n += fmt::format("Vshort{} {} {} DC 0\n", m, node, end);

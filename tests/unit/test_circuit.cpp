@@ -2,6 +2,7 @@
 // the circuit laws, the exact circuit against the mechanical linearisation,
 // and both netlists through ngspice against the project's own linear response.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -13,7 +14,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/circuit.hpp"
@@ -157,8 +161,10 @@ Transient RunNgspice(const Circuit& c, const Vector6& x0, const SpiceTransient& 
   tran.output_file = (dir / "out.txt").string();
   const auto cir = dir / "circuit.cir";
   std::ofstream(cir) << SpiceNetlist(c, x0, tran);
+  // bounded: a netlist ngspice cannot finish (issue 16's hanging circuit ran
+  // on for minutes) fails here within 60 s
   const std::string cmd =
-      "ngspice -b " + cir.string() + " > " + (dir / "log.txt").string() + " 2>&1";
+      "timeout 60 ngspice -b " + cir.string() + " > " + (dir / "log.txt").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
       << "ngspice failed (is the Debian package ngspice installed?): " << cmd;
@@ -245,6 +251,42 @@ TEST(Spice, PaperCircuitRunsAsPrinted) {
   tran.t_stop_s = 0.5;
   tran.t_step_s = 1e-3;
   ExpectAgreement(CompareWithLinearResponse(c, x0, tran, "paper"));
+}
+
+// every netlist, from many states: the four equilibria's exact circuits and
+// the paper's, from each unit direction of the state and two seeded random
+// states, without and with a source; each run bounded in time and checked
+// against the linear response
+TEST(Spice, EveryCircuitFromManyStatesRunsAndFollowsItsLinearResponse) {
+  const EulerLagrangeModel model(DefaultRig());
+  std::vector<std::pair<std::string, Circuit>> circuits;
+  for (Equilibrium eq : kAllEquilibria) {
+    circuits.emplace_back(std::string(ToString(eq)), ExactCircuit(model, eq));
+  }
+  circuits.emplace_back("paper", PaperCircuit(DefaultRig()));
+  std::mt19937_64 rng(16);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Vector6 scale = (Vector6() << 0.02, 0.02, 0.02, 0.1, 0.1, 0.1).finished();
+  std::vector<std::pair<Vector6, double>> starts;  // x0 and the source
+  for (int k = 0; k < 6; ++k) starts.emplace_back(Vector6::Unit(k).cwiseProduct(scale), 0.0);
+  for (int r = 0; r < 2; ++r) {
+    Vector6 x;
+    for (int k = 0; k < 6; ++k) x[k] = unit(rng) * scale[k];
+    starts.emplace_back(x, 0.0);
+    starts.emplace_back(x, 0.5);
+  }
+  starts.emplace_back(Vector6::Zero(), 0.5);  // the source alone
+  for (const auto& [name, c] : circuits) {
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+      SpiceTransient tran;
+      tran.t_stop_s = 0.2;  // upright: e^(24.3 * 0.2) = 130-fold growth at most
+      tran.t_step_s = 1e-3;
+      tran.source_e = starts[i].second;
+      const std::string tag = fmt::format("{}_{}", name, i);
+      SCOPED_TRACE(tag);
+      ExpectAgreement(CompareWithLinearResponse(c, starts[i].first, tran, tag));
+    }
+  }
 }
 
 TEST(Spice, RefusesWhatNoSpiceElementRepresents) {

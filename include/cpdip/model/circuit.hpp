@@ -108,7 +108,10 @@ struct SpiceTransient {
 /// ([q1, q2, q3, i1, i2, i3]). Each mesh's charge is measured by an integrator
 /// (a current-controlled current source into a 1 F capacitor, node `q1`..`q3`)
 /// and its current by a zero-volt source `vs1`..`vs3`; the batch run writes
-/// columns t, q1, t, q2, t, q3, t, i1, t, i2, t, i3 on the output grid.
+/// columns t, q1, t, q2, t, q3, t, i1, t, i2, t, i3 on the output grid. Each
+/// capacitor, of either sign, is the behavioural source V = q/C of its mesh's
+/// charge node, so that the charge is one state (the integrator's) and the
+/// `uic` start is consistent with the inductors' initial currents.
 /// Throws InputError where no SPICE element can represent the circuit (a
 /// non-positive self-inductance).
 std::string SpiceNetlist(const Circuit& circuit, const Vector6& x0, const SpiceTransient& tran);
