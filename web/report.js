@@ -444,8 +444,10 @@
       }
       if (g.id === 'fig3') {
         s.append(table(['run', 'x', 'th1', 'th2', 'as the paper (+, +, -)'],
-          g.runs.map((r) => [r.label, r.first_movement.x, r.first_movement.th1, r.first_movement.th2,
-            r.first_movement.x === '+' && r.first_movement.th1 === '+' && r.first_movement.th2 === '-' ? 'yes' : 'no'])));
+          g.runs.map((r) => {
+            const f = r.first_movement || { x: '-', th1: '-', th2: '-', as_paper: false };
+            return [r.label, f.x, f.th1, f.th2, f.as_paper ? 'yes' : 'no'];
+          })));
         s.append(el('p', { class: 'note', text: 'The sign of each coordinate\u2019s change after 50 ms. The paper: the cart and th1 move positive, th2 negative.' }));
       } else {
         const r = ranges[g.id];

@@ -34,6 +34,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "report.hpp"
 #include "reproduce.hpp"
+#include "simulate_report.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -148,16 +149,8 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
         for (std::size_t c = 0; c < 4; ++c) frames[f.names[c]].push_back(f.values[c][k]);
       }
       jr["frames"] = std::move(frames);
-      if (runs[i].group == "fig3" && r.trajectory.empty()) {
-        jr["first_movement"] = {{"x", "-"}, {"th1", "-"}, {"th2", "-"}};  // fell at t = 0
-      } else if (runs[i].group == "fig3") {
-        // the paper's test: the sign of each coordinate's change after 50 ms
-        // (or at the last sample of a run that fell before)
-        const std::size_t at = std::min<std::size_t>(50, r.trajectory.size() - 1);
-        const State d = r.trajectory.at(at).x - runs[i].config.x0;
-        jr["first_movement_at_s"] = r.trajectory.at(at).t;
-        const auto sign = [](double v) { return v > 0 ? "+" : (v < 0 ? "-" : "0"); };
-        jr["first_movement"] = {{"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}};
+      if (runs[i].group == "fig3") {
+        jr["first_movement"] = FirstMovement(r.trajectory, runs[i].config.x0);
       }
       jg["runs"].push_back(std::move(jr));
     }
@@ -314,14 +307,6 @@ nlohmann::json CircuitView(const Circuit& c) {
           {"warnings", c.warnings}};
 }
 
-std::string ReplaceOnce(std::string text, std::string_view marker, std::string_view with) {
-  const std::size_t at = text.find(marker);
-  if (at == std::string::npos) {
-    throw NumericalError(fmt::format("report template: no {} marker", marker));
-  }
-  return text.replace(at, marker.size(), with);
-}
-
 void RunReport(const ReportOptions& o) {
   if (o.basin_grid < 2 || o.basin_grid > 201) {
     throw InputError(
@@ -388,6 +373,14 @@ void RunReport(const ReportOptions& o) {
 }
 
 }  // namespace
+
+std::string ReplaceOnce(std::string text, std::string_view marker, std::string_view with) {
+  const std::size_t at = text.find(marker);
+  if (at == std::string::npos) {
+    throw NumericalError(fmt::format("report template: no {} marker", marker));
+  }
+  return text.replace(at, marker.size(), with);
+}
 
 std::string ReportHtml(const nlohmann::json& data) {
   // '<' escaped inside the JSON so that no "</script>" can end its element

@@ -295,12 +295,12 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
     c.duration_s = 0.05;
     const SimulationResult r = Simulate(c);
     const State d = r.trajectory.back().x - c.x0;
-    const auto sign = [](double v) { return v > 0 ? "+" : "-"; };
-    out << fmt::format(
-        "  {:<40} after 50 ms: x {}, th1 {}, th2 {}{}\n",
-        ideal ? "unsaturated full-state loop (--ideal)" : "the rig model (+-10 N)", sign(d[0]),
-        sign(d[1]), sign(d[2]),
-        (d[0] > 0 && d[1] > 0 && d[2] < 0) ? "  (as the paper)" : "  (not as the paper)");
+    const nlohmann::json m = MovementJson(r.trajectory.back().x, c.x0, r.trajectory.back().t);
+    out << fmt::format("  {:<40} after 50 ms: x {}, th1 {}, th2 {}{}\n",
+                       ideal ? "unsaturated full-state loop (--ideal)" : "the rig model (+-10 N)",
+                       m["x"].get<std::string>(), m["th1"].get<std::string>(),
+                       m["th2"].get<std::string>(),
+                       m["as_paper"].get<bool>() ? "  (as the paper)" : "  (not as the paper)");
     j[ideal ? "fig3_ideal_first_move" : "fig3_first_move"] = {d[0], d[1], d[2]};
   }
   // rail friction beyond viscous: can stiction hold the cart off centre?
@@ -496,13 +496,13 @@ nlohmann::json StageGeometries(const Rig& rig, std::ostream& out) {
                      {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}}};
     }
     const SimulationResult& f3 = res[i * per + figs.size()];
-    if (!f3.trajectory.empty()) {
-      const State d = f3.trajectory.back().x - runs[i * per + figs.size()].x0;
-      const auto sign = [](double v) { return v > 0 ? "+" : "-"; };
-      out << fmt::format("    fig3  first movement x {}, th1 {}, th2 {}\n", sign(d[0]), sign(d[1]),
-                         sign(d[2]));
-      jr["fig3_first_movement"] = {{"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}};
+    const nlohmann::json first = FirstMovement(f3.trajectory, runs[i * per + figs.size()].x0);
+    if (!first.is_null()) {
+      out << fmt::format("    fig3  first movement x {}, th1 {}, th2 {}\n",
+                         first["x"].get<std::string>(), first["th1"].get<std::string>(),
+                         first["th2"].get<std::string>());
     }
+    jr["fig3_first_movement"] = first;
     j[i == 0 ? "this" : "identified"] = jr;
   }
   return j;

@@ -137,14 +137,9 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   });
   if (server) server->Close(1.0);
   nlohmann::json summary = SummaryJson(s, r);
-  const auto sign = [](double d) { return d > 0 ? "+" : (d < 0 ? "-" : "0"); };
-  if (have_first) {
-    const State d = first_view.x - s.config.x0;
-    summary["first_movement"] = {
-        {"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}, {"at_s", first_view.t}};
-  } else {
-    summary["first_movement"] = nullptr;  // fell before its first sample
-  }
+  // null: fell before its first sample
+  summary["first_movement"] =
+      have_first ? MovementJson(first_view.x, s.config.x0, first_view.t) : nlohmann::json(nullptr);
   summary["caught"] = !r.fell;
   bool figure = false;
   if (!o.out.empty()) {

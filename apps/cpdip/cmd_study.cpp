@@ -18,6 +18,7 @@
 #include "cpdip/control/design.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "simulate_report.hpp"
 #include "study.hpp"
 
 namespace cpdip::cli {
@@ -77,7 +78,6 @@ nlohmann::json DriveStudy(const Rig& base) {
     }
   }
   const std::vector<SimulationResult> results = SimulateBatch(runs, 0);
-  const auto sign = [](double d) { return d > 0 ? "+" : (d < 0 ? "-" : "0"); };
   const paper::Range pr[3] = {paper::kFig6CartMm, paper::kFig6Th1Deg, paper::kFig6Th2Deg};
   nlohmann::json out = nlohmann::json::array();
   int best = -1, holding = 0;
@@ -85,14 +85,8 @@ nlohmann::json DriveStudy(const Rig& base) {
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const SimulationResult& f3 = results[2 * i];
     const SimulationResult& f6 = results[2 * i + 1];
-    nlohmann::json first = nullptr;
-    bool as_printed = false;
-    if (!f3.trajectory.empty()) {
-      const Sample& s = f3.trajectory[std::min<std::size_t>(50, f3.trajectory.size() - 1)];
-      const State d = s.x - runs[2 * i].x0;
-      first = {{"x", sign(d[0])}, {"th1", sign(d[1])}, {"th2", sign(d[2])}, {"at_s", s.t}};
-      as_printed = d[0] > 0 && d[1] > 0 && d[2] < 0;
-    }
+    const nlohmann::json first = FirstMovement(f3.trajectory, runs[2 * i].x0);
+    const bool as_printed = !first.is_null() && first["as_paper"].get<bool>();
     const SimulationSummary& m = f6.summary;
     const double sim[3][2] = {{m.x_min * 1e3, m.x_max * 1e3},
                               {m.th1_min * kDeg, m.th1_max * kDeg},

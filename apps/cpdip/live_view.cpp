@@ -22,16 +22,10 @@ std::string Token() {
 
 std::string LivePage() {
   std::string html(ReportAsset("live_html"));
-  const auto put = [&](std::string_view marker, std::string_view with) {
-    const std::size_t at = html.find(marker);
-    if (at == std::string::npos) throw NumericalError(fmt::format("live page: no {}", marker));
-    html.replace(at, marker.size(), with);
-  };
-  put("/*{{UPLOT_CSS}}*/", ReportAsset("uplot_css"));
-  put("/*{{LIVE_CSS}}*/", ReportAsset("live_css"));
-  put("/*{{UPLOT_JS}}*/", ReportAsset("uplot_js"));
-  put("/*{{LIVE_JS}}*/", ReportAsset("live_js"));
-  return html;
+  html = ReplaceOnce(html, "/*{{UPLOT_CSS}}*/", ReportAsset("uplot_css"));
+  html = ReplaceOnce(html, "/*{{LIVE_CSS}}*/", ReportAsset("live_css"));
+  html = ReplaceOnce(html, "/*{{UPLOT_JS}}*/", ReportAsset("uplot_js"));
+  return ReplaceOnce(html, "/*{{LIVE_JS}}*/", ReportAsset("live_js"));
 }
 
 }  // namespace

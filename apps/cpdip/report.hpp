@@ -25,6 +25,10 @@ inline constexpr std::string_view kDecimationText =
 /// "report_js", "report_css", "uplot_js", "uplot_css".
 std::string_view ReportAsset(std::string_view name);
 
+/// `text` with its one `marker` replaced by `with`; NumericalError (an
+/// internal fault: a template without its marker) when there is none.
+std::string ReplaceOnce(std::string text, std::string_view marker, std::string_view with);
+
 /// The page: the template with the assets and `data` inlined.
 std::string ReportHtml(const nlohmann::json& data);
 

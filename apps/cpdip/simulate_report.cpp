@@ -46,6 +46,23 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   return j;
 }
 
+nlohmann::json MovementJson(const State& x, const State& x0, double t) {
+  const State d = x - x0;
+  const auto sign = [](double v) { return v > 0 ? "+" : (v < 0 ? "-" : "0"); };
+  return {{"x", sign(d[0])},
+          {"th1", sign(d[1])},
+          {"th2", sign(d[2])},
+          {"at_s", t},
+          {"as_paper", d[0] > 0 && d[1] > 0 && d[2] < 0}};
+}
+
+nlohmann::json FirstMovement(const std::vector<Sample>& trajectory, const State& x0) {
+  if (trajectory.empty()) return nullptr;
+  std::size_t k = 0;
+  while (k + 1 < trajectory.size() && trajectory[k + 1].t <= 0.05 + 1e-12) ++k;
+  return MovementJson(trajectory[k].x, x0, trajectory[k].t);
+}
+
 std::string SummaryText(const nlohmann::json& j) {
   const auto range = [&](const char* key, const char* unit) {
     return fmt::format("{:>9.3f} .. {:<9.3f} {}", j["ranges"][key][0].get<double>(),
