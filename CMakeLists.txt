@@ -58,6 +58,18 @@ add_subdirectory(src)
 
 if(NOT CPDIP_FUZZ)
   find_package(CLI11 REQUIRED)
+  # MPI for roa, montecarlo and tune across machines: Debian's Open MPI when
+  # the set-up has installed it (libopenmpi-dev); optional
+  option(CPDIP_MPI "Split roa, montecarlo and tune over MPI ranks when MPI is found" ON)
+  if(CPDIP_MPI)
+    set(MPI_CXX_SKIP_MPICXX ON)  # the C API only (the C++ bindings are deprecated)
+    find_package(MPI COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    message(STATUS "cpdip: MPI ${MPI_CXX_VERSION} found: roa, montecarlo, tune run under mpirun")
+  else()
+    message(STATUS "cpdip: no MPI: roa, montecarlo and tune run on one machine")
+  endif()
   add_subdirectory(apps/cpdip)
   if(CPDIP_BUILD_TESTS)
     enable_testing()

@@ -1,7 +1,10 @@
 #pragma once
-// The baseline the issues quote: the same CPDIP model written the plain C way
-// (a sin and a cos per angle plus sin/cos of th1 + th2, Gaussian elimination
-// with partial pivoting). Only for comparison in cpdip_bench.
+// The baseline the loop benchmarks answer to: the same CPDIP model written
+// the plain C way, but competently (as ../shared/baselines/run.sh's loop is):
+// the rig's constant coefficients computed once, one sincos per angle with
+// the angle-sum identity for th1 + th2, a closed-form solve of the symmetric
+// 3x3 mass matrix, the derivative inlined into RK4. Only for comparison in
+// cpdip_bench.
 
 #ifdef __cplusplus
 extern "C" {
@@ -15,18 +18,12 @@ typedef struct {
 void plain_cpdip_derivative(const PlainCpdip* p, const double* x, double force, double* xdot);
 /* one classical RK4 step of length h, in place */
 void plain_cpdip_rk4(const PlainCpdip* p, double* x, double force, double h);
-
-#ifdef __cplusplus
-}
-#endif
-
-#ifdef __cplusplus
-extern "C" {
-#endif
 /* the ideal sampled loop, plain C: u = -K x every period (held), `substeps`
-   RK4 steps per period; returns the final th1 so nothing is optimised away */
+   RK4 steps per period; the final state in x_end[6] (may be NULL); returns the
+   final th1 so nothing is optimised away */
 double plain_cpdip_closed_loop(const PlainCpdip* p, const double* k, const double* x0,
-                               double period, int substeps, long periods);
+                               double period, int substeps, long periods, double* x_end);
+
 #ifdef __cplusplus
 }
 #endif

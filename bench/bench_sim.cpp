@@ -1,5 +1,5 @@
 // The closed-loop simulator: one 10 s ideal run and 1024 of them on all cores,
-// against the same loop written in plain C (issue 5).
+// against the same loop written competently in plain C (issues 5, 15).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -54,14 +54,22 @@ void BM_ClosedLoop10sBaselinePlainC(benchmark::State& st) {
     k[i] = c.controller.K(0, i);
     x0[i] = c.x0[i];
   }
+  // the same motion as Simulate's ideal loop (the same RK4 on the same model
+  // in a different order of operations: rounding only, far below 1e-9)
+  double x_end[6];
+  plain_cpdip_closed_loop(&p, k, x0, 1e-3, 4, 10000, x_end);
+  const cpdip::State ref = cpdip::Simulate(c).final_state;
+  for (int i = 0; i < 6; ++i) {
+    if (!(std::abs(x_end[i] - ref[i]) < 1e-9)) st.SkipWithError("the baseline's motion differs");
+  }
   for (auto _ : st) {
-    benchmark::DoNotOptimize(plain_cpdip_closed_loop(&p, k, x0, 1e-3, 4, 10000));
+    benchmark::DoNotOptimize(plain_cpdip_closed_loop(&p, k, x0, 1e-3, 4, 10000, nullptr));
   }
 }
 BENCHMARK(BM_ClosedLoop10sBaselinePlainC)->Unit(benchmark::kMillisecond);
 
-// 1024 ideal 10 s runs from a grid of initial angles, on both cores
-void BM_Batch1024(benchmark::State& st) {
+// the 1024 ideal 10 s runs of BM_Batch1024: a grid of initial angles
+std::vector<cpdip::SimulationConfig> Grid1024() {
   std::vector<cpdip::SimulationConfig> grid;
   for (int i = 0; i < 32; ++i) {
     for (int j = 0; j < 32; ++j) {
@@ -70,6 +78,29 @@ void BM_Batch1024(benchmark::State& st) {
       grid.push_back(c);
     }
   }
+  return grid;
+}
+
+// the same 1024 runs in plain C, one after another on one thread: the
+// yardstick of BM_Batch1024 (issue 15: at most 0.08x of this)
+void BM_Batch1024BaselinePlainC(benchmark::State& st) {
+  const PlainCpdip p = PlainFromRig(cpdip::DefaultRig());
+  const std::vector<cpdip::SimulationConfig> grid = Grid1024();
+  double k[6];
+  for (int i = 0; i < 6; ++i) k[i] = grid[0].controller.K(0, i);
+  for (auto _ : st) {
+    double sum = 0.0;
+    for (const cpdip::SimulationConfig& c : grid) {
+      sum += plain_cpdip_closed_loop(&p, k, c.x0.data(), 1e-3, 4, 10000, nullptr);
+    }
+    cpdip_bench::Opaque(sum);
+  }
+}
+BENCHMARK(BM_Batch1024BaselinePlainC)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// 1024 ideal 10 s runs from a grid of initial angles, on both cores
+void BM_Batch1024(benchmark::State& st) {
+  const std::vector<cpdip::SimulationConfig> grid = Grid1024();
   for (auto _ : st) {
     const auto results = cpdip::SimulateBatch(grid, 0);
     cpdip_bench::Opaque(results.back().summary.th1_max);

@@ -31,6 +31,9 @@ add_library(cpdip
   io/trajectory_file.cpp
   io/csv_table.cpp
   io/decimate.cpp
+  reach/basin.cpp
+  reach/montecarlo.cpp
+  reach/tune.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 target_include_directories(cpdip PUBLIC

@@ -1,5 +1,25 @@
 add_subdirectory(unit)
 
+# roa, montecarlo and tune under Open MPI's mpirun: the same JSON from 2 ranks
+# as from 1 (issue 15); skipped, saying why, when cpdip was built without MPI
+if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  add_test(NAME mpi.same_answer
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/same_answer.sh $<TARGET_FILE:cpdip_cli>
+                   ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/mpi)
+else()
+  add_test(NAME mpi.same_answer
+           COMMAND ${CMAKE_COMMAND} -E echo "skipped: cpdip was built without MPI (libopenmpi-dev)")
+  set_tests_properties(mpi.same_answer PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+endif()
+set_tests_properties(mpi.same_answer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# the progress bar on a terminal (a pseudo-terminal from util-linux's script),
+# none on a pipe or with --json, and Ctrl-C's partial answer (issue 15)
+add_test(NAME cli.progress_and_stop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/progress_and_stop.sh $<TARGET_FILE:cpdip_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/progress)
+set_tests_properties(cli.progress_and_stop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # Pinocchio's habit: build a small outside project against the installed
 # package, which proves that find_package(cpdip) and cpdip::cpdip work.
 if(CPDIP_PACKAGE_TEST)

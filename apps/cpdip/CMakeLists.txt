@@ -39,6 +39,8 @@ add_executable(cpdip_cli
   plot.cpp
   live_view.cpp
   cmd_study.cpp
+  cmd_reach.cpp
+  cluster.cpp
   main.cpp
   version.cpp
   cli_util.cpp
@@ -60,4 +62,10 @@ set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
 target_include_directories(cpdip_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
                       cpdip_warnings)
+# Open MPI (Debian's libopenmpi-dev, found by the top CMakeLists): roa,
+# montecarlo and tune split over ranks; without it they run on one machine
+if(MPI_CXX_FOUND)
+  target_compile_definitions(cpdip_cli PRIVATE CPDIP_HAVE_MPI=1)
+  target_link_libraries(cpdip_cli PRIVATE MPI::MPI_CXX)
+endif()
 install(TARGETS cpdip_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

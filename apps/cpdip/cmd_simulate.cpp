@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "cli_util.hpp"
+#include "cluster.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/scenario_file.hpp"
@@ -237,10 +238,23 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
       }
     }
   }
-  const std::vector<SimulationResult> results = SimulateBatch(configs, o.threads);
+  // a progress bar on a terminal; Ctrl-C keeps the runs done so far
+  InstallStopHandler();
+  Progress progress("batch", o.json);
+  progress.Expect(configs.size());
+  BatchControl control;
+  control.stop = &StopFlag();
+  control.progress = [&progress](std::size_t n) { progress.Done(n); };
+  const std::vector<SimulationResult> results = SimulateBatch(configs, o.threads, control);
+  progress.Finish();
   nlohmann::json runs = nlohmann::json::array();
   int fell = 0;
+  std::size_t skipped = 0;
   for (std::size_t i = 0; i < results.size(); ++i) {
+    if (results[i].skipped) {
+      ++skipped;
+      continue;
+    }
     nlohmann::json j = SummaryJson(base, results[i]);
     j["gain_index"] = static_cast<int>(labels[i][0]);
     j["th1_0"] = labels[i][1];
@@ -265,7 +279,11 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
     if (!csv) throw InputError(fmt::format("--out {}: cannot write", o.out));
   }
   if (o.json) {
-    EmitJson({{"runs", runs}, {"count", runs.size()}, {"fell", fell}});
+    EmitJson({{"runs", runs},
+              {"count", runs.size()},
+              {"fell", fell},
+              {"partial", skipped > 0},
+              {"skipped", skipped}});
   } else {
     std::cout << fmt::format("{} runs ({} gains x {} x {} initial angles), {} fell\n", runs.size(),
                              gains.size(), th1.size(), th2.size(), fell);
@@ -276,6 +294,12 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
           j["fell"].get<bool>() ? fmt::format("fell at {:.3f} s", j["fell_at_s"].get<double>())
                                 : "balanced");
     }
+  }
+  if (skipped > 0) {
+    std::cout.flush();
+    std::cerr << fmt::format("cpdip: stopped: {} of {} runs were not run; the output is partial\n",
+                             skipped, results.size());
+    throw ExitStatus{kStoppedExit};
   }
 }
 

@@ -17,5 +17,6 @@ void AddLogCommand(CLI::App& app);        // log check | recover | export
 void AddReportCommand(CLI::App& app);     // report
 void AddPlotCommand(CLI::App& app);       // plot
 void AddStudyCommand(CLI::App& app);      // study drive
+void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
 
 }  // namespace cpdip::cli

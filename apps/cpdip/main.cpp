@@ -14,11 +14,26 @@
 #include <string>
 
 #include "cli_util.hpp"
+#include "cluster.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "plot.hpp"
 
+namespace {
+// joins the MPI job first (when started by mpirun or srun) and leaves it last
+struct ClusterGuard {
+  ClusterGuard(int* argc, char*** argv) { cpdip::cli::InitCluster(argc, argv); }
+  ~ClusterGuard() { cpdip::cli::FinalizeCluster(); }
+  ClusterGuard(const ClusterGuard&) = delete;
+  ClusterGuard& operator=(const ClusterGuard&) = delete;
+};
+}  // namespace
+
 int main(int argc, char** argv) {
+  const ClusterGuard cluster(&argc, &argv);
+  // under MPI only rank 0 speaks: the other ranks' errors are the same
+  std::ostream null_stream(nullptr);
+  std::ostream& err = cpdip::cli::ClusterRoot() ? std::cerr : null_stream;
   CLI::App app{
       "cpdip: the cart-pole double inverted pendulum toolkit (Yaren & Kizir's power-based "
       "modelling, circuits, LQR, simulation).\nState order [x, th1, th2, xd, th1d, th2d] in m, "
@@ -39,6 +54,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddReportCommand(app);
   cpdip::cli::AddPlotCommand(app);
   cpdip::cli::AddStudyCommand(app);
+  cpdip::cli::AddReachCommands(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;
@@ -47,8 +63,7 @@ int main(int argc, char** argv) {
       names += (names.empty() ? "" : ", ") + sub->get_name();
     }
     if (!known) {
-      std::cerr << "cpdip: unknown command \"" << argv[1] << "\"; expected one of: " << names
-                << '\n';
+      err << "cpdip: unknown command \"" << argv[1] << "\"; expected one of: " << names << '\n';
       return 2;
     }
   }
@@ -64,24 +79,24 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::Error& e) {
-    std::cerr << "cpdip: " << e.what() << "\n(run 'cpdip --help' or 'cpdip COMMAND --help')\n";
+    err << "cpdip: " << e.what() << "\n(run 'cpdip --help' or 'cpdip COMMAND --help')\n";
     return 2;
   } catch (const cpdip::InputError& e) {
-    std::cerr << "cpdip: " << e.what() << '\n';
+    err << "cpdip: " << e.what() << '\n';
     return 2;
   } catch (const cpdip::cli::ToolError& e) {
-    std::cerr << "cpdip: " << e.what() << '\n';
+    err << "cpdip: " << e.what() << '\n';
     return 6;
   } catch (const cpdip::NumericalError& e) {
-    std::cerr << "cpdip: numerical failure: " << e.what() << '\n';
+    err << "cpdip: numerical failure: " << e.what() << '\n';
     return 3;
   } catch (const std::exception& e) {
-    std::cerr << "cpdip: internal error: " << e.what() << '\n';
+    err << "cpdip: internal error: " << e.what() << '\n';
     return 4;
   }
   std::cout.flush();
   if (!std::cout) {
-    std::cerr << "cpdip: could not write the output\n";
+    err << "cpdip: could not write the output\n";
     return 2;
   }
   return 0;

@@ -187,6 +187,7 @@ class Run {
       result_.trip_reason = std::string(ToString(trip.reason));
       result_.trip_detail = Describe(trip);
     }
+    result_.final_state = plant_.state();
     result_.summary = recorder_.Finish(result_.fell, c_.controller.period_s);
     result_.trajectory = std::move(recorder_.samples());
     return std::move(result_);
@@ -236,6 +237,11 @@ SimulationResult Simulate(const SimulationConfig& c, const PeriodObserver& obser
 
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads) {
+  return SimulateBatch(configs, threads, BatchControl{});
+}
+
+std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
+                                            int threads, const BatchControl& control) {
   for (std::size_t i = 0; i < configs.size(); ++i) {  // refuse before starting any
     try {
       ValidateSimulation(configs[i]);
@@ -272,17 +278,22 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
   std::mutex error_mutex;
   const auto worker = [&] {
     for (std::size_t w = next++; w < items.size() && !failed; w = next++) {
+      const std::vector<std::size_t>& item = items[w];
+      if (control.stop != nullptr && control.stop->load(std::memory_order_relaxed)) {
+        for (std::size_t i : item) out[i].skipped = true;
+        continue;
+      }
       try {
-        const std::vector<std::size_t>& item = items[w];
         if (!Lockstep(configs[item[0]])) {
           out[item[0]] = Simulate(configs[item[0]]);
-          continue;
+        } else {
+          std::vector<Run> runs;
+          runs.reserve(item.size());
+          for (std::size_t i : item) runs.emplace_back(configs[i]);
+          RunLockstep(runs, configs[item[0]].controller.period_s);
+          for (std::size_t j = 0; j < item.size(); ++j) out[item[j]] = runs[j].Finish();
         }
-        std::vector<Run> runs;
-        runs.reserve(item.size());
-        for (std::size_t i : item) runs.emplace_back(configs[i]);
-        RunLockstep(runs, configs[item[0]].controller.period_s);
-        for (std::size_t j = 0; j < item.size(); ++j) out[item[j]] = runs[j].Finish();
+        if (control.progress) control.progress(item.size());
       } catch (...) {
         // the first failure reaches the caller; the other workers stop
         const std::lock_guard<std::mutex> lock(error_mutex);

@@ -15,6 +15,7 @@ add_executable(cpdip_tests
   test_design.cpp
   test_paper.cpp
   test_report.cpp
+  test_reach.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

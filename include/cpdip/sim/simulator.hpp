@@ -21,6 +21,7 @@
 /// beside: a tripped run goes on with 0 V until it falls or ends.
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -90,6 +91,9 @@ void ValidateSimulation(const SimulationConfig& config);
 
 struct SimulationResult {
   bool fell = false;
+  /// SimulateBatch was stopped (BatchControl::stop) before this run started:
+  /// nothing else in the result holds
+  bool skipped = false;
   std::optional<double> fell_at_s;
   std::string fell_reason;
   bool tripped = false;  ///< the supervisor tripped (on the estimate)
@@ -97,6 +101,9 @@ struct SimulationResult {
   std::string trip_reason;  ///< ToString(TripReason), e.g. "angle_window"
   std::string trip_detail;  ///< Describe(trip)
   SimulationSummary summary;
+  /// the true state at the last sample taken: t = duration, or the fall's
+  /// time for a run that fell
+  State final_state = State::Zero();
   std::vector<Sample> trajectory;  ///< empty unless config.record
 };
 
@@ -132,5 +139,18 @@ SimulationResult Simulate(const SimulationConfig& config, const PeriodObserver& 
 /// each exactly the result Simulate gives it alone.
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads = 0);
+
+/// What a caller of SimulateBatch may watch and stop.
+struct BatchControl {
+  /// once set, runs not yet started are skipped (SimulationResult::skipped)
+  const std::atomic<bool>* stop = nullptr;
+  /// told the number of runs just finished, from the worker threads (so it
+  /// must be thread-safe); empty: nobody is told
+  std::function<void(std::size_t)> progress;
+};
+
+/// SimulateBatch, watched and stoppable.
+std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
+                                            int threads, const BatchControl& control);
 
 }  // namespace cpdip
