@@ -51,6 +51,12 @@ else()
   set(CPDIP_NLOPT_TARGET NLopt::nlopt_cxx)
 endif()
 
+# SIMD: SLEEF (Debian's libsleef-dev) for sin/cos in vector registers, 1 ULP,
+# and xsimd (libxsimd-dev, header-only) for the batch kernels' arithmetic
+find_path(CPDIP_SLEEF_INCLUDE_DIR sleef.h REQUIRED)
+find_library(CPDIP_SLEEF_LIBRARY NAMES sleef REQUIRED)
+find_package(xsimd REQUIRED)
+
 # nlohmann-json: the program's JSON, and the live server's client messages
 # (header-only: the installed libraries need nothing of it)
 find_package(nlohmann_json 3 REQUIRED)

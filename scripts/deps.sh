@@ -17,6 +17,8 @@ packages=(
   rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
   gnuplot-nox librsvg2-bin   # cpdip plot: gnuplot draws the SVG, rsvg-convert the PNG
   chromium                   # the browser the report and plot tests load the pages in
+  libsleef-dev libxsimd-dev  # SIMD: SLEEF's vector sin/cos and xsimd's arithmetic for the batch lanes
+  libopenmpi-dev openmpi-bin # MPI: roa, montecarlo and tune across ranks (mpirun); optional to the build
 )
 # Node.js and npm fetch web/'s packages (uPlot, embedded in the report page;
 # playwright-core and pngjs for the browser tests): Debian's, unless a node

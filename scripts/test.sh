@@ -24,7 +24,10 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_REL
       -DCPDIP_SANITIZE=ON \
       -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF >/dev/null
 cmake --build build-asan -j2
+# Open MPI's own leaks (the ranks of mpi.same_answer) are suppressed, by
+# library name only (tests/lsan_openmpi.supp)
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  LSAN_OPTIONS=suppressions="$PWD/tests/lsan_openmpi.supp" \
   ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log
 
 echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="

@@ -12,6 +12,11 @@ add_library(cpdip
   control/design.cpp
   plant/sensors.cpp
   plant/simulated_plant.cpp
+  plant/lanes.cpp
+  plant/lanes_sse2.cpp
+  plant/lanes_avx2.cpp
+  plant/lanes_avx512.cpp
+  numerics/sincos.cpp
   loop/supervisor.cpp
   loop/recorder.cpp
   sim/simulator.cpp
@@ -36,13 +41,27 @@ add_library(cpdip
   reach/tune.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
+# The batch's SIMD lanes: each kernel compiled for its instructions alone and
+# called only on a CPU that has them (numerics/sincos.cpp picks); no fused
+# multiply-add anywhere in them, so that a lane computes what the scalar
+# model computes, bit for bit (plant/lanes.hpp)
+set_source_files_properties(plant/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(plant/lanes_avx2.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
+set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma;-ffp-contract=off")
+# xsimd's headers only: Debian's xsimd target also asks for xtl, which the
+# kernels do not use
+get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE})
 target_include_directories(cpdip PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} $<BUILD_INTERFACE:cpdip_warnings>
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} ${CPDIP_SLEEF_LIBRARY}
+          $<BUILD_INTERFACE:cpdip_warnings>
 )
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -465,9 +465,10 @@
   function basinSection() {
     const b = data.basin;
     const s = section('basin', 'Basin map: from which initial angles the eq 31 gains catch the links',
-      `A grid of ${b.th1.length} x ${b.th2.length} initial (th1, th2), the rest of the state zero, each run ${b.duration_s} s through the ${b.scenario} scenario's full signal chain (from the batch runner): balanced, or coloured by the time of the fall. ${num(100 * b.fraction_balanced, 3)}% balanced. Every run is in ${b.csv}.`);
+      `A grid of ${b.th1.length} x ${b.th2.length} initial (th1, th2), the rest of the state zero, each run ${b.duration_s} s through the ${b.scenario} scenario's full signal chain (cpdip roa --plane th1,th2): caught, standing but not settled, or coloured by the time of the fall. ${num(100 * b.fraction_caught, 3)}% caught (${b.criterion}). Every run is in ${b.csv}.`);
     const bins = [
-      { label: 'balanced', test: (v) => v === null, color: '#2ca02c' },
+      { label: 'caught', test: (v, c) => c === 1, color: '#2ca02c' },
+      { label: 'standing, not settled', test: (v, c) => v === null && c !== 1, color: '#98df8a' },
       { label: 'fell < 0.25 s', test: (v) => v !== null && v < 0.25, color: '#7f0000' },
       { label: 'fell 0.25-0.5 s', test: (v) => v !== null && v >= 0.25 && v < 0.5, color: '#d62728' },
       { label: 'fell 0.5-1 s', test: (v) => v !== null && v >= 0.5 && v < 1, color: '#ff7f0e' },
@@ -476,7 +477,7 @@
     const deg = 180 / Math.PI;
     const groups = bins.map((bin) => ({ label: bin.label, x: [], y: [], color: bin.color }));
     b.fell_at_s.forEach((row, i) => row.forEach((v, j) => {
-      const k = bins.findIndex((bin) => bin.test(v));
+      const k = bins.findIndex((bin) => bin.test(v, b.caught[i][j]));
       groups[k].x.push(b.th1[i] * deg);
       groups[k].y.push(b.th2[j] * deg);
     }));

@@ -32,6 +32,7 @@
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "cpdip/reach/reach.hpp"
 #include "report.hpp"
 #include "reproduce.hpp"
 #include "simulate_report.hpp"
@@ -209,51 +210,51 @@ nlohmann::json Frequency(const Rig& rig) {
   return j;
 }
 
+// the basin map: `cpdip roa --plane th1,th2` for the eq 31 gains on fig6's
+// full signal chain, by roa's criterion (reach/reach.hpp)
 nlohmann::json Basin(const Rig& rig, int grid, const fs::path& dir,
                      std::vector<std::string>& files) {
-  const double half = 0.25, duration = 5.0;
-  std::vector<double> axis;
-  for (int i = 0; i < grid; ++i) axis.push_back(-half + 2.0 * half * i / (grid - 1));
-  std::vector<SimulationConfig> configs;
+  const double half = 0.25;
   SimulationConfig base = Preset("fig6");
   base.rig = rig;
-  base.duration_s = duration;
-  base.record = false;
-  for (double a : axis) {
-    for (double b : axis) {
-      SimulationConfig c = base;
-      c.x0 = State::Zero();
-      c.x0[1] = a;
-      c.x0[2] = b;
-      configs.push_back(c);
-    }
-  }
-  const std::vector<SimulationResult> results = SimulateBatch(configs, 0);
-  nlohmann::json fell = nlohmann::json::array();
+  const Criterion criterion;
+  base = JudgedConfig(base, criterion);
+  PlaneSpec spec;
+  spec.axes = {1, 2};
+  spec.first = spec.second = {-half, half};
+  spec.grid = {grid, grid};
+  LocalExecutor executor(criterion, 0);
+  const PlaneResult p = PlaneBasin(base, spec, executor);
+  nlohmann::json fell = nlohmann::json::array(), caught = nlohmann::json::array();
   std::ofstream csv(dir / "basin.csv");
-  csv << "th1_0,th2_0,fell,fell_at_s\n";
-  int balanced = 0;
-  for (int i = 0; i < grid; ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int j = 0; j < grid; ++j) {
-      const SimulationResult& r = results[static_cast<std::size_t>(i * grid + j)];
-      row.push_back(r.fell ? nlohmann::json(*r.fell_at_s) : nlohmann::json(nullptr));
-      balanced += r.fell ? 0 : 1;
-      csv << fmt::format("{},{},{},{}\n", axis[static_cast<std::size_t>(i)],
-                         axis[static_cast<std::size_t>(j)], r.fell ? 1 : 0,
-                         r.fell ? fmt::format("{}", *r.fell_at_s) : "");
+  csv << "th1_0,th2_0,caught,fell,fell_at_s\n";
+  long standing = 0;
+  for (std::size_t i = 0; i < p.first.size(); ++i) {
+    nlohmann::json row = nlohmann::json::array(), crow = nlohmann::json::array();
+    for (std::size_t j = 0; j < p.second.size(); ++j) {
+      const Verdict& v = p.cell[i][j];
+      const bool fallen = v.fell_at_s >= 0.0;
+      row.push_back(fallen ? nlohmann::json(v.fell_at_s) : nlohmann::json(nullptr));
+      crow.push_back(v.caught ? 1 : 0);
+      standing += fallen ? 0 : 1;
+      csv << fmt::format("{},{},{},{},{}\n", p.first[i], p.second[j], v.caught ? 1 : 0,
+                         fallen ? 1 : 0, fallen ? fmt::format("{}", v.fell_at_s) : "");
     }
     fell.push_back(std::move(row));
+    caught.push_back(std::move(crow));
   }
   if (!csv) throw InputError(fmt::format("{}: cannot write", (dir / "basin.csv").string()));
   files.push_back("basin.csv");
   return {{"scenario", "fig6"},
-          {"duration_s", duration},
+          {"duration_s", criterion.horizon_s},
+          {"criterion", criterion.Describe()},
           {"csv", "basin.csv"},
-          {"th1", axis},
-          {"th2", axis},
+          {"th1", p.first},
+          {"th2", p.second},
           {"fell_at_s", fell},
-          {"fraction_balanced", static_cast<double>(balanced) / (grid * grid)}};
+          {"caught", caught},
+          {"fraction_caught", p.fraction_caught},
+          {"fraction_balanced", static_cast<double>(standing) / (grid * grid)}};
 }
 
 nlohmann::json Identification(const Rig& rig, const fs::path& dir,

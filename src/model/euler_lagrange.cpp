@@ -11,13 +11,13 @@
 namespace cpdip {
 namespace {
 
-struct Trig {
+struct AngleTrig {
   double s1, c1, s2, c2, s12, c12;
 };
 
 // one sincos per angle; th1 + th2 by the angle-sum identities
-inline Trig MakeTrig(double th1, double th2) {
-  Trig t;
+inline AngleTrig MakeTrig(double th1, double th2) {
+  AngleTrig t;
   t.s1 = std::sin(th1);
   t.c1 = std::cos(th1);
   t.s2 = std::sin(th2);
@@ -109,7 +109,7 @@ EulerLagrangeModel::EulerLagrangeModel(const Rig& rig) : rig_(rig) {
 }
 
 Matrix3 EulerLagrangeModel::MassMatrix(const Vector3& q) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   Matrix3 m;
   m(0, 0) = m_total_;
   m(0, 1) = m(1, 0) = -(a_ * t.c1 + b_ * t.c12);
@@ -121,7 +121,7 @@ Matrix3 EulerLagrangeModel::MassMatrix(const Vector3& q) const {
 }
 
 std::array<Matrix3, 3> EulerLagrangeModel::MassMatrixDerivatives(const Vector3& q) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   std::array<Matrix3, 3> d;
   for (Matrix3& m : d) m.setZero();
   // d/dth1: only the cart-link couplings depend on th1
@@ -136,7 +136,7 @@ std::array<Matrix3, 3> EulerLagrangeModel::MassMatrixDerivatives(const Vector3& 
 }
 
 Vector3 EulerLagrangeModel::BiasForces(const Vector3& q, const Vector3& qd) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   const double w1 = qd[1], w2 = qd[2], w12 = w1 + w2;
   return {a_ * t.s1 * w1 * w1 + b_ * t.s12 * w12 * w12, -c_ * t.s2 * (2.0 * w1 * w2 + w2 * w2),
           c_ * t.s2 * w1 * w1};
@@ -156,12 +156,12 @@ Matrix3 EulerLagrangeModel::CoriolisMatrix(const Vector3& q, const Vector3& qd) 
 }
 
 Vector3 EulerLagrangeModel::GravityForces(const Vector3& q) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   return {0.0, -k1_ * t.s1 - k2_ * t.s12, -k2_ * t.s12};
 }
 
 Matrix3 EulerLagrangeModel::GravityStiffness(const Vector3& q) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   Matrix3 k = Matrix3::Zero();
   k(1, 1) = -k1_ * t.c1 - k2_ * t.c12;
   k(1, 2) = k(2, 1) = -k2_ * t.c12;
@@ -175,7 +175,7 @@ double EulerLagrangeModel::KineticEnergy(const State& x) const {
 }
 
 double EulerLagrangeModel::PotentialEnergy(const Vector3& q) const {
-  const Trig t = MakeTrig(q[1], q[2]);
+  const AngleTrig t = MakeTrig(q[1], q[2]);
   return k1_ * t.c1 + k2_ * t.c12;
 }
 

@@ -8,6 +8,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "lanes.hpp"
 
 namespace cpdip {
 
@@ -162,9 +163,9 @@ void SimulatedPlant::Integrate(double duration, double u) {
     }
   } else if (params_.ideal || !actuator_.DependsOnState()) {
     // the force does not depend on the state: evaluated once for the step
+    // (the lockstep lanes of plant/lanes.hpp compute exactly this step)
     const double force = ForceNow(u, x_);
-    const auto f = [&](const State& z) { return el_.Derivative(z, force); };
-    for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+    for (int i = 0; i < params_.substeps; ++i) x_ = el_.Rk4StepConstantForce(x_, force, h);
   } else {
     const auto f = [&](const State& z) { return el_.Derivative(z, ForceNow(u, z)); };
     for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
@@ -201,65 +202,35 @@ void SimulatedPlant::Hold(double dt) {
   Tick(dt);
 }
 
-namespace {
-
-// one step of L plants, the RK4 stages interleaved plant by plant; the
-// expressions are Rk4Step's (numerics/rk4.hpp), with the force held
-template <int L>
-void AdvanceLanes(const EulerLagrangeModel* const* el, State* const* x, const double* force,
-                  double h, int substeps) {
-  for (int i = 0; i < substeps; ++i) {
-    std::array<State, L> k1, k2, k3, k4;
-    for (int l = 0; l < L; ++l) k1[l] = el[l]->Derivative(*x[l], force[l]);
-    for (int l = 0; l < L; ++l)
-      k2[l] = el[l]->Derivative(State(*x[l] + (0.5 * h) * k1[l]), force[l]);
-    for (int l = 0; l < L; ++l)
-      k3[l] = el[l]->Derivative(State(*x[l] + (0.5 * h) * k2[l]), force[l]);
-    for (int l = 0; l < L; ++l) k4[l] = el[l]->Derivative(State(*x[l] + h * k3[l]), force[l]);
-    for (int l = 0; l < L; ++l) {
-      *x[l] = *x[l] + (h / 6.0) * (k1[l] + 2.0 * k2[l] + 2.0 * k3[l] + k4[l]);
-    }
-  }
-}
-
-}  // namespace
-
 void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt) {
-  constexpr std::size_t kMax = 4;
   if (plants.empty()) return;
-  if (plants.size() > kMax) throw InputError("lockstep: at most 4 plants at once");
+  if (plants.size() > static_cast<std::size_t>(kLockstepLanes)) {
+    throw InputError(fmt::format("lockstep: at most {} plants at once", kLockstepLanes));
+  }
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     throw InputError(fmt::format("plant: advance by {} s: expected a finite step > 0", dt));
   }
-  std::array<const EulerLagrangeModel*, kMax> el{};
-  std::array<State*, kMax> x{};
-  std::array<double, kMax> force{};
   const int substeps = plants[0]->params_.substeps;
-  for (std::size_t l = 0; l < plants.size(); ++l) {
-    SimulatedPlant& p = *plants[l];
+  lanes::Block block;
+  for (int l = 0; l < lanes::kLanes; ++l) {
+    // the lanes past the last plant compute a copy of the first, unread
+    SimulatedPlant& p =
+        *plants[static_cast<std::size_t>(l) < plants.size() ? static_cast<std::size_t>(l) : 0];
     if (!p.params_.ConstantForceRk4() || p.params_.substeps != substeps) {
       throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
     }
-    el[l] = &p.el_;
-    x[l] = &p.x_;
-    force[l] = p.ForceNow(p.u_active_, p.x_);
+    const std::array<double, 12> k = p.el_.Coefficients();
+    for (int i = 0; i < lanes::kCoefficients; ++i)
+      block.coef[i][l] = k[static_cast<std::size_t>(i)];
+    for (int i = 0; i < 6; ++i) block.x[i][l] = p.x_[i];
+    block.force[l] = p.ForceNow(p.u_active_, p.x_);
   }
-  const double h = dt / substeps;
-  switch (plants.size()) {
-    case 1:
-      AdvanceLanes<1>(el.data(), x.data(), force.data(), h, substeps);
-      break;
-    case 2:
-      AdvanceLanes<2>(el.data(), x.data(), force.data(), h, substeps);
-      break;
-    case 3:
-      AdvanceLanes<3>(el.data(), x.data(), force.data(), h, substeps);
-      break;
-    default:
-      AdvanceLanes<4>(el.data(), x.data(), force.data(), h, substeps);
-      break;
+  lanes::Advance(block, dt / substeps, substeps);
+  for (std::size_t l = 0; l < plants.size(); ++l) {
+    SimulatedPlant& p = *plants[l];
+    for (int i = 0; i < 6; ++i) p.x_[i] = block.x[i][l];
+    p.Tick(dt);
   }
-  for (SimulatedPlant* p : plants) p->Tick(dt);
 }
 
 }  // namespace cpdip

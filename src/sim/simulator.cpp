@@ -209,7 +209,7 @@ class Run {
 // runs that may share a lockstep group (with the same sub-steps and period)
 bool Lockstep(const SimulationConfig& c) { return EffectivePlantParams(c).ConstantForceRk4(); }
 
-constexpr std::size_t kLanes = 4;  // 4 overlap best on the machines measured (docs/simulation.md)
+constexpr std::size_t kLanes = SimulatedPlant::kLockstepLanes;  // one AVX-512 register
 
 // runs up to kLanes runs with equal sub-steps and periods to their ends
 void RunLockstep(std::vector<Run>& runs, double period_s) {
@@ -250,8 +250,13 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
                                            : fmt::format("run {}: {}", i + 1, e.what()));
     }
   }
+  const std::size_t wanted = threads > 0 ? static_cast<std::size_t>(threads)
+                                         : std::max(1u, std::thread::hardware_concurrency());
   // work items: lockstep runs in groups of up to kLanes with equal sub-steps
-  // and periods; every other run alone
+  // and periods; every other run alone. A small batch makes smaller groups,
+  // so that every thread has one (the results do not depend on the grouping)
+  const std::size_t group_size =
+      std::clamp<std::size_t>((configs.size() + wanted - 1) / wanted, 1, kLanes);
   std::vector<std::vector<std::size_t>> items;
   std::map<std::pair<int, double>, std::vector<std::size_t>> open;  // the groups being filled
   for (std::size_t i = 0; i < configs.size(); ++i) {
@@ -261,7 +266,7 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
     }
     std::vector<std::size_t>& group = open[{configs[i].substeps, configs[i].controller.period_s}];
     group.push_back(i);
-    if (group.size() == kLanes) items.push_back(std::exchange(group, {}));
+    if (group.size() == group_size) items.push_back(std::exchange(group, {}));
   }
   for (auto& [key, group] : open) {
     if (!group.empty()) items.push_back(std::move(group));
@@ -269,8 +274,6 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
 
   std::vector<SimulationResult> out(configs.size());
   // no more threads than work items
-  const std::size_t wanted = threads > 0 ? static_cast<std::size_t>(threads)
-                                         : std::max(1u, std::thread::hardware_concurrency());
   const std::size_t n = std::max<std::size_t>(1, std::min(wanted, items.size()));
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};

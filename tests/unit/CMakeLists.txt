@@ -35,3 +35,13 @@ target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_
 add_dependencies(cpdip_runtime_tests cpdip_cli)
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES RESOURCE_LOCK realtime TIMEOUT 120)
+
+# the batch's SIMD lanes on each instruction set this CPU has: the lockstep
+# run against the run alone, bit for bit, with the process capped at AVX2 and
+# at SSE2 (CPDIP_SIMD; the default run above takes the CPU's best)
+foreach(level avx2 sse2)
+  add_test(NAME simd.${level}.LockstepBatchEqualsSingleRuns
+           COMMAND cpdip_tests --gtest_filter=Simulator.Lockstep*:Simulator.ShiftedTrig*:Basin.Ray*)
+  set_tests_properties(simd.${level}.LockstepBatchEqualsSingleRuns PROPERTIES
+                       ENVIRONMENT CPDIP_SIMD=${level} TIMEOUT 300)
+endforeach()

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "cpdip/control/design.hpp"
@@ -268,24 +269,59 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
   }
   EXPECT_EQ(falls, 1);  // configuration 5, so a group really lost a lane mid-run
 
-  // the plain loop, for a configuration of each sub-step count, sample by sample
+  // the plain loop, for a configuration of each sub-step count, sample by
+  // sample: exactly, by the model's constant-force step (the one the plant
+  // and the SIMD lanes take: sin and cos shifted within a step), and by the
+  // generic Rk4Step over Derivative (sin and cos at every stage) to 1e-12:
+  // the shift and SLEEF's sin/cos differ by an ULP or two per stage, and the
+  // balanced closed loop does not amplify it (the runs here last <= 1.5 s)
   for (std::size_t i : {std::size_t{0}, std::size_t{7}}) {
     const SimulationConfig& c = configs[i];
     const EulerLagrangeModel el(c.rig);
-    State x = c.x0;
+    State x = c.x0, xg = c.x0;
     const long steps = std::lround(c.duration_s / c.controller.period_s);
     ASSERT_EQ(batch[i].trajectory.size(), static_cast<std::size_t>(steps) + 1) << i;
+    const auto law = [&](const State& z) {
+      const auto& kk = c.controller.K;
+      const State d = z - c.controller.x_ref;
+      return -(((kk[4] * d[4] + kk[2] * d[2]) + kk[0] * d[0]) +
+               ((kk[5] * d[5] + kk[3] * d[3]) + kk[1] * d[1]));
+    };
+    const double h = c.controller.period_s / c.substeps;
     for (long k = 0; k < steps; ++k) {
       ASSERT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].x, x) << i << " sample " << k;
-      const auto& kk = c.controller.K;
-      const State d = x - c.controller.x_ref;
-      const double u = -(((kk[4] * d[4] + kk[2] * d[2]) + kk[0] * d[0]) +
-                         ((kk[5] * d[5] + kk[3] * d[3]) + kk[1] * d[1]));
+      ASSERT_LT((xg - x).cwiseAbs().maxCoeff(), 1e-12) << i << " sample " << k;
+      const double u = law(x), ug = law(xg);
       EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
-      const auto f = [&](const State& z) { return el.Derivative(z, u); };
-      for (int j = 0; j < c.substeps; ++j) x = Rk4Step(f, x, c.controller.period_s / c.substeps);
+      const auto f = [&](const State& z) { return el.Derivative(z, ug); };
+      for (int j = 0; j < c.substeps; ++j) {
+        x = el.Rk4StepConstantForce(x, u, h);
+        xg = Rk4Step(f, xg, h);
+      }
     }
     EXPECT_EQ(batch[i].trajectory.back().x, x) << i;
+  }
+}
+
+// The constant-force step's shifted sin and cos against the direct ones,
+// for increments up to the limit and past it (where it takes SLEEF's): each
+// stage's trig within 4 ULP of 1, so one step within 1e-15 relative of the
+// generic RK4 over Derivative.
+TEST(Simulator, ShiftedTrigStepIsTheGenericRk4ToRounding) {
+  const EulerLagrangeModel el(DefaultRig());
+  std::mt19937_64 gen(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (double rate : {0.5, 20.0, 150.0, 400.0}) {  // 400 rad/s passes kTrigShiftLimit
+    for (int n = 0; n < 200; ++n) {
+      State x;
+      x << u(gen), 3.0 * u(gen), 3.0 * u(gen), u(gen), rate * u(gen), rate * u(gen);
+      const double f = 5.0 * u(gen), h = 2.5e-4;
+      const State a = el.Rk4StepConstantForce(x, f, h);
+      const State b = Rk4Step([&](const State& z) { return el.Derivative(z, f); }, x, h);
+      const double scale = std::max(1.0, b.cwiseAbs().maxCoeff());
+      EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-15 * scale * (1.0 + rate * rate * h))
+          << "rate " << rate;
+    }
   }
 }
 

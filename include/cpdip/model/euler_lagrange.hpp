@@ -40,6 +40,7 @@
 
 #include "cpdip/core/types.hpp"
 #include "cpdip/model/rig.hpp"
+#include "cpdip/numerics/sincos.hpp"
 
 namespace cpdip {
 
@@ -104,9 +105,34 @@ class EulerLagrangeModel {
   const Matrix3& DampingMatrix() const { return damping_; }
 
   /// f(x, F) = [qd, qdd]: the state derivative under cart force F (N).
-  /// The hot path: one sincos per angle, the angle-sum identities for th1+th2,
-  /// and a closed-form symmetric 3x3 solve.
+  /// The hot path: sin and cos of both angles in one SIMD call (SLEEF, within
+  /// 1 ULP), the angle-sum identities for th1+th2, and a closed-form
+  /// symmetric 3x3 solve.
   State Derivative(const State& x, double force_n) const;
+
+  /// sin and cos of th1 and th2 of a state.
+  struct Trig {
+    double s1, c1, s2, c2;
+  };
+  /// Derivative with the angles' sin and cos given.
+  State Derivative(const State& x, double force_n, const Trig& trig) const;
+
+  /// One classical RK4 step of length h under a constant force: the
+  /// expressions of Rk4Step (numerics/rk4.hpp) over Derivative, except that
+  /// the stages' sin and cos come from the step start's by the angle-sum
+  /// identity, sin(th + d) = sin th cos d + cos th sin d, with cos d and sin d
+  /// by their Taylor polynomials to d^6 and d^7, while each stage's increment
+  /// d = (h/2) k[1..2] (or h k) is at most kTrigShiftLimit (the truncation
+  /// is then below 1e-18, under an ULP); past it, SLEEF directly. One sincos
+  /// call a step instead of four: the single loop's critical path.
+  State Rk4StepConstantForce(const State& x, double force_n, double h) const;
+
+  /// The constants Derivative uses, for kernels that evaluate it for many
+  /// models at once (plant/lanes.hpp): M's m0 + m1 + m2, a, b, c, J12, J2,
+  /// the gravity terms K1 = g a, K2 = g b, and D's d00, d11, d12, d22.
+  std::array<double, 12> Coefficients() const {
+    return {m_total_, a_, b_, c_, j12_, j2_, k1_, k2_, d00_, d11_, d12_, d22_};
+  }
 
   double KineticEnergy(const State& x) const;      ///< T, J
   double PotentialEnergy(const Vector3& q) const;  ///< V, J (zero with both links horizontal)
@@ -135,10 +161,25 @@ class EulerLagrangeModel {
   double d00_, d11_, d12_, d22_;  // the entries of damping_ that can be non-zero
 };
 
+/// The largest stage increment of an angle (rad) for which
+/// Rk4StepConstantForce shifts sin and cos instead of computing them; 0.02
+/// rad is 160 rad/s over half of a 0.25 ms step.
+inline constexpr double kTrigShiftLimit = 0.02;
+/// The Taylor coefficients of sin d / d - 1 and cos d - 1 in d^2 (Horner).
+inline constexpr double kSin3 = -1.0 / 6.0, kSin5 = 1.0 / 120.0, kSin7 = -1.0 / 5040.0;
+inline constexpr double kCos2 = -0.5, kCos4 = 1.0 / 24.0, kCos6 = -1.0 / 720.0;
+
 // the hot path, inline so that integrators can fuse it into their steps
 inline State EulerLagrangeModel::Derivative(const State& x, double force_n) const {
-  // one sincos per angle; th1 + th2 by the angle-sum identities
-  const double s1 = std::sin(x[1]), c1 = std::cos(x[1]), s2 = std::sin(x[2]), c2 = std::cos(x[2]);
+  // sin and cos of both angles in one SIMD call (SLEEF, numerics/sincos.hpp)
+  Trig t;
+  SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
+  return Derivative(x, force_n, t);
+}
+
+inline State EulerLagrangeModel::Derivative(const State& x, double force_n, const Trig& t) const {
+  // th1 + th2 by the angle-sum identities
+  const double s1 = t.s1, c1 = t.c1, s2 = t.s2, c2 = t.c2;
   const double s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
   const double w0 = x[3], w1 = x[4], w2 = x[5], w12 = w1 + w2;
 
@@ -170,6 +211,41 @@ inline State EulerLagrangeModel::Derivative(const State& x, double force_n) cons
   xd << w0, w1, w2, (a00 * r0 + a01 * r1 + a02 * r2) * inv_det,
       (a01 * r0 + a11 * r1 + a12 * r2) * inv_det, (a02 * r0 + a12 * r1 + a22 * r2) * inv_det;
   return xd;
+}
+
+namespace detail {
+// sin and cos of th + d from those of th, for a small d (kTrigShiftLimit)
+inline void ShiftTrig(double s, double c, double d, double& s_out, double& c_out) {
+  const double d2 = d * d;
+  const double sd = d + d * (d2 * (kSin3 + d2 * (kSin5 + d2 * kSin7)));
+  const double cd = 1.0 + d2 * (kCos2 + d2 * (kCos4 + d2 * kCos6));
+  s_out = s * cd + c * sd;
+  c_out = c * cd - s * sd;
+}
+}  // namespace detail
+
+inline State EulerLagrangeModel::Rk4StepConstantForce(const State& x, double force_n,
+                                                      double h) const {
+  Trig t0;
+  SinCos2(x[1], x[2], t0.s1, t0.c1, t0.s2, t0.c2);
+  // the stage state y = x + a k and its trig, shifted from the start's
+  const auto stage = [&](const State& k, double a) {
+    const State y = x + a * k;
+    const double d1 = a * k[1], d2 = a * k[2];
+    Trig t;
+    if (std::abs(d1) <= kTrigShiftLimit && std::abs(d2) <= kTrigShiftLimit) {
+      detail::ShiftTrig(t0.s1, t0.c1, d1, t.s1, t.c1);
+      detail::ShiftTrig(t0.s2, t0.c2, d2, t.s2, t.c2);
+    } else {
+      SinCos2(y[1], y[2], t.s1, t.c1, t.s2, t.c2);
+    }
+    return Derivative(y, force_n, t);
+  };
+  const State k1 = Derivative(x, force_n, t0);
+  const State k2 = stage(k1, 0.5 * h);
+  const State k3 = stage(k2, 0.5 * h);
+  const State k4 = stage(k3, h);
+  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 }
 
 }  // namespace cpdip

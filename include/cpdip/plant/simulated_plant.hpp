@@ -73,11 +73,14 @@ class SimulatedPlant final : public Plant {
   bool left_domain() const { return left_domain_; }
   const SimulatedPlantParams& params() const { return params_; }
 
-  /// Advances up to four ConstantForceRk4 plants with equal sub-steps by the
-  /// same dt, their RK4 stages interleaved plant by plant, so that the CPU
-  /// overlaps their dependency chains (sincos, the 3x3 solve). Each plant
-  /// evaluates exactly the expressions of its own Advance, in the same order:
-  /// its result does not depend on the others (bit for bit).
+  /// How many plants AdvanceLockstep takes at once.
+  static constexpr int kLockstepLanes = 16;
+  /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
+  /// sub-steps by the same dt, one plant per SIMD lane (AVX-512, AVX2 or SSE2
+  /// as the CPU has them; src/plant/lanes.hpp). Each lane evaluates exactly
+  /// the expressions of its own Advance, in the same order, with the same
+  /// SLEEF sin/cos: its result does not depend on the others, and is bit for
+  /// bit that of Advance.
   static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt);
 
  private:
