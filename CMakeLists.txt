@@ -14,6 +14,10 @@ option(CPDIP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CPDIP_BUILD_BENCH "Build the Google Benchmark program cpdip_bench" ON)
 option(CPDIP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CPDIP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# precompiled headers for the heaviest third-party headers (Eigen, fmt, CLI11,
+# nlohmann-json, GoogleTest): the test command builds the project three times
+# on two cores, and these headers are most of each translation unit's time
+option(CPDIP_PCH "Precompile the heavy third-party headers" ON)
 
 include(GNUInstallDirs)
 

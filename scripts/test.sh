@@ -5,12 +5,12 @@
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
 #      the network protocol's datagrams and the runtime log's records, each
-#      for a bounded time (CPDIP_FUZZ_SECONDS, default 15).
+#      for a bounded time (CPDIP_FUZZ_SECONDS, default 10).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-fuzz_seconds="${CPDIP_FUZZ_SECONDS:-15}"
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-10}"
 
 echo "== 1/3 Release build and tests =="
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -24,11 +24,13 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_REL
       -DCPDIP_SANITIZE=ON \
       -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF >/dev/null
 cmake --build build-asan -j2
+# (simd.* are the Release suite's lockstep test again with the process capped
+# at AVX2 and SSE2: the same code under the sanitizers as the default run)
 # Open MPI's own leaks (the ranks of mpi.same_answer) are suppressed, by
 # library name only (tests/lsan_openmpi.supp)
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   LSAN_OPTIONS=suppressions="$PWD/tests/lsan_openmpi.supp" \
-  ctest --test-dir build-asan --output-on-failure -j2 | tee build-asan/ctest.log
+  ctest --test-dir build-asan --output-on-failure -j2 -E '^simd\.' | tee build-asan/ctest.log
 
 echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -54,6 +54,17 @@ set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
 # kernels do not use
 get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE})
+if(CPDIP_PCH)
+  target_precompile_headers(cpdip PRIVATE <Eigen/Core> <Eigen/Dense> <fmt/format.h> <string>
+                            <vector> <optional> <functional>)
+  # the SIMD kernels are compiled with their own instruction sets: a header
+  # precompiled without them would not match
+  set_source_files_properties(plant/lanes_sse2.cpp plant/lanes_avx2.cpp plant/lanes_avx512.cpp
+                              PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  # GCC 12 at -O3 sees a false -Warray-bounds in std::string's copy here when
+  # the header is precompiled (the same code compiles clean without it)
+  set_source_files_properties(paper/presets.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
 target_include_directories(cpdip PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

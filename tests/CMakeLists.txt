@@ -11,14 +11,14 @@ else()
            COMMAND ${CMAKE_COMMAND} -E echo "skipped: cpdip was built without MPI (libopenmpi-dev)")
   set_tests_properties(mpi.same_answer PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
 endif()
-set_tests_properties(mpi.same_answer PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(mpi.same_answer PROPERTIES TIMEOUT 900)
 
 # the progress bar on a terminal (a pseudo-terminal from util-linux's script),
 # none on a pipe or with --json, and Ctrl-C's partial answer (issue 15)
 add_test(NAME cli.progress_and_stop
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/progress_and_stop.sh $<TARGET_FILE:cpdip_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/progress)
-set_tests_properties(cli.progress_and_stop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(cli.progress_and_stop PROPERTIES TIMEOUT 300)
 
 # Pinocchio's habit: build a small outside project against the installed
 # package, which proves that find_package(cpdip) and cpdip::cpdip work.

@@ -58,6 +58,10 @@ add_executable(cpdip_cli
   cmd_log.cpp
 )
 add_dependencies(cpdip_cli cpdip_version)
+if(CPDIP_PCH)
+  target_precompile_headers(cpdip_cli PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <fmt/format.h>
+                            <Eigen/Core> <string> <vector>)
+endif()
 set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
 target_include_directories(cpdip_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json

@@ -15,6 +15,7 @@
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "plot.hpp"
 
 namespace cpdip::cli {
 
@@ -309,6 +310,15 @@ void RunRoa(const RoaOptions& o) {
         }
       }
       WriteText(fs::path(o.common.out) / "roa_plane.csv", csv);
+      // the figure, without a browser; a missing gnuplot costs the figure only
+      try {
+        PlotBasin((fs::path(o.common.out) / "roa_plane.csv").string(),
+                  (fs::path(o.common.out) / "roa_plane.svg").string(), a, b,
+                  fmt::format("cpdip roa: {} ({:.1f}% caught)", p.scenario.name,
+                              100.0 * pl.fraction_caught));
+      } catch (const ToolError& e) {
+        std::cerr << "cpdip: warning: no roa_plane.svg: " << e.what() << '\n';
+      }
     }
   }
   progress.Finish();

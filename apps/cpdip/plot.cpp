@@ -299,4 +299,32 @@ PlotResult PlotCsv(const PlotRequest& q) {
   return result;
 }
 
+void PlotBasin(const std::string& csv, const std::string& out, const std::string& first,
+               const std::string& second, const std::string& title) {
+  TempDir tmp;
+  std::ostringstream gp;
+  gp << "set terminal svg size 720,640 dynamic noenhanced font 'sans,12' background '#ffffff'\n";
+  gp << "set output " << Quote((tmp.path() / "figure.svg").string()) << '\n';
+  gp << "set datafile separator ','\nset title " << Quote(title) << '\n';
+  gp << "set xlabel " << Quote(first) << "\nset ylabel " << Quote(second) << '\n';
+  gp << "set cbrange [0:1]\nset palette defined (0 '#d62728', 1 '#2ca02c')\nunset colorbox\n";
+  gp << "set key outside right top\nset size ratio -1\nset tics out nomirror\n";
+  // the two key entries: coloured squares off the plot's range
+  gp << "plot " << Quote(csv) << " skip 1 using 3:4:5 with image notitle, "
+     << "NaN with boxes fs solid lc rgb '#2ca02c' title 'caught', "
+     << "NaN with boxes fs solid lc rgb '#d62728' title 'not caught'\n";
+  {
+    std::ofstream script(tmp.path() / "figure.gp");
+    script << gp.str();
+  }
+  const fs::path log = tmp.path() / "tool.log";
+  if (RunTool({"gnuplot", (tmp.path() / "figure.gp").string()}, log, "gnuplot-nox") != 0 ||
+      !fs::exists(tmp.path() / "figure.svg")) {
+    throw ToolError(fmt::format("gnuplot failed on {}:\n{}", csv, Slurp(log)));
+  }
+  std::error_code ec;
+  fs::copy_file(tmp.path() / "figure.svg", out, fs::copy_options::overwrite_existing, ec);
+  if (ec) throw InputError(fmt::format("--out {}: cannot write ({})", out, ec.message()));
+}
+
 }  // namespace cpdip::cli

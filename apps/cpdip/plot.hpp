@@ -47,4 +47,11 @@ std::string ColumnUnit(const std::string& name);
 /// or fails.
 PlotResult PlotCsv(const PlotRequest& request);
 
+/// The basin of `cpdip roa --plane` as an SVG map: roa_plane.csv's columns 3
+/// and 4 (the two axes, named `first` and `second`, rad or m, shown as given)
+/// and 5 (caught: green, not: red), one square per run. Throws ToolError
+/// when gnuplot is missing or fails, InputError when `out` cannot be written.
+void PlotBasin(const std::string& csv, const std::string& out, const std::string& first,
+               const std::string& second, const std::string& title);
+
 }  // namespace cpdip::cli

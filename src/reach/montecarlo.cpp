@@ -193,10 +193,19 @@ MonteCarloResult MonteCarlo(const SimulationConfig& base, const MonteCarloOption
     s.rate_above = above > 0 ? static_cast<double>(above_caught) / static_cast<double>(above) : 0;
     r.sensitivity.push_back(s);
   }
-  std::stable_sort(r.sensitivity.begin(), r.sensitivity.end(),
-                   [](const Sensitivity& a, const Sensitivity& b) {
-                     return std::abs(a.correlation) > std::abs(b.correlation);
-                   });
+  // largest |correlation| first, ties in the order given (a total order, so
+  // std::sort is deterministic)
+  std::vector<std::size_t> order(r.sensitivity.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const double ca = std::abs(r.sensitivity[a].correlation);
+    const double cb = std::abs(r.sensitivity[b].correlation);
+    return ca != cb ? ca > cb : a < b;
+  });
+  std::vector<Sensitivity> ranked;
+  ranked.reserve(order.size());
+  for (std::size_t i : order) ranked.push_back(r.sensitivity[i]);
+  r.sensitivity = std::move(ranked);
   return r;
 }
 

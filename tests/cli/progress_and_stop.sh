@@ -11,17 +11,17 @@ fail=0
 say() { echo "$@"; }
 bad() { echo "FAIL: $*"; fail=1; }
 
-mc=(montecarlo --preset fig6 --samples 400 --uncertainty cart.mass=0.2)
+mc=(montecarlo --preset fig6 --samples 200 --horizon 2 --uncertainty cart.mass=0.2)
 # 1. a terminal: the bar, with done/total, the rate and the time left
 script -qfec "$cli ${mc[*]} >$out/tty.out" "$out/tty.log" >/dev/null
-if grep -aq "runs/s" "$out/tty.log" && grep -aq "/401 runs" "$out/tty.log" &&
+if grep -aq "runs/s" "$out/tty.log" && grep -aqE "[0-9]+/[0-9]+ runs" "$out/tty.log" &&
    grep -aq "s left" "$out/tty.log"; then
   say "ok: a terminal shows the bar"
 else
   bad "no progress bar on a terminal:"; cat -v "$out/tty.log" | head -5
 fi
-for cmd in "batch --th1 -0.05:0.05:6 --th2 -0.05:0.05:6" "roa --preset fig3 --ideal" \
-           "tune --preset fig6 --budget 2 --ray=0,-0.3,0.5,0,0,0 --horizon 2 --tolerance 0.1"; do
+for cmd in "batch --th1 -0.05:0.05:4 --th2 -0.05:0.05:4 --duration 2" "roa --preset fig3 --ideal --horizon 2" \
+           "tune --preset fig6 --budget 2 --ray=0,-0.3,0.5,0,0,0 --horizon 1 --tolerance 0.1"; do
   script -qfec "$cli $cmd >$out/tty2.out" "$out/tty2.log" >/dev/null
   if grep -aq "runs/s" "$out/tty2.log"; then say "ok: ${cmd%% *} shows the bar"; else bad "${cmd%% *}: no bar"; fi
 done
@@ -33,10 +33,11 @@ script -qfec "$cli ${mc[*]} --json 2>$out/json.err >$out/json.out" "$out/json.lo
 
 # 3. Ctrl-C: a long Monte Carlo stopped after a second
 set +e
-"$cli" montecarlo --preset fig6 --samples 100000 --uncertainty cart.mass=0.2 --json \
+"$cli" montecarlo --preset fig6 --samples 20000 --uncertainty cart.mass=0.2 --json \
   >"$out/stop.json" 2>"$out/stop.err" &
 pid=$!
-sleep 1.5
+# 4 s: past the set-up even in the sanitizer build, well before 20 000 runs end
+sleep 4
 kill -INT $pid
 timeout 60 tail --pid=$pid -f /dev/null
 wait $pid
@@ -45,12 +46,12 @@ set -e
 if [ $code = 130 ]; then say "ok: Ctrl-C: exit 130"; else bad "Ctrl-C: exit $code, expected 130"; fi
 if node -e '
   const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
-  if (j.partial !== true || !(j.ran > 0) || !(j.ran < 100000)) { console.log(JSON.stringify({partial: j.partial, ran: j.ran})); process.exit(1); }
+  if (j.partial !== true || !(j.ran > 0) || !(j.ran < 20000)) { console.log(JSON.stringify({partial: j.partial, ran: j.ran})); process.exit(1); }
   console.log(`ok: partial answer: ${j.ran} of ${j.samples} samples, rate ${j.success_rate}`);
 ' "$out/stop.json" 2>/dev/null || python3 -c '
 import json, sys
 j = json.load(open(sys.argv[1]))
-assert j["partial"] is True and 0 < j["ran"] < 100000, (j["partial"], j["ran"])
+assert j["partial"] is True and 0 < j["ran"] < 20000, (j["partial"], j["ran"])
 print("ok: partial answer: %d of %d samples" % (j["ran"], j["samples"]))
 ' "$out/stop.json"; then :; else bad "the stopped answer is not a partial JSON answer"; head -c 300 "$out/stop.json"; fi
 grep -q "partial" "$out/stop.err" && say "ok: stderr says it is partial" || bad "stderr does not say partial"

@@ -9,6 +9,11 @@ flags=(--oversubscribe -np 2)
 [ "$(id -u)" = 0 ] && flags+=(--allow-run-as-root)  # as root (CI), Open MPI wants to be told
 # containers without ptrace: shared memory without the single-copy mechanism
 export OMPI_MCA_btl_vader_single_copy_mechanism=none
+# under the sanitizers: Open MPI's plugins stay loaded and malloc's stacks are
+# unwound in full, so that every leak of Open MPI's is named by its library
+# (tests/lsan_openmpi.supp suppresses those, and only those)
+export OMPI_MCA_mca_base_component_disable_dlclose=1 PMIX_MCA_mca_base_component_disable_dlclose=1
+[ -n "${ASAN_OPTIONS:-}" ] && export ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0"
 fail=0
 check() {
   local name=$1; shift

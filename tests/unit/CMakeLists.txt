@@ -23,6 +23,10 @@ target_compile_definitions(cpdip_tests PRIVATE
   CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cpdip_tests cpdip_cli)
+if(CPDIP_PCH)
+  target_precompile_headers(cpdip_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <fmt/format.h>
+                            <Eigen/Core> <Eigen/Dense> <string> <vector>)
+endif()
 gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 
 # the real-time runtime: unit tests and the loopback fault tests, one at a
@@ -41,7 +45,7 @@ gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
 # at SSE2 (CPDIP_SIMD; the default run above takes the CPU's best)
 foreach(level avx2 sse2)
   add_test(NAME simd.${level}.LockstepBatchEqualsSingleRuns
-           COMMAND cpdip_tests --gtest_filter=Simulator.Lockstep*:Simulator.ShiftedTrig*:Basin.Ray*)
+           COMMAND cpdip_tests --gtest_filter=Simulator.Lockstep*:Simulator.ShiftedTrig*:Basin.Plane*)
   set_tests_properties(simd.${level}.LockstepBatchEqualsSingleRuns PROPERTIES
                        ENVIRONMENT CPDIP_SIMD=${level} TIMEOUT 300)
 endforeach()

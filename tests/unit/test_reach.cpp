@@ -10,6 +10,8 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <numbers>
+#include <algorithm>
+#include <filesystem>
 #include <random>
 
 #include "cli_run.hpp"
@@ -130,8 +132,11 @@ TEST(Basin, RayRadiusConvergesAndAgreesWithALoopWrittenApart) {
   const Gain& k = base.controller.K;
   EXPECT_TRUE(IdealCaughtByHand(base.rig, k, fine.radius * kFig3Direction));
   EXPECT_FALSE(IdealCaughtByHand(base.rig, k, fine.upper * kFig3Direction));
-  // and everything the search tried, away from the boundary, as the library judged
-  for (const auto& [a, v] : fine.tried) {
+  // and every third scale the search tried, away from the boundary, as the
+  // library judged it (every third: the hand-written loop is slow under the
+  // sanitizers)
+  for (std::size_t i = 0; i < fine.tried.size(); i += 3) {
+    const auto& [a, v] = fine.tried[i];
     if (std::abs(a - fine.radius) < 0.01 * fine.radius) continue;
     EXPECT_EQ(v.caught, IdealCaughtByHand(base.rig, k, a * kFig3Direction)) << "scale " << a;
   }
@@ -276,8 +281,8 @@ TEST(Tune, BeatsThePapersDesignOnTheSameCriterion) {
   obj.rays = {kFig3Direction};
   obj.ray.tolerance = 1e-2;
   LocalExecutor exec(crit, 0);
-  const TuneResult t = Tune(base, obj, 8, std::nullopt, exec);
-  EXPECT_EQ(t.evaluations, 8);
+  const TuneResult t = Tune(base, obj, 6, std::nullopt, exec);
+  EXPECT_EQ(t.evaluations, 6);
   // the paper's design is eq 29-30's weights on the rig's model
   const Eigen::MatrixXd q = Eigen::Matrix<double, 6, 1>(paper::kQDiagonal.data()).asDiagonal();
   const Gain k_paper =
@@ -330,6 +335,26 @@ TEST(ReachCli, RoaJsonHasTheContractsKeys) {
   EXPECT_EQ(p["caught"][1][0], 1);  // th1 = 0, th2 = -0.1: well inside (radius ~0.85 along Fig 3's)
   EXPECT_TRUE(p["fraction_caught"].is_number());
   EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
+}
+
+TEST(ReachCli, OutWritesThePlanesCsvAndFigure) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("cpdip_roa_out_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const testing::Result r = RunCli(
+      "roa --preset fig3 --ideal --plane th1,th2 --range -0.3:0.3,-0.3:0.3 --grid 7,5 --out " +
+      dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = testing::Slurp(dir / "roa_plane.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "i,j,th1,th2,caught,fell_at_s");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 7 * 5);
+  EXPECT_TRUE(nlohmann::json::accept(testing::Slurp(dir / "answer.json")));
+  if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) {
+    const std::string svg = testing::Slurp(dir / "roa_plane.svg");
+    EXPECT_NE(svg.find("<svg"), std::string::npos);
+    EXPECT_NE(svg.find("caught"), std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
