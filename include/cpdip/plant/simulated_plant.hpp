@@ -74,7 +74,7 @@ class SimulatedPlant final : public Plant {
   const SimulatedPlantParams& params() const { return params_; }
 
   /// How many plants AdvanceLockstep takes at once.
-  static constexpr int kLockstepLanes = 16;
+  static constexpr int kLockstepLanes = 32;
   /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
   /// sub-steps by the same dt, one plant per SIMD lane (AVX-512, AVX2 or SSE2
   /// as the CPU has them; src/plant/lanes.hpp). Each lane evaluates exactly
