@@ -8,10 +8,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <cmath>
-#include <numbers>
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <random>
 
 #include "cli_run.hpp"
