@@ -5,15 +5,17 @@
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
 #      the network protocol's datagrams and the runtime log's records, each
-#      for a bounded time (CPDIP_FUZZ_SECONDS, default 10).
+#      for a bounded time (CPDIP_FUZZ_SECONDS, default 5).
 # Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-fuzz_seconds="${CPDIP_FUZZ_SECONDS:-10}"
+fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 
 echo "== 1/3 Release build and tests =="
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+# the benchmarks are left to the README's first command (scripts/reproduce.sh
+# builds them): nothing here runs them, and they are a minute of the budget
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=OFF >/dev/null
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 

@@ -7,8 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
+#include <utility>
 
 namespace cpdip::testing {
 
@@ -39,6 +41,40 @@ inline Result RunCli(const std::string& args, const std::string& env = "") {
   r.err = Slurp(err);
   std::filesystem::remove(out);
   std::filesystem::remove(err);
+  return r;
+}
+
+/// RunCli for a deterministic command several tests read (`reproduce`,
+/// 20 s under the sanitizers): the first test process to ask runs it, the
+/// others read its output from a cache keyed by the arguments and the
+/// program's modification time and size (so a rebuilt cpdip runs again).
+inline Result RunCliCached(const std::string& args) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto stamp = fs::last_write_time(CPDIP_CLI_PATH, ec).time_since_epoch().count();
+  const auto size = fs::file_size(CPDIP_CLI_PATH, ec);
+  const std::string key = std::to_string(std::hash<std::string>{}(
+      args + "|" + std::to_string(stamp) + "|" + std::to_string(size) + "|" + CPDIP_CLI_PATH));
+  const fs::path dir = fs::temp_directory_path() / "cpdip_cli_cache";
+  fs::create_directories(dir, ec);
+  const fs::path out = dir / (key + ".out"), err = dir / (key + ".err"),
+                 code = dir / (key + ".code");
+  if (fs::exists(code)) {
+    Result r;
+    r.code = std::stoi(Slurp(code));
+    r.out = Slurp(out);
+    r.err = Slurp(err);
+    return r;
+  }
+  Result r = RunCli(args);
+  // each file written beside and renamed into place: a reader never sees half
+  const std::string tag = "." + std::to_string(::getpid());
+  for (const auto& [path, text] : {std::pair{out, r.out}, std::pair{err, r.err}}) {
+    std::ofstream(path.string() + tag) << text;
+    fs::rename(path.string() + tag, path, ec);
+  }
+  std::ofstream(code.string() + tag) << r.code;
+  fs::rename(code.string() + tag, code, ec);  // last: the entry is complete
   return r;
 }
 

@@ -26,6 +26,7 @@ namespace {
 
 using testing::Result;
 using testing::RunCli;
+using testing::RunCliCached;
 using testing::Slurp;
 
 std::filesystem::path WriteTemp(const std::string& name, const std::string& text) {
@@ -130,11 +131,11 @@ TEST(Cli, BadInputExitsNonZeroWithAMessage) {
 }
 
 TEST(Cli, ReproduceReportsTheRigAndThePoles) {
-  const Result r = RunCli("reproduce");
+  const Result r = RunCliCached("reproduce");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("assumptions"), std::string::npos);
   EXPECT_NE(r.out.find("open-loop poles"), std::string::npos);
-  const Result j = RunCli("reproduce --json");
+  const Result j = RunCliCached("reproduce --json");
   ASSERT_EQ(j.code, 0) << j.err;
   const auto doc = nlohmann::json::parse(j.out);
   EXPECT_EQ(doc["stages"]["linearization"]["poles"]["upright"].size(), 6u);
@@ -317,7 +318,7 @@ TEST(CliLqr, BadInputIsRefused) {
 }
 
 TEST(CliReproduce, ControllerStageShowsEveryGainOnEveryModel) {
-  const Result r = RunCli("reproduce --json");
+  const Result r = RunCliCached("reproduce --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto s = nlohmann::json::parse(r.out)["stages"]["controller"];
   for (const char* k : {"K_el", "K_paper_circuit", "K_exact_circuit", "K_printed", "K_eq31"}) {
@@ -448,7 +449,7 @@ TEST(CliBatch, GridOnAllCores) {
 }
 
 TEST(CliReproduce, SimulationStageBesideThePaper) {
-  const Result r = RunCli("reproduce");
+  const Result r = RunCliCached("reproduce");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("Stage 5"), std::string::npos);
   EXPECT_NE(r.out.find("-88 .. -55"), std::string::npos);
@@ -546,7 +547,7 @@ TEST(CliIdentify, BadRecordsAndOptionsAreRefused) {
 }
 
 TEST(CliReproduce, IdentificationStageBesideThePaper) {
-  const Result r = RunCli("reproduce --json");
+  const Result r = RunCliCached("reproduce --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out)["stages"]["identification"];
   for (const char* e : {"elbow-locked", "bottom-locked"}) {

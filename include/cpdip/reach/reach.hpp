@@ -209,8 +209,11 @@ struct MonteCarloResult {
 std::vector<std::vector<double>> MonteCarloDraws(long samples, std::size_t keys,
                                                  std::uint64_t seed);
 
-/// Each sample's rig drawn within the uncertainties, its noise seed its own
-/// (seed + sample), judged by the executor's criterion.
+/// Each sample's rig drawn within the uncertainties (MonteCarloDraws from
+/// options.seed), judged by the executor's criterion. Every sample keeps the
+/// scenario's measurement-noise realisation (base.seed), so that the rate
+/// reflects the parameters alone and zero uncertainty gives exactly the
+/// nominal run's verdict.
 MonteCarloResult MonteCarlo(const SimulationConfig& base, const MonteCarloOptions& options,
                             Executor& executor);
 
