@@ -225,7 +225,7 @@ TEST(Simulator, BatchGivesTheSerialResultsOnAnyNumberOfThreads) {
 }
 
 // SimulateBatch runs constant-force EL RK4 configurations (ideal ones, and the
-// force-mode rig with its signal chain) in lockstep groups of up to four; each
+// force-mode rig with its signal chain) in lockstep groups, one run per SIMD lane; each
 // must come out bit for bit as Simulate gives it alone, and as the plain RK4
 // loop of the issue's --ideal definition (Rk4Step, u = -K (x - x_ref) held
 // over 4 sub-steps) gives it: the same expressions in the same order, so

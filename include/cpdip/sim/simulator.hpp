@@ -134,9 +134,10 @@ SimulationResult Simulate(const SimulationConfig& config, const PeriodObserver& 
 /// the order given. Every configuration is validated before any runs; an
 /// exception in a run reaches the caller. Each run has its own generator, so
 /// the results do not depend on the number of threads. Runs whose plant is
-/// the Euler-Lagrange model by RK4 under a constant force per period go four
-/// at a time through the lockstep advance (docs/simulation.md), which gives
-/// each exactly the result Simulate gives it alone.
+/// the Euler-Lagrange model by RK4 under a constant force per period go up to
+/// SimulatedPlant::kLockstepLanes at a time through the lockstep advance, one
+/// per SIMD lane (docs/simulation.md), which gives each exactly the result
+/// Simulate gives it alone.
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads = 0);
 
