@@ -33,7 +33,7 @@ script -qfec "$cli ${mc[*]} --json 2>$out/json.err >$out/json.out" "$out/json.lo
 
 # 3. Ctrl-C: a long Monte Carlo stopped after a second
 set +e
-"$cli" montecarlo --preset fig6 --samples 20000 --horizon 1 --uncertainty cart.mass=0.2 --json \
+"$cli" montecarlo --preset fig6 --samples 20000 --uncertainty cart.mass=0.2 --json \
   >"$out/stop.json" 2>"$out/stop.err" &
 pid=$!
 # 4 s: well before 20 000 runs end (under the sanitizers a group of 32 lanes may
