@@ -212,10 +212,8 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   }
   const int substeps = plants[0]->params_.substeps;
   lanes::Block block;
-  for (int l = 0; l < lanes::kLanes; ++l) {
-    // the lanes past the last plant compute a copy of the first, unread
-    SimulatedPlant& p =
-        *plants[static_cast<std::size_t>(l) < plants.size() ? static_cast<std::size_t>(l) : 0];
+  for (std::size_t l = 0; l < plants.size(); ++l) {
+    SimulatedPlant& p = *plants[l];
     if (!p.params_.ConstantForceRk4() || p.params_.substeps != substeps) {
       throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
     }
@@ -224,6 +222,12 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
       block.coef[i][l] = k[static_cast<std::size_t>(i)];
     for (int i = 0; i < 6; ++i) block.x[i][l] = p.x_[i];
     block.force[l] = p.ForceNow(p.u_active_, p.x_);
+  }
+  // the lanes past the last plant compute a copy of the first, unread
+  for (std::size_t l = plants.size(); l < static_cast<std::size_t>(lanes::kLanes); ++l) {
+    for (int i = 0; i < lanes::kCoefficients; ++i) block.coef[i][l] = block.coef[i][0];
+    for (int i = 0; i < 6; ++i) block.x[i][l] = block.x[i][0];
+    block.force[l] = block.force[0];
   }
   lanes::Advance(block, dt / substeps, substeps);
   for (std::size_t l = 0; l < plants.size(); ++l) {
