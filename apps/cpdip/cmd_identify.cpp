@@ -12,6 +12,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/rig_file.hpp"
@@ -20,8 +21,6 @@
 
 namespace cpdip::cli {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct IdentifyOptions {
   std::string file, experiment, params, update_rig, out, fit_csv, units = "rad";
@@ -178,7 +177,7 @@ void RunSynth(const SynthOptions& o, const CLI::App& app) {
     s.com_m = o.com;
     s.gravity_m_per_s2 = o.g;
   }
-  s.release_rad = o.release_deg * kDeg;
+  s.release_rad = o.release_deg * kRadPerDeg;
   s.record_delay_s = o.delay;
   s.duration_s = o.duration;
   s.rate_hz = o.rate;

@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/reach/reach.hpp"
 #include "plot.hpp"
 
@@ -22,7 +23,6 @@ namespace cpdip::cli {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // what every one of the three commands takes
 struct Common {
@@ -55,8 +55,8 @@ void AddCommon(CLI::App* c, Common& o) {
 Criterion MakeCriterion(const Common& o) {
   Criterion c;
   c.horizon_s = o.horizon_s;
-  c.fall_angle_rad = o.fall_deg * kDeg;
-  c.settle_angle_rad = o.settle_deg * kDeg;
+  c.fall_angle_rad = o.fall_deg * kRadPerDeg;
+  c.settle_angle_rad = o.settle_deg * kRadPerDeg;
   c.settle_cart_m = o.settle_cart_m;
   c.Validate();
   return c;
@@ -65,8 +65,8 @@ Criterion MakeCriterion(const Common& o) {
 nlohmann::json CriterionJson(const Criterion& c, bool ideal) {
   return {{"text", c.Describe()},
           {"horizon_s", c.horizon_s},
-          {"fall_angle_deg", c.fall_angle_rad / kDeg},
-          {"settle_angle_deg", c.settle_angle_rad / kDeg},
+          {"fall_angle_deg", c.fall_angle_rad / kRadPerDeg},
+          {"settle_angle_deg", c.settle_angle_rad / kRadPerDeg},
           {"settle_cart_m", c.settle_cart_m},
           {"loop", ideal ? "ideal: exact full-state feedback, no saturation, no rail"
                          : "full: the scenario's sensors, filters, +-10 V, drive and rail"}};

@@ -24,6 +24,7 @@
 #include "cpdip/control/analysis.hpp"
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/csv_table.hpp"
@@ -41,7 +42,6 @@ namespace cpdip::cli {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct ReportOptions {
   std::string params;
@@ -115,9 +115,10 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
     nlohmann::json jg = {{"id", g.id}, {"figure", g.figure}, {"title", g.title}};
     jg["bands"] = nlohmann::json::object();
     if (std::string(g.id) == "fig6") {
-      jg["bands"] = {{"x", {paper::kFig6CartMm.min * 1e-3, paper::kFig6CartMm.max * 1e-3}},
-                     {"th1", {paper::kFig6Th1Deg.min * kDeg, paper::kFig6Th1Deg.max * kDeg}},
-                     {"th2", {paper::kFig6Th2Deg.min * kDeg, paper::kFig6Th2Deg.max * kDeg}}};
+      jg["bands"] = {
+          {"x", {paper::kFig6CartMm.min * 1e-3, paper::kFig6CartMm.max * 1e-3}},
+          {"th1", {paper::kFig6Th1Deg.min * kRadPerDeg, paper::kFig6Th1Deg.max * kRadPerDeg}},
+          {"th2", {paper::kFig6Th2Deg.min * kRadPerDeg, paper::kFig6Th2Deg.max * kRadPerDeg}}};
     }
     jg["runs"] = nlohmann::json::array();
     for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -23,6 +23,7 @@
 #include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/model/circuit.hpp"
@@ -273,7 +274,6 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
   out << fmt::format("  {:<13} {:^20} {:^18} {:^18} {:^17}  {}\n", "Fig 6 (rig)",
                      range(paper::kFig6CartMm), range(paper::kFig6Th1Deg),
                      range(paper::kFig6Th2Deg), "-", "measured, as printed");
-  constexpr double kDeg = 180.0 / std::numbers::pi;
   for (std::size_t i = 0; i < names.size(); ++i) {
     const SimulationSummary& m = results[i].summary;
     const std::string status =
@@ -281,8 +281,8 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
     out << fmt::format(
         "  {:<13} {:>8.1f} .. {:<8.1f} {:>7.2f} .. {:<7.2f} {:>7.2f} .. {:<7.2f} "
         "{:>6.2f} .. {:<7.2f}  {}\n",
-        names[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
-        m.th2_min * kDeg, m.th2_max * kDeg, m.u_min, m.u_max, status);
+        names[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDegPerRad, m.th1_max * kDegPerRad,
+        m.th2_min * kDegPerRad, m.th2_max * kDegPerRad, m.u_min, m.u_max, status);
     j[names[i]] = SummaryJson(PresetScenario(names[i]), results[i]);
   }
   // Fig 3: which way do the cart and the links move first?
@@ -325,15 +325,15 @@ nlohmann::json StageSimulation(const Rig& rig, std::ostream& out) {
           "  Fc = {:<5} N  x {:>7.1f} .. {:<7.1f} mm  th1 {:>6.2f} .. {:<6.2f} deg  th2 {:>6.2f} "
           ".. "
           "{:<6.2f} deg  {}\n",
-          levels[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
-          m.th2_min * kDeg, m.th2_max * kDeg,
+          levels[i], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDegPerRad, m.th1_max * kDegPerRad,
+          m.th2_min * kDegPerRad, m.th2_max * kDegPerRad,
           fr[i].fell ? fmt::format("FELL at {:.3f} s", *fr[i].fell_at_s) : "balanced 20 s");
       jf.push_back({{"coulomb_friction_n", levels[i]},
                     {"static_friction_n", 1.5 * levels[i]},
                     {"fell", fr[i].fell},
                     {"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
-                    {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
-                    {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}}});
+                    {"th1_deg", {m.th1_min * kDegPerRad, m.th1_max * kDegPerRad}},
+                    {"th2_deg", {m.th2_min * kDegPerRad, m.th2_max * kDegPerRad}}});
     }
   }
   j["rail_friction"] = jf;
@@ -435,7 +435,6 @@ nlohmann::json StageGeometries(const Rig& rig, std::ostream& out) {
     out << "  " << e.what() << '\n';
     return {{"refused", e.what()}};
   }
-  constexpr double kDeg = 180.0 / std::numbers::pi;
   const std::vector<std::pair<std::string, const Rig*>> rigs = {{"this rig", &rig},
                                                                 {"identified", &identified}};
   const std::vector<std::string> figs = {"fig6", "fig7", "fig8"};
@@ -487,13 +486,13 @@ nlohmann::json StageGeometries(const Rig& rig, std::ostream& out) {
       out << fmt::format(
           "    {:<5} x {:>6.1f} .. {:<6.1f} mm  th1 {:>6.2f} .. {:<6.2f} deg  th2 "
           "{:>6.2f} .. {:<6.2f} deg  {}\n",
-          figs[f], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDeg, m.th1_max * kDeg,
-          m.th2_min * kDeg, m.th2_max * kDeg,
+          figs[f], m.x_min * 1e3, m.x_max * 1e3, m.th1_min * kDegPerRad, m.th1_max * kDegPerRad,
+          m.th2_min * kDegPerRad, m.th2_max * kDegPerRad,
           x.fell ? fmt::format("FELL at {:.3f} s", *x.fell_at_s) : "balanced");
       jr[figs[f]] = {{"fell", x.fell},
                      {"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
-                     {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
-                     {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}}};
+                     {"th1_deg", {m.th1_min * kDegPerRad, m.th1_max * kDegPerRad}},
+                     {"th2_deg", {m.th2_min * kDegPerRad, m.th2_max * kDegPerRad}}};
     }
     const SimulationResult& f3 = res[i * per + figs.size()];
     const nlohmann::json first = FirstMovement(f3.trajectory, runs[i * per + figs.size()].x0);

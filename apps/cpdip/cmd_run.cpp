@@ -17,6 +17,7 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/runtime/log.hpp"
@@ -27,8 +28,6 @@
 
 namespace cpdip::cli {
 namespace {
-
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 // set by SIGINT and SIGTERM; lock-free, so a handler may store to it
 std::atomic<bool> g_stop{false};
@@ -160,8 +159,8 @@ nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
                   {"lost_measurements", p.lost_measurements},
                   {"send_failed", p.send_failed}};
   j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
-                 {"th1_deg", RangeJson(r.th1_rad, kDeg)},
-                 {"th2_deg", RangeJson(r.th2_rad, kDeg)},
+                 {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
+                 {"th2_deg", RangeJson(r.th2_rad, kDegPerRad)},
                  {"u_v", RangeJson(r.u_v, 1.0)}};
   j["realtime"] = RealtimeJson(rts);
   if (log != nullptr) {
@@ -268,7 +267,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
     throw InputError(fmt::format("--arm {}: expected immediate or auto", arm));
   }
   cfg.arm = arm == "auto" ? rt::ArmMode::kAuto : rt::ArmMode::kImmediate;
-  cfg.arm_window_rad = o.arm_window_deg / kDeg;
+  cfg.arm_window_rad = o.arm_window_deg / kDegPerRad;
   cfg.max_overruns = o.max_overruns;
   cfg.silence_limit = o.silence_limit;
   cfg.Validate();
@@ -406,8 +405,8 @@ void RunServe(const ServeOptions& o) {
                    {"periods", cfg.watchdog_periods}};
   j["crashed_at_s"] = opt(r.crashed_at_s);
   j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
-                 {"th1_deg", RangeJson(r.th1_rad, kDeg)},
-                 {"th2_deg", RangeJson(r.th2_rad, kDeg)},
+                 {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
+                 {"th2_deg", RangeJson(r.th2_rad, kDegPerRad)},
                  {"u_v", RangeJson(r.u_v, 1.0)}};
   j["realtime"] = RealtimeJson(r.realtime);
   if (o.json) {

@@ -16,6 +16,7 @@
 #include "commands.hpp"
 #include "cpdip/control/analysis.hpp"
 #include "cpdip/control/design.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "simulate_report.hpp"
@@ -23,8 +24,6 @@
 
 namespace cpdip::cli {
 namespace {
-
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 struct StudyOptions {
   std::string params;
@@ -89,8 +88,8 @@ nlohmann::json DriveStudy(const Rig& base) {
     const bool as_printed = !first.is_null() && first["as_paper"].get<bool>();
     const SimulationSummary& m = f6.summary;
     const double sim[3][2] = {{m.x_min * 1e3, m.x_max * 1e3},
-                              {m.th1_min * kDeg, m.th1_max * kDeg},
-                              {m.th2_min * kDeg, m.th2_max * kDeg}};
+                              {m.th1_min * kDegPerRad, m.th1_max * kDegPerRad},
+                              {m.th2_min * kDegPerRad, m.th2_max * kDegPerRad}};
     // the ranges' distance from the measured ones, each in units of the
     // measured span, summed over x, th1, th2
     double distance = 0.0;

@@ -8,12 +8,11 @@
 
 #include "cli_util.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/io/trajectory_file.hpp"
 
 namespace cpdip::cli {
-namespace {
-constexpr double kDeg = 180.0 / std::numbers::pi;
-}
+namespace {}
 
 nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   const SimulationSummary& m = r.summary;
@@ -27,12 +26,12 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   j["trip_reason"] = r.tripped ? nlohmann::json(r.trip_reason) : nlohmann::json(nullptr);
   j["trip_detail"] = r.tripped ? nlohmann::json(r.trip_detail) : nlohmann::json(nullptr);
   j["ranges"] = {{"x_mm", {m.x_min * 1e3, m.x_max * 1e3}},
-                 {"th1_deg", {m.th1_min * kDeg, m.th1_max * kDeg}},
-                 {"th2_deg", {m.th2_min * kDeg, m.th2_max * kDeg}},
+                 {"th1_deg", {m.th1_min * kDegPerRad, m.th1_max * kDegPerRad}},
+                 {"th2_deg", {m.th2_min * kDegPerRad, m.th2_max * kDegPerRad}},
                  {"u_v", {m.u_min, m.u_max}}};
   j["rms"] = {{"x_mm", m.x_rms * 1e3},
-              {"th1_deg", m.th1_rms * kDeg},
-              {"th2_deg", m.th2_rms * kDeg},
+              {"th1_deg", m.th1_rms * kDegPerRad},
+              {"th2_deg", m.th2_rms * kDegPerRad},
               {"u_v", m.u_rms}};
   j["settling_time_s"] =
       m.settling_time_s ? nlohmann::json(*m.settling_time_s) : nlohmann::json(nullptr);

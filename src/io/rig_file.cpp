@@ -28,9 +28,9 @@ using io_detail::TomlFloat;
 using io_detail::TomlString;
 using io_detail::TypeName;
 
-class Reader {
+class RigReader {
  public:
-  Reader(const toml::table& root, std::string_view source) : root_(root), source_(source) {}
+  RigReader(const toml::table& root, std::string_view source) : root_(root), source_(source) {}
 
   Rig Read() {
     Rig rig = DefaultRig();
@@ -285,7 +285,7 @@ Rig ParseRig(std::string_view text, std::string_view source) {
     throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
-  return Reader(root, source).Read();
+  return RigReader(root, source).Read();
 }
 
 Rig LoadRigFile(const std::filesystem::path& path) {

@@ -22,6 +22,7 @@
 #include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -31,7 +32,6 @@ namespace cpdip {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 using V = ScenarioValue;
 using io_detail::CommentBlock;
@@ -97,7 +97,7 @@ template <auto Member, auto Limit, bool Degrees>
 ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::string_view meaning,
                               std::string_view unset) {
   ScenarioField f = Number("supervisor", key, unit, meaning, 0.0, true, kInf);
-  static constexpr double Scale = Degrees ? kDeg : 1.0;
+  static constexpr double Scale = Degrees ? kRadPerDeg : 1.0;
   f.unset = unset;
   f.get = [](const Scenario& s) -> std::optional<V> {
     const std::optional<double>& v = s.config.supervisor.*Member;
@@ -536,9 +536,11 @@ std::vector<ScenarioField> MakeSchema() {
         Number("limits", "angle_deg", "deg",
                "fallen when |th1| or |th1 + th2| (true angles) passes this", 0.0, true, 180.0);
     f.get = [](const Scenario& s) -> std::optional<V> {
-      return V(s.config.angle_limit_rad / kDeg);
+      return V(s.config.angle_limit_rad / kRadPerDeg);
     };
-    f.set = [](Scenario& s, const V& v) { s.config.angle_limit_rad = std::get<double>(v) * kDeg; };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.angle_limit_rad = std::get<double>(v) * kRadPerDeg;
+    };
     f.converted = true;
     t.push_back(f);
   }
@@ -597,9 +599,9 @@ std::string KeyName(const ScenarioField& f) {
 // --------------------------------------------------------------------------
 // reading
 
-class Reader {
+class ScenarioReader {
  public:
-  Reader(const toml::table& root, std::string_view source) : root_(root), source_(source) {}
+  ScenarioReader(const toml::table& root, std::string_view source) : root_(root), source_(source) {}
 
   std::string Where(const toml::node& n) const {
     return n.source().begin.line ? fmt::format("{}:{}", source_, n.source().begin.line)
@@ -906,7 +908,7 @@ void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool design
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir) {
   const toml::table root = io_detail::ParseToml(text, source);
-  Reader r(root, source);
+  ScenarioReader r(root, source);
   r.CheckKnown();
   const std::vector<ScenarioField>& schema = Schema();
   const auto field = [&](std::string_view section, std::string_view key) -> const ScenarioField& {

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 
 namespace cpdip {
 
@@ -52,7 +53,6 @@ std::string_view ToString(TripReason r) {
 }
 
 std::string Describe(const Trip& t) {
-  constexpr double kDeg = 180.0 / std::numbers::pi;
   const std::string at = fmt::format("at {:.3f} s", t.t_s);
   switch (t.reason) {
     case TripReason::kNone:
@@ -69,7 +69,7 @@ std::string Describe(const Trip& t) {
                          t.limit, at);
     case TripReason::kAngleWindow:
       return fmt::format("an estimated link angle {:.2f} deg passed the {:.2f} deg window {}",
-                         t.value * kDeg, t.limit * kDeg, at);
+                         t.value * kDegPerRad, t.limit * kDegPerRad, at);
     case TripReason::kCartRate:
       return fmt::format("estimated |xd| = {:.4f} m/s passed the {} m/s limit {}", t.value, t.limit,
                          at);

@@ -5,12 +5,11 @@
 #include <numbers>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/paper/paper.hpp"
 
 namespace cpdip {
-namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
-}
+namespace {}
 
 std::vector<std::string> PresetNames() { return {"fig3", "fig6", "fig7", "fig7-literal", "fig8"}; }
 
@@ -23,7 +22,8 @@ SimulationConfig Preset(const std::string& name) {
   if (name == "fig3") {
     c.x0 = paper::Fig3InitialState();
     c.duration_s = 2.0;
-    c.angle_limit_rad = 60.0 * kDeg;  // the test starts at th1 + th2 = 11.5 deg, th2 = 28.6 deg
+    c.angle_limit_rad =
+        60.0 * kRadPerDeg;  // the test starts at th1 + th2 = 11.5 deg, th2 = 28.6 deg
   } else if (name == "fig6") {
   } else if (name == "fig7") {
     // the cart's variance read as 1e-6 m^2 (NOTES.md), the links' as printed

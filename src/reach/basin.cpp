@@ -6,12 +6,12 @@
 #include <utility>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/reach/reach.hpp"
 
 namespace cpdip {
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNoRail = 1e9;  // the ideal loop's "rail": none within reach
 
 bool FinitePositive(double v) { return v > 0.0 && std::isfinite(v); }
@@ -24,12 +24,12 @@ void Criterion::Validate() const {
   }
   if (!FinitePositive(fall_angle_rad) || fall_angle_rad > std::numbers::pi) {
     throw InputError(fmt::format("criterion fall angle {} deg: expected > 0 and at most 180 deg",
-                                 fall_angle_rad / kDeg));
+                                 fall_angle_rad / kRadPerDeg));
   }
   if (!FinitePositive(settle_angle_rad) || !(settle_angle_rad < fall_angle_rad)) {
     throw InputError(
         fmt::format("criterion settle angle {} deg: expected > 0 and below the fall angle {} deg",
-                    settle_angle_rad / kDeg, fall_angle_rad / kDeg));
+                    settle_angle_rad / kRadPerDeg, fall_angle_rad / kRadPerDeg));
   }
   if (!FinitePositive(settle_cart_m)) {
     throw InputError(fmt::format("criterion cart tolerance {} m: expected a finite distance > 0",
@@ -41,7 +41,7 @@ std::string Criterion::Describe() const {
   return fmt::format(
       "caught = no link ever beyond {:g} deg from upright (absolute angles |th1|, |th1 + th2|), "
       "and at T = {:g} s both links within {:g} deg of upright and the cart within {:g} cm",
-      fall_angle_rad / kDeg, horizon_s, settle_angle_rad / kDeg, settle_cart_m * 100.0);
+      fall_angle_rad / kRadPerDeg, horizon_s, settle_angle_rad / kRadPerDeg, settle_cart_m * 100.0);
 }
 
 SimulationConfig JudgedConfig(const SimulationConfig& base, const Criterion& criterion) {

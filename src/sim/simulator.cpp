@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/loop/period.hpp"
 
 namespace cpdip {
@@ -102,8 +103,6 @@ void ValidateSimulation(const SimulationConfig& c) {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
 // the simulator's own verdict, from the true state: why the run ends here,
 // or null while it goes on (the text is built only for a fall)
 std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain) {
@@ -113,12 +112,12 @@ std::optional<std::string> FallReason(const SimulationConfig& c, const State& x,
   }
   if (!x.allFinite()) return "the state is no longer finite";
   if (std::abs(x[1]) > c.angle_limit_rad) {
-    return fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit", std::abs(x[1]) / kDeg,
-                       c.angle_limit_rad / kDeg);
+    return fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit",
+                       std::abs(x[1]) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
   if (std::abs(th12) > c.angle_limit_rad) {
     return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
-                       std::abs(th12) / kDeg, c.angle_limit_rad / kDeg);
+                       std::abs(th12) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
   if (std::abs(x[0]) > c.rail_limit_m) {
     return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);

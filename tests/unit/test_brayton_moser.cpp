@@ -10,19 +10,12 @@
 
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
-Rig RichRig() {
-  Rig rig = DefaultRig();
-  rig.link1.inertia_kg_m2 = 8.2e-4;
-  rig.link2.inertia_kg_m2 = 9.0e-4;
-  rig.cart.friction_n_s_per_m = 2.5;
-  rig.link1.friction_n_m_s_per_rad = 0.01;
-  rig.link2.friction_n_m_s_per_rad = 0.004;
-  return rig;
-}
+using testing::RichRig;
 
 // random states inside the BM domain: |th1| < 1.4, |th1 + th2| < 1.4 (rad)
 struct DomainStates {

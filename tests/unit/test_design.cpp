@@ -15,13 +15,15 @@
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/linear_response.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
+using testing::kEps;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr const char* kModels[] = {"el", "paper-circuit", "exact-circuit"};
 
 MatrixXd PaperQ() {

@@ -16,11 +16,12 @@
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/swing_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using testing::kPi;
 
 // the paper's experiment on the built-in rig, as the rig would record it
 // (PaperSwingSynthesis: its encoder, Fig 7's link noise, a release 13 ms

@@ -19,13 +19,15 @@
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
+using testing::kEps;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 struct Problem {
   MatrixXd A, B, Q, R;

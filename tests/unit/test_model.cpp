@@ -14,22 +14,13 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
-constexpr double kEps = std::numeric_limits<double>::epsilon();
-
-// a rig with non-zero inertias and frictions, so every term is exercised
-Rig RichRig() {
-  Rig rig = DefaultRig();
-  rig.link1.inertia_kg_m2 = 8.2e-4;  // a 0.32 m, 0.096 kg rod: m L^2 / 12
-  rig.link2.inertia_kg_m2 = 9.0e-4;  // a 0.30 m, 0.120 kg rod
-  rig.cart.friction_n_s_per_m = 2.5;
-  rig.link1.friction_n_m_s_per_rad = 0.01;
-  rig.link2.friction_n_m_s_per_rad = 0.004;
-  return rig;
-}
+using testing::kEps;
+using testing::RichRig;
 
 Rig Frictionless(Rig rig) {
   rig.cart.friction_n_s_per_m = 0.0;

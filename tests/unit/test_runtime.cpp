@@ -32,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "cpdip/core/units.hpp"
 #include "cpdip/loop/period.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -68,7 +69,6 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 std::span<const std::uint8_t> Bytes(const char* s) {
   return {reinterpret_cast<const std::uint8_t*>(s), std::strlen(s)};
@@ -624,8 +624,8 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
       }
     };
     check("x_mm", cp.resolution[0] * 1e3 * 1.0001);
-    check("th1_deg", cp.resolution[1] * kDeg * 1.0001);
-    check("th2_deg", cp.resolution[2] * kDeg * 1.0001);
+    check("th1_deg", cp.resolution[1] * kDegPerRad * 1.0001);
+    check("th2_deg", cp.resolution[2] * kDegPerRad * 1.0001);
     check("u_v", 0.0);
   }
   fs::remove(log);

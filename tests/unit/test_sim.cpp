@@ -21,11 +21,12 @@
 #include "cpdip/plant/actuator.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using testing::kPi;
 
 TEST(Simulator, SmallIdealLoopFollowsTheExactDiscreteLinearSolution) {
   SimulationConfig c = Preset("fig6");
