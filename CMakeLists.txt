@@ -18,6 +18,11 @@ option(CPDIP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # nlohmann-json, GoogleTest): the test command builds the project three times
 # on two cores, and these headers are most of each translation unit's time
 option(CPDIP_PCH "Precompile the heavy third-party headers" ON)
+# unity builds of the program and the test suite: their translation units are
+# small and each parses CLI11, nlohmann-json, Eigen and fmt again, which is
+# most of their compile time from nothing (the test command's three builds);
+# off by default, where rebuilding one edited file matters more
+option(CPDIP_UNITY "Unity builds of the program and the tests" OFF)
 
 include(GNUInstallDirs)
 
@@ -35,6 +40,14 @@ endif()
 if(CPDIP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# clang's sanitizer build also builds the libFuzzer targets, with coverage in
+# the parsers' own sources (src/CMakeLists.txt): one build serves the test
+# command's sanitizer and fuzz stages. CPDIP_FUZZ alone builds only the fuzz
+# targets, over a library instrumented throughout.
+set(CPDIP_FUZZ_BESIDE OFF)
+if(CPDIP_SANITIZE AND NOT CPDIP_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(CPDIP_FUZZ_BESIDE ON)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -88,6 +101,9 @@ if(NOT CPDIP_FUZZ)
   if(CPDIP_BUILD_BENCH)
     find_package(benchmark REQUIRED)
     add_subdirectory(bench)
+  endif()
+  if(CPDIP_FUZZ_BESIDE)
+    add_subdirectory(fuzz)
   endif()
 else()
   add_subdirectory(fuzz)

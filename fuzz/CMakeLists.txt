@@ -1,4 +1,5 @@
-# libFuzzer targets; configure with clang and -DCPDIP_FUZZ=ON (scripts/test.sh does).
+# libFuzzer targets (clang): built beside the sanitizer build when it is
+# clang's (scripts/test.sh), or alone with -DCPDIP_FUZZ=ON.
 add_executable(rig_file_fuzz rig_file_fuzz.cpp)
 target_compile_options(rig_file_fuzz PRIVATE -fsanitize=fuzzer)
 target_link_options(rig_file_fuzz PRIVATE -fsanitize=fuzzer)

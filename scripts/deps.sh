@@ -6,6 +6,7 @@ set -euo pipefail
 
 packages=(
   cmake make g++ pkg-config
+  ninja-build                # the scripts' builds: Ninja keeps both cores busy across targets
   liblapack-dev libslicot-dev python3-scipy
   libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24)
   libboost-dev               # Boost.CRC: CRC-32 of the network protocol, CRC-32C of the log

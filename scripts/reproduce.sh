@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=ON >/dev/null
+bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=ON
 cmake --build build -j2
 build/apps/cpdip/cpdip reproduce "$@"
 # the same pipeline as figures: build/report/report.html, offline in any browser

@@ -12,19 +12,22 @@ cd "$(dirname "$0")/.."
 bash scripts/deps.sh
 fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 
+# Ninja (scripts/configure.sh) and unity builds of the program and the tests
+# (CPDIP_UNITY): the three builds below are most of this command's time
 echo "== 1/3 Release build and tests =="
 # the benchmarks are left to the README's first command (scripts/reproduce.sh
 # builds them): nothing here runs them, and they are a minute of the budget
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=OFF >/dev/null
+bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=OFF -DCPDIP_UNITY=ON
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
 echo "== 2/3 ASan+UBSan build and tests =="
-# -O1 -g1: what the sanitizers need (line tables for their reports) at a
-# fraction of -O2 -g's compile time
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-      -DCPDIP_SANITIZE=ON \
-      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF >/dev/null
+# clang, -O1 -g1: what the sanitizers need (line tables for their reports) at
+# a fraction of -O2 -g's compile time; clang's build also makes the libFuzzer
+# targets of stage 3 (CPDIP_FUZZ_BESIDE), so one build serves both stages
+CC=clang CXX=clang++ bash scripts/configure.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_SANITIZE=ON -DCPDIP_UNITY=ON \
+      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF
 cmake --build build-asan -j2
 # (simd.* are the Release suite's lockstep test again with the process capped
 # at AVX2 and SSE2: the same code under the sanitizers as the default run)
@@ -35,9 +38,6 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   ctest --test-dir build-asan --output-on-failure -j2 -E '^simd\.' | tee build-asan/ctest.log
 
 echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_FUZZ=ON >/dev/null
-cmake --build build-fuzz -j2
 for target in rig_file scenario_file datagram log; do
   case "$target" in
     rig_file) corpus=fuzz/corpus ;;
@@ -45,11 +45,11 @@ for target in rig_file scenario_file datagram log; do
   esac
   max_len=4096
   [ "$target" = log ] && max_len=16384  # a seed log's header record is several kB
-  mkdir -p "build-fuzz/corpus-$target"
-  build-fuzz/fuzz/${target}_fuzz -max_total_time="$fuzz_seconds" -max_len="$max_len" -timeout=10 \
-    -print_final_stats=1 "build-fuzz/corpus-$target" "$corpus" 2>"build-fuzz/$target.log" \
-    || { tail -n 60 "build-fuzz/$target.log"; echo "fuzz: the $target parser crashed (see above)"; exit 1; }
-  grep -E "^stat::number_of_executed_units" "build-fuzz/$target.log" || true
+  mkdir -p "build-asan/corpus-$target"
+  build-asan/fuzz/${target}_fuzz -max_total_time="$fuzz_seconds" -max_len="$max_len" -timeout=10 \
+    -print_final_stats=1 "build-asan/corpus-$target" "$corpus" 2>"build-asan/fuzz-$target.log" \
+    || { tail -n 60 "build-asan/fuzz-$target.log"; echo "fuzz: the $target parser crashed (see above)"; exit 1; }
+  grep -E "^stat::number_of_executed_units" "build-asan/fuzz-$target.log" || true
   echo "fuzz: $target: no crash in ${fuzz_seconds} s"
 done
 

@@ -65,6 +65,15 @@ if(CPDIP_PCH)
   # the header is precompiled (the same code compiles clean without it)
   set_source_files_properties(paper/presets.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
+if(CPDIP_FUZZ_BESIDE)
+  # coverage for libFuzzer in what the fuzz targets exercise, and only there
+  # (the simulation the other tests run stays as fast as the sanitizers let
+  # it); without libFuzzer linked, the sanitizer runtime's no-op hooks serve
+  set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/rig_file.cpp io/scenario_file.cpp model/rig.cpp
+                           runtime/protocol.cpp runtime/log.cpp)
+  set_source_files_properties(${CPDIP_PARSER_SOURCES} PROPERTIES
+                              COMPILE_OPTIONS -fsanitize=fuzzer-no-link SKIP_PRECOMPILE_HEADERS ON)
+endif()
 target_include_directories(cpdip PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

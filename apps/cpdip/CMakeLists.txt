@@ -58,11 +58,16 @@ add_executable(cpdip_cli
   cmd_log.cpp
 )
 add_dependencies(cpdip_cli cpdip_version)
-if(CPDIP_PCH)
+# (a unity build parses those headers once per batch: a precompiled header
+# would add a step before the batches and save little)
+if(CPDIP_PCH AND NOT CPDIP_UNITY)
   target_precompile_headers(cpdip_cli PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <fmt/format.h>
                             <Eigen/Core> <string> <vector>)
 endif()
 set_target_properties(cpdip_cli PROPERTIES OUTPUT_NAME cpdip)
+if(CPDIP_UNITY)
+  set_target_properties(cpdip_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+endif()
 target_include_directories(cpdip_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
                       cpdip_warnings)

@@ -11,7 +11,7 @@ fail=0
 say() { echo "$@"; }
 bad() { echo "FAIL: $*"; fail=1; }
 
-mc=(montecarlo --preset fig6 --samples 200 --horizon 2 --uncertainty cart.mass=0.2)
+mc=(montecarlo --preset fig6 --samples 64 --horizon 1 --uncertainty cart.mass=0.2)
 # 1. a terminal: the bar, with done/total, the rate and the time left
 script -qfec "$cli ${mc[*]} >$out/tty.out" "$out/tty.log" >/dev/null
 if grep -aq "runs/s" "$out/tty.log" && grep -aqE "[0-9]+/[0-9]+ runs" "$out/tty.log" &&

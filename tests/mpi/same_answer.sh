@@ -26,13 +26,15 @@ check() {
     fail=1
   fi
 }
-check ray roa --preset fig3 --ideal --ray=0,-0.3,0.5,0,0,0
+# (short horizons and loose tolerances: the sanitizer stage runs this too, and
+# a split that differs shows in any run, long or short)
+check ray roa --preset fig3 --ideal --ray=0,-0.3,0.5,0,0,0 --horizon 3 --tolerance 0.01
 check plane roa --preset fig6 --plane th1,th2 --range -0.2:0.2,-0.1:0.1 --grid 9,5 --horizon 3
 check montecarlo montecarlo --preset fig6 --samples 24 --uncertainty cart.mass=0.3,link2.com=0.2 \
   --horizon 3 --seed 5
 check tune tune --preset fig6 --budget 3 --ray=0,-0.3,0.5,0,0,0 --horizon 3 --tolerance 0.05
 # the runs were split: each rank says so in the text output (rank 0 prints)
-text=$(timeout 300 "$mpiexec" "${flags[@]}" "$cli" roa --preset fig3 --ideal)
+text=$(timeout 300 "$mpiexec" "${flags[@]}" "$cli" roa --preset fig3 --ideal --horizon 3 --tolerance 0.01)
 if grep -q "split over 2 MPI ranks" <<<"$text"; then
   echo "ok: the text output says the runs were split over 2 ranks"
 else

@@ -22,10 +22,14 @@ target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fm
 target_compile_definitions(cpdip_tests PRIVATE
   CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(cpdip_tests cpdip_cli)
-if(CPDIP_PCH)
+# (the tests run the program at CPDIP_CLI_PATH, which `all` builds; no
+# add_dependencies on it, so that their compiling need not wait for its link)
+if(CPDIP_PCH AND NOT CPDIP_UNITY)
   target_precompile_headers(cpdip_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <fmt/format.h>
                             <Eigen/Core> <Eigen/Dense> <string> <vector>)
+endif()
+if(CPDIP_UNITY)
+  set_target_properties(cpdip_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 endif()
 gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 
@@ -36,7 +40,6 @@ target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip GTest::gtest_main
                       nlohmann_json::nlohmann_json cpdip_warnings)
 target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")
-add_dependencies(cpdip_runtime_tests cpdip_cli)
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES RESOURCE_LOCK realtime TIMEOUT 120)
 

@@ -1,6 +1,8 @@
 #pragma once
 // Runs the `cpdip` program as a user does, for the command-line tests.
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -48,6 +50,8 @@ inline Result RunCli(const std::string& args, const std::string& env = "") {
 /// 20 s under the sanitizers): the first test process to ask runs it, the
 /// others read its output from a cache keyed by the arguments and the
 /// program's modification time and size (so a rebuilt cpdip runs again).
+/// A lock per entry makes the tests that ask at once (ctest -j starts the
+/// longest first) wait for the one that runs it instead of each running it.
 inline Result RunCliCached(const std::string& args) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -59,6 +63,17 @@ inline Result RunCliCached(const std::string& args) {
   fs::create_directories(dir, ec);
   const fs::path out = dir / (key + ".out"), err = dir / (key + ".err"),
                  code = dir / (key + ".code");
+  struct Lock {
+    int fd;
+    explicit Lock(const fs::path& p) : fd(::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
+      if (fd >= 0) ::flock(fd, LOCK_EX);  // without a lock it still works, only slower
+    }
+    ~Lock() {
+      if (fd >= 0) ::close(fd);  // closing releases the lock
+    }
+    Lock(const Lock&) = delete;
+    Lock& operator=(const Lock&) = delete;
+  } lock(dir / (key + ".lock"));
   if (fs::exists(code)) {
     Result r;
     r.code = std::stoi(Slurp(code));
