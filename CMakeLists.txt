@@ -15,12 +15,12 @@ option(CPDIP_BUILD_BENCH "Build the Google Benchmark program cpdip_bench" ON)
 option(CPDIP_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CPDIP_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 # precompiled headers for the heaviest third-party headers (Eigen, fmt, CLI11,
-# nlohmann-json, GoogleTest): the test command builds the project three times
-# on two cores, and these headers are most of each translation unit's time
+# nlohmann-json, GoogleTest): in the library's many small files these headers
+# are most of each one's time (unity targets skip them, CPDIP_UNITY)
 option(CPDIP_PCH "Precompile the heavy third-party headers" ON)
 # unity builds of the program and the test suite: their translation units are
 # small and each parses CLI11, nlohmann-json, Eigen and fmt again, which is
-# most of their compile time from nothing (the test command's three builds);
+# most of their compile time from nothing (the test command's two builds);
 # off by default, where rebuilding one edited file matters more
 option(CPDIP_UNITY "Unity builds of the program and the tests" OFF)
 
