@@ -469,10 +469,15 @@ TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
   EXPECT_EQ(r.commands.applied, 1u);
   EXPECT_EQ(r.commands.rejected, 5u);
   // the one armed command released the links; after 20 periods without a
-  // valid command the watchdog zeroed the drive, in the 20th
+  // valid command the watchdog zeroed the drive, in the 20th, or, when the
+  // server was stalled past it (a loaded machine: it passes missed periods
+  // over, as a rig's time does not wait), in the first period it ran after
+  // (1e-9: the times are whole periods times 1e-3 s, exact to rounding)
   ASSERT_TRUE(r.first_armed_at_s && r.watchdog_at_s && r.watchdog_last_command_at_s);
   EXPECT_EQ(r.watchdog_trips, 1u);
-  EXPECT_NEAR(*r.watchdog_at_s - *r.watchdog_last_command_at_s, 20 * 1e-3, 1e-9);
+  const double quiet_s = *r.watchdog_at_s - *r.watchdog_last_command_at_s;
+  EXPECT_GE(quiet_s, 20 * 1e-3 - 1e-9);
+  EXPECT_LE(quiet_s, static_cast<double>(20 + r.skipped) * 1e-3 + 1e-9) << r.skipped << " skipped";
 }
 
 // ---------------------------------------------------------------- the program
