@@ -13,7 +13,7 @@ bash scripts/deps.sh
 fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 
 # Ninja (scripts/configure.sh) and unity builds of the program and the tests
-# (CPDIP_UNITY): the three builds below are most of this command's time
+# (CPDIP_UNITY): the two builds below are most of this command's time
 echo "== 1/3 Release build and tests =="
 # the benchmarks are left to the README's first command (scripts/reproduce.sh
 # builds them): nothing here runs them, and they are a minute of the budget

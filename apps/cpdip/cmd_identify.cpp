@@ -6,7 +6,6 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-#include <numbers>
 #include <optional>
 
 #include "cli_util.hpp"

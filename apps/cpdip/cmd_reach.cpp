@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <numbers>
 
 #include "cli_util.hpp"
 #include "cluster.hpp"

@@ -16,7 +16,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <numbers>
 #include <sstream>
 
 #include "cli_util.hpp"
@@ -180,7 +179,7 @@ nlohmann::json Frequency(const Rig& rig) {
         el.A.cast<std::complex<double>>();
     const Eigen::VectorXcd x = s.partialPivLu().solve(el.B.cast<std::complex<double>>());
     const std::complex<double> l = (k.cast<std::complex<double>>() * x)(0, 0);
-    double phase = std::arg(l) * 180.0 / std::numbers::pi;
+    double phase = std::arg(l) * kDegPerRad;
     if (i > 0) {
       while (phase + unwrap - previous > 180.0) unwrap -= 360.0;
       while (phase + unwrap - previous < -180.0) unwrap += 360.0;

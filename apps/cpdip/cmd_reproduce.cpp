@@ -14,7 +14,6 @@
 #include <Eigen/LU>
 #include <iostream>
 #include <limits>
-#include <numbers>
 
 #include "circuit_report.hpp"
 #include "cli_util.hpp"

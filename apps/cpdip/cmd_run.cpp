@@ -10,7 +10,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <numbers>
 #include <sstream>
 #include <thread>
 

@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <numbers>
 
 #include "cli_util.hpp"
 #include "cpdip/core/error.hpp"
@@ -12,8 +11,6 @@
 #include "cpdip/io/trajectory_file.hpp"
 
 namespace cpdip::cli {
-namespace {}
-
 nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   const SimulationSummary& m = r.summary;
   nlohmann::json j;

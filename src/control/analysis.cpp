@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "cpdip/numerics/riccati.hpp"
 
 namespace cpdip {
@@ -173,7 +174,7 @@ Margins LoopMargins(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K, dou
     const double g0 = std::abs(l[i]) - 1.0, g1 = std::abs(l[i + 1]) - 1.0;
     if ((g0 < 0) != (g1 < 0)) {
       const double wc = Refine([&](double f) { return std::abs(loop(f)) - 1.0; }, w[i], w[i + 1]);
-      double pm = 180.0 + std::arg(loop(wc)) * 180.0 / std::numbers::pi;
+      double pm = 180.0 + std::arg(loop(wc)) * kDegPerRad;
       if (pm > 180.0) pm -= 360.0;
       if (!m.phase_deg || std::abs(pm) < std::abs(*m.phase_deg)) {
         m.phase_deg = pm;

@@ -15,7 +15,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <numbers>
 #include <set>
 #include <sstream>
 

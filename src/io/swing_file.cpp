@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
 #include "toml_input.hpp"
 
 namespace cpdip {
@@ -87,7 +88,7 @@ SwingRecord ParseSwingCsv(std::string_view text, std::string_view source,
   }
   const double to_rad = o.unit == AngleUnit::kRad ? 1.0
                         : o.unit == AngleUnit::kDeg
-                            ? std::numbers::pi / 180.0
+                            ? kRadPerDeg
                             : 2.0 * std::numbers::pi / static_cast<double>(o.counts_per_rev);
   std::optional<std::size_t> t_col, th_col;
   std::size_t needed = 0, header_line = 0;
@@ -218,7 +219,7 @@ std::string FormatSwingCsv(const SwingRecord& r, AngleUnit unit, std::int64_t co
   out.reserve(out.size() + 32 * r.theta_rad.size());
   const double per_rad = unit == AngleUnit::kRad ? 1.0
                          : unit == AngleUnit::kDeg
-                             ? 180.0 / std::numbers::pi
+                             ? kDegPerRad
                              : static_cast<double>(counts_per_rev) / (2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < r.theta_rad.size(); ++i) {
     const double t = r.t0_s + static_cast<double>(i) * r.period_s;

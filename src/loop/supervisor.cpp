@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <numbers>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"

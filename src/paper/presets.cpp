@@ -2,15 +2,11 @@
 
 #include <fmt/format.h>
 
-#include <numbers>
-
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/paper/paper.hpp"
 
 namespace cpdip {
-namespace {}
-
 std::vector<std::string> PresetNames() { return {"fig3", "fig6", "fig7", "fig7-literal", "fig8"}; }
 
 SimulationConfig Preset(const std::string& name) {

@@ -8,7 +8,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <numbers>
 #include <string>
 
 #include "cpdip/core/error.hpp"

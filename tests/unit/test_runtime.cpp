@@ -24,7 +24,6 @@
 #include <fstream>
 #include <limits>
 #include <new>
-#include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
