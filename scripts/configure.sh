@@ -6,7 +6,7 @@
 # A directory configured before with another generator (plain `cmake`, Make)
 # is re-configured from its sources: CMake refuses to switch in place.
 set -euo pipefail
-dir=$1
+dir=${1:?usage: configure.sh DIR [CMAKE ARGS...]}
 shift
 if [ -f "$dir/CMakeCache.txt" ] && ! grep -qx 'CMAKE_GENERATOR:INTERNAL=Ninja' "$dir/CMakeCache.txt"; then
   echo "configure.sh: $dir was configured for another generator: configuring it again for Ninja"
