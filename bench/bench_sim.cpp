@@ -108,6 +108,17 @@ void BM_Batch1024(benchmark::State& st) {
 }
 BENCHMARK(BM_Batch1024)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
+// the same batch on one thread: against BM_Batch1024, how the lanes scale to
+// both cores; against the baseline, what the SIMD lanes alone give
+void BM_Batch1024OneThread(benchmark::State& st) {
+  const std::vector<cpdip::SimulationConfig> grid = Grid1024();
+  for (auto _ : st) {
+    const auto results = cpdip::SimulateBatch(grid, 1);
+    cpdip_bench::Opaque(results.back().summary.th1_max);
+  }
+}
+BENCHMARK(BM_Batch1024OneThread)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
 }  // namespace
 
 namespace {

@@ -2,7 +2,8 @@
 // Up to kLanes plants of the Euler-Lagrange model advanced by RK4 in SIMD
 // registers, one run per lane: the lockstep of SimulateBatch
 // (SimulatedPlant::AdvanceLockstep). Each kernel does, lane for lane, the
-// operations of EulerLagrangeModel::Rk4StepConstantForce in the same order
+// operations of EulerLagrangeModel::Rk4StepConstantForce (the one that
+// carries sin and cos from step to step) in the same order
 // (no fused multiply-add: the kernels are compiled with -ffp-contract=off),
 // and takes sin/cos from the same SLEEF function as SinCos2, so that a run in
 // a batch is bit for bit the run alone.
@@ -14,12 +15,18 @@ inline constexpr int kLanes = 32;  // four AVX-512 registers, eight AVX2, sixtee
 /// EulerLagrangeModel's constants, in this order.
 enum Coefficient { kMass, kA, kB, kC, kJ12, kJ2, kK1, kK2, kD00, kD11, kD12, kD22, kCoefficients };
 
+/// The carried sin and cos of the angles, in this order.
+enum TrigIndex { kS1, kC1, kS2, kC2 };
+
 /// Structure of arrays: lane l's coefficient i is coef[i][l]; lanes that
 /// hold no plant must hold finite copies of one that does.
 struct Block {
   alignas(64) double coef[kCoefficients][kLanes];
   alignas(64) double x[6][kLanes];   ///< the states, advanced in place
   alignas(64) double force[kLanes];  ///< N, held over the steps
+  /// sin and cos of the angles of x (TrigIndex), carried in and out as
+  /// Rk4StepConstantForce's `trig` is
+  alignas(64) double trig[4][kLanes];
 };
 
 /// `substeps` RK4 steps of length h for all kLanes lanes, with the kernel of

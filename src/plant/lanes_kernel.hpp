@@ -73,13 +73,10 @@ struct Kernel {
     c_out = c * cd - s * sd;
   }
 
-  // Rk4StepConstantForce's stage: y = x + a k, its trig shifted from t0's
-  // where both increments are within kTrigShiftLimit, else SLEEF's
-  static St Stage(const Coeffs& k, const St& x, const B& f, const Trig& t0, const St& kp,
-                  const B& a, const SinCos& sincos) {
-    St y;
-    for (int i = 0; i < 6; ++i) y.v[i] = x.v[i] + a * kp.v[i];
-    const B d1 = a * kp.v[1], d2 = a * kp.v[2];
+  // detail::ShiftOrCompute of euler_lagrange.hpp: t shifted by d where both
+  // increments are within kTrigShiftLimit, else SLEEF's of the angles th
+  static Trig ShiftOrCompute(const Trig& t0, const B& d1, const B& d2, const B& th1, const B& th2,
+                             const SinCos& sincos) {
     Trig t;
     Shift(t0.s1, t0.c1, d1, t.s1, t.c1);
     Shift(t0.s2, t0.c2, d2, t.s2, t.c2);
@@ -87,13 +84,23 @@ struct Kernel {
     const auto shifted = (xsimd::abs(d1) <= limit) && (xsimd::abs(d2) <= limit);
     if (!xsimd::all(shifted)) {
       Trig direct;
-      sincos(y.v[1], direct.s1, direct.c1);
-      sincos(y.v[2], direct.s2, direct.c2);
+      sincos(th1, direct.s1, direct.c1);
+      sincos(th2, direct.s2, direct.c2);
       t.s1 = xsimd::select(shifted, t.s1, direct.s1);
       t.c1 = xsimd::select(shifted, t.c1, direct.c1);
       t.s2 = xsimd::select(shifted, t.s2, direct.s2);
       t.c2 = xsimd::select(shifted, t.c2, direct.c2);
     }
+    return t;
+  }
+
+  // Rk4StepConstantForce's stage (ShiftedStage): y = x + a k, its trig
+  // shifted from t0's
+  static St Stage(const Coeffs& k, const St& x, const B& f, const Trig& t0, const St& kp,
+                  const B& a, const SinCos& sincos) {
+    St y;
+    for (int i = 0; i < 6; ++i) y.v[i] = x.v[i] + a * kp.v[i];
+    const Trig t = ShiftOrCompute(t0, a * kp.v[1], a * kp.v[2], y.v[1], y.v[2], sincos);
     return Derivative(k, y, f, t);
   }
 
@@ -113,27 +120,40 @@ struct Kernel {
       f[g] = ld(blk.force);
       for (int i = 0; i < 6; ++i) x[g].v[i] = ld(blk.x[i]);
     }
+    Trig t[kRegs];  // the carried sin/cos of x
+    for (int g = 0; g < kRegs; ++g) {
+      const auto ld = [&](const double* p) { return B::load_aligned(p + g * kWidth); };
+      t[g] = Trig{ld(blk.trig[kS1]), ld(blk.trig[kC1]), ld(blk.trig[kS2]), ld(blk.trig[kC2])};
+    }
     const B half_h(0.5 * h), hh(h), sixth_h(h / 6.0), two(2.0);
     for (int s = 0; s < substeps; ++s) {
-      Trig t0[kRegs];
+      Trig anchor[kRegs];  // the exact sin/cos of the step's start
       St k1[kRegs], k2[kRegs], k3[kRegs], k4[kRegs];
       for (int g = 0; g < kRegs; ++g) {
-        sincos(x[g].v[1], t0[g].s1, t0[g].c1);
-        sincos(x[g].v[2], t0[g].s2, t0[g].c2);
+        sincos(x[g].v[1], anchor[g].s1, anchor[g].c1);
+        sincos(x[g].v[2], anchor[g].s2, anchor[g].c2);
       }
-      for (int g = 0; g < kRegs; ++g) k1[g] = Derivative(k[g], x[g], f[g], t0[g]);
-      for (int g = 0; g < kRegs; ++g) k2[g] = Stage(k[g], x[g], f[g], t0[g], k1[g], half_h, sincos);
-      for (int g = 0; g < kRegs; ++g) k3[g] = Stage(k[g], x[g], f[g], t0[g], k2[g], half_h, sincos);
-      for (int g = 0; g < kRegs; ++g) k4[g] = Stage(k[g], x[g], f[g], t0[g], k3[g], hh, sincos);
+      for (int g = 0; g < kRegs; ++g) k1[g] = Derivative(k[g], x[g], f[g], t[g]);
+      for (int g = 0; g < kRegs; ++g) k2[g] = Stage(k[g], x[g], f[g], t[g], k1[g], half_h, sincos);
+      for (int g = 0; g < kRegs; ++g) k3[g] = Stage(k[g], x[g], f[g], t[g], k2[g], half_h, sincos);
+      for (int g = 0; g < kRegs; ++g) k4[g] = Stage(k[g], x[g], f[g], t[g], k3[g], hh, sincos);
       for (int g = 0; g < kRegs; ++g) {
+        St next;
         for (int i = 0; i < 6; ++i) {
-          x[g].v[i] =
+          next.v[i] =
               x[g].v[i] + sixth_h * (k1[g].v[i] + two * k2[g].v[i] + two * k3[g].v[i] + k4[g].v[i]);
         }
+        t[g] = ShiftOrCompute(anchor[g], next.v[1] - x[g].v[1], next.v[2] - x[g].v[2], next.v[1],
+                              next.v[2], sincos);
+        x[g] = next;
       }
     }
     for (int g = 0; g < kRegs; ++g) {
       for (int i = 0; i < 6; ++i) x[g].v[i].store_aligned(blk.x[i] + g * kWidth);
+      t[g].s1.store_aligned(blk.trig[kS1] + g * kWidth);
+      t[g].c1.store_aligned(blk.trig[kC1] + g * kWidth);
+      t[g].s2.store_aligned(blk.trig[kS2] + g * kWidth);
+      t[g].c2.store_aligned(blk.trig[kC2] + g * kWidth);
     }
   }
 };

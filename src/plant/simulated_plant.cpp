@@ -3,11 +3,14 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <atomic>
 #include <cmath>
 
+#include "../numerics/simd_level.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "cpdip/numerics/sincos.hpp"
 #include "lanes.hpp"
 
 namespace cpdip {
@@ -48,32 +51,26 @@ const SimulatedPlantParams& Validated(const SimulatedPlantParams& p) {
   p.Validate();
   return p;
 }
+
+std::uint64_t NextSerial() noexcept {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
 SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& x0)
-    : params_(Validated(params)),
+    : x_(x0),
+      params_(Validated(params)),
+      constant_force_rk4_(params_.ConstantForceRk4()),
+      serial_(NextSerial()),
       el_(params_.rig),
       actuator_{params_.rig.actuator},
       stick_slip_(params_.rig.cart.HasRailFriction() && !params_.ideal),
       sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
-               params_.seed),
-      x_(x0) {
+               params_.seed) {
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
   stuck_ = stick_slip_ && x0[3] == 0.0;
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
-}
-
-Measurement SimulatedPlant::Read() noexcept {
-  Measurement m;
-  m.t_s = t_;
-  if (params_.ideal) {
-    m.positions = x_.head<3>();
-    m.full_state = x_;
-    m.has_full_state = true;
-  } else {
-    m.positions = sensors_.Read(x_.head<3>());
-  }
-  return m;
 }
 
 void SimulatedPlant::Write(double u_v) noexcept {
@@ -135,6 +132,46 @@ void SimulatedPlant::IntegrateStickSlip(double h, double u) {
   x_ = next;
 }
 
+namespace {
+
+// n constant-force RK4 steps, sin and cos carried: the single loop's hot path
+[[gnu::always_inline]] inline void ConstantForceSteps(const EulerLagrangeModel& el, State& x,
+                                                      EulerLagrangeModel::Trig& t, double force,
+                                                      double h, int n) {
+  for (int i = 0; i < n; ++i) x = el.Rk4StepConstantForce(x, force, h, t);
+}
+
+// The same steps compiled for AVX2 on a CPU that has it: VEX's three-operand
+// forms take the SSE2 code's register copies out of the chain of dependent
+// operations. Without FMA (not enabled here), each operation rounds as in
+// the SSE2 code: the results are bit for bit the same.
+[[gnu::target("avx2")]] void ConstantForceStepsAvx2(const EulerLagrangeModel& el, State& x,
+                                                    EulerLagrangeModel::Trig& t, double force,
+                                                    double h, int n) {
+  ConstantForceSteps(el, x, t, force, h, n);
+}
+
+void ConstantForceStepsSse2(const EulerLagrangeModel& el, State& x, EulerLagrangeModel::Trig& t,
+                            double force, double h, int n) {
+  ConstantForceSteps(el, x, t, force, h, n);
+}
+
+}  // namespace
+
+void SimulatedPlant::StepConstantForce(double force, double h) {
+  EulerLagrangeModel::Trig t = CarriedTrig();
+  State x = x_;
+  if (simd::CurrentLevel() == simd::Level::kSse2) {
+    ConstantForceStepsSse2(el_, x, t, force, h, params_.substeps);
+  } else {
+    ConstantForceStepsAvx2(el_, x, t, force, h, params_.substeps);
+  }
+  x_ = x;
+  trig_ = t;
+  trig_th1_ = x_[1];
+  trig_th2_ = x_[2];
+}
+
 void SimulatedPlant::Integrate(double duration, double u) {
   if (left_domain_ || !(duration > 0.0)) return;
   const double h = duration / params_.substeps;
@@ -164,8 +201,7 @@ void SimulatedPlant::Integrate(double duration, double u) {
   } else if (params_.ideal || !actuator_.DependsOnState()) {
     // the force does not depend on the state: evaluated once for the step
     // (the lockstep lanes of plant/lanes.hpp compute exactly this step)
-    const double force = ForceNow(u, x_);
-    for (int i = 0; i < params_.substeps; ++i) x_ = el_.Rk4StepConstantForce(x_, force, h);
+    StepConstantForce(ForceNow(u, x_), h);
   } else {
     const auto f = [&](const State& z) { return el_.Derivative(z, ForceNow(u, z)); };
     for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
@@ -202,7 +238,16 @@ void SimulatedPlant::Hold(double dt) {
   Tick(dt);
 }
 
+SimulatedPlant::LockstepGroup::LockstepGroup() : block_(std::make_unique<lanes::Block>()) {}
+SimulatedPlant::LockstepGroup::~LockstepGroup() = default;
+
 void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt) {
+  LockstepGroup group;
+  AdvanceLockstep(plants, dt, group);
+}
+
+void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt,
+                                     LockstepGroup& group) {
   if (plants.empty()) return;
   if (plants.size() > static_cast<std::size_t>(kLockstepLanes)) {
     throw InputError(fmt::format("lockstep: at most {} plants at once", kLockstepLanes));
@@ -211,28 +256,43 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
     throw InputError(fmt::format("plant: advance by {} s: expected a finite step > 0", dt));
   }
   const int substeps = plants[0]->params_.substeps;
-  lanes::Block block;
-  for (std::size_t l = 0; l < plants.size(); ++l) {
-    SimulatedPlant& p = *plants[l];
-    if (!p.params_.ConstantForceRk4() || p.params_.substeps != substeps) {
-      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
-    }
+  lanes::Block& block = *group.block_;
+  const auto pack_constants = [&](std::size_t l, const SimulatedPlant& p) {
+    if (group.packed_[l] == p.serial_) return;
     const std::array<double, 12> k = p.el_.Coefficients();
     for (int i = 0; i < lanes::kCoefficients; ++i)
       block.coef[i][l] = k[static_cast<std::size_t>(i)];
+    group.packed_[l] = p.serial_;
+  };
+  for (std::size_t l = 0; l < plants.size(); ++l) {
+    SimulatedPlant& p = *plants[l];
+    if (!p.constant_force_rk4_ || p.params_.substeps != substeps) {
+      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
+    }
+    pack_constants(l, p);
     for (int i = 0; i < 6; ++i) block.x[i][l] = p.x_[i];
+    const EulerLagrangeModel::Trig& t = p.CarriedTrig();
+    block.trig[lanes::kS1][l] = t.s1;
+    block.trig[lanes::kC1][l] = t.c1;
+    block.trig[lanes::kS2][l] = t.s2;
+    block.trig[lanes::kC2][l] = t.c2;
     block.force[l] = p.ForceNow(p.u_active_, p.x_);
   }
   // the lanes past the last plant compute a copy of the first, unread
   for (std::size_t l = plants.size(); l < static_cast<std::size_t>(lanes::kLanes); ++l) {
-    for (int i = 0; i < lanes::kCoefficients; ++i) block.coef[i][l] = block.coef[i][0];
+    pack_constants(l, *plants[0]);
     for (int i = 0; i < 6; ++i) block.x[i][l] = block.x[i][0];
+    for (int i = 0; i < 4; ++i) block.trig[i][l] = block.trig[i][0];
     block.force[l] = block.force[0];
   }
   lanes::Advance(block, dt / substeps, substeps);
   for (std::size_t l = 0; l < plants.size(); ++l) {
     SimulatedPlant& p = *plants[l];
     for (int i = 0; i < 6; ++i) p.x_[i] = block.x[i][l];
+    p.trig_ = {block.trig[lanes::kS1][l], block.trig[lanes::kC1][l], block.trig[lanes::kS2][l],
+               block.trig[lanes::kC2][l]};
+    p.trig_th1_ = p.x_[1];
+    p.trig_th2_ = p.x_[2];
     p.Tick(dt);
   }
 }

@@ -212,6 +212,7 @@ constexpr std::size_t kLanes = SimulatedPlant::kLockstepLanes;  // one AVX-512 r
 
 // runs up to kLanes runs with equal sub-steps and periods to their ends
 void RunLockstep(std::vector<Run>& runs, double period_s) {
+  SimulatedPlant::LockstepGroup group;
   for (;;) {
     std::array<SimulatedPlant*, kLanes> active{};
     std::size_t n = 0;
@@ -219,7 +220,8 @@ void RunLockstep(std::vector<Run>& runs, double period_s) {
       if (!r.done() && r.Sample()) active[n++] = &r.plant();
     }
     if (n == 0) return;
-    SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const>(active.data(), n), period_s);
+    SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const>(active.data(), n), period_s,
+                                    group);
   }
 }
 

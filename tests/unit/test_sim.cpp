@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -17,6 +19,7 @@
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "cpdip/numerics/sincos.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/actuator.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
@@ -289,6 +292,10 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
                ((kk[5] * d[5] + kk[3] * d[3]) + kk[1] * d[1]));
     };
     const double h = c.controller.period_s / c.substeps;
+    // sin and cos carried from step to step as the plant carries them, from
+    // the first SLEEF call on
+    EulerLagrangeModel::Trig t;
+    SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
     for (long k = 0; k < steps; ++k) {
       ASSERT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].x, x) << i << " sample " << k;
       ASSERT_LT((xg - x).cwiseAbs().maxCoeff(), 1e-12) << i << " sample " << k;
@@ -296,7 +303,7 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
       EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
       const auto f = [&](const State& z) { return el.Derivative(z, ug); };
       for (int j = 0; j < c.substeps; ++j) {
-        x = el.Rk4StepConstantForce(x, u, h);
+        x = el.Rk4StepConstantForce(x, u, h, t);
         xg = Rk4Step(f, xg, h);
       }
     }
@@ -324,6 +331,34 @@ TEST(Simulator, ShiftedTrigStepIsTheGenericRk4ToRounding) {
           << "rate " << rate;
     }
   }
+}
+
+// The sin and cos that the constant-force step carries to the next are the
+// SLEEF sin/cos of the step's start shifted by the step's increment: against
+// glibc's of the new angles they are within 1 ULP (SLEEF) + 1 ULP (glibc) +
+// the shift's rounding (its two products and sum, under 2 ULP of 1) + its
+// truncation (under 1e-18 within kTrigShiftLimit), so 4 ULP of 1, 8.9e-16,
+// at every step of a long swing. Carried by shifting the previous step's
+// shifted values instead, the error grows from step to step: 64 ULP over
+// these 40 000 steps (measured), failing the test.
+TEST(Simulator, CarriedTrigStaysWithinFourUlpOverALongSwing) {
+  const EulerLagrangeModel el(DefaultRig());
+  State x;
+  x << 0.0, 2.5, -1.0, 0.0, 0.0, 3.0;  // swings through the bottom: rates to 77 rad/s
+  EulerLagrangeModel::Trig t;
+  SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
+  const double h = 2.5e-4, tol = 4.0 * std::numeric_limits<double>::epsilon();
+  double worst = 0.0, fastest = 0.0;
+  for (int n = 0; n < 40000; ++n) {
+    const double f = 2.0 * std::sin(1e-3 * n);  // a force that varies between steps
+    x = el.Rk4StepConstantForce(x, f, h, t);
+    ASSERT_TRUE(x.allFinite()) << n;
+    worst = std::max({worst, std::abs(t.s1 - std::sin(x[1])), std::abs(t.c1 - std::cos(x[1])),
+                      std::abs(t.s2 - std::sin(x[2])), std::abs(t.c2 - std::cos(x[2]))});
+    fastest = std::max({fastest, std::abs(x[4]), std::abs(x[5])});
+  }
+  EXPECT_LE(worst, tol);
+  EXPECT_GT(fastest, 10.0);  // the increments were not all tiny
 }
 
 TEST(Simulator, BraytonMoserPlantGivesTheSameRun) {

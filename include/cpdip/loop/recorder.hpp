@@ -8,11 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <numbers>
 #include <optional>
 #include <vector>
 
 #include "cpdip/core/types.hpp"
+#include "cpdip/core/units.hpp"
 
 namespace cpdip {
 
@@ -65,7 +65,6 @@ class Recorder {
 // Inline: it runs every period.
 inline void Recorder::Add(double t, const State& x, double u, const Eigen::Vector3d& measured,
                           const State& estimated, bool saturated) {
-  constexpr double kDeg = std::numbers::pi / 180.0;
   if (s_.samples == 0) {
     s_.x_min = s_.x_max = x[0];
     s_.th1_min = s_.th1_max = x[1];
@@ -85,8 +84,8 @@ inline void Recorder::Add(double t, const State& x, double u, const Eigen::Vecto
   s2_ += x[2] * x[2];
   su_ += u * u;
   saturated_ += saturated ? 1 : 0;
-  if (std::abs(x[0] - x_ref_[0]) >= 0.01 || std::abs(x[1] - x_ref_[1]) >= kDeg ||
-      std::abs(x[2] - x_ref_[2]) >= kDeg) {
+  if (std::abs(x[0] - x_ref_[0]) >= 0.01 || std::abs(x[1] - x_ref_[1]) >= kRadPerDeg ||
+      std::abs(x[2] - x_ref_[2]) >= kRadPerDeg) {
     last_outside_ = t;
     any_outside_ = true;
   }

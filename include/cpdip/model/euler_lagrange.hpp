@@ -123,8 +123,17 @@ class EulerLagrangeModel {
   /// identity, sin(th + d) = sin th cos d + cos th sin d, with cos d and sin d
   /// by their Taylor polynomials to d^6 and d^7, while each stage's increment
   /// d = (h/2) k[1..2] (or h k) is at most kTrigShiftLimit (the truncation
-  /// is then below 1e-18, under an ULP); past it, SLEEF directly. One sincos
-  /// call a step instead of four: the single loop's critical path.
+  /// is then below 1e-18, under an ULP); past it, SLEEF directly.
+  ///
+  /// `trig` carries sin and cos from step to step: on entry those of x's
+  /// angles, on return those of the returned state's. They are the SLEEF
+  /// sin/cos of x shifted by the step's increment of each angle (SLEEF
+  /// directly past kTrigShiftLimit): each step anchors on an exact sin/cos
+  /// of its own start, so the error does not grow from step to step (a few
+  /// ULP). That sin/cos call runs while the stages do: no sin/cos is on the
+  /// single loop's critical path.
+  State Rk4StepConstantForce(const State& x, double force_n, double h, Trig& trig) const;
+  /// The same step with the sin and cos of x computed first.
   State Rk4StepConstantForce(const State& x, double force_n, double h) const;
 
   /// The constants Derivative uses, for kernels that evaluate it for many
@@ -148,6 +157,19 @@ class EulerLagrangeModel {
   Linearization Linearize(Equilibrium eq) const;
 
  private:
+  // a stage's k of Rk4StepConstantForce: its velocities and accelerations
+  struct Rate {
+    double v0, v1, v2, a0, a1, a2;
+  };
+  // Derivative's accelerations at velocities r.v0..2 and trig t, into r.a0..2
+  [[gnu::always_inline]] void Accelerations(double force_n, const Trig& t, Rate& r) const;
+  // Rk4StepConstantForce's stage y = x + a k, forced inline, in scalars
+  // rather than Eigen vectors: the step's four stages fuse into one stretch
+  // of code that the CPU overlaps, without packing and unpacking the halves
+  // of a State
+  [[gnu::always_inline]] Rate ShiftedStage(const State& x, double force_n, const Trig& t0,
+                                           const Rate& k, double a) const;
+
   Rig rig_;
   double m_total_;  // m0 + m1 + m2
   double a_;        // m1 l1 + m2 Lp1
@@ -177,11 +199,12 @@ inline State EulerLagrangeModel::Derivative(const State& x, double force_n) cons
   return Derivative(x, force_n, t);
 }
 
-inline State EulerLagrangeModel::Derivative(const State& x, double force_n, const Trig& t) const {
+[[gnu::always_inline]] inline void EulerLagrangeModel::Accelerations(double force_n, const Trig& t,
+                                                                     Rate& r) const {
   // th1 + th2 by the angle-sum identities
   const double s1 = t.s1, c1 = t.c1, s2 = t.s2, c2 = t.c2;
   const double s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
-  const double w0 = x[3], w1 = x[4], w2 = x[5], w12 = w1 + w2;
+  const double w0 = r.v0, w1 = r.v1, w2 = r.v2, w12 = w1 + w2;
 
   // mass matrix, upper triangle
   const double m00 = m_total_;
@@ -207,9 +230,16 @@ inline State EulerLagrangeModel::Derivative(const State& x, double force_n, cons
   const double a22 = m00 * m11 - m01 * m01;
   const double inv_det = 1.0 / (m00 * a00 + m01 * a01 + m02 * a02);
 
+  r.a0 = (a00 * r0 + a01 * r1 + a02 * r2) * inv_det;
+  r.a1 = (a01 * r0 + a11 * r1 + a12 * r2) * inv_det;
+  r.a2 = (a02 * r0 + a12 * r1 + a22 * r2) * inv_det;
+}
+
+inline State EulerLagrangeModel::Derivative(const State& x, double force_n, const Trig& t) const {
+  Rate r{x[3], x[4], x[5], 0.0, 0.0, 0.0};
+  Accelerations(force_n, t, r);
   State xd;
-  xd << w0, w1, w2, (a00 * r0 + a01 * r1 + a02 * r2) * inv_det,
-      (a01 * r0 + a11 * r1 + a12 * r2) * inv_det, (a02 * r0 + a12 * r1 + a22 * r2) * inv_det;
+  xd << r.v0, r.v1, r.v2, r.a0, r.a1, r.a2;
   return xd;
 }
 
@@ -222,30 +252,62 @@ inline void ShiftTrig(double s, double c, double d, double& s_out, double& c_out
   s_out = s * cd + c * sd;
   c_out = c * cd - s * sd;
 }
+
+// sin and cos of the angles of x + d from those of x, shifted where both
+// increments are within kTrigShiftLimit, else SLEEF's of x + d itself
+inline void ShiftOrCompute(const EulerLagrangeModel::Trig& t, double d1, double d2, double th1,
+                           double th2, EulerLagrangeModel::Trig& out) {
+  if (std::abs(d1) <= kTrigShiftLimit && std::abs(d2) <= kTrigShiftLimit) {
+    ShiftTrig(t.s1, t.c1, d1, out.s1, out.c1);
+    ShiftTrig(t.s2, t.c2, d2, out.s2, out.c2);
+  } else {
+    SinCos2(th1, th2, out.s1, out.c1, out.s2, out.c2);
+  }
+}
 }  // namespace detail
+
+[[gnu::always_inline]] inline EulerLagrangeModel::Rate EulerLagrangeModel::ShiftedStage(
+    const State& x, double force_n, const Trig& t0, const Rate& k, double a) const {
+  // y = x + a k: its angles give the trig, its velocities are the stage's
+  Rate r{x[3] + a * k.a0, x[4] + a * k.a1, x[5] + a * k.a2, 0.0, 0.0, 0.0};
+  Trig t;
+  detail::ShiftOrCompute(t0, a * k.v1, a * k.v2, x[1] + a * k.v1, x[2] + a * k.v2, t);
+  Accelerations(force_n, t, r);
+  return r;
+}
+
+[[gnu::always_inline]] inline State EulerLagrangeModel::Rk4StepConstantForce(const State& x,
+                                                                             double force_n,
+                                                                             double h,
+                                                                             Trig& trig) const {
+  const Trig t0 = trig;
+  // the exact sin/cos of this step's start, computed alongside the stages,
+  // is the anchor of the next step's
+  Trig anchor;
+  SinCos2(x[1], x[2], anchor.s1, anchor.c1, anchor.s2, anchor.c2);
+  Rate k1{x[3], x[4], x[5], 0.0, 0.0, 0.0};
+  Accelerations(force_n, t0, k1);
+  const Rate k2 = ShiftedStage(x, force_n, t0, k1, 0.5 * h);
+  const Rate k3 = ShiftedStage(x, force_n, t0, k2, 0.5 * h);
+  const Rate k4 = ShiftedStage(x, force_n, t0, k3, h);
+  // x + (h/6) (k1 + 2 k2 + 2 k3 + k4), element by element as Rk4Step has it
+  const double sixth_h = h / 6.0;
+  const auto sum = [sixth_h](double xi, double q1, double q2, double q3, double q4) {
+    return xi + sixth_h * (q1 + 2.0 * q2 + 2.0 * q3 + q4);
+  };
+  State next;
+  next << sum(x[0], k1.v0, k2.v0, k3.v0, k4.v0), sum(x[1], k1.v1, k2.v1, k3.v1, k4.v1),
+      sum(x[2], k1.v2, k2.v2, k3.v2, k4.v2), sum(x[3], k1.a0, k2.a0, k3.a0, k4.a0),
+      sum(x[4], k1.a1, k2.a1, k3.a1, k4.a1), sum(x[5], k1.a2, k2.a2, k3.a2, k4.a2);
+  detail::ShiftOrCompute(anchor, next[1] - x[1], next[2] - x[2], next[1], next[2], trig);
+  return next;
+}
 
 inline State EulerLagrangeModel::Rk4StepConstantForce(const State& x, double force_n,
                                                       double h) const {
-  Trig t0;
-  SinCos2(x[1], x[2], t0.s1, t0.c1, t0.s2, t0.c2);
-  // the stage state y = x + a k and its trig, shifted from the start's
-  const auto stage = [&](const State& k, double a) {
-    const State y = x + a * k;
-    const double d1 = a * k[1], d2 = a * k[2];
-    Trig t;
-    if (std::abs(d1) <= kTrigShiftLimit && std::abs(d2) <= kTrigShiftLimit) {
-      detail::ShiftTrig(t0.s1, t0.c1, d1, t.s1, t.c1);
-      detail::ShiftTrig(t0.s2, t0.c2, d2, t.s2, t.c2);
-    } else {
-      SinCos2(y[1], y[2], t.s1, t.c1, t.s2, t.c2);
-    }
-    return Derivative(y, force_n, t);
-  };
-  const State k1 = Derivative(x, force_n, t0);
-  const State k2 = stage(k1, 0.5 * h);
-  const State k3 = stage(k2, 0.5 * h);
-  const State k4 = stage(k3, h);
-  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  Trig t;
+  SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
+  return Rk4StepConstantForce(x, force_n, h, t);
 }
 
 }  // namespace cpdip

@@ -10,17 +10,25 @@
 /// Parameters (SimulatedPlantParams, constant) are apart from the working
 /// memory (the state, the clock, the commands, the noise generator).
 
+#include <array>
 #include <cstdint>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/sincos.hpp"
 #include "cpdip/plant/actuator.hpp"
 #include "cpdip/plant/plant.hpp"
 #include "cpdip/plant/sensors.hpp"
 
 namespace cpdip {
+
+namespace lanes {
+struct Block;
+}  // namespace lanes
 
 enum class PlantForm { kEulerLagrange, kBraytonMoser };
 
@@ -83,10 +91,36 @@ class SimulatedPlant final : public Plant {
   /// bit that of Advance.
   static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt);
 
+  /// The SIMD lanes of a lockstep group, kept from one period to the next,
+  /// so that a plant's constants are packed into its lane only when it takes
+  /// the lane (a batch's runs keep their lanes until one of them ends).
+  class LockstepGroup {
+   public:
+    LockstepGroup();
+    ~LockstepGroup();
+    LockstepGroup(const LockstepGroup&) = delete;
+    LockstepGroup& operator=(const LockstepGroup&) = delete;
+
+   private:
+    friend class SimulatedPlant;
+    std::unique_ptr<lanes::Block> block_;
+    // the serial of the plant whose constants each lane holds (0: none)
+    std::array<std::uint64_t, kLockstepLanes> packed_{};
+  };
+  /// AdvanceLockstep with the lanes kept in `group`: the same results.
+  static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt,
+                              LockstepGroup& group);
+
  private:
   double ForceNow(double u_v, const State& z) const noexcept;
   void Integrate(double duration, double u_v);
   void IntegrateStickSlip(double h, double u_v);
+  // `substeps` constant-force RK4 steps of h, sin and cos carried between
+  // them (and between periods while the angles stay those they were for)
+  void StepConstantForce(double force_n, double h);
+  // the sin and cos of x_'s angles: those carried over when x_'s angles are
+  // still the ones they belong to, else computed
+  const EulerLagrangeModel::Trig& CarriedTrig() noexcept;
   void Tick(double dt) noexcept {
     // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
     if (dt != last_dt_) {
@@ -98,14 +132,8 @@ class SimulatedPlant final : public Plant {
     t_ = t_base_ + static_cast<double>(ticks_) * dt;
   }
 
-  const SimulatedPlantParams params_;
-  const EulerLagrangeModel el_;
-  std::optional<BraytonMoserModel> bm_;
-  const Actuator actuator_;
-  const bool
-      stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
-  // working memory
-  SensorModel sensors_;
+  // working memory, first: a batch's period touches it for every run, and
+  // the few cache lines it takes here are those the period reads
   State x_;
   double t_ = 0.0, t_base_ = 0.0, last_dt_ = 0.0;
   long ticks_ = 0;
@@ -114,6 +142,49 @@ class SimulatedPlant final : public Plant {
   bool left_domain_ = false;
   bool stuck_ = false;     ///< rail friction: the cart held by stiction
   double slip_dir_ = 0.0;  ///< rail friction: the way a cart breaking away moves
+  // Rk4StepConstantForce's carried sin and cos, and the angles they are of
+  // (NaN until the first step, so that they do not match any)
+  EulerLagrangeModel::Trig trig_{};
+  double trig_th1_ = std::numeric_limits<double>::quiet_NaN();
+  double trig_th2_ = std::numeric_limits<double>::quiet_NaN();
+
+  const SimulatedPlantParams params_;
+  const bool constant_force_rk4_;  ///< params_.ConstantForceRk4(), asked every period
+  // one number per plant constructed (copies share it, and their constants):
+  // which plant's constants a LockstepGroup's lane holds
+  const std::uint64_t serial_;
+  const EulerLagrangeModel el_;
+  std::optional<BraytonMoserModel> bm_;
+  const Actuator actuator_;
+  const bool
+      stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
+  // last: its 2.6 KB (a Mersenne Twister's state) are read only by the loop
+  // with sensors
+  SensorModel sensors_;
 };
+
+// Inline: a loop's period (loop/period.hpp) copies the measurement field by
+// field. Out of line, the copy read it back in 16-byte halves of 8-byte
+// stores, which the CPU cannot forward: a stall that took a third of the
+// period's time in a batch.
+inline Measurement SimulatedPlant::Read() noexcept {
+  Measurement m;
+  m.t_s = t_;
+  if (params_.ideal) {
+    m.positions = x_.head<3>();
+    m.full_state = x_;
+    m.has_full_state = true;
+  } else {
+    m.positions = sensors_.Read(x_.head<3>());
+  }
+  return m;
+}
+
+inline const EulerLagrangeModel::Trig& SimulatedPlant::CarriedTrig() noexcept {
+  if (!(x_[1] == trig_th1_ && x_[2] == trig_th2_)) {
+    SinCos2(x_[1], x_[2], trig_.s1, trig_.c1, trig_.s2, trig_.c2);
+  }
+  return trig_;
+}
 
 }  // namespace cpdip
