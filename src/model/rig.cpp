@@ -332,7 +332,7 @@ std::vector<RigViolation> Violations(const Rig& rig) {
   for (const SectionSpec& section : RigSchema()) {
     for (const FieldSpec& field : section.fields) {
       const FieldValue value = field.get(rig);
-      const std::string key = QualifiedKey(section, field);
+      // the key is formatted for a violation only: a batch validates every run
       switch (field.kind) {
         case FieldKind::kNumber:
         case FieldKind::kInteger: {
@@ -341,13 +341,13 @@ std::vector<RigViolation> Violations(const Rig& rig) {
                                : static_cast<double>(std::get<std::int64_t>(value));
           const bool below = field.min_open ? !(v > field.min) : !(v >= field.min);
           if (!std::isfinite(v) || below || !(v <= field.max)) {
-            out.push_back({key, FormatNumber(v), DescribeRange(field)});
+            out.push_back({QualifiedKey(section, field), FormatNumber(v), DescribeRange(field)});
           }
           break;
         }
         case FieldKind::kText:
           if (std::get<std::string>(value).empty()) {
-            out.push_back({key, "\"\"", DescribeRange(field)});
+            out.push_back({QualifiedKey(section, field), "\"\"", DescribeRange(field)});
           }
           break;
         default:

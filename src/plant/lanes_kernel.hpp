@@ -127,11 +127,17 @@ struct Kernel {
     }
     const B half_h(0.5 * h), hh(h), sixth_h(h / 6.0), two(2.0);
     for (int s = 0; s < substeps; ++s) {
-      Trig anchor[kRegs];  // the exact sin/cos of the step's start
+      // the base of the next step's sin/cos: at the period's first step the
+      // exact one of its start, then the carried one
+      Trig base[kRegs];
       St k1[kRegs], k2[kRegs], k3[kRegs], k4[kRegs];
       for (int g = 0; g < kRegs; ++g) {
-        sincos(x[g].v[1], anchor[g].s1, anchor[g].c1);
-        sincos(x[g].v[2], anchor[g].s2, anchor[g].c2);
+        if (s == 0) {
+          sincos(x[g].v[1], base[g].s1, base[g].c1);
+          sincos(x[g].v[2], base[g].s2, base[g].c2);
+        } else {
+          base[g] = t[g];
+        }
       }
       for (int g = 0; g < kRegs; ++g) k1[g] = Derivative(k[g], x[g], f[g], t[g]);
       for (int g = 0; g < kRegs; ++g) k2[g] = Stage(k[g], x[g], f[g], t[g], k1[g], half_h, sincos);
@@ -143,7 +149,7 @@ struct Kernel {
           next.v[i] =
               x[g].v[i] + sixth_h * (k1[g].v[i] + two * k2[g].v[i] + two * k3[g].v[i] + k4[g].v[i]);
         }
-        t[g] = ShiftOrCompute(anchor[g], next.v[1] - x[g].v[1], next.v[2] - x[g].v[2], next.v[1],
+        t[g] = ShiftOrCompute(base[g], next.v[1] - x[g].v[1], next.v[2] - x[g].v[2], next.v[1],
                               next.v[2], sincos);
         x[g] = next;
       }

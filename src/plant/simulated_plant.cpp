@@ -138,7 +138,8 @@ namespace {
 [[gnu::always_inline]] inline void ConstantForceSteps(const EulerLagrangeModel& el, State& x,
                                                       EulerLagrangeModel::Trig& t, double force,
                                                       double h, int n) {
-  for (int i = 0; i < n; ++i) x = el.Rk4StepConstantForce(x, force, h, t);
+  // the first step of the period anchors the carried sin/cos on SLEEF's
+  for (int i = 0; i < n; ++i) x = el.Rk4StepConstantForce(x, force, h, t, i == 0);
 }
 
 // The same steps compiled for AVX2 on a CPU that has it: VEX's three-operand

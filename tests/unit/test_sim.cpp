@@ -303,7 +303,7 @@ TEST(Simulator, LockstepBatchEqualsSingleRunsAndThePlainRk4LoopExactly) {
       EXPECT_EQ(batch[i].trajectory[static_cast<std::size_t>(k)].u, u);
       const auto f = [&](const State& z) { return el.Derivative(z, ug); };
       for (int j = 0; j < c.substeps; ++j) {
-        x = el.Rk4StepConstantForce(x, u, h, t);
+        x = el.Rk4StepConstantForce(x, u, h, t, j == 0);  // anchored once a period
         xg = Rk4Step(f, xg, h);
       }
     }
@@ -333,32 +333,43 @@ TEST(Simulator, ShiftedTrigStepIsTheGenericRk4ToRounding) {
   }
 }
 
-// The sin and cos that the constant-force step carries to the next are the
-// SLEEF sin/cos of the step's start shifted by the step's increment: against
-// glibc's of the new angles they are within 1 ULP (SLEEF) + 1 ULP (glibc) +
-// the shift's rounding (its two products and sum, under 2 ULP of 1) + its
-// truncation (under 1e-18 within kTrigShiftLimit), so 4 ULP of 1, 8.9e-16,
-// at every step of a long swing. Carried by shifting the previous step's
-// shifted values instead, the error grows from step to step: 64 ULP over
-// these 40 000 steps (measured), failing the test.
-TEST(Simulator, CarriedTrigStaysWithinFourUlpOverALongSwing) {
+// The sin and cos that the constant-force step carries to the next are
+// shifted by the step's increment from a base: SLEEF's sin/cos of the step's
+// start when the step anchors, else the carried values. Against glibc's of
+// the new angles, one shift from an exact base is within 1 ULP (SLEEF) +
+// 1 ULP (glibc) + the shift's rounding (its products and sum, under 2 ULP of
+// 1) + its truncation (under 1e-18 within kTrigShiftLimit): 4 ULP. Each
+// further shift from carried values adds its rounding, 2 ULP, and carries
+// the error it was given (a rotation: |cos d| <= 1, sin d small). Anchored
+// every step, then, 4 ULP; every 4th step, as the plant and the lanes
+// anchor a period of 4 sub-steps, 4 + 3 x 2 = 10 ULP; never anchored, the
+// error grows from step to step, and passes 10 ULP over this swing.
+TEST(Simulator, CarriedTrigStaysWithinAFewUlpWhenAnchoredEachPeriod) {
   const EulerLagrangeModel el(DefaultRig());
-  State x;
-  x << 0.0, 2.5, -1.0, 0.0, 0.0, 3.0;  // swings through the bottom: rates to 77 rad/s
-  EulerLagrangeModel::Trig t;
-  SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
-  const double h = 2.5e-4, tol = 4.0 * std::numeric_limits<double>::epsilon();
-  double worst = 0.0, fastest = 0.0;
-  for (int n = 0; n < 40000; ++n) {
-    const double f = 2.0 * std::sin(1e-3 * n);  // a force that varies between steps
-    x = el.Rk4StepConstantForce(x, f, h, t);
-    ASSERT_TRUE(x.allFinite()) << n;
-    worst = std::max({worst, std::abs(t.s1 - std::sin(x[1])), std::abs(t.c1 - std::cos(x[1])),
-                      std::abs(t.s2 - std::sin(x[2])), std::abs(t.c2 - std::cos(x[2]))});
-    fastest = std::max({fastest, std::abs(x[4]), std::abs(x[5])});
-  }
-  EXPECT_LE(worst, tol);
+  const double eps = std::numeric_limits<double>::epsilon();
+  // the worst error over 40 000 steps of a fast swing, anchored every k-th
+  // step (k = 0: never), and the fastest rate seen
+  const auto swing = [&](int every) {
+    State x;
+    x << 0.0, 2.5, -1.0, 0.0, 0.0, 3.0;  // swings through the bottom: rates to 77 rad/s
+    EulerLagrangeModel::Trig t;
+    SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
+    double worst = 0.0, fastest = 0.0;
+    for (int n = 0; n < 40000; ++n) {
+      const double f = 2.0 * std::sin(1e-3 * n);  // a force that varies between steps
+      x = el.Rk4StepConstantForce(x, f, 2.5e-4, t, every > 0 && n % every == 0);
+      EXPECT_TRUE(x.allFinite()) << n;
+      worst = std::max({worst, std::abs(t.s1 - std::sin(x[1])), std::abs(t.c1 - std::cos(x[1])),
+                        std::abs(t.s2 - std::sin(x[2])), std::abs(t.c2 - std::cos(x[2]))});
+      fastest = std::max({fastest, std::abs(x[4]), std::abs(x[5])});
+    }
+    return std::pair{worst, fastest};
+  };
+  const auto [each, fastest] = swing(1);
+  EXPECT_LE(each, 4.0 * eps);
   EXPECT_GT(fastest, 10.0);  // the increments were not all tiny
+  EXPECT_LE(swing(4).first, 10.0 * eps);
+  EXPECT_GT(swing(0).first, 10.0 * eps);  // so the bounds above can fail
 }
 
 TEST(Simulator, BraytonMoserPlantGivesTheSameRun) {

@@ -126,13 +126,17 @@ class EulerLagrangeModel {
   /// is then below 1e-18, under an ULP); past it, SLEEF directly.
   ///
   /// `trig` carries sin and cos from step to step: on entry those of x's
-  /// angles, on return those of the returned state's. They are the SLEEF
-  /// sin/cos of x shifted by the step's increment of each angle (SLEEF
-  /// directly past kTrigShiftLimit): each step anchors on an exact sin/cos
-  /// of its own start, so the error does not grow from step to step (a few
-  /// ULP). That sin/cos call runs while the stages do: no sin/cos is on the
-  /// single loop's critical path.
-  State Rk4StepConstantForce(const State& x, double force_n, double h, Trig& trig) const;
+  /// angles, on return those of the returned state's, shifted by the step's
+  /// increment of each angle (SLEEF directly past kTrigShiftLimit) from a
+  /// base: with `anchor`, SLEEF's sin/cos of x itself, computed while the
+  /// stages run (no sin/cos on the single loop's critical path); without,
+  /// `trig` as given. A loop anchors the first step of every period
+  /// (SimulatedPlant, the lanes): the error then stays within a few ULP,
+  /// since the shifts from one exact value to the next are at most the
+  /// period's sub-steps, and a batch makes one SLEEF call a period instead
+  /// of one a step.
+  State Rk4StepConstantForce(const State& x, double force_n, double h, Trig& trig,
+                             bool anchor) const;
   /// The same step with the sin and cos of x computed first.
   State Rk4StepConstantForce(const State& x, double force_n, double h) const;
 
@@ -278,13 +282,13 @@ inline void ShiftOrCompute(const EulerLagrangeModel::Trig& t, double d1, double 
 
 [[gnu::always_inline]] inline State EulerLagrangeModel::Rk4StepConstantForce(const State& x,
                                                                              double force_n,
-                                                                             double h,
-                                                                             Trig& trig) const {
+                                                                             double h, Trig& trig,
+                                                                             bool anchor) const {
   const Trig t0 = trig;
-  // the exact sin/cos of this step's start, computed alongside the stages,
-  // is the anchor of the next step's
-  Trig anchor;
-  SinCos2(x[1], x[2], anchor.s1, anchor.c1, anchor.s2, anchor.c2);
+  // the base of the next step's sin/cos: the exact one of this step's start
+  // (computed alongside the stages), or the carried one
+  Trig base = t0;
+  if (anchor) SinCos2(x[1], x[2], base.s1, base.c1, base.s2, base.c2);
   Rate k1{x[3], x[4], x[5], 0.0, 0.0, 0.0};
   Accelerations(force_n, t0, k1);
   const Rate k2 = ShiftedStage(x, force_n, t0, k1, 0.5 * h);
@@ -299,7 +303,7 @@ inline void ShiftOrCompute(const EulerLagrangeModel::Trig& t, double d1, double 
   next << sum(x[0], k1.v0, k2.v0, k3.v0, k4.v0), sum(x[1], k1.v1, k2.v1, k3.v1, k4.v1),
       sum(x[2], k1.v2, k2.v2, k3.v2, k4.v2), sum(x[3], k1.a0, k2.a0, k3.a0, k4.a0),
       sum(x[4], k1.a1, k2.a1, k3.a1, k4.a1), sum(x[5], k1.a2, k2.a2, k3.a2, k4.a2);
-  detail::ShiftOrCompute(anchor, next[1] - x[1], next[2] - x[2], next[1], next[2], trig);
+  detail::ShiftOrCompute(base, next[1] - x[1], next[2] - x[2], next[1], next[2], trig);
   return next;
 }
 
@@ -307,7 +311,7 @@ inline State EulerLagrangeModel::Rk4StepConstantForce(const State& x, double for
                                                       double h) const {
   Trig t;
   SinCos2(x[1], x[2], t.s1, t.c1, t.s2, t.c2);
-  return Rk4StepConstantForce(x, force_n, h, t);
+  return Rk4StepConstantForce(x, force_n, h, t, false);
 }
 
 }  // namespace cpdip
