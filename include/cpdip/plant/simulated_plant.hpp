@@ -165,8 +165,8 @@ class SimulatedPlant final : public Plant {
 
 // Inline: a loop's period (loop/period.hpp) copies the measurement field by
 // field. Out of line, the copy read it back in 16-byte halves of 8-byte
-// stores, which the CPU cannot forward: a stall that took a third of the
-// period's time in a batch.
+// stores, which the CPU cannot forward: a stall that took a third of
+// StepPeriod's time in a batch.
 inline Measurement SimulatedPlant::Read() noexcept {
   Measurement m;
   m.t_s = t_;
