@@ -187,9 +187,10 @@ class EulerLagrangeModel {
   double d00_, d11_, d12_, d22_;  // the entries of damping_ that can be non-zero
 };
 
-/// The largest stage increment of an angle (rad) for which
-/// Rk4StepConstantForce shifts sin and cos instead of computing them; 0.02
-/// rad is 160 rad/s over half of a 0.25 ms step.
+/// The largest increment of an angle (rad) for which Rk4StepConstantForce
+/// shifts sin and cos instead of computing them: 0.02 rad is 160 rad/s over
+/// half of a 0.25 ms step (the stages), 80 rad/s over the whole step (the
+/// sin and cos carried to the next step).
 inline constexpr double kTrigShiftLimit = 0.02;
 /// The Taylor coefficients of sin d / d - 1 and cos d - 1 in d^2 (Horner).
 inline constexpr double kSin3 = -1.0 / 6.0, kSin5 = 1.0 / 120.0, kSin7 = -1.0 / 5040.0;
