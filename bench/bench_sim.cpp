@@ -98,25 +98,23 @@ void BM_Batch1024BaselinePlainC(benchmark::State& st) {
 }
 BENCHMARK(BM_Batch1024BaselinePlainC)->Unit(benchmark::kMillisecond)->Iterations(1);
 
-// 1024 ideal 10 s runs from a grid of initial angles, on both cores
-void BM_Batch1024(benchmark::State& st) {
+// the 1024 ideal 10 s runs of Grid1024 through SimulateBatch on `threads`
+// threads (0: all cores)
+void RunBatch1024(benchmark::State& st, int threads) {
   const std::vector<cpdip::SimulationConfig> grid = Grid1024();
   for (auto _ : st) {
-    const auto results = cpdip::SimulateBatch(grid, 0);
+    const auto results = cpdip::SimulateBatch(grid, threads);
     cpdip_bench::Opaque(results.back().summary.th1_max);
   }
 }
+
+// on both cores: issue 15's target, at most 0.08x of the baseline above
+void BM_Batch1024(benchmark::State& st) { RunBatch1024(st, 0); }
 BENCHMARK(BM_Batch1024)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 // the same batch on one thread: against BM_Batch1024, how the lanes scale to
 // both cores; against the baseline, what the SIMD lanes alone give
-void BM_Batch1024OneThread(benchmark::State& st) {
-  const std::vector<cpdip::SimulationConfig> grid = Grid1024();
-  for (auto _ : st) {
-    const auto results = cpdip::SimulateBatch(grid, 1);
-    cpdip_bench::Opaque(results.back().summary.th1_max);
-  }
-}
+void BM_Batch1024OneThread(benchmark::State& st) { RunBatch1024(st, 1); }
 BENCHMARK(BM_Batch1024OneThread)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace

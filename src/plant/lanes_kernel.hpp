@@ -110,6 +110,7 @@ struct Kernel {
     Coeffs k[kRegs];
     B f[kRegs];
     St x[kRegs];
+    Trig t[kRegs];  // the carried sin/cos of x
     for (int g = 0; g < kRegs; ++g) {
       const int o = g * kWidth;
       const auto ld = [&](const double* p) { return B::load_aligned(p + o); };
@@ -119,10 +120,6 @@ struct Kernel {
                  ld(blk.coef[kD00]),  ld(blk.coef[kD11]), ld(blk.coef[kD12]), ld(blk.coef[kD22])};
       f[g] = ld(blk.force);
       for (int i = 0; i < 6; ++i) x[g].v[i] = ld(blk.x[i]);
-    }
-    Trig t[kRegs];  // the carried sin/cos of x
-    for (int g = 0; g < kRegs; ++g) {
-      const auto ld = [&](const double* p) { return B::load_aligned(p + g * kWidth); };
       t[g] = Trig{ld(blk.trig[kS1]), ld(blk.trig[kC1]), ld(blk.trig[kS2]), ld(blk.trig[kC2])};
     }
     const B half_h(0.5 * h), hh(h), sixth_h(h / 6.0), two(2.0);

@@ -168,9 +168,7 @@ void SimulatedPlant::StepConstantForce(double force, double h) {
     ConstantForceStepsAvx2(el_, x, t, force, h, params_.substeps);
   }
   x_ = x;
-  trig_ = t;
-  trig_th1_ = x_[1];
-  trig_th2_ = x_[2];
+  CarryTrig(t);
 }
 
 void SimulatedPlant::Integrate(double duration, double u) {
@@ -242,11 +240,6 @@ void SimulatedPlant::Hold(double dt) {
 SimulatedPlant::LockstepGroup::LockstepGroup() : block_(std::make_unique<lanes::Block>()) {}
 SimulatedPlant::LockstepGroup::~LockstepGroup() = default;
 
-void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt) {
-  LockstepGroup group;
-  AdvanceLockstep(plants, dt, group);
-}
-
 void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt,
                                      LockstepGroup& group) {
   if (plants.empty()) return;
@@ -290,10 +283,8 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   for (std::size_t l = 0; l < plants.size(); ++l) {
     SimulatedPlant& p = *plants[l];
     for (int i = 0; i < 6; ++i) p.x_[i] = block.x[i][l];
-    p.trig_ = {block.trig[lanes::kS1][l], block.trig[lanes::kC1][l], block.trig[lanes::kS2][l],
-               block.trig[lanes::kC2][l]};
-    p.trig_th1_ = p.x_[1];
-    p.trig_th2_ = p.x_[2];
+    p.CarryTrig({block.trig[lanes::kS1][l], block.trig[lanes::kC1][l], block.trig[lanes::kS2][l],
+                 block.trig[lanes::kC2][l]});
     p.Tick(dt);
   }
 }

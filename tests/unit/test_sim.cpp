@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -29,6 +28,7 @@
 namespace cpdip {
 namespace {
 
+using testing::kEps;
 using testing::kPi;
 
 TEST(Simulator, SmallIdealLoopFollowsTheExactDiscreteLinearSolution) {
@@ -346,7 +346,6 @@ TEST(Simulator, ShiftedTrigStepIsTheGenericRk4ToRounding) {
 // error grows from step to step, and passes 10 ULP over this swing.
 TEST(Simulator, CarriedTrigStaysWithinAFewUlpWhenAnchoredEachPeriod) {
   const EulerLagrangeModel el(DefaultRig());
-  const double eps = std::numeric_limits<double>::epsilon();
   // the worst error over 40 000 steps of a fast swing, anchored every k-th
   // step (k = 0: never), and the fastest rate seen
   const auto swing = [&](int every) {
@@ -366,10 +365,10 @@ TEST(Simulator, CarriedTrigStaysWithinAFewUlpWhenAnchoredEachPeriod) {
     return std::pair{worst, fastest};
   };
   const auto [each, fastest] = swing(1);
-  EXPECT_LE(each, 4.0 * eps);
+  EXPECT_LE(each, 4.0 * kEps);
   EXPECT_GT(fastest, 10.0);  // the increments were not all tiny
-  EXPECT_LE(swing(4).first, 10.0 * eps);
-  EXPECT_GT(swing(0).first, 10.0 * eps);  // so the bounds above can fail
+  EXPECT_LE(swing(4).first, 10.0 * kEps);
+  EXPECT_GT(swing(0).first, 10.0 * kEps);  // so the bounds above can fail
 }
 
 TEST(Simulator, BraytonMoserPlantGivesTheSameRun) {

@@ -83,14 +83,6 @@ class SimulatedPlant final : public Plant {
 
   /// How many plants AdvanceLockstep takes at once.
   static constexpr int kLockstepLanes = 32;
-  /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
-  /// sub-steps by the same dt, one plant per SIMD lane (AVX-512, AVX2 or SSE2
-  /// as the CPU has them; src/plant/lanes.hpp). Each lane evaluates exactly
-  /// the expressions of its own Advance, in the same order, with the same
-  /// SLEEF sin/cos: its result does not depend on the others, and is bit for
-  /// bit that of Advance.
-  static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt);
-
   /// The SIMD lanes of a lockstep group, kept from one period to the next,
   /// so that a plant's constants are packed into its lane only when it takes
   /// the lane (a batch's runs keep their lanes until one of them ends).
@@ -107,7 +99,12 @@ class SimulatedPlant final : public Plant {
     // the serial of the plant whose constants each lane holds (0: none)
     std::array<std::uint64_t, kLockstepLanes> packed_{};
   };
-  /// AdvanceLockstep with the lanes kept in `group`: the same results.
+  /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
+  /// sub-steps by the same dt, one plant per SIMD lane of `group` (AVX-512,
+  /// AVX2 or SSE2 as the CPU has them; src/plant/lanes.hpp). Each lane
+  /// evaluates exactly the expressions of its own Advance, in the same order,
+  /// with the same SLEEF sin/cos: its result does not depend on the others
+  /// or on the group, and is bit for bit that of Advance.
   static void AdvanceLockstep(std::span<SimulatedPlant* const> plants, double dt,
                               LockstepGroup& group);
 
@@ -121,6 +118,12 @@ class SimulatedPlant final : public Plant {
   // the sin and cos of x_'s angles: those carried over when x_'s angles are
   // still the ones they belong to, else computed
   const EulerLagrangeModel::Trig& CarriedTrig() noexcept;
+  // keeps t as the sin and cos of x_'s angles as they are now
+  void CarryTrig(const EulerLagrangeModel::Trig& t) noexcept {
+    trig_ = t;
+    trig_th1_ = x_[1];
+    trig_th2_ = x_[2];
+  }
   void Tick(double dt) noexcept {
     // t = t_base + n dt: after n periods of Ts from 0 it is exactly n * Ts
     if (dt != last_dt_) {
