@@ -84,8 +84,10 @@ EulerLagrangeModel::EulerLagrangeModel(const Rig& rig) : rig_(rig) {
   a_ = m1 * l1 + m2 * lp1;
   b_ = m2 * l2;
   c_ = m2 * lp1 * l2;
+  two_c_ = 2.0 * c_;
   j12_ = m1 * l1 * l1 + i1 + m2 * (lp1 * lp1 + l2 * l2) + i2;
   j2_ = m2 * l2 * l2 + i2;
+  m_total_j2_ = m_total_ * j2_;
   k1_ = g * a_;
   k2_ = g * b_;
   const double c = rig.cart.friction_n_s_per_m;

@@ -10,10 +10,26 @@
 
 namespace cpdip::lanes {
 
-inline constexpr int kLanes = 32;  // four AVX-512 registers, eight AVX2, sixteen SSE2
+inline constexpr int kLanes = 16;  // two AVX-512 registers, four AVX2, eight SSE2
 
 /// EulerLagrangeModel's constants, in this order.
-enum Coefficient { kMass, kA, kB, kC, kJ12, kJ2, kK1, kK2, kD00, kD11, kD12, kD22, kCoefficients };
+enum Coefficient {
+  kMass,
+  kA,
+  kB,
+  kC,
+  kTwoC,
+  kJ12,
+  kJ2,
+  kMassJ2,
+  kK1,
+  kK2,
+  kD00,
+  kD11,
+  kD12,
+  kD22,
+  kCoefficients
+};
 
 /// The carried sin and cos of the angles, in this order.
 enum TrigIndex { kS1, kC1, kS2, kC2 };

@@ -1,5 +1,5 @@
 // The lane kernel for AVX2 with FMA (the SLEEF variant uses it; the kernel's own arithmetic does
-// not): two registers of four lanes. Compiled for these instructions alone (src/CMakeLists.txt);
+// not): four registers of four lanes. Compiled for these instructions alone (src/CMakeLists.txt);
 // called only when the CPU has them (lanes.cpp).
 #include <immintrin.h>
 #include <sleef.h>
@@ -20,7 +20,7 @@ struct SinCos {
 }  // namespace
 
 void AdvanceAvx2(Block& block, double h, int substeps) noexcept {
-  Kernel<B, SinCos>::Run(block, h, substeps, SinCos{});
+  Kernel<Multi<B, 1>, SinCos>::Run(block, h, substeps, SinCos{});
 }
 
 }  // namespace cpdip::lanes

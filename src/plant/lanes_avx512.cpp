@@ -1,4 +1,5 @@
-// The lane kernel for AVX-512F: one register of eight lanes.
+// The lane kernel for AVX-512F: two registers of eight lanes, paired
+// operation by operation (lanes_kernel.hpp's Multi).
 // Compiled for these instructions alone (src/CMakeLists.txt); called only
 // when the CPU has them (lanes.cpp).
 #include <immintrin.h>
@@ -20,7 +21,7 @@ struct SinCos {
 }  // namespace
 
 void AdvanceAvx512(Block& block, double h, int substeps) noexcept {
-  Kernel<B, SinCos>::Run(block, h, substeps, SinCos{});
+  Kernel<Multi<B, 2>, SinCos>::Run(block, h, substeps, SinCos{});
 }
 
 }  // namespace cpdip::lanes

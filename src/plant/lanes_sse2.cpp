@@ -1,4 +1,4 @@
-// The lane kernel for SSE2: four registers of two lanes (every x86-64 CPU).
+// The lane kernel for SSE2: eight registers of two lanes (every x86-64 CPU).
 // Compiled for these instructions alone (src/CMakeLists.txt); called only
 // when the CPU has them (lanes.cpp).
 #include <immintrin.h>
@@ -20,7 +20,7 @@ struct SinCos {
 }  // namespace
 
 void AdvanceSse2(Block& block, double h, int substeps) noexcept {
-  Kernel<B, SinCos>::Run(block, h, substeps, SinCos{});
+  Kernel<Multi<B, 1>, SinCos>::Run(block, h, substeps, SinCos{});
 }
 
 }  // namespace cpdip::lanes

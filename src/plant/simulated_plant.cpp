@@ -73,21 +73,6 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
 }
 
-void SimulatedPlant::Write(double u_v) noexcept {
-  if (params_.computation_delay_s > 0.0) {
-    u_pending_ = u_v;
-    pending_ = true;
-  } else {
-    u_active_ = u_v;
-  }
-}
-
-// the force on the cart for command u in state z (the pulse at the step's start)
-double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
-  if (params_.ideal) return u_v;
-  return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
-}
-
 // Rail friction beyond viscous, as a hybrid model over each RK4 step (no
 // sign function to chatter): a stuck cart stays while the force that holds
 // it (the one that makes xdd = 0; xdd is affine in the force) is within
@@ -251,18 +236,24 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   }
   const int substeps = plants[0]->params_.substeps;
   lanes::Block& block = *group.block_;
+  if (substeps != group.substeps_) {  // the lanes' plants were checked against another
+    group.packed_.fill(0);
+    group.substeps_ = substeps;
+  }
+  // a plant's constants (and its fitness for the lanes, which they imply)
+  // when it takes a lane, not every period
   const auto pack_constants = [&](std::size_t l, const SimulatedPlant& p) {
     if (group.packed_[l] == p.serial_) return;
-    const std::array<double, 12> k = p.el_.Coefficients();
+    if (!p.constant_force_rk4_ || p.params_.substeps != substeps) {
+      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
+    }
+    const std::array<double, lanes::kCoefficients> k = p.el_.Coefficients();
     for (int i = 0; i < lanes::kCoefficients; ++i)
       block.coef[i][l] = k[static_cast<std::size_t>(i)];
     group.packed_[l] = p.serial_;
   };
   for (std::size_t l = 0; l < plants.size(); ++l) {
     SimulatedPlant& p = *plants[l];
-    if (!p.constant_force_rk4_ || p.params_.substeps != substeps) {
-      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
-    }
     pack_constants(l, p);
     for (int i = 0; i < 6; ++i) block.x[i][l] = p.x_[i];
     const EulerLagrangeModel::Trig& t = p.CarriedTrig();

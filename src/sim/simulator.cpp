@@ -127,7 +127,7 @@ std::optional<std::string> FallReason(const SimulationConfig& c, const State& x,
 
 // One run: a simulated clock over the plant, the controller, the supervisor
 // and the recorder. Simulate drives one; SimulateBatch also advances up to
-// four in lockstep (their plants' RK4 stages interleaved).
+// SimulatedPlant::kLockstepLanes in lockstep (their plants in SIMD lanes).
 class Run {
  public:
   explicit Run(const SimulationConfig& config, const PeriodObserver* observer = nullptr)
@@ -208,7 +208,7 @@ class Run {
 // runs that may share a lockstep group (with the same sub-steps and period)
 bool Lockstep(const SimulationConfig& c) { return EffectivePlantParams(c).ConstantForceRk4(); }
 
-constexpr std::size_t kLanes = SimulatedPlant::kLockstepLanes;  // one AVX-512 register
+constexpr std::size_t kLanes = SimulatedPlant::kLockstepLanes;
 
 // runs up to kLanes runs with equal sub-steps and periods to their ends
 void RunLockstep(std::vector<Run>& runs, double period_s) {

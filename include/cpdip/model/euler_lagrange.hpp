@@ -141,10 +141,11 @@ class EulerLagrangeModel {
   State Rk4StepConstantForce(const State& x, double force_n, double h) const;
 
   /// The constants Derivative uses, for kernels that evaluate it for many
-  /// models at once (plant/lanes.hpp): M's m0 + m1 + m2, a, b, c, J12, J2,
-  /// the gravity terms K1 = g a, K2 = g b, and D's d00, d11, d12, d22.
-  std::array<double, 12> Coefficients() const {
-    return {m_total_, a_, b_, c_, j12_, j2_, k1_, k2_, d00_, d11_, d12_, d22_};
+  /// models at once (plant/lanes.hpp): M's m00 = m0 + m1 + m2, a, b, c, 2 c,
+  /// J12, J2, m00 J2, the gravity terms K1 = g a, K2 = g b, and D's d00, d11,
+  /// d12, d22.
+  std::array<double, 14> Coefficients() const {
+    return {m_total_, a_, b_, c_, two_c_, j12_, j2_, m_total_j2_, k1_, k2_, d00_, d11_, d12_, d22_};
   }
 
   double KineticEnergy(const State& x) const;      ///< T, J
@@ -175,14 +176,16 @@ class EulerLagrangeModel {
                                            const Rate& k, double a) const;
 
   Rig rig_;
-  double m_total_;  // m0 + m1 + m2
-  double a_;        // m1 l1 + m2 Lp1
-  double b_;        // m2 l2
-  double c_;        // m2 Lp1 l2
-  double j12_;      // m1 l1^2 + I1 + m2 (Lp1^2 + l2^2) + I2
-  double j2_;       // m2 l2^2 + I2
-  double k1_;       // g a
-  double k2_;       // g b
+  double m_total_;     // m0 + m1 + m2
+  double a_;           // m1 l1 + m2 Lp1
+  double b_;           // m2 l2
+  double c_;           // m2 Lp1 l2
+  double two_c_;       // 2 c
+  double j12_;         // m1 l1^2 + I1 + m2 (Lp1^2 + l2^2) + I2
+  double j2_;          // m2 l2^2 + I2
+  double m_total_j2_;  // m_total_ j2_
+  double k1_;          // g a
+  double k2_;          // g b
   Matrix3 damping_;
   double d00_, d11_, d12_, d22_;  // the entries of damping_ that can be non-zero
 };
@@ -211,29 +214,31 @@ inline State EulerLagrangeModel::Derivative(const State& x, double force_n) cons
   const double s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
   const double w0 = r.v0, w1 = r.v1, w2 = r.v2, w12 = w1 + w2;
 
-  // mass matrix, upper triangle
-  const double m00 = m_total_;
-  const double m01 = -(a_ * c1 + b_ * c12);
-  const double m02 = -b_ * c12;
-  const double m11 = j12_ + 2.0 * c_ * c2;
+  // mass matrix, upper triangle; m00 = m0 + m1 + m2 and m22 = J2 are constant
+  const double m02 = -(b_ * c12);
+  const double m01 = m02 - a_ * c1;
+  const double m11 = j12_ + two_c_ * c2;
   const double m12 = j2_ + c_ * c2;
-  const double m22 = j2_;
 
   // right-hand side: e1 F - D qd - C(q, qd) qd - G(q); D is diagonal but for
-  // the elbow coupling of the paper's friction model, d12 = d21
-  const double r0 = force_n - d00_ * w0 - (a_ * s1 * w1 * w1 + b_ * s12 * w12 * w12);
-  const double r1 =
-      -(d11_ * w1 + d12_ * w2) + c_ * s2 * (2.0 * w1 * w2 + w2 * w2) + k1_ * s1 + k2_ * s12;
-  const double r2 = -(d12_ * w1 + d22_ * w2) - c_ * s2 * w1 * w1 + k2_ * s12;
+  // the elbow coupling of the paper's friction model, d12 = d21. Products
+  // that two rows share are formed once.
+  const double w1w1 = w1 * w1, cs2 = c_ * s2, gs12 = k2_ * s12;
+  const double r0 = force_n - d00_ * w0 - (a_ * s1 * w1w1 + b_ * s12 * (w12 * w12));
+  const double r1 = -(d11_ * w1 + d12_ * w2) + cs2 * (w2 * (w1 + w1 + w2)) + k1_ * s1 + gs12;
+  const double r2 = -(d12_ * w1 + d22_ * w2) - cs2 * w1w1 + gs12;
 
-  // symmetric 3x3 solve by the adjugate: qdd = adj(M) r / det(M)
-  const double a00 = m11 * m22 - m12 * m12;
-  const double a01 = m02 * m12 - m01 * m22;
+  // symmetric 3x3 solve by the adjugate: qdd = adj(M) r / det(M). It is
+  // also the shortest chain from the angles to qdd, the single loop's
+  // critical path (M^-1 by the Schur complement of m00 takes two fewer
+  // multiplications, and measured 8% slower alone)
+  const double a00 = m11 * j2_ - m12 * m12;
+  const double a01 = m02 * m12 - m01 * j2_;
   const double a02 = m01 * m12 - m02 * m11;
-  const double a11 = m00 * m22 - m02 * m02;
-  const double a12 = m01 * m02 - m00 * m12;
-  const double a22 = m00 * m11 - m01 * m01;
-  const double inv_det = 1.0 / (m00 * a00 + m01 * a01 + m02 * a02);
+  const double a11 = m_total_j2_ - m02 * m02;
+  const double a12 = m01 * m02 - m_total_ * m12;
+  const double a22 = m_total_ * m11 - m01 * m01;
+  const double inv_det = 1.0 / (m_total_ * a00 + m01 * a01 + m02 * a02);
 
   r.a0 = (a00 * r0 + a01 * r1 + a02 * r2) * inv_det;
   r.a1 = (a01 * r0 + a11 * r1 + a12 * r2) * inv_det;

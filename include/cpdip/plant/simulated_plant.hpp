@@ -82,7 +82,7 @@ class SimulatedPlant final : public Plant {
   const SimulatedPlantParams& params() const { return params_; }
 
   /// How many plants AdvanceLockstep takes at once.
-  static constexpr int kLockstepLanes = 32;
+  static constexpr int kLockstepLanes = 16;
   /// The SIMD lanes of a lockstep group, kept from one period to the next,
   /// so that a plant's constants are packed into its lane only when it takes
   /// the lane (a batch's runs keep their lanes until one of them ends).
@@ -98,6 +98,7 @@ class SimulatedPlant final : public Plant {
     std::unique_ptr<lanes::Block> block_;
     // the serial of the plant whose constants each lane holds (0: none)
     std::array<std::uint64_t, kLockstepLanes> packed_{};
+    int substeps_ = 0;  // of the plants checked into the lanes
   };
   /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
   /// sub-steps by the same dt, one plant per SIMD lane of `group` (AVX-512,
@@ -181,6 +182,22 @@ inline Measurement SimulatedPlant::Read() noexcept {
     m.positions = sensors_.Read(x_.head<3>());
   }
   return m;
+}
+
+// Inline, as Read is: a batch writes every run's command every period.
+inline void SimulatedPlant::Write(double u_v) noexcept {
+  if (params_.computation_delay_s > 0.0) {
+    u_pending_ = u_v;
+    pending_ = true;
+  } else {
+    u_active_ = u_v;
+  }
+}
+
+// the force on the cart for command u in state z (the pulse at the step's start)
+inline double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
+  if (params_.ideal) return u_v;
+  return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
 }
 
 inline const EulerLagrangeModel::Trig& SimulatedPlant::CarriedTrig() noexcept {
