@@ -217,7 +217,10 @@ struct Kernel {
       // the base of the next step's sin/cos: at the period's first step the
       // exact one of its start, then the carried one
       Trig base[kRegs];
-      St k1[kRegs], k2[kRegs], k3[kRegs], k4[kRegs];
+      // the stages' k, and their sum k1 + 2 k2 + 2 k3 + k4 as it grows
+      // (the same additions in the same order as all at once, with a
+      // quarter of the values to keep)
+      St kp[kRegs], sum[kRegs];
       for (int g = 0; g < kRegs; ++g) {
         if (s == 0) {
           SinCosAll(sincos, x[g].v[1], base[g].s1, base[g].c1);
@@ -226,16 +229,25 @@ struct Kernel {
           base[g] = t[g];
         }
       }
-      for (int g = 0; g < kRegs; ++g) k1[g] = Derivative(k[g], x[g], f[g], t[g]);
-      for (int g = 0; g < kRegs; ++g) k2[g] = Stage(k[g], x[g], f[g], t[g], k1[g], half_h, sincos);
-      for (int g = 0; g < kRegs; ++g) k3[g] = Stage(k[g], x[g], f[g], t[g], k2[g], half_h, sincos);
-      for (int g = 0; g < kRegs; ++g) k4[g] = Stage(k[g], x[g], f[g], t[g], k3[g], hh, sincos);
+      for (int g = 0; g < kRegs; ++g) {
+        kp[g] = Derivative(k[g], x[g], f[g], t[g]);
+        sum[g] = kp[g];
+      }
+      for (int g = 0; g < kRegs; ++g) {
+        kp[g] = Stage(k[g], x[g], f[g], t[g], kp[g], half_h, sincos);
+        for (int i = 0; i < 6; ++i) sum[g].v[i] = sum[g].v[i] + two * kp[g].v[i];
+      }
+      for (int g = 0; g < kRegs; ++g) {
+        kp[g] = Stage(k[g], x[g], f[g], t[g], kp[g], half_h, sincos);
+        for (int i = 0; i < 6; ++i) sum[g].v[i] = sum[g].v[i] + two * kp[g].v[i];
+      }
+      for (int g = 0; g < kRegs; ++g) {
+        kp[g] = Stage(k[g], x[g], f[g], t[g], kp[g], hh, sincos);
+        for (int i = 0; i < 6; ++i) sum[g].v[i] = sum[g].v[i] + kp[g].v[i];
+      }
       for (int g = 0; g < kRegs; ++g) {
         St next;
-        for (int i = 0; i < 6; ++i) {
-          next.v[i] =
-              x[g].v[i] + sixth_h * (k1[g].v[i] + two * k2[g].v[i] + two * k3[g].v[i] + k4[g].v[i]);
-        }
+        for (int i = 0; i < 6; ++i) next.v[i] = x[g].v[i] + sixth_h * sum[g].v[i];
         t[g] = ShiftOrCompute(base[g], next.v[1] - x[g].v[1], next.v[2] - x[g].v[2], next.v[1],
                               next.v[2], sincos);
         x[g] = next;

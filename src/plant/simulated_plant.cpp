@@ -60,6 +60,8 @@ std::uint64_t NextSerial() noexcept {
 
 SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& x0)
     : x_(x0),
+      ideal_(params.ideal),
+      delayed_(params.computation_delay_s > 0.0),
       params_(Validated(params)),
       constant_force_rk4_(params_.ConstantForceRk4()),
       serial_(NextSerial()),

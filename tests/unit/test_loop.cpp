@@ -206,6 +206,38 @@ SupervisorLimits Tight() {
   return l;
 }
 
+// the branch-free finiteness test the supervisor and the simulator ask of
+// every period's state, against std::isfinite entry by entry, with every
+// special value in every position
+TEST(AllFinite, AgreesWithIsfiniteEntryByEntry) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double specials[] = {0.0,
+                             -0.0,
+                             1.5,
+                             -2.0e300,
+                             std::numeric_limits<double>::max(),
+                             -std::numeric_limits<double>::max(),
+                             std::numeric_limits<double>::denorm_min(),
+                             inf,
+                             -inf,
+                             nan,
+                             -nan};
+  for (int pos = 0; pos < 6; ++pos) {
+    for (const double a : specials) {
+      for (const double b : specials) {
+        State x;
+        x << 0.1, -0.2, 0.3, 1e10, -1e-10, 7.0;
+        x[pos] = a;
+        x[(pos + 3) % 6] = b;
+        bool expected = true;
+        for (int i = 0; i < 6; ++i) expected = expected && std::isfinite(x[i]);
+        EXPECT_EQ(AllFinite(x), expected) << "entries " << x.transpose();
+      }
+    }
+  }
+}
+
 TEST(Supervisor, EveryTripHasItsReason) {
   const Measurement m = At(1.0, 0, 0, 0);
   struct Case {

@@ -28,13 +28,13 @@ struct PeriodResult {
 template <class PlantT>
 PeriodResult StepPeriod(PlantT& plant, Controller& controller, Supervisor& supervisor, bool first,
                         double now_s) {
-  PeriodResult r;
-  r.measurement = plant.Read();
-  if (first) controller.Reset(r.measurement);
-  r.output = controller.Step(r.measurement);
-  r.u_v = supervisor.Update(r.measurement, r.output, now_s);
-  plant.Write(r.u_v);
-  return r;
+  // each part built once, in place (not a default result overwritten)
+  const Measurement m = plant.Read();
+  if (first) controller.Reset(m);
+  const ControllerOutput out = controller.Step(m);
+  const double u = supervisor.Update(m, out, now_s);
+  plant.Write(u);
+  return PeriodResult{m, out, u};
 }
 
 }  // namespace cpdip

@@ -112,7 +112,7 @@ inline Trip Supervisor::Check(const Measurement& m, const ControllerOutput& out,
   if (!m.healthy) return trip(TripReason::kUnhealthy, 0.0, 0.0);
   const double age = now_s - m.t_s;
   if (!(age <= l.stale_after_s)) return trip(TripReason::kStale, age, l.stale_after_s);
-  if (!e.allFinite() || !std::isfinite(out.u_v)) return trip(TripReason::kNonFinite, 0.0, 0.0);
+  if (!AllFinite(e) || !std::isfinite(out.u_v)) return trip(TripReason::kNonFinite, 0.0, 0.0);
   if (std::abs(e[0]) > l.cart_travel_m) {
     return trip(TripReason::kCartTravel, std::abs(e[0]), l.cart_travel_m);
   }

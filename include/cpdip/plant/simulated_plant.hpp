@@ -151,6 +151,10 @@ class SimulatedPlant final : public Plant {
   EulerLagrangeModel::Trig trig_{};
   double trig_th1_ = std::numeric_limits<double>::quiet_NaN();
   double trig_th2_ = std::numeric_limits<double>::quiet_NaN();
+  // params_.ideal and params_.computation_delay_s > 0, which Read, Write and
+  // ForceNow ask every period: here, in the lines the period reads anyway
+  const bool ideal_;
+  const bool delayed_;
 
   const SimulatedPlantParams params_;
   const bool constant_force_rk4_;  ///< params_.ConstantForceRk4(), asked every period
@@ -174,7 +178,7 @@ class SimulatedPlant final : public Plant {
 inline Measurement SimulatedPlant::Read() noexcept {
   Measurement m;
   m.t_s = t_;
-  if (params_.ideal) {
+  if (ideal_) {
     m.positions = x_.head<3>();
     m.full_state = x_;
     m.has_full_state = true;
@@ -186,7 +190,7 @@ inline Measurement SimulatedPlant::Read() noexcept {
 
 // Inline, as Read is: a batch writes every run's command every period.
 inline void SimulatedPlant::Write(double u_v) noexcept {
-  if (params_.computation_delay_s > 0.0) {
+  if (delayed_) {
     u_pending_ = u_v;
     pending_ = true;
   } else {
@@ -196,7 +200,7 @@ inline void SimulatedPlant::Write(double u_v) noexcept {
 
 // the force on the cart for command u in state z (the pulse at the step's start)
 inline double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
-  if (params_.ideal) return u_v;
+  if (ideal_) return u_v;
   return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
 }
 
