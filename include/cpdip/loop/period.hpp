@@ -26,8 +26,9 @@ struct PeriodResult {
 /// `first`: the period the controller switches on in; its filters start at
 /// rest on this measurement. `now_s`: the loop's clock, for staleness.
 template <class PlantT>
-PeriodResult StepPeriod(PlantT& plant, Controller& controller, Supervisor& supervisor, bool first,
-                        double now_s) {
+[[gnu::always_inline]] inline PeriodResult StepPeriod(PlantT& plant, Controller& controller,
+                                                      Supervisor& supervisor, bool first,
+                                                      double now_s) {
   // each part built once, in place (not a default result overwritten)
   const Measurement m = plant.Read();
   if (first) controller.Reset(m);
