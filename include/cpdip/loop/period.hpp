@@ -25,6 +25,8 @@ struct PeriodResult {
 
 /// `first`: the period the controller switches on in; its filters start at
 /// rest on this measurement. `now_s`: the loop's clock, for staleness.
+/// Forced inline: the caller reads a few fields of the result, and inlined
+/// the rest of it is never stored (5% of a batch's time).
 template <class PlantT>
 [[gnu::always_inline]] inline PeriodResult StepPeriod(PlantT& plant, Controller& controller,
                                                       Supervisor& supervisor, bool first,
