@@ -36,7 +36,7 @@ set +e
 "$cli" montecarlo --preset fig6 --samples 20000 --uncertainty cart.mass=0.2 --json \
   >"$out/stop.json" 2>"$out/stop.err" &
 pid=$!
-# 4 s: well before 20 000 runs end (under the sanitizers a group of 32 lanes may
+# 4 s: well before 20 000 runs end (under the sanitizers a group of lanes may
 # not have finished by then: a partial answer of 0 runs is still the answer)
 sleep 4
 kill -INT $pid
