@@ -156,8 +156,9 @@ struct Kernel {
   // detail::ShiftTrig of euler_lagrange.hpp, lane for lane
   [[gnu::always_inline]] static void Shift(const B& s, const B& c, const B& d, B& s_out, B& c_out) {
     const B d2 = d * d;
-    const B sd = d + d * (d2 * (B(kSin3) + d2 * (B(kSin5) + d2 * B(kSin7))));
-    const B cd = B(1.0) + d2 * (B(kCos2) + d2 * (B(kCos4) + d2 * B(kCos6)));
+    const B d4 = d2 * d2;
+    const B sd = d + (d * d2) * ((B(kSin3) + d2 * B(kSin5)) + d4 * B(kSin7));
+    const B cd = (B(1.0) + d2 * B(kCos2)) + d4 * (B(kCos4) + d2 * B(kCos6));
     s_out = s * cd + c * sd;
     c_out = c * cd - s * sd;
   }

@@ -195,7 +195,7 @@ class EulerLagrangeModel {
 /// half of a 0.25 ms step (the stages), 80 rad/s over the whole step (the
 /// sin and cos carried to the next step).
 inline constexpr double kTrigShiftLimit = 0.02;
-/// The Taylor coefficients of sin d / d - 1 and cos d - 1 in d^2 (Horner).
+/// The Taylor coefficients of sin d / d - 1 and cos d - 1 in d^2.
 inline constexpr double kSin3 = -1.0 / 6.0, kSin5 = 1.0 / 120.0, kSin7 = -1.0 / 5040.0;
 inline constexpr double kCos2 = -0.5, kCos4 = 1.0 / 24.0, kCos6 = -1.0 / 720.0;
 
@@ -257,8 +257,11 @@ namespace detail {
 // sin and cos of th + d from those of th, for a small d (kTrigShiftLimit)
 inline void ShiftTrig(double s, double c, double d, double& s_out, double& c_out) {
   const double d2 = d * d;
-  const double sd = d + d * (d2 * (kSin3 + d2 * (kSin5 + d2 * kSin7)));
-  const double cd = 1.0 + d2 * (kCos2 + d2 * (kCos4 + d2 * kCos6));
+  // Estrin's scheme, not Horner's: the next stage's sin/cos wait on this,
+  // and the pairs in parentheses are independent
+  const double d4 = d2 * d2;
+  const double sd = d + (d * d2) * ((kSin3 + d2 * kSin5) + d4 * kSin7);
+  const double cd = (1.0 + d2 * kCos2) + d4 * (kCos4 + d2 * kCos6);
   s_out = s * cd + c * sd;
   c_out = c * cd - s * sd;
 }
