@@ -60,8 +60,6 @@ std::uint64_t NextSerial() noexcept {
 
 SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& x0)
     : x_(x0),
-      ideal_(params.ideal),
-      delayed_(params.computation_delay_s > 0.0),
       params_(Validated(params)),
       constant_force_rk4_(params_.ConstantForceRk4()),
       serial_(NextSerial()),
@@ -238,17 +236,8 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   }
   const int substeps = plants[0]->params_.substeps;
   lanes::Block& block = *group.block_;
-  if (substeps != group.substeps_) {  // the lanes' plants were checked against another
-    group.packed_.fill(0);
-    group.substeps_ = substeps;
-  }
-  // a plant's constants (and its fitness for the lanes, which they imply)
-  // when it takes a lane, not every period
   const auto pack_constants = [&](std::size_t l, const SimulatedPlant& p) {
     if (group.packed_[l] == p.serial_) return;
-    if (!p.constant_force_rk4_ || p.params_.substeps != substeps) {
-      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
-    }
     const std::array<double, lanes::kCoefficients> k = p.el_.Coefficients();
     for (int i = 0; i < lanes::kCoefficients; ++i)
       block.coef[i][l] = k[static_cast<std::size_t>(i)];
@@ -256,6 +245,9 @@ void SimulatedPlant::AdvanceLockstep(std::span<SimulatedPlant* const> plants, do
   };
   for (std::size_t l = 0; l < plants.size(); ++l) {
     SimulatedPlant& p = *plants[l];
+    if (!p.constant_force_rk4_ || p.params_.substeps != substeps) {
+      throw InputError("lockstep: every plant must be EL, RK4, constant force, equal sub-steps");
+    }
     pack_constants(l, p);
     for (int i = 0; i < 6; ++i) block.x[i][l] = p.x_[i];
     const EulerLagrangeModel::Trig& t = p.CarriedTrig();

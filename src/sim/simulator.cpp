@@ -105,23 +105,22 @@ namespace {
 
 // the simulator's own verdict, from the true state: why the run ends here,
 // or null while it goes on (the text is built only for a fall)
-std::optional<std::string> FallReason(double angle_limit_rad, double rail_limit_m, const State& x,
-                                      bool left_domain) {
+std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain) {
   const double th12 = x[1] + x[2];
   if (left_domain) {
     return "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
   }
   if (!AllFinite(x)) return "the state is no longer finite";
-  if (std::abs(x[1]) > angle_limit_rad) {
+  if (std::abs(x[1]) > c.angle_limit_rad) {
     return fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit",
-                       std::abs(x[1]) / kRadPerDeg, angle_limit_rad / kRadPerDeg);
+                       std::abs(x[1]) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
-  if (std::abs(th12) > angle_limit_rad) {
+  if (std::abs(th12) > c.angle_limit_rad) {
     return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
-                       std::abs(th12) / kRadPerDeg, angle_limit_rad / kRadPerDeg);
+                       std::abs(th12) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
-  if (std::abs(x[0]) > rail_limit_m) {
-    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), rail_limit_m);
+  if (std::abs(x[0]) > c.rail_limit_m) {
+    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
   }
   return std::nullopt;
 }
@@ -135,9 +134,6 @@ class Run {
       : c_(config),
         observer_(observer),
         steps_(std::lround(config.duration_s / config.controller.period_s)),
-        period_s_(config.controller.period_s),
-        angle_limit_rad_(config.angle_limit_rad),
-        rail_limit_m_(config.rail_limit_m),
         plant_(EffectivePlantParams(config), config.x0),
         controller_(EffectiveControllerParams(config)),
         supervisor_(EffectiveSupervisorLimits(config)),
@@ -148,10 +144,9 @@ class Run {
   // Takes sample k (fall check, one period of the loop, the record); returns
   // whether the plant must now advance a period, and marks the run done if not.
   bool Sample() {
-    const double t = static_cast<double>(k_) * period_s_;
+    const double t = static_cast<double>(k_) * c_.controller.period_s;
     const State& x = plant_.state();
-    if (std::optional<std::string> reason =
-            FallReason(angle_limit_rad_, rail_limit_m_, x, plant_.left_domain())) {
+    if (std::optional<std::string> reason = FallReason(c_, x, plant_.left_domain())) {
       result_.fell = true;
       result_.fell_at_s = t;
       result_.fell_reason = std::move(*reason);
@@ -179,7 +174,7 @@ class Run {
     return !done_;
   }
 
-  void Advance() { plant_.Advance(period_s_); }
+  void Advance() { plant_.Advance(c_.controller.period_s); }
   bool done() const { return done_; }
   SimulatedPlant& plant() { return plant_; }
 
@@ -198,17 +193,15 @@ class Run {
   }
 
  private:
-  // what every period reads first, together (not spread over the config)
   const SimulationConfig& c_;
   const PeriodObserver* observer_;
   const long steps_;
-  const double period_s_, angle_limit_rad_, rail_limit_m_;
-  long k_ = 0;
-  bool done_ = false;
   SimulatedPlant plant_;
   Controller controller_;
   Supervisor supervisor_;
   Recorder recorder_;
+  long k_ = 0;
+  bool done_ = false;
   SimulationResult result_;
 };
 

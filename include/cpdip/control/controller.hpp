@@ -153,15 +153,12 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   if (params_.full_state) {
     // the ideal loop: exact state, the law alone (no limit, no test signal);
     // a measurement without the state reads NaN, which the supervisor trips on
-    // (the law reads the measurement, not the estimate just stored from it:
-    // reading that back would wait on the store)
     if (m.has_full_state) {
       out.estimate = m.full_state;
-      out.u_v = Law(params_, m.full_state);
     } else {
       out.estimate.setConstant(std::numeric_limits<double>::quiet_NaN());
-      out.u_v = Law(params_, out.estimate);
     }
+    out.u_v = Law(params_, out.estimate);
     out.saturated = false;
     memory_.last_u_v = out.u_v;
     return out;

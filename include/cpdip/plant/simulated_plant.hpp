@@ -98,7 +98,6 @@ class SimulatedPlant final : public Plant {
     std::unique_ptr<lanes::Block> block_;
     // the serial of the plant whose constants each lane holds (0: none)
     std::array<std::uint64_t, kLockstepLanes> packed_{};
-    int substeps_ = 0;  // of the plants checked into the lanes
   };
   /// Advances up to kLockstepLanes ConstantForceRk4 plants with equal
   /// sub-steps by the same dt, one plant per SIMD lane of `group` (AVX-512,
@@ -151,10 +150,6 @@ class SimulatedPlant final : public Plant {
   EulerLagrangeModel::Trig trig_{};
   double trig_th1_ = std::numeric_limits<double>::quiet_NaN();
   double trig_th2_ = std::numeric_limits<double>::quiet_NaN();
-  // params_.ideal and params_.computation_delay_s > 0, which Read, Write and
-  // ForceNow ask every period: here, in the lines the period reads anyway
-  const bool ideal_;
-  const bool delayed_;
 
   const SimulatedPlantParams params_;
   const bool constant_force_rk4_;  ///< params_.ConstantForceRk4(), asked every period
@@ -178,7 +173,7 @@ class SimulatedPlant final : public Plant {
 inline Measurement SimulatedPlant::Read() noexcept {
   Measurement m;
   m.t_s = t_;
-  if (ideal_) {
+  if (params_.ideal) {
     m.positions = x_.head<3>();
     m.full_state = x_;
     m.has_full_state = true;
@@ -190,7 +185,7 @@ inline Measurement SimulatedPlant::Read() noexcept {
 
 // Inline, as Read is: a batch writes every run's command every period.
 inline void SimulatedPlant::Write(double u_v) noexcept {
-  if (delayed_) {
+  if (params_.computation_delay_s > 0.0) {
     u_pending_ = u_v;
     pending_ = true;
   } else {
@@ -200,7 +195,7 @@ inline void SimulatedPlant::Write(double u_v) noexcept {
 
 // the force on the cart for command u in state z (the pulse at the step's start)
 inline double SimulatedPlant::ForceNow(double u_v, const State& z) const noexcept {
-  if (ideal_) return u_v;
+  if (params_.ideal) return u_v;
   return actuator_.Force(u_v, z[3]) + params_.force_pulse.ForceAt(t_);
 }
 
