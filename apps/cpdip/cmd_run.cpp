@@ -9,6 +9,7 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -398,10 +399,15 @@ void RunServe(const ServeOptions& o) {
     return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
   };
   j["armed_at_s"] = opt(r.first_armed_at_s);
-  j["watchdog"] = {{"trips", r.watchdog_trips},
-                   {"at_s", opt(r.watchdog_at_s)},
-                   {"last_command_at_s", opt(r.watchdog_last_command_at_s)},
-                   {"periods", cfg.watchdog_periods}};
+  j["watchdog"] = {
+      {"trips", r.watchdog_trips},
+      {"at_s", opt(r.watchdog_at_s)},
+      {"last_command_at_s", opt(r.watchdog_last_command_at_s)},
+      {"last_trip", r.watchdog_latest_at_s ? nlohmann::json{{"at_s", *r.watchdog_latest_at_s},
+                                                            {"last_command_at_s",
+                                                             *r.watchdog_latest_last_command_at_s}}
+                                           : nlohmann::json(nullptr)},
+      {"periods", cfg.watchdog_periods}};
   j["crashed_at_s"] = opt(r.crashed_at_s);
   j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
                  {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
@@ -494,6 +500,9 @@ void RunRtCheck(const RtCheckOptions& o) {
   const Scenario s = PresetScenario("fig6");
   rt::RunnerConfig cfg = RunnerConfigFor(s.config);
   cfg.duration_s = o.seconds;
+  // a measurement of the machine: late periods are what it measures, not a
+  // reason to stop (they are counted, and the ones passed over)
+  cfg.max_overruns = std::numeric_limits<int>::max();
   rt::SimulatedLoopPlant plant(EffectivePlantParams(s.config), s.config.x0);
   InstallStopHandlers();
   rt::RunnerResult r;
@@ -508,6 +517,7 @@ void RunRtCheck(const RtCheckOptions& o) {
   j["loop"] = {{"latency_us", LatencyJson(r.latency, false)},
                {"compute_us", LatencyJson(r.compute, false)},
                {"overruns", r.overruns},
+               {"skipped", r.skipped},
                {"stopped_by", rt::ToString(r.stopped_by)}};
   j["ratio_p99"] = timer_p99 > 0.0 ? nlohmann::json(loop_p99 / timer_p99) : nlohmann::json(nullptr);
   j["realtime"] = RealtimeJson(rts);

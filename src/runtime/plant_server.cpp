@@ -167,9 +167,11 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       watchdog = true;
       u_v = 0.0;
       ++r.watchdog_trips;
+      r.watchdog_latest_at_s = t_s;
+      r.watchdog_latest_last_command_at_s = static_cast<double>(*last_command_k) * cfg.period_s;
       if (!r.watchdog_at_s) {
-        r.watchdog_at_s = t_s;
-        r.watchdog_last_command_at_s = static_cast<double>(*last_command_k) * cfg.period_s;
+        r.watchdog_at_s = r.watchdog_latest_at_s;
+        r.watchdog_last_command_at_s = r.watchdog_latest_last_command_at_s;
       }
     }
 

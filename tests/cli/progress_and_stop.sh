@@ -31,19 +31,30 @@ script -qfec "$cli ${mc[*]} --json 2>$out/json.err >$out/json.out" "$out/json.lo
 "$cli" "${mc[@]}" >"$out/pipe.out" 2>"$out/pipe.err"
 [ -s "$out/pipe.err" ] && bad "not a terminal, yet stderr: $(head -c 200 "$out/pipe.err")" || say "ok: not a terminal: stderr empty"
 
-# 3. Ctrl-C: a long Monte Carlo stopped after a second
-set +e
-"$cli" montecarlo --preset fig6 --samples 20000 --uncertainty cart.mass=0.2 --json \
-  >"$out/stop.json" 2>"$out/stop.err" &
-pid=$!
-# 4 s: well before 20 000 runs end (under the sanitizers a group of lanes may
-# not have finished by then: a partial answer of 0 runs is still the answer)
-sleep 4
-kill -INT $pid
-timeout 60 tail --pid=$pid -f /dev/null
-wait $pid
-code=$?
-set -e
+# 3. Ctrl-C: a Monte Carlo far too long to end by itself (20 000 rigs of 100 s
+# each: minutes on any machine) stopped after 4 s; it ends after the groups
+# of runs under way (16 lanes of 100 s: half a second, or seconds under the
+# sanitizers; more than two minutes is a failure). Its handler is set before
+# the first run; a process not even that far by then (a loaded machine, the
+# sanitizers) dies of the signal with no answer on stdout: that is said, and
+# the stop tried once more, after 20 s
+stop_after() {
+  set +e
+  "$cli" montecarlo --preset fig6 --samples 20000 --horizon 100 --uncertainty cart.mass=0.2 --json \
+    >"$out/stop.json" 2>"$out/stop.err" &
+  pid=$!
+  sleep "$1"
+  kill -INT $pid
+  timeout 120 tail --pid=$pid -f /dev/null || { echo "FAIL: still running 120 s after Ctrl-C"; kill -KILL $pid; }
+  wait $pid
+  code=$?
+  set -e
+}
+stop_after 4
+if [ $code = 130 ] && [ ! -s "$out/stop.json" ]; then
+  echo "[ RETRY    ] once, because the machine's timing explains the first run's end: the signal came before montecarlo's handler"
+  stop_after 20
+fi
 if [ $code = 130 ]; then say "ok: Ctrl-C: exit 130"; else bad "Ctrl-C: exit $code, expected 130"; fi
 if node -e '
   const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));

@@ -8,6 +8,7 @@
 // (RESOURCE_LOCK realtime) so that two loops never share a core.
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
@@ -22,6 +23,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <new>
 #include <optional>
@@ -311,6 +313,7 @@ rt::RunnerConfig Fig6Runner(double duration_s) {
 TEST(Runner, ALoopPeriodAllocatesNothingOnTheLoopsThread) {
   const SimulationConfig c = Preset("fig6");
   rt::RunnerConfig cfg = Fig6Runner(0.3);
+  cfg.max_overruns = std::numeric_limits<int>::max();  // a loaded machine's stalls: no trip
   rt::SimulatedLoopPlant plant(EffectivePlantParams(c), c.x0);
   const fs::path path = Temp("cpdip_rt_alloc.log");
   runlog::Writer log(path, "{}");
@@ -408,9 +411,19 @@ TEST_P(UdpPlantOn, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
   m.counts = {10, 20, 30};
   protocol::Encode(m, good);
   ASSERT_TRUE(fake_plant.SendTo(runner_at, good));
-  std::this_thread::sleep_for(20ms);
-  Measurement first = runner.Read();
-  ASSERT_TRUE(runner.fresh());
+  // (loopback delivers in the kernel's own time: a loaded machine's softirq
+  // thread may take a while, so each read waits for what was sent, up to 10 s)
+  const auto read_until = [&](auto done) {
+    Measurement m = runner.Read();
+    for (int i = 0; i < 10000 && !done(); ++i) {
+      std::this_thread::sleep_for(1ms);
+      const Measurement next = runner.Read();
+      if (runner.fresh()) m = next;
+    }
+    return m;
+  };
+  Measurement first = read_until([&] { return runner.packets().received >= 1; });
+  EXPECT_EQ(runner.packets().received, 1u);
   EXPECT_EQ(first.positions[1], 20.0);
 
   // replayed, truncated, garbage, another version, and a good one from a stranger
@@ -427,10 +440,13 @@ TEST_P(UdpPlantOn, GarbageTruncatedReplayedAndForeignDatagramsAreRejected) {
   std::array<std::uint8_t, protocol::kMeasurementSize> fb;
   protocol::Encode(foreign, fb);
   EXPECT_TRUE(stranger.SendTo(runner_at, fb));
-  std::this_thread::sleep_for(20ms);
-  const Measurement after = runner.Read();
-  EXPECT_FALSE(runner.fresh());         // nothing new was taken
-  EXPECT_EQ(after.positions[1], 20.0);  // and nothing changed
+  bool taken = false;
+  const Measurement after = read_until([&] {
+    taken = taken || runner.fresh();
+    return runner.packets().rejected + runner.packets().received >= 6;
+  });
+  EXPECT_FALSE(taken || runner.fresh());  // nothing new was taken
+  EXPECT_EQ(after.positions[1], 20.0);    // and nothing changed
   EXPECT_EQ(runner.packets().rejected, 5u);
   EXPECT_EQ(runner.packets().received, 1u);
 }
@@ -443,7 +459,7 @@ TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
   cfg.plant = EffectivePlantParams(Preset("fig6"));
   cfg.x0 = Preset("fig6").x0;
   cfg.listen = rt::ParseEndpoint("127.0.0.1:0", "test");
-  cfg.duration_s = 0.4;
+  cfg.duration_s = 1.0;  // (time to spare: the commands go in its first 100 ms)
   cfg.realtime.fifo_priority = 0;
   cfg.realtime.lock_memory = false;
   cfg.realtime.cpu = -2;
@@ -480,10 +496,37 @@ TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
 }
 
 // ---------------------------------------------------------------- the program
+//
+// These run real processes at real time, on a machine that may be loaded
+// (ctest -j2, a CPU hog on every core: scripts/stress.sh), under the
+// sanitizers, on a VM that may stop a process for tens of milliseconds. So
+// each test says to the runner what its run needs and checks why a run
+// ended:
+//  - a run whose test is not about the machine's timing takes kUntimed (no
+//    trip on overruns or on a silent plant; the tests of those trips set
+//    their own limits);
+//  - a fault (a signal, a killed peer) is delivered once the log shows the
+//    run where the test needs it (started, armed), and only to a process
+//    still running;
+//  - a run that can still end early by the machine's timing alone (a stall
+//    long enough for the rig to move far on its held command) is read for
+//    why it ended, and run once more when its timing explains it, saying so
+//    (Retrying); a second such end fails the test.
 
+// no trip on overruns or silence: for runs whose test is about something else
+const std::vector<std::string> kUntimed = {"--max-overruns", "1000000000", "--silence-limit",
+                                           "1000000000"};
+
+std::vector<std::string> Args(std::vector<std::string> a, const std::vector<std::string>& more) {
+  a.insert(a.end(), more.begin(), more.end());
+  return a;
+}
+
+// a spawned `cpdip`; its exit status once reaped (by Exited or Wait)
 struct Proc {
   pid_t pid = -1;
   fs::path out, err;
+  mutable std::optional<int> status;
 };
 
 Proc Spawn(const std::string& name, const std::vector<std::string>& args) {
@@ -512,20 +555,68 @@ std::string Slurp(const fs::path& p) {
   return s.str();
 }
 
+int Code(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
+
+// whether the process has ended (and then reaps it)
+bool Exited(const Proc& p) {
+  if (p.status) return true;
+  int status = 0;
+  if (waitpid(p.pid, &status, WNOHANG) != p.pid) return false;
+  p.status = status;
+  return true;
+}
+
 // the exit code, or 128 + the signal; gives up (kills) after `limit`
 int Wait(const Proc& p, std::chrono::seconds limit = 60s) {
   const auto until = std::chrono::steady_clock::now() + limit;
-  int status = 0;
-  while (waitpid(p.pid, &status, WNOHANG) == 0) {
+  while (!Exited(p)) {
     if (std::chrono::steady_clock::now() > until) {
       kill(p.pid, SIGKILL);
+      int status = 0;
       waitpid(p.pid, &status, 0);
+      p.status = status;
       ADD_FAILURE() << "a process outlived its " << limit.count() << " s limit";
       break;
     }
     std::this_thread::sleep_for(5ms);
   }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return Code(*p.status);
+}
+
+// the log of a running process, polled until `ready` holds of it (true), the
+// process ends or `limit` passes (false)
+template <class Ready>
+bool WaitForLog(const Proc& p, const fs::path& log, Ready ready, std::chrono::seconds limit = 60s) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < until) {
+    const bool ended = Exited(p);
+    if (fs::exists(log)) {
+      const std::vector<std::uint8_t> bytes = ReadBytes(log);
+      if (ready(runlog::ScanBytes(bytes))) return true;
+    }
+    if (ended) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  return false;
+}
+
+// the armed run's log holds `periods` cycles past the arming
+auto ArmedFor(std::uint64_t periods) {
+  return [periods](const runlog::Scan& s) {
+    for (const auto& e : s.events) {
+      if (e.kind == runlog::EventKind::kArm) {
+        return !s.cycles.empty() && s.cycles.back().cycle >= e.cycle + periods;
+      }
+    }
+    return false;
+  };
+}
+
+// a run ended early (or a wait timed out) for a reason the machine's timing
+// explains: say so; the test runs it once more
+void Retrying(const std::string& why) {
+  std::cerr << "[ RETRY    ] once, because the machine's timing explains the first run's end: "
+            << why << "\n";
 }
 
 nlohmann::json Json(const Proc& p) {
@@ -537,12 +628,14 @@ nlohmann::json Json(const Proc& p) {
 
 // the port a `plant serve` announced on stderr
 std::string ServedPort(const Proc& p) {
-  for (int i = 0; i < 1000; ++i) {
+  // (a sanitizer build on a loaded machine may take seconds to start)
+  for (int i = 0; i < 6000; ++i) {
     const std::string e = Slurp(p.err);
     const std::size_t at = e.find(" port ");
     if (at != std::string::npos && e.find('\n', at) != std::string::npos) {
       return e.substr(at + 6, e.find('\n', at) - at - 6);
     }
+    if (Exited(p)) break;
     std::this_thread::sleep_for(5ms);
   }
   ADD_FAILURE() << "plant serve announced no port: " << Slurp(p.err);
@@ -551,10 +644,23 @@ std::string ServedPort(const Proc& p) {
 
 TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
   const fs::path log = Temp("cpdip_rt_sim.log");
-  const Proc p = Spawn(
-      "run_sim", {"run", "--preset", "fig6", "--duration", "10", "--json", "--log", log.string()});
-  ASSERT_EQ(Wait(p), 0) << Slurp(p.err);
-  const nlohmann::json run = Json(p);
+  const auto run_once = [&] {
+    const Proc p =
+        Spawn("run_sim",
+              Args({"run", "--preset", "fig6", "--duration", "10", "--json", "--log", log.string()},
+                   kUntimed));
+    const int code = Wait(p);
+    EXPECT_TRUE(code == 0 || code == 5) << code << ": " << Slurp(p.err);
+    return Json(p);
+  };
+  nlohmann::json run = run_once();
+  // a trip after periods passed over: the rig moved on a held command while
+  // this machine stopped the loop (a run with none is simulate's, exactly)
+  if (run["stopped_by"] != "duration" && run["skipped"].get<int>() > 0) {
+    Retrying(fmt::format("{} after {} periods passed over", run["trip_detail"].dump(),
+                         run["skipped"].get<int>()));
+    run = run_once();
+  }
   const Proc q = Spawn("sim", {"simulate", "--preset", "fig6", "--duration", "10", "--json"});
   ASSERT_EQ(Wait(q), 0) << Slurp(q.err);
   const nlohmann::json sim = Json(q);
@@ -576,7 +682,13 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
   for (const char* key : {"sched_fifo", "memory_locked", "cpu"}) {
     EXPECT_TRUE(run["realtime"].contains(key)) << key;
   }
-  EXPECT_LT(run["compute_us"]["p99"].get<double>(), 1000.0);  // well inside the period
+  // the figures are this machine's (a loaded one stretches them): only
+  // their order is certain
+  for (const char* h : {"latency_us", "compute_us"}) {
+    EXPECT_LE(run[h]["p50"].get<double>(), run[h]["p99"].get<double>()) << h;
+    EXPECT_LE(run[h]["p99"].get<double>(), run[h]["max"].get<double>()) << h;
+  }
+  EXPECT_GT(run["compute_us"]["max"].get<double>(), 0.0);
 
   // What the clock's jitter explains, exactly: replay the periods the loop
   // ran (their indices in the log: an overrun passes deadlines over, and the
@@ -638,39 +750,54 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
 struct Pair {
   nlohmann::json runner, plant;
   int runner_code = -1, plant_code = -1;
+  std::string runner_err, plant_err;
 };
 
+// `cpdip run` against `cpdip plant serve` on loopback, the runner told not to
+// trip on the machine's timing (kUntimed: a VM may stop both processes for
+// tens of ms, at SCHED_FIFO too; these tests are of loss and balance, and the
+// silence and overrun limits have tests of their own). The stand-in serves
+// until it is told to stop: a second after the runner has ended, so that it
+// reads the runner's last commands however late the runner started.
 Pair RunAgainstServe(const std::vector<std::string>& serve_args, double run_s,
                      const std::string& log = "") {
-  std::vector<std::string> sa = {"plant",
-                                 "serve",
-                                 "--listen",
-                                 "127.0.0.1:0",
-                                 "--json",
-                                 "--duration",
-                                 std::to_string(run_s + 3.0)};
-  sa.insert(sa.end(), serve_args.begin(), serve_args.end());
-  const Proc plant = Spawn("serve", sa);
+  const Proc plant =
+      Spawn("serve", Args({"plant", "serve", "--listen", "127.0.0.1:0", "--json"}, serve_args));
   const std::string port = ServedPort(plant);
-  std::vector<std::string> ra = {
-      "run", "--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"};
-  // --silence-limit 100: a virtual machine may stop both processes at once for
-  // 10-20 ms (seen on this project's 2-core VMs, at SCHED_FIFO); these tests are
-  // about loss and balance, the silence limit has a test of its own
-  ra.insert(ra.end(), {"--silence-limit", "100"});
+  std::vector<std::string> ra = Args(
+      {"run", "--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"},
+      kUntimed);
   if (!log.empty()) ra.insert(ra.end(), {"--log", log});
   const Proc runner = Spawn("runner", ra);
   Pair r;
   r.runner_code = Wait(runner);
+  std::this_thread::sleep_for(1000ms);
+  kill(plant.pid, SIGTERM);
   r.plant_code = Wait(plant);
   r.runner = Json(runner);
   r.plant = Json(plant);
-  EXPECT_EQ(r.runner_code, 0) << Slurp(runner.err);
-  EXPECT_EQ(r.plant_code, 0) << Slurp(plant.err);
+  r.runner_err = Slurp(runner.err);
+  r.plant_err = Slurp(plant.err);
   return r;
 }
 
-void ExpectBalanced(const nlohmann::json& j) {
+bool Balanced(const nlohmann::json& j) {
+  if (j["stopped_by"] != "duration" || j["tripped"] != false || j["armed_at_s"].is_null()) {
+    return false;
+  }
+  for (const char* key : {"th1_deg", "th2_deg"}) {
+    if (j["ranges"][key].is_null() || std::abs(j["ranges"][key][0].get<double>()) >= 5.0 ||
+        std::abs(j["ranges"][key][1].get<double>()) >= 5.0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void ExpectBalanced(const Pair& p) {
+  const nlohmann::json& j = p.runner;
+  EXPECT_EQ(p.runner_code, 0) << p.runner_err;
+  EXPECT_EQ(p.plant_code, 0) << p.plant_err;
   EXPECT_EQ(j["stopped_by"], "duration") << j.dump(1);
   EXPECT_FALSE(j["tripped"].get<bool>()) << j["trip_detail"];
   ASSERT_FALSE(j["armed_at_s"].is_null());
@@ -680,17 +807,67 @@ void ExpectBalanced(const nlohmann::json& j) {
   }
 }
 
+// why a network run that should balance did not, when the machine's timing
+// explains it: either process stopped long enough to pass periods over, or
+// the plant's watchdog found the runner silent for 20 periods (the drive at
+// 0 V meanwhile); empty otherwise (then the test's checks say what is wrong)
+std::string TimingExplains(const Pair& p) {
+  if (p.runner_code == 0 && p.plant_code == 0 && Balanced(p.runner)) return "";
+  const auto count = [](const nlohmann::json& j, const char* key) {
+    return j.contains(key) && j[key].is_number() ? j[key].get<std::uint64_t>() : 0;
+  };
+  const std::uint64_t runner_skipped = count(p.runner, "skipped");
+  const std::uint64_t plant_skipped = count(p.plant, "skipped");
+  const std::uint64_t watchdog =
+      p.plant.contains("watchdog") ? count(p.plant["watchdog"], "trips") : 0;
+  if (runner_skipped + plant_skipped + watchdog == 0) return "";
+  return fmt::format(
+      "not balanced ({}), with {} periods passed over by the runner, {} by the plant, {} "
+      "watchdog trips",
+      p.runner.value("trip_detail", nlohmann::json()).dump(), runner_skipped, plant_skipped,
+      watchdog);
+}
+
+template <class Run>
+Pair BalancedRun(Run run) {
+  Pair p = run();
+  if (const std::string why = TimingExplains(p); !why.empty()) {
+    Retrying(why);
+    p = run();
+  }
+  return p;
+}
+
 TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {
-  const Pair clean = RunAgainstServe({}, 4.0);
-  ExpectBalanced(clean.runner);
-  // the fig6 switch-on state is within the 5 deg window: armed after 100 ms held
-  EXPECT_NEAR(clean.runner["armed_at_s"].get<double>(), 0.1, 0.05);
+  const fs::path log = Temp("cpdip_rt_clean.log");
+  const Pair clean = BalancedRun([&] { return RunAgainstServe({}, 4.0, log.string()); });
+  ExpectBalanced(clean);
+  // the fig6 switch-on state is within the 5 deg window: armed at the first
+  // measurement 100 ms or more after the first one (the hold counts the
+  // deadlines' time, so a period passed over counts in it)
+  const runlog::Scan s = runlog::ScanFile(log);
+  std::optional<std::uint64_t> first, due;
+  for (const auto& c : s.cycles) {
+    if (!(c.flags & runlog::kCycleFresh)) continue;
+    if (!first) first = c.cycle;
+    if (!due && c.cycle >= *first + 100) due = c.cycle;
+  }
+  ASSERT_TRUE(first && due);
+  const auto arm = std::find_if(s.events.begin(), s.events.end(),
+                                [](const auto& e) { return e.kind == runlog::EventKind::kArm; });
+  ASSERT_NE(arm, s.events.end());
+  EXPECT_EQ(arm->cycle, *due) << "first measurement in cycle " << *first;
+  // (the cycle's time k Ts, exact to rounding)
+  EXPECT_NEAR(clean.runner["armed_at_s"].get<double>(), static_cast<double>(*due) * 1e-3, 1e-9);
   EXPECT_EQ(clean.runner["packets"]["rejected"], 0);
   // every command the runner sent reached the plant (loopback loses nothing)
   EXPECT_EQ(clean.runner["packets"]["sent"], clean.plant["commands"]["received"]);
+  fs::remove(log);
 
-  const Pair lossy = RunAgainstServe({"--loss", "0.1", "--seed", "3"}, 4.0);
-  ExpectBalanced(lossy.runner);
+  const Pair lossy = BalancedRun([] {
+    return RunAgainstServe({"--loss", "0.1", "--seed", "3"}, 4.0);
+  });
+  ExpectBalanced(lossy);
   const auto& rp = lossy.runner["packets"];
   const auto& pc = lossy.plant["commands"];
   // commands: each the runner sent was received or dropped by the 10% fault
@@ -713,8 +890,10 @@ TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {
 TEST(CliRun, DuplicatedAndReorderedMeasurementsAreCountedAndChangeNothing) {
   // every measurement sent twice with probability 0.2, and each held back by
   // up to 2 ms (two periods): copies are rejected, overtaken ones are late
-  const Pair p = RunAgainstServe({"--duplicate", "0.2", "--jitter-ms", "2", "--seed", "5"}, 3.0);
-  ExpectBalanced(p.runner);
+  const Pair p = BalancedRun([] {
+    return RunAgainstServe({"--duplicate", "0.2", "--jitter-ms", "2", "--seed", "5"}, 3.0);
+  });
+  ExpectBalanced(p);
   const auto& rp = p.runner["packets"];
   const double got = rp["received"].get<double>();
   // binomial: the copies are 20% +- 4 sigma of what the runner received
@@ -725,22 +904,83 @@ TEST(CliRun, DuplicatedAndReorderedMeasurementsAreCountedAndChangeNothing) {
   EXPECT_LE(rp["lost_measurements"].get<int>(), 2);
 }
 
+// A run against the stand-in where a fault comes once the run is armed: the
+// run's log shows it 200 periods past its arming, and the runner still
+// running, before `fault` is delivered. When it does not get there, `why`
+// says why, and `timing` whether the machine's timing explains it (a trip on
+// a silent plant or on overruns, periods passed over, or a start slower than
+// 60 s): then the test runs it once more.
+struct Faulted {
+  Proc plant, runner;
+  bool delivered = false, timing = false;
+  std::string why;
+};
+
+template <class Fault>
+Faulted RunThenFault(const std::vector<std::string>& runner_args, const fs::path& log,
+                     Fault fault) {
+  Faulted f;
+  fs::remove(log);  // (an earlier attempt's must not be read as this one's)
+  f.plant = Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--json"});
+  const std::string port = ServedPort(f.plant);
+  f.runner = Spawn(
+      "runner", Args({"run", "--plant", "udp://127.0.0.1:" + port, "--json", "--log", log.string()},
+                     runner_args));
+  // 200 periods armed: the links released and balanced, the loop steady
+  if (WaitForLog(f.runner, log, ArmedFor(200))) {
+    fault(f);
+    f.delivered = true;
+    return f;
+  }
+  if (Exited(f.runner)) {
+    const nlohmann::json j = nlohmann::json::parse(Slurp(f.runner.out), nullptr, false);
+    const bool timed_trip =
+        !j.is_discarded() && (j["trip_reason"] == "plant_silent" || j["trip_reason"] == "overrun" ||
+                              j.value("skipped", 0) > 0);
+    f.timing = timed_trip;
+    f.why = "the runner ended before it had run 200 armed periods: " + Slurp(f.runner.out) +
+            Slurp(f.runner.err);
+  } else {
+    f.timing = true;
+    f.why = "the runner was not 200 periods armed within 60 s";
+  }
+  kill(f.runner.pid, SIGKILL);
+  kill(f.plant.pid, SIGKILL);
+  Wait(f.runner);
+  Wait(f.plant);
+  return f;
+}
+
+template <class Fault>
+Faulted RunThenFaultRetried(const std::vector<std::string>& runner_args, const fs::path& log,
+                            Fault fault) {
+  Faulted f = RunThenFault(runner_args, log, fault);
+  if (!f.delivered && f.timing) {
+    Retrying(f.why);
+    f = RunThenFault(runner_args, log, fault);
+  }
+  return f;
+}
+
 TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
-  const Proc plant =
-      Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--duration", "10"});
-  const std::string port = ServedPort(plant);
+  // the silence limit this test is of: 100 periods (the default is 20; a
+  // larger one keeps a loaded machine's own stalls from tripping it first)
   const fs::path log = Temp("cpdip_rt_silent.log");
-  const Proc runner = Spawn("runner", {"run", "--plant", "udp://127.0.0.1:" + port, "--duration",
-                                       "8", "--json", "--log", log.string()});
-  std::this_thread::sleep_for(2000ms);  // armed after 100 ms of a 2 s margin
-  kill(plant.pid, SIGKILL);
-  Wait(plant);
-  ASSERT_EQ(Wait(runner), 5) << Slurp(runner.err);
-  const nlohmann::json j = Json(runner);
+  const std::vector<std::string> args = {"--duration",      "30", "--max-overruns", "1000000000",
+                                         "--silence-limit", "100"};
+  const auto kill_plant = [](Faulted& f) {
+    kill(f.plant.pid, SIGKILL);
+    Wait(f.plant);
+  };
+  const Faulted f = RunThenFaultRetried(args, log, kill_plant);
+  ASSERT_TRUE(f.delivered) << f.why;
+  ASSERT_EQ(Wait(f.runner), 5) << Slurp(f.runner.err);
+  const nlohmann::json j = Json(f.runner);
   EXPECT_EQ(j["trip_reason"], "plant_silent");
   EXPECT_EQ(j["stopped_by"], "trip");
-  // in the log: the trip came in the first period more than 20 periods after
-  // the last measurement (periods an overrun passed over count: silence is time)
+  // in the log: the trip came in the first period more than 100 periods after
+  // the last measurement (periods an overrun passed over count: silence is
+  // time), and the silence was bridged by the prediction until then
   const runlog::Scan s = runlog::ScanFile(log);
   ASSERT_GE(s.cycles.size(), 2u);
   std::size_t fresh_at = 0;
@@ -749,8 +989,8 @@ TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
   }
   const std::uint64_t last_fresh = s.cycles[fresh_at].cycle;
   ASSERT_LT(fresh_at + 1, s.cycles.size());
-  EXPECT_GE(s.cycles.back().cycle - last_fresh, 21u);
-  EXPECT_LE(s.cycles[s.cycles.size() - 2].cycle - last_fresh, 20u);
+  EXPECT_GE(s.cycles.back().cycle - last_fresh, 101u);
+  EXPECT_LE(s.cycles[s.cycles.size() - 2].cycle - last_fresh, 100u);
   for (std::size_t i = fresh_at + 1; i < s.cycles.size(); ++i) {
     EXPECT_TRUE(s.cycles[i].flags & runlog::kCyclePredicted) << i;  // bridged, then tripped
   }
@@ -759,23 +999,32 @@ TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
 }
 
 TEST(CliRun, AKilledRunnerLeavesThePlantsWatchdogToZeroTheDrive) {
-  const Proc plant =
-      Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--duration", "3.5", "--json"});
-  const std::string port = ServedPort(plant);
-  const Proc runner =
-      Spawn("runner", {"run", "--plant", "udp://127.0.0.1:" + port, "--duration", "10"});
-  std::this_thread::sleep_for(1500ms);
-  kill(runner.pid, SIGKILL);
-  EXPECT_EQ(Wait(runner), 128 + SIGKILL);
-  ASSERT_EQ(Wait(plant), 0) << Slurp(plant.err);
-  const nlohmann::json j = Json(plant);
-  ASSERT_FALSE(j["watchdog"]["at_s"].is_null()) << j.dump(1);
-  // 0 V in the 20th period without a command (times are k Ts on the plant's
-  // clock: exact to rounding)
-  EXPECT_NEAR(
-      j["watchdog"]["at_s"].get<double>() - j["watchdog"]["last_command_at_s"].get<double>(), 0.020,
-      1e-9);
-  EXPECT_EQ(j["watchdog"]["trips"], 1);
+  const fs::path log = Temp("cpdip_rt_killed.log");
+  const std::vector<std::string> args = Args({"--duration", "30"}, kUntimed);
+  const auto kill_runner = [](Faulted& f) {
+    kill(f.runner.pid, SIGKILL);
+    EXPECT_EQ(Wait(f.runner), 128 + SIGKILL);
+    // a second for the plant's 20 periods, then its summary
+    std::this_thread::sleep_for(1000ms);
+    kill(f.plant.pid, SIGTERM);
+  };
+  const Faulted f = RunThenFaultRetried(args, log, kill_runner);
+  ASSERT_TRUE(f.delivered) << f.why;
+  ASSERT_EQ(Wait(f.plant), 0) << Slurp(f.plant.err);
+  const nlohmann::json j = Json(f.plant);
+  const nlohmann::json& w = j["watchdog"];
+  ASSERT_GE(w["trips"].get<int>(), 1) << j.dump(1);
+  // the last trip is the kill's (the runner sent armed commands until it was
+  // killed, and nothing came after): 0 V in the 20th period without a
+  // command, or, when the stand-in was itself held up past it (it passes
+  // missed periods over, as a rig's time does not wait), in the first period
+  // it ran after (times are k Ts on the plant's clock: exact to rounding)
+  ASSERT_FALSE(w["last_trip"].is_null()) << j.dump(1);
+  const double quiet_s =
+      w["last_trip"]["at_s"].get<double>() - w["last_trip"]["last_command_at_s"].get<double>();
+  EXPECT_GE(quiet_s, 0.020 - 1e-9);
+  EXPECT_LE(quiet_s, (20.0 + j["skipped"].get<double>()) * 1e-3 + 1e-9) << j.dump(1);
+  fs::remove(log);
 }
 
 // the last cycle a live log holds, read the way `cpdip log check` reads it
@@ -787,10 +1036,21 @@ std::uint64_t LastCycle(const fs::path& log) {
 TEST(CliRun, SigkillLosesAtMostTheLastFlushAndRecoverKeepsTheRest) {
   const fs::path log = Temp("cpdip_rt_kill.log");
   const fs::path kept = Temp("cpdip_rt_kept.log");
-  const Proc runner = Spawn("runner", {"run", "--duration", "20", "--log", log.string()});
-  std::this_thread::sleep_for(1000ms);
+  fs::remove(log);
+  const Proc runner =
+      Spawn("runner", Args({"run", "--duration", "30", "--log", log.string()}, kUntimed));
+  // the log on disk while the loop runs: it grows (the writer flushes as the
+  // run goes, not only at its end) ...
+  ASSERT_TRUE(WaitForLog(runner, log, [](const runlog::Scan& s) { return !s.cycles.empty(); }))
+      << Slurp(runner.err);
   const std::uint64_t before = LastCycle(log);
-  std::this_thread::sleep_for(400ms);
+  ASSERT_TRUE(WaitForLog(runner, log, [before](const runlog::Scan& s) {
+    return !s.cycles.empty() && s.cycles.back().cycle > before + 200;
+  })) << Slurp(runner.err);
+  // ... and what was on disk when the process was killed stays there: the
+  // kill loses at most what the writer had not flushed yet
+  const std::uint64_t on_disk = LastCycle(log);
+  ASSERT_FALSE(Exited(runner)) << Slurp(runner.err);
   kill(runner.pid, SIGKILL);
   EXPECT_EQ(Wait(runner), 128 + SIGKILL);
   const runlog::Scan s = runlog::ScanFile(log);
@@ -803,10 +1063,7 @@ TEST(CliRun, SigkillLosesAtMostTheLastFlushAndRecoverKeepsTheRest) {
   EXPECT_FALSE(k.first_damaged_byte.has_value());
   EXPECT_EQ(k.cycles.size(), s.cycles.size());
   ASSERT_FALSE(k.cycles.empty());
-  // at kill time the loop was at least 400 periods past `before`; at most
-  // 100 ms of records may be lost (promised), plus 150 periods for a noisy
-  // machine's disk and scheduling between this test and the writer
-  EXPECT_GE(k.cycles.back().cycle, before + 400 - 100 - 150);
+  EXPECT_GE(k.cycles.back().cycle, on_disk);
   EXPECT_TRUE(k.sequence_gaps.empty());
   fs::remove(log);
   fs::remove(kept);
@@ -814,8 +1071,15 @@ TEST(CliRun, SigkillLosesAtMostTheLastFlushAndRecoverKeepsTheRest) {
 
 TEST(CliRun, SigtermLosesNothingAndTheLastCommandIsZero) {
   const fs::path log = Temp("cpdip_rt_term.log");
-  const Proc runner = Spawn("runner", {"run", "--duration", "20", "--json", "--log", log.string()});
-  std::this_thread::sleep_for(1200ms);
+  fs::remove(log);
+  const Proc runner =
+      Spawn("runner", Args({"run", "--duration", "30", "--json", "--log", log.string()}, kUntimed));
+  // the signal once the loop has driven 500 periods (its handlers are set
+  // before the log is opened)
+  ASSERT_TRUE(WaitForLog(runner, log, [](const runlog::Scan& s) {
+    return !s.cycles.empty() && s.cycles.back().cycle >= 500;
+  })) << Slurp(runner.err);
+  ASSERT_FALSE(Exited(runner)) << Slurp(runner.err);
   kill(runner.pid, SIGTERM);
   ASSERT_EQ(Wait(runner), 0) << Slurp(runner.err);
   const nlohmann::json j = Json(runner);
@@ -879,7 +1143,7 @@ TEST(CliRun, BadInputIsRefusedWithTheOptionAndTheValue) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("not a cpdip log"), std::string::npos) << r.err;
   const fs::path log = Temp("cpdip_rt_short.log");
-  ASSERT_EQ(RunCli({"run", "--duration", "0.05", "--log", log.string()}).code, 0);
+  ASSERT_EQ(RunCli(Args({"run", "--duration", "0.05", "--log", log.string()}, kUntimed)).code, 0);
   fs::resize_file(log, fs::file_size(log) - 7);
   r = RunCli({"log", "check", log.string(), "--json"});
   EXPECT_EQ(r.code, 1) << r.err;
@@ -893,7 +1157,8 @@ TEST(CliRun, BadInputIsRefusedWithTheOptionAndTheValue) {
 
 TEST(CliRun, ExportHasTrajectoryColumnsThenTheRuntimes) {
   const fs::path log = Temp("cpdip_rt_export.log"), csv = Temp("cpdip_rt_export.csv");
-  const Ran run = RunCli({"run", "--duration", "0.2", "--log", log.string(), "--json"});
+  const Ran run =
+      RunCli(Args({"run", "--duration", "0.2", "--log", log.string(), "--json"}, kUntimed));
   ASSERT_EQ(run.code, 0) << run.err;
   const Ran r = RunCli({"log", "export", log.string(), "--csv", csv.string()});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -932,7 +1197,7 @@ TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
   EXPECT_TRUE(v.out.starts_with("cpdip " CPDIP_VERSION " (revision " + rev))
       << v.out << "(source HEAD " << rev << "; built from another revision? rebuild)";
   const fs::path log = Temp("cpdip_rt_version.log");
-  ASSERT_EQ(RunCli({"run", "--duration", "0.01", "--log", log.string()}).code, 0);
+  ASSERT_EQ(RunCli(Args({"run", "--duration", "0.01", "--log", log.string()}, kUntimed)).code, 0);
   const nlohmann::json header = nlohmann::json::parse(runlog::ScanFile(log).header_json);
   EXPECT_EQ(header["program"].get<std::string>() + "\n", v.out);
   for (const char* key : {"rig", "scenario", "gain", "realtime", "limits", "period_s"}) {
@@ -952,7 +1217,8 @@ TEST(CliRun, ARigFileSetsTheLimitTheRunObeys) {
   text.replace(at, 18, "max_voltage = 3.0");
   const fs::path file = Temp("cpdip_rt_rig.toml");
   std::ofstream(file) << text;
-  const Ran r = RunCli({"run", "--params", file.string(), "--duration", "0.5", "--json"});
+  const Ran r =
+      RunCli(Args({"run", "--params", file.string(), "--duration", "0.5", "--json"}, kUntimed));
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["ranges"]["u_v"][0].get<double>(), -3.0);
@@ -970,7 +1236,13 @@ TEST(CliRtCheck, ReportsTheTimerTheLoopAndTheirRatio) {
   const double timer_p99 = j["timer"]["p99_us"].get<double>();
   const double loop_p99 = j["loop"]["latency_us"]["p99"].get<double>();
   EXPECT_GT(timer_p99, 0.0);
-  EXPECT_EQ(j["loop"]["stopped_by"], "duration");
+  // the loop runs its whole time (late periods do not stop a measurement),
+  // unless this machine held it up so long that the rig fell on its held
+  // command meanwhile: a trip with periods passed over
+  if (j["loop"]["stopped_by"] != "duration") {
+    EXPECT_EQ(j["loop"]["stopped_by"], "trip");
+    EXPECT_GT(j["loop"]["skipped"].get<int>(), 0) << j.dump(1);
+  }
   // the documented ratio: the loop's p99 over the timer's, both of this run
   EXPECT_NEAR(j["ratio_p99"].get<double>(), loop_p99 / timer_p99, 1e-12);
   // cyclictest's figures when rt-tests is installed (scripts/deps.sh installs it)

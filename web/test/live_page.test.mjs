@@ -35,9 +35,12 @@ const consoleErrors = [];
 tab.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') consoleErrors.push(m.text()); });
 tab.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
 await tab.goto(`http://127.0.0.1:${port}/`);
-await tab.waitForFunction(() => window.cpdipLive && window.cpdipLive.connected && (window.cpdipLive.counts['/cpdip/state'] || 0) > 10, null, { timeout: 15000 });
+await tab.waitForFunction(() => window.cpdipLive && window.cpdipLive.connected && (window.cpdipLive.counts['/cpdip/state'] || 0) > 10, null, { timeout: 60000 });
 const s0 = await tab.evaluate(() => ({ frames: window.cpdipLive.frames, t: window.cpdipLive.state.t, scene: window.cpdipLive.scene }));
-await sleep(800);
+// the animation moves: ten frames more and half a second of the run later
+// (waited for, up to 30 s: how soon is this machine's business)
+await tab.waitForFunction(([f, t]) => window.cpdipLive.frames > f + 10 && window.cpdipLive.state.t > t + 0.5,
+  [s0.frames, s0.t], { timeout: 30000 }).catch(() => {});
 const s1 = await tab.evaluate(() => ({ frames: window.cpdipLive.frames, t: window.cpdipLive.state.t, scene: window.cpdipLive.scene,
   counts: window.cpdipLive.counts, supervisor: window.cpdipLive.supervisor, errors: window.cpdipLive.errors }));
 check(consoleErrors.length === 0, `the page loaded with no console error or warning (${consoleErrors.join('; ')})`);
@@ -51,9 +54,10 @@ await tab.screenshot({ path: path.join(out, 'live.png'), fullPage: true });
 check(await tab.isVisible('#stop'), 'a run offers the stop button');
 await tab.fill('#token', 'not-the-token');
 await tab.click('#stop');
-await tab.waitForFunction(() => window.cpdipLive.stop !== null, null, { timeout: 5000 });
+await tab.waitForFunction(() => window.cpdipLive.stop !== null, null, { timeout: 30000 });
 const refused = await tab.evaluate(() => window.cpdipLive.stop);
-await sleep(1000);
+// the run goes on: its time moves past where it was (waited for, up to 30 s)
+await tab.waitForFunction((t) => window.cpdipLive.state.t > t + 0.2, s1.t, { timeout: 30000 }).catch(() => {});
 const still = await tab.evaluate(() => ({ t: window.cpdipLive.state.t, connected: window.cpdipLive.connected }));
 check(refused.status === 403 && exitCode === null && still.connected && still.t > s1.t,
   `a wrong token: ${refused.status} "${refused.text}", the run goes on (t = ${still.t.toFixed(2)} s)`);
@@ -62,16 +66,16 @@ check(refused.status === 403 && exitCode === null && still.connected && still.t 
 await tab.evaluate(() => (window.cpdipLive.stop = null));
 await tab.fill('#token', token);
 await tab.click('#stop');
-await tab.waitForFunction(() => window.cpdipLive.stop !== null, null, { timeout: 5000 });
+await tab.waitForFunction(() => window.cpdipLive.stop !== null, null, { timeout: 30000 });
 const accepted = await tab.evaluate(() => window.cpdipLive.stop);
 check(accepted.status === 200, `the token: ${accepted.status} "${accepted.text}"`);
-const code = await Promise.race([exited, sleep(10000).then(() => 'still running')]);
+const code = await Promise.race([exited, sleep(30000).then(() => 'still running')]);
 check(code === 0, `the run ended: exit ${code}`);
 const summary = JSON.parse(stdout || '{}');
 check(summary.stopped_by === 'page' && summary.live && summary.live.stop_refused >= 1 && summary.live.stop_accepted === 1,
   `stopped_by ${summary.stopped_by}, stop refused ${summary.live?.stop_refused}, accepted ${summary.live?.stop_accepted}`);
 check(summary.cycles < 120000, `it ended before its 120 s: ${summary.cycles} cycles`);
-await tab.waitForFunction(() => window.cpdipLive.closed, null, { timeout: 5000 }).catch(() => {});
+await tab.waitForFunction(() => window.cpdipLive.closed, null, { timeout: 30000 }).catch(() => {});
 check(await tab.evaluate(() => window.cpdipLive.closed), 'the page says the run has ended');
 
 await browser.close();

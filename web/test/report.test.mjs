@@ -116,7 +116,8 @@ check(paperActive === 0, "the paper's circuit (all elements positive) marks none
 // 5. the animation moves when played, stops when paused, follows the slider
 const frame0 = await tab.evaluate(() => window.cpdipReport.animation.frame);
 await tab.click('#anim-play');
-await tab.waitForTimeout(700);
+// (waited for, up to 30 s: how soon the next frames come is the machine's)
+await tab.waitForFunction((f) => window.cpdipReport.animation.frame > f, frame0, { timeout: 30000 }).catch(() => {});
 const playing = await tab.evaluate(() => ({ ...window.cpdipReport.animation }));
 check(playing.frame > frame0 && playing.playing, `played: frame ${frame0} -> ${playing.frame}`);
 await tab.click('#anim-play');

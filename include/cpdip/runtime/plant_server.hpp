@@ -69,6 +69,10 @@ struct PlantServerResult {
   std::uint64_t watchdog_trips = 0;
   std::optional<double> watchdog_at_s;               ///< the first trip
   std::optional<double> watchdog_last_command_at_s;  ///< the last valid command before it
+  /// The latest trip (the first, when there was one): a runner held up for
+  /// 20 periods trips the watchdog too, and a killed one trips it last.
+  std::optional<double> watchdog_latest_at_s;
+  std::optional<double> watchdog_latest_last_command_at_s;
   std::optional<double> crashed_at_s;
   Range x_m, th1_rad, th2_rad, u_v;  ///< the true state and the command, while armed
   RealtimeStatus realtime;
