@@ -15,9 +15,11 @@ fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 # Ninja (scripts/configure.sh) and unity builds of the program and the tests
 # (CPDIP_UNITY): the two builds below are most of this command's time
 echo "== 1/3 Release build and tests =="
-# the benchmarks are left to the README's first command (scripts/reproduce.sh
-# builds them): nothing here runs them, and they are a minute of the budget
-bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_BENCH=OFF -DCPDIP_UNITY=ON
+# (the benchmarks are scripts/bench.sh's: nothing here runs them, and they
+# are a minute of the budget; build/ is scripts/reproduce.sh's too, so what
+# it built is not built again)
+bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_TESTS=ON \
+  -DCPDIP_BUILD_BENCH=OFF -DCPDIP_UNITY=ON
 cmake --build build -j2
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
@@ -26,16 +28,15 @@ echo "== 2/3 ASan+UBSan build and tests =="
 # a fraction of -O2 -g's compile time; clang's build also makes the libFuzzer
 # targets of stage 3 (CPDIP_FUZZ_BESIDE), so one build serves both stages
 CC=clang CXX=clang++ bash scripts/configure.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_SANITIZE=ON -DCPDIP_UNITY=ON \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_SANITIZE=ON -DCPDIP_UNITY=ON -DCPDIP_BUILD_TESTS=ON \
       -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF
 cmake --build build-asan -j2
 # (simd.* are the Release suite's lockstep test again with the process capped
 # at AVX2 and SSE2: the same code under the sanitizers as the default run)
-# Open MPI's own leaks (the ranks of mpi.same_answer) are suppressed, by
-# library name only (tests/lsan_openmpi.supp)
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  LSAN_OPTIONS=suppressions="$PWD/tests/lsan_openmpi.supp" \
-  ctest --test-dir build-asan --output-on-failure -j2 -E '^simd\.' | tee build-asan/ctest.log
+# (the sanitizers' options, and Open MPI's own leaks suppressed by library
+# name: scripts/sanitizer-env.sh)
+(source scripts/sanitizer-env.sh && ctest --test-dir build-asan --output-on-failure -j2 -E '^simd\.') \
+  | tee build-asan/ctest.log
 
 echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="
 for target in rig_file scenario_file datagram log; do

@@ -11,14 +11,14 @@ else()
            COMMAND ${CMAKE_COMMAND} -E echo "skipped: cpdip was built without MPI (libopenmpi-dev)")
   set_tests_properties(mpi.same_answer PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
 endif()
-set_tests_properties(mpi.same_answer PROPERTIES TIMEOUT 900)
+set_tests_properties(mpi.same_answer PROPERTIES TIMEOUT 900 LABELS wallclock)
 
 # the progress bar on a terminal (a pseudo-terminal from util-linux's script),
 # none on a pipe or with --json, and Ctrl-C's partial answer (issue 15)
 add_test(NAME cli.progress_and_stop
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/progress_and_stop.sh $<TARGET_FILE:cpdip_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/progress)
-set_tests_properties(cli.progress_and_stop PROPERTIES TIMEOUT 300)
+set_tests_properties(cli.progress_and_stop PROPERTIES TIMEOUT 300 LABELS wallclock)
 
 # Pinocchio's habit: build a small outside project against the installed
 # package, which proves that find_package(cpdip) and cpdip::cpdip work.
@@ -61,4 +61,8 @@ foreach(t IN LISTS cpdip_web_tests)
   # alone: a loaded machine would make their real-time runs and timed windows miss
   set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
     ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM}")
+  # (the live view's and the pages' timed waits: scripts/stress.sh repeats them)
+  if(NOT t STREQUAL "plot")
+    set_tests_properties(web.${t} PROPERTIES LABELS wallclock)
+  endif()
 endforeach()

@@ -34,14 +34,16 @@ endif()
 gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 
 # the real-time runtime: unit tests and the loopback fault tests, one at a
-# time (two real-time loops must not share a core)
+# time (two real-time loops must not share a core); label `wallclock`, the
+# tests scripts/stress.sh repeats on a loaded machine (TIMEOUT only guards
+# against a hang: each test bounds its own waits)
 add_executable(cpdip_runtime_tests test_runtime.cpp)
 target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)
 target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60
-                     PROPERTIES RESOURCE_LOCK realtime TIMEOUT 120)
+                     PROPERTIES RESOURCE_LOCK realtime TIMEOUT 300 LABELS wallclock)
 
 # the batch's SIMD lanes on each instruction set this CPU has: the lockstep
 # run against the run alone, bit for bit, with the process capped at AVX2 and
