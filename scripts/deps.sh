@@ -1,29 +1,49 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages cpdip builds and tests with, when missing,
-# and web/'s npm packages (npm ci).
+# Installs the Debian 12 packages cpdip needs, when missing, and web/'s npm
+# packages (npm ci).
+#   deps.sh            everything: the build, the tests, the benchmarks (the
+#                      test command, and a plain CMake build of everything)
+#   deps.sh --program  what the program and its report need, and no more (the
+#                      README's first command)
 # Idempotent: does nothing (and needs no network) when all are present.
 set -euo pipefail
 
+only_program=0
+case "${1:-}" in
+  "") ;;
+  --program) only_program=1 ;;
+  *) echo "usage: deps.sh [--program]" >&2; exit 2 ;;
+esac
+
+# the program: its compiler and build tools, and the libraries it links
 packages=(
-  cmake make g++ pkg-config
+  cmake g++ pkg-config
   ninja-build                # the scripts' builds: Ninja keeps both cores busy across targets
-  liblapack-dev libslicot-dev python3-scipy
-  libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24)
-  libboost-dev               # Boost.CRC: CRC-32 of the network protocol, CRC-32C of the log
+  liblapack-dev              # LAPACK: the Riccati solvers' Schur forms
+  libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24), Sbplx for tune
+  libboost-dev               # Boost.CRC (protocol, log), Beast and Asio (the live view)
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
-  zlib1g-dev                 # zlib's crc32: the baseline of the protocol's CRC benchmark
-  clang libclang-rt-14-dev   # libFuzzer for the rig-file fuzz target
-  ngspice                    # the outside circuit simulator the SPICE tests run
-  rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
-  gnuplot-nox librsvg2-bin   # cpdip plot: gnuplot draws the SVG, rsvg-convert the PNG
-  chromium                   # the browser the report and plot tests load the pages in
   libsleef-dev libxsimd-dev  # SIMD: SLEEF's vector sin/cos and xsimd's arithmetic for the batch lanes
-  libopenmpi-dev openmpi-bin # MPI: roa, montecarlo and tune across ranks (mpirun); optional to the build
 )
+# the tests, the benchmarks, and what the program runs for some commands
+if [ "$only_program" = 0 ]; then
+  packages+=(
+    make                       # a plain `cmake -S . -B build` build (Make)
+    libgtest-dev libgmock-dev  # the unit tests
+    libbenchmark-dev           # cpdip_bench
+    libslicot-dev zlib1g-dev   # the benchmarks' baselines: SLICOT's SB02OD, zlib's crc32
+    python3-scipy              # SciPy: an outside reference of the Riccati tests
+    clang libclang-rt-14-dev   # the sanitizer build and libFuzzer
+    ngspice                    # the outside circuit simulator the SPICE tests run
+    rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
+    gnuplot-nox librsvg2-bin   # cpdip plot: gnuplot draws the SVG, rsvg-convert the PNG
+    chromium                   # the browser the report and plot tests load the pages in
+    libopenmpi-dev openmpi-bin # MPI: roa, montecarlo and tune across ranks (mpirun); optional to the build
+  )
+fi
 # Node.js and npm fetch web/'s packages (uPlot, embedded in the report page;
-# playwright-core and pngjs for the browser tests): Debian's, unless a node
-# and npm are already there
+# playwright-core, pngjs and the Foxglove client for the tests): Debian's,
+# unless a node and npm are already there
 command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()
@@ -33,17 +53,28 @@ for p in "${packages[@]}"; do
   fi
 done
 
-# web/node_modules from web/package-lock.json, unless it is already there
-# and no older than the lock file (then no network is needed)
+# web/node_modules from web/package-lock.json, unless what is asked for is
+# already there and no older than the lock file (then no network is needed):
+# uPlot alone for the program (npm ci --omit=dev), the tests' tools beside it
 web_modules() {
-  local web
+  local web have=1
   web="$(cd "$(dirname "$0")/.." && pwd)/web"
-  if [ -f "$web/node_modules/.package-lock.json" ] && [ -f "$web/node_modules/uplot/dist/uPlot.iife.min.js" ] \
-     && [ ! "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; then
-    return 0
+  local need=("$web/node_modules/uplot/dist/uPlot.iife.min.js")
+  if [ "$only_program" = 0 ]; then
+    need+=("$web/node_modules/playwright-core/package.json" "$web/node_modules/pngjs/package.json"
+           "$web/node_modules/ws/package.json" "$web/node_modules/@foxglove/ws-protocol/package.json")
   fi
-  echo "deps.sh: npm ci in $web"
-  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  [ -f "$web/node_modules/.package-lock.json" ] || have=0
+  [ "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ] && have=0
+  for f in "${need[@]}"; do [ -f "$f" ] || have=0; done
+  [ "$have" = 1 ] && return 0
+  if [ "$only_program" = 1 ]; then
+    echo "deps.sh: npm ci --omit=dev in $web (uPlot, for the report page)"
+    (cd "$web" && npm ci --omit=dev --no-audit --no-fund --loglevel=error)
+  else
+    echo "deps.sh: npm ci in $web"
+    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
 }
 
 if [ ${#missing[@]} -eq 0 ]; then

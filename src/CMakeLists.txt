@@ -1,7 +1,23 @@
+# the live view's server (Boost.Beast), a library of its own: what links the
+# core library (the fuzz targets, an outside project) does not compile Beast.
+# Defined first: its one file is the longest job of the build (a minute), and
+# Ninja starts ready jobs in the order they are defined, so it runs beside
+# the library's files rather than alone at the end.
+if(NOT CPDIP_FUZZ)
+  add_library(cpdip_live live/server.cpp)
+  add_library(cpdip::live ALIAS cpdip_live)
+  set_target_properties(cpdip_live PROPERTIES EXPORT_NAME live POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(cpdip_live
+    PUBLIC cpdip
+    PRIVATE fmt::fmt Boost::headers Threads::Threads $<BUILD_INTERFACE:cpdip_warnings>
+            $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+endif()
+
 add_library(cpdip
   core/error.cpp
   numerics/linear_response.cpp
   numerics/riccati.cpp
+  numerics/spectral.cpp
   model/rig.cpp
   model/euler_lagrange.cpp
   model/brayton_moser.cpp
@@ -84,15 +100,3 @@ target_link_libraries(cpdip
           $<BUILD_INTERFACE:cpdip_warnings>
 )
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
-
-# the live view's server (Boost.Beast), a library of its own: what links the
-# core library (the fuzz targets, an outside project) does not compile Beast
-if(NOT CPDIP_FUZZ)
-  add_library(cpdip_live live/server.cpp)
-  add_library(cpdip::live ALIAS cpdip_live)
-  set_target_properties(cpdip_live PROPERTIES EXPORT_NAME live POSITION_INDEPENDENT_CODE ON)
-  target_link_libraries(cpdip_live
-    PUBLIC cpdip
-    PRIVATE fmt::fmt Boost::headers Threads::Threads $<BUILD_INTERFACE:cpdip_warnings>
-            $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-endif()

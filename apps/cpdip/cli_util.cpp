@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -89,19 +88,6 @@ nlohmann::json EigenvaluesJson(const std::vector<std::complex<double>>& eig) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& z : eig) out.push_back({{"re", z.real()}, {"im", z.imag()}});
   return out;
-}
-
-std::vector<std::complex<double>> SortedEigenvalues(const Eigen::MatrixXd& a) {
-  Eigen::EigenSolver<Eigen::MatrixXd> solver(a, false);
-  if (solver.info() != Eigen::Success) {
-    throw NumericalError("the eigenvalue solver did not converge");
-  }
-  std::vector<std::complex<double>> eig(solver.eigenvalues().begin(), solver.eigenvalues().end());
-  std::sort(eig.begin(), eig.end(), [](const auto& x, const auto& y) {
-    if (x.real() != y.real()) return x.real() > y.real();
-    return x.imag() > y.imag();
-  });
-  return eig;
 }
 
 std::string MatrixText(const Eigen::MatrixXd& m, std::string_view indent) {

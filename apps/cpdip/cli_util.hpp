@@ -12,6 +12,7 @@
 
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/rig.hpp"
+#include "cpdip/numerics/spectral.hpp"
 
 namespace cpdip::cli {
 
@@ -51,9 +52,7 @@ nlohmann::json ToJson(const Eigen::MatrixXd& m);      ///< rows of numbers
 nlohmann::json VectorJson(const Eigen::VectorXd& v);  ///< a flat list
 nlohmann::json EigenvaluesJson(const std::vector<std::complex<double>>& eig);
 
-/// Eigenvalues of a square matrix, sorted by real part (largest first), then
-/// by imaginary part (largest first).
-std::vector<std::complex<double>> SortedEigenvalues(const Eigen::MatrixXd& a);
+// (SortedEigenvalues, for the tables and JSON: numerics/spectral.hpp)
 
 /// A matrix as aligned text rows, each prefixed by `indent`.
 std::string MatrixText(const Eigen::MatrixXd& m, std::string_view indent = "  ");

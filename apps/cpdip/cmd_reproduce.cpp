@@ -43,17 +43,30 @@ struct ReproduceOptions {
   bool json = false;
 };
 
+constexpr const char* kPaperTitle =
+    "Yaren & Kizir, Power-based modelling and control: experimental results on a cart-pole "
+    "double inverted pendulum";
+
 // stage 1: the rig, every number with its symbol and unit, then the assumptions
 nlohmann::json StageRig(const Rig& rig, std::ostream& out) {
   nlohmann::json j;
   out << fmt::format("== Stage 1: the rig ==\n{}\n", rig.name);
-  out << fmt::format("  {:<16} {:<6} {:>12}  {}\n", "key", "symbol", "value", "unit");
+  // the key column as wide as the longest key, so that every row lines up
+  std::size_t width = 3;
+  for (const SectionSpec& section : RigSchema()) {
+    for (const FieldSpec& field : section.fields) {
+      if (field.kind == FieldKind::kNumber) {
+        width = std::max(width, QualifiedKey(section, field).size());
+      }
+    }
+  }
+  out << fmt::format("  {:<{}} {:<6} {:>12}  {}\n", "key", width, "symbol", "value", "unit");
   for (const SectionSpec& section : RigSchema()) {
     for (const FieldSpec& field : section.fields) {
       if (field.kind != FieldKind::kNumber) continue;
       const double v = std::get<double>(field.get(rig));
       const std::string key = QualifiedKey(section, field);
-      out << fmt::format("  {:<16} {:<6} {:>12.6g}  {}\n", key, field.symbol, v, field.unit);
+      out << fmt::format("  {:<{}} {:<6} {:>12.6g}  {}\n", key, width, field.symbol, v, field.unit);
       j["values"][key] = v;
     }
   }
@@ -413,13 +426,14 @@ nlohmann::json StageIdentification(const Rig& rig, std::ostream& out) {
 
 void RunReproduce(const ReproduceOptions& o) {
   const Rig rig = LoadRigOption(o.params);
-  std::ostringstream text;
-  const nlohmann::json doc = ReproduceDocument(rig, text);
   if (o.json) {
-    EmitJson(doc);
-  } else {
-    std::cout << "cpdip reproduce: " << doc["paper"].get<std::string>() << "\n\n" << text.str();
+    std::ostringstream text;
+    EmitJson(ReproduceDocument(rig, text));
+    return;
   }
+  // the text stage by stage as each is done (the last ones simulate and fit)
+  std::cout << "cpdip reproduce: " << kPaperTitle << "\n\n" << std::flush;
+  ReproduceDocument(rig, std::cout);
 }
 
 // stage 7: the design and the experiments on this rig and on the geometry
@@ -511,16 +525,21 @@ nlohmann::json StageGeometries(const Rig& rig, std::ostream& out) {
 nlohmann::json ReproduceDocument(const Rig& rig, std::ostream& text) {
   const EulerLagrangeModel model(rig);
   nlohmann::json doc;
-  doc["paper"] =
-      "Yaren & Kizir, Power-based modelling and control: experimental results on a cart-pole "
-      "double inverted pendulum";
+  doc["paper"] = kPaperTitle;
   doc["stages"]["rig"] = StageRig(rig, text);
+  text << std::flush;  // (a terminal or a pipe sees each stage as it is done)
   doc["stages"]["linearization"] = StageLinearization(model, text);
+  text << std::flush;
   doc["stages"]["circuit"] = StageCircuit(rig, model, text);
+  text << std::flush;
   doc["stages"]["controller"] = StageController(rig, text);
+  text << std::flush;
   doc["stages"]["simulation"] = StageSimulation(rig, text);
+  text << std::flush;
   doc["stages"]["identification"] = StageIdentification(rig, text);
+  text << std::flush;
   doc["stages"]["geometries"] = StageGeometries(rig, text);
+  text << std::flush;
   return doc;
 }
 

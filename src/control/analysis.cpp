@@ -2,9 +2,7 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,6 +11,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/numerics/riccati.hpp"
+#include "cpdip/numerics/spectral.hpp"
 
 namespace cpdip {
 namespace {
@@ -56,22 +55,16 @@ ControllabilityReport Controllability(const MatrixXd& A, const MatrixXd& B) {
     c.middleCols(k * B.cols(), B.cols()) = block;
     block = A * block;
   }
-  const Eigen::JacobiSVD<MatrixXd> svd(c);
   ControllabilityReport r;
-  r.singular_values = svd.singularValues();
+  r.singular_values = SingularValues(c);
   const double tol =
       std::max(c.rows(), c.cols()) * std::numeric_limits<double>::epsilon() * r.singular_values[0];
   r.rank = static_cast<int>((r.singular_values.array() > tol).count());
   const double smin = r.singular_values[n - 1];
   r.condition = smin > 0 ? r.singular_values[0] / smin : std::numeric_limits<double>::infinity();
-  const Eigen::EigenSolver<MatrixXd> eig(A, false);
   r.pbh_min = std::numeric_limits<double>::infinity();
-  for (Eigen::Index k = 0; k < n; ++k) {
-    Eigen::MatrixXcd pbh(n, n + B.cols());
-    pbh << A.cast<Complex>() - eig.eigenvalues()[k] * Eigen::MatrixXcd::Identity(n, n),
-        B.cast<Complex>();
-    r.pbh_min =
-        std::min(r.pbh_min, Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues()[n - 1]);
+  for (const Complex& lambda : Eigenvalues(A)) {
+    r.pbh_min = std::min(r.pbh_min, PbhSmallestSingularValue(A, B, lambda));
   }
   return r;
 }
@@ -82,11 +75,11 @@ std::vector<Pole> ClosedLoopPoles(const MatrixXd& A, const MatrixXd& B, const Ma
     throw InputError(
         fmt::format("gain K is {}x{}; expected {}x{}", K.rows(), K.cols(), B.cols(), A.rows()));
   }
-  const Eigen::EigenSolver<MatrixXd> eig(A - B * K, false);
+  const Eigen::VectorXcd eig = Eigenvalues(A - B * K);
   std::vector<Pole> poles;
   for (Eigen::Index k = 0; k < A.rows(); ++k) {
     Pole p;
-    p.value = eig.eigenvalues()[k];
+    p.value = eig[k];
     const Complex s = period_s > 0 ? std::log(p.value) / period_s : p.value;
     p.natural_frequency = std::abs(s);
     p.damping = p.natural_frequency > 0 ? -s.real() / p.natural_frequency : 1.0;
@@ -111,7 +104,7 @@ Margins LoopMargins(const MatrixXd& A, const MatrixXd& B, const MatrixXd& K, dou
   });
   // a log grid over the band where anything can happen: four decades below the
   // slowest and above the fastest pole (discrete: up to Nyquist)
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A, false).eigenvalues();
+  const Eigen::VectorXcd ev = Eigenvalues(A);
   double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
   for (const Pole& p : poles) {
     if (p.natural_frequency > 0) {

@@ -3,15 +3,14 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <vector>
 
+#include "cpdip/numerics/spectral.hpp"
 #include "lapack.hpp"
 
 namespace cpdip {
@@ -56,14 +55,14 @@ void CheckProblem(const MatrixXd& A, const MatrixXd& B, MatrixXd& Q, MatrixXd& R
   };
   symmetric(Q, "Q");
   symmetric(R, "R");
-  const double r_min = Eigen::SelfAdjointEigenSolver<MatrixXd>(R).eigenvalues().minCoeff();
+  const double r_min = SmallestSymmetricEigenvalue(R);
   if (!(r_min > 0.0) || R.llt().info() != Eigen::Success) {
     throw RiccatiError(fmt::format(
         "{}: R is not positive definite (smallest eigenvalue {:.6g}); every input needs a "
         "positive weight",
         what, r_min));
   }
-  const double q_min = Eigen::SelfAdjointEigenSolver<MatrixXd>(Q).eigenvalues().minCoeff();
+  const double q_min = SmallestSymmetricEigenvalue(Q);
   if (q_min < -1e-12 * std::max(1.0, Q.cwiseAbs().maxCoeff())) {
     throw RiccatiError(fmt::format(
         "{}: Q is not positive semi-definite (smallest eigenvalue {:.6g}); state weights must be "
@@ -76,17 +75,14 @@ void CheckProblem(const MatrixXd& A, const MatrixXd& B, MatrixXd& Q, MatrixXd& R
 // |lambda| >= 1 (discrete); B must reach each of them
 void CheckStabilisable(const MatrixXd& A, const MatrixXd& B, bool discrete, std::string_view what) {
   const auto n = A.rows();
-  const Eigen::EigenSolver<MatrixXd> eig(A, false);
+  const Eigen::VectorXcd eig = Eigenvalues(A);
   const double scale = std::max(1.0, std::max(A.norm(), B.norm()));
   for (Eigen::Index k = 0; k < n; ++k) {
-    const std::complex<double> lambda = eig.eigenvalues()[k];
+    const std::complex<double> lambda = eig[k];
     const bool needs_moving =
         discrete ? std::abs(lambda) >= 1.0 - 1e-10 : lambda.real() >= -1e-10 * scale;
     if (!needs_moving) continue;
-    Eigen::MatrixXcd pbh(n, n + B.cols());
-    pbh << A.cast<std::complex<double>>() - lambda * Eigen::MatrixXcd::Identity(n, n),
-        B.cast<std::complex<double>>();
-    const double smin = Eigen::JacobiSVD<Eigen::MatrixXcd>(pbh).singularValues()[n - 1];
+    const double smin = PbhSmallestSingularValue(A, B, lambda);
     if (smin <= 1e-10 * scale) {
       throw RiccatiError(fmt::format(
           "{}: (A, B) is not stabilisable: the mode lambda = {} of A ({}) cannot be moved by the "
