@@ -1,6 +1,6 @@
 #pragma once
 // The baseline the loop benchmarks answer to: the same CPDIP model written
-// the plain C way, but competently (as ../shared/baselines/run.sh's loop is):
+// the plain C way, but competently (as a careful C programmer would write it):
 // the rig's constant coefficients computed once, one sincos per angle with
 // the angle-sum identity for th1 + th2, a closed-form solve of the symmetric
 // 3x3 mass matrix, the derivative inlined into RK4. Only for comparison in

@@ -143,7 +143,7 @@ Circuit PaperCircuit(const Rig& rig) {
   PassivityWarnings(c);
   c.warnings.push_back(
       "eqs 22-23 as printed: the third capacitor enters with the opposite sign (V_L3 = +V_C3, "
-      "eq 19) and the source as -E (NOTES.md erratum 9)");
+      "eq 19) and the source as -E (docs/paper.md erratum 9)");
   c.warnings.push_back(fmt::format(
       "Table 2 is not the mechanical model: L1 = m0 leaves out the links' masses, L2 = m1 l1^2 "
       "leaves out link 2 (m2 Lp1^2), m13 = 0 drops the cart-link-2 coupling, C2 = 1/(m1 g l1) "
@@ -273,7 +273,7 @@ std::string SpiceNetlist(const Circuit& c, const Vector6& x0, const SpiceTransie
     // per mesh. A real capacitor beside the charge meter holds the charge
     // twice, and under `uic` ngspice starts such a loop with mesh currents of
     // tens of amperes against the inductors' IC=0 (then "timestep too small":
-    // the hanging circuit, NOTES of issue 16)
+    // the hanging circuit, as seen while fixing issue 16)
     if (e != 0.0) {
       n += fmt::format("* C{} = {:.6g} F{}: V = q/C from the charge node q{}\n", m, 1.0 / e,
                        e < 0.0 ? " < 0, an active element" : "", m);

@@ -103,7 +103,7 @@ std::vector<FieldSpec> MakeRootFields() {
   FieldSpec fm;
   fm.key = "friction_model";
   fm.meaning =
-      "\"physical\": dampers on c xd, b1 th1d, b2 th2d (NOTES.md erratum 2); \"paper\": the "
+      "\"physical\": dampers on c xd, b1 th1d, b2 th2d (docs/paper.md erratum 2); \"paper\": the "
       "paper's eq 5 literally, b2 on (th1d - th2d)";
   fm.kind = FieldKind::kChoice;
   fm.required = false;
@@ -298,7 +298,8 @@ std::string_view ToString(FrictionModel model) {
 
 Rig DefaultRig() {
   Rig rig;
-  rig.name = "Yaren & Kizir CPDIP (Kocaeli University), paper values with NOTES.md decisions";
+  rig.name =
+      "Yaren & Kizir CPDIP (Kocaeli University), paper values with the decisions of docs/paper.md";
   rig.gravity_m_per_s2 = 9.80665;
   rig.cart = {1.095, 0.001};
   rig.link1 = {0.096, 0.160, 0.32, 0.0, 0.000565};
@@ -312,7 +313,7 @@ Rig DefaultRig() {
       "inertia = 0 for both links: point masses, as the paper's eq 7",
       "gravity = 9.80665 m/s^2: not given; Table 2's C2 = 6.6388 F implies it",
       "cart.friction = 0.001 N s/m: assumed by the paper's authors, not measured",
-      "friction_model = physical: the elbow damper acts on th2d (NOTES.md erratum 2), not the "
+      "friction_model = physical: the elbow damper acts on th2d (docs/paper.md erratum 2), not the "
       "paper's eq 5",
       "circuit.m12 = 0.0514 H, m13 = 0, m23 = 0.0026 H: as printed in Table 2, whose coupling "
       "factors are not given",

@@ -22,7 +22,7 @@ SimulationConfig Preset(const std::string& name) {
         60.0 * kRadPerDeg;  // the test starts at th1 + th2 = 11.5 deg, th2 = 28.6 deg
   } else if (name == "fig6") {
   } else if (name == "fig7") {
-    // the cart's variance read as 1e-6 m^2 (NOTES.md), the links' as printed
+    // the cart's variance read as 1e-6 m^2 (docs/paper.md), the links' as printed
     c.noise_variance << 1e-6, paper::kFig7LinkNoiseVariance, paper::kFig7LinkNoiseVariance;
   } else if (name == "fig7-literal") {
     c.noise_variance << paper::kFig7CartNoiseVariance, paper::kFig7LinkNoiseVariance,
@@ -30,7 +30,7 @@ SimulationConfig Preset(const std::string& name) {
   } else if (name == "fig8") {
     c.controller.test_signal.impulse_amplitude_v = paper::kFig8ImpulseV;
     c.controller.test_signal.impulse_period_s = paper::kFig8ImpulsePeriodS;
-    c.controller.test_signal.impulse_width_s = 0.2;  // not in the paper (NOTES.md: 200 ms)
+    c.controller.test_signal.impulse_width_s = 0.2;  // not in the paper (docs/paper.md: 200 ms)
     c.controller.test_signal.impulse_start_s = 2.0;  // not in the paper
   } else {
     std::string names;
@@ -53,13 +53,13 @@ std::vector<std::string> PresetAssumptions(const std::string& name) {
   }
   if (name == "fig7") {
     a.push_back(
-        "noise variances 1e-6 m^2 (cart, NOTES.md decision: 1 mm standard deviation), "
+        "noise variances 1e-6 m^2 (cart, docs/paper.md decision: 1 mm standard deviation), "
         "1e-5 rad^2 (links, as printed)");
   }
   if (name == "fig7-literal") {
     a.push_back(
         "noise variances read literally: 1e-4 m^2 on the cart (10 mm standard "
-        "deviation), 1e-5 rad^2 on the links (NOTES.md erratum 11: expected to fall)");
+        "deviation), 1e-5 rad^2 on the links (docs/paper.md erratum 11: expected to fall)");
   }
   if (name == "fig8") {
     a.push_back(

@@ -270,7 +270,7 @@ TEST(CliLqr, GivenGainIsAnalysedNotRedesigned) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_FALSE(j["designed"].get<bool>());
   EXPECT_EQ(j["K"][1].get<double>(), -152.2980);
-  EXPECT_TRUE(j["margins"]["closed_loop_stable"].get<bool>());  // NOTES.md: eq 31 stabilises
+  EXPECT_TRUE(j["margins"]["closed_loop_stable"].get<bool>());  // docs/paper.md: eq 31 stabilises
   const auto untuned = nlohmann::json::parse(
       RunCli("lqr --json --gain=31.6228,-154.0841,-364.6620,51.1444,-35.3161,-40.3124").out);
   EXPECT_FALSE(untuned["margins"]["closed_loop_stable"].get<bool>());  // and the untuned K not

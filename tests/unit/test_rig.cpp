@@ -71,7 +71,7 @@ bool Rigs(const Rig& a, const Rig& b) {
 TEST(Rig, DefaultIsThePapersRigAndValid) {
   const Rig rig = DefaultRig();
   EXPECT_TRUE(Violations(rig).empty());
-  // the numbers of the paper (NOTES.md table)
+  // the numbers of the paper (docs/paper.md table)
   EXPECT_EQ(rig.cart.mass_kg, 1.095);
   EXPECT_EQ(rig.link1.mass_kg, 0.096);
   EXPECT_EQ(rig.link2.mass_kg, 0.120);
@@ -80,7 +80,7 @@ TEST(Rig, DefaultIsThePapersRigAndValid) {
   EXPECT_EQ(rig.link1.friction_n_m_s_per_rad, 0.000565);
   EXPECT_EQ(rig.link2.friction_n_m_s_per_rad, 0.000072);
   EXPECT_EQ(rig.cart.friction_n_s_per_m, 0.001);
-  EXPECT_EQ(rig.link1.length_m, 0.32);  // NOTES.md decision
+  EXPECT_EQ(rig.link1.length_m, 0.32);  // docs/paper.md decision
   EXPECT_EQ(rig.friction_model, FrictionModel::kPhysical);
   EXPECT_FALSE(rig.assumptions.empty());
   // Table 2's C2 = 1/(m1 g l1) = 6.6388 F pins g: 9.80665 gives it to the digits printed

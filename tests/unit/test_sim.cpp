@@ -197,7 +197,7 @@ TEST(Presets, ThePapersExperimentsStayBalancedWithEq31Gains) {
 TEST(Presets, LiteralFig7NoiseFallsAsErratum11Says) {
   const SimulationResult r = Simulate(Preset("fig7-literal"));
   EXPECT_TRUE(r.fell);
-  EXPECT_LT(*r.fell_at_s, 1.0);  // NOTES.md: within about 0.4 s
+  EXPECT_LT(*r.fell_at_s, 1.0);  // docs/paper.md: within about 0.4 s
   EXPECT_GT(r.summary.saturated_fraction, 0.5);
 }
 

@@ -17,7 +17,7 @@
 /// incremental capacitances are
 /// \f[ C(v) = \mathrm{diag}\Big(C_1,\ \frac{-1}{\sqrt{K_1^2-v_{\sigma1}^2}},
 ///     \ \frac{-1}{\sqrt{K_2^2-v_{\sigma2}^2}}\Big) \f]
-/// (eq 14 with the sign that NOTES.md erratum 5 restores: negative, an active
+/// (eq 14 with the sign that docs/paper.md erratum 5 restores: negative, an active
 /// element, on the whole domain around the upright position).
 ///
 /// **Mixed potential** (the source, the content of the resistors, and the

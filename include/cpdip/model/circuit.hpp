@@ -16,7 +16,7 @@
 /// m0, L2 = m1 l1^2, L3 = m2 l2^2, C1 virtual, C2 = 1/(m1 g l1), C3 = 1/(m2 g
 /// l2), R = diag(c, b1, b2), the mutual inductances of the rig's [circuit]
 /// section, charges [x, th1, th2] (Table 3). Its A, B are eqs 22-23 as
-/// printed, which amounts to s = (+1, +1, -1) and s_E = -1 above (NOTES.md
+/// printed, which amounts to s = (+1, +1, -1) and s_E = -1 above (docs/paper.md
 /// erratum 9).
 ///
 /// **The exact circuit** (`CircuitMode::kExact`): charges \f$q_\sigma = [x,

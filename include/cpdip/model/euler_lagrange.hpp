@@ -12,7 +12,7 @@
 /// \f[ p_1 = (x - l_1 s_1,\ l_1 c_1), \qquad
 ///     p_2 = (x - L_{p1} s_1 - l_2 s_{12},\ L_{p1} c_1 + l_2 c_{12}). \f]
 /// Kinetic energy \f$T = \tfrac12 \dot q^T M(q) \dot q\f$ (each link carries
-/// its inertia \f$I_i\f$ about its centre of mass, NOTES.md erratum 3) and
+/// its inertia \f$I_i\f$ about its centre of mass, docs/paper.md erratum 3) and
 /// potential energy (erratum 1: th2 relative)
 /// \f[ V(q) = K_1 c_1 + K_2 c_{12}, \quad K_1 = g(m_1 l_1 + m_2 L_{p1}),
 ///     \quad K_2 = g m_2 l_2. \f]

@@ -28,7 +28,7 @@ namespace cpdip {
 /// How joint friction enters the equations of motion (generalised forces
 /// \f$\tau_f = -D\,\dot q\f$).
 enum class FrictionModel {
-  /// NOTES.md erratum 2: each damper acts on its own joint's rate,
+  /// docs/paper.md erratum 2: each damper acts on its own joint's rate,
   /// \f$D = \mathrm{diag}(c, b_1, b_2)\f$ (Rayleigh function
   /// \f$\tfrac12(c\dot x^2 + b_1\dot\theta_1^2 + b_2\dot\theta_2^2)\f$). Default.
   kPhysical,
@@ -124,7 +124,7 @@ struct Rig {
   std::vector<std::string> assumptions;
 };
 
-/// The paper's rig (Yaren & Kizir) with the decisions of NOTES.md: Lp1 =
+/// The paper's rig (Yaren & Kizir) with the decisions of docs/paper.md: Lp1 =
 /// 0.32 m, point masses, g = 9.80665 m/s^2, the physical friction model.
 Rig DefaultRig();
 

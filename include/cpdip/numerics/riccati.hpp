@@ -3,7 +3,7 @@
 /// Algebraic Riccati equations, continuous (CARE) and discrete (DARE).
 ///
 /// CARE: \f$A^T P + P A - P B R^{-1} B^T P + Q = 0\f$ (the equation eq 27 of
-/// the paper means; NOTES.md erratum 6).
+/// the paper means; docs/paper.md erratum 6).
 /// DARE: \f$A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0\f$.
 /// Both return the stabilising solution P = P^T >= 0.
 ///

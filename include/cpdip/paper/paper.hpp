@@ -2,7 +2,7 @@
 /// @file
 /// The numbers Yaren & Kizir print, in one place, each with the equation,
 /// table, figure or section it comes from (the paper's numbering; see
-/// ../shared/paper/NOTES.md for the errata). They are data to compare with
+/// docs/paper.md for the errata). They are data to compare with
 /// and to start from, not the rig: the built-in rig (model/rig.hpp) and the
 /// simulator's presets take what they need from here and say where they
 /// depart from it.
@@ -78,7 +78,7 @@ inline constexpr double kUMaxVolts = 10.0;
 
 /// The diagonal of Q as the paper uses it (after eq 29): diag(10, 100, 2500, 0,
 /// 0.1, 0.1), on [x, th1, th2, xd, th1d, th2d] (the charges and currents).
-/// Q11 = 10 is not 1/0.3^2 (NOTES.md erratum 7).
+/// Q11 = 10 is not 1/0.3^2 (docs/paper.md erratum 7).
 inline constexpr std::array<double, 6> kQDiagonal = {10.0, 100.0, 2500.0, 0.0, 0.1, 0.1};
 /// R of eq 30 with rho = 1: 1/u_max^2 = 0.01, which K1 = sqrt(Q11/R) = 31.6228 confirms.
 inline constexpr double kR = 0.01;
@@ -92,7 +92,7 @@ inline Eigen::Matrix<double, 1, 1> R() { return Eigen::Matrix<double, 1, 1>::Con
 
 /// The gain "computed" from Q and R, printed before eq 31, on [x, th1, th2,
 /// xd, th1d, th2d]; u = -K x. It does not follow from the printed model
-/// (NOTES.md erratum 9).
+/// (docs/paper.md erratum 9).
 inline Eigen::Matrix<double, 1, 6> PrintedGain() {
   return (Eigen::Matrix<double, 1, 6>() << 31.6228, -154.0841, -364.6620, 51.1444, -35.3161,
           -40.3124)
@@ -137,7 +137,7 @@ inline constexpr Range kFig6Th1Deg = {-2.0, 2.5};
 inline constexpr Range kFig6Th2Deg = {-1.7, 0.97};
 
 /// Fig 7: the variance of the white noise added to the cart position, as
-/// printed (10^-4; read as m^2 it is a 10 mm standard deviation, NOTES.md
+/// printed (10^-4; read as m^2 it is a 10 mm standard deviation, docs/paper.md
 /// erratum 11).
 inline constexpr double kFig7CartNoiseVariance = 1e-4;
 /// Fig 7: the variance of the white noise added to each link angle, rad^2.
