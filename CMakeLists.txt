@@ -77,52 +77,10 @@ find_package(xsimd REQUIRED)
 # nlohmann-json: the program's JSON, and the live server's client messages
 # (header-only: the installed libraries need nothing of it)
 find_package(nlohmann_json 3 REQUIRED)
-# What the program generates at build time, defined before the library:
-# Ninja (1.11) starts the ready jobs in the order of build.ninja, and the
-# program's objects wait for these two; defined after the library (in
-# apps/cpdip), they ran after every library file, and the program's unity
-# batches could not start until then (the README's first command, one core
-# idle for a minute and a half).
-if(NOT CPDIP_FUZZ)
-  set(CPDIP_GENERATED_DIR ${PROJECT_BINARY_DIR}/apps/cpdip/generated)
-  # the version header, regenerated at every build (cheap: git describe)
-  set(CPDIP_VERSION_HEADER ${CPDIP_GENERATED_DIR}/cpdip_version.hpp)
-  add_custom_target(cpdip_version
-    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${CPDIP_VERSION_HEADER}
-            -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
-    BYPRODUCTS ${CPDIP_VERSION_HEADER}
-    COMMENT "cpdip_version.hpp from git describe")
-
-  # the report page's assets: uPlot from npm (scripts/deps.sh runs `npm ci` in
-  # web/) and the page's own template, script and styles, embedded in the program
-  set(CPDIP_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
-  find_file(CPDIP_UPLOT_JS uPlot.iife.min.js PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
-            NO_DEFAULT_PATH NO_CACHE)
-  find_file(CPDIP_UPLOT_CSS uPlot.min.css PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
-            NO_DEFAULT_PATH NO_CACHE)
-  if(NOT CPDIP_UPLOT_JS OR NOT CPDIP_UPLOT_CSS)
-    message(FATAL_ERROR "uPlot (the report page's charting library) is not in "
-            "${CPDIP_WEB_DIR}/node_modules/uplot: run scripts/deps.sh, or `npm ci` in web/")
-  endif()
-  set(CPDIP_ASSET_FILES ${CPDIP_WEB_DIR}/report.html ${CPDIP_WEB_DIR}/report.js
-      ${CPDIP_WEB_DIR}/report.css ${CPDIP_WEB_DIR}/live.html ${CPDIP_WEB_DIR}/live.js
-      ${CPDIP_WEB_DIR}/live.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
-  set(CPDIP_ASSETS "report_html=${CPDIP_WEB_DIR}/report.html|report_js=${CPDIP_WEB_DIR}/report.js|\
-report_css=${CPDIP_WEB_DIR}/report.css|live_html=${CPDIP_WEB_DIR}/live.html|\
-live_js=${CPDIP_WEB_DIR}/live.js|live_css=${CPDIP_WEB_DIR}/live.css|\
-uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
-  set(CPDIP_ASSETS_CPP ${CPDIP_GENERATED_DIR}/report_assets.cpp)
-  add_custom_command(OUTPUT ${CPDIP_ASSETS_CPP}
-    COMMAND ${CMAKE_COMMAND} "-DASSETS=${CPDIP_ASSETS}" -DOUT=${CPDIP_ASSETS_CPP}
-            -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-    DEPENDS ${CPDIP_ASSET_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-    COMMENT "report_assets.cpp: the report page's template, script, styles and uPlot"
-    VERBATIM)
-  add_custom_target(cpdip_assets DEPENDS ${CPDIP_ASSETS_CPP})
-endif()
-
-add_subdirectory(src)
-
+# The program before the library: Ninja (1.11) starts ready jobs in the order
+# of build.ninja, and the program's few long unity batches then run beside
+# the library's many short files rather than after them, the last of them
+# alone on one core (the README's first command: half a minute)
 if(NOT CPDIP_FUZZ)
   find_package(CLI11 REQUIRED)
   # MPI for roa, montecarlo and tune across machines: Debian's Open MPI when
@@ -150,6 +108,11 @@ if(NOT CPDIP_FUZZ)
     message(STATUS "cpdip: no MPI: roa, montecarlo and tune run on one machine")
   endif()
   add_subdirectory(apps/cpdip)
+endif()
+
+add_subdirectory(src)
+
+if(NOT CPDIP_FUZZ)
   if(CPDIP_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)

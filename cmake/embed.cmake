@@ -1,7 +1,7 @@
 # Writes OUT, a C++ source defining cpdip::cli::ReportAsset(name): the bytes of
-# each file in ASSETS ("name=path|name=path|..."), embedded at build time so
-# that `cpdip report` writes a self-contained page with no file to find at
-# run time.
+# each file in ASSETS ("name=path|name=path|..."), embedded (when CMake
+# configures: apps/cpdip/CMakeLists.txt) so that `cpdip report` writes a
+# self-contained page with no file to find at run time.
 string(REPLACE "|" ";" assets "${ASSETS}")
 set(body "")
 set(lookup "")

@@ -23,6 +23,26 @@ void dgges_(const char* jobvsl, const char* jobvsr, const char* sort, LapackSele
 void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi,
              double* scale, int* info, std::size_t len_job);
 
+// the spectral computations of numerics/spectral.cpp
+void dgeev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda,
+            double* wr, double* wi, double* vl, const int* ldvl, double* vr, const int* ldvr,
+            double* work, const int* lwork, int* info, std::size_t len_jobvl,
+            std::size_t len_jobvr);
+
+void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w,
+            double* work, const int* lwork, int* info, std::size_t len_jobz, std::size_t len_uplo);
+
+void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a,
+             const int* lda, double* s, double* u, const int* ldu, double* vt, const int* ldvt,
+             double* work, const int* lwork, int* info, std::size_t len_jobu,
+             std::size_t len_jobvt);
+
+// complex*16 arrays as interleaved (re, im) doubles, which std::complex<double> is
+void zgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, void* a,
+             const int* lda, double* s, void* u, const int* ldu, void* vt, const int* ldvt,
+             void* work, const int* lwork, double* rwork, int* info, std::size_t len_jobu,
+             std::size_t len_jobvt);
+
 void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m, const int* n,
              const double* a, const int* lda, const double* b, const int* ldb, double* c,
              const int* ldc, double* scale, int* info, std::size_t len_trana,

@@ -3,9 +3,9 @@
 /// The dense spectral computations the analysis, the Riccati solvers and the
 /// program share: eigenvalues of a general matrix, the smallest eigenvalue of
 /// a symmetric one, singular values, and the PBH rank test's smallest
-/// singular value. Eigen's solvers behind them are instantiated in one
-/// translation unit (src/numerics/spectral.cpp), once for the whole library:
-/// each user of them in its own file cost half a minute of compiling.
+/// singular value. By LAPACK (dgeev, dsyev, dgesvd, zgesvd), as the Riccati
+/// solvers' Schur forms: each user of Eigen's dense solvers in its own file
+/// had cost half a minute of compiling.
 
 #include <Eigen/Core>
 #include <complex>
