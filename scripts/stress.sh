@@ -20,6 +20,18 @@ shift $((OPTIND - 1))
 dir=${1:-build}
 [[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "stress.sh: -n $rounds: expected a whole number >= 1" >&2; exit 2; }
 [ -f "$dir/CTestTestfile.cmake" ] || { echo "stress.sh: $dir: no CTest tests there (build the tests first: scripts/test.sh)" >&2; exit 2; }
+# a build of another revision than the source's fails the version test every
+# round: say so now instead
+cli="$dir/apps/cpdip/cpdip"
+head=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+if [ -x "$cli" ] && [ "$head" != unknown ]; then
+  built=$("$cli" --version)
+  case "$built" in
+    *"(revision $head"*) ;;
+    *) echo "stress.sh: $dir holds '$built', the source is at $head: rebuild first (cmake --build $dir -j2)" >&2
+       exit 2 ;;
+  esac
+fi
 if grep -q '^CPDIP_SANITIZE:BOOL=ON' "$dir/CMakeCache.txt"; then
   source scripts/sanitizer-env.sh
 fi

@@ -327,7 +327,8 @@
       const f = el('figure', { class: 'figure circuitfig', id: 'fig-circuit-' + key, 'data-figure': 'circuit-' + key });
       f.append(drawCircuit(data.circuits[key], title));
       const w = data.circuits[key].warnings;
-      if (w.length) f.append(el('figcaption', { text: w.join(' ') }));
+      // one line a warning (each is a sentence of its own)
+      if (w.length) f.append(el('figcaption', {}, el('ul', { class: 'warnings' }, ...w.map((t) => el('li', { text: t })))));
       wrap.append(f);
       R.figures['circuit-' + key] = { kind: 'svg', points: data.circuits[key].elements.length, sources: [] };
     }
