@@ -74,6 +74,11 @@ find_path(CPDIP_SLEEF_INCLUDE_DIR sleef.h REQUIRED)
 find_library(CPDIP_SLEEF_LIBRARY NAMES sleef REQUIRED)
 find_package(xsimd REQUIRED)
 
+# IPOPT (Debian's coinor-libipopt-dev, with MUMPS) solves the swing-up plan's
+# collocation (swingup/plan.cpp); its headers in include/coin
+find_path(CPDIP_IPOPT_INCLUDE_DIR IpTNLP.hpp PATH_SUFFIXES coin coin-or REQUIRED)
+find_library(CPDIP_IPOPT_LIBRARY NAMES ipopt REQUIRED)
+
 # nlohmann-json: the program's JSON, and the live server's client messages
 # (header-only: the installed libraries need nothing of it)
 find_package(nlohmann_json 3 REQUIRED)

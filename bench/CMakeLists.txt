@@ -7,6 +7,7 @@ add_executable(cpdip_bench
   bench_ident.cpp
   bench_runtime.cpp
   bench_report.cpp
+  bench_swingup.cpp
 )
 target_compile_definitions(cpdip_bench PRIVATE CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # SLICOT only as the baseline SB02OD of BM_Care (Debian libslicot-dev)

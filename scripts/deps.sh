@@ -21,6 +21,7 @@ packages=(
   ninja-build                # the scripts' builds: Ninja keeps both cores busy across targets
   liblapack-dev              # LAPACK: the Riccati solvers' Schur forms
   libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24), Sbplx for tune
+  coinor-libipopt-dev        # IPOPT (with MUMPS): the swing-up plan's collocation
   libboost-dev               # Boost.CRC (protocol, log), Beast and Asio (the live view)
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libsleef-dev libxsimd-dev  # SIMD: SLEEF's vector sin/cos and xsimd's arithmetic for the batch lanes

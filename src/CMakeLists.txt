@@ -55,6 +55,8 @@ add_library(cpdip
   reach/basin.cpp
   reach/montecarlo.cpp
   reach/tune.cpp
+  swingup/collocation.cpp
+  swingup/plan.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 # The batch's SIMD lanes: each kernel compiled for its instructions alone and
@@ -70,6 +72,10 @@ set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
 # kernels do not use
 get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE})
+# IPOPT's headers as system headers (they do not compile warning-free), in the
+# planner's source alone
+set_source_files_properties(swingup/plan.cpp PROPERTIES
+  COMPILE_DEFINITIONS HAVE_CSTDDEF COMPILE_OPTIONS "-isystem;${CPDIP_IPOPT_INCLUDE_DIR}")
 if(CPDIP_PCH)
   target_precompile_headers(cpdip PRIVATE <Eigen/Core> <Eigen/Dense> <fmt/format.h> <string>
                             <vector> <optional> <functional>)
@@ -97,6 +103,7 @@ target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} ${CPDIP_SLEEF_LIBRARY}
+          ${CPDIP_IPOPT_LIBRARY}
           $<BUILD_INTERFACE:cpdip_warnings>
 )
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -16,6 +16,7 @@ add_executable(cpdip_tests
   test_paper.cpp
   test_report.cpp
   test_reach.cpp
+  test_swingup.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

@@ -1,0 +1,240 @@
+// The swing-up planner (issue 26): its model against the Euler-Lagrange
+// model, its collocation's Jacobian against central differences, and a plan
+// against an independent integration, the boundary conditions and the limits.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "cpdip/core/error.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/numerics/dopri.hpp"
+#include "cpdip/plant/actuator.hpp"
+#include "cpdip/swingup/collocation.hpp"
+#include "cpdip/swingup/dynamics.hpp"
+#include "cpdip/swingup/plan.hpp"
+#include "test_support.hpp"
+
+namespace cpdip {
+namespace {
+
+using swingup::DriveModel;
+using swingup::HermiteSimpson;
+using testing::kPi;
+
+State RandomState(std::mt19937& rng) {
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-8.0, 8.0), pos(-0.4, 0.4);
+  return State{pos(rng), angle(rng), angle(rng), rate(rng) / 4, rate(rng), rate(rng)};
+}
+
+Rig SpeedModeRig() {
+  Rig rig = testing::RichRig();
+  rig.actuator.model = ActuatorModel::kSpeed;
+  return rig;
+}
+
+// a second formulation: the library's model with the drive's law of
+// plant/actuator.hpp (the force limit set out of reach)
+TEST(SwingupDynamics, EqualsTheModelWithTheDrivesLaw) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> volts(-10.0, 10.0);
+  for (const Rig& rig : {testing::RichRig(), SpeedModeRig()}) {
+    const EulerLagrangeModel model(rig);
+    const DriveModel drive = DriveModel::Of(model);
+    const Actuator actuator{rig.actuator};
+    for (int i = 0; i < 200; ++i) {
+      const State x = RandomState(rng);
+      const double u = volts(rng);
+      const State expected = model.Derivative(x, actuator.Force(u, x[3]));
+      const State got = drive.Derivative<double>(x, u);
+      // the same arithmetic but for SLEEF's sin/cos (1 ULP) against the
+      // standard library's and the order of a few sums: a few ULP of the
+      // largest term, which stays below 1e3 at these states
+      for (int j = 0; j < 6; ++j)
+        EXPECT_NEAR(got[j], expected[j], 1e-11 * (1.0 + std::abs(expected[j])))
+            << "state " << i << " row " << j;
+    }
+  }
+}
+
+// the Jacobian IPOPT gets against central differences of the defects
+void ExpectJacobianMatchesCentralDifferences(bool free_time) {
+  const Rig rig = testing::RichRig();
+  const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
+  const HermiteSimpson hs(drive, 12, free_time, 2.5);
+  std::mt19937 rng(11);
+  std::vector<double> z(hs.NumVars());
+  for (int k = 0; k <= hs.intervals(); ++k) {
+    for (const int base :
+         {HermiteSimpson::Knot(k), k < hs.intervals() ? HermiteSimpson::Mid(k) : -1}) {
+      if (base < 0) continue;
+      const State x = RandomState(rng);
+      for (int i = 0; i < 6; ++i) z[base + i] = x[i];
+      z[base + 6] = std::uniform_real_distribution<double>(-10, 10)(rng);
+    }
+  }
+  if (free_time) z[hs.TimeIndex()] = 2.5;
+
+  const int nnz = hs.JacobianNonZeros();
+  std::vector<int> rows(nnz), cols(nnz);
+  std::vector<double> values(nnz);
+  hs.JacobianPattern(rows.data(), cols.data());
+  hs.JacobianValues(z.data(), values.data());
+  Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(hs.NumDefects(), hs.NumVars());
+  for (int e = 0; e < nnz; ++e) analytic(rows[e], cols[e]) += values[e];
+
+  // step 1e-6: truncation ~ h^2 |f'''| ~ 1e-11, rounding ~ eps |g| / h ~
+  // 1e-9 for defects of order 10; entries of order up to ~1e2
+  const double step = 1e-6;
+  std::vector<double> gp(hs.NumDefects()), gm(hs.NumDefects());
+  double worst = 0.0;
+  for (int j = 0; j < hs.NumVars(); ++j) {
+    std::vector<double> zp = z, zm = z;
+    zp[j] += step, zm[j] -= step;
+    hs.Defects(zp.data(), gp.data());
+    hs.Defects(zm.data(), gm.data());
+    for (int i = 0; i < hs.NumDefects(); ++i) {
+      const double fd = (gp[i] - gm[i]) / (2 * step);
+      worst = std::max(worst, std::abs(fd - analytic(i, j)) / (1.0 + std::abs(fd)));
+    }
+  }
+  // every entry of the dense matrix is compared, so a dependence outside
+  // the pattern fails too
+  EXPECT_LT(worst, 1e-6) << (free_time ? "free T" : "fixed T");
+}
+
+TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFixedDuration) {
+  ExpectJacobianMatchesCentralDifferences(false);
+}
+TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFreeDuration) {
+  ExpectJacobianMatchesCentralDifferences(true);
+}
+
+}  // namespace
+}  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+// the built-in rig's plan the tests share: 3 s, the links' rates within
+// 10 rad/s (a plan the eq 32 filters and the tracking feedback can follow)
+const swingup::Plan& BuiltInPlan() {
+  static const swingup::Plan plan = [] {
+    swingup::PlanRequest r;
+    r.limits = swingup::LimitsOf(DefaultRig());
+    r.limits.max_link_rate_rad_s = 10.0;
+    r.duration_s = 3.0;
+    r.intervals = 150;
+    return swingup::PlanSwingUp(DefaultRig(), r);
+  }();
+  return plan;
+}
+
+TEST(SwingupPlan, BuiltInRigSwingsUpWithinItsLimits) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible) << p.solver.status;
+  EXPECT_EQ(p.duration_s, 3.0);
+  // IPOPT's constr_viol_tol is 1e-9 with no bound relaxation
+  EXPECT_LT(p.defect_max, 1e-9);
+  // within the limits to the solver's tolerance
+  EXPECT_LE(p.max_abs_u_v, 10.0 + 1e-8);
+  EXPECT_LE(p.max_abs_x_m, 0.4 + 1e-8);
+  for (const State& x : p.collocation.x) {
+    EXPECT_LE(std::abs(x[4]), 10.0 + 1e-8);
+    EXPECT_LE(std::abs(x[5]), 10.0 + 1e-8);
+  }
+}
+
+TEST(SwingupPlan, SamplesAtTheLoopsPeriodFromHangingToUpright) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  ASSERT_EQ(p.t.size(), 3001u);
+  for (std::size_t j = 0; j < p.t.size(); ++j) ASSERT_NEAR(p.t[j], 1e-3 * j, 1e-12);
+  // the hanging rest and the upright rest with the cart in the middle,
+  // both fixed by the transcription's bounds: exact
+  EXPECT_EQ(p.x.front(), (State{0, kPi, 0, 0, 0, 0}));
+  EXPECT_EQ(p.x.back(), State::Zero());
+  EXPECT_EQ(p.u.back(), 0.0);
+}
+
+// between knots the samples are one motion of the model: the positions'
+// differences are the trapezoid of the rates, to Ts^3 / 12 times the jerk
+// (the plan's angular jerk stays below 1e5 rad/s^3: 1e-9 x 1e5 / 12 < 1e-5
+// rad a sample, 1e-2 rad/s in rate). At a knot the samples start afresh from
+// the collocation's state; the window test below bounds those steps.
+TEST(SwingupPlan, PositionsDifferencesAgreeWithRatesBetweenKnots) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  const double h = p.duration_s / p.collocation.intervals();
+  double worst = 0.0;
+  for (std::size_t j = 0; j + 1 < p.t.size(); ++j) {
+    // the interval each sample was integrated in (t in [k h, (k + 1) h));
+    // the last sample is the knot at T itself
+    auto interval = [&](double t) { return static_cast<int>(std::floor(t / h + 1e-9)); };
+    if (interval(p.t[j]) != interval(p.t[j + 1])) continue;
+    for (int i = 0; i < 3; ++i) {
+      const double diff = (p.x[j + 1][i] - p.x[j][i]) / 1e-3;
+      const double rate = 0.5 * (p.x[j][i + 3] + p.x[j + 1][i + 3]);
+      worst = std::max(worst, std::abs(diff - rate));
+    }
+  }
+  EXPECT_LT(worst, 1e-2);
+}
+
+// an independent integrator (Dormand-Prince at rtol 1e-10, the plan's u held
+// per 1 ms sample as the loop holds it) from every 50 ms of the plan for
+// 50 ms: a whole unstable plan cannot be followed open loop, each window can
+TEST(SwingupPlan, EveryWindowIsAMotionOfTheModel) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  const EulerLagrangeModel model(DefaultRig());
+  const Actuator drive{DefaultRig().actuator};
+  const int last = static_cast<int>(p.t.size()) - 1;
+  double worst_angle = 0.0, worst_x = 0.0;
+  for (int start = 0; start + 50 <= last; start += 50) {
+    State x = p.x[start];
+    for (int j = start; j < start + 50; ++j) {
+      const double u = p.u[j];
+      x = DopriIntegrate([&](const State& s) { return model.Derivative(s, drive.Force(u, s[3])); },
+                         x, 1e-3);
+      const State e = x - p.x[j + 1];
+      worst_angle = std::max({worst_angle, std::abs(e[1]), std::abs(e[2])});
+      worst_x = std::max(worst_x, std::abs(e[0]));
+    }
+  }
+  // the issue's bound: 1e-3 rad and 1e-3 m
+  EXPECT_LT(worst_angle, 1e-3);
+  EXPECT_LT(worst_x, 1e-3);
+}
+
+TEST(SwingupPlan, AVoltageTooSmallHasNoPlan) {
+  swingup::PlanRequest r;
+  r.limits = swingup::LimitsOf(DefaultRig());
+  // 0.05 N: raising both links takes (m1 l1 + m2 (Lp1 + l2)) 2 g = 1.4 J;
+  // 0.05 N gives the 1.3 kg rig's momentum at most 0.15 kg m/s in 3 s, a
+  // cart speed of the order of 0.1 m/s, and so of the order of 0.05 N x
+  // 0.1 m/s x 3 s = 0.02 J of work: seventy times too little
+  r.limits.max_voltage_v = 0.05;
+  r.duration_s = 3.0;
+  r.intervals = 60;
+  const swingup::Plan p = swingup::PlanSwingUp(DefaultRig(), r);
+  EXPECT_FALSE(p.feasible) << p.solver.status;
+}
+
+TEST(SwingupPlan, BadRequestsAreInputErrors) {
+  swingup::PlanRequest r;
+  r.limits = swingup::LimitsOf(DefaultRig());
+  r.intervals = 3;
+  EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r), InputError);
+  r.intervals = 50;
+  r.duration_s = -1.0;
+  EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r), InputError);
+  r.duration_s = 3.0;
+  r.limits.rail_margin_m = 0.6;
+  EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r), InputError);
+}
+
+}  // namespace
+}  // namespace cpdip
