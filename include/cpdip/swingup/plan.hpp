@@ -28,8 +28,9 @@ namespace cpdip::swingup {
 struct PlanLimits {
   double max_voltage_v = 10.0;  ///< |u| <= this (the rig's actuator.max_voltage)
   double force_limit_n = 1e6;   ///< |F(u, xd)| <= this (the drive's force limit)
-  /// the rail's half travel (rig key rail.half_travel), m: the cart's centre
-  /// may go this far either way from the middle
+  /// the rail's half travel, m: the cart's centre may go this far either
+  /// way from the middle (0.5 m, the simulator's rail limit, until the rig
+  /// file has a key for it)
   double rail_half_travel_m = 0.5;
   double rail_margin_m = 0.1;  ///< the plan keeps |x| <= half travel - margin
   /// |th1d|, |th2d| <= this, rad/s; +inf: none
@@ -40,7 +41,7 @@ struct PlanLimits {
   double MaxCartTravel() const { return rail_half_travel_m - rail_margin_m; }
 };
 
-/// The rig's own limits (its max_voltage, force limit and rail).
+/// The rig's own limits: its max_voltage and force limit, the rail at 0.5 m.
 PlanLimits LimitsOf(const Rig& rig);
 
 struct PlanRequest {
@@ -118,9 +119,11 @@ PlanPoint Interpolate(const Rig& rig, const Collocation& c, double t);
 double MaxDefect(const Rig& rig, const Collocation& c);
 
 /// When no plan exists within the limits: the least max_voltage (with the
-/// rig's rail) and the least rail half travel (with the rig's voltage, or
-/// the least voltage if none) for which the planner finds one, found by
-/// bisection on each with plans of the same duration (or min_time).
+/// request's rail) and the least rail half travel (with the request's
+/// voltage) for which the planner finds one, each by bisection on a log
+/// scale to 2% between the request's value and 10 times it, with plans of
+/// the same duration (or min_time). When no rail up to 10x serves at the
+/// request's voltage but a higher voltage does, the rail is the request's.
 struct NeededLimits {
   std::optional<double> max_voltage_v;       ///< empty: none up to 10x the rig's
   std::optional<double> rail_half_travel_m;  ///< empty: none up to 10x the rig's
