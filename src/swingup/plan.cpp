@@ -358,6 +358,28 @@ void Check(const PlanRequest& r) {
     bad("tolerance", r.tolerance, "expected 0 < tolerance < 1e-2");
 }
 
+PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t) {
+  const int n = c.intervals();
+  if (n < 1 || !(t >= 0.0 && t <= c.duration_s))
+    throw InputError(
+        fmt::format("swing-up plan: time {} s outside the plan's 0 .. {} s", t, c.duration_s));
+  const double h = c.duration_s / n;
+  const int k = std::min(static_cast<int>(t / h), n - 1);
+  const double s = (t - k * h) / h;
+  const State fk = dm.Derivative<double>(c.x[k], c.u[k]);
+  const State fk1 = dm.Derivative<double>(c.x[k + 1], c.u[k + 1]);
+  // cubic Hermite on [0, 1] with end slopes h f
+  const double s2 = s * s, s3 = s2 * s;
+  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+               h11 = s3 - s2;
+  PlanPoint p;
+  p.x = h00 * c.x[k] + h10 * h * fk + h01 * c.x[k + 1] + h11 * h * fk1;
+  // the quadratic through (0, u_k), (1/2, u_c), (1, u_k+1)
+  p.u =
+      c.u[k] * (2 * s - 1) * (s - 1) + c.u_mid[k] * 4 * s * (1 - s) + c.u[k + 1] * s * (2 * s - 1);
+  return p;
+}
+
 // the 1 ms samples of a converged collocation, and its figures
 void Sample(const Rig& rig, Plan& plan) {
   const Collocation& c = plan.collocation;
@@ -371,7 +393,8 @@ void Sample(const Rig& rig, Plan& plan) {
   // sample's middle; the last sample (the upright rest) holds 0 V
   for (int j = 0; j <= samples; ++j) {
     plan.t[j] = j * Ts;
-    plan.u[j] = j == samples ? 0.0 : Interpolate(rig, c, std::min((j + 0.5) * Ts, c.duration_s)).u;
+    plan.u[j] =
+        j == samples ? 0.0 : InterpolateWith(dm, c, std::min((j + 0.5) * Ts, c.duration_s)).u;
   }
   // the states: within each interval the model itself, integrated from the
   // interval's knot under the held commands (classical RK4, 0.125 ms steps:
@@ -427,41 +450,23 @@ PlanLimits LimitsOf(const Rig& rig) {
 }
 
 PlanPoint Interpolate(const Rig& rig, const Collocation& c, double t) {
-  const int n = c.intervals();
-  if (n < 1 || !(t >= 0.0 && t <= c.duration_s))
-    throw InputError(
-        fmt::format("swing-up plan: time {} s outside the plan's 0 .. {} s", t, c.duration_s));
-  const DriveModel dm = DriveModel::Of(EulerLagrangeModel(rig));
-  const double h = c.duration_s / n;
-  const int k = std::min(static_cast<int>(t / h), n - 1);
-  const double s = (t - k * h) / h;
-  const State fk = dm.Derivative<double>(c.x[k], c.u[k]);
-  const State fk1 = dm.Derivative<double>(c.x[k + 1], c.u[k + 1]);
-  // cubic Hermite on [0, 1] with end slopes h f
-  const double s2 = s * s, s3 = s2 * s;
-  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
-               h11 = s3 - s2;
-  PlanPoint p;
-  p.x = h00 * c.x[k] + h10 * h * fk + h01 * c.x[k + 1] + h11 * h * fk1;
-  // the quadratic through (0, u_k), (1/2, u_c), (1, u_k+1)
-  p.u =
-      c.u[k] * (2 * s - 1) * (s - 1) + c.u_mid[k] * 4 * s * (1 - s) + c.u[k + 1] * s * (2 * s - 1);
-  return p;
+  return InterpolateWith(DriveModel::Of(EulerLagrangeModel(rig)), c, t);
 }
 
 double MaxDefect(const Rig& rig, const Collocation& c) {
-  const DriveModel dm = DriveModel::Of(EulerLagrangeModel(rig));
   const int n = c.intervals();
-  const double h = c.duration_s / n;
-  double worst = 0.0;
-  for (int k = 0; k < n; ++k) {
-    const State fk = dm.Derivative<double>(c.x[k], c.u[k]);
-    const State fc = dm.Derivative<double>(c.x_mid[k], c.u_mid[k]);
-    const State fk1 = dm.Derivative<double>(c.x[k + 1], c.u[k + 1]);
-    const State hermite = c.x_mid[k] - 0.5 * (c.x[k] + c.x[k + 1]) - (h / 8.0) * (fk - fk1);
-    const State simpson = c.x[k + 1] - c.x[k] - (h / 6.0) * (fk + 4.0 * fc + fk1);
-    worst = std::max({worst, hermite.cwiseAbs().maxCoeff(), simpson.cwiseAbs().maxCoeff()});
+  const HermiteSimpson hs(DriveModel::Of(EulerLagrangeModel(rig)), n, false, c.duration_s);
+  std::vector<double> z(hs.NumVars()), g(hs.NumDefects());
+  for (int k = 0; k <= n; ++k) {
+    std::copy(c.x[k].begin(), c.x[k].end(), z.begin() + HermiteSimpson::Knot(k));
+    z[HermiteSimpson::Knot(k) + kNx] = c.u[k];
+    if (k == n) break;
+    std::copy(c.x_mid[k].begin(), c.x_mid[k].end(), z.begin() + HermiteSimpson::Mid(k));
+    z[HermiteSimpson::Mid(k) + kNx] = c.u_mid[k];
   }
+  hs.Defects(z.data(), g.data());
+  double worst = 0.0;
+  for (const double d : g) worst = std::max(worst, std::abs(d));
   return worst;
 }
 
