@@ -50,6 +50,7 @@ add_library(cpdip
   io/scenario_file.cpp
   io/swing_file.cpp
   io/trajectory_file.cpp
+  io/plan_file.cpp
   io/csv_table.cpp
   io/decimate.cpp
   reach/basin.cpp

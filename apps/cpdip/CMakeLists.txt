@@ -65,6 +65,7 @@ add_executable(cpdip_cli
   identify_report.cpp
   cmd_run.cpp
   cmd_log.cpp
+  cmd_swingup.cpp
 )
 add_dependencies(cpdip_cli cpdip_version)
 # (a unity build parses those headers once per batch: a precompiled header

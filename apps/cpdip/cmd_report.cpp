@@ -341,7 +341,7 @@ void RunReport(const ReportOptions& o) {
                       {"exact", CircuitView(ExactCircuit(model, Equilibrium::kUpright))}};
   data["geometry"] = {{"link1_length_m", rig.link1.length_m},
                       {"link2_length_m", rig.link2.length_m},
-                      {"rail_limit_m", Preset("fig6").rail_limit_m}};
+                      {"rail_limit_m", EffectiveRailLimit(Preset("fig6"))}};
   std::vector<std::string> files;
   data["experiments"] = Experiments(rig, dir, files);
   data["frequency"] = Frequency(rig);

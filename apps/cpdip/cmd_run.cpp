@@ -111,7 +111,7 @@ rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
 // verdict speak first). The arming and overrun options keep their defaults.
 rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
   SimulationConfig c = config;
-  if (!c.supervisor.cart_travel_m) c.supervisor.cart_travel_m = c.rail_limit_m;
+  if (!c.supervisor.cart_travel_m) c.supervisor.cart_travel_m = EffectiveRailLimit(c);
   if (!c.supervisor.angle_window_rad) c.supervisor.angle_window_rad = c.angle_limit_rad;
   rt::RunnerConfig cfg;
   cfg.controller = EffectiveControllerParams(c);
@@ -288,7 +288,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   std::unique_ptr<live::Server> server;
   if (o.live.on(app)) {
     server = StartLive(o.live, fmt::format("run {} ({})", s.name, o.plant), s.config.rig,
-                       s.config.rail_limit_m, cfg.controller.period_s, true, &g_stop);
+                       EffectiveRailLimit(s.config), cfg.controller.period_s, true, &g_stop);
   }
   // real time first, so that the log's writer thread starts off the loop's core
   const std::vector<int> cpus = rt::AllowedCpus();

@@ -109,7 +109,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   std::unique_ptr<live::Server> server;
   if (live) {
     ValidateSimulation(s.config);
-    server = StartLive(o.live, "simulate " + s.name, s.config.rig, s.config.rail_limit_m,
+    server = StartLive(o.live, "simulate " + s.name, s.config.rig, EffectiveRailLimit(s.config),
                        s.config.controller.period_s, false, nullptr);
   }
   // the first movement as the paper tests Fig 3: the state 50 ms in (or the

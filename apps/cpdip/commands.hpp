@@ -18,5 +18,6 @@ void AddReportCommand(CLI::App& app);     // report
 void AddPlotCommand(CLI::App& app);       // plot
 void AddStudyCommand(CLI::App& app);      // study drive
 void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
+void AddSwingupCommand(CLI::App& app);    // swingup plan
 
 }  // namespace cpdip::cli

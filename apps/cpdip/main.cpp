@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddPlotCommand(app);
   cpdip::cli::AddStudyCommand(app);
   cpdip::cli::AddReachCommands(app);
+  cpdip::cli::AddSwingupCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

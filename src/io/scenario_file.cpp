@@ -546,8 +546,15 @@ std::vector<ScenarioField> MakeSchema() {
   {
     ScenarioField f =
         Number("limits", "rail", "m", "fallen off the rail when |x| passes this", 0.0, true, 1e3);
-    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.rail_limit_m); };
+    f.unset = "the rig's rail.half_travel";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.config.rail_limit_m) return std::nullopt;
+      return V(*s.config.rail_limit_m);
+    };
     f.set = [](Scenario& s, const V& v) { s.config.rail_limit_m = std::get<double>(v); };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(EffectiveRailLimit(s.config));
+    };
     t.push_back(f);
   }
 

@@ -232,7 +232,14 @@ struct Schema {
         return f;
       }(),
   };
-  std::array<SectionSpec, 8> sections = {
+  std::array<FieldSpec, 1> rail = {
+      Number<&Rig::rail, &RailParams::half_travel_m>(
+          "half_travel", "", "m",
+          "the cart's travel from the rail's centre (x = 0) to either end stop; the simulator "
+          "and the swing-up planner keep within it",
+          0.0, true, 100.0),
+  };
+  std::array<SectionSpec, 9> sections = {
       SectionSpec{"", "the rig as a whole", true, root},
       SectionSpec{"cart", "the cart on its rail; x positive to the right", true, cart},
       SectionSpec{"link1",
@@ -249,6 +256,7 @@ struct Schema {
       SectionSpec{"filters", "eq 32's derivative filters for the velocities; optional", false,
                   filters},
       SectionSpec{"actuator", "the servo drive and its +-10 V command; optional", false, actuator},
+      SectionSpec{"rail", "the rail's travel; optional, 0.5 m either way when absent", false, rail},
   };
 };
 

@@ -57,10 +57,14 @@ SimulatedPlantParams EffectivePlantParams(const SimulationConfig& c) {
   return p;
 }
 
+double EffectiveRailLimit(const SimulationConfig& c) {
+  return c.rail_limit_m.value_or(c.rig.rail.half_travel_m);
+}
+
 SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& c) {
   const SupervisorConfig& s = c.supervisor;
   SupervisorLimits l;
-  l.cart_travel_m = s.cart_travel_m.value_or(2.0 * c.rail_limit_m);
+  l.cart_travel_m = s.cart_travel_m.value_or(2.0 * EffectiveRailLimit(c));
   l.angle_window_rad =
       s.angle_window_rad.value_or(std::max(0.5 * std::numbers::pi, 2.0 * c.angle_limit_rad));
   l.cart_rate_m_per_s = s.cart_rate_m_per_s.value_or(l.cart_rate_m_per_s);
@@ -88,7 +92,7 @@ void ValidateSimulation(const SimulationConfig& c) {
         c.duration_s / ts + 1.0, c.duration_s, ts, kMaxRecorded));
   }
   if (!c.x0.allFinite()) throw InputError("the initial state must be finite");
-  if (!finite_pos(c.angle_limit_rad) || !finite_pos(c.rail_limit_m)) {
+  if (!finite_pos(c.angle_limit_rad) || !finite_pos(EffectiveRailLimit(c))) {
     throw InputError("the angle limit and the rail limit must be finite and > 0");
   }
   EffectivePlantParams(c).Validate();
@@ -119,8 +123,8 @@ std::optional<std::string> FallReason(const SimulationConfig& c, const State& x,
     return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
                        std::abs(th12) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
-  if (std::abs(x[0]) > c.rail_limit_m) {
-    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), c.rail_limit_m);
+  if (const double rail = EffectiveRailLimit(c); std::abs(x[0]) > rail) {
+    return fmt::format("|x| = {:.3f} m left the rail (+-{} m)", std::abs(x[0]), rail);
   }
   return std::nullopt;
 }

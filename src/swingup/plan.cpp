@@ -339,12 +339,15 @@ void Check(const PlanRequest& r) {
   const PlanLimits& L = r.limits;
   if (!(r.intervals >= 10 && r.intervals <= 5000))
     bad("intervals", r.intervals, "expected 10 .. 5000");
-  if (!r.min_time && !(std::isfinite(r.duration_s) && r.duration_s > 0.0))
-    bad("duration", r.duration_s, "expected a finite duration > 0 s");
+  // a swing-up is seconds long; the bound keeps the 1 ms samples (and their
+  // gains) within memory
+  constexpr double kLongest = 600.0;
+  if (!r.min_time && !(r.duration_s > 0.0 && r.duration_s <= kLongest))
+    bad("duration", r.duration_s, "expected a duration > 0 s and at most 600 s");
   if (r.min_time && !(r.min_duration_s > 0.0 && r.min_duration_s < r.max_duration_s &&
-                      std::isfinite(r.max_duration_s)))
+                      r.max_duration_s <= kLongest))
     bad("the shortest duration searched", r.min_duration_s,
-        "expected 0 < shortest < longest, finite");
+        "expected 0 < shortest < longest <= 600 s");
   if (!(std::isfinite(L.max_voltage_v) && L.max_voltage_v > 0.0))
     bad("max voltage", L.max_voltage_v, "expected a finite voltage > 0 V");
   if (!(L.force_limit_n > 0.0)) bad("force limit", L.force_limit_n, "expected > 0 N");
@@ -381,7 +384,7 @@ PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t) 
 }
 
 // the 1 ms samples of a converged collocation, and its figures
-void Sample(const Rig& rig, Plan& plan) {
+void Sample(const Rig& rig, Plan& plan, double max_voltage_v) {
   const Collocation& c = plan.collocation;
   const DriveModel dm = DriveModel::Of(EulerLagrangeModel(rig));
   const double Ts = plan.period_s;
@@ -390,11 +393,16 @@ void Sample(const Rig& rig, Plan& plan) {
   plan.x.resize(samples + 1);
   plan.u.resize(samples + 1);
   // the command held over each sample: the collocation's quadratic at the
-  // sample's middle; the last sample (the upright rest) holds 0 V
+  // sample's middle, within the voltage limit (the bound holds at the knots
+  // and midpoints only: where the command switches between the limits the
+  // quadratic overshoots between them, by 0.9 V in the built-in rig's plan);
+  // the last sample (the upright rest) holds 0 V
   for (int j = 0; j <= samples; ++j) {
     plan.t[j] = j * Ts;
-    plan.u[j] =
-        j == samples ? 0.0 : InterpolateWith(dm, c, std::min((j + 0.5) * Ts, c.duration_s)).u;
+    plan.u[j] = j == samples
+                    ? 0.0
+                    : std::clamp(InterpolateWith(dm, c, std::min((j + 0.5) * Ts, c.duration_s)).u,
+                                 -max_voltage_v, max_voltage_v);
   }
   // the states: within each interval the model itself, integrated from the
   // interval's knot under the held commands (classical RK4, 0.125 ms steps:
@@ -446,6 +454,7 @@ PlanLimits LimitsOf(const Rig& rig) {
   PlanLimits L;
   L.max_voltage_v = rig.actuator.max_voltage_v;
   L.force_limit_n = rig.actuator.force_limit_n;
+  L.rail_half_travel_m = rig.rail.half_travel_m;
   return L;
 }
 
@@ -513,7 +522,7 @@ Plan PlanSwingUp(const Rig& rig, const PlanRequest& request, const Plan* warm) {
   plan.collocation = s.collocation;
   if (plan.collocation.intervals() == 0) return plan;
   plan.duration_s = plan.collocation.duration_s;
-  Sample(rig, plan);
+  Sample(rig, plan, request.limits.max_voltage_v);
   // within every limit, to the solver's tolerance (scaled: a bound of 10 V
   // met to 1e-9 relative)
   const PlanLimits& L = request.limits;

@@ -678,5 +678,23 @@ TEST(RailFriction, ASlidingCartStopsAndStays) {
   EXPECT_NEAR(x_after, x_stop, 1e-7);
 }
 
+// the rail is the rig's (rail.half_travel) unless the scenario sets limits.rail
+TEST(Simulator, TheRailIsTheRigsHalfTravelUnlessTheScenarioSetsOne) {
+  SimulationConfig c = Preset("fig6");
+  c.rig.rail.half_travel_m = 0.2;
+  c.x0 = State{0.25, 0, 0, 0, 0, 0};  // beyond 0.2 m from the first period
+  c.duration_s = 0.1;
+  EXPECT_EQ(EffectiveRailLimit(c), 0.2);
+  const SimulationResult r = Simulate(c);
+  ASSERT_TRUE(r.fell);
+  EXPECT_NE(r.fell_reason.find("left the rail (+-0.2 m)"), std::string::npos) << r.fell_reason;
+  c.rail_limit_m = 0.3;  // the scenario's limit wins
+  EXPECT_EQ(EffectiveRailLimit(c), 0.3);
+  const SimulationResult kept = Simulate(c);
+  EXPECT_FALSE(kept.fell) << kept.fell_reason;
+  // and the supervisor's automatic cart travel follows it (2 x the rail)
+  EXPECT_EQ(EffectiveSupervisorLimits(c).cart_travel_m, 0.6);
+}
+
 }  // namespace
 }  // namespace cpdip

@@ -8,7 +8,15 @@
 #include <random>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli_run.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/io/csv_table.hpp"
+#include "cpdip/io/rig_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/plant/actuator.hpp"
@@ -157,6 +165,8 @@ TEST(SwingupPlan, SamplesAtTheLoopsPeriodFromHangingToUpright) {
   EXPECT_EQ(p.x.front(), (State{0, kPi, 0, 0, 0, 0}));
   EXPECT_EQ(p.x.back(), State::Zero());
   EXPECT_EQ(p.u.back(), 0.0);
+  // the held commands within the rig's 10 V (the loop would cut more)
+  for (double u : p.u) ASSERT_LE(std::abs(u), 10.0);
 }
 
 // between knots the samples are one motion of the model: the positions'
@@ -234,6 +244,98 @@ TEST(SwingupPlan, BadRequestsAreInputErrors) {
   r.duration_s = 3.0;
   r.limits.rail_margin_m = 0.6;
   EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r), InputError);
+}
+
+// ------------------------------------------------------------ the command
+
+// `cpdip swingup plan` as a user runs it: the JSON keys of the issue, the
+// CSV at 1 ms from the hanging rest to the upright rest within the limits
+TEST(CliSwingup, PlanJsonAndCsvContract) {
+  const auto dir = std::filesystem::temp_directory_path() / "cpdip_swingup_cli";
+  std::filesystem::create_directories(dir);
+  const auto csv = dir / "plan.csv";
+  const testing::Result r = testing::RunCli("swingup plan --json --out " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key :
+       {"feasible", "duration_s", "max_abs_u_v", "max_abs_x_m", "defect_max", "solver", "limits"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  for (const char* key : {"status", "iterations", "time_s"}) EXPECT_TRUE(j["solver"].contains(key));
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_EQ(j["duration_s"].get<double>(), 3.0);
+  EXPECT_EQ(j["limits"]["max_voltage_v"].get<double>(), 10.0);
+  EXPECT_EQ(j["limits"]["rail_half_travel_m"].get<double>(), 0.5);
+
+  const std::vector<std::string> names = {"t", "x", "th1", "th2", "xd", "th1d", "th2d", "u"};
+  const CsvColumns c = ReadCsvColumns(csv, names);
+  // trajectory.csv's first columns, in its order
+  ASSERT_GE(c.header.size(), 8u);
+  for (std::size_t i = 0; i < names.size(); ++i) EXPECT_EQ(c.header[i], names[i]);
+  const std::size_t n = c.values[0].size();
+  ASSERT_EQ(n, 3001u);
+  for (std::size_t k = 0; k < n; ++k) ASSERT_NEAR(c.values[0][k], 1e-3 * k, 5e-7) << k;
+  // the hanging rest and the upright rest, cart at x = 0 (the bounds are
+  // exact; %.17g reads back exactly)
+  const std::vector<double> first = {0, kPi, 0, 0, 0, 0}, last = {0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(c.values[1 + i].front(), first[i]) << names[1 + i];
+    EXPECT_EQ(c.values[1 + i].back(), last[i]) << names[1 + i];
+  }
+  // within the rig's limits: 10 V, the rail's 0.5 m less 0.1 m, 10 rad/s
+  // (to IPOPT's tolerance; samples between knots by the model's motion,
+  // which overshoots a knot's bound by little: 1e-3 of the limit)
+  for (std::size_t k = 0; k < n; ++k) {
+    ASSERT_LE(std::abs(c.values[7][k]), 10.0 * (1 + 1e-9)) << k;
+    ASSERT_LE(std::abs(c.values[1][k]), 0.4 * (1 + 1e-3)) << k;
+    ASSERT_LE(std::abs(c.values[5][k]), 10.0 * (1 + 1e-2)) << k;
+  }
+  // the JSON's peaks are the CSV's (the knots are samples: every 20 ms)
+  double peak_x = 0.0;
+  for (double x : c.values[1]) peak_x = std::max(peak_x, std::abs(x));
+  EXPECT_NEAR(j["max_abs_x_m"].get<double>(), peak_x, 1e-3);
+}
+
+// no plan within 3 V: exit 3, the limits that would do, and the planner
+// finds a plan at the voltage it names
+TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
+  const auto dir = std::filesystem::temp_directory_path() / "cpdip_swingup_cli";
+  std::filesystem::create_directories(dir);
+  Rig weak = DefaultRig();
+  weak.actuator.max_voltage_v = 3.0;
+  const auto weak_file = dir / "weak.toml";
+  std::ofstream(weak_file) << FormatRig(weak);
+  const testing::Result r = testing::RunCli("swingup plan --json --params " + weak_file.string());
+  ASSERT_EQ(r.code, 3) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["feasible"].get<bool>());
+  ASSERT_TRUE(j["needed"]["max_voltage_v"].is_number()) << j.dump();
+  const double needed = j["needed"]["max_voltage_v"].get<double>();
+  EXPECT_GT(needed, 3.0);
+  EXPECT_LE(needed, 10.0);  // the built-in 10 V does (the test above)
+  Rig enough = weak;
+  enough.actuator.max_voltage_v = needed;
+  swingup::PlanRequest req;
+  req.limits = swingup::LimitsOf(enough);
+  req.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
+  EXPECT_TRUE(swingup::PlanSwingUp(enough, req).feasible);
+  // and the text form says it too
+  const testing::Result t = testing::RunCli("swingup plan --params " + weak_file.string());
+  EXPECT_EQ(t.code, 3);
+  EXPECT_NE(t.out.find("actuator.max_voltage >="), std::string::npos) << t.out;
+}
+
+TEST(CliSwingup, BadOptionsExitTwo) {
+  for (const std::string args :
+       {"--duration -1", "--duration 1e9", "--duration 3 --min-time", "--from up", "--intervals 3",
+        "--max-link-rate -1", "--max-link-rate nan", "--max-cart-speed 0", "--rail-margin 0.6",
+        "--params /nonexistent/rig.toml", "a.toml --params b.toml", "--bogus", "--duration"}) {
+    const testing::Result r = testing::RunCli("swingup plan --no-needed " + args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.out << r.err;
+    EXPECT_FALSE(r.err.empty()) << args;
+  }
+  EXPECT_EQ(testing::RunCli("swingup").code, 2);
+  EXPECT_EQ(testing::RunCli("swingup nothing").code, 2);
 }
 
 }  // namespace

@@ -107,6 +107,13 @@ struct ActuatorParams {
   double force_limit_n = 1e6;
 };
 
+/// The rail the cart runs on.
+struct RailParams {
+  /// the cart's travel either way from the rail's centre (x = 0) to its end
+  /// stop, m; the simulator's fall verdict and the swing-up planner's bound
+  double half_travel_m = 0.5;
+};
+
 /// A complete rig.
 struct Rig {
   std::string name;               ///< free text, non-empty
@@ -119,6 +126,7 @@ struct Rig {
   EncoderParams encoders;   ///< optional section [encoders]
   FilterParams filters;     ///< optional section [filters]
   ActuatorParams actuator;  ///< optional section [actuator]
+  RailParams rail;          ///< optional section [rail]
   /// Decisions taken where the source of the numbers was silent, printed with
   /// every result that depends on them.
   std::vector<std::string> assumptions;

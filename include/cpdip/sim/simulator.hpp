@@ -77,14 +77,17 @@ struct SimulationConfig {
   SupervisorConfig supervisor;
   std::uint64_t seed = 1;
   double angle_limit_rad = 0.5235987755982988;  ///< 30 deg: the fall verdict
-  double rail_limit_m = 0.5;                    ///< |x| beyond this: off the rail
-  bool record = true;                           ///< keep every sample
+  /// |x| beyond this: off the rail; absent: the rig's rail.half_travel
+  std::optional<double> rail_limit_m;
+  bool record = true;  ///< keep every sample
 };
 
 /// What each part of the loop is built from.
 ControllerParams EffectiveControllerParams(const SimulationConfig& config);
 SimulatedPlantParams EffectivePlantParams(const SimulationConfig& config);
 SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& config);
+/// |x| beyond this: off the rail (the scenario's limit, else the rig's half travel)
+double EffectiveRailLimit(const SimulationConfig& config);
 
 /// Throws InputError naming what is wrong; Simulate and SimulateBatch call it.
 void ValidateSimulation(const SimulationConfig& config);

@@ -29,8 +29,7 @@ struct PlanLimits {
   double max_voltage_v = 10.0;  ///< |u| <= this (the rig's actuator.max_voltage)
   double force_limit_n = 1e6;   ///< |F(u, xd)| <= this (the drive's force limit)
   /// the rail's half travel, m: the cart's centre may go this far either
-  /// way from the middle (0.5 m, the simulator's rail limit, until the rig
-  /// file has a key for it)
+  /// way from the middle (the rig's rail.half_travel)
   double rail_half_travel_m = 0.5;
   double rail_margin_m = 0.1;  ///< the plan keeps |x| <= half travel - margin
   /// |th1d|, |th2d| <= this, rad/s; +inf: none
@@ -41,11 +40,17 @@ struct PlanLimits {
   double MaxCartTravel() const { return rail_half_travel_m - rail_margin_m; }
 };
 
-/// The rig's own limits: its max_voltage and force limit, the rail at 0.5 m.
+/// The link-rate limit of a plan meant to be tracked (`cpdip swingup plan`'s
+/// and a scenario's default), rad/s: without one the plan whips link 2
+/// through about 50 rad/s, which eq 32's 10 Hz filters lag by a large angle
+/// and a 1 ms loop resolves poorly (docs/swingup.md).
+inline constexpr double kTrackableLinkRate = 10.0;
+
+/// The rig's own limits: its max_voltage, force limit and rail.half_travel.
 PlanLimits LimitsOf(const Rig& rig);
 
 struct PlanRequest {
-  double duration_s = 3.0;  ///< T, s (ignored with min_time)
+  double duration_s = 3.0;  ///< T, s, at most 600 (ignored with min_time)
   bool min_time = false;    ///< the shortest T for which a plan exists
   /// with min_time: T's range searched, s
   double min_duration_s = 0.5, max_duration_s = 10.0;

@@ -1,0 +1,181 @@
+// cpdip swingup plan: the swing-up from hanging to upright within the rig's
+// limits (issue 26, docs/swingup.md).
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+#include "cli_util.hpp"
+#include "commands.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/io/plan_file.hpp"
+#include "cpdip/io/scenario_file.hpp"
+#include "cpdip/swingup/plan.hpp"
+
+namespace cpdip::cli {
+
+namespace {
+
+constexpr int kInfeasibleExit = 3;  // no plan within the limits (main.cpp's numerical failure)
+
+struct PlanOptions {
+  std::string scenario, params, from = "down", out;
+  double duration_s = 3.0;
+  bool min_time = false, json = false;
+  int intervals = 150;
+  double max_link_rate = swingup::kTrackableLinkRate;
+  double max_cart_speed = std::numeric_limits<double>::infinity();
+  double rail_margin_m = 0.1;
+  bool needed = true;
+};
+
+// inf (no limit) as null: JSON has no infinity
+nlohmann::json Limit(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+nlohmann::json LimitsJson(const swingup::PlanLimits& L) {
+  return {{"max_voltage_v", L.max_voltage_v},
+          {"force_limit_n", L.force_limit_n},
+          {"rail_half_travel_m", L.rail_half_travel_m},
+          {"rail_margin_m", L.rail_margin_m},
+          {"max_cart_travel_m", L.MaxCartTravel()},
+          {"max_link_rate_rad_s", Limit(L.max_link_rate_rad_s)},
+          {"max_cart_speed_m_s", Limit(L.max_cart_speed_m_s)}};
+}
+
+std::string LimitText(double v, std::string_view unit) {
+  return std::isfinite(v) ? fmt::format("{:g} {}", v, unit) : std::string("none");
+}
+
+void RunPlan(const PlanOptions& o) {
+  if (!o.scenario.empty() && !o.params.empty()) {
+    throw InputError("give a scenario file or --params, not both");
+  }
+  const Rig rig =
+      !o.scenario.empty() ? LoadScenarioFile(o.scenario).config.rig : LoadRigOption(o.params);
+  swingup::PlanRequest request;
+  request.duration_s = o.duration_s;
+  request.min_time = o.min_time;
+  request.intervals = o.intervals;
+  request.limits = swingup::LimitsOf(rig);
+  request.limits.max_link_rate_rad_s = o.max_link_rate;
+  request.limits.max_cart_speed_m_s = o.max_cart_speed;
+  request.limits.rail_margin_m = o.rail_margin_m;
+  const swingup::Plan plan = swingup::PlanSwingUp(rig, request);
+
+  std::optional<swingup::NeededLimits> needed;
+  if (!plan.feasible && o.needed) needed = swingup::FindNeededLimits(rig, request);
+  if (plan.feasible && !o.out.empty()) WritePlanCsv(o.out, plan);
+
+  const swingup::PlanLimits& L = plan.limits;
+  if (o.json) {
+    nlohmann::json j = {
+        {"rig", rig.name},
+        {"feasible", plan.feasible},
+        {"duration_s", plan.duration_s},
+        {"min_time", o.min_time},
+        {"max_abs_u_v", plan.max_abs_u_v},
+        {"max_abs_x_m", plan.max_abs_x_m},
+        {"max_abs_force_n", plan.max_abs_force_n},
+        {"defect_max", plan.defect_max},
+        {"energy_v2s", plan.energy_v2s},
+        {"intervals", plan.collocation.intervals()},
+        {"period_s", plan.period_s},
+        {"samples", plan.t.size()},
+        {"solver",
+         {{"status", plan.solver.status},
+          {"iterations", plan.solver.iterations},
+          {"time_s", plan.solver.time_s}}},
+        {"limits", LimitsJson(L)},
+        {"out", plan.feasible && !o.out.empty() ? nlohmann::json(o.out) : nlohmann::json()},
+    };
+    if (needed) {
+      j["needed"] = {
+          {"max_voltage_v",
+           needed->max_voltage_v ? nlohmann::json(*needed->max_voltage_v) : nlohmann::json()},
+          {"rail_half_travel_m", needed->rail_half_travel_m
+                                     ? nlohmann::json(*needed->rail_half_travel_m)
+                                     : nlohmann::json()}};
+    }
+    EmitJson(j);
+  } else {
+    std::cout << fmt::format("swing-up plan from hanging for: {}\n", rig.name);
+    std::cout << fmt::format(
+        "  limits: |u| <= {:g} V, |F| <= {}, |x| <= {:g} m (rail {:g} m less {:g} m), link "
+        "rates {}, cart speed {}\n",
+        L.max_voltage_v, LimitText(L.force_limit_n < 1e6 ? L.force_limit_n : INFINITY, "N"),
+        L.MaxCartTravel(), L.rail_half_travel_m, L.rail_margin_m,
+        LimitText(L.max_link_rate_rad_s, "rad/s"), LimitText(L.max_cart_speed_m_s, "m/s"));
+    std::cout << fmt::format("  IPOPT: {} after {} iterations in {:.2f} s\n", plan.solver.status,
+                             plan.solver.iterations, plan.solver.time_s);
+    if (plan.feasible) {
+      std::cout << fmt::format(
+          "  feasible: T = {:.3f} s{}, {} samples at {:g} ms; peak |u| {:.3f} V, peak |x| {:.3f} "
+          "m, peak |F| {:.2f} N, int u^2 dt {:.2f} V^2 s, defects <= {:.1e}\n",
+          plan.duration_s, o.min_time ? " (the shortest)" : "", plan.t.size(), plan.period_s * 1e3,
+          plan.max_abs_u_v, plan.max_abs_x_m, plan.max_abs_force_n, plan.energy_v2s,
+          plan.defect_max);
+      if (!o.out.empty()) std::cout << fmt::format("  wrote {}\n", o.out);
+    } else {
+      std::cout << "  no plan within these limits\n";
+      if (needed) {
+        std::cout << "  what would make one (found by the planner, to 2%):\n";
+        std::cout << (needed->max_voltage_v
+                          ? fmt::format("    actuator.max_voltage >= {:.3g} V (with the rail's "
+                                        "{:g} m)\n",
+                                        *needed->max_voltage_v, L.rail_half_travel_m)
+                          : fmt::format("    no max_voltage up to {:g} V\n",
+                                        10.0 * L.max_voltage_v));
+        std::cout << (needed->rail_half_travel_m
+                          ? fmt::format("    rail.half_travel >= {:.3g} m{}\n",
+                                        *needed->rail_half_travel_m,
+                                        needed->rail_half_travel_m == L.rail_half_travel_m
+                                            ? " (the rig's, with that voltage)"
+                                            : fmt::format(" (with {:g} V)", L.max_voltage_v))
+                          : fmt::format("    no rail.half_travel up to {:g} m\n",
+                                        10.0 * L.rail_half_travel_m));
+      }
+    }
+  }
+  if (!plan.feasible) {
+    std::cout.flush();
+    throw ExitStatus{kInfeasibleExit};
+  }
+}
+
+}  // namespace
+
+void AddSwingupCommand(CLI::App& app) {
+  CLI::App* sw = app.add_subcommand("swingup", "the swing-up from hanging (docs/swingup.md)");
+  sw->require_subcommand(1);
+  static PlanOptions o;
+  CLI::App* p = sw->add_subcommand(
+      "plan",
+      "plan a swing-up from the hanging rest to the upright rest with the cart back at x = 0, "
+      "within the rig's voltage, force limit and rail (exit 3 and the limits that would do when "
+      "none exists)");
+  p->add_option("scenario", o.scenario, "scenario file (TOML): its rig");
+  p->add_option("--params", o.params, "rig file (TOML); default the built-in rig");
+  CLI::Option* duration =
+      p->add_option("--duration", o.duration_s, "the plan's duration T, s (default 3)");
+  p->add_flag("--min-time", o.min_time, "the shortest T for which a plan exists (0.5 to 10 s)")
+      ->excludes(duration);
+  p->add_option("--from", o.from, "where the swing starts: down (hanging at rest)")
+      ->check(CLI::IsMember({"down"}));
+  p->add_option("--intervals", o.intervals, "collocation intervals N (default 150; at least 10)");
+  p->add_option("--max-link-rate", o.max_link_rate,
+                fmt::format("|th1d|, |th2d| at most this, rad/s (default {:g}: a plan the rig's "
+                            "filters and the tracking follow; inf: none)",
+                            swingup::kTrackableLinkRate));
+  p->add_option("--max-cart-speed", o.max_cart_speed, "|xd| at most this, m/s (default inf: none)");
+  p->add_option("--rail-margin", o.rail_margin_m,
+                "keep |x| this far inside the rail's half travel, m (default 0.1)");
+  p->add_flag("!--no-needed", o.needed,
+              "when no plan exists, do not search for the limits that would make one");
+  p->add_option("--out", o.out, "write the plan at the loop's 1 ms as CSV (docs/swingup.md)");
+  p->add_flag("--json", o.json, "the result as JSON on stdout");
+  p->callback([] { RunPlan(o); });
+}
+
+}  // namespace cpdip::cli
