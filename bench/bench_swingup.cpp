@@ -3,10 +3,21 @@
 // cold (from the smooth-step guess) and warm (from the same problem's
 // solution and multipliers, as a re-plan after a small change starts).
 // Issue 26's target: a warm plan under a second.
+//
+// BM_ControllerStepTracking: one period of the controller in its swing-up
+// mode (the eq 32 filters on the tracking error, u = u_plan - K(t) (xh -
+// x_plan)), beside bench_sim.cpp's BM_ControllerStep (the stationary law)
+// in the same run; issue 26's target: at most 1.5x its time.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
+#include "bench_util.hpp"
+#include "cpdip/control/controller.hpp"
 #include "cpdip/model/rig.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace {
 
@@ -42,5 +53,34 @@ void BM_SwingupPlan(benchmark::State& st, bool warm) {
 
 BENCHMARK_CAPTURE(BM_SwingupPlan, cold, false)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(BM_SwingupPlan, warm, true)->Unit(benchmark::kMillisecond)->Iterations(10);
+
+void BM_ControllerStepTracking(benchmark::State& st) {
+  const cpdip::SimulationConfig c = cpdip::Preset("swingup");
+  cpdip::ControllerParams p = cpdip::EffectiveControllerParams(c);
+  const cpdip::TrackingSchedule& s = *p.tracking;
+  cpdip::Controller controller(p);
+  // readings near the plan (so the filters see a tracking error that moves)
+  const std::size_t n = s.x.size() - 1;
+  std::vector<std::array<double, 3>> y(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double wobble = 1e-3 * std::sin(0.37 * static_cast<double>(k));
+    y[k] = {s.x[k][0] + wobble, s.x[k][1] - wobble, s.x[k][2] + 2 * wobble};
+  }
+  cpdip::Measurement m;
+  m.positions << y[0][0], y[0][1], y[0][2];
+  controller.Reset(m);
+  std::size_t k = 0;
+  for (auto _ : st) {
+    if (++k == n) {  // once per plan (4000 periods): start the swing again
+      k = 0;
+      controller.Reset(m);
+    }
+    m.t_s = 1e-3 * static_cast<double>(k);
+    m.positions << y[k][0], y[k][1], y[k][2];
+    cpdip::ControllerOutput out = controller.Step(m);
+    cpdip_bench::Opaque(out.u_v);
+  }
+}
+BENCHMARK(BM_ControllerStepTracking);
 
 }  // namespace

@@ -58,6 +58,8 @@ add_library(cpdip
   reach/tune.cpp
   swingup/collocation.cpp
   swingup/plan.cpp
+  swingup/tracking.cpp
+  swingup/setup.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 # The batch's SIMD lanes: each kernel compiled for its instructions alone and

@@ -9,6 +9,7 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip::cli {
 
@@ -44,6 +45,11 @@ std::vector<double> ParseNumberList(std::string_view option, std::string_view te
 
 Rig LoadRigOption(const std::string& path) {
   return path.empty() ? DefaultRig() : LoadRigFile(path);
+}
+
+void SetRigOption(SimulationConfig& config, const std::string& path) {
+  config.rig = LoadRigOption(path);
+  if (config.controller.tracking) swingup::ReplanSwingup(config, swingup::SwingupSpec{});
 }
 
 void CheckFinite(const nlohmann::json& j, const std::string& where) {

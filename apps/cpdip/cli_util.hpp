@@ -23,6 +23,9 @@ std::vector<double> ParseNumberList(std::string_view option, std::string_view te
 
 /// The rig of `--params FILE`, or the built-in default when `path` is empty.
 Rig LoadRigOption(const std::string& path);
+/// `--params FILE` over a scenario: its rig replaced, and a swing-up's plan
+/// and gains made again for that rig (a plan is its rig's).
+void SetRigOption(SimulationConfig& config, const std::string& path);
 
 /// The scenario of a file or a preset (fig6 when neither), with the
 /// --gain, --x0, --duration and --ideal overrides of `simulate` (empty or

@@ -33,7 +33,7 @@ struct Common {
 
 void AddCommon(CLI::App* c, Common& o) {
   c->add_option("scenario", o.scenario, "scenario file (TOML); see docs/simulation.md");
-  c->add_option("--preset", o.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  c->add_option("--preset", o.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   c->add_option("--params", o.params, "rig file (TOML) under the scenario's gain");
   c->add_option("--gain", o.gain, "K on [x, th1, th2, xd, th1d, th2d] (u = -K (x - x_ref))");
   c->add_flag("--ideal", o.ideal,
@@ -80,7 +80,7 @@ struct Prepared {
 Prepared Prepare(const Common& o) {
   Prepared p;
   p.scenario = ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal);
-  if (!o.params.empty()) p.scenario.config.rig = LoadRigOption(o.params);
+  if (!o.params.empty()) SetRigOption(p.scenario.config, o.params);
   p.criterion = MakeCriterion(o);
   p.base = JudgedConfig(p.scenario.config, p.criterion);
   ValidateSimulation(p.base);

@@ -244,7 +244,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
                                app.count("--duration") > 0, false);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
-    s.config.rig = LoadRigOption(o.params);
+    SetRigOption(s.config, o.params);
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   ValidateSimulation(s.config);
@@ -561,7 +561,7 @@ void AddRunCommands(CLI::App& app) {
       "run",
       "Run the controller in real time (1 kHz) against the simulated rig or a network plant");
   r->add_option("scenario", ro.scenario, "scenario file (TOML); default the fig6 preset");
-  r->add_option("--preset", ro.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  r->add_option("--preset", ro.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   r->add_option("--params", ro.params,
                 "rig parameter file (TOML), over the scenario's rig: the simulated rig's "
                 "physics, and for any plant the encoders, filters and voltage limit");
@@ -590,7 +590,7 @@ void AddRunCommands(CLI::App& app) {
                         "Serve the simulated rig at real time over UDP (cpdip's stand-in for the "
                         "rig's microcontroller), with faults to inject");
   s->add_option("scenario", so.scenario, "scenario file (TOML): the rig, x0, noise; default fig6");
-  s->add_option("--preset", so.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  s->add_option("--preset", so.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   s->add_option("--params", so.params, "rig parameter file (TOML), over the scenario's rig");
   s->add_option("--listen", so.listen, "address to bind (default 127.0.0.1:9000; port 0: any)");
   s->add_option("--duration", so.duration_s, "serve this long, s (default 0: until a signal)");

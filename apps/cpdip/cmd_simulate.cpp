@@ -96,7 +96,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
                                app.count("--duration") > 0, o.ideal);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
-    s.config.rig = LoadRigOption(o.params);
+    SetRigOption(s.config, o.params);
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   s.config.record = !o.out.empty();
@@ -206,7 +206,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
   const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
                                         app.count("--duration") > 0, o.ideal);
   Scenario with_rig = base;
-  if (!o.params.empty()) with_rig.config.rig = LoadRigOption(o.params);
+  if (!o.params.empty()) SetRigOption(with_rig.config, o.params);
   std::vector<Gain> gains = {base.config.controller.K};
   if (!o.gains.empty()) {
     gains.clear();
@@ -333,8 +333,9 @@ void AddSimulateCommands(CLI::App& app) {
   static ScenarioOptions sc;
   CLI::App* d = app.add_subcommand(
       "scenario", "Print a complete, commented scenario file, or check one (--check FILE)");
-  d->add_option("--preset", sc.preset,
-                "the preset whose values to print: fig3, fig6 (default), fig7, fig7-literal, fig8");
+  d->add_option(
+      "--preset", sc.preset,
+      "the preset whose values to print: fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   d->add_option("--check", sc.check, "validate FILE and list every problem (exit 2 if any)");
   d->add_flag("--plain", sc.plain, "the keys without their comments");
   d->callback([] { RunScenario(sc); });
@@ -343,7 +344,7 @@ void AddSimulateCommands(CLI::App& app) {
   CLI::App* s = app.add_subcommand(
       "simulate", "Simulate an experiment on the rig (1 ms sampling, encoders, filters, +-10 V)");
   s->add_option("scenario", opt.scenario, "scenario file (TOML); see docs/simulation.md");
-  s->add_option("--preset", opt.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8");
+  s->add_option("--preset", opt.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   s->add_option("--params", opt.params, "rig file (TOML) under the scenario's gain (rigs/*.toml)");
   s->add_option("--gain", opt.gain, "K on [x, th1, th2, xd, th1d, th2d] (u = -K (x - x_ref))");
   s->add_option("--x0", opt.x0, "initial state x,th1,th2,xd,th1d,th2d; write --x0=-0.1,...");

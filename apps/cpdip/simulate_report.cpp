@@ -11,6 +11,30 @@
 #include "cpdip/io/trajectory_file.hpp"
 
 namespace cpdip::cli {
+// a swing-up's run against its plan: the largest |x - x_plan| of the true
+// state per coordinate over the plan, and where the run ended
+nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
+  const TrackingSchedule* plan = s.config.controller.tracking.get();
+  if (plan == nullptr) return nullptr;
+  const State worst = r.tracking_error_max.value_or(State::Zero());
+  const State& xf = r.final_state;
+  const double th1 = std::abs(xf[1]) * kDegPerRad, th12 = std::abs(xf[1] + xf[2]) * kDegPerRad;
+  return {{"plan_duration_s", plan->samples() * plan->period_s},
+          {"tracking_error_max",
+           {{"x_m", worst[0]},
+            {"th1_rad", worst[1]},
+            {"th2_rad", worst[2]},
+            {"xd_m_s", worst[3]},
+            {"th1d_rad_s", worst[4]},
+            {"th2d_rad_s", worst[5]}}},
+          {"final",
+           {{"x_m", xf[0]},
+            {"th1_deg", xf[1] * kDegPerRad},
+            {"th12_deg", (xf[1] + xf[2]) * kDegPerRad}}},
+          // `roa`'s criterion at the end: both links within 1 deg, the cart within 5 cm
+          {"balanced", !r.fell && !r.tripped && th1 < 1.0 && th12 < 1.0 && std::abs(xf[0]) < 0.05}};
+}
+
 nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   const SimulationSummary& m = r.summary;
   nlohmann::json j;
@@ -39,6 +63,7 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   j["seed"] = s.config.seed;
   j["gain"] = VectorJson(s.config.controller.K.transpose());
   j["assumptions"] = s.assumptions;
+  j["swingup"] = SwingupJson(s, r);
   return j;
 }
 
@@ -84,6 +109,17 @@ std::string SummaryText(const nlohmann::json& j) {
                          ? std::string("never")
                          : fmt::format("{:.3f} s", j["settling_time_s"].get<double>()),
                      100.0 * j["saturated_fraction"].get<double>());
+  if (!j["swingup"].is_null()) {
+    const auto& w = j["swingup"];
+    const auto& e = w["tracking_error_max"];
+    out += fmt::format(
+        "  swing-up: plan {:.3f} s; largest |x - x_plan| {:.4f} m, th1 {:.4f} rad, th2 {:.4f} "
+        "rad; at the end x {:.4f} m, th1 {:.3f} deg, th1 + th2 {:.3f} deg: {}\n",
+        w["plan_duration_s"].get<double>(), e["x_m"].get<double>(), e["th1_rad"].get<double>(),
+        e["th2_rad"].get<double>(), w["final"]["x_m"].get<double>(),
+        w["final"]["th1_deg"].get<double>(), w["final"]["th12_deg"].get<double>(),
+        w["balanced"].get<bool>() ? "balanced" : "NOT balanced");
+  }
   out += "  assumptions:\n";
   for (const auto& a : j["assumptions"]) out += "    - " + a.get<std::string>() + "\n";
   return out;

@@ -51,6 +51,28 @@ ControllerParams ControllerParams::FromRig(const Rig& rig) {
   return p;
 }
 
+void TrackingSchedule::Validate(double controller_period_s) const {
+  const std::size_t n = u.size();
+  if (n == 0 || K.size() != n || x.size() != n + 1) {
+    throw InputError(fmt::format(
+        "controller: tracking schedule with {} commands, {} gains and {} states: expected at "
+        "least one command, as many gains and one state more",
+        n, K.size(), x.size()));
+  }
+  if (period_s != controller_period_s) {
+    throw InputError(
+        fmt::format("controller: tracking schedule sampled every {} s, the controller every {} s: "
+                    "expected the same period",
+                    period_s, controller_period_s));
+  }
+  for (std::size_t k = 0; k <= n; ++k) {
+    if (!x[k].allFinite() || (k < n && (!std::isfinite(u[k]) || !K[k].allFinite()))) {
+      throw InputError(
+          fmt::format("controller: tracking schedule sample {}: expected finite numbers", k));
+    }
+  }
+}
+
 void ControllerParams::Validate() const {
   if (!K.allFinite() || !x_ref.allFinite()) {
     throw InputError("controller: the gain K and the reference x_ref must be finite");
@@ -77,6 +99,7 @@ void ControllerParams::Validate() const {
     throw InputError(
         "controller: test signal: amplitude and start must be finite, period > 0, width >= 0");
   }
+  if (tracking) tracking->Validate(period_s);
   if (full_state) return;  // no filters to check
   const double nyquist = 0.5 / period_s;
   const auto cutoff = [&](double fc, const char* which) {

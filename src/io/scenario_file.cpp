@@ -25,6 +25,7 @@
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "cpdip/swingup/setup.hpp"
 #include "toml_input.hpp"
 
 namespace cpdip {
@@ -86,8 +87,8 @@ constexpr std::array<std::string_view, 2> kPlants = {"bm", "el"};
 constexpr std::array<std::string_view, 2> kIntegrators = {"dopri", "rk4"};
 constexpr std::array<std::string_view, 3> kModels = {"el", "exact-circuit", "paper-circuit"};
 constexpr std::array<std::string_view, 2> kDrives = {"force", "speed"};
-constexpr std::array<std::string_view, 5> kPresets = {"fig3", "fig6", "fig7", "fig7-literal",
-                                                      "fig8"};
+constexpr std::array<std::string_view, 6> kPresets = {"fig3",         "fig6", "fig7",
+                                                      "fig7-literal", "fig8", "swingup"};
 
 // a supervisor limit: absent means the simulator's automatic value; Degrees:
 // the file's unit is deg, the stored one rad (a bool, not the scale itself:
@@ -950,6 +951,8 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       try {
         s.config.rig = LoadRigFile(p);
         s.assumptions.push_back("rig: " + p.string());
+        // a swing-up's plan is its rig's: plan again for this one
+        if (s.config.controller.tracking) swingup::ReplanSwingup(s.config, swingup::SwingupSpec{});
       } catch (const InputError& e) {
         r.Add(fmt::format("{}: rig = \"{}\": {}", r.Where(*n), s.rig, e.what()));
       }

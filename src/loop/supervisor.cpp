@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cmath>
 
 #include "cpdip/core/error.hpp"
@@ -47,6 +48,8 @@ std::string_view ToString(TripReason r) {
       return "operator";
     case TripReason::kSilent:
       return "plant_silent";
+    case TripReason::kTracking:
+      return "tracking";
   }
   return "?";
 }
@@ -82,6 +85,17 @@ std::string Describe(const Trip& t) {
     case TripReason::kSilent:
       return fmt::format("plant silent: no valid measurement for {} periods (limit {}) {}", t.value,
                          t.limit, at);
+    case TripReason::kTracking: {
+      static constexpr std::array<const char*, 6> kNames = {"x",  "th1",  "th2",
+                                                            "xd", "th1d", "th2d"};
+      static constexpr std::array<const char*, 6> kUnits = {"m",   "rad",   "rad",
+                                                            "m/s", "rad/s", "rad/s"};
+      const int i = t.coordinate >= 0 && t.coordinate < 6 ? t.coordinate : 0;
+      return fmt::format(
+          "during the swing-up the estimated {} left the plan by {:.4f} {}, over the {} {} bound "
+          "{}",
+          kNames[i], t.value, kUnits[i], t.limit, kUnits[i], at);
+    }
   }
   return "?";
 }
@@ -98,6 +112,7 @@ void SupervisorLimits::Validate() const {
   check(cart_rate_m_per_s, "cart rate", "m/s");
   check(link_rate_rad_per_s, "link rate", "rad/s");
   check(stale_after_s, "stale after", "s");
+  for (int i = 0; i < 6; ++i) check(tracking_error[i], "tracking error bound", "(SI)");
 }
 
 Supervisor::Supervisor(const SupervisorLimits& limits) : limits_(limits) { limits_.Validate(); }

@@ -5,9 +5,12 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/paper/paper.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip {
-std::vector<std::string> PresetNames() { return {"fig3", "fig6", "fig7", "fig7-literal", "fig8"}; }
+std::vector<std::string> PresetNames() {
+  return {"fig3", "fig6", "fig7", "fig7-literal", "fig8", "swingup"};
+}
 
 SimulationConfig Preset(const std::string& name) {
   SimulationConfig c;
@@ -27,6 +30,11 @@ SimulationConfig Preset(const std::string& name) {
   } else if (name == "fig7-literal") {
     c.noise_variance << paper::kFig7CartNoiseVariance, paper::kFig7LinkNoiseVariance,
         paper::kFig7LinkNoiseVariance;
+  } else if (name == "swingup") {
+    // from hanging: the plan within the rig's limits, tracked through the
+    // rig's chain with Fig 7's noise, caught by eq 31's gain
+    c.noise_variance << 1e-6, paper::kFig7LinkNoiseVariance, paper::kFig7LinkNoiseVariance;
+    swingup::ApplySwingup(c, swingup::SwingupSpec{});
   } else if (name == "fig8") {
     c.controller.test_signal.impulse_amplitude_v = paper::kFig8ImpulseV;
     c.controller.test_signal.impulse_period_s = paper::kFig8ImpulsePeriodS;
@@ -48,10 +56,16 @@ std::vector<std::string> PresetAssumptions(const std::string& name) {
   };
   if (name == "fig3") {
     a.push_back("switch-on at [0, -0.3, 0.5, 0, 0, 0], the Fig 3 test; angle limit 60 deg");
+  } else if (name == "swingup") {
+    a.push_back(
+        "switch-on hanging at rest, [0, pi, 0, 0, 0, 0]; a 4 s plan within 80% of the rig's "
+        "max_voltage, the rail's half travel less 0.1 m and link rates of 10 rad/s (IPOPT), "
+        "tracked by a time-varying LQR (the paper's Q, R = 1) with the rates filtered on the "
+        "tracking error, then eq 31's gain; Fig 7's noise (docs/swingup.md)");
   } else {
     a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand)");
   }
-  if (name == "fig7") {
+  if (name == "fig7" || name == "swingup") {
     a.push_back(
         "noise variances 1e-6 m^2 (cart, docs/paper.md decision: 1 mm standard deviation), "
         "1e-5 rad^2 (links, as printed)");

@@ -29,6 +29,7 @@ ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
   p.period_s = s.period_s;
   p.max_slew_v_per_s = s.max_slew_v_per_s;
   p.test_signal = s.test_signal;
+  p.tracking = s.tracking;
   p.filters.cart_cutoff_hz = s.cart_cutoff_hz.value_or(p.filters.cart_cutoff_hz);
   p.filters.link_cutoff_hz = s.link_cutoff_hz.value_or(p.filters.link_cutoff_hz);
   p.filters.damping = s.damping.value_or(p.filters.damping);
@@ -70,6 +71,7 @@ SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& c) {
   l.cart_rate_m_per_s = s.cart_rate_m_per_s.value_or(l.cart_rate_m_per_s);
   l.link_rate_rad_per_s = s.link_rate_rad_per_s.value_or(l.link_rate_rad_per_s);
   l.stale_after_s = s.stale_after_s.value_or(10.0 * c.controller.period_s);
+  l.tracking_error = s.tracking_error.value_or(l.tracking_error);
   return l;
 }
 
@@ -95,6 +97,11 @@ void ValidateSimulation(const SimulationConfig& c) {
   if (!finite_pos(c.angle_limit_rad) || !finite_pos(EffectiveRailLimit(c))) {
     throw InputError("the angle limit and the rail limit must be finite and > 0");
   }
+  if (c.controller.tracking && c.plant != PlantForm::kEulerLagrange) {
+    throw InputError(
+        "a swing-up needs the Euler-Lagrange plant: the Brayton-Moser form holds for |th1|, "
+        "|th1 + th2| < pi/2 only");
+  }
   EffectivePlantParams(c).Validate();
   EffectiveControllerParams(c).Validate();
   EffectiveSupervisorLimits(c).Validate();
@@ -109,17 +116,20 @@ namespace {
 
 // the simulator's own verdict, from the true state: why the run ends here,
 // or null while it goes on (the text is built only for a fall)
-std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain) {
+// (during a swing-up the links pass through 180 deg: only the rail applies
+// until the catch)
+std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain,
+                                      bool swinging) {
   const double th12 = x[1] + x[2];
   if (left_domain) {
     return "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
   }
   if (!AllFinite(x)) return "the state is no longer finite";
-  if (std::abs(x[1]) > c.angle_limit_rad) {
+  if (!swinging && std::abs(x[1]) > c.angle_limit_rad) {
     return fmt::format("|th1| = {:.1f} deg passed the {:.1f} deg limit",
                        std::abs(x[1]) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
-  if (std::abs(th12) > c.angle_limit_rad) {
+  if (!swinging && std::abs(th12) > c.angle_limit_rad) {
     return fmt::format("|th1 + th2| = {:.1f} deg passed the {:.1f} deg limit",
                        std::abs(th12) / kRadPerDeg, c.angle_limit_rad / kRadPerDeg);
   }
@@ -150,7 +160,8 @@ class Run {
   bool Sample() {
     const double t = static_cast<double>(k_) * c_.controller.period_s;
     const State& x = plant_.state();
-    if (std::optional<std::string> reason = FallReason(c_, x, plant_.left_domain())) {
+    const bool swinging = controller_.params().tracking != nullptr && !controller_.caught();
+    if (std::optional<std::string> reason = FallReason(c_, x, plant_.left_domain(), swinging)) {
       result_.fell = true;
       result_.fell_at_s = t;
       result_.fell_reason = std::move(*reason);
@@ -158,6 +169,9 @@ class Run {
       return false;
     }
     const PeriodResult p = StepPeriod(plant_, controller_, supervisor_, k_ == 0, t);
+    if (p.output.planned != nullptr) {
+      tracking_error_ = tracking_error_.cwiseMax((x - *p.output.planned).cwiseAbs());
+    }
     recorder_.Add(t, x, p.u_v, p.measurement.positions, p.output.estimate,
                   p.output.saturated && supervisor_.state() == SupervisorState::kRunning);
     if (observer_ != nullptr && *observer_) {
@@ -191,6 +205,7 @@ class Run {
       result_.trip_detail = Describe(trip);
     }
     result_.final_state = plant_.state();
+    if (controller_.params().tracking) result_.tracking_error_max = tracking_error_;
     result_.summary = recorder_.Finish(result_.fell, c_.controller.period_s);
     result_.trajectory = std::move(recorder_.samples());
     return std::move(result_);
@@ -206,6 +221,7 @@ class Run {
   Recorder recorder_;
   long k_ = 0;
   bool done_ = false;
+  State tracking_error_ = State::Zero();
   SimulationResult result_;
 };
 

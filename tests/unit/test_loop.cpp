@@ -442,5 +442,66 @@ TEST(Loop, ThePeriodStepAllocatesNothing) {
   EXPECT_EQ(supervisor.state(), SupervisorState::kRunning);
 }
 
+// a swing-up's schedule (here a short made-up one: the catch comes at
+// period 300) through the period step: no allocation, before or after the
+// catch, and the hand-over at the schedule's end
+TEST(Loop, TheTrackingPeriodAllocatesNothingAndHandsOverAtTheEnd) {
+  SimulationConfig c = Preset("fig7");
+  auto s = std::make_shared<TrackingSchedule>();
+  const int n = 300;
+  for (int k = 0; k <= n; ++k) s->x.push_back(c.x0 * (1.0 - static_cast<double>(k) / n));
+  s->u.assign(n, 0.0);
+  s->K.assign(n, c.controller.K);
+  c.controller.tracking = s;
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  Controller controller(EffectiveControllerParams(c));
+  Supervisor supervisor(EffectiveSupervisorLimits(c));
+  supervisor.Arm();
+  const long before = g_allocations.load();
+  int planned = 0, caught_at = -1;
+  for (int k = 0; k < 1000; ++k) {
+    const PeriodResult p = StepPeriod(plant, controller, supervisor, k == 0, k * 1e-3);
+    planned += p.output.planned != nullptr;
+    if (caught_at < 0 && controller.caught()) caught_at = k;
+    plant.Advance(1e-3);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(planned, n);  // periods 0 .. n - 1 track the schedule
+  EXPECT_EQ(caught_at, n);
+  EXPECT_FALSE(supervisor.tripped()) << Describe(supervisor.trip());
+}
+
+// during a swing the angle window gives way to the tracking error, checked
+// per coordinate; after the catch (no planned state) the window holds again
+TEST(Supervisor, DuringASwingTheTrackingErrorTripsNotTheAngleWindow) {
+  SupervisorLimits l;
+  l.angle_window_rad = 0.5;
+  l.tracking_error << 0.1, 0.2, 0.2, 1.0, 2.0, 2.0;
+  Supervisor sup(l);
+  sup.Arm();
+  Measurement m;
+  ControllerOutput out;
+  out.estimate << 0.0, 3.0, 0.1, 0.0, 0.0, 0.0;  // hanging-ish: far outside the window
+  const State plan{0.0, 2.9, 0.0, 0.0, 0.0, 0.0};
+  out.planned = &plan;
+  EXPECT_EQ(sup.Check(m, out, 0.0).reason, TripReason::kNone);
+  out.estimate[1] = 3.25;  // 0.35 rad from the plan, over its 0.2 rad bound
+  const Trip t = sup.Check(m, out, 0.5);
+  EXPECT_EQ(t.reason, TripReason::kTracking);
+  EXPECT_EQ(t.coordinate, 1);
+  EXPECT_NEAR(t.value, 0.35, 1e-12);
+  EXPECT_EQ(t.limit, 0.2);
+  EXPECT_NE(Describe(t).find("th1 left the plan by 0.3500 rad"), std::string::npos) << Describe(t);
+  EXPECT_EQ(ToString(t.reason), "tracking");
+  EXPECT_EQ(sup.Update(m, out, 0.5), 0.0);  // latched at 0 V
+  EXPECT_TRUE(sup.tripped());
+  // the catch: no plan, the window again
+  Supervisor after(l);
+  after.Arm();
+  out.planned = nullptr;
+  out.estimate << 0.0, 0.6, 0.0, 0.0, 0.0, 0.0;
+  EXPECT_EQ(after.Check(m, out, 1.0).reason, TripReason::kAngleWindow);
+}
+
 }  // namespace
 }  // namespace cpdip

@@ -13,16 +13,21 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unsupported/Eigen/MatrixFunctions>
 #include "cli_run.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/dopri.hpp"
+#include "cpdip/paper/paper.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/actuator.hpp"
+#include "cpdip/sim/simulator.hpp"
 #include "cpdip/swingup/collocation.hpp"
 #include "cpdip/swingup/dynamics.hpp"
 #include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/tracking.hpp"
 #include "test_support.hpp"
 
 namespace cpdip {
@@ -246,6 +251,137 @@ TEST(SwingupPlan, BadRequestsAreInputErrors) {
   EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r), InputError);
 }
 
+// ------------------------------------------------------------ the tracking
+
+swingup::TrackingWeights SwingWeights() {
+  swingup::TrackingWeights w = swingup::TrackingWeights::Paper();
+  w.R = 1.0;  // the swing's R (docs/swingup.md): the paper's 0.01 outruns the filters
+  return w;
+}
+
+// The gains along the plan against a recursion written here: A, B by
+// central differences of the Euler-Lagrange model with the drive's law (not
+// the planner's AutoDiff model), the zero-order hold as the exponential of
+// the augmented matrix [[A, B], [0, 0]] Ts, and the Riccati step by hand
+// from the same terminal P, itself checked against the DARE's residual.
+TEST(SwingupTracking, GainsAreThoseOfAnIndependentRecursion) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  const swingup::TrackingWeights w = SwingWeights();
+  const auto schedule = swingup::TrackPlan(DefaultRig(), p, w);
+  const std::size_t n = p.x.size() - 1;
+  ASSERT_EQ(schedule->K.size(), n);
+  ASSERT_EQ(schedule->x.size(), n + 1);
+  const EulerLagrangeModel model(DefaultRig());
+  const Actuator drive{DefaultRig().actuator};
+  const auto f = [&](const State& x, double u) {
+    return State(model.Derivative(x, drive.Force(u, x[3])));
+  };
+  const auto zoh = [&](const State& x, double u) {
+    Eigen::Matrix<double, 7, 7> aug = Eigen::Matrix<double, 7, 7>::Zero();
+    const double hx = 1e-6, hu = 1e-5;
+    for (int i = 0; i < 6; ++i) {
+      State dp = x, dm = x;
+      dp[i] += hx;
+      dm[i] -= hx;
+      aug.block<6, 1>(0, i) = (f(dp, u) - f(dm, u)) / (2 * hx);
+    }
+    aug.block<6, 1>(0, 6) = (f(x, u + hu) - f(x, u - hu)) / (2 * hu);
+    const Eigen::Matrix<double, 7, 7> e = (aug * p.period_s).exp();
+    return std::pair<Matrix6, Vector6>(e.block<6, 6>(0, 0), e.block<6, 1>(0, 6));
+  };
+  Matrix6 P = swingup::UprightCostToGo(DefaultRig(), w, p.period_s);
+  {
+    // P solves the upright DARE: P = Q + F'PF - F'PG (R + G'PG)^-1 G'PF
+    const auto [F, G] = zoh(State::Zero(), 0.0);
+    const Eigen::Matrix<double, 1, 6> GtPF = G.transpose() * P * F;
+    const Matrix6 rhs =
+        w.Q + F.transpose() * P * F - GtPF.transpose() * GtPF / (w.R + G.dot(P * G));
+    // the DARE's residual relative to P: round-off of a well-conditioned solve
+    EXPECT_LT((rhs - P).norm() / P.norm(), 1e-9);
+  }
+  double worst = 0.0;
+  for (std::size_t j = n; j-- > 0;) {
+    const auto [F, G] = zoh(p.x[j], p.u[j]);
+    const Eigen::Matrix<double, 1, 6> GtP = G.transpose() * P;
+    const Gain K = (GtP * F) / (w.R + GtP.dot(G));
+    P = w.Q + F.transpose() * P * (F - G * K);
+    P = 0.5 * (P + P.transpose()).eval();
+    worst = std::max(worst, (K - schedule->K[j]).norm() / K.norm());
+  }
+  // central differences err by ~1e-9 relative (h = 1e-6 on states of order
+  // 1, round-off 1e-16 / 1e-6 = 1e-10, truncation h^2 = 1e-12 times the
+  // third derivative); 3000 steps of a stable backward recursion keep it
+  // within a few orders
+  EXPECT_LT(worst, 1e-6);
+  // and the stationary end: the last gain is the upright sampled LQR's
+  // (P at the end is the DARE's)
+}
+
+// The ideal loop (exact state, no limits) on the model the plan was made
+// for: the plan tracked to the integrator's difference (the plant's RK4 at
+// 0.25 ms against the plan's 0.125 ms) and, 10 s after the catch, upright
+// to 1e-6 rad (the issue's bound). The catch is eq 31's gain, whose slowest
+// closed-loop pair (-1.08 /s, `cpdip lqr --gain`) decays by 5e-3 in 5 s and
+// by 2e-5 in 10 s: 5 s leave the plan's end's ~1e-3 at the bound itself
+TEST(SwingupTracking, TheIdealLoopEndsUpright) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  const auto schedule = swingup::TrackPlan(DefaultRig(), p, SwingWeights());
+  SimulationConfig c = Preset("fig6");
+  c.controller.tracking = schedule;
+  c.x0 = p.x.front();
+  c.duration_s = p.duration_s + 10.0;
+  c.ideal = true;
+  const SimulationResult r = Simulate(c);
+  ASSERT_FALSE(r.fell) << r.fell_reason;
+  ASSERT_FALSE(r.tripped) << r.trip_detail;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < p.x.size(); ++k) {
+    worst = std::max({worst, std::abs(r.trajectory[k].x[1] - p.x[k][1]),
+                      std::abs(r.trajectory[k].x[2] - p.x[k][2])});
+  }
+  // the integrators differ by ~1e-4 rad over an interval of the plan; the
+  // feedback keeps the sum of them below 1e-2 rad
+  EXPECT_LT(worst, 1e-2);
+  EXPECT_LT(std::abs(r.final_state[1]), 1e-6);
+  EXPECT_LT(std::abs(r.final_state[2]), 1e-6);
+  EXPECT_LT(std::abs(r.final_state[0]), 1e-5);
+}
+
+SimulationResult FullChainSwing(bool filter_tracking_error) {
+  const swingup::Plan& p = BuiltInPlan();
+  auto schedule =
+      std::make_shared<TrackingSchedule>(*swingup::TrackPlan(DefaultRig(), p, SwingWeights()));
+  schedule->filter_tracking_error = filter_tracking_error;
+  SimulationConfig c = Preset("fig7");  // the paper's noise, the encoders, the filters, 10 V
+  c.controller.tracking = schedule;
+  c.x0 = p.x.front();
+  c.duration_s = p.duration_s + 5.0;
+  return Simulate(c);
+}
+
+// The rig's signal chain (encoders, eq 32 filters on the tracking error,
+// Fig 7's noise, +-10 V) swings up and balances: the criterion of `roa`
+// at T + 5 s (both links within 1 deg, the cart within 5 cm)
+TEST(SwingupTracking, TheFullChainEndsBalanced) {
+  const SimulationResult r = FullChainSwing(true);
+  ASSERT_FALSE(r.fell) << r.fell_reason;
+  ASSERT_FALSE(r.tripped) << r.trip_detail;
+  EXPECT_LT(std::abs(r.final_state[1]), 1.0 * kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1.0 * kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[0]), 0.05);
+}
+
+// Why the filters run on the tracking error: on the readings themselves,
+// eq 32's 10 Hz filters lag the swing's rates (about 2 zeta / Wc = 29 ms),
+// the feedback acts on stale rates and the cart runs off the rail
+TEST(SwingupTracking, FiltersOnTheReadingsLoseThePlan) {
+  const SimulationResult r = FullChainSwing(false);
+  EXPECT_TRUE(r.fell);
+  EXPECT_NE(r.fell_reason.find("rail"), std::string::npos) << r.fell_reason;
+}
+
 // ------------------------------------------------------------ the command
 
 // `cpdip swingup plan` as a user runs it: the JSON keys of the issue, the
@@ -336,6 +472,34 @@ TEST(CliSwingup, BadOptionsExitTwo) {
   }
   EXPECT_EQ(testing::RunCli("swingup").code, 2);
   EXPECT_EQ(testing::RunCli("swingup nothing").code, 2);
+}
+
+// `cpdip simulate --preset swingup` on the built-in rig and on
+// rigs/swingup.toml (the built-in rig with a 2 N/V drive, and otherwise
+// key for key the built-in one): both swing up and end balanced, and the
+// JSON says how far the run strayed from its plan
+TEST(CliSwingup, SimulatePresetSwingsUpOnBothRigs) {
+  const Rig strong =
+      LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "swingup.toml");
+  Rig expected = DefaultRig();
+  expected.actuator.newton_per_volt = 2.0;
+  EXPECT_EQ(FormatRig(strong, false).substr(FormatRig(strong, false).find("[cart]")),
+            FormatRig(expected, false).substr(FormatRig(expected, false).find("[cart]")));
+  for (const std::string& params :
+       {std::string(), " --params " + std::string(CPDIP_SOURCE_DIR) + "/rigs/swingup.toml"}) {
+    const testing::Result r = testing::RunCli("simulate --preset swingup --json" + params);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_FALSE(j["fell"].get<bool>()) << params << j["fell_reason"];
+    EXPECT_FALSE(j["tripped"].get<bool>()) << params << j["trip_detail"];
+    ASSERT_TRUE(j["swingup"].is_object()) << params;
+    EXPECT_TRUE(j["swingup"]["balanced"].get<bool>()) << params << j["swingup"].dump();
+    EXPECT_EQ(j["swingup"]["plan_duration_s"].get<double>(), 4.0);
+    // it started hanging: th1 went from 180 deg to 0
+    EXPECT_GT(j["ranges"]["th1_deg"][1].get<double>(), 179.0);
+    // the tracking error stayed well inside the supervisor's bounds
+    EXPECT_LT(j["swingup"]["tracking_error_max"]["th1_rad"].get<double>(), 0.25) << params;
+  }
 }
 
 }  // namespace

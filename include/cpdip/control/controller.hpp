@@ -25,6 +25,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <vector>
 
 #include "cpdip/control/derivative_filter.hpp"
 #include "cpdip/core/types.hpp"
@@ -64,6 +66,30 @@ struct TestSignal {
   }
 };
 
+/// A time-varying law along a planned motion (the swing-up, docs/swingup.md),
+/// sampled at the controller's period: for the k-th period after Reset,
+/// k = 0 .. samples() - 1,
+///
+///   u_k = u[k] - K[k] (xh_k - x[k])
+///
+/// and from period samples() on the stationary law of ControllerParams (the
+/// catch). Built before the loop starts (swingup::TrackPlan); constant
+/// after, shared by the copies of the parameters.
+struct TrackingSchedule {
+  double period_s = 1e-3;  ///< the samples' spacing: the controller's period
+  std::vector<State> x;    ///< samples() + 1 planned states; the last is where the plan ends
+  std::vector<double> u;   ///< samples() planned commands, V
+  std::vector<Gain> K;     ///< samples() gains on xh - x[k]
+  /// true: the rates are estimated on the tracking error, x_plan_d +
+  /// H(y - y_plan); false: eq 32's filters on the readings, H(y), as when
+  /// balancing (their lag at swing-up speeds is what the first avoids)
+  bool filter_tracking_error = true;
+  int samples() const { return static_cast<int>(u.size()); }
+  /// InputError unless the sizes agree, every number is finite, there is at
+  /// least one sample and the period is `period_s`.
+  void Validate(double controller_period_s) const;
+};
+
 /// Everything constant about the controller. Units in the names, SI inside.
 struct ControllerParams {
   Gain K = Gain::Zero();        ///< u = -K (xh - x_ref), V per SI state unit
@@ -79,6 +105,11 @@ struct ControllerParams {
   /// metres or radians per count of each encoder, for measurements in counts
   Eigen::Vector3d resolution = Eigen::Vector3d::Ones();
   TestSignal test_signal;
+  /// A swing-up's schedule, tracked from the first period after Reset, then
+  /// the law above; null: the law above from the start. Its rates are
+  /// estimated on the tracking error: xh = [y, x_plan_d + H(y - y_plan)],
+  /// eq 32's filters on a small, slow signal instead of the swing itself.
+  std::shared_ptr<const TrackingSchedule> tracking;
 
   /// The rig's part of the controller: its [filters], [actuator] max_voltage
   /// and the encoders' resolutions; K = 0, x_ref = 0, Ts = 1 ms.
@@ -96,6 +127,9 @@ struct ControllerOutput {
   double u_v = 0.0;
   State estimate = State::Zero();
   bool saturated = false;
+  /// while a schedule is tracked: the planned state of this period (the
+  /// supervisor checks the tracking error against it); null otherwise
+  const State* planned = nullptr;
 };
 
 class Controller {
@@ -109,6 +143,9 @@ class Controller {
   void Reset(const Measurement& first) noexcept;
   /// One sample period: the estimate, the law, the limits.
   ControllerOutput Step(const Measurement& m) noexcept;
+  /// With a schedule: whether its end has been reached (the stationary law
+  /// holds from then on); false without one.
+  bool caught() const noexcept { return memory_.caught; }
 
   /// The law alone: -K (xh - x_ref), before any limit. The ideal loop and
   /// Step evaluate exactly this expression, summed in a fixed order: the
@@ -130,9 +167,25 @@ class Controller {
  private:
   const ControllerParams params_;
   // working memory
+  ControllerOutput StepTracking(const Measurement& m) noexcept;
+  /// the slew and range limits on the law's v: out.u_v, out.saturated
+  void Limit(double v, ControllerOutput& out) noexcept {
+    double u = v;
+    if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
+      const double step = params_.max_slew_v_per_s * params_.period_s;
+      u = std::clamp(u, memory_.last_u_v - step, memory_.last_u_v + step);
+    }
+    u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
+    out.u_v = u;
+    out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
+    memory_.last_u_v = u;
+  }
+
   struct Memory {
     DerivativeFilter x, th1, th2;
     double last_u_v = 0.0;
+    std::int64_t period = 0;  ///< periods since Reset (the schedule's index)
+    bool caught = false;      ///< the schedule has ended
   } memory_;
 };
 
@@ -142,13 +195,78 @@ inline void Controller::Reset(const Measurement& first) noexcept {
   const Eigen::Vector3d y = first.in_counts
                                 ? Eigen::Vector3d(first.positions.cwiseProduct(params_.resolution))
                                 : first.positions;
+  memory_.last_u_v = 0.0;
+  memory_.period = 0;
+  memory_.caught = false;
+  if (params_.tracking && params_.tracking->filter_tracking_error) {
+    // the filters on the tracking error, at rest on the first period's
+    const State& r = params_.tracking->x.front();
+    memory_.x.Reset(y[0] - r[0]);
+    memory_.th1.Reset(y[1] - r[1]);
+    memory_.th2.Reset(y[2] - r[2]);
+    return;
+  }
   memory_.x.Reset(y[0]);
   memory_.th1.Reset(y[1]);
   memory_.th2.Reset(y[2]);
-  memory_.last_u_v = 0.0;
+}
+
+// The swing: the period's sample of the schedule (or, once it has ended,
+// its last state as the filters' reference and the stationary law). The
+// period count, not the measurement's time, indexes it: the loop calls Step
+// once a period, with a predicted measurement when the plant is silent.
+[[gnu::always_inline]] inline ControllerOutput Controller::StepTracking(
+    const Measurement& m) noexcept {
+  const TrackingSchedule& s = *params_.tracking;
+  const std::int64_t n = s.samples();
+  const std::int64_t k = memory_.period < n ? memory_.period : n;
+  memory_.caught = k >= n;
+  if (memory_.period <= n) ++memory_.period;
+  const State& r = s.x[static_cast<std::size_t>(k)];
+  ControllerOutput out;
+  // the estimate as scalars (as Step's: a vector written element by element
+  // and read back whole stalls store-to-load forwarding)
+  double e[6];
+  if (params_.full_state) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int i = 0; i < 6; ++i) e[i] = m.has_full_state ? m.full_state[i] : nan;
+  } else {
+    const double* res = params_.resolution.data();
+    e[0] = m.in_counts ? m.positions[0] * res[0] : m.positions[0];
+    e[1] = m.in_counts ? m.positions[1] * res[1] : m.positions[1];
+    e[2] = m.in_counts ? m.positions[2] * res[2] : m.positions[2];
+    if (s.filter_tracking_error) {
+      e[3] = r[3] + memory_.x.Step(e[0] - r[0]);
+      e[4] = r[4] + memory_.th1.Step(e[1] - r[1]);
+      e[5] = r[5] + memory_.th2.Step(e[2] - r[2]);
+    } else {
+      e[3] = memory_.x.Step(e[0]);
+      e[4] = memory_.th1.Step(e[1]);
+      e[5] = memory_.th2.Step(e[2]);
+    }
+  }
+  out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
+  double v;
+  if (memory_.caught) {
+    v = Law(params_, e[0], e[1], e[2], e[3], e[4], e[5]);
+  } else {
+    const double* K = s.K[static_cast<std::size_t>(k)].data();
+    const double even = (K[4] * (e[4] - r[4]) + K[2] * (e[2] - r[2])) + K[0] * (e[0] - r[0]);
+    const double odd = (K[5] * (e[5] - r[5]) + K[3] * (e[3] - r[3])) + K[1] * (e[1] - r[1]);
+    v = s.u[static_cast<std::size_t>(k)] - (even + odd);
+    out.planned = &r;
+  }
+  if (params_.full_state) {
+    out.u_v = v;
+    memory_.last_u_v = v;
+    return out;
+  }
+  Limit(v, out);
+  return out;
 }
 
 inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
+  if (params_.tracking) return StepTracking(m);
   ControllerOutput out;
   if (params_.full_state) {
     // the ideal loop: exact state, the law alone (no limit, no test signal);
@@ -174,15 +292,7 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   out.estimate << x, th1, th2, xd, th1d, th2d;
   // the law, the test signal, then the slew and range limits
   const double v = Law(params_, x, th1, th2, xd, th1d, th2d) + params_.test_signal.VoltageAt(m.t_s);
-  double u = v;
-  if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
-    const double step = params_.max_slew_v_per_s * params_.period_s;
-    u = std::clamp(u, memory_.last_u_v - step, memory_.last_u_v + step);
-  }
-  u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
-  out.u_v = u;
-  out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
-  memory_.last_u_v = u;
+  Limit(v, out);
   return out;
 }
 

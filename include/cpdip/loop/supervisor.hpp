@@ -46,6 +46,7 @@ enum class TripReason {
   kOverrun,   ///< the loop missed its deadlines (the runtime trips it)
   kOperator,  ///< a stop asked for from outside
   kSilent,    ///< a network plant sent no valid measurement for too long
+  kTracking,  ///< during a swing-up, the estimate left the plan by more than its bound
 };
 
 std::string_view ToString(SupervisorState s);
@@ -58,6 +59,11 @@ struct SupervisorLimits {
   double cart_rate_m_per_s = std::numeric_limits<double>::infinity();
   double link_rate_rad_per_s = std::numeric_limits<double>::infinity();
   double stale_after_s = std::numeric_limits<double>::infinity();
+  /// During a swing-up (a controller output with a planned state): the
+  /// largest |xh_i - x_plan_i| per coordinate, m and rad, m/s and rad/s. The
+  /// angle window does not apply then (the links pass through 180 deg);
+  /// the cart travel and the rates do.
+  State tracking_error = State::Constant(std::numeric_limits<double>::infinity());
   /// InputError unless every limit is > 0 (NaN refused).
   void Validate() const;
 };
@@ -67,6 +73,7 @@ struct Trip {
   double t_s = 0.0;    ///< the loop's time of the trip
   double value = 0.0;  ///< what passed the limit (|x̂|, an angle, a rate, an age)
   double limit = 0.0;
+  int coordinate = -1;  ///< kTracking: which of [x, th1, th2, xd, th1d, th2d]
 };
 /// "estimated |th1| = 31.2 deg passed the 30 deg window at 0.512 s", etc.
 std::string Describe(const Trip& trip);
@@ -116,9 +123,19 @@ inline Trip Supervisor::Check(const Measurement& m, const ControllerOutput& out,
   if (std::abs(e[0]) > l.cart_travel_m) {
     return trip(TripReason::kCartTravel, std::abs(e[0]), l.cart_travel_m);
   }
-  for (const double angle : {e[1], e[1] + e[2]}) {
-    if (std::abs(angle) > l.angle_window_rad) {
-      return trip(TripReason::kAngleWindow, std::abs(angle), l.angle_window_rad);
+  if (out.planned) {
+    // a swing: the estimate against the plan, coordinate by coordinate
+    for (int i = 0; i < 6; ++i) {
+      const double err = std::abs(e[i] - (*out.planned)[i]);
+      if (err > l.tracking_error[i]) {
+        return Trip{TripReason::kTracking, now_s, err, l.tracking_error[i], i};
+      }
+    }
+  } else {
+    for (const double angle : {e[1], e[1] + e[2]}) {
+      if (std::abs(angle) > l.angle_window_rad) {
+        return trip(TripReason::kAngleWindow, std::abs(angle), l.angle_window_rad);
+      }
     }
   }
   if (std::abs(e[3]) > l.cart_rate_m_per_s) {

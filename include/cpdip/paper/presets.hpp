@@ -11,7 +11,7 @@
 
 namespace cpdip {
 
-/// "fig3", "fig6", "fig7", "fig7-literal", "fig8".
+/// "fig3", "fig6", "fig7", "fig7-literal", "fig8", "swingup" (from hanging, docs/swingup.md).
 std::vector<std::string> PresetNames();
 /// The preset's configuration; InputError naming the presets otherwise.
 SimulationConfig Preset(const std::string& name);

@@ -46,6 +46,7 @@ namespace cpdip {
 struct SupervisorConfig {
   std::optional<double> cart_travel_m, angle_window_rad, cart_rate_m_per_s, link_rate_rad_per_s,
       stale_after_s;
+  std::optional<State> tracking_error;  ///< during a swing-up; absent: none
 };
 
 /// The controller of a simulation: the law, its period and limits. The rig
@@ -60,6 +61,9 @@ struct ControllerSettings {
   TestSignal test_signal;  ///< added to the command before its limit (Fig 8)
   std::optional<double> cart_cutoff_hz, link_cutoff_hz, damping;  ///< absent: the rig's
   std::optional<double> max_voltage_v;                            ///< absent: the rig's
+  /// a swing-up's schedule, tracked from t = 0, then the law above (the
+  /// catch); null: the law above throughout
+  std::shared_ptr<const TrackingSchedule> tracking;
 };
 
 struct SimulationConfig {
@@ -100,6 +104,9 @@ struct SimulationResult {
   std::optional<double> fell_at_s;
   std::string fell_reason;
   bool tripped = false;  ///< the supervisor tripped (on the estimate)
+  /// a swing-up: the largest |x - x_plan| of the true state per coordinate
+  /// over the periods that tracked the plan (absent without one)
+  std::optional<State> tracking_error_max;
   std::optional<double> trip_at_s;
   std::string trip_reason;  ///< ToString(TripReason), e.g. "angle_window"
   std::string trip_detail;  ///< Describe(trip)

@@ -1,0 +1,65 @@
+#pragma once
+/// @file
+/// A swing-up as the loop runs it: the plan for a rig, its tracking
+/// schedule, and the simulation's configuration that starts hanging, tracks
+/// the plan and catches (`--preset swingup`, docs/swingup.md).
+
+#include <limits>
+#include <optional>
+
+#include "cpdip/core/types.hpp"
+#include "cpdip/sim/simulator.hpp"
+#include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/tracking.hpp"
+
+namespace cpdip::swingup {
+
+/// What a swing-up is made of; every field has the default the preset uses.
+struct SwingupSpec {
+  double duration_s = 4.0;  ///< the plan's T, s
+  bool min_time = false;    ///< the shortest T instead
+  int intervals = 150;      ///< collocation intervals
+  double max_link_rate_rad_s = kTrackableLinkRate;
+  double max_cart_speed_m_s = std::numeric_limits<double>::infinity();
+  double rail_margin_m = 0.1;
+  /// the plan's command stays within this fraction of the rig's
+  /// max_voltage, the rest left to the feedback: a plan at the limit
+  /// leaves none, and 5% off in the masses then fails 3 swings in 4
+  /// (docs/swingup.md)
+  double voltage_headroom = 0.8;
+  /// the tracking's Q diagonal (absent: the paper's) and R: 1, not the
+  /// paper's 0.01, whose gains (165 V/rad on th1) outrun eq 32's filters
+  std::optional<Vector6> q;
+  double r = 1.0;
+  /// the rates on the tracking error (true) or eq 32's filters on the readings
+  bool filter_tracking_error = true;
+  double settle_s = 5.0;  ///< the run goes on this long after the plan's end
+  /// the supervisor's bound on |xh - x_plan| during the swing, per
+  /// coordinate (m, rad, rad, m/s, rad/s, rad/s): ten times and more what
+  /// the full chain with Fig 7's noise shows (0.025 m, 0.02 rad, 0.6 rad/s)
+  State tracking_bound = (State() << 0.15, 0.5, 0.5, 1.5, 6.0, 6.0).finished();
+
+  PlanRequest Request(const Rig& rig) const;  ///< the plan's request for `rig`
+  TrackingWeights Weights() const;
+};
+
+struct SwingupBuild {
+  Plan plan;
+  std::shared_ptr<const TrackingSchedule> schedule;
+};
+
+/// Plans for `rig` and derives the schedule. Throws InputError when no plan
+/// exists within the rig's limits (saying so and naming `cpdip swingup plan`).
+SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec);
+
+/// Makes `config` a swing-up of its rig: the schedule, the start at the
+/// hanging rest, the duration T + settle, the supervisor's tracking bound;
+/// the stationary gain and everything else stay (the catch is that gain).
+/// Returns the plan.
+Plan ApplySwingup(SimulationConfig& config, const SwingupSpec& spec);
+
+/// Only the schedule again, for the config's rig (a scenario that changed
+/// the rig or the spec after the preset); x0 and the duration stay.
+void ReplanSwingup(SimulationConfig& config, const SwingupSpec& spec);
+
+}  // namespace cpdip::swingup

@@ -1,0 +1,66 @@
+#include "cpdip/swingup/setup.hpp"
+
+#include <fmt/format.h>
+
+#include <numbers>
+
+#include "cpdip/core/error.hpp"
+
+namespace cpdip::swingup {
+
+PlanRequest SwingupSpec::Request(const Rig& rig) const {
+  PlanRequest r;
+  r.duration_s = duration_s;
+  r.min_time = min_time;
+  r.intervals = intervals;
+  r.limits = LimitsOf(rig);
+  r.limits.max_link_rate_rad_s = max_link_rate_rad_s;
+  r.limits.max_cart_speed_m_s = max_cart_speed_m_s;
+  r.limits.rail_margin_m = rail_margin_m;
+  r.limits.max_voltage_v *= voltage_headroom;
+  return r;
+}
+
+TrackingWeights SwingupSpec::Weights() const {
+  TrackingWeights w = TrackingWeights::Paper();
+  if (q) w.Q = q->asDiagonal();
+  w.R = r;
+  return w;
+}
+
+SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
+  if (!(spec.settle_s >= 0.0) || !(spec.settle_s <= 1e4)) {
+    throw InputError(fmt::format("swing-up: settle = {} s: expected 0 .. 1e4 s", spec.settle_s));
+  }
+  if (!(spec.tracking_bound.array() > 0.0).all()) {
+    throw InputError("swing-up: every tracking bound must be > 0 (inf: none)");
+  }
+  SwingupBuild b;
+  b.plan = PlanSwingUp(rig, spec.Request(rig));
+  if (!b.plan.feasible) {
+    throw InputError(fmt::format(
+        "swing-up: no plan within the rig's limits for \"{}\" (IPOPT: {}); `cpdip swingup plan "
+        "--params RIG` says what voltage or rail would do",
+        rig.name, b.plan.solver.status));
+  }
+  auto schedule = std::make_shared<TrackingSchedule>(*TrackPlan(rig, b.plan, spec.Weights()));
+  schedule->filter_tracking_error = spec.filter_tracking_error;
+  b.schedule = std::move(schedule);
+  return b;
+}
+
+Plan ApplySwingup(SimulationConfig& c, const SwingupSpec& spec) {
+  SwingupBuild b = BuildSwingup(c.rig, spec);
+  c.controller.tracking = b.schedule;
+  c.x0 = b.plan.x.front();
+  c.duration_s = b.plan.duration_s + spec.settle_s;
+  c.supervisor.tracking_error = spec.tracking_bound;
+  return std::move(b.plan);
+}
+
+void ReplanSwingup(SimulationConfig& c, const SwingupSpec& spec) {
+  c.controller.tracking = BuildSwingup(c.rig, spec).schedule;
+  c.supervisor.tracking_error = spec.tracking_bound;
+}
+
+}  // namespace cpdip::swingup
