@@ -16,7 +16,7 @@
   const deg = 180 / Math.PI;
   const buf = { t: [], x: [], th1: [], th2: [], u: [] };
   const tim = { t: [], latency: [], compute: [] };
-  let geometry = { link1: 0.32, link2: 0.3, rail: 0.5 };
+  let geometry = { link1: 0.32, link2: 0.3, rail: 0.5, below: false };
   let dirty = false;
 
   // ---- charts ----
@@ -52,6 +52,8 @@
   const parts = {};
   function buildScene() {
     scene.textContent = '';
+    // a swing-up starts hanging: room below the rail as well as above it
+    scene.setAttribute('viewBox', `0 0 800 ${geometry.below ? 520 : 300}`);
     ppm = Math.min(800 / (2.4 * geometry.rail), 230 / (geometry.link1 + geometry.link2) / 1.05);
     X = (x) => 400 + x * ppm;
     mk('line', { x1: X(-geometry.rail), y1: ground + 14, x2: X(geometry.rail), y2: ground + 14, class: 'rail' });
@@ -120,7 +122,7 @@
       if (m.op === 'serverInfo') {
         const md = m.metadata || {};
         $('title').textContent = `cpdip live: ${md.command || m.name}`;
-        if (md.link1_length_m) geometry = { link1: +md.link1_length_m, link2: +md.link2_length_m, rail: +md.rail_limit_m };
+        if (md.link1_length_m) geometry = { link1: +md.link1_length_m, link2: +md.link2_length_m, rail: +md.rail_limit_m, below: md.swingup === 'true' };
         buildScene();
         if (md.control === 'true') {
           $('control').hidden = false;

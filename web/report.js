@@ -428,7 +428,12 @@
     const ranges = data.reproduce.stages.simulation;
     for (const g of data.experiments) {
       const s = section(g.id, `${g.figure}: ${g.title}`, null);
-      const status = g.runs.map((r) => `${r.label}: ${r.fell ? `fell at ${num(r.fell_at_s)} s (${r.fell_reason})` : `balanced ${r.duration_s} s`}`).join('; ');
+      const outcome = (r) => (r.fell ? `fell at ${num(r.fell_at_s)} s (${r.fell_reason})` : `balanced ${r.duration_s} s`);
+      const swing = (r) => (r.id === 'swingup-plan'
+        ? `the plan: ${num(r.duration_s)} s, peak |u| ${num(r.max_abs_u_v)} V, peak |x| ${num(r.max_abs_x_m)} m`
+        : `${r.label}: ${r.fell ? outcome(r) : `swung up and ${outcome(r)}`}` +
+          (r.tracking_error_max ? `, at most ${num(r.tracking_error_max.x_m)} m, ${num(r.tracking_error_max.th1_rad)} rad (th1) and ${num(r.tracking_error_max.th2_rad)} rad (th2) from the plan` : ''));
+      const status = g.runs.map((r) => (g.id === 'swingup' ? swing(r) : `${r.label}: ${outcome(r)}`)).join('; ');
       s.append(el('p', { class: 'lead', text: status + '. Every sample is in ' + g.runs.map((r) => r.csv).join(', ') + ' beside this page.' }));
       for (const col of ['x', 'th1', 'th2', 'u']) {
         const d = DISPLAY[col];
@@ -439,7 +444,7 @@
           scale: d.scale,
           band,
           sync: g.id,
-          caption: band ? "grey band: the range the paper measured on the rig" : null,
+          caption: band ? (g.band_caption || 'grey band: the range the paper measured on the rig') : null,
           runs: g.runs.map((r) => ({ label: r.label, csv: r.csv, column: col, t: r.series.t, y: r.series[col] })),
         });
       }
@@ -542,10 +547,14 @@
     const clock = el('span', { id: 'anim-clock', class: 'clock', text: 't = 0.000 s' });
     controls.append(select, play, slider, clock);
     s.append(controls);
-    const Wd = 800, Hd = 340;
+    // a run that passes below the rail (a swing-up from hanging) needs room
+    // under it as well as over it
+    const swings = runs.some((r) => r.frames.th1.some((a) => Math.abs(a) > Math.PI / 2));
+    const Wd = 800, Hd = swings ? 560 : 340;
     const scene = svg('svg', { viewBox: `0 0 ${Wd} ${Hd}`, class: 'scene', id: 'anim-scene' });
-    const ppm = Math.min(Wd / (2.4 * geo.rail_limit_m), (Hd - 60) / (geo.link1_length_m + geo.link2_length_m) / 1.05);
-    const ground = Hd - 40;
+    const reach = geo.link1_length_m + geo.link2_length_m;
+    const ppm = Math.min(Wd / (2.4 * geo.rail_limit_m), (swings ? (Hd - 80) / 2 : Hd - 60) / reach / 1.05);
+    const ground = swings ? Hd / 2 : Hd - 40;
     const X = (x) => Wd / 2 + x * ppm;
     scene.append(svg('line', { x1: X(-geo.rail_limit_m), y1: ground + 14, x2: X(geo.rail_limit_m), y2: ground + 14, class: 'rail' }));
     for (const e of [-geo.rail_limit_m, geo.rail_limit_m]) scene.append(svg('line', { x1: X(e), y1: ground + 4, x2: X(e), y2: ground + 24, class: 'railend' }));

@@ -9,7 +9,6 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
-#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip::cli {
 
@@ -47,9 +46,13 @@ Rig LoadRigOption(const std::string& path) {
   return path.empty() ? DefaultRig() : LoadRigFile(path);
 }
 
-void SetRigOption(SimulationConfig& config, const std::string& path) {
-  config.rig = LoadRigOption(path);
-  if (config.controller.tracking) swingup::ReplanSwingup(config, swingup::SwingupSpec{});
+void SetRigOption(Scenario& scenario, const std::string& path) {
+  ReplaceRig(scenario, LoadRigOption(path));
+}
+
+nlohmann::json StateJson(const Eigen::Matrix<double, 6, 1>& v) {
+  return {{"x_m", v[0]},    {"th1_rad", v[1]},    {"th2_rad", v[2]},
+          {"xd_m_s", v[3]}, {"th1d_rad_s", v[4]}, {"th2d_rad_s", v[5]}};
 }
 
 void CheckFinite(const nlohmann::json& j, const std::string& where) {

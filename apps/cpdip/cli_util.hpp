@@ -24,8 +24,8 @@ std::vector<double> ParseNumberList(std::string_view option, std::string_view te
 /// The rig of `--params FILE`, or the built-in default when `path` is empty.
 Rig LoadRigOption(const std::string& path);
 /// `--params FILE` over a scenario: its rig replaced, and a swing-up's plan
-/// and gains made again for that rig (a plan is its rig's).
-void SetRigOption(SimulationConfig& config, const std::string& path);
+/// and gains made again for that rig (ReplaceRig: a plan is its rig's).
+void SetRigOption(Scenario& scenario, const std::string& path);
 
 /// The scenario of a file or a preset (fig6 when neither), with the
 /// --gain, --x0, --duration and --ideal overrides of `simulate` (empty or
@@ -51,7 +51,10 @@ void EmitJson(const nlohmann::json& doc);
 /// number in `j` that is not finite.
 void CheckFinite(const nlohmann::json& j, const std::string& where);
 
-nlohmann::json ToJson(const Eigen::MatrixXd& m);      ///< rows of numbers
+nlohmann::json ToJson(const Eigen::MatrixXd& m);  ///< rows of numbers
+/// {"x_m", "th1_rad", "th2_rad", "xd_m_s", "th1d_rad_s", "th2d_rad_s"}: a
+/// state-sized quantity (a tracking error) by coordinate, in SI
+nlohmann::json StateJson(const Eigen::Matrix<double, 6, 1>& v);
 nlohmann::json VectorJson(const Eigen::VectorXd& v);  ///< a flat list
 nlohmann::json EigenvaluesJson(const std::vector<std::complex<double>>& eig);
 

@@ -29,6 +29,7 @@ struct Common {
   bool ideal = false, json = false;
   int threads = 0;
   double horizon_s = 10.0, fall_deg = 90.0, settle_deg = 1.0, settle_cart_m = 0.05;
+  CLI::Option* horizon_option = nullptr;  // given or not: a swing-up's default is its own
 };
 
 void AddCommon(CLI::App* c, Common& o) {
@@ -39,7 +40,9 @@ void AddCommon(CLI::App* c, Common& o) {
   c->add_flag("--ideal", o.ideal,
               "the ideal loop: exact full-state feedback, no saturation, no rail; otherwise the "
               "scenario's signal chain, +-10 V and rail");
-  c->add_option("--horizon", o.horizon_s, "the criterion's T: judged at this time, s (default 10)");
+  o.horizon_option = c->add_option(
+      "--horizon", o.horizon_s,
+      "the criterion's T: judged at this time, s (default 10; a swing-up: its plan + 5 s)");
   c->add_option("--fall-angle", o.fall_deg,
                 "the criterion: a link beyond this from upright has fallen, deg (default 90)");
   c->add_option("--settle-angle", o.settle_deg,
@@ -80,8 +83,12 @@ struct Prepared {
 Prepared Prepare(const Common& o) {
   Prepared p;
   p.scenario = ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal);
-  if (!o.params.empty()) SetRigOption(p.scenario.config, o.params);
+  if (!o.params.empty()) SetRigOption(p.scenario, o.params);
   p.criterion = MakeCriterion(o);
+  // a swing-up is judged at its own end: caught and balanced at T + settle
+  if (p.scenario.config.controller.tracking && o.horizon_option && o.horizon_option->count() == 0) {
+    p.criterion.horizon_s = p.scenario.config.duration_s;
+  }
   p.base = JudgedConfig(p.scenario.config, p.criterion);
   ValidateSimulation(p.base);
   if (!o.out.empty() && ClusterRoot()) {

@@ -28,11 +28,13 @@
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/decimate.hpp"
+#include "cpdip/io/plan_file.hpp"
 #include "cpdip/io/trajectory_file.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "cpdip/swingup/setup.hpp"
 #include "report.hpp"
 #include "reproduce.hpp"
 #include "simulate_report.hpp"
@@ -93,6 +95,20 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
   add("fig7", "fig7", "simulated", "fig7", false);
   add("fig7-literal", "fig7-literal", "simulated", "fig7-literal", false);
   add("fig8", "fig8", "simulated", "fig8", false);
+  // the swing-up for this rig (docs/swingup.md); none when no plan exists
+  // within its limits (the section is left out)
+  std::optional<swingup::Plan> plan;
+  {
+    SimulationConfig c = Preset("fig7");  // the swing-up preset's chain, this rig
+    c.rig = rig;
+    try {
+      plan = swingup::ApplySwingup(c, swingup::SwingupSpec{});
+      c.record = true;
+      runs.push_back({"swingup", "swingup", "simulated (Fig 7's noise)", c});
+    } catch (const InputError&) {
+      plan.reset();
+    }
+  }
   std::vector<SimulationConfig> configs;
   for (const ExperimentRun& r : runs) configs.push_back(r.config);
   const std::vector<SimulationResult> results = SimulateBatch(configs, 0);
@@ -108,9 +124,30 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
       {"fig7", "Fig. 7", "balancing with noise added to the measurements"},
       {"fig7-literal", "Fig. 7 (literal)", "Fig. 7 with the cart noise as printed (erratum 11)"},
       {"fig8", "Fig. 8", "balancing under 1 V impulses every 4 s"},
+      {"swingup", "Swing-up",
+       "from hanging: the plan within the rig's limits beside the simulated run"},
+  };
+  // a run's page data from its CSV: the series and the animation's frames
+  const auto view = [&](nlohmann::json& jr, const std::string& name) {
+    std::size_t rows = 0;
+    jr["series"] =
+        PageSeries(dir / name, {"t", "x", "th1", "th2", "u"}, {"x", "th1", "th2", "u"}, &rows);
+    jr["rows"] = rows;
+    // the animation's frames: every kFrameStride-th whole sample
+    const CsvColumns f =
+        ReadCsvColumns(dir / name, std::vector<std::string>{"t", "x", "th1", "th2"});
+    nlohmann::json frames = {{"t", nlohmann::json::array()},
+                             {"x", nlohmann::json::array()},
+                             {"th1", nlohmann::json::array()},
+                             {"th2", nlohmann::json::array()}};
+    for (std::size_t k = 0; k < f.values[0].size(); k += kFrameStride) {
+      for (std::size_t c = 0; c < 4; ++c) frames[f.names[c]].push_back(f.values[c][k]);
+    }
+    jr["frames"] = std::move(frames);
   };
   nlohmann::json out = nlohmann::json::array();
   for (const Group& g : groups) {
+    if (std::string(g.id) == "swingup" && !plan) continue;
     nlohmann::json jg = {{"id", g.id}, {"figure", g.figure}, {"title", g.title}};
     jg["bands"] = nlohmann::json::object();
     if (std::string(g.id) == "fig6") {
@@ -119,6 +156,12 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
           {"th1", {paper::kFig6Th1Deg.min * kRadPerDeg, paper::kFig6Th1Deg.max * kRadPerDeg}},
           {"th2", {paper::kFig6Th2Deg.min * kRadPerDeg, paper::kFig6Th2Deg.max * kRadPerDeg}}};
     }
+    if (std::string(g.id) == "swingup") {
+      // the cart's travel against the rail
+      jg["bands"] = {{"x", {-rig.rail.half_travel_m, rig.rail.half_travel_m}}};
+      jg["band_caption"] =
+          "grey band: the rail's travel (rail.half_travel); the plan keeps 0.1 m inside it";
+    }
     jg["runs"] = nlohmann::json::array();
     for (std::size_t i = 0; i < runs.size(); ++i) {
       if (runs[i].group != g.id) continue;
@@ -126,7 +169,6 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
       const std::string name = runs[i].id + ".csv";
       WriteTrajectoryCsv(dir / name, r.trajectory);
       files.push_back(name);
-      std::size_t rows = 0;
       nlohmann::json jr = {{"id", runs[i].id},
                            {"label", runs[i].label},
                            {"csv", name},
@@ -136,23 +178,33 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
                            {"tripped", r.tripped},
                            {"trip_reason", r.trip_reason},
                            {"duration_s", runs[i].config.duration_s}};
-      jr["series"] =
-          PageSeries(dir / name, {"t", "x", "th1", "th2", "u"}, {"x", "th1", "th2", "u"}, &rows);
-      jr["rows"] = rows;
-      // the animation's frames: every kFrameStride-th whole sample
-      const CsvColumns f =
-          ReadCsvColumns(dir / name, std::vector<std::string>{"t", "x", "th1", "th2"});
-      nlohmann::json frames = {{"t", nlohmann::json::array()},
-                               {"x", nlohmann::json::array()},
-                               {"th1", nlohmann::json::array()},
-                               {"th2", nlohmann::json::array()}};
-      for (std::size_t k = 0; k < f.values[0].size(); k += kFrameStride) {
-        for (std::size_t c = 0; c < 4; ++c) frames[f.names[c]].push_back(f.values[c][k]);
+      view(jr, name);
+      if (runs[i].group == "swingup" && r.tracking_error_max) {
+        const State& e = *r.tracking_error_max;
+        jr["tracking_error_max"] = {{"x_m", e[0]}, {"th1_rad", e[1]}, {"th2_rad", e[2]}};
       }
-      jr["frames"] = std::move(frames);
       if (runs[i].group == "fig3") {
         jr["first_movement"] = FirstMovement(r.trajectory, runs[i].config.x0);
       }
+      jg["runs"].push_back(std::move(jr));
+    }
+    if (std::string(g.id) == "swingup") {
+      // the plan itself, at the loop's 1 ms (plan.csv's columns)
+      const std::string name = "swingup-plan.csv";
+      WritePlanCsv(dir / name, *plan);
+      files.push_back(name);
+      nlohmann::json jr = {{"id", "swingup-plan"},
+                           {"label", "the plan"},
+                           {"csv", name},
+                           {"fell", false},
+                           {"fell_at_s", nullptr},
+                           {"fell_reason", ""},
+                           {"tripped", false},
+                           {"trip_reason", ""},
+                           {"duration_s", plan->duration_s},
+                           {"max_abs_u_v", plan->max_abs_u_v},
+                           {"max_abs_x_m", plan->max_abs_x_m}};
+      view(jr, name);
       jg["runs"].push_back(std::move(jr));
     }
     out.push_back(std::move(jg));
@@ -341,7 +393,7 @@ void RunReport(const ReportOptions& o) {
                       {"exact", CircuitView(ExactCircuit(model, Equilibrium::kUpright))}};
   data["geometry"] = {{"link1_length_m", rig.link1.length_m},
                       {"link2_length_m", rig.link2.length_m},
-                      {"rail_limit_m", EffectiveRailLimit(Preset("fig6"))}};
+                      {"rail_limit_m", rig.rail.half_travel_m}};
   std::vector<std::string> files;
   data["experiments"] = Experiments(rig, dir, files);
   data["frequency"] = Frequency(rig);

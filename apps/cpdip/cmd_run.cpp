@@ -162,6 +162,12 @@ nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
                  {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
                  {"th2_deg", RangeJson(r.th2_rad, kDegPerRad)},
                  {"u_v", RangeJson(r.u_v, 1.0)}};
+  if (r.tracking_error_max) {
+    j["swingup"] = {{"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
+                    {"tracking_error_max", StateJson(*r.tracking_error_max)}};
+  } else {
+    j["swingup"] = nullptr;
+  }
   j["realtime"] = RealtimeJson(rts);
   if (log != nullptr) {
     const runlog::Writer::Stats s = log->stats();
@@ -244,7 +250,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
                                app.count("--duration") > 0, false);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(s.config, o.params);
+    SetRigOption(s, o.params);
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   ValidateSimulation(s.config);
@@ -288,7 +294,8 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   std::unique_ptr<live::Server> server;
   if (o.live.on(app)) {
     server = StartLive(o.live, fmt::format("run {} ({})", s.name, o.plant), s.config.rig,
-                       EffectiveRailLimit(s.config), cfg.controller.period_s, true, &g_stop);
+                       EffectiveRailLimit(s.config), cfg.controller.period_s, true, &g_stop,
+                       s.config.controller.tracking != nullptr);
   }
   // real time first, so that the log's writer thread starts off the loop's core
   const std::vector<int> cpus = rt::AllowedCpus();

@@ -96,7 +96,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
                                app.count("--duration") > 0, o.ideal);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(s.config, o.params);
+    SetRigOption(s, o.params);
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   s.config.record = !o.out.empty();
@@ -110,7 +110,8 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   if (live) {
     ValidateSimulation(s.config);
     server = StartLive(o.live, "simulate " + s.name, s.config.rig, EffectiveRailLimit(s.config),
-                       s.config.controller.period_s, false, nullptr);
+                       s.config.controller.period_s, false, nullptr,
+                       s.config.controller.tracking != nullptr);
   }
   // the first movement as the paper tests Fig 3: the state 50 ms in (or the
   // last one of a run that fell before); with --live each period paced at
@@ -206,7 +207,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
   const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
                                         app.count("--duration") > 0, o.ideal);
   Scenario with_rig = base;
-  if (!o.params.empty()) SetRigOption(with_rig.config, o.params);
+  if (!o.params.empty()) SetRigOption(with_rig, o.params);
   std::vector<Gain> gains = {base.config.controller.K};
   if (!o.gains.empty()) {
     gains.clear();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <optional>
 
 #include "cli_util.hpp"
 #include "commands.hpp"
@@ -29,6 +30,9 @@ struct PlanOptions {
   double max_cart_speed = std::numeric_limits<double>::infinity();
   double rail_margin_m = 0.1;
   bool needed = true;
+  // given on the command line (else a scenario's [swingup] says)
+  CLI::Option *duration_opt = nullptr, *min_time_opt = nullptr, *intervals_opt = nullptr,
+              *rate_opt = nullptr, *speed_opt = nullptr, *margin_opt = nullptr;
 };
 
 // inf (no limit) as null: JSON has no infinity
@@ -52,16 +56,30 @@ void RunPlan(const PlanOptions& o) {
   if (!o.scenario.empty() && !o.params.empty()) {
     throw InputError("give a scenario file or --params, not both");
   }
-  const Rig rig =
-      !o.scenario.empty() ? LoadScenarioFile(o.scenario).config.rig : LoadRigOption(o.params);
+  // a scenario gives its rig, and its [swingup] section the request's
+  // defaults (its voltage headroom too); the options given override them
+  std::optional<Scenario> scenario;
+  if (!o.scenario.empty()) scenario = LoadScenarioFile(o.scenario);
+  const Rig rig = scenario ? scenario->config.rig : LoadRigOption(o.params);
   swingup::PlanRequest request;
-  request.duration_s = o.duration_s;
-  request.min_time = o.min_time;
-  request.intervals = o.intervals;
-  request.limits = swingup::LimitsOf(rig);
-  request.limits.max_link_rate_rad_s = o.max_link_rate;
-  request.limits.max_cart_speed_m_s = o.max_cart_speed;
-  request.limits.rail_margin_m = o.rail_margin_m;
+  if (scenario && scenario->swingup) {
+    request = scenario->swingup->Request(rig);
+  } else {
+    request.limits = swingup::LimitsOf(rig);
+    request.duration_s = o.duration_s;
+    request.min_time = o.min_time;
+    request.intervals = o.intervals;
+    request.limits.max_link_rate_rad_s = o.max_link_rate;
+    request.limits.max_cart_speed_m_s = o.max_cart_speed;
+    request.limits.rail_margin_m = o.rail_margin_m;
+  }
+  const auto given = [](const CLI::Option* opt) { return opt != nullptr && opt->count() > 0; };
+  if (given(o.duration_opt)) request.duration_s = o.duration_s, request.min_time = false;
+  if (given(o.min_time_opt)) request.min_time = o.min_time;
+  if (given(o.intervals_opt)) request.intervals = o.intervals;
+  if (given(o.rate_opt)) request.limits.max_link_rate_rad_s = o.max_link_rate;
+  if (given(o.speed_opt)) request.limits.max_cart_speed_m_s = o.max_cart_speed;
+  if (given(o.margin_opt)) request.limits.rail_margin_m = o.rail_margin_m;
   const swingup::Plan plan = swingup::PlanSwingUp(rig, request);
 
   std::optional<swingup::NeededLimits> needed;
@@ -155,22 +173,28 @@ void AddSwingupCommand(CLI::App& app) {
       "plan a swing-up from the hanging rest to the upright rest with the cart back at x = 0, "
       "within the rig's voltage, force limit and rail (exit 3 and the limits that would do when "
       "none exists)");
-  p->add_option("scenario", o.scenario, "scenario file (TOML): its rig");
+  p->add_option("scenario", o.scenario,
+                "scenario file (TOML): its rig, and its [swingup] section's plan (the options "
+                "below override it)");
   p->add_option("--params", o.params, "rig file (TOML); default the built-in rig");
-  CLI::Option* duration =
+  o.duration_opt =
       p->add_option("--duration", o.duration_s, "the plan's duration T, s (default 3)");
-  p->add_flag("--min-time", o.min_time, "the shortest T for which a plan exists (0.5 to 10 s)")
-      ->excludes(duration);
+  o.min_time_opt =
+      p->add_flag("--min-time", o.min_time, "the shortest T for which a plan exists (0.5 to 10 s)")
+          ->excludes(o.duration_opt);
   p->add_option("--from", o.from, "where the swing starts: down (hanging at rest)")
       ->check(CLI::IsMember({"down"}));
-  p->add_option("--intervals", o.intervals, "collocation intervals N (default 150; at least 10)");
-  p->add_option("--max-link-rate", o.max_link_rate,
-                fmt::format("|th1d|, |th2d| at most this, rad/s (default {:g}: a plan the rig's "
-                            "filters and the tracking follow; inf: none)",
-                            swingup::kTrackableLinkRate));
-  p->add_option("--max-cart-speed", o.max_cart_speed, "|xd| at most this, m/s (default inf: none)");
-  p->add_option("--rail-margin", o.rail_margin_m,
-                "keep |x| this far inside the rail's half travel, m (default 0.1)");
+  o.intervals_opt = p->add_option("--intervals", o.intervals,
+                                  "collocation intervals N (default 150; at least 10)");
+  o.rate_opt = p->add_option(
+      "--max-link-rate", o.max_link_rate,
+      fmt::format("|th1d|, |th2d| at most this, rad/s (default {:g}: a plan the rig's "
+                  "filters and the tracking follow; inf: none)",
+                  swingup::kTrackableLinkRate));
+  o.speed_opt = p->add_option("--max-cart-speed", o.max_cart_speed,
+                              "|xd| at most this, m/s (default inf: none)");
+  o.margin_opt = p->add_option("--rail-margin", o.rail_margin_m,
+                               "keep |x| this far inside the rail's half travel, m (default 0.1)");
   p->add_flag("!--no-needed", o.needed,
               "when no plan exists, do not search for the limits that would make one");
   p->add_option("--out", o.out, "write the plan at the loop's 1 ms as CSV (docs/swingup.md)");

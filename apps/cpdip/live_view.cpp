@@ -45,7 +45,7 @@ void AddLiveOptions(CLI::App* cmd, LiveRequest& r) {
 
 std::unique_ptr<live::Server> StartLive(const LiveRequest& q, const std::string& command,
                                         const Rig& rig, double rail_limit_m, double period_s,
-                                        bool control, std::atomic<bool>* stop) {
+                                        bool control, std::atomic<bool>* stop, bool swingup) {
   if (!(q.rate_hz > 0.0) || q.rate_hz > 1.0 / period_s + 1e-9) {
     throw InputError(
         fmt::format("--live-rate {}: expected more than 0 and at most the loop's {} Hz", q.rate_hz,
@@ -68,6 +68,7 @@ std::unique_ptr<live::Server> StartLive(const LiveRequest& q, const std::string&
                 {"link1_length_m", fmt::format("{}", rig.link1.length_m)},
                 {"link2_length_m", fmt::format("{}", rig.link2.length_m)},
                 {"rail_limit_m", fmt::format("{}", rail_limit_m)},
+                {"swingup", swingup ? "true" : "false"},
                 {"note", control ? "Stopping needs the token the command printed."
                                  : "A simulation: view only."}};
   auto server = std::make_unique<live::Server>(o, stop);

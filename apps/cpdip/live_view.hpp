@@ -26,10 +26,12 @@ void AddLiveOptions(CLI::App* cmd, LiveRequest& request);
 
 /// Starts the server (InputError for a bad address or option), prints on
 /// stderr where it serves and the control token, and waits up to wait_s for
-/// a subscriber of /cpdip/state.
+/// a subscriber of /cpdip/state. `swingup`: the run starts hanging (the
+/// page draws room below the rail).
 std::unique_ptr<live::Server> StartLive(const LiveRequest& request, const std::string& command,
                                         const Rig& rig, double rail_limit_m, double period_s,
-                                        bool control, std::atomic<bool>* stop);
+                                        bool control, std::atomic<bool>* stop,
+                                        bool swingup = false);
 
 /// The server's counters for a command's JSON.
 nlohmann::json LiveJson(const live::Server& server);

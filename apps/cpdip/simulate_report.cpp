@@ -20,13 +20,7 @@ nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
   const State& xf = r.final_state;
   const double th1 = std::abs(xf[1]) * kDegPerRad, th12 = std::abs(xf[1] + xf[2]) * kDegPerRad;
   return {{"plan_duration_s", plan->samples() * plan->period_s},
-          {"tracking_error_max",
-           {{"x_m", worst[0]},
-            {"th1_rad", worst[1]},
-            {"th2_rad", worst[2]},
-            {"xd_m_s", worst[3]},
-            {"th1d_rad_s", worst[4]},
-            {"th2d_rad_s", worst[5]}}},
+          {"tracking_error_max", StateJson(worst)},
           {"final",
            {{"x_m", xf[0]},
             {"th1_deg", xf[1] * kDegPerRad},

@@ -48,6 +48,8 @@ ControllerParams ControllerParams::FromRig(const Rig& rig) {
   p.resolution << e.cart_travel_per_rev_m / (static_cast<double>(e.cart_counts_per_rev) * x4),
       2.0 * std::numbers::pi / (static_cast<double>(e.link1_counts_per_rev) * x4),
       2.0 * std::numbers::pi / (static_cast<double>(e.link2_counts_per_rev) * x4);
+  const std::array<double, 3> zero = e.ZeroCounts();
+  p.zero_counts << zero[0], zero[1], zero[2];
   return p;
 }
 
@@ -91,6 +93,9 @@ void ControllerParams::Validate() const {
   }
   if (!(resolution.array() > 0.0).all() || !resolution.allFinite()) {
     throw InputError("controller: encoder resolutions must be finite and > 0");
+  }
+  if (!zero_counts.allFinite() || zero_counts != zero_counts.array().round().matrix()) {
+    throw InputError("controller: the encoders' zero counts must be whole numbers");
   }
   const TestSignal& d = test_signal;
   if (!std::isfinite(d.impulse_amplitude_v) || !(d.impulse_period_s > 0.0) ||

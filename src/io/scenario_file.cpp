@@ -114,6 +114,28 @@ ScenarioField SupervisorLimit(std::string_view key, std::string_view unit, std::
   return f;
 }
 
+swingup::SwingupSpec& Swing(Scenario& s) {
+  if (!s.swingup) s.swingup.emplace();
+  return *s.swingup;
+}
+
+// a [swingup] number: absent without a swing-up, the spec's value with one
+template <auto Member>
+ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::string_view meaning,
+                          double min, bool min_open, double max) {
+  ScenarioField f = Number("swingup", key, unit, meaning, min, min_open, max);
+  f.unset = "no swing-up";
+  f.get = [](const Scenario& s) -> std::optional<V> {
+    if (!s.swingup) return std::nullopt;
+    return V((*s.swingup).*Member);
+  };
+  f.set = [](Scenario& s, const V& v) { Swing(s).*Member = std::get<double>(v); };
+  return f;
+}
+
+constexpr std::array<std::string_view, 2> kEstimators = {"filters", "tracking-error"};
+constexpr std::array<std::string_view, 1> kFrom = {"down"};
+
 std::vector<ScenarioField> MakeSchema() {
   std::vector<ScenarioField> t;
   // the root table
@@ -577,6 +599,114 @@ std::vector<ScenarioField> MakeSchema() {
       SupervisorLimit<&SupervisorConfig::stale_after_s, &SupervisorLimits::stale_after_s, false>(
           "stale_after", "s", "trips when a measurement is older than this",
           "10 periods (a simulated one is never late)"));
+
+  // [swingup]: from hanging (swingup/setup.hpp's SwingupSpec)
+  using swingup::SwingupSpec;
+  {
+    ScenarioField f = Field("swingup", "from", "",
+                            "where the swing starts: \"down\" (hanging at rest); this key, or any "
+                            "other of [swingup], makes the run a swing-up",
+                            Kind::kChoice);
+    f.choices = kFrom;
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(std::string("down"));
+    };
+    f.set = [](Scenario& s, const V&) { Swing(s); };
+    t.push_back(f);
+  }
+  t.push_back(SwingNumber<&SwingupSpec::duration_s>("duration", "s", "the plan's duration T", 0.0,
+                                                    true, 600.0));
+  {
+    ScenarioField f =
+        Field("swingup", "min_time", "",
+              "plan the shortest T within the limits instead (0.5 to 10 s)", Kind::kBoolean);
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(s.swingup->min_time);
+    };
+    f.set = [](Scenario& s, const V& v) { Swing(s).min_time = std::get<bool>(v); };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Field("swingup", "intervals", "", "the collocation's intervals N", Kind::kInteger);
+    f.min = 10;
+    f.max = 5000;
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(static_cast<std::int64_t>(s.swingup->intervals));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Swing(s).intervals = static_cast<int>(std::get<std::int64_t>(v));
+    };
+    t.push_back(f);
+  }
+  t.push_back(SwingNumber<&SwingupSpec::max_link_rate_rad_s>(
+      "max_link_rate", "rad/s", "the plan keeps |th1d|, |th2d| within this (inf: none)", 0.0, true,
+      kInf));
+  t.push_back(SwingNumber<&SwingupSpec::max_cart_speed_m_s>(
+      "max_cart_speed", "m/s", "the plan keeps |xd| within this (inf: none)", 0.0, true, kInf));
+  t.push_back(SwingNumber<&SwingupSpec::rail_margin_m>(
+      "rail_margin", "m", "the plan keeps |x| this far inside the rig's rail.half_travel", 0.0,
+      false, 100.0));
+  t.push_back(SwingNumber<&SwingupSpec::voltage_headroom>(
+      "voltage_headroom", "",
+      "the plan's |u| within this fraction of the rig's max_voltage (the rest: the feedback's)",
+      0.0, true, 1.0));
+  {
+    ScenarioField f =
+        Vector("swingup", "q", "",
+               "the tracking LQR's diagonal of Q (absent: the paper's, Section 3)", 6, 0.0, 1e12);
+    f.unset = "the paper's Q";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup || !s.swingup->q) return std::nullopt;
+      return V(ToList(*s.swingup->q));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Swing(s).q = Vector6(FromList(std::get<std::vector<double>>(v)));
+    };
+    t.push_back(f);
+  }
+  t.push_back(SwingNumber<&SwingupSpec::r>(
+      "r", "", "the tracking LQR's R (1: the paper's 0.01 outruns eq 32's filters)", 0.0, true,
+      1e12));
+  {
+    ScenarioField f = Field("swingup", "estimator", "",
+                            "the rates during the swing: \"tracking-error\" (eq 32's filters on "
+                            "y - y_plan, plus the plan's rates) or \"filters\" (on the readings)",
+                            Kind::kChoice);
+    f.choices = kEstimators;
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(std::string(s.swingup->filter_tracking_error ? "tracking-error" : "filters"));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Swing(s).filter_tracking_error = std::get<std::string>(v) == "tracking-error";
+    };
+    t.push_back(f);
+  }
+  t.push_back(SwingNumber<&SwingupSpec::settle_s>(
+      "settle", "s", "the run goes on this long after the plan's end", 0.0, false, 1e4));
+  {
+    ScenarioField f = Vector("swingup", "tracking_bound", "m, rad, rad, m/s, rad/s, rad/s",
+                             "the supervisor trips when |estimate - plan| passes this during the "
+                             "swing (inf: none)",
+                             6, 0.0, kInf);
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(ToList(s.swingup->tracking_bound));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Swing(s).tracking_bound = State(FromList(std::get<std::vector<double>>(v)));
+    };
+    t.push_back(f);
+  }
   return t;
 }
 
@@ -585,7 +715,7 @@ const std::vector<ScenarioField>& Schema() {
   return schema;
 }
 
-constexpr std::array<ScenarioSection, 6> kSections = {
+constexpr std::array<ScenarioSection, 7> kSections = {
     ScenarioSection{"", "the run as a whole"},
     ScenarioSection{"controller",
                     "the rig's computer: the gain (or its LQR design), eq 32's filters, the "
@@ -597,6 +727,11 @@ constexpr std::array<ScenarioSection, 6> kSections = {
     ScenarioSection{"supervisor",
                     "the safety supervisor's trips, on the estimate (absent keys: the "
                     "simulator's automatic limits, loose enough to trip no run before it falls)"},
+    ScenarioSection{"swingup",
+                    "a swing-up from hanging (docs/swingup.md): any key (from = \"down\" with "
+                    "the defaults) plans for the rig, tracks the plan and catches with the gain "
+                    "above; the run starts hanging and lasts the plan plus `settle` unless "
+                    "initial_state or duration say otherwise"},
 };
 
 std::string KeyName(const ScenarioField& f) {
@@ -867,7 +1002,13 @@ Scenario PresetScenario(const std::string& name) {
   s.name = name;
   s.preset = name;
   s.assumptions = PresetAssumptions(name);
+  if (name == "swingup") s.swingup.emplace();  // Preset's spec: the defaults
   return s;
+}
+
+void ReplaceRig(Scenario& s, const Rig& rig) {
+  s.config.rig = rig;
+  if (s.swingup) swingup::ReplanSwingup(s.config, *s.swingup);
 }
 
 namespace {
@@ -951,8 +1092,6 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       try {
         s.config.rig = LoadRigFile(p);
         s.assumptions.push_back("rig: " + p.string());
-        // a swing-up's plan is its rig's: plan again for this one
-        if (s.config.controller.tracking) swingup::ReplanSwingup(s.config, swingup::SwingupSpec{});
       } catch (const InputError& e) {
         r.Add(fmt::format("{}: rig = \"{}\": {}", r.Where(*n), s.rig, e.what()));
       }
@@ -1026,6 +1165,22 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
   }
   if (!has_design) s.design.reset();
   if (!s.own_assumptions) RefreshAssumptions(s, preset, designed);
+
+  // a swing-up: any [swingup] key (their set makes the spec), or the
+  // preset; the plan for the final rig and spec, the start hanging and the
+  // duration T + settle unless the file gives them
+  if (s.swingup && r.ok()) {
+    try {
+      swingup::SwingupBuild b = swingup::BuildSwingup(s.config.rig, *s.swingup);
+      s.config.controller.tracking = b.schedule;
+      s.config.supervisor.tracking_error = s.swingup->tracking_bound;
+      if (!given.count("initial_state")) s.config.x0 = b.plan.x.front();
+      if (!given.count("duration")) s.config.duration_s = b.plan.duration_s + s.swingup->settle_s;
+    } catch (const InputError& e) {
+      const toml::node* sw = root.get("swingup");
+      r.Add(fmt::format("{}: [swingup]: {}", sw ? r.Where(*sw) : std::string(source), e.what()));
+    }
+  }
 
   // what no single key can see: the configuration as a whole
   if (r.ok()) {

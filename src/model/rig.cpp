@@ -55,6 +55,24 @@ FieldSpec Boolean(std::string_view key, std::string_view meaning) {
 }
 
 constexpr std::array<std::string_view, 2> kActuatorChoices = {"force", "speed"};
+constexpr std::array<std::string_view, 2> kZeroChoices = {"upright", "hanging"};
+
+template <bool EncoderParams::*Member>
+FieldSpec ZeroField(std::string_view key, std::string_view meaning) {
+  FieldSpec f;
+  f.key = key;
+  f.meaning = meaning;
+  f.kind = FieldKind::kChoice;
+  f.choices = kZeroChoices;
+  f.required = false;
+  f.get = [](const Rig& r) -> FieldValue {
+    return std::string(r.encoders.*Member ? "hanging" : "upright");
+  };
+  f.set = [](Rig& r, const FieldValue& v) {
+    r.encoders.*Member = std::get<std::string>(v) == "hanging";
+  };
+  return f;
+}
 
 // the link sections are alike; only the symbols and the pointer differ
 template <auto Link>
@@ -170,7 +188,7 @@ struct Schema {
           "m23", "m23", "H", "mutual inductance link 1 - link 2 of the paper's circuit (Table 2)",
           -100.0, false, 100.0),
   };
-  std::array<FieldSpec, 5> encoders = {
+  std::array<FieldSpec, 7> encoders = {
       Integer<&Rig::encoders, &EncoderParams::cart_counts_per_rev>(
           "cart_counts_per_rev", "lines/rev", "cart encoder lines per revolution (paper: 1024)", 1,
           1e9),
@@ -185,6 +203,14 @@ struct Schema {
       Number<&Rig::encoders, &EncoderParams::cart_travel_per_rev_m>(
           "cart_travel_per_rev", "", "m",
           "cart travel per encoder revolution (belt pulley; not in the paper)", 0.0, true, 10.0),
+      ZeroField<&EncoderParams::link1_zero_hanging>(
+          "link1_zero",
+          "where link 1's encoder reads 0 counts (where it was at power-up): \"upright\" (th1 = "
+          "0) or \"hanging\" (th1 = pi)"),
+      ZeroField<&EncoderParams::link2_zero_hanging>(
+          "link2_zero",
+          "where link 2's encoder reads 0 counts, as link 2's own direction: \"upright\" or "
+          "\"hanging\" (th2 = 0 at zero counts when both links' zeros agree, pi when not)"),
   };
   std::array<FieldSpec, 3> filters = {
       Number<&Rig::filters, &FilterParams::cart_cutoff_hz>(
@@ -300,6 +326,16 @@ std::string DescribeRange(const FieldSpec& field) {
   return "";
 }
 
+std::array<double, 3> EncoderParams::ZeroCounts() const {
+  const double x4 = quadrature ? 4.0 : 1.0;
+  const double half1 = 0.5 * static_cast<double>(link1_counts_per_rev) * x4;
+  const double half2 = 0.5 * static_cast<double>(link2_counts_per_rev) * x4;
+  // th1 = pi at zero counts: pi / res1 = half a turn of counts; th2 at zero
+  // counts is link 2's zero direction less link 1's
+  const int rel = (link2_zero_hanging ? 1 : 0) - (link1_zero_hanging ? 1 : 0);
+  return {0.0, link1_zero_hanging ? half1 : 0.0, rel * half2};
+}
+
 std::string_view ToString(FrictionModel model) {
   return model == FrictionModel::kPaper ? "paper" : "physical";
 }
@@ -385,6 +421,20 @@ std::vector<RigViolation> Violations(const Rig& rig) {
   };
   has_inertia(rig.link1, "link1");
   has_inertia(rig.link2, "link2");
+  // a zero half a turn away must be a whole number of counts
+  const EncoderParams& enc = rig.encoders;
+  const auto even_turn = [&](bool needed, std::int64_t lines, std::string_view key) {
+    const std::int64_t counts = lines * (enc.quadrature ? 4 : 1);
+    if (needed && counts % 2 != 0) {
+      out.push_back({std::string(key), "\"hanging\"",
+                     fmt::format("\"upright\" with {} counts per turn (half a turn from upright "
+                                 "must be a whole count: an even number of counts per turn)",
+                                 counts)});
+    }
+  };
+  even_turn(enc.link1_zero_hanging, enc.link1_counts_per_rev, "encoders.link1_zero");
+  even_turn(enc.link1_zero_hanging != enc.link2_zero_hanging, enc.link2_counts_per_rev,
+            "encoders.link2_zero");
   if (rig.cart.static_friction_n > 0.0 &&
       rig.cart.static_friction_n < rig.cart.coulomb_friction_n) {
     out.push_back({"cart.static_friction", FormatNumber(rig.cart.static_friction_n),

@@ -60,7 +60,9 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     throw InputError(fmt::format("watchdog {} periods: expected at least 1", cfg.watchdog_periods));
   }
   SimulatedPlant plant(cfg.plant, cfg.x0);
-  const Eigen::Vector3d res = ControllerParams::FromRig(cfg.plant.rig).resolution;
+  const ControllerParams encoders = ControllerParams::FromRig(cfg.plant.rig);
+  // counts from the encoders' power-up zeros (the rig file's link1_zero, link2_zero)
+  const Eigen::Vector3d res = encoders.resolution, zero = encoders.zero_counts;
   UdpSocket socket(cfg.listen);
   r.port = socket.local_port();
   std::mt19937_64 rng(cfg.faults.seed);
@@ -189,7 +191,7 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     const Measurement m = plant.Read();
     std::array<std::int32_t, 3> counts{};
     for (int i = 0; i < 3; ++i) {
-      const double c = std::round(m.positions[i] / res[i]);
+      const double c = std::round(m.positions[i] / res[i]) - zero[i];
       counts[i] = static_cast<std::int32_t>(std::clamp(c, -2147483648.0, 2147483647.0));
     }
     if (Reached(cfg.faults.freeze_at_s, t_s)) {

@@ -33,6 +33,10 @@ void RunnerConfig::Validate() const {
     throw InputError(
         fmt::format("--duration {}: expected a duration > 0 s, at most 1e8 s", duration_s));
   }
+  if (!(arm_rest_rad > 0.0) || !std::isfinite(arm_rest_rad)) {
+    throw InputError(
+        fmt::format("arming rest tolerance {} rad: expected a finite value > 0", arm_rest_rad));
+  }
   if (!(arm_window_rad > 0.0) || !(arm_window_rad <= 1.5707963267948966)) {
     throw InputError(
         fmt::format("arming window {} rad: expected 0 < window <= pi/2", arm_window_rad));
@@ -89,6 +93,10 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     push(runlog::EventRecord{0, 0.0, runlog::EventKind::kArm});
   }
 
+  const bool tracking = cfg.controller.tracking != nullptr;
+  State deviation = State::Zero();       // a swing-up: the last estimate less its plan
+  State tracking_error = State::Zero();  // ... its largest, per coordinate
+  Eigen::Vector2d rest_from = Eigen::Vector2d::Zero();  // the links' angles when the wait began
   bool started = false;  // a first measurement has come: the controller runs
   // periods since the last measurement (skipped ones too: silence is time)
   std::uint64_t silent = 0, last_fresh_k = 0;
@@ -130,10 +138,17 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       }
       silent = 0;
       last_fresh_k = k;
-      if (!started) controller.Reset(m);
+      // (a swing-up waiting to be armed stays at its first period)
+      if (!started || (tracking && supervisor.state() == SupervisorState::kDisarmed)) {
+        controller.Reset(m);
+      }
       started = true;
       out = controller.Step(m);
       prediction = out.estimate;
+      deviation = out.planned ? State(out.estimate - *out.planned) : State::Zero();
+      if (out.planned && supervisor.state() != SupervisorState::kDisarmed) {
+        tracking_error = tracking_error.cwiseMax(deviation.cwiseAbs());
+      }
     } else {
       if (silent == 0) push(runlog::EventRecord{k, now_s, runlog::EventKind::kSilence, 0, 1.0});
       silent = started ? k - last_fresh_k : k + 1;
@@ -142,8 +157,13 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
                            cfg.silence_limit);
       }
       if (started) {
-        // bridge the silence: the linear rig driven by the last command
-        prediction = cfg.predict_A * prediction + cfg.predict_B * last_u;
+        // bridge the silence: during a swing the plan plus the last deviation
+        // from it, else the linear rig about upright driven by the last command
+        if (const State* plan = controller.upcoming()) {
+          prediction = *plan + deviation;
+        } else {
+          prediction = cfg.predict_A * prediction + cfg.predict_B * last_u;
+        }
         m = Measurement{};
         m.t_s = now_s;
         m.positions = prediction.head<3>();
@@ -153,11 +173,21 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       }
     }
 
-    // arming by hand: the links held within the window for the hold time
+    // arming by hand: the links held within the window for the hold time;
+    // upright (an operator lifting them), or for a swing-up near the plan's
+    // start (hanging) and at rest there
     if (cfg.arm == ArmMode::kAuto && supervisor.state() == SupervisorState::kDisarmed && fresh) {
       const double a1 = out.estimate[1], a2 = out.estimate[1] + out.estimate[2];
-      if (std::abs(a1) < cfg.arm_window_rad && std::abs(a2) < cfg.arm_window_rad) {
-        if (within_since < 0.0) within_since = now_s;
+      const State* start = tracking ? &cfg.controller.tracking->x.front() : nullptr;
+      const double r1 = start ? (*start)[1] : 0.0, r2 = start ? (*start)[1] + (*start)[2] : 0.0;
+      if (std::abs(a1 - r1) < cfg.arm_window_rad && std::abs(a2 - r2) < cfg.arm_window_rad) {
+        const Eigen::Vector2d angles(a1, a2);
+        const bool moved =
+            start != nullptr && (angles - rest_from).cwiseAbs().maxCoeff() >= cfg.arm_rest_rad;
+        if (within_since < 0.0 || moved) {
+          within_since = now_s;  // (a swing-up moving: the wait starts again from here)
+          rest_from = angles;
+        }
         if (now_s - within_since >= cfg.arm_hold_s - 1e-9) {
           supervisor.Arm();
           r.armed_at_s = now_s;
@@ -168,6 +198,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       }
     }
 
+    if (tracking && !r.caught_at_s && controller.caught()) r.caught_at_s = now_s;
     double u = started ? supervisor.Update(m, out, now_s) : 0.0;
     if (stopping || supervisor.tripped()) u = 0.0;
     plant.SetArmed(!stopping && (supervisor.state() == SupervisorState::kArmed ||
@@ -182,7 +213,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     r.compute.Add(compute);
     ++r.executed;
     const Eigen::Vector3d y =
-        m.in_counts ? Eigen::Vector3d(m.positions.cwiseProduct(res)) : Eigen::Vector3d(m.positions);
+        m.in_counts ? Eigen::Vector3d((m.positions + cfg.controller.zero_counts).cwiseProduct(res))
+                    : Eigen::Vector3d(m.positions);
     if (fresh) {
       r.x_m.Add(y[0]);
       r.th1_rad.Add(y[1]);
@@ -247,6 +279,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       push(runlog::EventRecord{k, now_s, runlog::EventKind::kOverrun, 0,
                                static_cast<double>(behind - next)});
       r.skipped += behind - next;
+      controller.Skip(static_cast<std::int64_t>(behind - next));  // a swing's plan goes on
       next = behind;
     } else {
       late_in_a_row = 0;
@@ -255,6 +288,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   }
   // every period from the start: run, or passed over after an overrun
   r.cycles = r.executed + r.skipped;
+  if (tracking) r.tracking_error_max = tracking_error;
   r.trip = supervisor.trip();
   plant.Disarm(3);
   r.packets = plant.packets();

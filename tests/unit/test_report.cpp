@@ -188,8 +188,22 @@ TEST(ReportCommand, WritesOneSelfContainedPageAndItsCsvFiles) {
       EXPECT_LE(t.size(), std::min<std::size_t>(c.values[0].size(), 4 * 2 * 1000 + 2));
     }
   }
-  EXPECT_EQ(groups,
-            (std::vector<std::string>{"Fig. 3", "Fig. 6", "Fig. 7", "Fig. 7 (literal)", "Fig. 8"}));
+  EXPECT_EQ(groups, (std::vector<std::string>{"Fig. 3", "Fig. 6", "Fig. 7", "Fig. 7 (literal)",
+                                              "Fig. 8", "Swing-up"}));
+  // the swing-up: the simulated run from hanging beside its plan, which
+  // starts at the hanging rest and ends at the upright rest, and the band on
+  // x is the rail's travel
+  const nlohmann::json& sw = data["experiments"].back();
+  ASSERT_EQ(sw["runs"].size(), 2U);
+  EXPECT_EQ(sw["runs"][0]["id"], "swingup");
+  EXPECT_FALSE(sw["runs"][0]["fell"].get<bool>());
+  EXPECT_EQ(sw["runs"][1]["id"], "swingup-plan");
+  const CsvColumns plan = ReadCsvColumns(dir / "swingup-plan.csv",
+                                         std::vector<std::string>{"t", "x", "th1", "th2", "u"});
+  EXPECT_EQ(plan.values[2].front(), std::numbers::pi);
+  EXPECT_EQ(plan.values[2].back(), 0.0);
+  EXPECT_EQ(plan.values[0].back(), 4.0);
+  EXPECT_EQ(sw["bands"]["x"], (nlohmann::json{-0.5, 0.5}));
   // the basin grid as asked, every cell a fall time or balanced (null)
   ASSERT_EQ(data["basin"]["fell_at_s"].size(), 5U);
   for (const auto& row : data["basin"]["fell_at_s"]) EXPECT_EQ(row.size(), 5U);

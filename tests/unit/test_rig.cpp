@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -105,6 +106,30 @@ TEST(RigFile, FormatThenParseRoundTripsExactly) {
     const Rig back = ParseRig(FormatRig(rig, commented), "formatted");
     EXPECT_TRUE(Rigs(rig, back)) << FormatRig(rig, commented);
   }
+}
+
+// the encoders' zeros at power-up and the rail: printed, read back, and a
+// zero half a turn away refused where half a turn is no whole count
+TEST(RigFile, EncoderZerosAndTheRailReadBackAndOddTurnsAreRefused) {
+  Rig rig = DefaultRig();
+  rig.encoders.link1_zero_hanging = true;
+  rig.encoders.link2_zero_hanging = true;
+  rig.rail.half_travel_m = 0.75;
+  const Rig back = ParseRig(FormatRig(rig), "formatted");
+  EXPECT_TRUE(back.encoders.link1_zero_hanging);
+  EXPECT_TRUE(back.encoders.link2_zero_hanging);
+  EXPECT_EQ(back.rail.half_travel_m, 0.75);
+  // (counts per turn: 4 x 1000 and 4 x 3000; link 2 agrees with link 1)
+  const std::array<double, 3> z = back.encoders.ZeroCounts();
+  EXPECT_EQ(z[1], 2000.0);
+  EXPECT_EQ(z[2], 0.0);
+  // 1001 lines without quadrature: half a turn is 500.5 counts
+  rig.encoders.quadrature = false;
+  rig.encoders.link1_counts_per_rev = 1001;
+  const std::vector<RigViolation> v = Violations(rig);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].key, "encoders.link1_zero");
+  EXPECT_THROW(ParseRig(FormatRig(rig), "odd"), InputError);
 }
 
 TEST(RigFile, CommentedOutputDocumentsEveryKey) {

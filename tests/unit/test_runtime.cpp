@@ -26,6 +26,7 @@
 #include <iostream>
 #include <limits>
 #include <new>
+#include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -454,21 +455,36 @@ INSTANTIATE_TEST_SUITE_P(Loopback, UdpPlantOn, ::testing::Values("127.0.0.1", "[
                          [](const auto& info) { return info.index == 0 ? "IPv4" : "IPv6"; });
 
 // the test as the runner: a command, then garbage and replays at the plant server
-TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
+// the stand-in in process, for `duration_s`, on a loopback port (its
+// thread joined by the caller); no real-time settings
+struct InProcessServer {
+  rt::PlantServerResult result;
+  std::atomic<std::uint16_t> port{0};
+  std::thread thread;
+  rt::Endpoint at;
+};
+void StartServer(InProcessServer& s, const SimulationConfig& c, double duration_s) {
   rt::PlantServerConfig cfg;
-  cfg.plant = EffectivePlantParams(Preset("fig6"));
-  cfg.x0 = Preset("fig6").x0;
+  cfg.plant = EffectivePlantParams(c);
+  cfg.x0 = c.x0;
   cfg.listen = rt::ParseEndpoint("127.0.0.1:0", "test");
-  cfg.duration_s = 1.0;  // (time to spare: the commands go in its first 100 ms)
+  cfg.duration_s = duration_s;
   cfg.realtime.fifo_priority = 0;
   cfg.realtime.lock_memory = false;
   cfg.realtime.cpu = -2;
-  rt::PlantServerResult r;
-  std::atomic<std::uint16_t> port{0};
-  std::thread server(
-      [&] { rt::ServePlant(cfg, nullptr, r, [&](std::uint16_t p) { port.store(p); }); });
-  while (port.load() == 0) std::this_thread::sleep_for(1ms);
-  const rt::Endpoint plant_at = rt::ParseEndpoint("127.0.0.1:" + std::to_string(port.load()), "t");
+  s.thread = std::thread([&s, cfg] {
+    rt::ServePlant(cfg, nullptr, s.result, [&s](std::uint16_t p) { s.port.store(p); });
+  });
+  while (s.port.load() == 0) std::this_thread::sleep_for(1ms);
+  s.at = rt::ParseEndpoint("127.0.0.1:" + std::to_string(s.port.load()), "t");
+}
+
+TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
+  InProcessServer server;
+  // (time to spare: the commands go in its first 100 ms)
+  StartServer(server, Preset("fig6"), 1.0);
+  const rt::PlantServerResult& r = server.result;
+  const rt::Endpoint& plant_at = server.at;
   rt::UdpSocket runner(rt::ParseEndpoint("127.0.0.1:0", "test"));
   std::array<std::uint8_t, protocol::kCommandSize> cmd;
   protocol::Encode(protocol::CommandDatagram{1, protocol::kFlagArm, 0, 0.5f}, cmd);
@@ -480,7 +496,7 @@ TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
   std::array<std::uint8_t, 32> garbage{};
   garbage.fill(0xA5);
   ASSERT_TRUE(runner.SendTo(plant_at, garbage));
-  server.join();
+  server.thread.join();
   EXPECT_EQ(r.commands.applied, 1u);
   EXPECT_EQ(r.commands.rejected, 5u);
   // the one armed command released the links; after 20 periods without a
@@ -493,6 +509,63 @@ TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {
   const double quiet_s = *r.watchdog_at_s - *r.watchdog_last_command_at_s;
   EXPECT_GE(quiet_s, 20 * 1e-3 - 1e-9);
   EXPECT_LE(quiet_s, static_cast<double>(20 + r.skipped) * 1e-3 + 1e-9) << r.skipped << " skipped";
+}
+
+// A rig switched on hanging (its rig file's link1_zero, link2_zero =
+// "hanging") reads zero counts there: the stand-in sends counts from that
+// zero, and the controller's mapping (half a turn added) gives th1 = pi
+TEST(PlantServer, ARigSwitchedOnHangingSendsCountsFromThereAndTheRunnerMapsThemBack) {
+  SimulationConfig c = Preset("fig6");
+  c.rig.encoders.link1_zero_hanging = true;
+  c.rig.encoders.link2_zero_hanging = true;
+  c.x0 << 0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0;
+  InProcessServer server;
+  StartServer(server, c, 0.5);
+  const rt::Endpoint& plant_at = server.at;
+  rt::UdpSocket runner(rt::ParseEndpoint("127.0.0.1:0", "test"));
+  std::array<std::uint8_t, protocol::kCommandSize> cmd;
+  protocol::Encode(protocol::CommandDatagram{1, 0, 0, 0.0f}, cmd);  // disarmed: held still
+  ASSERT_TRUE(runner.SendTo(plant_at, cmd));
+  std::optional<protocol::MeasurementDatagram> got;
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (!got && std::chrono::steady_clock::now() < until) {
+    std::array<std::uint8_t, 256> buffer;
+    rt::Endpoint from;
+    const long n = runner.Receive(buffer, from);
+    protocol::MeasurementDatagram d;
+    if (n > 0 &&
+        protocol::Decode(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
+                         d) == protocol::DecodeError::kNone) {
+      got = d;
+    } else {
+      std::this_thread::sleep_for(1ms);
+    }
+  }
+  server.thread.join();
+  ASSERT_TRUE(got) << "no measurement within 5 s";
+  // hanging at rest is where both encoders were switched on: 0 counts each
+  // (the cart's too: it stands at x = 0). Link 1 within one count: pi lies
+  // on a count boundary of the simulated encoder (it floors th1 / res, and
+  // pi / res = 2000 in exact arithmetic falls either side in rounding)
+  EXPECT_EQ(got->counts[0], 0);
+  EXPECT_LE(std::abs(got->counts[1]), 1);
+  EXPECT_EQ(got->counts[2], 0);
+  // the runner's side: half a turn of link 1's counts (4000 a turn: 2000),
+  // none on link 2 (both zeros hanging: th2 = 0 there)
+  const ControllerParams p = ControllerParams::FromRig(c.rig);
+  EXPECT_EQ(p.zero_counts, Eigen::Vector3d(0.0, 2000.0, 0.0));
+  Controller controller(p);
+  Measurement m;
+  m.in_counts = true;
+  m.positions << 0.0, 0.0, 0.0;
+  controller.Reset(m);
+  const ControllerOutput out = controller.Step(m);
+  EXPECT_NEAR(out.estimate[1], std::numbers::pi, 1e-15);
+  EXPECT_EQ(out.estimate[2], 0.0);
+  // link 2 switched on upright over a hanging link 1 (folded): th2 = -pi at
+  // zero counts, 6000 of its 12000 a turn
+  c.rig.encoders.link2_zero_hanging = false;
+  EXPECT_EQ(ControllerParams::FromRig(c.rig).zero_counts, Eigen::Vector3d(0.0, 2000.0, -6000.0));
 }
 
 // ---------------------------------------------------------------- the program
@@ -917,17 +990,19 @@ struct Faulted {
 };
 
 template <class Fault>
-Faulted RunThenFault(const std::vector<std::string>& runner_args, const fs::path& log,
-                     Fault fault) {
+Faulted RunThenFault(const std::vector<std::string>& runner_args, const fs::path& log, Fault fault,
+                     const std::vector<std::string>& plant_args = {},
+                     std::uint64_t armed_periods = 200) {
   Faulted f;
   fs::remove(log);  // (an earlier attempt's must not be read as this one's)
-  f.plant = Spawn("serve", {"plant", "serve", "--listen", "127.0.0.1:0", "--json"});
+  f.plant =
+      Spawn("serve", Args({"plant", "serve", "--listen", "127.0.0.1:0", "--json"}, plant_args));
   const std::string port = ServedPort(f.plant);
   f.runner = Spawn(
       "runner", Args({"run", "--plant", "udp://127.0.0.1:" + port, "--json", "--log", log.string()},
                      runner_args));
   // 200 periods armed: the links released and balanced, the loop steady
-  if (WaitForLog(f.runner, log, ArmedFor(200))) {
+  if (WaitForLog(f.runner, log, ArmedFor(armed_periods))) {
     fault(f);
     f.delivered = true;
     return f;
@@ -938,11 +1013,11 @@ Faulted RunThenFault(const std::vector<std::string>& runner_args, const fs::path
         !j.is_discarded() && (j["trip_reason"] == "plant_silent" || j["trip_reason"] == "overrun" ||
                               j.value("skipped", 0) > 0);
     f.timing = timed_trip;
-    f.why = "the runner ended before it had run 200 armed periods: " + Slurp(f.runner.out) +
-            Slurp(f.runner.err);
+    f.why = fmt::format("the runner ended before it had run {} armed periods: ", armed_periods) +
+            Slurp(f.runner.out) + Slurp(f.runner.err);
   } else {
     f.timing = true;
-    f.why = "the runner was not 200 periods armed within 60 s";
+    f.why = fmt::format("the runner was not {} periods armed within 60 s", armed_periods);
   }
   kill(f.runner.pid, SIGKILL);
   kill(f.plant.pid, SIGKILL);
@@ -953,13 +1028,152 @@ Faulted RunThenFault(const std::vector<std::string>& runner_args, const fs::path
 
 template <class Fault>
 Faulted RunThenFaultRetried(const std::vector<std::string>& runner_args, const fs::path& log,
-                            Fault fault) {
-  Faulted f = RunThenFault(runner_args, log, fault);
+                            Fault fault, const std::vector<std::string>& plant_args = {},
+                            std::uint64_t armed_periods = 200) {
+  Faulted f = RunThenFault(runner_args, log, fault, plant_args, armed_periods);
   if (!f.delivered && f.timing) {
     Retrying(f.why);
-    f = RunThenFault(runner_args, log, fault);
+    f = RunThenFault(runner_args, log, fault, plant_args, armed_periods);
   }
   return f;
+}
+
+// ------------------------------------------------------------ the swing-up
+
+// the index of a log's last record with a fresh measurement (0: none)
+std::size_t LastFresh(const runlog::Scan& s) {
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
+    if (s.cycles[i].flags & runlog::kCycleFresh) at = i;
+  }
+  return at;
+}
+
+// `cpdip run --preset swingup` against `cpdip plant serve --preset swingup`:
+// the stand-in holds the links hanging until the first armed command, the
+// runner arms on them at rest there (--arm auto, a network plant's default),
+// swings them up in 4 s and balances them to the end (9 s: T + 5 s). `swung`:
+// the log's last estimate within 2 deg of upright, th1 having passed 170 deg.
+struct Swing {
+  Pair pair;
+  bool swung = false;
+  std::string detail;
+};
+
+Swing SwingAgainstServe(const std::vector<std::string>& serve_args, const fs::path& log) {
+  fs::remove(log);
+  const Proc plant = Spawn(
+      "serve", Args({"plant", "serve", "--preset", "swingup", "--listen", "127.0.0.1:0", "--json"},
+                    serve_args));
+  const std::string port = ServedPort(plant);
+  const Proc runner =
+      Spawn("runner", Args({"run", "--preset", "swingup", "--plant", "udp://127.0.0.1:" + port,
+                            "--duration", "9", "--json", "--log", log.string()},
+                           kUntimed));
+  Swing s;
+  s.pair.runner_code = Wait(runner);
+  std::this_thread::sleep_for(1000ms);
+  kill(plant.pid, SIGTERM);
+  s.pair.plant_code = Wait(plant);
+  s.pair.runner = Json(runner);
+  s.pair.plant = Json(plant);
+  s.pair.runner_err = Slurp(runner.err);
+  s.pair.plant_err = Slurp(plant.err);
+  const runlog::Scan scan = runlog::ScanFile(log);
+  double top = 0.0;
+  for (const auto& c : scan.cycles) top = std::max(top, c.estimate[1] * kDegPerRad);
+  if (!scan.cycles.empty()) {
+    const auto& last = scan.cycles.back();
+    const double th1 = last.estimate[1] * kDegPerRad;
+    const double th12 = (last.estimate[1] + last.estimate[2]) * kDegPerRad;
+    s.swung = s.pair.runner_code == 0 && top > 170.0 && std::abs(th1) < 2.0 &&
+              std::abs(th12) < 2.0 && s.pair.runner["stopped_by"] == "duration";
+    s.detail = fmt::format(
+        "th1 reached {:.1f} deg; at the end th1 {:.2f} deg, th1 + th2 {:.2f} "
+        "deg; runner: {}",
+        top, th1, th12, s.pair.runner.dump());
+  }
+  return s;
+}
+
+// a swing that failed on the machine's timing alone (periods passed over,
+// the plant's watchdog) is run once more, saying so
+Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log) {
+  Swing s = SwingAgainstServe(serve_args, log);
+  if (!s.swung) {
+    const auto count = [](const nlohmann::json& j, const char* key) {
+      return j.contains(key) && j[key].is_number() ? j[key].get<std::uint64_t>() : 0;
+    };
+    const std::uint64_t stalls =
+        count(s.pair.runner, "skipped") + count(s.pair.plant, "skipped") +
+        (s.pair.plant.contains("watchdog") ? count(s.pair.plant["watchdog"], "trips") : 0);
+    if (stalls > 0) {
+      Retrying(
+          fmt::format("the swing-up did not end balanced ({}), with {} periods passed "
+                      "over or watchdog trips",
+                      s.detail, stalls));
+      s = SwingAgainstServe(serve_args, log);
+    }
+  }
+  return s;
+}
+
+TEST(CliRun, ASwingUpFromHangingOverTheNetworkBalancesAlsoAtOnePercentLoss) {
+  const fs::path log = Temp("cpdip_rt_swing.log");
+  const Swing clean = SwungRun({}, log);
+  EXPECT_TRUE(clean.swung) << clean.detail << clean.pair.runner_err << clean.pair.plant_err;
+  EXPECT_FALSE(clean.pair.runner["tripped"].get<bool>()) << clean.detail;
+  // armed on the links at rest, hanging: 100 ms after the first measurement
+  ASSERT_FALSE(clean.pair.runner["armed_at_s"].is_null()) << clean.detail;
+  const double armed = clean.pair.runner["armed_at_s"].get<double>();
+  EXPECT_LT(armed, 1.0);
+  // caught at the plan's end, 4000 periods after the arming (the schedule
+  // follows the clock: skipped periods move it on)
+  const auto& sw = clean.pair.runner["swingup"];
+  ASSERT_TRUE(sw.is_object()) << clean.detail;
+  EXPECT_NEAR(sw["caught_at_s"].get<double>(), armed + 4.0, 1.5e-3) << clean.detail;
+  // the estimate stayed near the plan: a tenth of the supervisor's bounds'
+  // room is what the simulated chain needs (0.02 rad); 0.25 rad is half the bound
+  EXPECT_LT(sw["tracking_error_max"]["th1_rad"].get<double>(), 0.25) << clean.detail;
+  EXPECT_LT(sw["tracking_error_max"]["th2_rad"].get<double>(), 0.25) << clean.detail;
+  const Swing lossy = SwungRun({"--loss", "0.01", "--seed", "7"}, log);
+  EXPECT_TRUE(lossy.swung) << lossy.detail << lossy.pair.runner_err;
+  EXPECT_GT(lossy.pair.runner["predicted"].get<int>(), 0);  // the lost ones were bridged
+  fs::remove(log);
+}
+
+TEST(CliRun, APlantSilentMidSwingTripsTheRunnerAtItsSilenceLimitWithZeroVolts) {
+  const fs::path log = Temp("cpdip_rt_swing_silent.log");
+  const std::vector<std::string> args = {"--preset",       "swingup",    "--duration",      "30",
+                                         "--max-overruns", "1000000000", "--silence-limit", "50"};
+  const auto kill_plant = [](Faulted& f) {
+    kill(f.plant.pid, SIGKILL);
+    Wait(f.plant);
+  };
+  // killed 2000 periods (2 s) into the 4 s swing
+  const Faulted f = RunThenFaultRetried(args, log, kill_plant, {"--preset", "swingup"}, 2000);
+  ASSERT_TRUE(f.delivered) << f.why;
+  ASSERT_EQ(Wait(f.runner), 5) << Slurp(f.runner.err);
+  const nlohmann::json j = Json(f.runner);
+  EXPECT_EQ(j["trip_reason"], "plant_silent") << j.dump();
+  const runlog::Scan s = runlog::ScanFile(log);
+  ASSERT_GE(s.cycles.size(), 2u);
+  const std::size_t fresh_at = LastFresh(s);
+  const std::uint64_t last_fresh = s.cycles[fresh_at].cycle;
+  // mid-swing: the last measurement came within the plan's 4000 periods
+  const auto arm = std::find_if(s.events.begin(), s.events.end(),
+                                [](const auto& e) { return e.kind == runlog::EventKind::kArm; });
+  ASSERT_NE(arm, s.events.end());
+  EXPECT_GE(last_fresh, arm->cycle + 2000);
+  EXPECT_LT(last_fresh, arm->cycle + 4000);
+  // tripped in the first period past the limit, bridged until then, 0 V
+  EXPECT_GE(s.cycles.back().cycle - last_fresh, 51u);
+  EXPECT_LE(s.cycles[s.cycles.size() - 2].cycle - last_fresh, 50u);
+  for (std::size_t i = fresh_at + 1; i < s.cycles.size(); ++i) {
+    EXPECT_TRUE(s.cycles[i].flags & runlog::kCyclePredicted) << i;
+  }
+  EXPECT_EQ(s.cycles.back().u_v, 0.0);
+  fs::remove(log);
 }
 
 TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
@@ -983,10 +1197,7 @@ TEST(CliRun, AKilledPlantTripsTheRunnerAtItsSilenceLimit) {
   // time), and the silence was bridged by the prediction until then
   const runlog::Scan s = runlog::ScanFile(log);
   ASSERT_GE(s.cycles.size(), 2u);
-  std::size_t fresh_at = 0;
-  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
-    if (s.cycles[i].flags & runlog::kCycleFresh) fresh_at = i;
-  }
+  const std::size_t fresh_at = LastFresh(s);
   const std::uint64_t last_fresh = s.cycles[fresh_at].cycle;
   ASSERT_LT(fresh_at + 1, s.cycles.size());
   EXPECT_GE(s.cycles.back().cycle - last_fresh, 101u);

@@ -6,8 +6,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <string>
 
@@ -38,6 +40,17 @@ void ExpectSameConfig(const SimulationConfig& a, const SimulationConfig& b, cons
   EXPECT_EQ(pa.test_signal.impulse_period_s, pb.test_signal.impulse_period_s) << w;
   EXPECT_EQ(pa.test_signal.impulse_width_s, pb.test_signal.impulse_width_s) << w;
   EXPECT_EQ(pa.test_signal.impulse_start_s, pb.test_signal.impulse_start_s) << w;
+  // a swing-up's schedule: the same plan and gains, number for number
+  ASSERT_EQ(pa.tracking == nullptr, pb.tracking == nullptr) << w;
+  if (pa.tracking) {
+    EXPECT_EQ(pa.tracking->x, pb.tracking->x) << w;
+    EXPECT_EQ(pa.tracking->u, pb.tracking->u) << w;
+    EXPECT_EQ(pa.tracking->K, pb.tracking->K) << w;
+    EXPECT_EQ(pa.tracking->filter_tracking_error, pb.tracking->filter_tracking_error) << w;
+    EXPECT_EQ(EffectiveSupervisorLimits(a).tracking_error,
+              EffectiveSupervisorLimits(b).tracking_error)
+        << w;
+  }
   EXPECT_EQ(a.x0, b.x0) << w;
   EXPECT_EQ(a.duration_s, b.duration_s) << w;
   EXPECT_EQ(a.substeps, b.substeps) << w;
@@ -122,7 +135,9 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
     // every key set above is printed as a key; its alternatives (a gain beside
     // a design, q and r beside Bryson's rule) and the absent rig as comments
     const std::string key(f.key);
-    const bool alternative = key == "gain" || key == "q" || key == "r" || key == "rig";
+    // (and no swing-up: its section stays commented, below it has a test)
+    const bool alternative =
+        key == "gain" || key == "q" || key == "r" || key == "rig" || f.section == "swingup";
     EXPECT_TRUE(HasLine(printed, (alternative ? "# " : "") + key + " = ")) << key;
   }
   // the designed gain is shown with its value
@@ -132,6 +147,69 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
   ExpectSameConfig(s.config, back.config, "all keys");
   EXPECT_EQ(back.config.supervisor.link_rate_rad_per_s, s.config.supervisor.link_rate_rad_per_s);
   EXPECT_EQ(back.config.supervisor.stale_after_s, s.config.supervisor.stale_after_s);
+}
+
+// [swingup]: every key away from its default reads into the spec, the plan
+// keeps the file's limits, and the printed file reads back to the same
+// schedule; the start is hanging and the duration T + settle
+TEST(ScenarioFile, TheSwingupSectionPlansTracksAndReadsBack) {
+  const std::string text =
+      "preset = \"fig7\"\n[swingup]\nfrom = \"down\"\nduration = 4.5\nmin_time = false\n"
+      "intervals = 120\nmax_link_rate = 9.5\nmax_cart_speed = 2.5\nrail_margin = 0.08\n"
+      "voltage_headroom = 0.85\n"
+      "q = [10, 100, 2500, 1, 0.1, 0.1]\nr = 2.0\nestimator = \"tracking-error\"\nsettle = 4.0\n"
+      "tracking_bound = [0.2, 0.6, 0.6, 2.0, 8.0, inf]\n";
+  const Scenario s = ParseScenario(text, "swing.toml", ".");
+  ASSERT_TRUE(s.swingup);
+  const swingup::SwingupSpec& w = *s.swingup;
+  EXPECT_EQ(w.duration_s, 4.5);
+  EXPECT_EQ(w.intervals, 120);
+  EXPECT_EQ(w.max_link_rate_rad_s, 9.5);
+  EXPECT_EQ(w.max_cart_speed_m_s, 2.5);
+  EXPECT_EQ(w.rail_margin_m, 0.08);
+  EXPECT_EQ(w.voltage_headroom, 0.85);
+  ASSERT_TRUE(w.q);
+  EXPECT_EQ((*w.q)[3], 1.0);
+  EXPECT_EQ(w.r, 2.0);
+  EXPECT_TRUE(w.filter_tracking_error);
+  EXPECT_EQ(w.settle_s, 4.0);
+  EXPECT_TRUE(std::isinf(w.tracking_bound[5]));
+  // the run: hanging at rest, T + settle, the plan within 85% of 10 V
+  EXPECT_EQ(s.config.x0, (State{0, std::numbers::pi, 0, 0, 0, 0}));
+  EXPECT_EQ(s.config.duration_s, 8.5);
+  const auto& plan = s.config.controller.tracking;
+  ASSERT_TRUE(plan);
+  EXPECT_EQ(plan->samples(), 4500);
+  for (double u : plan->u) ASSERT_LE(std::abs(u), 8.5);
+  for (const State& x : plan->x) ASSERT_LE(std::abs(x[0]), 0.42 * (1 + 1e-3));
+  EXPECT_EQ(EffectiveSupervisorLimits(s.config).tracking_error, w.tracking_bound);
+  // printed and read back: the same spec, plan and gains
+  const Scenario back = ParseScenario(FormatScenario(s), "printed.toml", ".");
+  ExpectSameConfig(s.config, back.config, "swingup");
+  // from = "down" alone is the preset's spec; a file's duration wins over
+  // T + settle; an empty [swingup] (as printed without one) is none
+  const Scenario down = ParseScenario("[swingup]\nfrom = \"down\"\n", "down.toml", ".");
+  ASSERT_TRUE(down.swingup);
+  EXPECT_EQ(down.config.duration_s, 9.0);
+  const Scenario longer =
+      ParseScenario("duration = 12.0\n[swingup]\nfrom = \"down\"\n", "longer.toml", ".");
+  EXPECT_EQ(longer.config.duration_s, 12.0);
+  EXPECT_FALSE(ParseScenario("[swingup]\n", "empty.toml", ".").swingup);
+  // refused with the file and line: no plan within 10% of the voltage, a
+  // swing-up on the Brayton-Moser plant, a bad estimator
+  for (const auto& [bad, words] : std::vector<std::pair<std::string, std::string>>{
+           {"[swingup]\nvoltage_headroom = 0.1\n", "no plan within the rig's limits"},
+           {"plant = \"bm\"\n[swingup]\nfrom = \"down\"\n", "Euler-Lagrange"},
+           {"[swingup]\nestimator = \"kalman\"\n", "estimator"},
+           {"[swingup]\nr = -1\n", "swingup.r"}}) {
+    try {
+      ParseScenario(bad, "bad.toml", ".");
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << bad << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.toml:"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ScenarioFile, EveryProblemIsListedWithItsLine) {

@@ -104,6 +104,10 @@ struct ControllerParams {
   bool full_state = false;
   /// metres or radians per count of each encoder, for measurements in counts
   Eigen::Vector3d resolution = Eigen::Vector3d::Ones();
+  /// counts added to a measurement in counts before scaling: where each
+  /// encoder's zero lies from the convention's (EncoderParams::ZeroCounts;
+  /// half a turn for a link switched on hanging), whole counts
+  Eigen::Vector3d zero_counts = Eigen::Vector3d::Zero();
   TestSignal test_signal;
   /// A swing-up's schedule, tracked from the first period after Reset, then
   /// the law above; null: the law above from the start. Its rates are
@@ -146,6 +150,19 @@ class Controller {
   /// With a schedule: whether its end has been reached (the stationary law
   /// holds from then on); false without one.
   bool caught() const noexcept { return memory_.caught; }
+  /// With a schedule: `periods` periods passed without a Step (a real-time
+  /// loop's skipped deadlines): the schedule moves on by as many.
+  void Skip(std::int64_t periods) noexcept {
+    if (params_.tracking && periods > 0) memory_.period += periods;
+  }
+  /// With a schedule not yet ended: the plan's state of the next Step's
+  /// period (what a silent plant is predicted about); null otherwise.
+  const State* upcoming() const noexcept {
+    if (!params_.tracking || memory_.caught) return nullptr;
+    const TrackingSchedule& s = *params_.tracking;
+    const auto n = static_cast<std::int64_t>(s.samples());
+    return &s.x[static_cast<std::size_t>(memory_.period < n ? memory_.period : n)];
+  }
 
   /// The law alone: -K (xh - x_ref), before any limit. The ideal loop and
   /// Step evaluate exactly this expression, summed in a fixed order: the
@@ -192,9 +209,11 @@ class Controller {
 // Inline so that a loop's period compiles into one piece: the estimate stays
 // in registers between the filters and the law.
 inline void Controller::Reset(const Measurement& first) noexcept {
-  const Eigen::Vector3d y = first.in_counts
-                                ? Eigen::Vector3d(first.positions.cwiseProduct(params_.resolution))
-                                : first.positions;
+  const Eigen::Vector3d y =
+      first.in_counts
+          ? Eigen::Vector3d(
+                (first.positions + params_.zero_counts).cwiseProduct(params_.resolution))
+          : first.positions;
   memory_.last_u_v = 0.0;
   memory_.period = 0;
   memory_.caught = false;
@@ -222,6 +241,7 @@ inline void Controller::Reset(const Measurement& first) noexcept {
   const std::int64_t k = memory_.period < n ? memory_.period : n;
   memory_.caught = k >= n;
   if (memory_.period <= n) ++memory_.period;
+  if (memory_.period > n + 1) memory_.period = n + 1;  // (after a Skip past the end)
   const State& r = s.x[static_cast<std::size_t>(k)];
   ControllerOutput out;
   // the estimate as scalars (as Step's: a vector written element by element
@@ -232,9 +252,10 @@ inline void Controller::Reset(const Measurement& first) noexcept {
     for (int i = 0; i < 6; ++i) e[i] = m.has_full_state ? m.full_state[i] : nan;
   } else {
     const double* res = params_.resolution.data();
-    e[0] = m.in_counts ? m.positions[0] * res[0] : m.positions[0];
-    e[1] = m.in_counts ? m.positions[1] * res[1] : m.positions[1];
-    e[2] = m.in_counts ? m.positions[2] * res[2] : m.positions[2];
+    const double* zc = params_.zero_counts.data();
+    e[0] = m.in_counts ? (m.positions[0] + zc[0]) * res[0] : m.positions[0];
+    e[1] = m.in_counts ? (m.positions[1] + zc[1]) * res[1] : m.positions[1];
+    e[2] = m.in_counts ? (m.positions[2] + zc[2]) * res[2] : m.positions[2];
     if (s.filter_tracking_error) {
       e[3] = r[3] + memory_.x.Step(e[0] - r[0]);
       e[4] = r[4] + memory_.th1.Step(e[1] - r[1]);
@@ -285,9 +306,10 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   // vector written element by element and read back whole stalls
   // store-to-load forwarding)
   const double* res = params_.resolution.data();
-  const double x = m.in_counts ? m.positions[0] * res[0] : m.positions[0];
-  const double th1 = m.in_counts ? m.positions[1] * res[1] : m.positions[1];
-  const double th2 = m.in_counts ? m.positions[2] * res[2] : m.positions[2];
+  const double* zc = params_.zero_counts.data();
+  const double x = m.in_counts ? (m.positions[0] + zc[0]) * res[0] : m.positions[0];
+  const double th1 = m.in_counts ? (m.positions[1] + zc[1]) * res[1] : m.positions[1];
+  const double th2 = m.in_counts ? (m.positions[2] + zc[2]) * res[2] : m.positions[2];
   const double xd = memory_.x.Step(x), th1d = memory_.th1.Step(th1), th2d = memory_.th2.Step(th2);
   out.estimate << x, th1, th2, xd, th1d, th2d;
   // the law, the test signal, then the slew and range limits

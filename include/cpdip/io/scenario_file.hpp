@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "cpdip/sim/simulator.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip {
 
@@ -53,12 +54,19 @@ struct Scenario {
   std::string rig;     ///< the rig file as written in the scenario ("" the built-in rig)
   SimulationConfig config;
   std::optional<ControllerDesignSpec> design;  ///< set when [controller] designs the gain
+  /// set when the run is a swing-up from hanging ([swingup], the swingup
+  /// preset): config.controller.tracking is this spec's plan for config.rig
+  std::optional<swingup::SwingupSpec> swingup;
   std::vector<std::string> assumptions;
   bool own_assumptions = false;  ///< the file's `assumptions` key replaced them
 };
 
 /// The built-in preset as a Scenario (config, name, assumptions).
 Scenario PresetScenario(const std::string& name);
+
+/// A new rig for a scenario (`--params`): a swing-up's plan and gains are
+/// made again for it with the scenario's spec (a plan is its rig's).
+void ReplaceRig(Scenario& scenario, const Rig& rig);
 
 /// Parses scenario text; `source` names it in messages, `base_dir` resolves a
 /// relative `rig` path. Throws InputError listing every problem found, one

@@ -16,6 +16,7 @@
 /// of `cpdip params` and Violations() all read that table, so a section is added
 /// by adding a struct member and a SectionSpec, without touching the others.
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -81,6 +82,16 @@ struct EncoderParams {
   std::int64_t link2_counts_per_rev = 3000;  ///< lines per revolution, link 2
   bool quadrature = true;                    ///< x4 decoding: 4 counts per line
   double cart_travel_per_rev_m = 0.05;  ///< belt travel per encoder revolution (not in the paper)
+  /// Where each link's encoder reads 0 counts (an incremental encoder
+  /// counts from where the rig was switched on): link 1 upright (th1 = 0)
+  /// or hanging (th1 = pi); link 2 upright or hanging as an absolute
+  /// direction, so th2 = 0 at zero counts when both agree and pi when not.
+  bool link1_zero_hanging = false;
+  bool link2_zero_hanging = false;
+  /// The counts to add to each encoder's (cart, link 1, link 2) for the
+  /// convention's zero: half a turn where a zero is the other way up.
+  /// Whole counts, exact: Violations refuses an odd count per turn there.
+  std::array<double, 3> ZeroCounts() const;
 };
 
 /// The velocity estimators: eq 32's derivative filters

@@ -18,7 +18,14 @@
 ///
 /// Arming: immediately, or (kAuto) once the estimated link angles |th1| and
 /// |th1 + th2| stay within `arm_window_rad` for `arm_hold_s` (an operator
-/// lifting the links by hand). The run ends at its duration, at a stop request
+/// lifting the links by hand). A swing-up (a controller with a schedule)
+/// starts from its plan's first state instead, hanging: kAuto arms once
+/// the measured th1 and th1 + th2 are within `arm_window_rad` of the plan's
+/// and have moved less than `arm_rest_rad` (1.5 deg) for `arm_hold_s` (the links at
+/// rest); until then the controller is held at its first period, so the
+/// swing starts in the period that arms. Skipped deadlines move the
+/// schedule on (Controller::Skip), and a silent plant is predicted as the
+/// plan plus the last measured deviation from it. The run ends at its duration, at a stop request
 /// (a signal: 0 V at once, one last cycle record with the 0 V command) or at
 /// a trip (0 V, latched, the reason kept). Nothing in the loop allocates, locks
 /// a contended mutex, logs or does I/O beyond the plant's own.
@@ -47,7 +54,11 @@ struct RunnerConfig {
   ArmMode arm = ArmMode::kImmediate;
   double arm_window_rad = 0.08726646259971647;  ///< 5 deg around upright
   double arm_hold_s = 0.1;                      ///< within the window this long
-  int max_overruns = 20;                        ///< consecutive late periods that trip (>= 1)
+  /// a swing-up: at rest = moved less than this from where the wait began,
+  /// 1.5 deg: Fig 7's 3 mrad noise on a link stays below it at 5 sigma of a
+  /// difference, a swing of 3 deg or more passes it within 100 ms
+  double arm_rest_rad = 0.02617993877991494;
+  int max_overruns = 20;   ///< consecutive late periods that trip (>= 1)
   int silence_limit = 20;  ///< periods a silent plant is bridged by prediction (>= 0)
   /// The prediction over one period, about upright: x_{k+1} = Ad x_k + Bd u_k
   /// (the linearised rig with its drive, zero-order hold at Ts).
@@ -76,6 +87,10 @@ struct RunnerResult {
   Histogram latency, compute;
   PacketCounts packets;
   Range x_m, th1_rad, th2_rad, u_v;  ///< as measured (and commanded), from the first measurement
+  /// a swing-up: the largest |estimate - plan| per coordinate over the
+  /// measured periods that tracked the plan (absent without a schedule)
+  std::optional<State> tracking_error_max;
+  std::optional<double> caught_at_s;  ///< a swing-up: the first period of the stationary law
 };
 
 /// A second consumer of the loop's cycle records besides the log (the live
