@@ -72,12 +72,8 @@ TEST(SwingupDynamics, EqualsTheModelWithTheDrivesLaw) {
   }
 }
 
-// the Jacobian IPOPT gets against central differences of the defects
-void ExpectJacobianMatchesCentralDifferences(bool free_time) {
-  const Rig rig = testing::RichRig();
-  const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
-  const HermiteSimpson hs(drive, 12, free_time, 2.5);
-  std::mt19937 rng(11);
+// the transcription's variables at random states and commands (T when free)
+std::vector<double> RandomVariables(const HermiteSimpson& hs, std::mt19937& rng, double duration) {
   std::vector<double> z(hs.NumVars());
   for (int k = 0; k <= hs.intervals(); ++k) {
     for (const int base :
@@ -88,7 +84,19 @@ void ExpectJacobianMatchesCentralDifferences(bool free_time) {
       z[base + 6] = std::uniform_real_distribution<double>(-10, 10)(rng);
     }
   }
-  if (free_time) z[hs.TimeIndex()] = 2.5;
+  if (hs.NumVars() > HermiteSimpson::Knot(hs.intervals()) + swingup::kPointVars) {
+    z[hs.TimeIndex()] = duration;  // free T
+  }
+  return z;
+}
+
+// the Jacobian IPOPT gets against central differences of the defects
+void ExpectJacobianMatchesCentralDifferences(bool free_time) {
+  const Rig rig = testing::RichRig();
+  const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
+  const HermiteSimpson hs(drive, 12, free_time, 2.5);
+  std::mt19937 rng(11);
+  const std::vector<double> z = RandomVariables(hs, rng, 2.5);
 
   const int nnz = hs.JacobianNonZeros();
   std::vector<int> rows(nnz), cols(nnz);
@@ -116,6 +124,65 @@ void ExpectJacobianMatchesCentralDifferences(bool free_time) {
   // every entry of the dense matrix is compared, so a dependence outside
   // the pattern fails too
   EXPECT_LT(worst, 1e-6) << (free_time ? "free T" : "fixed T");
+}
+
+// The Hessian of the Lagrangian IPOPT gets, sigma E + lambda' g, against
+// central differences of its gradient, sigma grad E + J' lambda (the
+// gradient from the Jacobian the test above checks)
+void ExpectHessianMatchesCentralDifferences(bool free_time) {
+  const Rig rig = testing::RichRig();
+  const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
+  const HermiteSimpson hs(drive, 6, free_time, 2.0);
+  std::mt19937 rng(23);
+  const std::vector<double> z = RandomVariables(hs, rng, 2.0);
+  const double sigma = 0.7;
+  std::vector<double> lambda(hs.NumDefects());
+  for (double& l : lambda) l = std::uniform_real_distribution<double>(-1, 1)(rng);
+
+  const int nnz = hs.HessianNonZeros();
+  std::vector<int> rows(nnz), cols(nnz);
+  std::vector<double> values(nnz);
+  hs.HessianPattern(rows.data(), cols.data());
+  hs.HessianValues(z.data(), sigma, lambda.data(), values.data());
+  const int n = hs.NumVars();
+  Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(n, n);
+  for (int e = 0; e < nnz; ++e) {
+    ASSERT_GE(rows[e], cols[e]) << "the lower triangle";
+    analytic(rows[e], cols[e]) += values[e];
+  }
+  analytic.triangularView<Eigen::StrictlyUpper>() = analytic.transpose();
+
+  const int jnz = hs.JacobianNonZeros();
+  std::vector<int> jr(jnz), jc(jnz);
+  hs.JacobianPattern(jr.data(), jc.data());
+  const auto gradient = [&](const std::vector<double>& at) {
+    std::vector<double> g(n), jv(jnz);
+    hs.EnergyGradient(at.data(), g.data());
+    for (double& v : g) v *= sigma;
+    hs.JacobianValues(at.data(), jv.data());
+    for (int e = 0; e < jnz; ++e) g[jc[e]] += jv[e] * lambda[jr[e]];
+    return g;
+  };
+  // step 1e-5 on the gradient: truncation ~ h^2 |f''''| ~ 1e-9, rounding ~
+  // eps |grad| / h ~ 1e-9 for gradients of order 100
+  const double step = 1e-5;
+  double worst = 0.0;
+  for (int j = 0; j < n; ++j) {
+    std::vector<double> zp = z, zm = z;
+    zp[j] += step, zm[j] -= step;
+    const std::vector<double> gp = gradient(zp), gm = gradient(zm);
+    for (int i = 0; i < n; ++i) {
+      const double fd = (gp[i] - gm[i]) / (2 * step);
+      worst = std::max(worst, std::abs(fd - analytic(i, j)) / (1.0 + std::abs(fd)));
+    }
+  }
+  // the whole dense matrix is compared, so an entry outside the pattern fails
+  EXPECT_LT(worst, 1e-5) << (free_time ? "free T" : "fixed T");
+}
+
+TEST(SwingupCollocation, HessianEqualsCentralDifferencesOfTheGradient) {
+  ExpectHessianMatchesCentralDifferences(false);
+  ExpectHessianMatchesCentralDifferences(true);
 }
 
 TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFixedDuration) {
@@ -479,8 +546,7 @@ TEST(CliSwingup, BadOptionsExitTwo) {
 // key for key the built-in one): both swing up and end balanced, and the
 // JSON says how far the run strayed from its plan
 TEST(CliSwingup, SimulatePresetSwingsUpOnBothRigs) {
-  const Rig strong =
-      LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "swingup.toml");
+  const Rig strong = LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "swingup.toml");
   Rig expected = DefaultRig();
   expected.actuator.newton_per_volt = 2.0;
   EXPECT_EQ(FormatRig(strong, false).substr(FormatRig(strong, false).find("[cart]")),
