@@ -14,6 +14,7 @@
 #include "cpdip/io/plan_file.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip::cli {
 
@@ -21,15 +22,19 @@ namespace {
 
 constexpr int kInfeasibleExit = 3;  // no plan within the limits (main.cpp's numerical failure)
 
+// the command's own spec: the rig's limits in full (no headroom) for 3 s,
+// the links within the trackable rate; a scenario's [swingup] replaces it
+swingup::SwingupSpec CommandSpec() {
+  swingup::SwingupSpec s;
+  s.duration_s = 3.0;
+  s.voltage_headroom = 1.0;
+  return s;
+}
+
 struct PlanOptions {
   std::string scenario, params, from = "down", out;
-  double duration_s = 3.0;
-  bool min_time = false, json = false;
-  int intervals = 150;
-  double max_link_rate = swingup::kTrackableLinkRate;
-  double max_cart_speed = std::numeric_limits<double>::infinity();
-  double rail_margin_m = 0.1;
-  bool needed = true;
+  bool json = false, needed = true;
+  swingup::SwingupSpec spec = CommandSpec();  // the options write into it
   // given on the command line (else a scenario's [swingup] says)
   CLI::Option *duration_opt = nullptr, *min_time_opt = nullptr, *intervals_opt = nullptr,
               *rate_opt = nullptr, *speed_opt = nullptr, *margin_opt = nullptr;
@@ -61,25 +66,19 @@ void RunPlan(const PlanOptions& o) {
   std::optional<Scenario> scenario;
   if (!o.scenario.empty()) scenario = LoadScenarioFile(o.scenario);
   const Rig rig = scenario ? scenario->config.rig : LoadRigOption(o.params);
-  swingup::PlanRequest request;
+  swingup::SwingupSpec spec = o.spec;
   if (scenario && scenario->swingup) {
-    request = scenario->swingup->Request(rig);
-  } else {
-    request.limits = swingup::LimitsOf(rig);
-    request.duration_s = o.duration_s;
-    request.min_time = o.min_time;
-    request.intervals = o.intervals;
-    request.limits.max_link_rate_rad_s = o.max_link_rate;
-    request.limits.max_cart_speed_m_s = o.max_cart_speed;
-    request.limits.rail_margin_m = o.rail_margin_m;
+    spec = *scenario->swingup;
+    const swingup::SwingupSpec& given_spec = o.spec;
+    const auto given = [](const CLI::Option* opt) { return opt->count() > 0; };
+    if (given(o.duration_opt)) spec.duration_s = given_spec.duration_s, spec.min_time = false;
+    if (given(o.min_time_opt)) spec.min_time = given_spec.min_time;
+    if (given(o.intervals_opt)) spec.intervals = given_spec.intervals;
+    if (given(o.rate_opt)) spec.max_link_rate_rad_s = given_spec.max_link_rate_rad_s;
+    if (given(o.speed_opt)) spec.max_cart_speed_m_s = given_spec.max_cart_speed_m_s;
+    if (given(o.margin_opt)) spec.rail_margin_m = given_spec.rail_margin_m;
   }
-  const auto given = [](const CLI::Option* opt) { return opt != nullptr && opt->count() > 0; };
-  if (given(o.duration_opt)) request.duration_s = o.duration_s, request.min_time = false;
-  if (given(o.min_time_opt)) request.min_time = o.min_time;
-  if (given(o.intervals_opt)) request.intervals = o.intervals;
-  if (given(o.rate_opt)) request.limits.max_link_rate_rad_s = o.max_link_rate;
-  if (given(o.speed_opt)) request.limits.max_cart_speed_m_s = o.max_cart_speed;
-  if (given(o.margin_opt)) request.limits.rail_margin_m = o.rail_margin_m;
+  const swingup::PlanRequest request = spec.Request(rig);
   const swingup::Plan plan = swingup::PlanSwingUp(rig, request);
 
   std::optional<swingup::NeededLimits> needed;
@@ -92,7 +91,7 @@ void RunPlan(const PlanOptions& o) {
         {"rig", rig.name},
         {"feasible", plan.feasible},
         {"duration_s", plan.duration_s},
-        {"min_time", o.min_time},
+        {"min_time", request.min_time},
         {"max_abs_u_v", plan.max_abs_u_v},
         {"max_abs_x_m", plan.max_abs_x_m},
         {"max_abs_force_n", plan.max_abs_force_n},
@@ -131,9 +130,9 @@ void RunPlan(const PlanOptions& o) {
       std::cout << fmt::format(
           "  feasible: T = {:.3f} s{}, {} samples at {:g} ms; peak |u| {:.3f} V, peak |x| {:.3f} "
           "m, peak |F| {:.2f} N, int u^2 dt {:.2f} V^2 s, defects <= {:.1e}\n",
-          plan.duration_s, o.min_time ? " (the shortest)" : "", plan.t.size(), plan.period_s * 1e3,
-          plan.max_abs_u_v, plan.max_abs_x_m, plan.max_abs_force_n, plan.energy_v2s,
-          plan.defect_max);
+          plan.duration_s, request.min_time ? " (the shortest)" : "", plan.t.size(),
+          plan.period_s * 1e3, plan.max_abs_u_v, plan.max_abs_x_m, plan.max_abs_force_n,
+          plan.energy_v2s, plan.defect_max);
       if (!o.out.empty()) std::cout << fmt::format("  wrote {}\n", o.out);
     } else {
       std::cout << "  no plan within these limits\n";
@@ -178,22 +177,22 @@ void AddSwingupCommand(CLI::App& app) {
                 "below override it)");
   p->add_option("--params", o.params, "rig file (TOML); default the built-in rig");
   o.duration_opt =
-      p->add_option("--duration", o.duration_s, "the plan's duration T, s (default 3)");
-  o.min_time_opt =
-      p->add_flag("--min-time", o.min_time, "the shortest T for which a plan exists (0.5 to 10 s)")
-          ->excludes(o.duration_opt);
+      p->add_option("--duration", o.spec.duration_s, "the plan's duration T, s (default 3)");
+  o.min_time_opt = p->add_flag("--min-time", o.spec.min_time,
+                               "the shortest T for which a plan exists (0.5 to 10 s)")
+                       ->excludes(o.duration_opt);
   p->add_option("--from", o.from, "where the swing starts: down (hanging at rest)")
       ->check(CLI::IsMember({"down"}));
-  o.intervals_opt = p->add_option("--intervals", o.intervals,
+  o.intervals_opt = p->add_option("--intervals", o.spec.intervals,
                                   "collocation intervals N (default 150; at least 10)");
   o.rate_opt = p->add_option(
-      "--max-link-rate", o.max_link_rate,
+      "--max-link-rate", o.spec.max_link_rate_rad_s,
       fmt::format("|th1d|, |th2d| at most this, rad/s (default {:g}: a plan the rig's "
                   "filters and the tracking follow; inf: none)",
                   swingup::kTrackableLinkRate));
-  o.speed_opt = p->add_option("--max-cart-speed", o.max_cart_speed,
+  o.speed_opt = p->add_option("--max-cart-speed", o.spec.max_cart_speed_m_s,
                               "|xd| at most this, m/s (default inf: none)");
-  o.margin_opt = p->add_option("--rail-margin", o.rail_margin_m,
+  o.margin_opt = p->add_option("--rail-margin", o.spec.rail_margin_m,
                                "keep |x| this far inside the rail's half travel, m (default 0.1)");
   p->add_flag("!--no-needed", o.needed,
               "when no plan exists, do not search for the limits that would make one");

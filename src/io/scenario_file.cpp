@@ -1168,8 +1168,12 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
 
   // a swing-up: any [swingup] key (their set makes the spec), or the
   // preset; the plan for the final rig and spec, the start hanging and the
-  // duration T + settle unless the file gives them
-  if (s.swingup && r.ok()) {
+  // duration T + settle unless the file gives them (the preset's own plan
+  // stands when the file changes neither its rig nor its spec)
+  const bool replan = node("", "rig") != nullptr ||
+                      std::any_of(given.begin(), given.end(),
+                                  [](const std::string& k) { return k.starts_with("swingup."); });
+  if (s.swingup && r.ok() && (replan || !s.config.controller.tracking)) {
     try {
       swingup::SwingupBuild b = swingup::BuildSwingup(s.config.rig, *s.swingup);
       s.config.controller.tracking = b.schedule;

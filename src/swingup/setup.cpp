@@ -43,7 +43,7 @@ SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
         "--params RIG` says what voltage or rail would do",
         rig.name, b.plan.solver.status));
   }
-  auto schedule = std::make_shared<TrackingSchedule>(*TrackPlan(rig, b.plan, spec.Weights()));
+  std::shared_ptr<TrackingSchedule> schedule = TrackPlan(rig, b.plan, spec.Weights());
   schedule->filter_tracking_error = spec.filter_tracking_error;
   b.schedule = std::move(schedule);
   return b;

@@ -57,8 +57,8 @@ Matrix6 UprightCostToGo(const Rig& rig, const TrackingWeights& weights, double p
   return lqr.P;
 }
 
-std::shared_ptr<const TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
-                                                  const TrackingWeights& weights) {
+std::shared_ptr<TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
+                                            const TrackingWeights& weights) {
   if (!plan.feasible || plan.x.size() < 2 || plan.u.size() != plan.x.size()) {
     throw InputError("swing-up tracking: the plan is not feasible: nothing to track");
   }

@@ -418,8 +418,7 @@ TEST(SwingupTracking, TheIdealLoopEndsUpright) {
 
 SimulationResult FullChainSwing(bool filter_tracking_error) {
   const swingup::Plan& p = BuiltInPlan();
-  auto schedule =
-      std::make_shared<TrackingSchedule>(*swingup::TrackPlan(DefaultRig(), p, SwingWeights()));
+  auto schedule = swingup::TrackPlan(DefaultRig(), p, SwingWeights());
   schedule->filter_tracking_error = filter_tracking_error;
   SimulationConfig c = Preset("fig7");  // the paper's noise, the encoders, the filters, 10 V
   c.controller.tracking = schedule;

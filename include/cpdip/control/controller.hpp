@@ -240,8 +240,7 @@ inline void Controller::Reset(const Measurement& first) noexcept {
   const std::int64_t n = s.samples();
   const std::int64_t k = memory_.period < n ? memory_.period : n;
   memory_.caught = k >= n;
-  if (memory_.period <= n) ++memory_.period;
-  if (memory_.period > n + 1) memory_.period = n + 1;  // (after a Skip past the end)
+  if (memory_.period <= n) ++memory_.period;  // (a Skip past the end: k stays n)
   const State& r = s.x[static_cast<std::size_t>(k)];
   ControllerOutput out;
   // the estimate as scalars (as Step's: a vector written element by element

@@ -43,8 +43,9 @@ Linearization Linearize(const DriveModel& model, const State& x, double u);
 /// P at the plan's end: the upright sampled LQR's (the same Q, R, period).
 /// Throws InputError for an infeasible plan or weights that are not finite,
 /// Q not symmetric positive semidefinite or R <= 0.
-std::shared_ptr<const TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
-                                                  const TrackingWeights& weights);
+/// (Not yet shared: the caller may set its estimator before handing it on.)
+std::shared_ptr<TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
+                                            const TrackingWeights& weights);
 
 /// The terminal P of TrackPlan: the DARE of the upright linearisation's
 /// zero-order hold at `period_s`.
