@@ -79,6 +79,11 @@ find_package(xsimd REQUIRED)
 find_path(CPDIP_IPOPT_INCLUDE_DIR IpTNLP.hpp PATH_SUFFIXES coin coin-or REQUIRED)
 find_library(CPDIP_IPOPT_LIBRARY NAMES ipopt REQUIRED)
 
+# matio (Debian's libmatio-dev): MATLAB's .mat files beside the CSV and JSON
+# (io/mat_file.cpp: trajectory.mat, log export --mat, lqr --mat)
+find_path(CPDIP_MATIO_INCLUDE_DIR matio.h REQUIRED)
+find_library(CPDIP_MATIO_LIBRARY NAMES matio REQUIRED)
+
 # nlohmann-json: the program's JSON, and the live server's client messages
 # (header-only: the installed libraries need nothing of it)
 find_package(nlohmann_json 3 REQUIRED)
@@ -117,6 +122,7 @@ endif()
 
 add_subdirectory(src)
 
+
 if(NOT CPDIP_FUZZ)
   if(CPDIP_BUILD_TESTS)
     enable_testing()
@@ -133,9 +139,42 @@ else()
   add_subdirectory(fuzz)
 endif()
 
+# The Python module (python/, docs/python.md): pybind11 (Debian's
+# pybind11-dev) over the library, for Debian's Python 3 and its numpy. AUTO
+# builds it when pybind11 and that Python are found; ON requires them.
+set(CPDIP_PYTHON AUTO CACHE STRING "Build the Python module cpdip (AUTO, ON, OFF)")
+set_property(CACHE CPDIP_PYTHON PROPERTY STRINGS AUTO ON OFF)
+# (a sanitizer build's module would need the sanitizers' runtime preloaded
+# into Python: AUTO leaves it out there)
+if(CPDIP_SANITIZE AND CPDIP_PYTHON STREQUAL "AUTO")
+  message(STATUS "cpdip: no Python module in a sanitizer build (CPDIP_PYTHON=ON to force it)")
+elseif(NOT CPDIP_FUZZ AND NOT CPDIP_PYTHON STREQUAL "OFF")
+  # Debian's interpreter, whose numpy, SciPy and pytest the tests use, unless
+  # one is named (pip install . names its own, setup.py)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  if(CPDIP_PYTHON STREQUAL "ON")
+    find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+    find_package(pybind11 2.6 CONFIG REQUIRED)
+  else()
+    find_package(Python 3.9 COMPONENTS Interpreter Development.Module)
+    if(Python_FOUND)
+      find_package(pybind11 2.6 CONFIG QUIET)
+    endif()
+  endif()
+  if(pybind11_FOUND AND Python_FOUND)
+    message(STATUS "cpdip: the Python module for ${Python_EXECUTABLE} (pybind11 ${pybind11_VERSION})")
+    add_subdirectory(python)
+  else()
+    message(STATUS "cpdip: no Python module (needs pybind11-dev and python3-dev)")
+  endif()
+endif()
+
 # installation and the find_package(cpdip) config
 include(CMakePackageConfigHelpers)
-install(DIRECTORY include/cpdip DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/cpdip DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN docs EXCLUDE)
 set(cpdip_installed cpdip)
 if(TARGET cpdip_live)
   list(APPEND cpdip_installed cpdip_live)

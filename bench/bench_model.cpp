@@ -1,10 +1,14 @@
 // The Euler-Lagrange model's hot path: one f(x, u), one RK4 step.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <vector>
+
 #include "bench_util.hpp"
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/rk4.hpp"
+#include "cpdip/plant/derivatives.hpp"
 #include "plain_from_rig.hpp"
 
 namespace {
@@ -93,3 +97,46 @@ void BM_DynamicsBraytonMoser(benchmark::State& st) {
 BENCHMARK(BM_DynamicsBraytonMoser);
 
 }  // namespace
+
+// The derivative on many states (the Python module's vectorised
+// Model.derivative): the batch's SIMD lanes on one thread against the
+// scalar Derivative in a loop over the same 4096 states (the Python module
+// splits larger arrays over the cores, bench/python_bench.py measures that
+// against numpy).
+namespace {
+std::vector<double> ManyStates(std::size_t n) {
+  std::vector<double> x(6 * n);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::sin(0.37 * static_cast<double>(i));
+  return x;
+}
+}  // namespace
+
+static void BM_DerivativesLanes(benchmark::State& state) {
+  const cpdip::EulerLagrangeModel model(cpdip::DefaultRig());
+  const std::size_t n = 4096;
+  const std::vector<double> x = ManyStates(n);
+  std::vector<double> out(6 * n);
+  const double force = 1.0;
+  for (auto _ : state) {
+    cpdip::Derivatives(model, x.data(), &force, 0, out.data(), n, 1);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+}
+BENCHMARK(BM_DerivativesLanes);
+
+static void BM_DerivativesScalarLoop(benchmark::State& state) {
+  const cpdip::EulerLagrangeModel model(cpdip::DefaultRig());
+  const std::size_t n = 4096;
+  const std::vector<double> x = ManyStates(n);
+  std::vector<double> out(6 * n);
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const cpdip::State s = Eigen::Map<const cpdip::State>(x.data() + 6 * i);
+      Eigen::Map<cpdip::State>(out.data() + 6 * i) = model.Derivative(s, 1.0);
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+}
+BENCHMARK(BM_DerivativesScalarLoop);

@@ -25,6 +25,10 @@ packages=(
   libboost-dev               # Boost.CRC (protocol, log), Beast and Asio (the live view)
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libsleef-dev libxsimd-dev  # SIMD: SLEEF's vector sin/cos and xsimd's arithmetic for the batch lanes
+  libmatio-dev               # matio: MATLAB's .mat files (trajectory.mat, lqr --mat, log export --mat)
+  # the Python module (docs/python.md): pybind11, Debian's Python and numpy,
+  # and what `pip install .` into a virtual environment uses (scripts/python.sh)
+  pybind11-dev python3-dev python3-numpy python3-venv python3-pip python3-setuptools python3-wheel
 )
 # the tests, the benchmarks, and what the program runs for some commands
 if [ "$only_program" = 0 ]; then
@@ -34,6 +38,9 @@ if [ "$only_program" = 0 ]; then
     libbenchmark-dev           # cpdip_bench
     libslicot-dev zlib1g-dev   # the benchmarks' baselines: SLICOT's SB02OD, zlib's crc32
     python3-scipy              # SciPy: an outside reference of the Riccati tests
+    python3-pytest             # the Python module's tests (python/tests)
+    python3-matplotlib jupyter-nbconvert python3-ipykernel python3-nbformat  # the notebook, executed by the tests
+    octave                     # Octave loads the .mat files in the tests (octave-cli)
     clang libclang-rt-14-dev   # the sanitizer build and libFuzzer
     ngspice                    # the outside circuit simulator the SPICE tests run
     rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer

@@ -2,7 +2,8 @@
 # The main job: install what the program needs when it is missing, build the
 # program alone (Release; not the tests, not the benchmarks), and run
 # `cpdip reproduce` on the built-in default rig (extra arguments go to it),
-# then write the same pipeline as figures in build/report/report.html.
+# then write the same pipeline as figures in build/report/report.html, and
+# install the Python module into .venv.
 # (scripts/test.sh builds and runs the tests in the same build directory,
 # reusing what this built; scripts/bench.sh the benchmarks.)
 set -euo pipefail
@@ -16,3 +17,7 @@ cmake --build build -j2 --target cpdip_cli
 build/apps/cpdip/cpdip reproduce "$@"
 # the same pipeline as figures: build/report/report.html, offline in any browser
 build/apps/cpdip/cpdip report --out build/report
+# the Python module, built beside the program and installed as Python users
+# install it: pip into .venv (docs/python.md; `source .venv/bin/activate`)
+cmake --build build -j2 --target cpdip_python
+bash scripts/python.sh build

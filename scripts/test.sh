@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and runs every test:
 #   1. the Release build's CTest suite (unit, command-line, packaging and
-#      browser tests);
+#      browser tests, the Python module's pytest files, Octave on the .mat
+#      files, the notebook executed);
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
 #      the network protocol's datagrams and the runtime log's records, each
@@ -21,6 +22,9 @@ echo "== 1/3 Release build and tests =="
 bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_TESTS=ON \
   -DCPDIP_BUILD_BENCH=OFF -DCPDIP_UNITY=ON
 cmake --build build -j2
+# the Python module installed as users install it (pip into .venv; what
+# build/ built is used, nothing compiled again): python.installed checks it
+bash scripts/python.sh build
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
 echo "== 2/3 ASan+UBSan build and tests =="
@@ -29,7 +33,7 @@ echo "== 2/3 ASan+UBSan build and tests =="
 # targets of stage 3 (CPDIP_FUZZ_BESIDE), so one build serves both stages
 CC=clang CXX=clang++ bash scripts/configure.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_SANITIZE=ON -DCPDIP_UNITY=ON -DCPDIP_BUILD_TESTS=ON \
-      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF
+      -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF -DCPDIP_PYTHON=OFF
 cmake --build build-asan -j2
 # (simd.* are the Release suite's lockstep test again with the process capped
 # at AVX2 and SSE2: the same code under the sanitizers as the default run)

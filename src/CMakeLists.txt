@@ -32,6 +32,7 @@ add_library(cpdip
   plant/lanes_sse2.cpp
   plant/lanes_avx2.cpp
   plant/lanes_avx512.cpp
+  plant/derivatives.cpp
   numerics/sincos.cpp
   loop/supervisor.cpp
   loop/recorder.cpp
@@ -51,6 +52,7 @@ add_library(cpdip
   io/swing_file.cpp
   io/trajectory_file.cpp
   io/plan_file.cpp
+  io/mat_file.cpp
   io/csv_table.cpp
   io/decimate.cpp
   reach/basin.cpp
@@ -74,7 +76,8 @@ set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
 # xsimd's headers only: Debian's xsimd target also asks for xtl, which the
 # kernels do not use
 get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
-target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE})
+target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE}
+                           ${CPDIP_MATIO_INCLUDE_DIR})
 # IPOPT's headers as system headers (they do not compile warning-free), in the
 # planner's source alone
 set_source_files_properties(swingup/plan.cpp PROPERTIES
@@ -106,7 +109,21 @@ target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} ${CPDIP_SLEEF_LIBRARY}
-          ${CPDIP_IPOPT_LIBRARY}
+          ${CPDIP_IPOPT_LIBRARY} ${CPDIP_MATIO_LIBRARY}
           $<BUILD_INTERFACE:cpdip_warnings>
 )
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The documents both fronts emit, the `cpdip` program and the Python module
+# (docs/ARCHITECTURE.md): a simulation's summary, an LQR design, a circuit, a
+# fit, as JSON (nlohmann-json) and as text. A library of the build, not
+# installed: what it returns is nlohmann::json, which the installed library
+# keeps out of its interface.
+if(NOT CPDIP_FUZZ)
+  add_library(cpdip_docs STATIC docs/format.cpp docs/simulation.cpp docs/design.cpp
+              docs/circuit.cpp docs/identification.cpp docs/reach.cpp)
+  set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(cpdip_docs
+    PUBLIC cpdip nlohmann_json::nlohmann_json
+    PRIVATE fmt::fmt cpdip_warnings)
+endif()

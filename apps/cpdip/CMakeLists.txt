@@ -56,13 +56,9 @@ add_executable(cpdip_cli
   cmd_model.cpp
   cmd_reproduce.cpp
   cmd_circuit.cpp
-  circuit_report.cpp
   cmd_lqr.cpp
-  lqr_report.cpp
   cmd_simulate.cpp
-  simulate_report.cpp
   cmd_identify.cpp
-  identify_report.cpp
   cmd_run.cpp
   cmd_log.cpp
   cmd_swingup.cpp
@@ -88,7 +84,7 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
   target_compile_options(cpdip_cli PRIVATE -O1)
 endif()
 target_include_directories(cpdip_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
+target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip_docs cpdip::live CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
                       cpdip_warnings)
 # Open MPI (Debian's libopenmpi-dev, found by the top CMakeLists): roa,
 # montecarlo and tune split over ranks; without it they run on one machine

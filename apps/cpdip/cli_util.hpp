@@ -10,11 +10,15 @@
 #include <string_view>
 #include <vector>
 
+#include "cpdip/docs/format.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/rig.hpp"
 #include "cpdip/numerics/spectral.hpp"
 
 namespace cpdip::cli {
+
+// the documents both fronts emit (the program and the Python module)
+using namespace cpdip::docs;  // NOLINT(google-build-using-namespace)
 
 /// Parses "a,b,c" into exactly `count` finite numbers (count 0: any number
 /// of them); throws InputError naming `option` and the bad item.
@@ -47,22 +51,5 @@ struct ExitStatus {
 /// Writes `doc` to stdout, indented; throws NumericalError if any number in
 /// it is not finite (stdout never carries NaN or inf).
 void EmitJson(const nlohmann::json& doc);
-/// Throws NumericalError naming the path (`where` and below) of the first
-/// number in `j` that is not finite.
-void CheckFinite(const nlohmann::json& j, const std::string& where);
-
-nlohmann::json ToJson(const Eigen::MatrixXd& m);  ///< rows of numbers
-/// {"x_m", "th1_rad", "th2_rad", "xd_m_s", "th1d_rad_s", "th2d_rad_s"}: a
-/// state-sized quantity (a tracking error) by coordinate, in SI
-nlohmann::json StateJson(const Eigen::Matrix<double, 6, 1>& v);
-nlohmann::json VectorJson(const Eigen::VectorXd& v);  ///< a flat list
-nlohmann::json EigenvaluesJson(const std::vector<std::complex<double>>& eig);
-
-// (SortedEigenvalues, for the tables and JSON: numerics/spectral.hpp)
-
-/// A matrix as aligned text rows, each prefixed by `indent`.
-std::string MatrixText(const Eigen::MatrixXd& m, std::string_view indent = "  ");
-/// "-1.234 + 5.678i" style text for an eigenvalue.
-std::string ComplexText(std::complex<double> z);
 
 }  // namespace cpdip::cli

@@ -7,10 +7,10 @@
 #include <fstream>
 #include <iostream>
 
-#include "circuit_report.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/docs/circuit.hpp"
 #include "cpdip/model/circuit.hpp"
 
 namespace cpdip::cli {

@@ -12,11 +12,11 @@
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/identification.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/io/swing_file.hpp"
-#include "identify_report.hpp"
 
 namespace cpdip::cli {
 namespace {

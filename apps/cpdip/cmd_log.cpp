@@ -8,13 +8,14 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/io/mat_file.hpp"
 #include "cpdip/runtime/log.hpp"
 
 namespace cpdip::cli {
 namespace {
 
 struct LogOptions {
-  std::string file, out, csv;
+  std::string file, out, csv, mat;
   bool json = false;
 };
 
@@ -128,16 +129,25 @@ void AddLogCommand(CLI::App& app) {
   CLI::App* exp = log->add_subcommand(
       "export", "The cycle records as CSV (trajectory.csv's columns, then the runtime's)");
   exp->add_option("file", o.file, "the log")->required();
-  exp->add_option("--csv", o.csv, "the CSV file to write")->required();
+  exp->add_option("--csv", o.csv, "the CSV file to write");
+  exp->add_option("--mat", o.mat,
+                  "the .mat file to write (MATLAB, Octave): the CSV's columns by name");
   exp->callback([] {
+    if (o.csv.empty() && o.mat.empty()) throw InputError("give --csv FILE, --mat FILE or both");
     const runlog::Scan s = runlog::ScanFile(o.file);
-    std::ofstream f(o.csv, std::ios::binary);
-    f << runlog::FormatCsv(s);
-    f.close();
-    if (!f) throw InputError(fmt::format("--csv {}: cannot write", o.csv));
-    std::cout << fmt::format(
-        "wrote {} rows to {}{}\n", s.cycles.size(), o.csv,
-        s.first_damaged_byte ? " (the log is damaged: rows up to the damage)" : "");
+    const std::string damaged =
+        s.first_damaged_byte ? " (the log is damaged: rows up to the damage)" : "";
+    if (!o.csv.empty()) {
+      std::ofstream f(o.csv, std::ios::binary);
+      f << runlog::FormatCsv(s);
+      f.close();
+      if (!f) throw InputError(fmt::format("--csv {}: cannot write", o.csv));
+      std::cout << fmt::format("wrote {} rows to {}{}\n", s.cycles.size(), o.csv, damaged);
+    }
+    if (!o.mat.empty()) {
+      mat::WriteLogMat(o.mat, s);
+      std::cout << fmt::format("wrote {} rows to {}{}\n", s.cycles.size(), o.mat, damaged);
+    }
   });
 }
 

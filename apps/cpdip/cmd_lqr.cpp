@@ -10,8 +10,9 @@
 #include "commands.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/docs/design.hpp"
+#include "cpdip/io/mat_file.hpp"
 #include "cpdip/paper/paper.hpp"
-#include "lqr_report.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -36,6 +37,7 @@ struct LqrOptions {
   double ts = paper::kTs;
   std::string gain;
   std::string x0 = Fig3Text();
+  std::string mat;
   bool json = false;
 };
 
@@ -81,6 +83,21 @@ void RunLqr(const LqrOptions& o, const CLI::App& app) {
   const std::vector<double> x0 = ParseNumberList("--x0", o.x0, 6);
   rq.x0 = model.to_mechanical.inverse() * Eigen::Map<const Eigen::VectorXd>(x0.data(), 6);
   const DesignReport report = DesignAndAnalyse(model, rq);
+  if (!o.mat.empty()) {
+    // MATLAB's names: the model's A, B, the weights, K and P (model coordinates)
+    mat::Writer w(o.mat);
+    w.Matrix("A", model.A);
+    w.Matrix("B", model.B);
+    w.Matrix("Q", report.Q);
+    w.Matrix("R", report.R);
+    w.Matrix("K", report.K);
+    if (report.P) w.Matrix("P", *report.P);
+    w.Matrix("K_mechanical", report.K_mechanical);
+    w.Matrix("to_mechanical", model.to_mechanical);
+    if (report.period_s) w.Matrix("Ts", Eigen::MatrixXd::Constant(1, 1, *report.period_s));
+    w.Text("model", report.model);
+    w.Close();
+  }
   if (o.json) {
     EmitJson(DesignJson(report));
   } else {
@@ -118,6 +135,8 @@ void AddLqrCommand(CLI::App& app) {
   c->add_option("--actuator", opt.actuator,
                 "design for the drive: force (newton_per_volt) or speed (the rig's speed loop, "
                 "input the speed command in V); default: the input is the force, 1 V = 1 N");
+  c->add_option("--mat", opt.mat,
+                "also write A, B, Q, R, K and P (and K_mechanical, Ts) to this .mat file");
   c->add_flag("--json", opt.json, "machine-readable JSON on stdout");
   c->callback([c] { RunLqr(opt, *c); });
 }

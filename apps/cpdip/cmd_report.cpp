@@ -24,6 +24,7 @@
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/csv_table.hpp"
@@ -37,7 +38,6 @@
 #include "cpdip/swingup/setup.hpp"
 #include "report.hpp"
 #include "reproduce.hpp"
-#include "simulate_report.hpp"
 
 namespace cpdip::cli {
 namespace {

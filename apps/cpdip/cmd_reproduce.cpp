@@ -15,7 +15,6 @@
 #include <iostream>
 #include <limits>
 
-#include "circuit_report.hpp"
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/control/analysis.hpp"
@@ -23,16 +22,17 @@
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/circuit.hpp"
+#include "cpdip/docs/design.hpp"
+#include "cpdip/docs/identification.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
-#include "identify_report.hpp"
-#include "lqr_report.hpp"
 #include "reproduce.hpp"
-#include "simulate_report.hpp"
 #include "study.hpp"
 
 namespace cpdip::cli {

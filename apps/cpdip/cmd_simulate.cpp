@@ -12,11 +12,11 @@
 #include "cluster.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/runtime/realtime.hpp"
 #include "live_view.hpp"
 #include "plot.hpp"
-#include "simulate_report.hpp"
 
 namespace cpdip::cli {
 
@@ -28,31 +28,12 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
   }
   Scenario s =
       !file.empty() ? LoadScenarioFile(file) : PresetScenario(preset.empty() ? "fig6" : preset);
-  if (!gain.empty()) {
-    const std::vector<double> k = ParseNumberList("--gain", gain, 6);
-    s.config.controller.K = Eigen::Map<const Gain>(k.data());
-    s.design.reset();
-    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("gain"); });
-    s.assumptions.push_back("gain: from --gain");
-  }
-  if (!x0.empty()) {
-    const std::vector<double> v = ParseNumberList("--x0", x0, 6);
-    s.config.x0 = Eigen::Map<const State>(v.data());
-    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("switch-on"); });
-    s.assumptions.push_back("switch-on at --x0");
-  }
-  if (duration_given) {
-    if (!(duration > 0.0) || !std::isfinite(duration)) {
-      throw InputError(fmt::format("--duration {}: expected a finite duration > 0 s", duration));
-    }
-    s.config.duration_s = duration;
-  }
-  if (ideal) {
-    s.config.ideal = true;
-    s.config.substeps = 4;
-    s.assumptions.push_back(
-        "--ideal: exact full-state feedback, no sensors, filters, saturation or disturbance");
-  }
+  ScenarioOverrides o;
+  if (!gain.empty()) o.gain = Eigen::Map<const Gain>(ParseNumberList("--gain", gain, 6).data());
+  if (!x0.empty()) o.x0 = Eigen::Map<const State>(ParseNumberList("--x0", x0, 6).data());
+  if (duration_given) o.duration_s = duration;
+  o.ideal = ideal;
+  ApplyOverrides(s, o);
   return s;
 }
 
@@ -113,36 +94,31 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
                        s.config.controller.period_s, false, nullptr,
                        s.config.controller.tracking != nullptr);
   }
-  // the first movement as the paper tests Fig 3: the state 50 ms in (or the
-  // last one of a run that fell before); with --live each period paced at
-  // `speed` times real time (handed on at start + t_k / speed) and handed on
-  const long k_first = std::lround(0.05 / s.config.controller.period_s);
-  PeriodView first_view;
-  bool have_first = false;
+  // with --live each period paced at `speed` times real time (handed on at
+  // start + t_k / speed) and handed on
   const std::int64_t start = rt::NowNs();
   std::int64_t last_wake = start;
-  const SimulationResult r = Simulate(s.config, [&](const PeriodView& v) {
-    if (v.k <= k_first) {
-      first_view = v;
-      have_first = true;
-    }
-    if (!server) return;
-    runlog::CycleRecord c = LiveRecord(v);
-    const std::int64_t worked = rt::NowNs();
-    const std::int64_t deadline = start + std::llround(v.t / o.speed * 1e9);
-    rt::SleepUntilNs(deadline);
-    const std::int64_t wake = rt::NowNs();
-    c.latency_us = static_cast<float>(std::max<std::int64_t>(0, wake - deadline) * 1e-3);
-    c.compute_us = static_cast<float>((worked - last_wake) * 1e-3);
-    last_wake = wake;
-    server->Push(c);
-  });
+  PeriodObserver pace;
+  if (server) {
+    pace = [&](const PeriodView& v) {
+      runlog::CycleRecord c = LiveRecord(v);
+      const std::int64_t worked = rt::NowNs();
+      const std::int64_t deadline = start + std::llround(v.t / o.speed * 1e9);
+      rt::SleepUntilNs(deadline);
+      const std::int64_t wake = rt::NowNs();
+      c.latency_us = static_cast<float>(std::max<std::int64_t>(0, wake - deadline) * 1e-3);
+      c.compute_us = static_cast<float>((worked - last_wake) * 1e-3);
+      last_wake = wake;
+      server->Push(c);
+    };
+  }
+  // the summary with the first movement as the paper tests Fig 3 (the state
+  // 50 ms in, or the last one of a run that fell before)
+  const ScenarioRun run = SimulateScenario(s, pace);
   if (server) server->Close(1.0);
-  nlohmann::json summary = SummaryJson(s, r);
-  // null: fell before its first sample
-  summary["first_movement"] =
-      have_first ? MovementJson(first_view.x, s.config.x0, first_view.t) : nlohmann::json(nullptr);
-  summary["caught"] = !r.fell;
+  const SimulationResult& r = run.result;
+  const nlohmann::json& summary = run.summary;
+  const bool have_first = !summary["first_movement"].is_null();
   bool figure = false;
   if (!o.out.empty()) {
     WriteRunFiles(o.out, r, summary);
@@ -174,8 +150,9 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
           f["th2"].get<std::string>(), r.fell ? "fell" : "were caught");
     }
     if (!o.out.empty()) {
-      std::cout << fmt::format("wrote {0}/trajectory.csv, {1}{0}/summary.json\n", o.out,
-                               figure ? fmt::format("{}/trajectory.svg and ", o.out) : "");
+      std::cout << fmt::format(
+          "wrote {0}/trajectory.csv, {0}/trajectory.mat, {1}{0}/summary.json\n", o.out,
+          figure ? fmt::format("{}/trajectory.svg and ", o.out) : "");
     }
   }
 }

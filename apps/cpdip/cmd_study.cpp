@@ -17,9 +17,9 @@
 #include "cpdip/control/analysis.hpp"
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
-#include "simulate_report.hpp"
 #include "study.hpp"
 
 namespace cpdip::cli {

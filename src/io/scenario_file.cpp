@@ -1011,6 +1011,38 @@ void ReplaceRig(Scenario& s, const Rig& rig) {
   if (s.swingup) swingup::ReplanSwingup(s.config, *s.swingup);
 }
 
+void ApplyOverrides(Scenario& s, const ScenarioOverrides& o) {
+  if (o.gain) {
+    if (!AllFinite(*o.gain))
+      throw InputError(fmt::format("{}: expected 6 finite numbers", o.gain_name));
+    s.config.controller.K = *o.gain;
+    s.design.reset();
+    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("gain"); });
+    s.assumptions.push_back(fmt::format("gain: from {}", o.gain_name));
+  }
+  if (o.x0) {
+    if (!AllFinite(*o.x0))
+      throw InputError(fmt::format("{}: expected 6 finite numbers", o.x0_name));
+    s.config.x0 = *o.x0;
+    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("switch-on"); });
+    s.assumptions.push_back(fmt::format("switch-on at {}", o.x0_name));
+  }
+  if (o.duration_s) {
+    const double d = *o.duration_s;
+    if (!(d > 0.0) || !std::isfinite(d)) {
+      throw InputError(fmt::format("{} {}: expected a finite duration > 0 s", o.duration_name, d));
+    }
+    s.config.duration_s = d;
+  }
+  if (o.ideal) {
+    s.config.ideal = true;
+    s.config.substeps = 4;
+    s.assumptions.push_back(
+        fmt::format("{}: exact full-state feedback, no sensors, filters, saturation or disturbance",
+                    o.ideal_name));
+  }
+}
+
 namespace {
 
 // The preset's assumptions by topic: when the file changes what one says, it

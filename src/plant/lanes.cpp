@@ -18,4 +18,18 @@ void Advance(Block& block, double h, int substeps) noexcept {
   }
 }
 
+void Evaluate(Block& block) noexcept {
+  switch (simd::CurrentLevel()) {
+    case simd::Level::kAvx512:
+      EvaluateAvx512(block);
+      return;
+    case simd::Level::kAvx2:
+      EvaluateAvx2(block);
+      return;
+    default:
+      EvaluateSse2(block);
+      return;
+  }
+}
+
 }  // namespace cpdip::lanes

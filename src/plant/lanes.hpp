@@ -43,15 +43,25 @@ struct Block {
   /// sin and cos of the angles of x (TrigIndex), carried in and out as
   /// Rk4StepConstantForce's `trig` is
   alignas(64) double trig[4][kLanes];
+  /// Evaluate's output: the derivative at x under force, lane for lane
+  alignas(64) double xdot[6][kLanes];
 };
 
 /// `substeps` RK4 steps of length h for all kLanes lanes, with the kernel of
 /// the process' SIMD level (numerics/sincos.hpp).
 void Advance(Block& block, double h, int substeps) noexcept;
 
+/// The derivative at x under force into xdot, lane for lane
+/// EulerLagrangeModel::Derivative(x, force) (its sin and cos by the same
+/// SLEEF function as SinCos2, computed here; trig is not used).
+void Evaluate(Block& block) noexcept;
+
 // the kernels, each in its own translation unit compiled for its instructions
 void AdvanceSse2(Block& block, double h, int substeps) noexcept;
 void AdvanceAvx2(Block& block, double h, int substeps) noexcept;
 void AdvanceAvx512(Block& block, double h, int substeps) noexcept;
+void EvaluateSse2(Block& block) noexcept;
+void EvaluateAvx2(Block& block) noexcept;
+void EvaluateAvx512(Block& block) noexcept;
 
 }  // namespace cpdip::lanes

@@ -24,4 +24,8 @@ void AdvanceAvx512(Block& block, double h, int substeps) noexcept {
   Kernel<Multi<B, 2>, SinCos>::Run(block, h, substeps, SinCos{});
 }
 
+void EvaluateAvx512(Block& block) noexcept {
+  Kernel<Multi<B, 2>, SinCos>::Evaluate(block, SinCos{});
+}
+
 }  // namespace cpdip::lanes

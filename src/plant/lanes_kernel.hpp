@@ -194,6 +194,30 @@ struct Kernel {
     return Derivative(k, y, f, t);
   }
 
+  static Coeffs LoadCoeffs(const Block& blk, int o) {
+    const auto ld = [&](const double* p) { return B::Load(p + o); };
+    return Coeffs{ld(blk.coef[kMass]), ld(blk.coef[kA]),      ld(blk.coef[kB]),
+                  ld(blk.coef[kC]),    ld(blk.coef[kTwoC]),   ld(blk.coef[kJ12]),
+                  ld(blk.coef[kJ2]),   ld(blk.coef[kMassJ2]), ld(blk.coef[kK1]),
+                  ld(blk.coef[kK2]),   ld(blk.coef[kD00]),    ld(blk.coef[kD11]),
+                  ld(blk.coef[kD12]),  ld(blk.coef[kD22])};
+  }
+
+  // the derivative of every lane at its x (Derivative with SLEEF's sin, cos)
+  static void Evaluate(Block& blk, const SinCos& sincos) {
+    for (int g = 0; g < kRegs; ++g) {
+      const int o = g * kWidth;
+      const Coeffs k = LoadCoeffs(blk, o);
+      St x;
+      for (int i = 0; i < 6; ++i) x.v[i] = B::Load(blk.x[i] + o);
+      Trig t;
+      SinCosAll(sincos, x.v[1], t.s1, t.c1);
+      SinCosAll(sincos, x.v[2], t.s2, t.c2);
+      const St d = Derivative(k, x, B::Load(blk.force + o), t);
+      for (int i = 0; i < 6; ++i) d.v[i].Store(blk.xdot[i] + o);
+    }
+  }
+
   // the registers advance stage by stage together, so that the CPU overlaps
   // their dependency chains
   static void Run(Block& blk, double h, int substeps, const SinCos& sincos) {

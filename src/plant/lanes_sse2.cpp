@@ -23,4 +23,6 @@ void AdvanceSse2(Block& block, double h, int substeps) noexcept {
   Kernel<Multi<B, 1>, SinCos>::Run(block, h, substeps, SinCos{});
 }
 
+void EvaluateSse2(Block& block) noexcept { Kernel<Multi<B, 1>, SinCos>::Evaluate(block, SinCos{}); }
+
 }  // namespace cpdip::lanes

@@ -443,4 +443,52 @@ std::string FormatCsv(const Scan& scan) {
   return out;
 }
 
+CycleTable Tabulate(const Scan& scan) {
+  const std::size_t n = scan.cycles.size();
+  bool all_true = n > 0;
+  for (const auto& c : scan.cycles) all_true = all_true && (c.flags & kCycleTrueState) != 0;
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> columns;
+  const auto column = [&](std::string name, auto get) {
+    std::vector<double> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = get(scan.cycles[i]);
+    names.push_back(std::move(name));
+    columns.push_back(std::move(v));
+  };
+  using C = CycleRecord;
+  column("t", [](const C& c) { return c.t_s; });
+  if (all_true) {
+    const std::array<const char*, 6> state = {"x", "th1", "th2", "xd", "th1d", "th2d"};
+    for (int i = 0; i < 6; ++i) column(state[i], [i](const C& c) { return c.true_state[i]; });
+  }
+  column("u", [](const C& c) { return c.u_v; });
+  const std::array<const char*, 3> meas = {"x_meas", "th1_meas", "th2_meas"};
+  for (int i = 0; i < 3; ++i) column(meas[i], [i](const C& c) { return c.measured[i]; });
+  const std::array<const char*, 6> est = {"x_est",  "th1_est",  "th2_est",
+                                          "xd_est", "th1d_est", "th2d_est"};
+  for (int i = 0; i < 6; ++i) column(est[i], [i](const C& c) { return c.estimate[i]; });
+  column("cycle", [](const C& c) { return static_cast<double>(c.cycle); });
+  column("u_controller", [](const C& c) { return c.u_controller_v; });
+  column("latency_us", [](const C& c) { return static_cast<double>(c.latency_us); });
+  column("compute_us", [](const C& c) { return static_cast<double>(c.compute_us); });
+  column("fresh", [](const C& c) { return (c.flags & kCycleFresh) ? 1.0 : 0.0; });
+  column("predicted", [](const C& c) { return (c.flags & kCyclePredicted) ? 1.0 : 0.0; });
+  column("saturated", [](const C& c) { return (c.flags & kCycleSaturated) ? 1.0 : 0.0; });
+  column("overrun", [](const C& c) { return (c.flags & kCycleOverrun) ? 1.0 : 0.0; });
+  column("measurement_sequence",
+         [](const C& c) { return static_cast<double>(c.measurement_sequence); });
+  std::vector<std::string> supervisor(n), trip(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    supervisor[i] = std::string(ToString(static_cast<SupervisorState>(scan.cycles[i].supervisor)));
+    trip[i] = std::string(ToString(static_cast<TripReason>(scan.cycles[i].trip)));
+  }
+  CycleTable table;
+  table.names = std::move(names);
+  table.columns = std::move(columns);
+  table.supervisor = std::move(supervisor);
+  table.trip = std::move(trip);
+  table.true_state = all_true;
+  return table;
+}
+
 }  // namespace cpdip::runlog

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "cpdip/numerics/sincos.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/actuator.hpp"
+#include "cpdip/plant/derivatives.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "test_support.hpp"
@@ -694,6 +696,47 @@ TEST(Simulator, TheRailIsTheRigsHalfTravelUnlessTheScenarioSetsOne) {
   EXPECT_FALSE(kept.fell) << kept.fell_reason;
   // and the supervisor's automatic cart travel follows it (2 x the rail)
   EXPECT_EQ(EffectiveSupervisorLimits(c).cart_travel_m, 0.6);
+}
+
+}  // namespace
+}  // namespace cpdip
+
+namespace cpdip {
+namespace {
+
+// Derivatives (the batch's SIMD lanes, the Python module's vectorised
+// derivative) against Derivative state by state: the same expressions in the
+// same order and SinCos2's SLEEF function, so equal bit for bit, on one
+// thread and split over threads, with a tail that fills part of a kernel
+// call, one force for all and one each; a non-finite input is reported.
+// (Named Lockstep*: the simd.* tests run it capped at AVX2 and SSE2 too.)
+TEST(Simulator, LockstepDerivativesEqualDerivativeExactly) {
+  const EulerLagrangeModel model(DefaultRig());
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  for (const std::size_t n :
+       {std::size_t{1}, std::size_t{15}, std::size_t{16}, std::size_t{33}, std::size_t{20011}}) {
+    std::vector<double> x(6 * n), f(n), out(6 * n), out_one(6 * n);
+    for (double& v : x) v = u(rng);
+    for (double& v : f) v = u(rng);
+    for (const int threads : {1, 3}) {
+      ASSERT_TRUE(Derivatives(model, x.data(), f.data(), 1, out.data(), n, threads));
+      const double one = 2.5;
+      ASSERT_TRUE(Derivatives(model, x.data(), &one, 0, out_one.data(), n, threads));
+      for (std::size_t i = 0; i < n; ++i) {
+        const State s = Eigen::Map<const State>(x.data() + 6 * i);
+        ASSERT_EQ(Eigen::Map<const State>(out.data() + 6 * i), model.Derivative(s, f[i]))
+            << n << " " << i;
+        ASSERT_EQ(Eigen::Map<const State>(out_one.data() + 6 * i), model.Derivative(s, one))
+            << n << " " << i;
+      }
+    }
+    x[6 * (n - 1) + 4] = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_FALSE(Derivatives(model, x.data(), f.data(), 1, out.data(), n, 2)) << n;
+    x[6 * (n - 1) + 4] = 0.0;
+    f[n / 2] = std::numeric_limits<double>::infinity();
+    EXPECT_FALSE(Derivatives(model, x.data(), f.data(), 1, out.data(), n, 2)) << n;
+  }
 }
 
 }  // namespace

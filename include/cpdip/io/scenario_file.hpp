@@ -68,6 +68,23 @@ Scenario PresetScenario(const std::string& name);
 /// made again for it with the scenario's spec (a plan is its rig's).
 void ReplaceRig(Scenario& scenario, const Rig& rig);
 
+/// What a front (the program's options, the Python module's arguments)
+/// changes in a scenario before it runs; each absent or false changes nothing.
+struct ScenarioOverrides {
+  std::optional<Gain> gain;          ///< u = -K (x - x_ref): replaces the designed or given K
+  std::optional<State> x0;           ///< the switch-on state
+  std::optional<double> duration_s;  ///< the run's length, s (finite, > 0)
+  bool ideal = false;                ///< exact full-state feedback, no sensors or limits
+  /// the names the messages give each override ("--gain" for the program,
+  /// "gain" for Python)
+  std::string gain_name = "--gain", x0_name = "--x0", duration_name = "--duration",
+              ideal_name = "--ideal";
+};
+/// Applies `o` to `s`, its assumptions saying so (as `cpdip simulate` prints
+/// them); InputError naming the override for a duration that is not finite
+/// and positive or a state or gain that is not finite.
+void ApplyOverrides(Scenario& s, const ScenarioOverrides& o);
+
 /// Parses scenario text; `source` names it in messages, `base_dir` resolves a
 /// relative `rig` path. Throws InputError listing every problem found, one
 /// `FILE:LINE: KEY = VALUE: expected WHAT` per line.

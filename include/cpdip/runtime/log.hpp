@@ -195,6 +195,17 @@ Scan Recover(const std::filesystem::path& in, const std::filesystem::path& out);
 /// The CSV of `cpdip log export`: trajectory.csv's columns (the true state
 /// empty where the plant had none), then the runtime's.
 std::string FormatCsv(const Scan& scan);
+/// The cycle records by column (what `log export --mat` and the Python
+/// module's read_log give): the CSV's numeric columns by name (the true
+/// state only when every record has it; the flags as 0 and 1), and the
+/// supervisor's state and trip reason by name.
+struct CycleTable {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> columns;  ///< one per name, a value per record
+  std::vector<std::string> supervisor, trip;
+  bool true_state = false;
+};
+CycleTable Tabulate(const Scan& scan);
 std::string_view CsvHeader();
 
 }  // namespace cpdip::runlog

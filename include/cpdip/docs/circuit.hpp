@@ -8,7 +8,7 @@
 
 #include "cpdip/model/circuit.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// PaperCircuit(rig) or ExactCircuit(model of rig, eq).
 Circuit BuildCircuit(const Rig& rig, CircuitMode mode, Equilibrium eq);
@@ -24,4 +24,4 @@ std::string CircuitText(const Circuit& c);
 /// "6.63882 F", "inf", ...
 std::string ElementValueText(const CircuitElement& e);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

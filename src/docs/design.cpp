@@ -1,12 +1,13 @@
-#include "lqr_report.hpp"
+#include "cpdip/docs/design.hpp"
 
 #include <fmt/format.h>
 
 #include <cmath>
 
-#include "cli_util.hpp"
+#include "cpdip/docs/format.hpp"
+#include "cpdip/numerics/spectral.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 namespace {
 
 nlohmann::json Optional(const std::optional<double>& v) {
@@ -107,4 +108,4 @@ std::string DesignText(const DesignReport& r) {
   return out;
 }
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

@@ -1,10 +1,11 @@
-#include "circuit_report.hpp"
+#include "cpdip/docs/circuit.hpp"
 
 #include <fmt/format.h>
 
-#include "cli_util.hpp"
+#include "cpdip/docs/format.hpp"
+#include "cpdip/numerics/spectral.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 Circuit BuildCircuit(const Rig& rig, CircuitMode mode, Equilibrium eq) {
   if (mode == CircuitMode::kPaper) return PaperCircuit(rig);
@@ -51,4 +52,4 @@ std::string CircuitText(const Circuit& c) {
   return out;
 }
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

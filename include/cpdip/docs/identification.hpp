@@ -7,7 +7,7 @@
 
 #include "cpdip/ident/pendulum_fit.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// {"J", "b", "J_ci", "b_ci", "rms_residual_rad", "iterations", "theta0_rad",
 ///  "omega0_rad_s", "theta0_ci", "omega0_ci", "offset_rad", "offset_ci",
@@ -18,4 +18,4 @@ nlohmann::json FitJson(const PendulumFit& fit, const PendulumFitOptions& options
 /// The estimates with their intervals, one per line.
 std::string FitText(const PendulumFit& fit, const PendulumFitOptions& options);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

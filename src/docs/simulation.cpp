@@ -1,16 +1,18 @@
-#include "simulate_report.hpp"
+#include "cpdip/docs/simulation.hpp"
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
-#include "cli_util.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/format.hpp"
+#include "cpdip/io/mat_file.hpp"
 #include "cpdip/io/trajectory_file.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 // a swing-up's run against its plan: the largest |x - x_plan| of the true
 // state per coordinate over the plan, and where the run ended
 nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
@@ -78,6 +80,27 @@ nlohmann::json FirstMovement(const std::vector<Sample>& trajectory, const State&
   return MovementJson(trajectory[k].x, x0, trajectory[k].t);
 }
 
+ScenarioRun SimulateScenario(const Scenario& s, const PeriodObserver& observer) {
+  const long k_first = std::lround(0.05 / s.config.controller.period_s);
+  State first_x = State::Zero();
+  double first_t = 0.0;
+  bool have_first = false;
+  ScenarioRun run;
+  run.result = Simulate(s.config, [&](const PeriodView& v) {
+    if (v.k <= k_first) {
+      first_x = v.x;
+      first_t = v.t;
+      have_first = true;
+    }
+    if (observer) observer(v);
+  });
+  run.summary = SummaryJson(s, run.result);
+  run.summary["first_movement"] =
+      have_first ? MovementJson(first_x, s.config.x0, first_t) : nlohmann::json(nullptr);
+  run.summary["caught"] = !run.result.fell;
+  return run;
+}
+
 std::string SummaryText(const nlohmann::json& j) {
   const auto range = [&](const char* key, const char* unit) {
     return fmt::format("{:>9.3f} .. {:<9.3f} {}", j["ranges"][key][0].get<double>(),
@@ -126,9 +149,10 @@ void WriteRunFiles(const std::string& dir, const SimulationResult& r,
   if (ec)
     throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
   WriteTrajectoryCsv(std::filesystem::path(dir) / "trajectory.csv", r.trajectory);
+  mat::WriteTrajectoryMat(std::filesystem::path(dir) / "trajectory.mat", r.trajectory);
   std::ofstream js(std::filesystem::path(dir) / "summary.json");
   js << summary.dump(2) << '\n';
   if (!js) throw InputError(fmt::format("--out {}: cannot write the run's files", dir));
 }
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

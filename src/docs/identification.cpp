@@ -1,8 +1,8 @@
-#include "identify_report.hpp"
+#include "cpdip/docs/identification.hpp"
 
 #include <fmt/format.h>
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 nlohmann::json FitJson(const PendulumFit& f, const PendulumFitOptions& o) {
   const auto ci = [](const std::array<double, 2>& c) { return nlohmann::json{c[0], c[1]}; };
@@ -54,4 +54,4 @@ std::string FitText(const PendulumFit& f, const PendulumFitOptions& o) {
   return s;
 }
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

@@ -8,7 +8,7 @@
 
 #include "cpdip/control/design.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// The JSON of `cpdip lqr --json`: model, discrete, ts, Q, R, designed,
 /// care_residual, K, K_mechanical, P, closed_loop_eigenvalues, margins,
@@ -18,4 +18,4 @@ nlohmann::json DesignJson(const DesignReport& report);
 /// A readable report of the design.
 std::string DesignText(const DesignReport& report);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

@@ -8,7 +8,7 @@
 
 #include "cpdip/io/scenario_file.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// {"scenario", "fell", "fell_at_s", "fell_reason", "ranges": {"x_mm", "th1_deg",
 ///  "th2_deg", "u_v"}, "rms": {...}, "settling_time_s", "saturated_fraction",
@@ -22,9 +22,20 @@ nlohmann::json MovementJson(const State& x, const State& x0, double t);
 /// MovementJson of the last sample at most 50 ms in (a run that fell sooner:
 /// its last); null for a run without samples.
 nlohmann::json FirstMovement(const std::vector<Sample>& trajectory, const State& x0);
+/// A scenario's run and its summary, as `cpdip simulate` makes them.
+struct ScenarioRun {
+  SimulationResult result;
+  nlohmann::json summary;  ///< SummaryJson, with "first_movement" and "caught"
+};
+/// Simulates `s` (Simulate) and makes its summary: SummaryJson, Fig 3's first
+/// movement (the state at the last period at most 50 ms in; null for a run
+/// that fell before its first) and "caught". `observer` (optional) sees each
+/// period too (the live view).
+ScenarioRun SimulateScenario(const Scenario& s, const PeriodObserver& observer = {});
 /// DIR/trajectory.csv (t,x,th1,th2,xd,th1d,th2d,u, then the measured and the
-/// estimated signals) and DIR/summary.json; throws InputError if it cannot.
+/// estimated signals), the same as DIR/trajectory.mat (MATLAB's, by name) and
+/// DIR/summary.json; throws InputError if it cannot.
 void WriteRunFiles(const std::string& dir, const SimulationResult& r,
                    const nlohmann::json& summary);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

@@ -1,0 +1,410 @@
+// roa, montecarlo, tune (the answers as the program's JSON), the free-swing
+// identification, the runtime log's reader and the swing-up planner.
+
+#include <fmt/format.h>
+
+#include <iostream>
+
+#include "common.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/core/units.hpp"
+#include "cpdip/docs/identification.hpp"
+#include "cpdip/docs/reach.hpp"
+#include "cpdip/ident/pendulum_fit.hpp"
+#include "cpdip/ident/rig_update.hpp"
+#include "cpdip/io/swing_file.hpp"
+#include "cpdip/runtime/log.hpp"
+#include "cpdip/swingup/setup.hpp"
+
+namespace cpdip::py {
+
+Scenario ToScenario(const pyb::handle& v);  // bind_sim.cpp
+void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, const pyb::object& x0,
+             const pyb::object& duration, bool ideal, const pyb::object& seed);
+
+namespace {
+
+// the keyword arguments roa, montecarlo and tune share (the program's Common)
+docs::ReachSetup Setup(const pyb::object& scenario, const pyb::object& params,
+                       const pyb::object& gain, bool ideal, const pyb::object& horizon,
+                       double fall_deg, double settle_deg, double settle_cart) {
+  Scenario s = ToScenario(scenario);
+  Prepare(s, params, gain, pyb::none(), pyb::none(), ideal, pyb::none());
+  Criterion c;
+  if (!horizon.is_none()) c.horizon_s = ToFinite(horizon, "horizon");
+  c.fall_angle_rad = ToFinite(pyb::float_(fall_deg), "fall_angle") * kRadPerDeg;
+  c.settle_angle_rad = ToFinite(pyb::float_(settle_deg), "settle_angle") * kRadPerDeg;
+  c.settle_cart_m = ToFinite(pyb::float_(settle_cart), "settle_cart");
+  return docs::PrepareReach(std::move(s), c, !horizon.is_none());
+}
+
+// runs `work(executor)` on all cores (or `threads`) with the GIL released,
+// Ctrl-C stopping it; progress: None, True (a line on stderr) or a callable
+template <class Work>
+void WithExecutor(const docs::ReachSetup& p, int threads, const pyb::object& progress,
+                  const char* label, Work&& work) {
+  if (threads < 0 || threads > 1024) {
+    throw InputError(fmt::format("threads = {}: expected 0 (all cores) to 1024", threads));
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<std::size_t> done{0};
+  // (each call: n more runs finished)
+  LocalExecutor exec(p.criterion, threads, &stop,
+                     [&done](std::size_t n) { done.fetch_add(n, std::memory_order_relaxed); });
+  const bool callback = !progress.is_none() && !pyb::isinstance<pyb::bool_>(progress);
+  const bool bar = !callback && !progress.is_none() && progress.cast<bool>();
+  std::size_t shown = 0;
+  const auto tick = [&] {
+    const std::size_t n = done.load(std::memory_order_relaxed);
+    if (n == shown) return;
+    shown = n;
+    if (callback) progress(n);
+    if (bar) std::cerr << fmt::format("\r{}: {} runs", label, n) << std::flush;
+  };
+  const bool interrupted = RunInterruptible([&] { work(exec); }, &stop, tick);
+  tick();
+  if (bar) std::cerr << '\n';
+  if (interrupted) std::cerr << "cpdip: stopped: the answer is partial\n";
+}
+
+std::optional<State> OptionalState(const pyb::object& v, const char* what) {
+  if (v.is_none()) return std::nullopt;
+  return ToState(v, what);
+}
+
+std::vector<Uncertainty> Uncertainties(const pyb::object& u, const char* what) {
+  // a dict {key: rel} or the program's text "key=rel,..."
+  if (pyb::isinstance<pyb::dict>(u)) {
+    std::string text;
+    for (const auto& [k, v] : u.cast<pyb::dict>()) {
+      if (!text.empty()) text += ',';
+      text += fmt::format("{}={}", pyb::str(k).cast<std::string>(), ToFinite(v, what));
+    }
+    return ParseUncertainties(text, what);
+  }
+  if (pyb::isinstance<pyb::str>(u)) return ParseUncertainties(u.cast<std::string>(), what);
+  throw InputError(
+      fmt::format("{}: expected a dict {{key: relative half-width}} or 'key=rel,...'", what));
+}
+
+}  // namespace
+
+void BindReach(pyb::module_& m) {
+  m.def(
+      "roa",
+      [](const pyb::object& scenario, const pyb::object& ray, const pyb::object& plane,
+         const pyb::object& range, const pyb::object& grid, double tolerance, int points,
+         double max_scale, const pyb::object& params, const pyb::object& gain, bool ideal,
+         const pyb::object& horizon, double fall_angle, double settle_angle, double settle_cart,
+         int threads, const pyb::object& progress) {
+        const docs::ReachSetup p =
+            Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
+        docs::RoaRequest rq;
+        rq.ray = OptionalState(ray, "ray");
+        if (plane.is_none() && (!range.is_none() || !grid.is_none())) {
+          throw InputError("range and grid go with plane=('th1', 'th2')");
+        }
+        if (!plane.is_none()) {
+          const auto axes = plane.cast<std::vector<std::string>>();
+          if (axes.size() != 2)
+            throw InputError("plane: expected two state names, e.g. ('th1', 'th2')");
+          PlaneSpec spec;
+          spec.axes = {StateIndex(axes[0], "plane"), StateIndex(axes[1], "plane")};
+          if (!range.is_none()) {
+            const Eigen::MatrixXd r = ToMatrix(range, "range", 2, 2);
+            spec.first = {r(0, 0), r(0, 1)};
+            spec.second = {r(1, 0), r(1, 1)};
+          }
+          if (!grid.is_none()) {
+            const auto g = grid.cast<std::vector<int>>();
+            if (g.size() != 2 || g[0] < 1 || g[1] < 1 || g[0] > 2001 || g[1] > 2001) {
+              throw InputError("grid: expected (N, M), whole numbers from 1 to 2001");
+            }
+            spec.grid = {g[0], g[1]};
+          }
+          rq.plane = spec;
+        }
+        rq.ray_options.tolerance = tolerance;
+        rq.ray_options.points = points;
+        rq.ray_options.max_scale = max_scale;
+        docs::RoaAnswer a;
+        WithExecutor(p, threads, progress, "roa", [&](Executor& e) { a = docs::Roa(p, rq, e); });
+        return FromJson(a.doc);
+      },
+      pyb::arg("scenario") = "fig6", pyb::kw_only(), pyb::arg("ray") = pyb::none(),
+      pyb::arg("plane") = pyb::none(), pyb::arg("range") = pyb::none(),
+      pyb::arg("grid") = pyb::none(), pyb::arg("tolerance") = 1e-3, pyb::arg("points") = 15,
+      pyb::arg("max_scale") = 256.0, pyb::arg("params") = pyb::none(),
+      pyb::arg("gain") = pyb::none(), pyb::arg("ideal") = false, pyb::arg("horizon") = pyb::none(),
+      pyb::arg("fall_angle") = 90.0, pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05,
+      pyb::arg("threads") = 0, pyb::arg("progress") = pyb::none(),
+      "The basin of attraction as `cpdip roa --json` (a dict): the radius along a ray (a "
+      "direction from upright, 6 numbers) and/or a grid on a plane (two state names, "
+      "range ((A, B), (C, D)), grid (N, M)); the criterion: judged at horizon s (default 10), "
+      "fallen past fall_angle deg, settled within settle_angle deg and settle_cart m. Ctrl-C "
+      "returns the partial answer (partial: True).");
+
+  m.def(
+      "montecarlo",
+      [](const pyb::object& scenario, long samples, const pyb::object& uncertainty,
+         std::uint64_t seed, const pyb::object& params, const pyb::object& gain, bool ideal,
+         const pyb::object& horizon, double fall_angle, double settle_angle, double settle_cart,
+         int threads, const pyb::object& progress) {
+        if (samples < 1) throw InputError("samples: expected N >= 1");
+        const docs::ReachSetup p =
+            Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
+        MonteCarloOptions mo;
+        mo.samples = samples;
+        mo.uncertainties = Uncertainties(uncertainty, "uncertainty");
+        mo.seed = seed;
+        docs::MonteCarloAnswer a;
+        WithExecutor(p, threads, progress, "montecarlo",
+                     [&](Executor& e) { a = docs::RunMonteCarlo(p, mo, e); });
+        return FromJson(a.doc);
+      },
+      pyb::arg("scenario") = "fig6", pyb::kw_only(), pyb::arg("samples"), pyb::arg("uncertainty"),
+      pyb::arg("seed") = 1, pyb::arg("params") = pyb::none(), pyb::arg("gain") = pyb::none(),
+      pyb::arg("ideal") = false, pyb::arg("horizon") = pyb::none(), pyb::arg("fall_angle") = 90.0,
+      pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05, pyb::arg("threads") = 0,
+      pyb::arg("progress") = pyb::none(),
+      "Robustness as `cpdip montecarlo --json`: the success rate over `samples` rigs drawn "
+      "uniformly within uncertainty {'cart.mass': 0.05, ...} (relative half-widths of rig "
+      "keys, or 'noise.variance'), its 95% Wilson interval and the sensitivity ranking.");
+
+  m.def(
+      "tune",
+      [](const pyb::object& scenario, const std::string& objective, int budget,
+         const pyb::object& rays, double tolerance, long samples, const pyb::object& uncertainty,
+         std::uint64_t seed, const pyb::object& params, const pyb::object& gain, bool ideal,
+         const pyb::object& horizon, double fall_angle, double settle_angle, double settle_cart,
+         int threads, const pyb::object& progress) {
+        const docs::ReachSetup p =
+            Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
+        docs::TuneRequest rq;
+        rq.objective_name = "objective";
+        rq.uncertainty_name = "uncertainty";
+        rq.objective = objective;
+        rq.budget = budget;
+        if (!rays.is_none()) {
+          const Eigen::MatrixXd r = ToMatrix(rays, "rays", -1, 6);
+          for (Eigen::Index i = 0; i < r.rows(); ++i) rq.rays.push_back(r.row(i).transpose());
+        }
+        rq.tolerance = tolerance;
+        rq.samples = samples;
+        if (!uncertainty.is_none()) rq.uncertainties = Uncertainties(uncertainty, "uncertainty");
+        rq.seed = seed;
+        docs::TuneAnswer a;
+        WithExecutor(p, threads, progress, "tune",
+                     [&](Executor& e) { a = docs::RunTune(p, rq, e); });
+        return FromJson(a.doc);
+      },
+      pyb::arg("scenario") = "fig6", pyb::kw_only(), pyb::arg("objective") = "roa",
+      pyb::arg("budget") = 40, pyb::arg("rays") = pyb::none(), pyb::arg("tolerance") = 1e-2,
+      pyb::arg("samples") = 100, pyb::arg("uncertainty") = pyb::none(), pyb::arg("seed") = 1,
+      pyb::arg("params") = pyb::none(), pyb::arg("gain") = pyb::none(), pyb::arg("ideal") = false,
+      pyb::arg("horizon") = pyb::none(), pyb::arg("fall_angle") = 90.0,
+      pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05, pyb::arg("threads") = 0,
+      pyb::arg("progress") = pyb::none(),
+      "Bryson's allowed errors searched (NLopt's Sbplx) for the LQR that reaches furthest, as "
+      "`cpdip tune --json`: objective 'roa' (the mean radius along rays, rows of 6) or "
+      "'montecarlo' (the success rate over uncertainty); budget designs, the paper's first.");
+
+  m.def(
+      "identify",
+      [](const pyb::object& record, double period, const pyb::object& mass, const pyb::object& com,
+         double g, const std::string& experiment, const pyb::object& rig, const std::string& units,
+         std::int64_t counts_per_rev, double offset, int extra_starts) {
+        SwingRecord rec;
+        if (pyb::isinstance<pyb::str>(record) || pyb::hasattr(record, "__fspath__")) {
+          SwingCsvOptions co;
+          co.unit = ParseAngleUnit(units, "units");
+          co.counts_per_rev = counts_per_rev;
+          co.offset_rad = offset;
+          rec = LoadSwingCsv(pyb::module_::import("os").attr("fspath")(record).cast<std::string>(),
+                             co);
+        } else {
+          const Eigen::MatrixXd a = ToMatrix(record, "record", -1, 1);
+          if (!(period > 0.0) || !std::isfinite(period)) {
+            throw InputError(fmt::format(
+                "period = {}: an array of angles needs its sample period, s (> 0)", period));
+          }
+          rec.period_s = period;
+          rec.theta_rad.assign(a.data(), a.data() + a.rows());
+          for (double& v : rec.theta_rad) v += offset;
+          rec.source = "record";
+          CheckSwingRecord(rec);
+        }
+        PendulumFitOptions fo;
+        fo.extra_starts = extra_starts;
+        if (!experiment.empty()) {
+          if (!mass.is_none() || !com.is_none()) {
+            throw InputError(
+                "give mass and com or experiment (which takes them from the rig), not both");
+          }
+          const SwingExperiment e = ParseSwingExperiment(experiment, "experiment");
+          const PendulumFitOptions from = ExperimentFitOptions(ToRig(rig), e);
+          fo.mass_kg = from.mass_kg;
+          fo.com_m = from.com_m;
+          fo.gravity_m_per_s2 = from.gravity_m_per_s2;
+        } else {
+          if (mass.is_none() || com.is_none()) {
+            throw InputError(
+                "identify needs the swinging body's mass and centre of mass: mass=M, com=LC, or "
+                "experiment='elbow-locked'|'bottom-locked' to take them from the rig");
+          }
+          fo.mass_kg = ToFinite(mass, "mass");
+          fo.com_m = ToFinite(com, "com");
+          fo.gravity_m_per_s2 = g;
+        }
+        PendulumFit fit;
+        {
+          pyb::gil_scoped_release release;
+          fit = FitPendulum(rec, fo);
+        }
+        pyb::dict out = FromJson(docs::FitJson(fit, fo)).cast<pyb::dict>();
+        const std::vector<double> model = FittedSwing(fit, rec, fo);
+        out["fitted"] = pyb::array_t<double>(static_cast<pyb::ssize_t>(model.size()), model.data());
+        out["measured"] = pyb::array_t<double>(static_cast<pyb::ssize_t>(rec.theta_rad.size()),
+                                               rec.theta_rad.data());
+        Eigen::VectorXd t(static_cast<Eigen::Index>(rec.theta_rad.size()));
+        for (Eigen::Index i = 0; i < t.size(); ++i)
+          t[i] = rec.t0_s + static_cast<double>(i) * rec.period_s;
+        out["t"] = t;
+        return out;
+      },
+      pyb::arg("record"), pyb::kw_only(), pyb::arg("period") = 0.0, pyb::arg("mass") = pyb::none(),
+      pyb::arg("com") = pyb::none(), pyb::arg("g") = 9.80665, pyb::arg("experiment") = "",
+      pyb::arg("rig") = pyb::none(), pyb::arg("units") = "rad", pyb::arg("counts_per_rev") = 0,
+      pyb::arg("offset") = 0.0, pyb::arg("extra_starts") = 1,
+      "The free-swing fit of eq 24 as `cpdip identify --json`: J (kg m^2 about the pivot) and b "
+      "(N m s/rad) with 95% intervals, from a swing record's CSV (t, theta) or an array of "
+      "angles from hanging (rad) every `period` s; the body's mass (kg) and com (m), or "
+      "experiment='elbow-locked'|'bottom-locked' on a rig. Adds 't', 'measured' and 'fitted' "
+      "arrays.");
+
+  m.def(
+      "synth_swing",
+      [](const std::string& experiment, const pyb::object& rig, double release_deg, double delay,
+         double duration, double rate, double noise_std, const pyb::object& counts_per_rev,
+         const pyb::object& J, const pyb::object& b, std::uint64_t seed) {
+        const SwingExperiment e = ParseSwingExperiment(experiment, "experiment");
+        // the paper's J, b and the rig's m, lc, g and encoder; the record's
+        // delay, noise and sampling from the arguments (as the program's options)
+        SwingSynthesis s = PaperSwingSynthesis(ToRig(rig), e, seed);
+        if (!J.is_none()) s.J = ToFinite(J, "J");
+        if (!b.is_none()) s.b = ToFinite(b, "b");
+        s.release_rad = ToFinite(pyb::float_(release_deg), "release_deg") * kRadPerDeg;
+        s.record_delay_s = delay;
+        s.duration_s = duration;
+        s.rate_hz = rate;
+        s.noise_std_rad = noise_std;
+        if (!counts_per_rev.is_none()) {
+          const auto c = counts_per_rev.cast<std::int64_t>();
+          if (c < 0)
+            throw InputError(fmt::format("counts_per_rev = {}: expected 0 (none) or more", c));
+          s.counts_per_rev = c;
+        }
+        const SwingRecord r = SynthesizeSwing(s);
+        pyb::dict out;
+        out["period"] = r.period_s;
+        out["t0"] = r.t0_s;
+        out["theta"] =
+            pyb::array_t<double>(static_cast<pyb::ssize_t>(r.theta_rad.size()), r.theta_rad.data());
+        out["J"] = s.J;
+        out["b"] = s.b;
+        out["counts_per_rev"] = s.counts_per_rev;
+        return out;
+      },
+      pyb::arg("experiment") = "elbow-locked", pyb::kw_only(), pyb::arg("rig") = pyb::none(),
+      pyb::arg("release_deg") = 90.0, pyb::arg("delay") = 0.0, pyb::arg("duration") = 20.0,
+      pyb::arg("rate") = 1000.0, pyb::arg("noise_std") = 0.0,
+      pyb::arg("counts_per_rev") = pyb::none(), pyb::arg("J") = pyb::none(),
+      pyb::arg("b") = pyb::none(), pyb::arg("seed") = 1,
+      "A synthetic free swing as `cpdip identify synth --experiment` writes it: the paper's "
+      "fitted J (kg m^2) and b (N m s/rad), or those given, on the rig's locked geometry, "
+      "released at rest from release_deg, recorded from `delay` s after for `duration` s at "
+      "`rate` Hz through the rig's encoder (counts_per_rev: another, 0 none) with Gaussian "
+      "noise_std rad; {'period', 't0', 'theta' (rad from hanging), 'J', 'b', "
+      "'counts_per_rev'}.");
+
+  m.def(
+      "read_log",
+      [](const pyb::object& path) {
+        const runlog::Scan s =
+            runlog::ScanFile(pyb::module_::import("os").attr("fspath")(path).cast<std::string>());
+        const runlog::CycleTable t = runlog::Tabulate(s);
+        pyb::dict out;
+        for (std::size_t i = 0; i < t.names.size(); ++i) {
+          out[pyb::str(t.names[i])] = pyb::array_t<double>(
+              static_cast<pyb::ssize_t>(t.columns[i].size()), t.columns[i].data());
+        }
+        out["supervisor"] = t.supervisor;
+        out["trip"] = t.trip;
+        out["header"] = s.header_json.empty()
+                            ? pyb::object(pyb::none())
+                            : pyb::module_::import("json").attr("loads")(s.header_json);
+        out["damaged"] = s.first_damaged_byte.has_value();
+        out["damage"] = s.damage;
+        out["records"] = s.records;
+        return out;
+      },
+      pyb::arg("path"),
+      "A runtime log (`cpdip run --log`) as numpy arrays by the CSV's column names (t, x, ..., "
+      "u, x_meas, ..., th2d_est, cycle, latency_us, ...; the true state only when the plant "
+      "gave it), 'supervisor' and 'trip' as lists of names, the header as a dict, and whether "
+      "the file is damaged (the whole records before the damage are read).");
+
+  m.def(
+      "swingup_plan",
+      [](const pyb::object& rig, double duration, bool min_time, int intervals,
+         double max_link_rate, const pyb::object& max_cart_speed, double rail_margin,
+         double voltage_headroom) {
+        swingup::SwingupSpec spec;
+        spec.duration_s = duration;
+        spec.min_time = min_time;
+        spec.intervals = intervals;
+        spec.max_link_rate_rad_s = max_link_rate;
+        if (!max_cart_speed.is_none())
+          spec.max_cart_speed_m_s = ToFinite(max_cart_speed, "max_cart_speed");
+        spec.rail_margin_m = rail_margin;
+        spec.voltage_headroom = voltage_headroom;
+        const Rig r = ToRig(rig);
+        swingup::Plan plan;
+        {
+          pyb::gil_scoped_release release;
+          plan = swingup::PlanSwingUp(r, spec.Request(r));
+        }
+        pyb::dict out;
+        out["feasible"] = plan.feasible;
+        out["status"] = plan.solver.status;
+        out["iterations"] = plan.solver.iterations;
+        out["solve_time_s"] = plan.solver.time_s;
+        out["duration_s"] = plan.duration_s;
+        out["period_s"] = plan.period_s;
+        const auto n = static_cast<Eigen::Index>(plan.x.size());
+        Eigen::MatrixXd x(n, 6);
+        for (Eigen::Index i = 0; i < n; ++i)
+          x.row(i) = plan.x[static_cast<std::size_t>(i)].transpose();
+        out["t"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(
+            plan.t.data(), static_cast<Eigen::Index>(plan.t.size())));
+        out["x"] = x;
+        out["u"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(
+            plan.u.data(), static_cast<Eigen::Index>(plan.u.size())));
+        out["max_abs_u_v"] = plan.max_abs_u_v;
+        out["max_abs_x_m"] = plan.max_abs_x_m;
+        out["defect_max"] = plan.defect_max;
+        out["energy_v2s"] = plan.energy_v2s;
+        return out;
+      },
+      pyb::kw_only(), pyb::arg("rig") = pyb::none(), pyb::arg("duration") = 3.0,
+      pyb::arg("min_time") = false, pyb::arg("intervals") = 150,
+      pyb::arg("max_link_rate") = swingup::kTrackableLinkRate,
+      pyb::arg("max_cart_speed") = pyb::none(), pyb::arg("rail_margin") = 0.1,
+      pyb::arg("voltage_headroom") = 1.0,
+      "The swing-up plan from hanging to upright within the rig's limits (`cpdip swingup "
+      "plan`; IPOPT on a Hermite-Simpson collocation): {'feasible', 'status', 't' (N), 'x' "
+      "(N, 6), 'u' (N, V held over each 1 ms), ...}; duration s, or min_time. The simulation "
+      "of a swing-up is cpdip.simulate('swingup').");
+}
+
+}  // namespace cpdip::py

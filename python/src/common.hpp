@@ -1,0 +1,96 @@
+#pragma once
+// What the binding files share: nlohmann::json to Python objects, the checks
+// that turn bad arguments into cpdip.InputError (a ValueError) with the
+// program's kind of message, and numpy views without copies.
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "cpdip/core/types.hpp"
+#include "cpdip/model/rig.hpp"
+
+namespace cpdip::py {
+
+namespace pyb = pybind11;
+
+/// The Python type's name of `v`, for messages.
+std::string TypeName(const pyb::handle& v);
+
+/// A JSON document as Python's dict, list, str, int, float, bool and None.
+pyb::object FromJson(const nlohmann::json& j);
+
+/// A 6-vector from any sequence or array of 6 finite numbers; InputError
+/// naming `what` otherwise.
+State ToState(const pyb::handle& v, std::string_view what);
+/// A square n x n matrix of finite numbers (n = 0: any size).
+Eigen::MatrixXd ToMatrix(const pyb::handle& v, std::string_view what, Eigen::Index rows = -1,
+                         Eigen::Index cols = -1);
+/// A finite number; InputError naming `what` otherwise.
+double ToFinite(const pyb::handle& v, std::string_view what);
+
+/// The rig of an argument: a cpdip.Rig, a path to a rig file (str or
+/// os.PathLike), or None (the built-in rig).
+Rig ToRig(const pyb::handle& v);
+
+/// Runs `work` with the GIL released, checking every 50 ms for Ctrl-C
+/// (PyErr_CheckSignals); on KeyboardInterrupt sets *stop, waits for the work
+/// to end and returns true (the KeyboardInterrupt cleared). `tick` runs on
+/// the calling thread with the GIL, between the checks (progress).
+template <class Work, class Tick>
+bool RunInterruptible(Work&& work, std::atomic<bool>* stop, Tick&& tick) {
+  std::atomic<bool> done{false};
+  std::exception_ptr error;
+  bool interrupted = false;
+  std::thread worker([&] {
+    try {
+      work();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    done.store(true, std::memory_order_release);
+  });
+  while (!done.load(std::memory_order_acquire)) {
+    {
+      pyb::gil_scoped_release release;
+      for (int i = 0; i < 50 && !done.load(std::memory_order_acquire); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
+    if (!interrupted && PyErr_CheckSignals() != 0) {
+      if (!PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+        // another signal handler's exception: stop, then raise it
+        stop->store(true);
+        pyb::gil_scoped_release release;
+        worker.join();
+        throw pyb::error_already_set();
+      }
+      PyErr_Clear();
+      interrupted = true;
+      stop->store(true);
+    }
+    tick();
+  }
+  worker.join();
+  if (error) std::rethrow_exception(error);
+  return interrupted;
+}
+
+void BindRig(pyb::module_& m);
+void BindModel(pyb::module_& m);
+void BindDesign(pyb::module_& m);
+void BindSim(pyb::module_& m);
+void BindReach(pyb::module_& m);
+void BindEnv(pyb::module_& m);
+
+}  // namespace cpdip::py
