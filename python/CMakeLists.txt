@@ -11,6 +11,7 @@ pybind11_add_module(cpdip_python MODULE
   src/bind_sim.cpp
   src/bind_reach.cpp
   src/bind_env.cpp
+  src/bind_run.cpp
 )
 set_target_properties(cpdip_python PROPERTIES
   OUTPUT_NAME _cpdip
@@ -24,12 +25,20 @@ target_link_libraries(cpdip_python PRIVATE cpdip::cpdip cpdip_docs fmt::fmt cpdi
 add_dependencies(cpdip_python cpdip_version)
 target_compile_definitions(cpdip_python PRIVATE CPDIP_PYTHON_VERSION="${PROJECT_VERSION}")
 
-# the pure-Python files beside the extension, copied at every build
+# the pure-Python files beside the extension, copied whenever one changes
+# (the module's target depends on them, so building it brings them along)
 file(GLOB CPDIP_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpdip/*.py
      ${CMAKE_CURRENT_SOURCE_DIR}/cpdip/*.pyi ${CMAKE_CURRENT_SOURCE_DIR}/cpdip/py.typed)
-add_custom_command(TARGET cpdip_python POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CPDIP_PY_FILES} ${CMAKE_BINARY_DIR}/python/cpdip/
-  COMMENT "python/cpdip: the package's Python files beside _cpdip")
+set(cpdip_py_copies)
+foreach(f IN LISTS CPDIP_PY_FILES)
+  get_filename_component(name ${f} NAME)
+  set(out ${CMAKE_BINARY_DIR}/python/cpdip/${name})
+  add_custom_command(OUTPUT ${out} COMMAND ${CMAKE_COMMAND} -E copy ${f} ${out} DEPENDS ${f}
+                     COMMENT "python/cpdip/${name}")
+  list(APPEND cpdip_py_copies ${out})
+endforeach()
+add_custom_target(cpdip_python_files ALL DEPENDS ${cpdip_py_copies})
+add_dependencies(cpdip_python cpdip_python_files)
 install(TARGETS cpdip_python LIBRARY DESTINATION cpdip COMPONENT python EXCLUDE_FROM_ALL)
 install(FILES ${CPDIP_PY_FILES} DESTINATION cpdip COMPONENT python EXCLUDE_FROM_ALL)
 
@@ -56,8 +65,13 @@ if(CPDIP_BUILD_TESTS)
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;CPDIP_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
   endforeach()
   # the SIGINT test waits for its batch to start: a wall-clock test
+  # the SIGINT tests wait for their work to start, the real-time run keeps
+  # its deadlines: wall-clock tests (python.run alone, as the runtime's are)
   if(TEST python.interrupt)
     set_tests_properties(python.interrupt PROPERTIES LABELS wallclock)
+  endif()
+  if(TEST python.run)
+    set_tests_properties(python.run PROPERTIES LABELS wallclock RESOURCE_LOCK realtime)
   endif()
 endif()
 

@@ -121,7 +121,7 @@ set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # keeps out of its interface.
 if(NOT CPDIP_FUZZ)
   add_library(cpdip_docs STATIC docs/format.cpp docs/simulation.cpp docs/design.cpp
-              docs/circuit.cpp docs/identification.cpp docs/reach.cpp)
+              docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(cpdip_docs
     PUBLIC cpdip nlohmann_json::nlohmann_json

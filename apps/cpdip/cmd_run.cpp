@@ -18,6 +18,7 @@
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/run.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/runtime/log.hpp"
@@ -43,40 +44,6 @@ void InstallStopHandlers() {
   sa.sa_flags = 0;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-}
-
-nlohmann::json RangeJson(const rt::Range& r, double scale) {
-  if (!r.any) return nullptr;
-  return {r.min * scale, r.max * scale};
-}
-
-nlohmann::json RealtimeJson(const rt::RealtimeStatus& s) {
-  return {{"sched_fifo", s.sched_fifo},
-          {"priority", s.priority},
-          {"memory_locked", s.memory_locked},
-          {"cpu", s.cpu < 0 ? nlohmann::json(nullptr) : nlohmann::json(s.cpu)},
-          {"notes", s.notes}};
-}
-
-double Us(std::int64_t ns) { return static_cast<double>(ns) * 1e-3; }
-
-nlohmann::json LatencyJson(const rt::Histogram& h, bool p999) {
-  nlohmann::json j = {
-      {"p50", Us(h.QuantileNs(0.5))}, {"p99", Us(h.QuantileNs(0.99))}, {"max", Us(h.max_ns())}};
-  if (p999) j["p999"] = Us(h.QuantileNs(0.999));
-  nlohmann::json rows = nlohmann::json::array();
-  for (const auto& [edge, count] : h.Summary()) rows.push_back({Us(edge), count});
-  j["histogram"] = rows;  // [upper edge us, count]
-  return j;
-}
-
-std::string UtcNow() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
 }
 
 rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
@@ -109,18 +76,6 @@ rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
 // where the scenario sets none (cart travel = the rail's limit, angle window
 // = the fall angle; the simulator's defaults are looser, to let its own fall
 // verdict speak first). The arming and overrun options keep their defaults.
-rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
-  SimulationConfig c = config;
-  if (!c.supervisor.cart_travel_m) c.supervisor.cart_travel_m = EffectiveRailLimit(c);
-  if (!c.supervisor.angle_window_rad) c.supervisor.angle_window_rad = c.angle_limit_rad;
-  rt::RunnerConfig cfg;
-  cfg.controller = EffectiveControllerParams(c);
-  cfg.limits = EffectiveSupervisorLimits(c);
-  cfg.duration_s = c.duration_s;
-  rt::SetPrediction(cfg, c.rig);
-  return cfg;
-}
-
 struct RunOptions {
   LiveRequest live;
   std::string scenario, preset, params, plant = "sim", log, arm;
@@ -130,211 +85,43 @@ struct RunOptions {
   bool json = false, no_rt = false;
 };
 
-nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
-                       const runlog::Writer* log, const std::string& plant,
-                       const std::string& arm) {
-  nlohmann::json j;
-  j["cycles"] = r.cycles;
-  j["executed"] = r.executed;
-  j["overruns"] = r.overruns;
-  j["skipped"] = r.skipped;
-  j["predicted"] = r.predicted;
-  j["plant"] = plant;
-  j["arm"] = arm;
-  j["armed_at_s"] = r.armed_at_s ? nlohmann::json(*r.armed_at_s) : nlohmann::json(nullptr);
-  const bool tripped = r.trip.reason != TripReason::kNone;
-  j["tripped"] = tripped;
-  j["trip_reason"] = tripped ? nlohmann::json(ToString(r.trip.reason)) : nlohmann::json(nullptr);
-  j["trip_at_s"] = tripped ? nlohmann::json(r.trip.t_s) : nlohmann::json(nullptr);
-  j["trip_detail"] = tripped ? nlohmann::json(Describe(r.trip)) : nlohmann::json(nullptr);
-  j["stopped_by"] = rt::ToString(r.stopped_by);
-  j["latency_us"] = LatencyJson(r.latency, true);
-  j["compute_us"] = LatencyJson(r.compute, false);
-  const rt::PacketCounts& p = r.packets;
-  j["packets"] = {{"sent", p.sent},
-                  {"received", p.received},
-                  {"lost", p.lost},
-                  {"late", p.late},
-                  {"rejected", p.rejected},
-                  {"lost_measurements", p.lost_measurements},
-                  {"send_failed", p.send_failed}};
-  j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
-                 {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
-                 {"th2_deg", RangeJson(r.th2_rad, kDegPerRad)},
-                 {"u_v", RangeJson(r.u_v, 1.0)}};
-  if (r.tracking_error_max) {
-    j["swingup"] = {{"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
-                    {"tracking_error_max", StateJson(*r.tracking_error_max)}};
-  } else {
-    j["swingup"] = nullptr;
-  }
-  j["realtime"] = RealtimeJson(rts);
-  if (log != nullptr) {
-    const runlog::Writer::Stats s = log->stats();
-    j["log"] = {{"path", log->path().string()},
-                {"records", s.records},
-                {"bytes", s.bytes},
-                {"dropped", s.dropped},
-                {"syncs", s.syncs},
-                {"max_sync_gap_ms", s.max_sync_gap_s * 1e3},
-                {"write_errors", s.write_errors}};
-  } else {
-    j["log"] = nullptr;
-  }
-  return j;
-}
-
-std::string RunText(const nlohmann::json& j) {
-  std::string out = fmt::format(
-      "cpdip run: {} cycles against {}, stopped by {}{}\n", j["cycles"].get<std::uint64_t>(),
-      j["plant"].get<std::string>(), j["stopped_by"].get<std::string>(),
-      j["tripped"].get<bool>() ? ": " + j["trip_detail"].get<std::string>() : "");
-  const auto& l = j["latency_us"];
-  const auto& c = j["compute_us"];
-  out += fmt::format(
-      "  wake-up latency  p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us\n",
-      l["p50"].get<double>(), l["p99"].get<double>(), l["p999"].get<double>(),
-      l["max"].get<double>());
-  out += fmt::format("  compute time     p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
-                     c["p50"].get<double>(), c["p99"].get<double>(), c["max"].get<double>());
-  std::string rows;
-  for (const auto& row : l["histogram"]) {
-    rows += fmt::format("{}{}: {}", rows.empty() ? "" : ", ",
-                        row[0].get<double>() >= 1e3
-                            ? fmt::format("<= {:g} ms", row[0].get<double>() * 1e-3)
-                            : fmt::format("<= {:g} us", row[0].get<double>()),
-                        row[1].get<std::uint64_t>());
-  }
-  out += "  latency histogram: " + rows + "\n";
-  out += fmt::format("  overruns {} (periods skipped {}), periods on prediction {}\n",
-                     j["overruns"].get<std::uint64_t>(), j["skipped"].get<std::uint64_t>(),
-                     j["predicted"].get<std::uint64_t>());
-  const auto& p = j["packets"];
-  if (j["plant"].get<std::string>() != "sim") {
-    out += fmt::format("  packets: sent {}, received {}, lost {}, late {}, rejected {}\n",
-                       p["sent"].get<std::uint64_t>(), p["received"].get<std::uint64_t>(),
-                       p["lost"].get<std::uint64_t>(), p["late"].get<std::uint64_t>(),
-                       p["rejected"].get<std::uint64_t>());
-  }
-  const auto range = [&](const char* key, const char* unit) {
-    const auto& r = j["ranges"][key];
-    return r.is_null()
-               ? std::string("-")
-               : fmt::format("{:.3f} .. {:.3f} {}", r[0].get<double>(), r[1].get<double>(), unit);
-  };
-  out += fmt::format("  measured x {}, th1 {}, th2 {}; command {}\n", range("x_mm", "mm"),
-                     range("th1_deg", "deg"), range("th2_deg", "deg"), range("u_v", "V"));
-  const auto& rt = j["realtime"];
-  out += fmt::format("  real time: SCHED_FIFO {}, memory locked {}, cpu {}\n",
-                     rt["sched_fifo"].get<bool>() ? "yes" : "no",
-                     rt["memory_locked"].get<bool>() ? "yes" : "no",
-                     rt["cpu"].is_null() ? std::string("not pinned") : rt["cpu"].dump());
-  for (const auto& n : rt["notes"]) out += "  note: " + n.get<std::string>() + "\n";
-  if (j["plant"].get<std::string>() != "sim" &&
-      j["packets"]["received"].get<std::uint64_t>() == 0) {
-    out +=
-        "  note: the plant never answered (no valid measurement): is it running, and at that "
-        "address?\n";
-  }
-  if (!j["log"].is_null()) {
-    out += fmt::format(
-        "  log {}: {} records, {} bytes, {} dropped\n", j["log"]["path"].get<std::string>(),
-        j["log"]["records"].get<std::uint64_t>(), j["log"]["bytes"].get<std::uint64_t>(),
-        j["log"]["dropped"].get<std::uint64_t>());
-  }
-  return out;
-}
-
 void RunRun(const RunOptions& o, const CLI::App& app) {
-  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                               app.count("--duration") > 0, false);
+  docs::RunRequest rq;
+  rq.scenario = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
+                                app.count("--duration") > 0, false);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(s, o.params);
-    s.assumptions.push_back("rig: from --params " + o.params);
+    SetRigOption(rq.scenario, o.params);
+    rq.scenario.assumptions.push_back("rig: from --params " + o.params);
   }
-  ValidateSimulation(s.config);
-  const bool sim = o.plant == "sim";
-  std::optional<rt::Endpoint> peer;
-  if (!sim) {
-    if (!o.plant.starts_with("udp://")) {
-      throw InputError(fmt::format("--plant {}: expected sim or udp://HOST:PORT", o.plant));
-    }
-    peer = rt::ParseEndpoint(std::string_view(o.plant).substr(6), "--plant");
-    if (s.config.ideal) {
-      throw InputError(
-          "--plant udp: the scenario is ideal (full-state feedback); a network "
-          "plant sends encoder counts");
-    }
-  }
-  rt::RunnerConfig cfg = RunnerConfigFor(s.config);
-  const std::string arm = o.arm.empty() ? (sim ? "immediate" : "auto") : o.arm;
-  if (arm != "immediate" && arm != "auto") {
-    throw InputError(fmt::format("--arm {}: expected immediate or auto", arm));
-  }
-  cfg.arm = arm == "auto" ? rt::ArmMode::kAuto : rt::ArmMode::kImmediate;
-  cfg.arm_window_rad = o.arm_window_deg / kDegPerRad;
-  cfg.max_overruns = o.max_overruns;
-  cfg.silence_limit = o.silence_limit;
-  cfg.Validate();
-  const rt::RealtimeRequest request = Request(o.no_rt, o.priority, o.cpu);
-
-  std::unique_ptr<rt::LoopPlant> plant;
-  if (sim) {
-    plant = std::make_unique<rt::SimulatedLoopPlant>(EffectivePlantParams(s.config), s.config.x0);
-  } else {
-    auto p = std::make_unique<rt::UdpPlant>(*peer);
-    std::cerr << fmt::format("cpdip run: to {} from local port {}\n", peer->text, p->local_port())
-              << std::flush;
-    plant = std::move(p);
-  }
-
+  rq.plant = o.plant;
+  rq.log = o.log;
+  rq.arm = o.arm;
+  rq.arm_window_deg = o.arm_window_deg;
+  rq.max_overruns = o.max_overruns;
+  rq.silence_limit = o.silence_limit;
+  rq.realtime = docs::RealtimeRequestFor(o.no_rt, o.priority, o.cpu);
+  rq.program = VersionText();
   // the live view before real time (its thread then moves off the loop's core)
   InstallStopHandlers();
   std::unique_ptr<live::Server> server;
   if (o.live.on(app)) {
-    server = StartLive(o.live, fmt::format("run {} ({})", s.name, o.plant), s.config.rig,
-                       EffectiveRailLimit(s.config), cfg.controller.period_s, true, &g_stop,
-                       s.config.controller.tracking != nullptr);
+    ValidateSimulation(rq.scenario.config);
+    const rt::RunnerConfig cfg = docs::RunnerConfigFor(rq.scenario.config);
+    server = StartLive(o.live, fmt::format("run {} ({})", rq.scenario.name, o.plant),
+                       rq.scenario.config.rig, EffectiveRailLimit(rq.scenario.config),
+                       cfg.controller.period_s, true, &g_stop,
+                       rq.scenario.config.controller.tracking != nullptr);
   }
-  // real time first, so that the log's writer thread starts off the loop's core
-  const std::vector<int> cpus = rt::AllowedCpus();
-  const rt::RealtimeStatus rts = rt::ApplyRealtime(request);
-  std::vector<int> writer_cpus;
-  for (int c : cpus) {
-    if (c != rts.cpu) writer_cpus.push_back(c);
-  }
-  if (server) server->PinTo(writer_cpus);
-  std::unique_ptr<runlog::Writer> log;
-  if (!o.log.empty()) {
-    nlohmann::json h;
-    h["format"] = "cpdip-runtime-log";
-    h["format_version"] = 1;
-    h["program"] = VersionText();
-    h["started_utc"] = UtcNow();
-    h["plant"] = o.plant;
-    h["arm"] = arm;
-    h["scenario_name"] = s.name;
-    h["scenario"] = FormatScenario(s, false);
-    h["rig"] = FormatRig(s.config.rig, false);
-    h["gain"] = VectorJson(cfg.controller.K.transpose());
-    h["x_ref"] = VectorJson(cfg.controller.x_ref);
-    h["period_s"] = cfg.controller.period_s;
-    h["duration_s"] = cfg.duration_s;
-    h["max_overruns"] = cfg.max_overruns;
-    h["silence_limit"] = cfg.silence_limit;
-    h["limits"] = {{"cart_travel_m", cfg.limits.cart_travel_m},
-                   {"angle_window_rad", cfg.limits.angle_window_rad},
-                   {"cart_rate_m_per_s", cfg.limits.cart_rate_m_per_s},
-                   {"link_rate_rad_per_s", cfg.limits.link_rate_rad_per_s},
-                   {"stale_after_s", cfg.limits.stale_after_s}};
-    h["realtime"] = RealtimeJson(rts);
-    log = std::make_unique<runlog::Writer>(o.log, h.dump(), writer_cpus);
-  }
-  rt::RunnerResult r;
-  rt::RunLoop(cfg, *plant, log.get(), &g_stop, r, server.get());
-  if (log) log->Close();
-  nlohmann::json j = RunJson(r, rts, log.get(), o.plant, arm);
+  docs::RunOutcome out = docs::RunRealtime(
+      rq, &g_stop, server.get(),
+      [](const std::string& note) { std::cerr << "cpdip run: " << note << '\n'
+                                              << std::flush; },
+      [&server](const std::vector<int>& cpus) {
+        if (server) server->PinTo(cpus);
+      });
+  nlohmann::json& j = out.doc;
+  const rt::RunnerResult& r = out.result;
   if (server) {
     server->Close(1.0);
     if (server->stop_requested() && r.stopped_by == rt::StoppedBy::kSignal)
@@ -344,7 +131,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   if (o.json) {
     EmitJson(j);
   } else {
-    std::cout << RunText(j);
+    std::cout << docs::RunText(j);
   }
   if (r.stopped_by == rt::StoppedBy::kTrip) throw ExitStatus{5};
 }
@@ -383,7 +170,8 @@ void RunServe(const ServeOptions& o) {
   cfg.faults.seed = o.seed;
   // the first core by default: a runner on the same machine takes the last
   const std::vector<int> cpus = rt::AllowedCpus();
-  cfg.realtime = Request(o.no_rt, o.priority, o.cpu == -1 && !cpus.empty() ? cpus.front() : o.cpu);
+  cfg.realtime = docs::RealtimeRequestFor(o.no_rt, o.priority,
+                                          o.cpu == -1 && !cpus.empty() ? cpus.front() : o.cpu);
   InstallStopHandlers();
   rt::PlantServerResult r;
   rt::ServePlant(cfg, &g_stop, r, [&](std::uint16_t port) {

@@ -28,6 +28,7 @@ from ._cpdip import (
     read_log as read_log,
     revision as revision,
     roa as roa,
+    run as run,
     simulate as simulate,
     swingup_plan as swingup_plan,
     synth_swing as synth_swing,

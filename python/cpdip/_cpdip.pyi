@@ -204,6 +204,11 @@ def synth_swing(experiment: str = "elbow-locked", *, rig: RigLike = None, releas
                 delay: float = 0.0, duration: float = 20.0, rate: float = 1000.0, noise_std: float = 0.0,
                 counts_per_rev: Optional[int] = None, J: Optional[float] = None, b: Optional[float] = None,
                 seed: int = 1) -> Dict[str, Any]: ...
+def run(scenario: ScenarioLike = "fig6", *, params: RigLike = None, duration: Optional[float] = None,
+        plant: str = "sim", log: Optional[PathLike] = None, arm: str = "", arm_window: float = 5.0,
+        max_overruns: int = 20, silence_limit: int = 20, realtime: bool = True, priority: int = 80,
+        cpu: int = -1) -> Dict[str, Any]:
+    """`cpdip run --json`: the controller in real time; plant 'sim' or 'udp://HOST:PORT', duration s, arm_window deg."""
 def read_log(path: PathLike) -> Dict[str, Any]:
     """A runtime log's columns as numpy arrays."""
 def swingup_plan(*, rig: RigLike = None, duration: float = 3.0, min_time: bool = False,

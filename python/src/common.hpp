@@ -92,5 +92,6 @@ void BindDesign(pyb::module_& m);
 void BindSim(pyb::module_& m);
 void BindReach(pyb::module_& m);
 void BindEnv(pyb::module_& m);
+void BindRun(pyb::module_& m);
 
 }  // namespace cpdip::py

@@ -151,4 +151,5 @@ PYBIND11_MODULE(_cpdip, m) {
   BindSim(m);
   BindReach(m);
   BindEnv(m);
+  BindRun(m);
 }
