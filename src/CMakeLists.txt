@@ -120,9 +120,51 @@ set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # installed: what it returns is nlohmann::json, which the installed library
 # keeps out of its interface.
 if(NOT CPDIP_FUZZ)
-  add_library(cpdip_docs STATIC docs/format.cpp docs/simulation.cpp docs/design.cpp
-              docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp)
+  # the report page's assets: uPlot from npm (scripts/deps.sh runs `npm ci` in
+  # web/) and the page's and the live view's own template, script and styles,
+  # embedded in cpdip_docs (the program's report and live view, cpdip.report)
+  set(CPDIP_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
+  find_file(CPDIP_UPLOT_JS uPlot.iife.min.js PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
+            NO_DEFAULT_PATH NO_CACHE)
+  find_file(CPDIP_UPLOT_CSS uPlot.min.css PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
+            NO_DEFAULT_PATH NO_CACHE)
+  if(NOT CPDIP_UPLOT_JS OR NOT CPDIP_UPLOT_CSS)
+    message(FATAL_ERROR "uPlot (the report page's charting library) is not in "
+            "${CPDIP_WEB_DIR}/node_modules/uplot: run scripts/deps.sh, or `npm ci` in web/")
+  endif()
+  set(CPDIP_ASSET_FILES ${CPDIP_WEB_DIR}/report.html ${CPDIP_WEB_DIR}/report.js
+      ${CPDIP_WEB_DIR}/report.css ${CPDIP_WEB_DIR}/live.html ${CPDIP_WEB_DIR}/live.js
+      ${CPDIP_WEB_DIR}/live.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
+  set(CPDIP_ASSETS "report_html=${CPDIP_WEB_DIR}/report.html|report_js=${CPDIP_WEB_DIR}/report.js|\
+report_css=${CPDIP_WEB_DIR}/report.css|live_html=${CPDIP_WEB_DIR}/live.html|\
+live_js=${CPDIP_WEB_DIR}/live.js|live_css=${CPDIP_WEB_DIR}/live.css|\
+uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
+  set(CPDIP_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.cpp)
+  # Written when CMake configures (and again whenever one of these files
+  # changes: CMake then configures again before it builds), rather than by a
+  # build step: Ninja 1.11 ran that step after every library file, and every
+  # object of the program waits for the generated sources of its target, so the
+  # program's batches could not start before the library was done (the
+  # README's first command: a core idle for half a minute at the end).
+  # embed.cmake rewrites it only when its text changes.
+  execute_process(COMMAND ${CMAKE_COMMAND} "-DASSETS=${CPDIP_ASSETS}" -DOUT=${CPDIP_ASSETS_CPP}
+                          -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+                  RESULT_VARIABLE cpdip_embed_result)
+  if(NOT cpdip_embed_result EQUAL 0)
+    message(FATAL_ERROR "cmake/embed.cmake could not write ${CPDIP_ASSETS_CPP}")
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CPDIP_ASSET_FILES}
+               ${PROJECT_SOURCE_DIR}/cmake/embed.cmake)
+  add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
+              docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp
+              docs/reproduce.cpp docs/report.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # JSON and text around the library's calls, none of it a hot path: -O1 in
+  # Release, as the program's own code (apps/cpdip/CMakeLists.txt), for the
+  # README's first command's compile
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(cpdip_docs PRIVATE -O1)
+  endif()
   target_link_libraries(cpdip_docs
     PUBLIC cpdip nlohmann_json::nlohmann_json
     PRIVATE fmt::fmt cpdip_warnings)

@@ -6,43 +6,7 @@ add_custom_target(cpdip_version
   BYPRODUCTS ${CPDIP_VERSION_HEADER}
   COMMENT "cpdip_version.hpp from git describe")
 
-# the report page's assets: uPlot from npm (scripts/deps.sh runs `npm ci` in
-# web/) and the page's own template, script and styles, embedded in the program
-set(CPDIP_WEB_DIR ${PROJECT_SOURCE_DIR}/web)
-find_file(CPDIP_UPLOT_JS uPlot.iife.min.js PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
-          NO_DEFAULT_PATH NO_CACHE)
-find_file(CPDIP_UPLOT_CSS uPlot.min.css PATHS ${CPDIP_WEB_DIR}/node_modules/uplot/dist
-          NO_DEFAULT_PATH NO_CACHE)
-if(NOT CPDIP_UPLOT_JS OR NOT CPDIP_UPLOT_CSS)
-  message(FATAL_ERROR "uPlot (the report page's charting library) is not in "
-          "${CPDIP_WEB_DIR}/node_modules/uplot: run scripts/deps.sh, or `npm ci` in web/")
-endif()
-set(CPDIP_ASSET_FILES ${CPDIP_WEB_DIR}/report.html ${CPDIP_WEB_DIR}/report.js
-    ${CPDIP_WEB_DIR}/report.css ${CPDIP_WEB_DIR}/live.html ${CPDIP_WEB_DIR}/live.js
-    ${CPDIP_WEB_DIR}/live.css ${CPDIP_UPLOT_JS} ${CPDIP_UPLOT_CSS})
-set(CPDIP_ASSETS "report_html=${CPDIP_WEB_DIR}/report.html|report_js=${CPDIP_WEB_DIR}/report.js|\
-report_css=${CPDIP_WEB_DIR}/report.css|live_html=${CPDIP_WEB_DIR}/live.html|\
-live_js=${CPDIP_WEB_DIR}/live.js|live_css=${CPDIP_WEB_DIR}/live.css|\
-uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
-set(CPDIP_ASSETS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/report_assets.cpp)
-# Written when CMake configures (and again whenever one of these files
-# changes: CMake then configures again before it builds), rather than by a
-# build step: Ninja 1.11 ran that step after every library file, and every
-# object of the program waits for the generated sources of its target, so the
-# program's batches could not start before the library was done (the
-# README's first command: a core idle for half a minute at the end).
-# embed.cmake rewrites it only when its text changes.
-execute_process(COMMAND ${CMAKE_COMMAND} "-DASSETS=${CPDIP_ASSETS}" -DOUT=${CPDIP_ASSETS_CPP}
-                        -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
-                RESULT_VARIABLE cpdip_embed_result)
-if(NOT cpdip_embed_result EQUAL 0)
-  message(FATAL_ERROR "cmake/embed.cmake could not write ${CPDIP_ASSETS_CPP}")
-endif()
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CPDIP_ASSET_FILES}
-             ${PROJECT_SOURCE_DIR}/cmake/embed.cmake)
-
 add_executable(cpdip_cli
-  ${CPDIP_ASSETS_CPP}
   cmd_report.cpp
   cmd_plot.cpp
   plot.cpp

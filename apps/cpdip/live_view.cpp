@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "cpdip/core/error.hpp"
-#include "report.hpp"
+#include "cpdip/docs/report.hpp"
 
 namespace cpdip::cli {
 namespace {

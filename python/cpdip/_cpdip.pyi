@@ -200,6 +200,12 @@ def identify(record: Union[PathLike, ArrayLike], *, period: float = 0.0, mass: O
              units: str = "rad", counts_per_rev: int = 0, offset: float = 0.0,
              extra_starts: int = 1) -> Dict[str, Any]:
     """`cpdip identify --json`: J (kg m^2), b (N m s/rad), with 't', 'measured', 'fitted'."""
+def reproduce(*, rig: RigLike = None) -> Tuple[Dict[str, Any], str]:
+    """`cpdip reproduce`: (the --json document, the text)."""
+def report(out: PathLike = "report", *, rig: RigLike = None, basin_grid: int = 41) -> Dict[str, Any]:
+    """`cpdip report`: OUT/report.html and its CSV files."""
+def study_drive(*, rig: RigLike = None) -> Dict[str, Any]:
+    """`cpdip study drive --json`: which speed-mode drives make Figs 3 and 6 hold together."""
 def synth_swing(experiment: str = "elbow-locked", *, rig: RigLike = None, release_deg: float = 90.0,
                 delay: float = 0.0, duration: float = 20.0, rate: float = 1000.0, noise_std: float = 0.0,
                 counts_per_rev: Optional[int] = None, J: Optional[float] = None, b: Optional[float] = None,

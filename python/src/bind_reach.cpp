@@ -10,6 +10,12 @@
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/identification.hpp"
 #include "cpdip/docs/reach.hpp"
+#include "cpdip/docs/report.hpp"
+#include "cpdip/docs/reproduce.hpp"
+#include "cpdip/docs/study.hpp"
+#include "cpdip_version.hpp"
+
+#include <sstream>
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/swing_file.hpp"
@@ -208,6 +214,66 @@ void BindReach(pyb::module_& m) {
       "Bryson's allowed errors searched (NLopt's Sbplx) for the LQR that reaches furthest, as "
       "`cpdip tune --json`: objective 'roa' (the mean radius along rays, rows of 6) or "
       "'montecarlo' (the success rate over uncertainty); budget designs, the paper's first.");
+
+  m.def(
+      "reproduce",
+      [](const pyb::object& rig) {
+        const Rig r = ToRig(rig);
+        std::ostringstream text;
+        nlohmann::json doc;
+        {
+          pyb::gil_scoped_release release;
+          doc = docs::ReproduceDocument(r, text);
+        }
+        return pyb::make_tuple(FromJson(doc), text.str());
+      },
+      pyb::kw_only(), pyb::arg("rig") = pyb::none(),
+      "The paper's pipeline stage by stage, as `cpdip reproduce`: (document, text), the "
+      "document `cpdip reproduce --json`'s (the rig, the linearisation, the circuits, the LQR "
+      "designs beside the paper's gains, Figs 3 and 6-8 simulated, the identification, the "
+      "identified geometry) and the text it prints.");
+
+  m.def(
+      "report",
+      [](const pyb::object& out, const pyb::object& rig, int basin_grid) {
+        const Rig r = ToRig(rig);
+        const std::string dir = pyb::module_::import("os").attr("fspath")(out).cast<std::string>();
+        docs::ReportAnswer a;
+        {
+          pyb::gil_scoped_release release;
+          a = docs::WriteReport(r, dir, basin_grid,
+                                "cpdip " CPDIP_VERSION " (revision " CPDIP_REVISION
+                                "), Python module");
+        }
+        pyb::dict d;
+        d["report"] = a.page.string();
+        d["bytes"] = a.bytes;
+        d["csv"] = a.csv;
+        d["seconds"] = a.seconds;
+        d["decimation"] = FromJson(a.decimation);
+        return d;
+      },
+      pyb::arg("out") = "report", pyb::kw_only(), pyb::arg("rig") = pyb::none(),
+      pyb::arg("basin_grid") = 41,
+      "`cpdip report`: OUT/report.html, the pipeline as figures on one self-contained page "
+      "that opens offline, and the CSV of every figure beside it; basin_grid initial angles "
+      "per axis of the basin map (2 to 201). Returns what was written.");
+
+  m.def(
+      "study_drive",
+      [](const pyb::object& rig) {
+        const Rig r = ToRig(rig);
+        nlohmann::json j;
+        {
+          pyb::gil_scoped_release release;
+          j = docs::DriveStudy(r);
+        }
+        return FromJson(j);
+      },
+      pyb::kw_only(), pyb::arg("rig") = pyb::none(),
+      "Which speed-mode drives (0.05-0.5 m/s/V, 2-50 Hz, 25-400 N) make the paper's "
+      "observations hold together on the rig, as `cpdip study drive --json`: eq 31 stable, Fig "
+      "3's first movement and catch, Fig 6's ranges; {'rows': [...], 'chosen', ...}.");
 
   m.def(
       "identify",

@@ -188,3 +188,27 @@ def test_read_log_equals_log_export(tmp_path):
         np.testing.assert_array_equal(data[name], [float(r[name]) for r in rows], err_msg=name)
     assert data["supervisor"] == [r["supervisor"] for r in rows]
     assert data["header"]["scenario"] if isinstance(data["header"], dict) else True
+
+
+def test_the_drive_study_equals_the_program():
+    assert cpdip.study_drive() == run_json("study", "drive")
+
+
+def test_reproduce_equals_the_program():
+    doc, text = cpdip.reproduce()
+    assert doc == run_json("reproduce")
+    assert "== Stage 1: the rig ==" in text and "Stage 7" in text
+
+
+def test_report_writes_the_programs_page(tmp_path):
+    a = cpdip.report(tmp_path / "py", basin_grid=5)
+    b = run_json("report", "--out", str(tmp_path / "cli"), "--basin-grid", "5")
+    assert sorted(a["csv"]) == sorted(b["csv"]) and a["decimation"] == b["decimation"]
+    # the same page but the build's name in it
+    page_py = (tmp_path / "py" / "report.html").read_text()
+    page_cli = (tmp_path / "cli" / "report.html").read_text()
+    assert abs(len(page_py) - len(page_cli)) < 200
+    for name in b["csv"]:
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    with pytest.raises(cpdip.InputError, match="basin-grid 1"):
+        cpdip.report(tmp_path / "bad", basin_grid=1)

@@ -1,5 +1,6 @@
 #pragma once
-// The drive study of `cpdip study drive`, also summarised by `cpdip reproduce`.
+// The drive study of `cpdip study drive` (and cpdip.study_drive), also
+// summarised by `cpdip reproduce`: docs/simulation.md.
 
 #include <nlohmann/json.hpp>
 
@@ -7,7 +8,7 @@
 
 #include "cpdip/model/rig.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// {"rows": [{"speed_per_volt", "bandwidth_hz", "force_limit_n", "eq31_stable",
 /// "fig3_first_movement", "fig3_as_printed", "fig3_caught", "fig6_ranges",
@@ -18,4 +19,4 @@ nlohmann::json DriveStudy(const Rig& rig);
 /// the chosen one (or that none does).
 std::string DriveStudySummary(const nlohmann::json& study);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs

@@ -1,14 +1,18 @@
 #pragma once
 // The report page: its embedded assets and how its series are decimated,
-// shared by `cpdip report` and the tests that read the page back.
+// shared by `cpdip report`, the live view's page, the Python module's
+// cpdip.report and the tests that read the page back.
 
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
+#include "cpdip/model/rig.hpp"
 
-namespace cpdip::cli {
+namespace cpdip::docs {
 
 /// Min/max buckets per figure (io/decimate.hpp): a series of more than twice
 /// this many samples is decimated for the page; its CSV keeps every sample.
@@ -29,7 +33,22 @@ std::string_view ReportAsset(std::string_view name);
 /// internal fault: a template without its marker) when there is none.
 std::string ReplaceOnce(std::string text, std::string_view marker, std::string_view with);
 
+/// What WriteReport wrote: the page, its size, the CSV files beside it.
+struct ReportAnswer {
+  std::filesystem::path page;
+  std::size_t bytes = 0;
+  std::vector<std::string> csv;
+  double seconds = 0.0;
+  nlohmann::json decimation;
+};
+/// `cpdip report`: DIR/report.html (the pipeline of ReproduceDocument as
+/// figures, self-contained) and the CSV of every figure in `dir` (created);
+/// `version` names the build on the page. InputError for a basin grid
+/// outside 2..201 or a folder that cannot be written.
+ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
+                         const std::string& version);
+
 /// The page: the template with the assets and `data` inlined.
 std::string ReportHtml(const nlohmann::json& data);
 
-}  // namespace cpdip::cli
+}  // namespace cpdip::docs
