@@ -23,6 +23,10 @@ target_include_directories(cpdip_python PRIVATE ${PROJECT_SOURCE_DIR}/apps/cpdip
                            ${CMAKE_BINARY_DIR}/apps/cpdip/generated)
 target_link_libraries(cpdip_python PRIVATE cpdip::cpdip cpdip_docs fmt::fmt cpdip_warnings)
 add_dependencies(cpdip_python cpdip_version)
+# roa, montecarlo and tune over MPI ranks under mpirun, as the program's
+if(TARGET cpdip_mpi)
+  target_link_libraries(cpdip_python PRIVATE cpdip_mpi)
+endif()
 target_compile_definitions(cpdip_python PRIVATE CPDIP_PYTHON_VERSION="${PROJECT_VERSION}")
 
 # the pure-Python files beside the extension, copied whenever one changes

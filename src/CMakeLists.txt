@@ -114,6 +114,16 @@ target_link_libraries(cpdip
 )
 set_target_properties(cpdip PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# roa, montecarlo and tune over MPI ranks (reach/mpi.hpp): Open MPI when the
+# set-up has installed it (the top CMakeLists finds it); the program and the
+# Python module link it. Not installed.
+if(NOT CPDIP_FUZZ AND MPI_CXX_FOUND)
+  add_library(cpdip_mpi STATIC reach/mpi_executor.cpp)
+  set_target_properties(cpdip_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(cpdip_mpi PUBLIC cpdip MPI::MPI_CXX PRIVATE cpdip_warnings)
+  target_compile_definitions(cpdip_mpi INTERFACE CPDIP_HAVE_MPI=1)
+endif()
+
 # The documents both fronts emit, the `cpdip` program and the Python module
 # (docs/ARCHITECTURE.md): a simulation's summary, an LQR design, a circuit, a
 # fit, as JSON (nlohmann-json) and as text. A library of the build, not

@@ -53,7 +53,6 @@ target_link_libraries(cpdip_cli PRIVATE cpdip::cpdip cpdip_docs cpdip::live CLI1
 # Open MPI (Debian's libopenmpi-dev, found by the top CMakeLists): roa,
 # montecarlo and tune split over ranks; without it they run on one machine
 if(MPI_CXX_FOUND)
-  target_compile_definitions(cpdip_cli PRIVATE CPDIP_HAVE_MPI=1)
-  target_link_libraries(cpdip_cli PRIVATE MPI::MPI_CXX)
+  target_link_libraries(cpdip_cli PRIVATE cpdip_mpi)  # (CPDIP_HAVE_MPI with it)
 endif()
 install(TARGETS cpdip_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

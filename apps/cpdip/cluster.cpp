@@ -11,7 +11,7 @@
 #include <vector>
 
 #ifdef CPDIP_HAVE_MPI
-#include <mpi.h>
+#include "cpdip/reach/mpi.hpp"
 #endif
 
 namespace cpdip::cli {
@@ -22,82 +22,28 @@ std::atomic<bool> g_stop{false};
 int g_rank = 0, g_size = 1;
 bool g_mpi = false;
 
-extern "C" void OnLongWorkStop(int) { g_stop.store(true); }
-
-// the environment a launcher gives its processes (Open MPI's mpirun, PMIx,
-// Slurm's srun with PMI or PMIx)
+#ifndef CPDIP_HAVE_MPI
+// (without MPI: to warn that each process runs everything) the environment
+// a launcher gives its processes (Open MPI's mpirun, PMIx, Slurm's srun with
+// PMI or PMIx)
 bool LaunchedByMpi() {
   for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"}) {
     if (std::getenv(v) != nullptr) return true;
   }
   return false;
 }
-
-#ifdef CPDIP_HAVE_MPI
-// the runs split over the ranks: rank r takes [n r / size, n (r + 1) / size),
-// runs it here, and every rank gets every verdict, so that all of them take
-// the same next step
-class MpiExecutor final : public Executor {
- public:
-  MpiExecutor(Criterion criterion, int threads, Progress* progress)
-      : local_(criterion, threads, &g_stop,
-               progress ? std::function<void(std::size_t)>(
-                              [progress](std::size_t n) { progress->Done(n); })
-                        : std::function<void(std::size_t)>()),
-        progress_(progress) {}
-
-  std::vector<Verdict> Run(const std::vector<SimulationConfig>& configs) override {
-    const auto share = [&](int r) {
-      return configs.size() * static_cast<std::size_t>(r) / static_cast<std::size_t>(g_size);
-    };
-    const std::size_t lo = share(g_rank), hi = share(g_rank + 1);
-    if (progress_) progress_->Expect(hi - lo);
-    const std::vector<SimulationConfig> mine(configs.begin() + static_cast<long>(lo),
-                                             configs.begin() + static_cast<long>(hi));
-    const std::vector<Verdict> v = local_.Run(mine);
-    std::vector<double> packed;  // three numbers a verdict
-    for (const Verdict& x : v) {
-      packed.insert(packed.end(), {x.ran ? 1.0 : 0.0, x.caught ? 1.0 : 0.0, x.fell_at_s});
-    }
-    std::vector<int> counts(static_cast<std::size_t>(g_size)), offsets(counts.size());
-    for (int r = 0; r < g_size; ++r) {
-      counts[static_cast<std::size_t>(r)] = static_cast<int>(3 * (share(r + 1) - share(r)));
-      offsets[static_cast<std::size_t>(r)] = static_cast<int>(3 * share(r));
-    }
-    std::vector<double> all(3 * configs.size());
-    MPI_Allgatherv(packed.data(), static_cast<int>(packed.size()), MPI_DOUBLE, all.data(),
-                   counts.data(), offsets.data(), MPI_DOUBLE, MPI_COMM_WORLD);
-    // stopped anywhere: stopped everywhere, so that every rank ends together
-    int here = g_stop.load() ? 1 : 0, any = 0;
-    MPI_Allreduce(&here, &any, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
-    stopped_ = stopped_ || any != 0;
-    std::vector<Verdict> out(configs.size());
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      out[i].ran = all[3 * i] != 0.0;
-      out[i].caught = all[3 * i + 1] != 0.0;
-      out[i].fell_at_s = all[3 * i + 2];
-    }
-    return out;
-  }
-  bool stopped() const override { return stopped_; }
-
- private:
-  LocalExecutor local_;
-  Progress* progress_;
-  bool stopped_ = false;
-};
 #endif
+
+extern "C" void OnLongWorkStop(int) { g_stop.store(true); }
 
 }  // namespace
 
 void InitCluster(int* argc, char*** argv) {
 #ifdef CPDIP_HAVE_MPI
-  if (LaunchedByMpi()) {
-    int provided = 0;
-    // the threads of each rank never call MPI: the main thread does
-    MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
-    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  mpi::Init(argc, argv);
+  if (mpi::Active()) {
+    g_rank = mpi::Rank();
+    g_size = mpi::Size();
     g_mpi = true;
   }
 #else
@@ -113,7 +59,7 @@ void InitCluster(int* argc, char*** argv) {
 
 void FinalizeCluster() {
 #ifdef CPDIP_HAVE_MPI
-  if (g_mpi) MPI_Finalize();
+  if (g_mpi) mpi::Finalize();
   g_mpi = false;
 #endif
 }
@@ -189,7 +135,24 @@ std::unique_ptr<Executor> MakeExecutor(const Criterion& criterion, int threads,
     throw InputError(fmt::format("--threads {}: expected 0 (all cores) to 1024", threads));
   }
 #ifdef CPDIP_HAVE_MPI
-  if (g_mpi) return std::make_unique<MpiExecutor>(criterion, threads, progress);
+  if (g_mpi) {
+    // the ranks split each batch (reach/mpi.hpp); the bar counts this rank's share
+    struct Split final : Executor {
+      Split(Criterion c, int t, Progress* p)
+          : mpi(c, t, &g_stop,
+                p ? std::function<void(std::size_t)>([p](std::size_t n) { p->Done(n); })
+                  : std::function<void(std::size_t)>()),
+            progress(p) {}
+      std::vector<Verdict> Run(const std::vector<SimulationConfig>& configs) override {
+        if (progress) progress->Expect(mpi.Share(configs.size()));
+        return mpi.Run(configs);
+      }
+      bool stopped() const override { return mpi.stopped(); }
+      mpi::Executor mpi;
+      Progress* progress;
+    };
+    return std::make_unique<Split>(criterion, threads, progress);
+  }
 #endif
   // one process: the progress bar counts what the batch finishes
   struct Counted final : Executor {

@@ -16,6 +16,10 @@ Progress = Union[None, bool, Callable[..., Any]]
 
 __version__: str
 revision: str
+mpi_built: bool
+
+def cluster() -> Dict[str, Any]:
+    """{'rank', 'size', 'mpi'}: this process' place in an MPI job."""
 
 class InputError(ValueError):
     """Bad input: the message the `cpdip` program prints (which file, key or

@@ -17,6 +17,9 @@
 
 #include <sstream>
 #include "cpdip/ident/pendulum_fit.hpp"
+#ifdef CPDIP_HAVE_MPI
+#include "cpdip/reach/mpi.hpp"
+#endif
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/swing_file.hpp"
 #include "cpdip/runtime/log.hpp"
@@ -55,8 +58,16 @@ void WithExecutor(const docs::ReachSetup& p, int threads, const pyb::object& pro
   std::atomic<bool> stop{false};
   std::atomic<std::size_t> done{0};
   // (each call: n more runs finished)
-  LocalExecutor exec(p.criterion, threads, &stop,
-                     [&done](std::size_t n) { done.fetch_add(n, std::memory_order_relaxed); });
+  const auto count = [&done](std::size_t n) { done.fetch_add(n, std::memory_order_relaxed); };
+  std::unique_ptr<Executor> owned;
+#ifdef CPDIP_HAVE_MPI
+  // under mpirun the ranks split the runs, every rank the same answer
+  if (mpi::Active() && mpi::Size() > 1) {
+    owned = std::make_unique<mpi::Executor>(p.criterion, threads, &stop, count);
+  }
+#endif
+  if (!owned) owned = std::make_unique<LocalExecutor>(p.criterion, threads, &stop, count);
+  Executor& exec = *owned;
   const bool callback = !progress.is_none() && !pyb::isinstance<pyb::bool_>(progress);
   const bool bar = !callback && !progress.is_none() && progress.cast<bool>();
   std::size_t shown = 0;
@@ -96,6 +107,35 @@ std::vector<Uncertainty> Uncertainties(const pyb::object& u, const char* what) {
 }  // namespace
 
 void BindReach(pyb::module_& m) {
+#ifdef CPDIP_HAVE_MPI
+  // started by mpirun or srun: join the job now, leave it at exit
+  mpi::Init(nullptr, nullptr);
+  if (mpi::Active()) {
+    pyb::module_::import("atexit").attr("register")(pyb::cpp_function([] { mpi::Finalize(); }));
+  }
+  m.attr("mpi_built") = true;
+#else
+  m.attr("mpi_built") = false;
+#endif
+  m.def(
+      "cluster",
+      [] {
+        pyb::dict d;
+#ifdef CPDIP_HAVE_MPI
+        d["rank"] = mpi::Rank();
+        d["size"] = mpi::Size();
+        d["mpi"] = mpi::Active();
+#else
+        d["rank"] = 0;
+        d["size"] = 1;
+        d["mpi"] = false;
+#endif
+        return d;
+      },
+      "This process' place in an MPI job: {'rank', 'size', 'mpi'} (0, 1, False alone). Under "
+      "mpirun, roa, montecarlo and tune split their runs over the ranks, each rank returning "
+      "the same answer.");
+
   m.def(
       "roa",
       [](const pyb::object& scenario, const pyb::object& ray, const pyb::object& plane,
@@ -241,9 +281,9 @@ void BindReach(pyb::module_& m) {
         docs::ReportAnswer a;
         {
           pyb::gil_scoped_release release;
-          a = docs::WriteReport(r, dir, basin_grid,
-                                "cpdip " CPDIP_VERSION " (revision " CPDIP_REVISION
-                                "), Python module");
+          a = docs::WriteReport(
+              r, dir, basin_grid,
+              "cpdip " CPDIP_VERSION " (revision " CPDIP_REVISION "), Python module", "basin_grid");
         }
         pyb::dict d;
         d["report"] = a.page.string();

@@ -210,5 +210,5 @@ def test_report_writes_the_programs_page(tmp_path):
     assert abs(len(page_py) - len(page_cli)) < 200
     for name in b["csv"]:
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
-    with pytest.raises(cpdip.InputError, match="basin-grid 1"):
+    with pytest.raises(cpdip.InputError, match="basin_grid 1"):
         cpdip.report(tmp_path / "bad", basin_grid=1)

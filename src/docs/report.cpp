@@ -356,9 +356,10 @@ nlohmann::json CircuitView(const Circuit& c) {
 }  // namespace
 
 ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
-                         const std::string& version) {
+                         const std::string& version, const std::string& basin_grid_name) {
   if (basin_grid < 2 || basin_grid > 201) {
-    throw InputError(fmt::format("--basin-grid {}: expected 2 to 201 points per axis", basin_grid));
+    throw InputError(
+        fmt::format("{} {}: expected 2 to 201 points per axis", basin_grid_name, basin_grid));
   }
   const auto start = std::chrono::steady_clock::now();
   std::error_code ec;

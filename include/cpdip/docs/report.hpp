@@ -43,10 +43,11 @@ struct ReportAnswer {
 };
 /// `cpdip report`: DIR/report.html (the pipeline of ReproduceDocument as
 /// figures, self-contained) and the CSV of every figure in `dir` (created);
-/// `version` names the build on the page. InputError for a basin grid
-/// outside 2..201 or a folder that cannot be written.
+/// `version` names the build on the page. InputError (naming
+/// `basin_grid_name`) for a basin grid outside 2..201 or a folder that cannot be written.
 ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
-                         const std::string& version);
+                         const std::string& version,
+                         const std::string& basin_grid_name = "--basin-grid");
 
 /// The page: the template with the assets and `data` inlined.
 std::string ReportHtml(const nlohmann::json& data);
