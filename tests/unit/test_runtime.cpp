@@ -701,8 +701,11 @@ nlohmann::json Json(const Proc& p) {
 
 // the port a `plant serve` announced on stderr
 std::string ServedPort(const Proc& p) {
-  // (a sanitizer build on a loaded machine may take seconds to start)
-  for (int i = 0; i < 6000; ++i) {
+  // (a sanitizer build on a loaded machine may take seconds to start, and
+  // `plant serve --preset swingup` plans the swing-up by IPOPT before it
+  // listens: under ASan, with a CPU hog per core and the MPI test beside it,
+  // more than 30 s was seen in scripts/stress.sh; 120 s bounds it)
+  for (int i = 0; i < 24000; ++i) {
     const std::string e = Slurp(p.err);
     const std::size_t at = e.find(" port ");
     if (at != std::string::npos && e.find('\n', at) != std::string::npos) {
