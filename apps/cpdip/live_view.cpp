@@ -21,11 +21,11 @@ std::string Token() {
 }
 
 std::string LivePage() {
-  std::string html(ReportAsset("live_html"));
-  html = ReplaceOnce(html, "/*{{UPLOT_CSS}}*/", ReportAsset("uplot_css"));
-  html = ReplaceOnce(html, "/*{{LIVE_CSS}}*/", ReportAsset("live_css"));
-  html = ReplaceOnce(html, "/*{{UPLOT_JS}}*/", ReportAsset("uplot_js"));
-  return ReplaceOnce(html, "/*{{LIVE_JS}}*/", ReportAsset("live_js"));
+  std::string html(docs::ReportAsset("live_html"));
+  html = docs::ReplaceOnce(html, "/*{{UPLOT_CSS}}*/", docs::ReportAsset("uplot_css"));
+  html = docs::ReplaceOnce(html, "/*{{LIVE_CSS}}*/", docs::ReportAsset("live_css"));
+  html = docs::ReplaceOnce(html, "/*{{UPLOT_JS}}*/", docs::ReportAsset("uplot_js"));
+  return docs::ReplaceOnce(html, "/*{{LIVE_JS}}*/", docs::ReportAsset("live_js"));
 }
 
 }  // namespace
