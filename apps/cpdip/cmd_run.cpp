@@ -46,36 +46,8 @@ void InstallStopHandlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-rt::RealtimeRequest Request(bool no_rt, int priority, int cpu) {
-  rt::RealtimeRequest r;
-  if (no_rt) {
-    r.lock_memory = false;
-    r.fifo_priority = 0;
-    r.cpu = -2;
-    return r;
-  }
-  if (priority < 0 || priority > 99) {
-    throw InputError(fmt::format("--priority {}: expected 0 (SCHED_OTHER) to 99", priority));
-  }
-  const std::vector<int> cpus = rt::AllowedCpus();
-  if (cpu >= 0 && std::find(cpus.begin(), cpus.end(), cpu) == cpus.end()) {
-    std::string list;
-    for (int c : cpus) list += (list.empty() ? "" : ", ") + std::to_string(c);
-    throw InputError(fmt::format("--cpu {}: not a core this process may use ({})", cpu, list));
-  }
-  if (cpu < -1) throw InputError(fmt::format("--cpu {}: expected a core number", cpu));
-  r.fifo_priority = priority;
-  r.cpu = cpu;
-  return r;
-}
-
 // ---------------------------------------------------------------- run
 
-// The loop's configuration for a scenario: its controller and duration, the
-// prediction from its rig, and the supervisor with the rig's real limits
-// where the scenario sets none (cart travel = the rail's limit, angle window
-// = the fall angle; the simulator's defaults are looser, to let its own fall
-// verdict speak first). The arming and overrun options keep their defaults.
 struct RunOptions {
   LiveRequest live;
   std::string scenario, preset, params, plant = "sim", log, arm;
@@ -277,7 +249,7 @@ void RunRtCheck(const RtCheckOptions& o) {
   if (!(o.seconds >= 0.5 && o.seconds <= 3600)) {
     throw InputError(fmt::format("--seconds {}: expected 0.5 to 3600", o.seconds));
   }
-  const rt::RealtimeRequest request = Request(false, o.priority, o.cpu);
+  const rt::RealtimeRequest request = docs::RealtimeRequestFor(false, o.priority, o.cpu);
   const rt::RealtimeStatus rts = rt::ApplyRealtime(request);
   // 1. the timer alone, as cyclictest measures it: absolute 1 ms sleeps
   rt::Histogram timer;

@@ -18,8 +18,6 @@
 
 namespace cpdip::py {
 
-Scenario ToScenario(const pyb::handle& v);  // bind_sim.cpp
-
 namespace {
 
 class Plants {

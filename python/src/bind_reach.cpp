@@ -27,10 +27,6 @@
 
 namespace cpdip::py {
 
-Scenario ToScenario(const pyb::handle& v);  // bind_sim.cpp
-void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, const pyb::object& x0,
-             const pyb::object& duration, bool ideal, const pyb::object& seed);
-
 namespace {
 
 // the keyword arguments roa, montecarlo and tune share (the program's Common)
@@ -39,11 +35,12 @@ docs::ReachSetup Setup(const pyb::object& scenario, const pyb::object& params,
                        double fall_deg, double settle_deg, double settle_cart) {
   Scenario s = ToScenario(scenario);
   Prepare(s, params, gain, pyb::none(), pyb::none(), ideal, pyb::none());
+  // (PrepareReach validates the criterion: finite, positive, within range)
   Criterion c;
   if (!horizon.is_none()) c.horizon_s = ToFinite(horizon, "horizon");
-  c.fall_angle_rad = ToFinite(pyb::float_(fall_deg), "fall_angle") * kRadPerDeg;
-  c.settle_angle_rad = ToFinite(pyb::float_(settle_deg), "settle_angle") * kRadPerDeg;
-  c.settle_cart_m = ToFinite(pyb::float_(settle_cart), "settle_cart");
+  c.fall_angle_rad = fall_deg * kRadPerDeg;
+  c.settle_angle_rad = settle_deg * kRadPerDeg;
+  c.settle_cart_m = settle_cart;
   return docs::PrepareReach(std::move(s), c, !horizon.is_none());
 }
 
@@ -56,31 +53,18 @@ void WithExecutor(const docs::ReachSetup& p, int threads, const pyb::object& pro
     throw InputError(fmt::format("threads = {}: expected 0 (all cores) to 1024", threads));
   }
   std::atomic<bool> stop{false};
-  std::atomic<std::size_t> done{0};
-  // (each call: n more runs finished)
-  const auto count = [&done](std::size_t n) { done.fetch_add(n, std::memory_order_relaxed); };
+  ProgressArg shown(progress, label);
   std::unique_ptr<Executor> owned;
 #ifdef CPDIP_HAVE_MPI
   // under mpirun the ranks split the runs, every rank the same answer
   if (mpi::Active() && mpi::Size() > 1) {
-    owned = std::make_unique<mpi::Executor>(p.criterion, threads, &stop, count);
+    owned = std::make_unique<mpi::Executor>(p.criterion, threads, &stop, shown.Counter());
   }
 #endif
-  if (!owned) owned = std::make_unique<LocalExecutor>(p.criterion, threads, &stop, count);
+  if (!owned) owned = std::make_unique<LocalExecutor>(p.criterion, threads, &stop, shown.Counter());
   Executor& exec = *owned;
-  const bool callback = !progress.is_none() && !pyb::isinstance<pyb::bool_>(progress);
-  const bool bar = !callback && !progress.is_none() && progress.cast<bool>();
-  std::size_t shown = 0;
-  const auto tick = [&] {
-    const std::size_t n = done.load(std::memory_order_relaxed);
-    if (n == shown) return;
-    shown = n;
-    if (callback) progress(n);
-    if (bar) std::cerr << fmt::format("\r{}: {} runs", label, n) << std::flush;
-  };
-  const bool interrupted = RunInterruptible([&] { work(exec); }, &stop, tick);
-  tick();
-  if (bar) std::cerr << '\n';
+  const bool interrupted = RunInterruptible([&] { work(exec); }, &stop, [&] { shown.Show(); });
+  shown.Finish();
   if (interrupted) std::cerr << "cpdip: stopped: the answer is partial\n";
 }
 

@@ -12,10 +12,6 @@
 
 namespace cpdip::py {
 
-Scenario ToScenario(const pyb::handle& v);  // bind_sim.cpp
-void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, const pyb::object& x0,
-             const pyb::object& duration, bool ideal, const pyb::object& seed);
-
 void BindRun(pyb::module_& m) {
   m.def(
       "run",

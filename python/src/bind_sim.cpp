@@ -19,14 +19,18 @@ namespace {
 
 using ScenarioPtr = std::shared_ptr<Scenario>;
 
-}  // namespace
-
 bool IsPreset(const std::string& name) {
   const std::vector<std::string> names = PresetNames();
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
-// a preset's name, a scenario file's path, or a cpdip.Scenario
+std::string Describe(const pyb::handle& params) {
+  if (pyb::isinstance<Rig>(params)) return params.cast<const Rig&>().name;
+  return pyb::module_::import("os").attr("fspath")(params).cast<std::string>();
+}
+
+}  // namespace
+
 Scenario ToScenario(const pyb::handle& v) {
   if (v.is_none()) return PresetScenario("fig6");
   if (pyb::isinstance<Scenario>(v)) return v.cast<const Scenario&>();
@@ -46,12 +50,6 @@ Scenario ToScenario(const pyb::handle& v) {
       TypeName(v)));
 }
 
-std::string Describe(const pyb::handle& params) {
-  if (pyb::isinstance<Rig>(params)) return params.cast<const Rig&>().name;
-  return pyb::module_::import("os").attr("fspath")(params).cast<std::string>();
-}
-
-// the keyword arguments simulate and batch share, applied as the program's options are
 void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, const pyb::object& x0,
              const pyb::object& duration, bool ideal, const pyb::object& seed) {
   ScenarioOverrides o;
@@ -302,30 +300,15 @@ void BindSim(pyb::module_& m) {
           }
         }
         std::atomic<bool> stop{false};
-        std::atomic<std::size_t> done{0};
+        ProgressArg shown(progress, "batch", configs.size());
         BatchControl control;
         control.stop = &stop;
-        control.progress = [&done](std::size_t n) { done.store(n, std::memory_order_relaxed); };
+        control.progress = shown.Counter();
         std::vector<SimulationResult> results;
-        std::size_t shown = 0;
-        const bool bar = !progress.is_none() && !pyb::isinstance<pyb::bool_>(progress)
-                             ? false
-                             : (!progress.is_none() && progress.cast<bool>());
-        const bool callback = !progress.is_none() && !pyb::isinstance<pyb::bool_>(progress);
-        const std::size_t total = configs.size();
-        const auto tick = [&] {
-          const std::size_t n = done.load(std::memory_order_relaxed);
-          if (n == shown) return;
-          shown = n;
-          if (callback) progress(n, total);
-          if (bar) {
-            std::cerr << fmt::format("\rbatch: {}/{} runs", n, total) << std::flush;
-          }
-        };
-        const bool interrupted = RunInterruptible(
-            [&] { results = SimulateBatch(configs, threads, control); }, &stop, tick);
-        tick();
-        if (bar) std::cerr << '\n';
+        const bool interrupted =
+            RunInterruptible([&] { results = SimulateBatch(configs, threads, control); }, &stop,
+                             [&] { shown.Show(); });
+        shown.Finish();
         pyb::list runs;
         std::size_t skipped = 0, kept = 0;
         for (const auto& r : results) skipped += r.skipped ? 1 : 0;

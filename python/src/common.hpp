@@ -13,11 +13,14 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
 
 #include "cpdip/core/types.hpp"
+#include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip::py {
@@ -42,6 +45,38 @@ double ToFinite(const pyb::handle& v, std::string_view what);
 /// The rig of an argument: a cpdip.Rig, a path to a rig file (str or
 /// os.PathLike), or None (the built-in rig).
 Rig ToRig(const pyb::handle& v);
+
+/// The `progress=` argument of the long calls: None (nothing), True (a line on
+/// stderr), or a callable(done, total), total None when not known ahead.
+/// Counter() goes to the library (increments, from any thread); Show() runs
+/// on the interpreter's thread between RunInterruptible's checks, Finish()
+/// once at the end.
+class ProgressArg {
+ public:
+  ProgressArg(const pyb::object& progress, std::string label,
+              std::optional<std::size_t> total = std::nullopt);
+  std::function<void(std::size_t)> Counter() {
+    return [this](std::size_t n) { done_.fetch_add(n, std::memory_order_relaxed); };
+  }
+  void Show();
+  void Finish();
+
+ private:
+  pyb::object callback_;
+  bool bar_ = false;
+  std::string label_;
+  std::optional<std::size_t> total_;
+  std::atomic<std::size_t> done_{0};
+  std::size_t shown_ = 0;
+};
+
+/// The scenario of an argument: a preset's name, a scenario file's path or a
+/// cpdip.Scenario (None: fig6).
+Scenario ToScenario(const pyb::handle& v);
+/// What simulate, batch, roa, ... share: params (a rig under the scenario's
+/// gain), gain, x0, duration, ideal, seed, applied as the program's options.
+void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, const pyb::object& x0,
+             const pyb::object& duration, bool ideal, const pyb::object& seed);
 
 /// Runs `work` with the GIL released, checking every 50 ms for Ctrl-C
 /// (PyErr_CheckSignals); on KeyboardInterrupt sets *stop, waits for the work

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 
 #include "common.hpp"
 #include "cpdip/core/error.hpp"
@@ -127,6 +128,38 @@ Rig ToRig(const pyb::handle& v) {
   }
   throw InputError(
       fmt::format("rig: expected a cpdip.Rig, a rig file's path or None, got {}", TypeName(v)));
+}
+
+ProgressArg::ProgressArg(const pyb::object& progress, std::string label,
+                         std::optional<std::size_t> total)
+    : label_(std::move(label)), total_(total) {
+  if (progress.is_none()) return;
+  if (pyb::isinstance<pyb::bool_>(progress)) {
+    bar_ = progress.cast<bool>();
+  } else if (PyCallable_Check(progress.ptr()) != 0) {
+    callback_ = progress;
+  } else {
+    throw InputError(fmt::format("progress: expected None, True or a callable(done, total), got {}",
+                                 TypeName(progress)));
+  }
+}
+
+void ProgressArg::Show() {
+  const std::size_t n = done_.load(std::memory_order_relaxed);
+  if (n == shown_) return;
+  shown_ = n;
+  const pyb::object total = total_ ? pyb::object(pyb::int_(*total_)) : pyb::object(pyb::none());
+  if (callback_) callback_(n, total);
+  if (bar_) {
+    std::cerr << (total_ ? fmt::format("\r{}: {}/{} runs", label_, n, *total_)
+                         : fmt::format("\r{}: {} runs", label_, n))
+              << std::flush;
+  }
+}
+
+void ProgressArg::Finish() {
+  Show();
+  if (bar_ && shown_ > 0) std::cerr << '\n';
 }
 
 }  // namespace cpdip::py

@@ -9,6 +9,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 CHILD = r'''
 import json, sys, numpy as np, cpdip
 def progress(done, total):
@@ -50,3 +52,20 @@ def test_sigint_during_a_batch_returns_the_partial_result():
     assert doc["skipped"] > 0 and doc["count"] + doc["skipped"] == 1600
     assert doc["len"] == doc["count"]
     assert "stopped:" in err and "partial" in err
+
+
+def test_progress_counts_every_run_once():
+    import cpdip
+    calls = []
+    res = cpdip.batch("fig6", th1=[-0.1, 0.0, 0.1], th2=[-0.05, 0.05], duration=1,
+                      progress=lambda done, total: calls.append((done, total)))
+    # the runs counted as they finish, up to all of them: the grid's 3 x 2
+    assert calls and calls[-1] == (6, 6) == (res.count, 6)
+    assert all(a[0] <= b[0] for a, b in zip(calls, calls[1:]))
+    calls.clear()
+    doc = cpdip.roa("fig6", ray=[0, 0.1, 0, 0, 0, 0], tolerance=0.05, horizon=2,
+                    progress=lambda done, total: calls.append((done, total)))
+    # a search's total is not known ahead; its runs are the ray's own count
+    assert calls[-1] == (doc["ray"]["runs"], None)
+    with pytest.raises(cpdip.InputError, match="progress"):
+        cpdip.batch("fig6", progress="yes")
