@@ -34,7 +34,15 @@ const tab = await browser.newPage({ viewport: { width: 1100, height: 1000 } });
 const consoleErrors = [];
 tab.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') consoleErrors.push(m.text()); });
 tab.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
-await tab.goto(`http://127.0.0.1:${port}/`);
+try {
+  await tab.goto(`http://127.0.0.1:${port}/`);
+} catch (e) {
+  // (seen once in a full run, not reproduced in 40 since: what the run said
+  // when the page could not reach it)
+  await sleep(500);
+  console.error(`the page could not load: run exit ${exitCode}; its stderr: ${stderr}; its stdout: ${stdout.slice(0, 4000)}`);
+  throw e;
+}
 await tab.waitForFunction(() => window.cpdipLive && window.cpdipLive.connected && (window.cpdipLive.counts['/cpdip/state'] || 0) > 10, null, { timeout: 60000 });
 const s0 = await tab.evaluate(() => ({ frames: window.cpdipLive.frames, t: window.cpdipLive.state.t, scene: window.cpdipLive.scene }));
 // the animation moves: ten frames more and half a second of the run later
