@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(cpdip VERSION 0.1.0 LANGUAGES CXX
+project(cpdip VERSION 0.1.0 LANGUAGES CXX C
         DESCRIPTION "Cart-pole double inverted pendulum: power-based modelling, circuits, LQR, simulation")
 
 set(CMAKE_CXX_STANDARD 20)

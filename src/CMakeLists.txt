@@ -58,6 +58,7 @@ add_library(cpdip
   reach/basin.cpp
   reach/montecarlo.cpp
   reach/tune.cpp
+  codegen/controller.cpp
   swingup/collocation.cpp
   swingup/plan.cpp
   swingup/tracking.cpp
@@ -167,7 +168,7 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
                ${PROJECT_SOURCE_DIR}/cmake/embed.cmake)
   add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
               docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp
-              docs/reproduce.cpp docs/report.cpp)
+              docs/reproduce.cpp docs/report.cpp docs/codegen.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # JSON and text around the library's calls, none of it a hot path: -O1 in
   # Release, as the program's own code (apps/cpdip/CMakeLists.txt), for the

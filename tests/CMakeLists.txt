@@ -1,4 +1,5 @@
 add_subdirectory(unit)
+add_subdirectory(codegen)
 
 # roa, montecarlo and tune under Open MPI's mpirun: the same JSON from 2 ranks
 # as from 1 (issue 15); skipped, saying why, when cpdip was built without MPI

@@ -19,5 +19,6 @@ void AddPlotCommand(CLI::App& app);       // plot
 void AddStudyCommand(CLI::App& app);      // study drive
 void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
 void AddSwingupCommand(CLI::App& app);    // swingup plan
+void AddCodegenCommand(CLI::App& app);    // codegen controller
 
 }  // namespace cpdip::cli

@@ -36,7 +36,12 @@ class DerivativeFilter {
   }
   /// The discrete frequency response at w (rad/s).
   std::complex<double> Response(double w_rad_s) const;
+  /// The coefficients of y_k = b0 u_k + b2 u_{k-2} - a1 y_{k-1} - a2 y_{k-2}
+  /// (b1 = 0), for code generated from this filter (codegen/controller.hpp).
   double b0() const { return b0_; }
+  double b2() const { return b2_; }
+  double a1() const { return a1_; }
+  double a2() const { return a2_; }
 
  private:
   double b0_, b2_, a1_, a2_;  // b1 = 0: the numerator is b0 (1 - z^-2)
