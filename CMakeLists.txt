@@ -175,6 +175,8 @@ endif()
 # installation and the find_package(cpdip) config
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/cpdip DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN docs EXCLUDE)
+# the firmware's protocol headers: runtime/protocol.hpp is built on them
+install(DIRECTORY firmware/include/cpdip_fw DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(cpdip_installed cpdip)
 if(TARGET cpdip_live)
   list(APPEND cpdip_installed cpdip_live)

@@ -3,6 +3,7 @@
 // are rejected with a reason; the sequence window takes any sequence. Anything
 // else (a crash, a sanitizer report) is a bug.
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include <cstring>
 
 #include "cpdip/runtime/protocol.hpp"
+#include "cpdip_fw/plant.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace p = cpdip::protocol;
@@ -34,6 +36,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::memcpy(&seq, data + i, 4);
     w.Accept(seq);
     if (w.Accept(seq) == p::SequenceWindow::Verdict::kNewest) std::abort();
+  }
+  // the firmware's plant side (firmware/src/plant.c) on the same bytes, as
+  // datagrams of every length from two senders: the drive stays a finite
+  // voltage within its range whatever arrives
+  cpdip_fw_plant plant;
+  const cpdip_fw_plant_config config{20u, 10.0f};
+  cpdip_fw_plant_init(&plant, &config);
+  cpdip_fw_peer a{}, b{};
+  a.size = b.size = 4;
+  b.bytes[0] = 1;
+  std::uint64_t k = 0;
+  for (std::size_t i = 0; i < size; i += p::kCommandSize, ++k) {
+    const std::size_t n = std::min(size - i, p::kCommandSize);
+    cpdip_fw_plant_receive(&plant, data + i, n, (data[i] & 1u) ? &b : &a, k);
+    cpdip_fw_plant_watchdog(&plant, k);
+    if (!(plant.drive_v >= -10.0f && plant.drive_v <= 10.0f)) std::abort();
   }
   return 0;
 }

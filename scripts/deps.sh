@@ -22,7 +22,7 @@ packages=(
   liblapack-dev              # LAPACK: the Riccati solvers' Schur forms
   libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24), Sbplx for tune
   coinor-libipopt-dev        # IPOPT (with MUMPS): the swing-up plan's collocation
-  libboost-dev               # Boost.CRC (protocol, log), Beast and Asio (the live view)
+  libboost-dev               # Boost.CRC (the log), Beast and Asio (the live view)
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libsleef-dev libxsimd-dev  # SIMD: SLEEF's vector sin/cos and xsimd's arithmetic for the batch lanes
   libmatio-dev               # matio: MATLAB's .mat files (trajectory.mat, lqr --mat, log export --mat)
@@ -41,7 +41,9 @@ if [ "$only_program" = 0 ]; then
     python3-pytest             # the Python module's tests (python/tests)
     python3-matplotlib jupyter-nbconvert python3-ipykernel python3-nbformat  # the notebook, executed by the tests
     octave                     # Octave loads the .mat files in the tests (octave-cli)
-    clang libclang-rt-14-dev   # the sanitizer build and libFuzzer
+    clang libclang-rt-14-dev   # the sanitizer build and libFuzzer; the generated C's second compiler
+    gcc-arm-none-eabi libnewlib-arm-none-eabi  # the firmware and the generated controller for a Cortex-M4F
+    qemu-system-arm            # the emulated Cortex-M4F (MPS2 AN386) the firmware's tests run on
     ngspice                    # the outside circuit simulator the SPICE tests run
     rt-tests                   # cyclictest, which cpdip rt-check measures beside its own timer
     gnuplot-nox librsvg2-bin   # cpdip plot: gnuplot draws the SVG, rsvg-convert the PNG

@@ -59,6 +59,11 @@ add_library(cpdip
   reach/montecarlo.cpp
   reach/tune.cpp
   codegen/controller.cpp
+  # the rig's side of the protocol, in C99 (firmware/): the one codec and
+  # plant-side logic, over the host port for `plant serve`
+  ../firmware/src/protocol.c
+  ../firmware/src/plant.c
+  ../firmware/ports/host/udp.c
   swingup/collocation.cpp
   swingup/plan.cpp
   swingup/tracking.cpp
@@ -99,12 +104,19 @@ if(CPDIP_FUZZ_BESIDE)
   # (the simulation the other tests run stays as fast as the sanitizers let
   # it); without libFuzzer linked, the sanitizer runtime's no-op hooks serve
   set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/rig_file.cpp io/scenario_file.cpp model/rig.cpp
-                           runtime/protocol.cpp runtime/log.cpp)
+                           runtime/protocol.cpp runtime/log.cpp
+                           ../firmware/src/protocol.c ../firmware/src/plant.c)
   set_source_files_properties(${CPDIP_PARSER_SOURCES} PROPERTIES
                               COMPILE_OPTIONS -fsanitize=fuzzer-no-link SKIP_PRECOMPILE_HEADERS ON)
 endif()
+# the firmware's C sources: C99, and none of the C++ precompiled headers
+set_target_properties(cpdip PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+set_source_files_properties(../firmware/src/protocol.c ../firmware/src/plant.c
+                            ../firmware/ports/host/udp.c PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+target_include_directories(cpdip PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
 target_include_directories(cpdip PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/firmware/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip

@@ -1,5 +1,6 @@
 add_subdirectory(unit)
 add_subdirectory(codegen)
+add_subdirectory(${PROJECT_SOURCE_DIR}/firmware ${PROJECT_BINARY_DIR}/firmware)
 
 # roa, montecarlo and tune under Open MPI's mpirun: the same JSON from 2 ranks
 # as from 1 (issue 15); skipped, saying why, when cpdip was built without MPI

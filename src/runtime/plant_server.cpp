@@ -5,11 +5,14 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
 #include "cpdip/control/controller.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip_fw/plant.h"
+#include "udp.h"  // the firmware's host port (firmware/ports/host)
 
 namespace cpdip::rt {
 
@@ -63,8 +66,20 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   const ControllerParams encoders = ControllerParams::FromRig(cfg.plant.rig);
   // counts from the encoders' power-up zeros (the rig file's link1_zero, link2_zero)
   const Eigen::Vector3d res = encoders.resolution, zero = encoders.zero_counts;
-  UdpSocket socket(cfg.listen);
-  r.port = socket.local_port();
+  // the firmware's host port and its plant side (firmware/): the protocol's
+  // rules live there once; this loop adds the simulated rig and the faults
+  struct Socket {
+    cpdip_fw_udp u{-1};
+    ~Socket() { cpdip_fw_udp_close(&u); }
+  } socket;
+  if (const int e = cpdip_fw_udp_open(&socket.u, &cfg.listen.addr, cfg.listen.len); e != 0) {
+    throw InputError(fmt::format("cannot bind {}: {}", cfg.listen.text, std::strerror(e)));
+  }
+  r.port = cpdip_fw_udp_port(&socket.u);
+  cpdip_fw_plant fw;
+  const cpdip_fw_plant_config fw_config{static_cast<std::uint32_t>(cfg.watchdog_periods),
+                                        static_cast<float>(cfg.plant.rig.actuator.max_voltage_v)};
+  cpdip_fw_plant_init(&fw, &fw_config);
   std::mt19937_64 rng(cfg.faults.seed);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   // room for every measurement in flight through the delay fault, twice over
@@ -81,20 +96,12 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   const std::uint64_t periods =
       cfg.duration_s > 0.0 ? static_cast<std::uint64_t>(std::llround(cfg.duration_s / cfg.period_s))
                            : UINT64_MAX;
-  const auto watchdog_periods = static_cast<std::uint64_t>(cfg.watchdog_periods);
-  const double vmax = cfg.plant.rig.actuator.max_voltage_v;
-  std::optional<Endpoint> peer;
-  protocol::SequenceWindow window;
-  bool armed = false, watchdog = false, released = false;
-  double u_v = 0.0;
-  std::uint32_t applied_seq = 0, meas_seq = 0;
-  std::optional<std::uint64_t> last_command_k;  // the period of the last valid command
   std::array<std::int32_t, 3> frozen{};
   bool frozen_taken = false;
   std::array<std::uint8_t, 256> buffer;
   const auto advance = [&] {
-    plant.Write(u_v);
-    if (released) {
+    plant.Write(static_cast<double>(fw.drive_v));
+    if (fw.released) {
       plant.Advance(cfg.period_s);
     } else {
       plant.Hold(cfg.period_s);
@@ -114,77 +121,49 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     const bool crashed = Reached(cfg.faults.crash_at_s, t_s);
     if (crashed && !r.crashed_at_s) r.crashed_at_s = t_s;
 
-    // every queued command (up to a bound); the newest valid one from the peer counts
-    Endpoint from;
+    // every queued command (up to a bound), through the loss fault (the
+    // network's), to the firmware: the newest valid one from the peer counts
+    cpdip_fw_peer from;
     long n = 0;
-    for (int reads = 0; !crashed && reads < 256 && (n = socket.Receive(buffer, from)) >= 0;
+    for (int reads = 0;
+         !crashed && reads < 256 &&
+         (n = cpdip_fw_udp_receive(&socket.u, buffer.data(), buffer.size(), &from)) >= 0;
          ++reads) {
-      protocol::CommandDatagram c;
-      const bool whole = n <= static_cast<long>(buffer.size());
-      if (!whole || protocol::Decode(
-                        std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
-                        c) != protocol::DecodeError::kNone) {
-        ++r.commands.rejected;
-        continue;
-      }
-      // another sender takes over only from a peer gone quiet for the watchdog's time
-      const bool from_peer = peer && from == *peer;
-      if (!from_peer && peer && last_command_k && k - *last_command_k < watchdog_periods) {
-        ++r.commands.rejected;
-        continue;
-      }
       if (uniform(rng) < cfg.faults.loss) {
         ++r.commands.dropped;
         continue;
       }
-      if (!from_peer) {
-        peer = from;
-        window = protocol::SequenceWindow{};
-      }
-      const auto verdict = window.Accept(c.sequence);
-      if (verdict == protocol::SequenceWindow::Verdict::kLate) {
-        ++r.commands.received;
-        ++r.commands.late;
-        continue;
-      }
-      if (verdict != protocol::SequenceWindow::Verdict::kNewest || !std::isfinite(c.command_v)) {
-        ++r.commands.rejected;
-        continue;
-      }
-      ++r.commands.received;
-      ++r.commands.applied;
-      last_command_k = k;
-      applied_seq = c.sequence;
-      armed = (c.flags & protocol::kFlagArm) != 0;
-      if (armed) watchdog = false;
-      u_v = armed ? std::clamp(static_cast<double>(c.command_v), -vmax, vmax) : 0.0;
-      if (armed && !released) {
-        released = true;
-        r.first_armed_at_s = t_s;
-      }
+      const bool was_released = fw.released != 0;
+      // a datagram longer than the buffer was truncated: length 0 fails the size check
+      const std::size_t len =
+          n <= static_cast<long>(buffer.size()) ? static_cast<std::size_t>(n) : 0;
+      cpdip_fw_plant_receive(&fw, buffer.data(), len, &from, k);
+      if (!was_released && fw.released) r.first_armed_at_s = t_s;
     }
     // the watchdog: no valid command for `watchdog_periods` periods zeroes the drive
-    if (armed && last_command_k && k - *last_command_k >= watchdog_periods) {
-      armed = false;
-      watchdog = true;
-      u_v = 0.0;
-      ++r.watchdog_trips;
+    if (cpdip_fw_plant_watchdog(&fw, k)) {
       r.watchdog_latest_at_s = t_s;
-      r.watchdog_latest_last_command_at_s = static_cast<double>(*last_command_k) * cfg.period_s;
+      r.watchdog_latest_last_command_at_s =
+          static_cast<double>(fw.last_command_period) * cfg.period_s;
       if (!r.watchdog_at_s) {
         r.watchdog_at_s = r.watchdog_latest_at_s;
         r.watchdog_last_command_at_s = r.watchdog_latest_last_command_at_s;
       }
     }
+    r.commands.received = fw.counts.received;
+    r.commands.applied = fw.counts.applied;
+    r.commands.late = fw.counts.late;
+    r.commands.rejected = fw.counts.rejected;
+    r.watchdog_trips = fw.counts.watchdog_trips;
 
     // the rig moves through the period with the drive's command held
     advance();
-    if (armed) {
+    if (fw.armed) {
       const State& x = plant.state();
       r.x_m.Add(x[0]);
       r.th1_rad.Add(x[1]);
       r.th2_rad.Add(x[2]);
-      r.u_v.Add(u_v);
+      r.u_v.Add(static_cast<double>(fw.drive_v));
     }
 
     // the encoders at the period's end, through their faults, out to the peer
@@ -202,16 +181,11 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       counts[1] = static_cast<std::int32_t>(std::clamp<std::int64_t>(
           std::int64_t{counts[1]} + cfg.faults.jump_counts, INT32_MIN, INT32_MAX));
     }
-    if (!crashed && peer) {
-      protocol::MeasurementDatagram d;
-      d.sequence = ++meas_seq;
-      d.status = protocol::kStatusHealthy | (armed ? protocol::kStatusArmed : 0u) |
-                 (watchdog ? protocol::kStatusWatchdog : 0u) |
-                 (released ? 0u : protocol::kStatusHeld);
-      d.plant_time_ns = static_cast<std::uint64_t>(std::llround(m.t_s * 1e9));
-      d.counts = counts;
-      d.command_sequence = applied_seq;
-      d.applied_v = static_cast<float>(u_v);
+    if (!crashed && fw.has_peer) {
+      std::array<std::uint8_t, protocol::kMeasurementSize> bytes{};
+      cpdip_fw_plant_measure(&fw, counts.data(),
+                             static_cast<std::uint64_t>(std::llround(m.t_s * 1e9)), 1,
+                             bytes.data());
       const int copies = uniform(rng) < cfg.faults.duplicate ? 2 : 1;
       if (copies == 2) ++r.measurements.duplicated;
       for (int copy = 0; copy < copies; ++copy) {
@@ -223,7 +197,7 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
         p.release_ns =
             NowNs() + static_cast<std::int64_t>(
                           (cfg.faults.delay_s + cfg.faults.jitter_s * uniform(rng)) * 1e9);
-        protocol::Encode(d, p.bytes);
+        p.bytes = bytes;
         if (pending.size() < pending.capacity()) {
           pending.push_back(p);
         } else {
@@ -238,7 +212,9 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
       std::sort(pending.begin(), due,
                 [](const Pending& a, const Pending& b) { return a.release_ns < b.release_ns; });
       for (auto it = pending.begin(); it != due; ++it) {
-        if (socket.SendTo(*peer, it->bytes)) ++r.measurements.sent;
+        if (cpdip_fw_udp_send(&socket.u, &fw.peer, it->bytes.data(), it->bytes.size())) {
+          ++r.measurements.sent;
+        }
       }
       pending.erase(pending.begin(), due);
     }

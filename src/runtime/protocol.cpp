@@ -1,10 +1,5 @@
 #include "cpdip/runtime/protocol.hpp"
 
-#include <boost/crc.hpp>
-#include <cstring>
-
-#include "wire.hpp"
-
 namespace cpdip::protocol {
 
 std::string_view ToString(DecodeError e) {
@@ -25,102 +20,89 @@ std::string_view ToString(DecodeError e) {
   return "?";
 }
 
+// The codec is the firmware's (firmware/src/protocol.c): one implementation
+// for the rig's side and cpdip's, in C99 for the boards.
+
 std::uint32_t Crc32(std::span<const std::uint8_t> bytes) noexcept {
-  boost::crc_32_type crc;
-  crc.process_bytes(bytes.data(), bytes.size());
-  return crc.checksum();
+  return cpdip_fw_crc32(bytes.data(), bytes.size());
 }
 
 namespace {
 
-void Header(std::uint8_t* p, std::uint8_t type, std::size_t size, std::uint32_t seq) noexcept {
-  wire::Put32(p, kMagic);
-  p[4] = kVersion;
-  p[5] = type;
-  wire::Put16(p + 6, static_cast<std::uint16_t>(size));
-  wire::Put32(p + 8, seq);
-}
-
-DecodeError CheckHeader(std::span<const std::uint8_t> b, std::uint8_t type,
-                        std::size_t size) noexcept {
-  if (b.size() != size) return DecodeError::kSize;
-  const std::uint8_t* p = b.data();
-  if (wire::Get32(p) != kMagic) return DecodeError::kMagic;
-  if (p[4] != kVersion) return DecodeError::kVersion;
-  if (p[5] != type) return DecodeError::kType;
-  if (wire::Get16(p + 6) != size) return DecodeError::kSize;
-  if (wire::Get32(p + size - 4) != Crc32(b.first(size - 4))) return DecodeError::kCrc;
-  return DecodeError::kNone;
+DecodeError FromC(int e) noexcept {
+  switch (e) {
+    case CPDIP_FW_DECODE_OK:
+      return DecodeError::kNone;
+    case CPDIP_FW_DECODE_SIZE:
+      return DecodeError::kSize;
+    case CPDIP_FW_DECODE_MAGIC:
+      return DecodeError::kMagic;
+    case CPDIP_FW_DECODE_VERSION:
+      return DecodeError::kVersion;
+    case CPDIP_FW_DECODE_TYPE:
+      return DecodeError::kType;
+    default:
+      return DecodeError::kCrc;
+  }
 }
 
 }  // namespace
 
 void Encode(const MeasurementDatagram& m, std::span<std::uint8_t, kMeasurementSize> out) noexcept {
-  std::uint8_t* p = out.data();
-  Header(p, kTypeMeasurement, kMeasurementSize, m.sequence);
-  wire::Put32(p + 12, m.status);
-  wire::Put64(p + 16, m.plant_time_ns);
-  for (int i = 0; i < 3; ++i) wire::Put32(p + 24 + 4 * i, static_cast<std::uint32_t>(m.counts[i]));
-  wire::Put32(p + 36, m.command_sequence);
-  wire::PutF32(p + 40, m.applied_v);
-  wire::Put32(p + 44, Crc32(out.first(44)));
+  cpdip_fw_measurement c;
+  c.sequence = m.sequence;
+  c.status = m.status;
+  c.plant_time_ns = m.plant_time_ns;
+  for (int i = 0; i < 3; ++i) c.counts[i] = m.counts[i];
+  c.command_sequence = m.command_sequence;
+  c.applied_v = m.applied_v;
+  cpdip_fw_encode_measurement(&c, out.data());
 }
 
 void Encode(const CommandDatagram& c, std::span<std::uint8_t, kCommandSize> out) noexcept {
-  std::uint8_t* p = out.data();
-  Header(p, kTypeCommand, kCommandSize, c.sequence);
-  wire::Put32(p + 12, c.flags);
-  wire::Put64(p + 16, c.runner_time_ns);
-  wire::PutF32(p + 24, c.command_v);
-  wire::Put32(p + 28, Crc32(out.first(28)));
+  cpdip_fw_command d;
+  d.sequence = c.sequence;
+  d.flags = c.flags;
+  d.runner_time_ns = c.runner_time_ns;
+  d.command_v = c.command_v;
+  cpdip_fw_encode_command(&d, out.data());
 }
 
 DecodeError Decode(std::span<const std::uint8_t> b, MeasurementDatagram& out) noexcept {
-  const DecodeError e = CheckHeader(b, kTypeMeasurement, kMeasurementSize);
+  cpdip_fw_measurement c;
+  const DecodeError e = FromC(cpdip_fw_decode_measurement(b.data(), b.size(), &c));
   if (e != DecodeError::kNone) return e;
-  const std::uint8_t* p = b.data();
-  out.sequence = wire::Get32(p + 8);
-  out.status = wire::Get32(p + 12);
-  out.plant_time_ns = wire::Get64(p + 16);
-  for (int i = 0; i < 3; ++i)
-    out.counts[i] = static_cast<std::int32_t>(wire::Get32(p + 24 + 4 * i));
-  out.command_sequence = wire::Get32(p + 36);
-  out.applied_v = wire::GetF32(p + 40);
+  out.sequence = c.sequence;
+  out.status = c.status;
+  out.plant_time_ns = c.plant_time_ns;
+  for (int i = 0; i < 3; ++i) out.counts[i] = c.counts[i];
+  out.command_sequence = c.command_sequence;
+  out.applied_v = c.applied_v;
   return DecodeError::kNone;
 }
 
 DecodeError Decode(std::span<const std::uint8_t> b, CommandDatagram& out) noexcept {
-  const DecodeError e = CheckHeader(b, kTypeCommand, kCommandSize);
+  cpdip_fw_command c;
+  const DecodeError e = FromC(cpdip_fw_decode_command(b.data(), b.size(), &c));
   if (e != DecodeError::kNone) return e;
-  const std::uint8_t* p = b.data();
-  out.sequence = wire::Get32(p + 8);
-  out.flags = wire::Get32(p + 12);
-  out.runner_time_ns = wire::Get64(p + 16);
-  out.command_v = wire::GetF32(p + 24);
+  out.sequence = c.sequence;
+  out.flags = c.flags;
+  out.runner_time_ns = c.runner_time_ns;
+  out.command_v = c.command_v;
   return DecodeError::kNone;
 }
 
 SequenceWindow::Verdict SequenceWindow::Accept(std::uint32_t seq) noexcept {
-  if (!any_) {
-    any_ = true;
-    first_ = newest_ = seq;
-    seen_ = 1;
-    return Verdict::kNewest;
+  switch (cpdip_fw_window_accept(&window_, seq)) {
+    case CPDIP_FW_SEQ_NEWEST:
+      return Verdict::kNewest;
+    case CPDIP_FW_SEQ_LATE:
+      return Verdict::kLate;
+    case CPDIP_FW_SEQ_DUPLICATE:
+      return Verdict::kDuplicate;
+    default:
+      return Verdict::kTooOld;
   }
-  // serial-number arithmetic: the signed distance from the newest
-  const auto ahead = static_cast<std::int32_t>(seq - newest_);
-  if (ahead > 0) {
-    seen_ = ahead >= 64 ? 0 : seen_ << ahead;
-    seen_ |= 1;
-    newest_ = seq;
-    return Verdict::kNewest;
-  }
-  const auto behind = static_cast<std::uint32_t>(-static_cast<std::int64_t>(ahead));
-  if (behind >= 64) return Verdict::kTooOld;
-  const std::uint64_t bit = 1ull << behind;
-  if (seen_ & bit) return Verdict::kDuplicate;
-  seen_ |= bit;
-  return Verdict::kLate;
 }
 
 }  // namespace cpdip::protocol

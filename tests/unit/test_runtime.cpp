@@ -1107,13 +1107,18 @@ Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log) 
     const auto count = [](const nlohmann::json& j, const char* key) {
       return j.contains(key) && j[key].is_number() ? j[key].get<std::uint64_t>() : 0;
     };
+    // without a loss fault, a period the runner bridged by prediction is a
+    // measurement that came after its deadline: the machine's timing too
+    const bool lossless =
+        std::find(serve_args.begin(), serve_args.end(), "--loss") == serve_args.end();
     const std::uint64_t stalls =
         count(s.pair.runner, "skipped") + count(s.pair.plant, "skipped") +
-        (s.pair.plant.contains("watchdog") ? count(s.pair.plant["watchdog"], "trips") : 0);
+        (s.pair.plant.contains("watchdog") ? count(s.pair.plant["watchdog"], "trips") : 0) +
+        (lossless ? count(s.pair.runner, "predicted") : 0);
     if (stalls > 0) {
       Retrying(
           fmt::format("the swing-up did not end balanced ({}), with {} periods passed "
-                      "over or watchdog trips",
+                      "over, watchdog trips or late measurements",
                       s.detail, stalls));
       s = SwingAgainstServe(serve_args, log);
     }

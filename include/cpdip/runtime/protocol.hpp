@@ -28,6 +28,8 @@
 #include <span>
 #include <string_view>
 
+#include "cpdip_fw/protocol.h"
+
 namespace cpdip::protocol {
 
 inline constexpr std::uint32_t kMagic = 0x50445043;  // "CPDP" as bytes on the wire
@@ -92,15 +94,15 @@ class SequenceWindow {
   };
   /// Classifies `seq` and records it as seen.
   Verdict Accept(std::uint32_t seq) noexcept;
-  bool any() const noexcept { return any_; }
-  std::uint32_t newest() const noexcept { return newest_; }
+  bool any() const noexcept { return window_.any != 0; }
+  std::uint32_t newest() const noexcept { return window_.newest; }
   /// Sequence numbers from the first seen to the newest: what was sent.
-  std::uint64_t span() const noexcept { return any_ ? newest_ - first_ + 1ull : 0ull; }
+  std::uint64_t span() const noexcept {
+    return window_.any ? window_.newest - window_.first + 1ull : 0ull;
+  }
 
  private:
-  bool any_ = false;
-  std::uint32_t first_ = 0, newest_ = 0;
-  std::uint64_t seen_ = 0;  ///< bit i: newest_ - i seen
+  cpdip_fw_window window_{0, 0, 0, 0};  ///< the firmware's (firmware/src/protocol.c)
 };
 
 }  // namespace cpdip::protocol

@@ -1,0 +1,82 @@
+# The firmware (issue 28, docs/firmware.md): the protocol's tests on the host,
+# and the Cortex-M4F test image under qemu when Debian's gcc-arm-none-eabi,
+# libnewlib-arm-none-eabi and qemu-system-arm are there. The library itself
+# compiles protocol.c, plant.c and the host port into cpdip (src/CMakeLists.txt).
+
+set(fw ${CMAKE_CURRENT_SOURCE_DIR})
+set(fw_c99 -Wall -Wextra -Wpedantic -Werror)
+
+# the protocol's tests and the period over the stub hardware layer, on the host
+add_executable(cpdip_firmware_host_tests tests/host_main.c tests/protocol_tests.c src/protocol.c
+                                         src/plant.c src/serve.c ports/cortex-m/board.c)
+set_target_properties(cpdip_firmware_host_tests PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                      C_EXTENSIONS OFF)
+target_include_directories(cpdip_firmware_host_tests PRIVATE include tests ports/cortex-m)
+target_compile_options(cpdip_firmware_host_tests PRIVATE ${fw_c99})
+add_test(NAME firmware.protocol.host COMMAND cpdip_firmware_host_tests)
+
+find_program(CPDIP_ARM_GCC arm-none-eabi-gcc)
+find_program(CPDIP_ARM_SIZE arm-none-eabi-size)
+find_program(CPDIP_QEMU_ARM qemu-system-arm)
+if(NOT (CPDIP_ARM_GCC AND CPDIP_ARM_SIZE AND CPDIP_QEMU_ARM AND TARGET cpdip_codegen_vectors))
+  message(WARNING "the Cortex-M4F test image is left out: it needs arm-none-eabi-gcc, "
+          "libnewlib-arm-none-eabi and qemu-system-arm (scripts/deps.sh installs them)")
+  add_test(NAME firmware.cortex_m4f.qemu
+           COMMAND ${CMAKE_COMMAND} -E echo "skipped: no arm-none-eabi-gcc or qemu-system-arm")
+  set_tests_properties(firmware.cortex_m4f.qemu PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+  return()
+endif()
+
+# Cortex-M4F with its single-precision FPU, hard-float calling convention;
+# -std=c99 (no fused multiply-adds: GCC's default in ISO mode), as a board's
+# build would compile the generated controller
+set(arm_flags -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -std=c99 ${fw_c99} -O2
+              -ffunction-sections -fdata-sections)
+set(arm_dir ${CMAKE_CURRENT_BINARY_DIR}/cortex-m)
+file(MAKE_DIRECTORY ${arm_dir})
+add_custom_command(OUTPUT ${arm_dir}/vectors.c
+                   COMMAND cpdip_codegen_vectors ${arm_dir}/vectors.c
+                   DEPENDS cpdip_codegen_vectors
+                   COMMENT "the generated controllers' vectors for the Cortex-M4F")
+set(arm_sources ${fw}/src/protocol.c ${fw}/src/plant.c ${fw}/src/serve.c
+                ${fw}/tests/protocol_tests.c ${fw}/ports/cortex-m/board.c
+                ${fw}/ports/cortex-m/startup.c ${fw}/ports/cortex-m/main.c ${arm_dir}/vectors.c
+                ${CPDIP_CODEGEN_FLOAT_SOURCES})
+set(arm_objects)
+foreach(src IN LISTS arm_sources)
+  get_filename_component(name ${src} NAME_WE)
+  set(obj ${arm_dir}/${name}.o)
+  add_custom_command(
+    OUTPUT ${obj}
+    COMMAND ${CPDIP_ARM_GCC} ${arm_flags} -I${fw}/include -I${fw}/tests -I${fw}/ports/cortex-m
+            -I${CPDIP_CODEGEN_GEN_DIR} -c ${src} -o ${obj}
+    DEPENDS ${src} ${fw}/include/cpdip_fw/protocol.h ${fw}/include/cpdip_fw/plant.h
+            ${fw}/include/cpdip_fw/hal.h ${fw}/ports/cortex-m/vectors.h
+    COMMENT "arm-none-eabi-gcc ${name}.c"
+    VERBATIM)
+  list(APPEND arm_objects ${obj})
+endforeach()
+add_custom_command(
+  OUTPUT ${arm_dir}/cpdip_firmware_tests.elf
+  COMMAND ${CPDIP_ARM_GCC} -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+          -T ${fw}/ports/cortex-m/mps2_an386.ld -nostartfiles --specs=rdimon.specs
+          -Wl,--gc-sections -Wl,-Map=${arm_dir}/cpdip_firmware_tests.map ${arm_objects}
+          -o ${arm_dir}/cpdip_firmware_tests.elf
+  DEPENDS ${arm_objects} ${fw}/ports/cortex-m/mps2_an386.ld
+  COMMENT "the Cortex-M4F test image"
+  VERBATIM)
+add_custom_target(cpdip_firmware_cortex_m ALL DEPENDS ${arm_dir}/cpdip_firmware_tests.elf)
+
+# the image under qemu: semihosting for its output, -icount so that the
+# SysTick counts instructions (its per-period count is then repeatable)
+add_test(NAME firmware.cortex_m4f.qemu
+         COMMAND ${CPDIP_QEMU_ARM} -M mps2-an386 -cpu cortex-m4 -nographic -monitor none
+                 -serial none -semihosting-config enable=on,target=native -icount shift=0
+                 -kernel ${arm_dir}/cpdip_firmware_tests.elf)
+set_tests_properties(firmware.cortex_m4f.qemu PROPERTIES PASS_REGULAR_EXPRESSION "ALL PASSED"
+                     FAIL_REGULAR_EXPRESSION "FAILED" TIMEOUT 600)
+# the generated controller's own size on the target, and the image's
+add_test(NAME firmware.cortex_m4f.size
+         COMMAND ${CPDIP_ARM_SIZE} ${arm_dir}/cc_f_fig6.o ${arm_dir}/cc_f_swingup.o
+                 ${arm_dir}/protocol.o ${arm_dir}/plant.o ${arm_dir}/serve.o
+                 ${arm_dir}/cpdip_firmware_tests.elf)

@@ -1,0 +1,39 @@
+/* cpdip firmware, the host port: the hardware layer's link and clock on a
+ * POSIX machine (UDP sockets, CLOCK_MONOTONIC). `cpdip plant serve` runs the
+ * plant side (plant.h) over it; a Linux board (a Raspberry Pi beside the rig)
+ * can too. */
+#ifndef CPDIP_FW_HOST_UDP_H_
+#define CPDIP_FW_HOST_UDP_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "cpdip_fw/plant.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+  int fd;
+} cpdip_fw_udp;
+
+/* A non-blocking UDP socket bound to the sockaddr `addr` (IPv4 or IPv6; port
+ * 0: any free port). 0, or the errno of the failed socket() or bind(). */
+int cpdip_fw_udp_open(cpdip_fw_udp* u, const void* addr, unsigned addr_len);
+void cpdip_fw_udp_close(cpdip_fw_udp* u);
+/* the bound port, 0 when unknown */
+uint16_t cpdip_fw_udp_port(const cpdip_fw_udp* u);
+/* One queued datagram into buf: its whole length (more than cap: it was
+ * truncated, and fails its size check), or -1 when none is queued. */
+long cpdip_fw_udp_receive(cpdip_fw_udp* u, uint8_t* buf, size_t cap, cpdip_fw_peer* from);
+/* 1 when the whole datagram went out, 0 otherwise (a lost datagram, not an error) */
+int cpdip_fw_udp_send(cpdip_fw_udp* u, const cpdip_fw_peer* to, const uint8_t* buf, size_t n);
+/* CLOCK_MONOTONIC in ns */
+uint64_t cpdip_fw_host_now_ns(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* CPDIP_FW_HOST_UDP_H_ */

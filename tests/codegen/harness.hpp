@@ -1,0 +1,393 @@
+#pragma once
+// What the generated controllers are checked against (tests/codegen): the
+// C++ Controller and Supervisor of a preset as `cpdip run` would run them,
+// the rig in the loop, the recorded runs, and the float code's a-priori
+// bound. Shared by test_codegen.cpp and the emulated Cortex-M's vectors
+// (vectors_main.cpp).
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cpdip/control/controller.hpp"
+#include "cpdip/control/derivative_filter.hpp"
+#include "cpdip/docs/run.hpp"
+#include "cpdip/io/scenario_file.hpp"
+#include "cpdip/loop/supervisor.hpp"
+#include "cpdip/paper/presets.hpp"
+#include "cpdip/plant/simulated_plant.hpp"
+#include "cpdip/sim/simulator.hpp"
+#include "registry.h"  // every generated controller (tests/codegen/CMakeLists.txt)
+
+namespace cpdip::codegen_test {
+
+/// What `cpdip codegen controller --preset NAME` generated from.
+struct Reference {
+  Scenario scenario;
+  rt::RunnerConfig run;
+  SimulatedPlantParams plant;
+};
+
+inline Reference ReferenceOf(const std::string& preset) {
+  const bool file = preset.ends_with(".toml");
+  Reference r{file ? LoadScenarioFile(preset) : PresetScenario(preset), {}, {}};
+  r.run = docs::RunnerConfigFor(r.scenario.config);
+  r.plant = EffectivePlantParams(r.scenario.config);
+  return r;
+}
+
+/// One period's input: the encoders' counts and the healthy flag.
+struct Reading {
+  std::array<std::int32_t, 3> counts{};
+  bool healthy = true;
+  double t_s = 0.0;  // the plant's clock (the C++ test signal reads it)
+};
+
+inline std::array<std::int32_t, 3> Counts(const ControllerParams& c,
+                                          const Eigen::Vector3d& positions) {
+  std::array<std::int32_t, 3> n{};
+  for (int i = 0; i < 3; ++i) {
+    n[i] = static_cast<std::int32_t>(std::round(positions[i] / c.resolution[i]) - c.zero_counts[i]);
+  }
+  return n;
+}
+
+/// The rig in the loop at Ts with a controller given as a function of the
+/// counts (the C++ or a generated one): the readings, the commands, the states.
+struct LoopRun {
+  std::vector<Reading> readings;
+  std::vector<State> states;
+  bool fell = false;
+  std::string why;
+};
+
+inline LoopRun RunLoop(const Reference& ref,
+                       const std::function<double(const Reading&, long)>& control,
+                       double duration_s) {
+  const SimulationConfig& cfg = ref.scenario.config;
+  SimulatedPlant plant(ref.plant, cfg.x0);
+  const double ts = ref.run.controller.period_s;
+  const long n = std::lround(duration_s / ts);
+  const double rail = EffectiveRailLimit(cfg);
+  const bool swing = cfg.controller.tracking != nullptr;
+  const long plan_n = swing ? cfg.controller.tracking->samples() : 0;
+  LoopRun run;
+  for (long k = 0; k < n; ++k) {
+    const State& x = plant.state();
+    // the simulator's fall verdict (upright), from the swing's catch on
+    if (!x.allFinite() || std::abs(x[0]) > rail) {
+      run.fell = true;
+      run.why = "off the rail or not finite";
+      break;
+    }
+    if (k >= plan_n &&
+        (std::abs(x[1]) > cfg.angle_limit_rad || std::abs(x[1] + x[2]) > cfg.angle_limit_rad)) {
+      run.fell = true;
+      run.why = "fell";
+      break;
+    }
+    const Measurement m = plant.Read();
+    Reading r{Counts(ref.run.controller, m.positions), true, m.t_s};
+    run.readings.push_back(r);
+    run.states.push_back(x);
+    plant.Write(control(r, k));
+    plant.Advance(ts);
+  }
+  return run;
+}
+
+/// The C++ Controller and Supervisor as the loop runs them (StepPeriod),
+/// armed from the first period, on counts.
+struct CppController {
+  Controller controller;
+  Supervisor supervisor;
+  explicit CppController(const rt::RunnerConfig& run)
+      : controller(run.controller), supervisor(run.limits) {
+    supervisor.Arm();
+  }
+  struct Step {
+    ControllerOutput out;
+    double u = 0.0;
+  };
+  Step Do(const Reading& r, long k) {
+    Measurement m;
+    m.t_s = r.t_s;
+    m.positions << r.counts[0], r.counts[1], r.counts[2];
+    m.in_counts = true;
+    m.healthy = r.healthy;
+    if (k == 0) controller.Reset(m);
+    Step s;
+    s.out = controller.Step(m);
+    s.u = supervisor.Update(m, s.out, r.t_s);
+    return s;
+  }
+};
+
+/// The recorded runs each controller is checked on: the preset's own run
+/// with the C++ controller in the loop (its noise, impulses, saturation),
+/// and the same readings with faults laid over them (encoder jumps, a burst
+/// of noise, an unhealthy reading) that drive the limits and the supervisor.
+inline std::vector<std::vector<Reading>> Sequences(const Reference& ref) {
+  std::vector<std::vector<Reading>> all;
+  CppController cpp(ref.run);
+  const double duration = std::min(ref.scenario.config.duration_s, 12.0);
+  LoopRun run = RunLoop(
+      ref, [&](const Reading& r, long k) { return cpp.Do(r, k).u; }, duration);
+  // (fig3 and fig7-literal fall, as in the paper: their readings up to the fall)
+  all.push_back(run.readings);
+  std::mt19937_64 rng(28);
+  for (int variant = 0; variant < 3; ++variant) {
+    std::vector<Reading> v = run.readings;
+    std::uniform_int_distribution<int> noise(-40, 40);
+    const std::size_t n = v.size();
+    for (std::size_t k = n / 5; k < n; ++k) {
+      // every 97th reading a jump of counts on each encoder (saturates the command)
+      if (k % 97 == 0) {
+        for (int i = 0; i < 3; ++i) v[k].counts[i] += noise(rng) * 5;
+      }
+      if (variant >= 1) {
+        for (int i = 0; i < 3; ++i) v[k].counts[i] += noise(rng);
+      }
+    }
+    if (variant == 2) v[n / 2].healthy = false;  // trips: unhealthy
+    all.push_back(std::move(v));
+  }
+  // and one that walks off: every reading a few counts further (the angle
+  // window or the cart's travel trips)
+  std::vector<Reading> walk = run.readings;
+  for (std::size_t k = walk.size() / 3; k < walk.size(); ++k) {
+    const auto d = static_cast<std::int32_t>(k - walk.size() / 3);
+    walk[k].counts[0] += 3 * d;
+    walk[k].counts[1] += d / 2;
+  }
+  all.push_back(std::move(walk));
+  return all;
+}
+
+inline std::uint64_t Bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+
+inline int TripCode(TripReason r) {
+  switch (r) {
+    case TripReason::kNone:
+      return 0;
+    case TripReason::kUnhealthy:
+      return 1;
+    case TripReason::kNonFinite:
+      return 2;
+    case TripReason::kCartTravel:
+      return 3;
+    case TripReason::kAngleWindow:
+      return 4;
+    case TripReason::kCartRate:
+      return 5;
+    case TripReason::kLinkRate:
+      return 6;
+    case TripReason::kOperator:
+      return 7;
+    case TripReason::kTracking:
+      return 8;
+    default:
+      return -1;
+  }
+}
+
+/// ||.||_1 of the responses of a filter's output y to a unit error put into
+/// y, s1 or s2 at one step (the rounding errors each step commits), and to a
+/// unit impulse at its input u: sum_j |h(j)| until the tail is below 1e-30
+/// of the sum (the filter is stable: Tustin keeps its poles in the unit disc).
+struct FilterGains {
+  double y = 0, s1 = 0, s2 = 0, u = 0;
+};
+inline FilterGains Gains(const DerivativeFilter& f) {
+  const auto response = [&](double y0, double s10, double s20, double u0) {
+    double s1 = 0, s2 = 0, sum = 0;
+    for (int j = 0; j < 1000000; ++j) {
+      const double u = j == 0 ? u0 : 0.0;
+      const double y = f.b0() * u + s1 + (j == 0 ? y0 : 0.0);
+      s1 = -f.a1() * y + s2 + (j == 0 ? s10 : 0.0);
+      s2 = f.b2() * u - f.a2() * y + (j == 0 ? s20 : 0.0);
+      sum += std::abs(y);
+      if (j > 100 && std::abs(s1) + std::abs(s2) < 1e-30 * sum) break;
+    }
+    return sum;
+  };
+  return {response(1, 0, 0, 0), response(0, 1, 0, 0), response(0, 0, 1, 0), response(0, 0, 0, 1)};
+}
+
+/// The float code against the C++ double controller, each period's command
+/// within a bound derived from the double run alone (never from the float
+/// results). The float code is the double code with every constant rounded
+/// to float and every operation rounded to float, so by the standard model
+/// fl(a op b) = (a op b)(1 + d), |d| <= uf = 2^-24, gn = n uf / (1 - n uf)
+/// (Higham, Accuracy and Stability of Numerical Algorithms, ch. 2-3):
+///   - a position, (counts + zero) * res with res rounded: |dy| <= g2 |y|
+///     (the counts are exact integers below 2^24);
+///   - a filter step commits errors of at most g3 (|b0 u| + |s1|) in y,
+///     g3 (|a1 y| + |s2|) in s1 and g3 (|b2 u| + |a2 y|) in s2 (the
+///     coefficient's rounding, the product's, the sum's). The filter is
+///     linear and stable, so its output's error is at most the largest such
+///     error times the l1 norm of the output's response to it, plus the
+///     input's error times the l1 norm of its impulse response (Gains);
+///   - a swing-up's plan rounded: the filters' input y - r and the rate
+///     r + H(.) gain g1 (|r| + |y - r|) and g1 (|r| + |xd|);
+///   - the law: |dv| <= sum |K_i| (|de_i| + g1 |r_i|) (1 + g1) + g9 (sum |K_i
+///     (e_i - r_i)| + |u_plan| + |d|) (K, r, u_plan rounded, six products, five
+///     sums in a tree, the plan's or the test signal's sum);
+///   - the limits are 1-Lipschitz in each argument (+-10 V is exact in
+///     float); with a slew limit an error may carry to the next period:
+///     |du_k| <= max(|dv_k|, |du_{k-1}| + g2 (|u_{k-1}| + step) + g1 step).
+/// The magnitudes are the double run's maxima; the float run's differ from
+/// them by the bound itself (relative 1e-6 here), which the factor 2 on the
+/// rates covers. The comparison stops at the first trip of either (a float
+/// estimate at a limit may cross it a period before or after the double).
+inline std::vector<double> FloatBounds(const Reference& ref,
+                                       const std::vector<CppController::Step>& want) {
+  const ControllerParams& p = ref.run.controller;
+  const TrackingSchedule* plan = p.tracking.get();
+  const double uf = std::ldexp(1.0, -24);
+  const auto gamma = [uf](int n) { return n * uf / (1 - n * uf); };
+  const std::array<DerivativeFilter, 3> filters = {
+      DerivativeFilter(p.filters.cart_cutoff_hz, p.filters.damping, p.period_s),
+      DerivativeFilter(p.filters.link_cutoff_hz, p.filters.damping, p.period_s),
+      DerivativeFilter(p.filters.link_cutoff_hz, p.filters.damping, p.period_s)};
+  std::array<FilterGains, 3> gains{};
+  for (int i = 0; i < 3; ++i) gains[i] = Gains(filters[i]);
+  std::vector<double> bounds;
+  // the double run's filters again, for the magnitudes of their terms
+  const auto plan_state = [&](std::size_t k) -> const State* {
+    return plan ? &plan->x[std::min<std::size_t>(k, plan->x.size() - 1)] : nullptr;
+  };
+  const bool on_error = plan && plan->filter_tracking_error;
+  std::array<double, 3> max_y{}, max_in{}, max_r{}, max_rate{}, max_rate_r{};
+  std::array<double, 3> xi_y{}, xi_1{}, xi_2{};
+  for (int i = 0; i < 3; ++i) {
+    const DerivativeFilter& f = filters[i];
+    double s1 = 0, s2 = 0;
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      const State& e = want[k].out.estimate;
+      const double r = on_error ? (*plan_state(k))[i] : 0.0;
+      const double in = e[i] - r;
+      if (k == 0) s1 = s2 = f.b2() * in;
+      const double y = f.b0() * in + s1;
+      xi_y[i] = std::max(xi_y[i], gamma(3) * (std::abs(f.b0() * in) + std::abs(s1)));
+      s1 = -f.a1() * y + s2;
+      xi_1[i] = std::max(xi_1[i], gamma(3) * (std::abs(f.a1() * y) + std::abs(s2)));
+      s2 = f.b2() * in - f.a2() * y;
+      xi_2[i] = std::max(xi_2[i], gamma(3) * (std::abs(f.b2() * in) + std::abs(f.a2() * y)));
+      max_y[i] = std::max(max_y[i], std::abs(e[i]));
+      max_in[i] = std::max(max_in[i], std::abs(in));
+      max_r[i] = std::max(max_r[i], std::abs(r));
+      max_rate[i] = std::max(max_rate[i], std::abs(e[3 + i]));
+      max_rate_r[i] = std::max(max_rate_r[i], on_error ? std::abs((*plan_state(k))[3 + i]) : 0.0);
+    }
+  }
+  std::array<double, 6> de{};
+  for (int i = 0; i < 3; ++i) {
+    de[i] = gamma(2) * max_y[i];
+    const double input_error = de[i] + (on_error ? gamma(1) * (max_r[i] + max_in[i]) : 0.0);
+    de[3 + i] = 2.0 * (gains[i].y * xi_y[i] + gains[i].s1 * xi_1[i] + gains[i].s2 * xi_2[i] +
+                       gains[i].u * input_error) +
+                (on_error ? gamma(1) * (max_rate_r[i] + max_rate[i]) : 0.0);
+  }
+  const bool slew = p.max_slew_v_per_s < std::numeric_limits<double>::infinity();
+  const double step = p.max_slew_v_per_s * p.period_s;
+  double du_prev = 0.0;
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    const State& e = want[k].out.estimate;
+    const bool tracking = want[k].out.planned != nullptr;
+    const Gain& K = tracking ? plan->K[k] : p.K;
+    const State& r = tracking ? *want[k].out.planned : p.x_ref;
+    double dv = 0.0,
+           mag = tracking ? std::abs(plan->u[k]) : std::abs(p.test_signal.impulse_amplitude_v);
+    for (int i = 0; i < 6; ++i) {
+      dv += std::abs(K[i]) * (de[i] + gamma(1) * std::abs(r[i])) * (1 + gamma(1));
+      mag += std::abs(K[i] * (e[i] - r[i]));
+    }
+    dv += gamma(9) * mag;
+    double du = dv;
+    if (slew) {
+      const double last = k ? std::abs(want[k - 1].out.u_v) : 0.0;
+      du = std::max(dv, du_prev + gamma(2) * (last + step) + gamma(1) * step);
+    }
+    du_prev = du;
+    bounds.push_back(du);
+  }
+  return bounds;
+}
+
+// ------------------------------------------------------------ the registry
+
+struct Out {
+  double u = 0, u_controller = 0;
+  std::array<double, 6> e{};
+  bool saturated = false, planned = false;
+  int mode = 0, trip = 0;
+};
+
+struct Instance {
+  virtual ~Instance() = default;
+  virtual void Reset(const std::int32_t* counts) = 0;
+  virtual void Arm() = 0;
+  virtual void Stop() = 0;
+  virtual Out Step(const std::int32_t* counts, bool healthy) = 0;
+};
+
+template <class S, class O, void (*ResetF)(S*, const std::int32_t*), void (*ArmF)(S*),
+          void (*StopF)(S*), void (*StepF)(S*, const std::int32_t*, int, O*)>
+struct InstanceOf final : Instance {
+  S s{};
+  void Reset(const std::int32_t* counts) override { ResetF(&s, counts); }
+  void Arm() override { ArmF(&s); }
+  void Stop() override { StopF(&s); }
+  Out Step(const std::int32_t* counts, bool healthy) override {
+    O o{};
+    StepF(&s, counts, healthy ? 1 : 0, &o);
+    Out r;
+    r.u = o.u_v;
+    r.u_controller = o.u_controller_v;
+    for (int i = 0; i < 6; ++i) r.e[i] = o.estimate[i];
+    r.saturated = o.saturated != 0;
+    r.planned = o.planned != nullptr;
+    r.mode = o.mode;
+    r.trip = o.trip;
+    return r;
+  }
+};
+
+struct Generated {
+  const char* name;
+  const char* preset;  // a preset's name or a scenario file
+  const char* compiler;
+  bool is_double;
+  std::function<std::unique_ptr<Instance>()> make;
+};
+
+#define CPDIP_GENERATED(P, PRESET, SET)                                                 \
+  Generated {                                                                           \
+#P, PRESET, SET, sizeof(P##_real) == sizeof(double), [] {                             \
+      return std::unique_ptr<Instance>(                                                   \
+          new InstanceOf<P##_state, P##_output, &P##_reset, &P##_arm, &P##_stop, &P##_step>); \
+    } \
+  }
+
+inline const std::vector<Generated>& All() {
+  static const std::vector<Generated> all = {CPDIP_GENERATED_LIST};
+  return all;
+}
+
+inline std::vector<Generated> Select(bool is_double) {
+  std::vector<Generated> v;
+  for (const Generated& g : All())
+    if (g.is_double == is_double) v.push_back(g);
+  return v;
+}
+
+}  // namespace cpdip::codegen_test
