@@ -166,8 +166,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   Comment(h,
           "Conventions (docs/CONVENTIONS.md): the state is [x, th1, th2, xd, th1d, th2d] in m, "
           "rad, m/s, rad/s; x the cart from the rail's centre, th1 link 1 from upright, th2 "
-          "link 2 relative to link 1, counter-clockwise positive; u = -K (xh - x_ref) in V, "
-          "positive pushing the cart to +x.");
+          "link 2 relative to link 1, counter-clockwise positive facing the rig; u = -K (xh - "
+          "x_ref) in V, positive pushing the cart to +x (the right).");
   h += " *\n";
   Comment(h, "Use: once at switch-on, " + P +
                  "_reset(&s, counts) with the encoders' first reading; then once per period Ts, " +
@@ -175,12 +175,13 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
                  "_arm(&s) lets the supervisor run (it starts disarmed: 0 V); " + P +
                  "_stop(&s) trips it from outside. A trip is latched until the next reset.");
   h += " *\n";
-  Comment(h, fmt::format(
-                 "Arithmetic: {}. In double it is the C++ Controller's, operation for operation; "
-                 "compile with contraction into fused multiply-adds off (GCC: -std=c99 or "
+  Comment(h, std::string(dbl ? "Arithmetic: double, the C++ Controller's operation for "
+                               "operation (its commands bit for bit)"
+                             : "Arithmetic: float, the double code's operations in single "
+                               "precision (within the bound of docs/codegen.md)") +
+                 "; compile with contraction into fused multiply-adds off (GCC: -std=c99 or "
                  "-ffp-contract=off; clang obeys the pragma in the source). No libm, no "
-                 "allocation, no global state: <stdint.h> only.",
-                 type_name));
+                 "allocation, no global state: <stdint.h> only.");
   if (!spec.assumptions.empty()) {
     h += " *\n * The scenario's assumptions:\n";
     for (const std::string& a : spec.assumptions) Comment(h, "- " + Safe(a));

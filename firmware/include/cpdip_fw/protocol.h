@@ -72,7 +72,7 @@ enum {
 };
 
 /* CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF: zlib's crc32);
- * "123456789" gives 0xCBF43926. Bitwise, no table: 44 bytes a period. */
+ * "123456789" gives 0xCBF43926. A byte at a time by a 256-entry table. */
 uint32_t cpdip_fw_crc32(const uint8_t* bytes, size_t n);
 
 void cpdip_fw_encode_measurement(const cpdip_fw_measurement* m,
