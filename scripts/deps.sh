@@ -41,6 +41,7 @@ if [ "$only_program" = 0 ]; then
     python3-pytest             # the Python module's tests (python/tests)
     python3-matplotlib jupyter-nbconvert python3-ipykernel python3-nbformat  # the notebook, executed by the tests
     octave                     # Octave loads the .mat files in the tests (octave-cli)
+    octave-control             # Octave's dlqe: an outside reference of the Kalman filter's tests
     clang libclang-rt-14-dev   # the sanitizer build and libFuzzer; the generated C's second compiler
     gcc-arm-none-eabi libnewlib-arm-none-eabi  # the firmware and the generated controller for a Cortex-M4F
     qemu-system-arm            # the emulated Cortex-M4F (MPS2 AN386) the firmware's tests run on

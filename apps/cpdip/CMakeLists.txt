@@ -27,6 +27,7 @@ add_executable(cpdip_cli
   cmd_log.cpp
   cmd_swingup.cpp
   cmd_codegen.cpp
+  cmd_kalman.cpp
 )
 add_dependencies(cpdip_cli cpdip_version)
 # (a unity build parses those headers once per batch: a precompiled header

@@ -20,5 +20,6 @@ void AddStudyCommand(CLI::App& app);      // study drive
 void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
 void AddSwingupCommand(CLI::App& app);    // swingup plan
 void AddCodegenCommand(CLI::App& app);    // codegen controller
+void AddKalmanCommand(CLI::App& app);     // kalman
 
 }  // namespace cpdip::cli

@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddReachCommands(app);
   cpdip::cli::AddSwingupCommand(app);
   cpdip::cli::AddCodegenCommand(app);
+  cpdip::cli::AddKalmanCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

@@ -23,6 +23,29 @@ std::optional<double> Finite(double v) {
 
 }  // namespace
 
+nlohmann::json PolesJson(const std::vector<Pole>& poles) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const Pole& pole : poles) {
+    j.push_back({{"re", pole.value.real()},
+                 {"im", pole.value.imag()},
+                 {"damping", pole.damping},
+                 {"wn", pole.natural_frequency}});
+  }
+  return j;
+}
+
+nlohmann::json MarginsJson(const Margins& m) {
+  return {{"closed_loop_stable", m.closed_loop_stable},
+          {"gain_upper", Optional(m.gain_upper)},
+          {"gain_upper_db", Optional(Db(m.gain_upper))},
+          {"gain_lower", Optional(m.gain_lower)},
+          {"gain_lower_db", Optional(Db(m.gain_lower))},
+          {"phase_deg", Optional(m.phase_deg)},
+          {"gain_crossover_rad_s", Optional(m.gain_crossover_rad_s)},
+          {"phase_crossovers_rad_s", m.phase_crossovers_rad_s},
+          {"min_return_difference", m.min_return_difference}};
+}
+
 nlohmann::json DesignJson(const DesignReport& r) {
   nlohmann::json j;
   j["model"] = r.model;
@@ -36,24 +59,8 @@ nlohmann::json DesignJson(const DesignReport& r) {
   // the gain acting on the mechanical state [x, th1, th2, xd, th1d, th2d]
   j["K_mechanical"] = VectorJson(r.K_mechanical.transpose());
   j["P"] = r.P ? ToJson(*r.P) : nlohmann::json(nullptr);
-  nlohmann::json poles = nlohmann::json::array();
-  for (const Pole& pole : r.closed_loop_poles) {
-    poles.push_back({{"re", pole.value.real()},
-                     {"im", pole.value.imag()},
-                     {"damping", pole.damping},
-                     {"wn", pole.natural_frequency}});
-  }
-  j["closed_loop_eigenvalues"] = poles;
-  const Margins& m = r.margins;
-  j["margins"] = {{"closed_loop_stable", m.closed_loop_stable},
-                  {"gain_upper", Optional(m.gain_upper)},
-                  {"gain_upper_db", Optional(Db(m.gain_upper))},
-                  {"gain_lower", Optional(m.gain_lower)},
-                  {"gain_lower_db", Optional(Db(m.gain_lower))},
-                  {"phase_deg", Optional(m.phase_deg)},
-                  {"gain_crossover_rad_s", Optional(m.gain_crossover_rad_s)},
-                  {"phase_crossovers_rad_s", m.phase_crossovers_rad_s},
-                  {"min_return_difference", m.min_return_difference}};
+  j["closed_loop_eigenvalues"] = PolesJson(r.closed_loop_poles);
+  j["margins"] = MarginsJson(r.margins);
   const ControllabilityReport& c = r.controllability;
   j["controllability"] = {{"rank", c.rank},
                           {"condition", Optional(Finite(c.condition))},

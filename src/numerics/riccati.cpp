@@ -267,10 +267,42 @@ RiccatiSolution SolveCare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
       "CARE: the solution is not finite (U11 singular)");
 }
 
+namespace {
+
+RiccatiSolution SolveDareUnscaled(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q_in,
+                                  const MatrixXd& R_in, const RiccatiOptions& options);
+
+}  // namespace
+
 RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q_in,
                           const MatrixXd& R_in, const RiccatiOptions& options) {
   MatrixXd Q = Q_in, R = R_in;
   CheckProblem(A, B, Q, R, "DARE");
+  // The pencil holds Q beside G = B R^-1 B^T. When the two differ in size by
+  // more than 2^20 (a Kalman filter's dual problem: W of 1e-13 beside V^-1
+  // of 1e6), the generalised Schur form loses the small one, so Q and R are
+  // scaled together by the power of two s that brings them level: exact, and
+  // P(s Q, s R) = s P(Q, R). Problems within the range (every LQR design
+  // here) are solved as given.
+  const double q = Q.norm(), g = (B * R.llt().solve(B.transpose())).norm();
+  if (q > 0.0 && g > 0.0 && std::isfinite(q) && std::isfinite(g)) {
+    const int e = static_cast<int>(std::lround(0.5 * std::log2(g / q)));
+    if (std::abs(e) > 10) {
+      const double scale = std::ldexp(1.0, e);
+      RiccatiSolution sol = SolveDareUnscaled(A, B, scale * Q, scale * R, options);
+      sol.P /= scale;
+      sol.residual /= scale;
+      return sol;
+    }
+  }
+  return SolveDareUnscaled(A, B, Q, R, options);
+}
+
+namespace {
+
+RiccatiSolution SolveDareUnscaled(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q_in,
+                                  const MatrixXd& R_in, const RiccatiOptions& options) {
+  MatrixXd Q = Q_in, R = R_in;
   const int n = static_cast<int>(A.rows()), n2 = 2 * n;
   const MatrixXd g = B * R.llt().solve(B.transpose());
   // the symplectic pencil L - lambda M
@@ -318,5 +350,7 @@ RiccatiSolution SolveDare(const MatrixXd& A, const MatrixXd& B, const MatrixXd& 
       },
       "DARE: the solution is not finite (Z11 singular)");
 }
+
+}  // namespace
 
 }  // namespace cpdip

@@ -17,6 +17,7 @@ add_executable(cpdip_tests
   test_report.cpp
   test_reach.cpp
   test_swingup.cpp
+  test_kalman.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

@@ -350,5 +350,27 @@ TEST(Riccati, AgreesWithScipy) {
   std::filesystem::remove(fout);
 }
 
+// P(s Q, s R) = s P(Q, R): the DARE scales with its weights. Across 24
+// decades (a Kalman filter's dual problem has weights of 1e-13 beside 1e-6),
+// each solution equals the scaled one of the unscaled problem to 1e-9 of its
+// norm (the problems' own round-off, a thousand ulps of conditioning)
+TEST(Riccati, TheDareScalesWithItsWeights) {
+  const Problem c = Cpdip();
+  const ZeroOrderHold d = DiscretizeZoh(c.A, c.B, 1e-3);
+  std::vector<Problem> problems = {{d.Phi, d.Gamma, c.Q, c.R}};
+  for (const Problem& p : RandomProblems(6)) {
+    const ZeroOrderHold z = DiscretizeZoh(p.A, p.B, 0.1);
+    problems.push_back({z.Phi, z.Gamma, p.Q, p.R});
+  }
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const Problem& p = problems[i];
+    const MatrixXd P1 = SolveDare(p.A, p.B, p.Q, p.R).P;
+    for (const double s : {1e-12, 1e-8, 1e-4, 1e4, 1e8, 1e12}) {
+      const MatrixXd Ps = SolveDare(p.A, p.B, s * p.Q, s * p.R).P;
+      EXPECT_LT((Ps / s - P1).norm(), 1e-9 * P1.norm()) << "problem " << i << ", scale " << s;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace cpdip
