@@ -72,30 +72,17 @@ std::string Safe(std::string s) {
   return s;
 }
 
-/// whole periods of a test signal's time; InputError when it is not
-std::int64_t WholePeriods(double t_s, double period_s, const char* what) {
-  const double n = t_s / period_s;
-  const double k = std::round(n);
-  if (!(std::abs(n - k) <= 1e-6 * std::max(1.0, std::abs(k))) || std::abs(k) > 9.0e15) {
-    throw InputError(fmt::format(
-        "codegen: the test signal's {} {} s is not a whole number of {} s periods: the "
-        "generated code counts periods (no clock, no libm); expected a multiple of the period",
-        what, t_s, period_s));
-  }
-  return static_cast<std::int64_t>(k);
-}
-
 }  // namespace
 
 void ValidatePrefix(const std::string& prefix) {
   const auto bad = [&](std::string_view why) {
     throw InputError(fmt::format(
         "codegen: --name '{}': {}; expected a C identifier (letters, digits and '_', not "
-        "starting with a digit or '_', at most 40 characters)",
+        "starting with a digit or '_', at most 20 characters: C99 keeps 31 of an external name)",
         prefix, why));
   };
   if (prefix.empty()) bad("empty");
-  if (prefix.size() > 40) bad("longer than 40 characters");
+  if (prefix.size() > 20) bad("longer than 20 characters");
   if (prefix[0] == '_') bad("starts with '_' (reserved for the C implementation)");
   if (std::isdigit(static_cast<unsigned char>(prefix[0]))) bad("starts with a digit");
   for (const char c : prefix) {
@@ -128,17 +115,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   const SupervisorLimits& l = spec.limits;
   const TrackingSchedule* plan = c.tracking.get();
   const bool has_signal = c.test_signal.impulse_amplitude_v != 0.0;
-  std::int64_t sig_start = 0, sig_period = 1, sig_width = 0;
-  if (has_signal) {
-    sig_start = WholePeriods(c.test_signal.impulse_start_s, c.period_s, "start");
-    sig_period = WholePeriods(c.test_signal.impulse_period_s, c.period_s, "period");
-    sig_width = WholePeriods(c.test_signal.impulse_width_s, c.period_s, "width");
-    if (sig_period < 1) {
-      throw InputError(
-          fmt::format("codegen: the test signal's period {} s is shorter than one {} s period",
-                      c.test_signal.impulse_period_s, c.period_s));
-    }
-  }
+  // the test signal in whole periods, as the Controller counts them
+  const TestSignal::Periods sig = c.test_signal.InPeriods(c.period_s);
   const double slew_step = c.max_slew_v_per_s * c.period_s;  // as Controller::Limit computes it
   const bool has_slew = c.max_slew_v_per_s < kInf;
   const bool has_vmax = c.max_voltage_v < kInf;
@@ -193,10 +171,16 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
                    type_name, real);
   h += fmt::format("/* the sample period Ts, s ({}): call {}_step once per period */\n",
                    plan ? "the scenario's, the plan's" : "the scenario's", P);
-  h += fmt::format("#define {}_PERIOD_S {:.17g}\n", U, c.period_s);
+  // decimal literals with a point, so that a macro is a double (10., not the integer 10)
+  const auto decimal = [](double v) {
+    std::string t = fmt::format("{:.17g}", v);
+    if (t.find_first_of(".eE") == std::string::npos) t += ".0";
+    return t;
+  };
+  h += fmt::format("#define {}_PERIOD_S {}\n", U, decimal(c.period_s));
   h += fmt::format("/* the command's limit, V (rig [actuator] max_voltage{}) */\n",
                    has_vmax ? "" : ": none");
-  if (has_vmax) h += fmt::format("#define {}_MAX_VOLTAGE_V {:.17g}\n", U, c.max_voltage_v);
+  if (has_vmax) h += fmt::format("#define {}_MAX_VOLTAGE_V {}\n", U, decimal(c.max_voltage_v));
   if (plan) {
     h += fmt::format(
         "/* a swing-up: the plan's periods tracked after reset, then the law that catches */\n"
@@ -225,7 +209,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "typedef struct {{\n"
       "  {0} s1[3], s2[3];  /* eq 32 filters' delay states: cart, link 1, link 2 */\n"
       "  {0} last_u_v;      /* the last command after its limits, V */\n"
-      "  uint64_t period;   /* periods stepped since reset */\n"
+      "  uint64_t period;   /* the plan's or the test signal's period index */\n"
+      "  uint64_t steps;    /* periods stepped since reset */\n"
       "  int caught;        /* a swing-up: its plan has ended, the law holds */\n"
       "  int mode;          /* {1}_DISARMED ... {1}_TRIPPED */\n"
       "  int trip;          /* {1}_TRIP_*: the first reason, latched */\n"
@@ -273,6 +258,12 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   o += "/* no fused multiply-adds: each product rounds as the C++'s does (GCC: -std=c99\n"
        " * or -ffp-contract=off, it knows no such pragma) */\n";
   o += "#if defined(__clang__)\n#pragma STDC FP_CONTRACT OFF\n#endif\n\n";
+  o += "/* each operation rounded to its type, as the C++ on SSE2 (no x87 extended precision) */\n"
+       "#include <float.h>\n"
+       "#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD != 0 && FLT_EVAL_METHOD != -1\n"
+       "#error \"this target evaluates in extended precision (FLT_EVAL_METHOD): the commands would "
+       "differ; compile for SSE or an FPU of the type's width\"\n"
+       "#endif\n\n";
   const auto arr = [&](const std::string& name, const auto& values, std::size_t n,
                        const std::string& what) {
     o += "/* " + what + " */\n";
@@ -333,16 +324,17 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
     o += fmt::format(
         "/* the test signal (Fig 8): {} V added to the command for periods k (from reset) with\n"
         " * k >= start and (k - start) mod period < width; the scenario's [disturbance]\n"
-        " * impulse (start {} s, period {} s, width {} s) in whole periods */\n",
+        " * impulse (start {} s, period {} s, width {} s) rounded to whole periods, as the\n"
+        " * C++ Controller counts them */\n",
         c.test_signal.impulse_amplitude_v, c.test_signal.impulse_start_s,
         c.test_signal.impulse_period_s, c.test_signal.impulse_width_s);
     o += fmt::format("static const {} {}_impulse_v = {}; /* {} */\n", real, P,
                      lit(c.test_signal.impulse_amplitude_v),
                      lit.Decimal(c.test_signal.impulse_amplitude_v));
     o += fmt::format(
-        "static const uint64_t {0}_impulse_start = {1}u, {0}_impulse_period = {2}u, "
-        "{0}_impulse_width = {3}u;\n",
-        P, std::max<std::int64_t>(sig_start, 0), sig_period, sig_width);
+        "static const int64_t {0}_impulse_start = {1}, {0}_impulse_period = {2}, "
+        "{0}_impulse_width = {3};\n",
+        P, sig.start, sig.period, sig.width);
   }
   o += "/* the supervisor's limits (the scenario's [supervisor], else the rig's rail and fall\n"
        " * angle, as `cpdip run`); a limit left out here is none */\n";
@@ -440,7 +432,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "    /* at rest on y: s1 = s2 = b2 y */\n"
       "    s->s1[i] = s->s2[i] = {0}_b2[i] * y;\n"
       "  }}\n"
-      "  s->last_u_v = {1};\n  s->period = 0u;\n  s->caught = 0;\n"
+      "  s->last_u_v = {1};\n  s->period = 0u;\n  s->steps = 0u;\n  s->caught = 0;\n"
       "  s->mode = {2}_DISARMED;\n  s->trip = {2}_TRIP_NONE;\n  s->trip_coordinate = -1;\n"
       "  s->trip_value = s->trip_limit = {1};\n  s->trip_period = 0u;\n}}\n\n",
       P, zero, U);
@@ -451,7 +443,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "static void {0}_trip({0}_state *s, int reason, {2} value, {2} limit, int coordinate) {{\n"
       "  s->mode = {1}_TRIPPED;\n  s->trip = reason;\n  s->trip_value = value;\n"
       "  s->trip_limit = limit;\n  s->trip_coordinate = coordinate;\n"
-      "  s->trip_period = s->period == 0u ? 0u : s->period - 1u;\n}}\n\n"
+      "  s->trip_period = s->steps == 0u ? 0u : s->steps - 1u;\n}}\n\n"
       "void {0}_stop({0}_state *s) {{\n"
       "  if (s->mode != {1}_TRIPPED) {0}_trip(s, {1}_TRIP_OPERATOR, {3}, {3}, -1);\n}}\n\n",
       P, U, real, zero);
@@ -472,7 +464,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   // the step
   o += fmt::format(
       "void {0}_step({0}_state *s, const int32_t counts[3], int healthy, {0}_output *out) {{\n"
-      "  {1} e[6], v, u;\n  int i;\n",
+      "  {1} e[6], v, u;\n  int i;\n  ++s->steps;\n",
       P, real);
   if (plan) {
     o += fmt::format(
@@ -532,8 +524,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
     if (has_signal) {
       o += fmt::format(
           "  /* plus the test signal (0 V outside its impulses: the sum as the C++'s) */\n"
-          "  v = v + ((k >= {0}_impulse_start && (k - {0}_impulse_start) % {0}_impulse_period <\n"
-          "                                        {0}_impulse_width)\n"
+          "  v = v + (((int64_t)k >= {0}_impulse_start &&\n"
+          "            ((int64_t)k - {0}_impulse_start) % {0}_impulse_period < {0}_impulse_width)\n"
           "               ? {0}_impulse_v\n"
           "               : {1});\n",
           P, zero);
@@ -555,7 +547,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
     o += fmt::format("  u = u < -{0}_max_v ? -{0}_max_v : ({0}_max_v < u ? {0}_max_v : u);\n", P);
     o += fmt::format("  out->saturated = {0}_abs(u) >= {0}_max_v || u != v;\n", P);
   } else {
-    o += "  out->saturated = u != v;\n";
+    o += fmt::format("  out->saturated = u != v || ({0}_abs(u) > {1}); /* |u| >= inf */\n", P,
+                     dbl ? "0x1.fffffffffffffp+1023" : "0x1.fffffep+127f");
   }
   o += "  s->last_u_v = u;\n  out->u_controller_v = u;\n";
   o += "  for (i = 0; i < 6; ++i) out->estimate[i] = e[i];\n";

@@ -141,6 +141,7 @@ DerivativeFilter MakeFilter(const ControllerParams& p, double cutoff_hz) {
 
 Controller::Controller(const ControllerParams& params)
     : params_(Validated(params)),
+      signal_(params_.test_signal.InPeriods(params_.period_s)),
       memory_{MakeFilter(params_, params_.filters.cart_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz), 0.0} {}

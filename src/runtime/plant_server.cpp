@@ -79,7 +79,11 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   cpdip_fw_plant fw;
   const cpdip_fw_plant_config fw_config{static_cast<std::uint32_t>(cfg.watchdog_periods),
                                         static_cast<float>(cfg.plant.rig.actuator.max_voltage_v)};
-  cpdip_fw_plant_init(&fw, &fw_config);
+  if (cpdip_fw_plant_init(&fw, &fw_config) != 0) {
+    throw InputError(fmt::format(
+        "plant serve: max_voltage {} V of the rig: expected a range a float holds (> 1e-38 V)",
+        cfg.plant.rig.actuator.max_voltage_v));
+  }
   std::mt19937_64 rng(cfg.faults.seed);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   // room for every measurement in flight through the delay fault, twice over

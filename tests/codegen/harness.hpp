@@ -138,7 +138,8 @@ struct CppController {
 inline std::vector<std::vector<Reading>> Sequences(const Reference& ref) {
   std::vector<std::vector<Reading>> all;
   CppController cpp(ref.run);
-  const double duration = std::min(ref.scenario.config.duration_s, 12.0);
+  // the whole run: fig8's impulses start and end at 2 + 4 n s to its 20 s
+  const double duration = ref.scenario.config.duration_s;
   LoopRun run = RunLoop(
       ref, [&](const Reading& r, long k) { return cpp.Do(r, k).u; }, duration);
   // (fig3 and fig7-literal fall, as in the paper: their readings up to the fall)

@@ -244,7 +244,6 @@ void Write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 TEST(Codegen, BadOptionsExitTwoSayingWhat) {
   const fs::path d = TempDir("bad");
   Write(d / "ideal.toml", "preset = 'fig6'\nideal = true\n");
-  Write(d / "odd.toml", "preset = 'fig8'\n[disturbance]\nimpulse_width = 0.0005\n");
   Write(d / "file", "");
   const std::string out = " --out " + (d / "out").string();
   const struct {
@@ -259,7 +258,6 @@ TEST(Codegen, BadOptionsExitTwoSayingWhat) {
       {"codegen controller --preset fig6 --name a-b" + out, "'-'"},
       {"codegen controller --preset fig6 --name _x" + out, "reserved"},
       {"codegen controller " + (d / "ideal.toml").string() + out, "ideal"},
-      {"codegen controller " + (d / "odd.toml").string() + out, "whole number"},
       {"codegen controller " + (d / "missing.toml").string() + out, "missing.toml"},
       {"codegen controller --preset fig6 --params " + (d / "missing_rig.toml").string() + out,
        "missing_rig.toml"},

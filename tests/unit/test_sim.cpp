@@ -174,11 +174,22 @@ TEST(SignalChain, SaturationHoldsAndTheActuatorLaws) {
 TEST(SignalChain, DisturbancesAreWhereTheScenarioPutsThem) {
   TestSignal d;
   d.impulse_amplitude_v = 1.0;
-  EXPECT_EQ(d.VoltageAt(1.99), 0.0);
-  EXPECT_EQ(d.VoltageAt(2.0), 1.0);
-  EXPECT_EQ(d.VoltageAt(2.19), 1.0);
-  EXPECT_EQ(d.VoltageAt(2.21), 0.0);
-  EXPECT_EQ(d.VoltageAt(6.1), 1.0);  // every 4 s
+  // in whole periods of 1 ms: on for periods 2000..2199, 6000..6199, ...
+  const TestSignal::Periods p = d.InPeriods(1e-3);
+  EXPECT_EQ(p.start, 2000);
+  EXPECT_EQ(p.period, 4000);
+  EXPECT_EQ(p.width, 200);
+  const auto on = [&](std::int64_t k) { return TestSignal::VoltageAt(k, p, 1.0); };
+  EXPECT_EQ(on(1999), 0.0);
+  EXPECT_EQ(on(2000), 1.0);
+  EXPECT_EQ(on(2199), 1.0);
+  EXPECT_EQ(on(2200), 0.0);
+  EXPECT_EQ(on(6100), 1.0);  // every 4 s
+  // every impulse exactly 200 periods wide, to the 20 s of fig8 and beyond
+  int width = 0;
+  for (std::int64_t k = 18000; k < 22000; ++k) width += on(k) == 1.0 ? 1 : 0;
+  EXPECT_EQ(width, 200);
+  EXPECT_EQ(TestSignal::VoltageAt(5000, p, 0.0), 0.0);  // no amplitude: none
   ForcePulse f;
   f.force_n = 5.0;
   EXPECT_EQ(f.ForceAt(1.05), 5.0);

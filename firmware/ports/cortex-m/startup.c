@@ -12,10 +12,15 @@ int main(void);
 void cpdip_reset(void);
 void cpdip_fault(void);
 
-/* initial stack pointer, reset, NMI, hard fault, memory, bus, usage fault */
-__attribute__((section(".vectors"), used)) const uintptr_t cpdip_vector_table[7] = {
+/* the initial stack pointer, then the 15 system exceptions (reset, NMI, hard
+ * fault, memory, bus and usage faults, reserved, SVC, debug monitor,
+ * reserved, PendSV, SysTick): any but reset stops the image as a fault (the
+ * tests use no interrupt; a board adds its timer's and Ethernet's after these) */
+__attribute__((section(".vectors"), used)) const uintptr_t cpdip_vector_table[16] = {
     (uintptr_t)&__stack,    (uintptr_t)cpdip_reset, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
-    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault};
+    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
+    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
+    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault};
 
 /* newlib's __libc_init_array calls these (crti.o's, left out with -nostartfiles) */
 void _init(void) {}

@@ -7,9 +7,9 @@
 ///
 ///   y   = (counts + zero_counts) * resolution        counts to m, rad
 ///   xh  = [y, H(y)]                                  eq 32's filters (Tustin, DF-II transposed)
-///   v   = -K (xh - x_ref) + d_k                      d: Fig 8's impulses, by period count
-///   u   = clamp(clamp(v, u_prev -+ slew Ts), -+Umax)  the limits
-///   out = u while the supervisor runs, else 0 V      its limits, latched trip
+///   v   = -K (xh - x_ref) + d_k                      d: Fig 8's impulses, by period count (as the
+///   C++) u   = clamp(clamp(v, u_prev -+ slew Ts), -+Umax)  the limits out = u while the supervisor
+///   runs, else 0 V      its limits, latched trip
 ///
 /// and, with a swing-up's schedule, its plan and gains as constant tables
 /// (u_k = u[k] - K[k] (xh_k - x[k]) for the schedule's periods, then the law
@@ -52,14 +52,13 @@ struct GeneratedController {
   std::string header, source;
 };
 
-/// InputError unless `prefix` is a C identifier of at most 40 characters
+/// InputError unless `prefix` is a C identifier of at most 20 characters
 /// (letters, digits, '_', not starting with a digit) that no C keyword or
 /// reserved name (a leading underscore) is.
 void ValidatePrefix(const std::string& prefix);
 
 /// The controller of `spec` as C99; InputError naming what cannot be
-/// generated (an ideal full-state controller has no encoders; a test signal
-/// whose start, period or width is not a whole number of periods).
+/// generated (an ideal full-state controller has no encoders).
 GeneratedController GenerateController(const ControllerSpec& spec, Precision precision,
                                        const std::string& prefix);
 

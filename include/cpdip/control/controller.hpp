@@ -53,16 +53,32 @@ struct Measurement {
 
 /// Periodic rectangular impulses added to the command before its limit, as
 /// the paper's Fig 8 test added them on the DS1103. Times in s; 0 V: none.
+/// The signal is sampled at the controller's period: on in the periods k
+/// (counted from the controller's Reset, k = 0 its first Step) with k >= S
+/// and (k - S) mod P < W, where S, P and W are the start, period and width
+/// in whole periods (rounded to the nearest; P at least 1). Counting periods
+/// rather than reading a clock, an impulse of 0.2 s at 1 ms is 200 periods
+/// every time, and the generated C (codegen/) computes the same integers.
 struct TestSignal {
   double impulse_amplitude_v = 0.0;
   double impulse_period_s = 4.0;
   double impulse_width_s = 0.2;
   double impulse_start_s = 2.0;  ///< the first impulse begins here
-  /// The signal at time t: the amplitude while fmod(t - start, period) < width.
-  double VoltageAt(double t) const noexcept {
-    if (impulse_amplitude_v == 0.0 || t < impulse_start_s) return 0.0;
-    const double phase = std::fmod(t - impulse_start_s, impulse_period_s);
-    return phase < impulse_width_s ? impulse_amplitude_v : 0.0;
+  struct Periods {
+    std::int64_t start = 0, period = 1, width = 0;
+  };
+  /// S, P, W at the controller's period `period_s` (P at least 1).
+  Periods InPeriods(double period_s) const noexcept {
+    const auto whole = [period_s](double t) {
+      return static_cast<std::int64_t>(std::llround(std::clamp(t / period_s, -4e18, 4e18)));
+    };
+    return {whole(impulse_start_s), std::max<std::int64_t>(1, whole(impulse_period_s)),
+            whole(impulse_width_s)};
+  }
+  /// The signal in period k: the amplitude while k >= S and (k - S) mod P < W.
+  static double VoltageAt(std::int64_t k, const Periods& p, double amplitude_v) noexcept {
+    if (amplitude_v == 0.0 || k < p.start) return 0.0;
+    return (k - p.start) % p.period < p.width ? amplitude_v : 0.0;
   }
 };
 
@@ -150,10 +166,10 @@ class Controller {
   /// With a schedule: whether its end has been reached (the stationary law
   /// holds from then on); false without one.
   bool caught() const noexcept { return memory_.caught; }
-  /// With a schedule: `periods` periods passed without a Step (a real-time
-  /// loop's skipped deadlines): the schedule moves on by as many.
+  /// `periods` periods passed without a Step (a real-time loop's skipped
+  /// deadlines): the schedule and the test signal move on by as many.
   void Skip(std::int64_t periods) noexcept {
-    if (params_.tracking && periods > 0) memory_.period += periods;
+    if (periods > 0) memory_.period += periods;
   }
   /// With a schedule not yet ended: the plan's state of the next Step's
   /// period (what a silent plant is predicted about); null otherwise.
@@ -183,6 +199,7 @@ class Controller {
 
  private:
   const ControllerParams params_;
+  const TestSignal::Periods signal_;  ///< the test signal in whole periods
   // working memory
   ControllerOutput StepTracking(const Measurement& m) noexcept;
   /// the slew and range limits on the law's v: out.u_v, out.saturated
@@ -201,7 +218,7 @@ class Controller {
   struct Memory {
     DerivativeFilter x, th1, th2;
     double last_u_v = 0.0;
-    std::int64_t period = 0;  ///< periods since Reset (the schedule's index)
+    std::int64_t period = 0;  ///< periods since Reset (the schedule's, the test signal's index)
     bool caught = false;      ///< the schedule has ended
   } memory_;
 };
@@ -311,8 +328,10 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   const double th2 = m.in_counts ? (m.positions[2] + zc[2]) * res[2] : m.positions[2];
   const double xd = memory_.x.Step(x), th1d = memory_.th1.Step(th1), th2d = memory_.th2.Step(th2);
   out.estimate << x, th1, th2, xd, th1d, th2d;
-  // the law, the test signal, then the slew and range limits
-  const double v = Law(params_, x, th1, th2, xd, th1d, th2d) + params_.test_signal.VoltageAt(m.t_s);
+  // the law, the test signal of this period, then the slew and range limits
+  const std::int64_t k = memory_.period++;
+  const double v = Law(params_, x, th1, th2, xd, th1d, th2d) +
+                   TestSignal::VoltageAt(k, signal_, params_.test_signal.impulse_amplitude_v);
   Limit(v, out);
   return out;
 }
