@@ -1,5 +1,7 @@
 #include "cpdip/runtime/runner.hpp"
 
+#include "cpdip/control/kalman.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -56,17 +58,11 @@ void RunnerConfig::Validate() const {
 }
 
 void SetPrediction(RunnerConfig& config, const Rig& rig) {
-  const Linearization lin = EulerLagrangeModel(rig).Linearize(Equilibrium::kUpright);
-  // the drive at rest: F = dF/du u + dF/dxd xd (exact for both of its laws)
-  const Actuator drive{rig.actuator};
-  const double per_volt = drive.Force(1.0, 0.0) - drive.Force(0.0, 0.0);
-  const double per_speed = drive.Force(0.0, 1.0) - drive.Force(0.0, 0.0);
-  Eigen::MatrixXd A = lin.A;
-  A.col(3) += lin.B * per_speed;
-  const Eigen::MatrixXd B = lin.B * per_volt;
-  const ZeroOrderHold zoh = DiscretizeZoh(A, B, config.controller.period_s);
-  config.predict_A = zoh.Phi;
-  config.predict_B = zoh.Gamma;
+  // the upright linearisation with the drive folded in, ZOH at Ts (the
+  // Kalman filter's model too)
+  const SampledModel m = SampledUprightModel(rig, config.controller.period_s);
+  config.predict_A = m.Ad;
+  config.predict_B = m.Bd;
 }
 
 void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
