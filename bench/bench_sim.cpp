@@ -10,6 +10,7 @@
 #include "bench_util.hpp"
 #include "cpdip/control/controller.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "cpdip/sim/simulator.hpp"
 #include "plain_from_rig.hpp"
 
 namespace {
@@ -131,12 +132,11 @@ std::vector<std::array<double, 3>> Readings() {
   return y;
 }
 
-// one period of the rig's computer: three eq 32 filters, u = -K (xh - x_ref),
-// the +-10 V limit; the readings move so that nothing is constant-folded
-void BM_ControllerStep(benchmark::State& st) {
-  cpdip::ControllerParams p = cpdip::ControllerParams::FromRig(cpdip::DefaultRig());
-  p.K = cpdip::Preset("fig6").controller.K;
-  cpdip::Controller c(p);
+// one period of the rig's computer on moving readings (so that nothing is
+// constant-folded); with `feed_back`,
+// the command goes back to the controller as the one the plant got (what a
+// model-based estimator predicts with, as StepPeriod tells it)
+void StepLoop(benchmark::State& st, cpdip::Controller& c, bool feed_back) {
   const std::vector<std::array<double, 3>> y = Readings();
   cpdip::Measurement m;
   c.Reset(m);
@@ -146,10 +146,37 @@ void BM_ControllerStep(benchmark::State& st) {
     m.t_s = 1e-3 * static_cast<double>(i);
     m.positions << y[i][0], y[i][1], y[i][2];
     cpdip::ControllerOutput out = c.Step(m);
+    if (feed_back) c.Applied(out.u_v);
     cpdip_bench::Opaque(out.u_v);
   }
 }
+
+// three eq 32 filters, u = -K (xh - x_ref), the +-10 V limit
+void BM_ControllerStep(benchmark::State& st) {
+  cpdip::ControllerParams p = cpdip::ControllerParams::FromRig(cpdip::DefaultRig());
+  p.K = cpdip::Preset("fig6").controller.K;
+  cpdip::Controller c(p);
+  StepLoop(st, c, false);
+}
 BENCHMARK(BM_ControllerStep);
+
+// the same period with a model-based estimator in place of eq 32's filters
+// (issue 29: the Kalman filter's target is at most 2x BM_ControllerStep):
+// the prediction with the applied command, the update, the law, the limit
+void ControllerStepWith(benchmark::State& st, cpdip::EstimatorKind kind) {
+  cpdip::SimulationConfig cfg = cpdip::Preset("fig7");
+  cfg.controller.estimator = kind;
+  cpdip::Controller c(cpdip::EffectiveControllerParams(cfg));
+  StepLoop(st, c, true);
+}
+void BM_KalmanControllerStep(benchmark::State& st) {
+  ControllerStepWith(st, cpdip::EstimatorKind::kKalman);
+}
+BENCHMARK(BM_KalmanControllerStep);
+void BM_EkfControllerStep(benchmark::State& st) {
+  ControllerStepWith(st, cpdip::EstimatorKind::kExtendedKalman);
+}
+BENCHMARK(BM_EkfControllerStep);
 
 // the same period written plainly: three Direct Form II transposed biquads,
 // a six-term dot product, a clamp (the baseline for BM_ControllerStep)

@@ -180,7 +180,7 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CPDIP_ASSET_FILES}
                ${PROJECT_SOURCE_DIR}/cmake/embed.cmake)
   add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
-              docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp
+              docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp docs/estimator_study.cpp
               docs/reproduce.cpp docs/report.cpp docs/codegen.cpp
               docs/kalman.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)

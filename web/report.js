@@ -501,6 +501,35 @@
     });
   }
 
+  // ---- estimators (issue 29) ----
+  function estimatorSection() {
+    const e = data.estimators;
+    const s = section('estimators', "Estimators: eq 32's filters, the Kalman filter and the EKF",
+      `The same gain (eq 31) with each estimator of the state (cpdip study estimator; eq 32's filters estimate the rates, the Kalman filters the positions too): Figs 6-8 as the presets run them, and Fig 7 with its noise's standard deviation 3 and 10 times larger (each Kalman filter designed for the noise it meets). On Fig 7 the Kalman filter's RMS command is ${num(e.fig7_rms_u_ratio, 3)} of the filters'.`);
+    const colors = { filters: '#1f77b4', kalman: '#d62728', ekf: '#2ca02c' };
+    const fig7 = e.cases.filter((c) => c.preset === 'fig7');
+    const groups = e.estimators.map((name) => ({
+      label: name, color: colors[name] || '#555', size: 9,
+      x: fig7.map((c) => c.noise_scale), y: fig7.map((c) => c.results[name].rms_u_v),
+    }));
+    xyChart(s, 'estimators', {
+      title: "Fig 7: RMS of the command against the noise's scale", xLabel: "noise standard deviation (x Fig 7's)", yLabel: 'RMS u (V)',
+      width: Math.min(640, width(s, 640)), height: 320, xRange: [0, 11], yRange: [0, 10.5], groups,
+    });
+    const range = (r) => `${num(r[0], 3)} .. ${num(r[1], 3)}`;
+    const rows = [];
+    for (const c of e.cases) {
+      for (const name of e.estimators) {
+        const r = c.results[name];
+        rows.push([c.case, name, range(r.ranges.x_mm), range(r.ranges.th1_deg), range(r.ranges.th2_deg), range(r.ranges.u_v), num(r.rms_u_v, 3), r.fell ? `fell at ${num(r.fell_at_s, 3)} s` : 'balanced']);
+      }
+    }
+    s.append(table(['case', 'estimator', 'x (mm)', 'th1 (deg)', 'th2 (deg)', 'u (V)', 'RMS u (V)', 'outcome'], rows));
+    const b = e.basin;
+    s.append(el('p', { text: `The basin along Fig 3's ray [${b.ray.join(', ')}] (the largest scale caught; ${b.criterion}): ` +
+      e.estimators.map((name) => `${name} ${num(b.results[name].radius, 3)}`).join(', ') + '.' }));
+  }
+
   // ---- identification ----
   function identificationSection() {
     const s = section('identification', 'Free-swing identification (Section 2.3, eq 24)',
@@ -643,7 +672,7 @@
     header.append(el('p', { class: 'lead', text: `${data.reproduce.paper}. ${data.version}. Figures are numbered as in the paper where it has one.` }));
     header.append(toc);
     main.textContent = '';
-    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, identificationSection, animationSection, reproduceSection];
+    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, estimatorSection, identificationSection, animationSection, reproduceSection];
     for (const step of steps) {
       try {
         step();

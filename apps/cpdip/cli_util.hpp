@@ -15,6 +15,10 @@
 #include "cpdip/model/rig.hpp"
 #include "cpdip/numerics/spectral.hpp"
 
+namespace CLI {
+class App;
+}
+
 namespace cpdip::cli {
 
 // the documents both fronts emit (the program and the Python module)
@@ -36,7 +40,9 @@ void SetRigOption(Scenario& scenario, const std::string& path);
 /// false: none); InputError naming the option otherwise.
 Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
-                         bool duration_given, bool ideal);
+                         bool duration_given, bool ideal, const std::string& estimator = "");
+/// --estimator filters|kalman|ekf on a command that runs the controller
+void AddEstimatorOption(CLI::App* command, std::string& estimator);
 
 /// "cpdip 0.1.0 (revision 2fa56b2c1d3e)": the version and the git revision
 /// the program was built from (`cpdip --version`, the runtime log's header).

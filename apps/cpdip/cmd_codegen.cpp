@@ -18,7 +18,7 @@ namespace cpdip::cli {
 namespace {
 
 struct CodegenOptions {
-  std::string scenario, preset, params, precision = "double", name = "cpdip_ctl", out;
+  std::string scenario, preset, params, precision = "double", name = "cpdip_ctl", out, estimator;
   bool json = false;
 };
 
@@ -31,7 +31,7 @@ void WriteFile(const std::filesystem::path& path, const std::string& text) {
 
 void RunCodegenController(const CodegenOptions& o) {
   codegen::ValidatePrefix(o.name);
-  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false);
+  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator);
   if (!o.params.empty()) SetRigOption(s, o.params);
   // the command that gives this code again, from the options (not argv: the
   // same inputs always print the same line)
@@ -39,6 +39,7 @@ void RunCodegenController(const CodegenOptions& o) {
   if (!o.scenario.empty()) command += " " + o.scenario;
   if (!o.preset.empty()) command += " --preset " + o.preset;
   if (!o.params.empty()) command += " --params " + o.params;
+  if (!o.estimator.empty()) command += " --estimator " + o.estimator;
   command += " --precision " + o.precision + " --name " + o.name + " --out " + o.out;
   const codegen::ControllerSpec spec = CodegenSpecFor(s, o.params, command, VersionText());
   const codegen::GeneratedController g = codegen::GenerateController(
@@ -84,6 +85,7 @@ void AddCodegenCommand(CLI::App& app) {
       "latched trip (and a swing-up's plan and gains as tables)");
   c->add_option("scenario", o.scenario, "scenario file (TOML); default the fig6 preset");
   c->add_option("--preset", o.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
+  AddEstimatorOption(c, o.estimator);
   c->add_option("--params", o.params, "rig file (TOML): its encoders, filters and drive");
   c->add_option("--precision", o.precision,
                 "double (bit for bit the C++ controller) or float (a single-precision FPU)")

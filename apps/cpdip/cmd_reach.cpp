@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 
 // what every one of the three commands takes
 struct Common {
-  std::string scenario, preset, params, gain, out;
+  std::string scenario, preset, params, gain, out, estimator;
   bool ideal = false, json = false;
   int threads = 0;
   double horizon_s = 10.0, fall_deg = 90.0, settle_deg = 1.0, settle_cart_m = 0.05;
@@ -41,6 +41,7 @@ void AddCommon(CLI::App* c, Common& o) {
   c->add_flag("--ideal", o.ideal,
               "the ideal loop: exact full-state feedback, no saturation, no rail; otherwise the "
               "scenario's signal chain, +-10 V and rail");
+  AddEstimatorOption(c, o.estimator);
   o.horizon_option = c->add_option(
       "--horizon", o.horizon_s,
       "the criterion's T: judged at this time, s (default 10; a swing-up: its plan + 5 s)");
@@ -67,7 +68,8 @@ Criterion MakeCriterion(const Common& o) {
 using docs::ReachSetup;
 
 ReachSetup Prepare(const Common& o) {
-  Scenario scenario = ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal);
+  Scenario scenario =
+      ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal, o.estimator);
   if (!o.params.empty()) SetRigOption(scenario, o.params);
   ReachSetup p = docs::PrepareReach(std::move(scenario), MakeCriterion(o),
                                     o.horizon_option && o.horizon_option->count() > 0);

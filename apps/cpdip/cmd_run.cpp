@@ -50,7 +50,7 @@ void InstallStopHandlers() {
 
 struct RunOptions {
   LiveRequest live;
-  std::string scenario, preset, params, plant = "sim", log, arm;
+  std::string scenario, preset, params, plant = "sim", log, arm, estimator;
   double duration_s = 0.0;  // the scenario's unless given
   double arm_window_deg = 5.0;
   int max_overruns = 20, silence_limit = 20, priority = 80, cpu = -1;
@@ -60,7 +60,7 @@ struct RunOptions {
 void RunRun(const RunOptions& o, const CLI::App& app) {
   docs::RunRequest rq;
   rq.scenario = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                app.count("--duration") > 0, false);
+                                app.count("--duration") > 0, false, o.estimator);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
     SetRigOption(rq.scenario, o.params);
@@ -333,6 +333,7 @@ void AddRunCommands(CLI::App& app) {
                 "rig parameter file (TOML), over the scenario's rig: the simulated rig's "
                 "physics, and for any plant the encoders, filters and voltage limit");
   r->add_option("--plant", ro.plant, "sim (in process, default) or udp://HOST:PORT");
+  AddEstimatorOption(r, ro.estimator);
   r->add_option("--duration", ro.duration_s, "length of the run, s (default the scenario's)");
   r->add_option("--log", ro.log, "the crash-safe log to write (cpdip log check|recover|export)");
   r->add_option("--arm", ro.arm,

@@ -22,7 +22,7 @@ namespace cpdip::cli {
 
 Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
-                         bool duration_given, bool ideal) {
+                         bool duration_given, bool ideal, const std::string& estimator) {
   if (!file.empty() && !preset.empty()) {
     throw InputError("give a scenario file or --preset, not both");
   }
@@ -33,8 +33,22 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
   if (!x0.empty()) o.x0 = Eigen::Map<const State>(ParseNumberList("--x0", x0, 6).data());
   if (duration_given) o.duration_s = duration;
   o.ideal = ideal;
+  if (!estimator.empty()) {
+    o.estimator = ParseEstimatorKind(estimator);
+    if (!o.estimator) {
+      throw InputError(fmt::format(
+          "--estimator {}: expected filters (eq 32's, the paper's), kalman or ekf", estimator));
+    }
+  }
   ApplyOverrides(s, o);
   return s;
+}
+
+void AddEstimatorOption(CLI::App* command, std::string& estimator) {
+  command->add_option("--estimator", estimator,
+                      "the controller's estimator: filters (eq 32's, default), kalman (the "
+                      "steady-state Kalman filter) or ekf (extended, on the nonlinear model); "
+                      "docs/estimation.md");
 }
 
 namespace {
@@ -51,6 +65,7 @@ struct SimulateOptions {
   bool json = false;
   LiveRequest live;
   double speed = 1.0;
+  std::string estimator;
 };
 
 // the live view's record of one simulated period
@@ -74,7 +89,7 @@ runlog::CycleRecord LiveRecord(const PeriodView& v) {
 
 void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,
-                               app.count("--duration") > 0, o.ideal);
+                               app.count("--duration") > 0, o.ideal, o.estimator);
   if (!o.params.empty()) {
     // the rig file's physics, sensors and drive under the scenario's gain
     SetRigOption(s, o.params);
@@ -162,6 +177,7 @@ struct BatchOptions {
   std::string scenario, preset, th1 = "-0.1:0.1:5", th2 = "-0.1:0.1:5", gains, out;
   double duration_s = 0.0;
   int threads = 0;
+  std::string estimator;
   bool ideal = false, json = false;
 };
 
@@ -182,7 +198,7 @@ std::vector<double> Range(const std::string& option, const std::string& text) {
 
 void RunBatch(const BatchOptions& o, const CLI::App& app) {
   const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                        app.count("--duration") > 0, o.ideal);
+                                        app.count("--duration") > 0, o.ideal, o.estimator);
   Scenario with_rig = base;
   if (!o.params.empty()) SetRigOption(with_rig, o.params);
   std::vector<Gain> gains = {base.config.controller.K};
@@ -329,6 +345,7 @@ void AddSimulateCommands(CLI::App& app) {
   s->add_option("--duration", opt.duration_s, "length of the run, s");
   s->add_flag("--ideal", opt.ideal,
               "exact full-state feedback: no sensors, filters, saturation, disturbance");
+  AddEstimatorOption(s, opt.estimator);
   s->add_option("--out", opt.out, "write DIR/trajectory.csv and DIR/summary.json");
   s->add_flag("--json", opt.json, "the summary as JSON on stdout");
   AddLiveOptions(s, opt.live);
@@ -348,6 +365,7 @@ void AddSimulateCommands(CLI::App& app) {
   c->add_option("--duration", b.duration_s, "length of each run, s");
   c->add_option("--threads", b.threads, "threads (default 0: all cores)");
   c->add_flag("--ideal", b.ideal, "exact full-state feedback");
+  AddEstimatorOption(c, b.estimator);
   c->add_option("--out", b.out, "write one CSV row per run here");
   c->add_flag("--json", b.json, "all runs as JSON on stdout");
   c->callback([c] { RunBatch(b, *c); });

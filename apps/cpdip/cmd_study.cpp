@@ -58,6 +58,15 @@ void RunStudy(const StudyOptions& o) {
   std::cout << DriveStudySummary(j);
 }
 
+void RunEstimatorStudy(const StudyOptions& o) {
+  const nlohmann::json j = EstimatorStudy(LoadRigOption(o.params));
+  if (o.json) {
+    EmitJson(j);
+    return;
+  }
+  std::cout << EstimatorStudyText(j);
+}
+
 }  // namespace
 
 void AddStudyCommand(CLI::App& app) {
@@ -68,6 +77,15 @@ void AddStudyCommand(CLI::App& app) {
   d->add_option("--params", opt.params, "rig file (TOML); the built-in rig when absent");
   d->add_flag("--json", opt.json, "{\"rows\": [...], \"chosen\": {...}} as JSON");
   d->callback([] { RunStudy(opt); });
+  static StudyOptions est;
+  CLI::App* e = s->add_subcommand(
+      "estimator",
+      "Eq 32's filters beside the Kalman filter and the EKF: Figs 6-8, fig7-literal, Fig 7 at 1x, "
+      "3x and 10x its noise, the basin along Fig 3's ray");
+  e->add_option("--params", est.params, "rig file (TOML); the built-in rig when absent");
+  e->add_flag("--json", est.json,
+              "{\"estimators\", \"cases\": [...], \"basin\", \"fig7_rms_u_ratio\"} as JSON");
+  e->callback([] { RunEstimatorStudy(est); });
   s->require_subcommand(1);
 }
 

@@ -75,6 +75,8 @@ class Plants {
     for (int i = 0; i < n_; ++i) {
       const double v = std::clamp(u[i], -max_voltage_, max_voltage_);
       plants_[static_cast<std::size_t>(i)]->Write(v);
+      // what the plant got: a Kalman estimator's next prediction (as StepPeriod)
+      if (auto& est = estimators_[static_cast<std::size_t>(i)]) est->Applied(v);
     }
     if (lockstep_) {
       std::array<SimulatedPlant*, SimulatedPlant::kLockstepLanes> lane{};

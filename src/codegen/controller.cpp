@@ -108,6 +108,13 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
         "reads no encoders, so there is no controller for a board; expected a scenario with "
         "the rig's sensors");
   }
+  if (c.estimator == EstimatorKind::kExtendedKalman) {
+    throw InputError(
+        "codegen: the ekf estimator is not generated: it needs sin and cos (the generated code "
+        "has no libm) and a 6x6 covariance update each period; expected --estimator filters or "
+        "kalman");
+  }
+  const bool kalman = c.estimator == EstimatorKind::kKalman;
   const Literal lit{precision};
   const bool dbl = precision == Precision::kDouble;
   const std::string P = prefix, U = Upper(prefix);
@@ -207,7 +214,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   h += "/* The working memory: the caller owns it (one per controller), nothing else is kept. */\n";
   h += fmt::format(
       "typedef struct {{\n"
-      "  {0} s1[3], s2[3];  /* eq 32 filters' delay states: cart, link 1, link 2 */\n"
+      "{3}"
       "  {0} last_u_v;      /* the last command after its limits, V */\n"
       "  uint64_t period;   /* the plan's or the test signal's period index */\n"
       "  uint64_t steps;    /* periods stepped since reset */\n"
@@ -219,7 +226,14 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "  {0} trip_limit;    /* the limit it passed */\n"
       "  uint64_t trip_period; /* the period of the trip (0: the first after reset) */\n"
       "}} {2}_state;\n\n",
-      real, U, P);
+      real, U, P,
+      kalman ? fmt::format("  {0} xh[6];        /* the Kalman filter's estimate x_k|k, SI */\n"
+                           "  {0} applied_u_v;   /* the command the drive got last period, V */\n"
+                           "  int fresh;         /* the next step is the first after reset */\n",
+                           real)
+             : fmt::format("  {0} s1[3], s2[3];  /* eq 32 filters' delay states: cart, link 1, "
+                           "link 2 */\n",
+                           real));
   h += fmt::format(
       "/* One period's answer. */\n"
       "typedef struct {{\n"
@@ -232,7 +246,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "}} {1}_output;\n\n",
       real, P);
   h += fmt::format(
-      "/* Switch-on: the filters at rest on these counts (as if the rig had stood there\n"
+      "/* Switch-on: the estimate at rest on these counts (as if the rig had stood there\n"
       " * forever), the last command 0 V, the supervisor disarmed. counts: cart, link 1,\n"
       " * link 2 since power-up, x4 quadrature (docs/protocol.md). */\n"
       "void {0}_reset({0}_state *s, const int32_t counts[3]);\n"
@@ -285,7 +299,41 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "static const int64_t {}_zero_counts[3] = {{{}, {}, {}}};\n",
       Safe(rig), P, std::llround(c.zero_counts[0]), std::llround(c.zero_counts[1]),
       std::llround(c.zero_counts[2]));
-  {
+  if (kalman) {
+    // the Controller's own numbers (Controller::LinearOf)
+    const Controller::Linear k = Controller::LinearOf(c);
+    std::array<double, 36> m{};
+    std::array<double, 18> lv{};
+    std::array<double, 6> n{}, gx{};
+    std::array<double, 3> gy{};
+    std::copy(k.m, k.m + 36, m.begin());
+    std::copy(k.l, k.l + 18, lv.begin());
+    std::copy(k.n, k.n + 6, n.begin());
+    std::copy(k.gx, k.gx + 6, gx.begin());
+    std::copy(k.gy, k.gy + 3, gy.begin());
+    o += fmt::format(
+        "/* The steady-state Kalman filter of {}'s upright linearisation sampled with a\n"
+        " * zero-order hold at Ts (control/kalman.hpp; `cpdip kalman` prints its design):\n"
+        " * x_k|k = M x_k-1|k-1 + L y_k + N u_k-1, M = (I - L C) Ad, N = (I - L C) Bd, C = [I3 "
+        "0],\n"
+        " * u_k-1 the command the drive got. Column-major: M[6 j + i] = M(i, j). Units: M and L\n"
+        " * map SI to SI; N in SI per V. */\n",
+        Safe(rig));
+    arr(P + "_kf_m", m, 36, "M = (I - L C) Ad");
+    arr(P + "_kf_l", lv, 18, "L, the measurement update's gain");
+    arr(P + "_kf_n", n, 6, "N = (I - L C) Bd, per V");
+    if (!plan) {
+      // (with a plan the law is the plan's or, once caught, Law on the estimate)
+      o += "/* the law on the update, -K (x_k|k - x_ref) = gx x_k-1|k-1 + gy y_k + gu u_k-1 + c:\n"
+           " * gx = -K M, gy = -K L, gu = -K N, c = K x_ref (Controller::KalmanLaw) */\n";
+      arr(P + "_kf_gx", gx, 6, "gx = -K M, V per SI unit");
+      arr(P + "_kf_gy", gy, 3, "gy = -K L, V per m, rad, rad");
+      o += fmt::format("static const {} {}_kf_gu = {}; /* gu = -K N: {} */\n", real, P, lit(k.gu),
+                       lit.Decimal(k.gu));
+      o += fmt::format("static const {} {}_kf_c = {}; /* c = K x_ref, V: {} */\n", real, P,
+                       lit(k.c), lit.Decimal(k.c));
+    }
+  } else {
     std::array<double, 3> b0{}, b2{}, a1{}, a2{};
     for (int i = 0; i < 3; ++i) {
       b0[i] = filters[i].b0();
@@ -406,15 +454,16 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "/* false for an infinity and for NaN (no isfinite: no libm) */\n"
       "static int {1}_finite({0} v) {{ return v - v == {2}; }}\n\n",
       real, P, zero);
-  o += fmt::format(
-      "/* eq 32's filter i, direct form II transposed (DerivativeFilter::Step) */\n"
-      "static {0} {1}_filter({1}_state *s, int i, {0} u) {{\n"
-      "  const {0} y = {1}_b0[i] * u + s->s1[i];\n"
-      "  s->s1[i] = -{1}_a1[i] * y + s->s2[i];\n"
-      "  s->s2[i] = {1}_b2[i] * u - {1}_a2[i] * y;\n"
-      "  return y;\n"
-      "}}\n\n",
-      real, P);
+  if (!kalman)
+    o += fmt::format(
+        "/* eq 32's filter i, direct form II transposed (DerivativeFilter::Step) */\n"
+        "static {0} {1}_filter({1}_state *s, int i, {0} u) {{\n"
+        "  const {0} y = {1}_b0[i] * u + s->s1[i];\n"
+        "  s->s1[i] = -{1}_a1[i] * y + s->s2[i];\n"
+        "  s->s2[i] = {1}_b2[i] * u - {1}_a2[i] * y;\n"
+        "  return y;\n"
+        "}}\n\n",
+        real, P);
   o += fmt::format(
       "/* counts to m or rad: (counts + zero) * resolution, the sum exact in integers */\n"
       "static {0} {1}_position(const int32_t counts[3], int i) {{\n"
@@ -422,16 +471,26 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "}}\n\n",
       real, P);
   o += fmt::format("void {0}_reset({0}_state *s, const int32_t counts[3]) {{\n  int i;\n", P);
-  o += "  for (i = 0; i < 3; ++i) {\n";
-  if (plan && plan->filter_tracking_error) {
-    o += fmt::format("    const {0} y = {1}_position(counts, i) - {1}_plan_x[0][i];\n", real, P);
+  if (kalman) {
+    o += fmt::format(
+        "  /* at rest on the readings (the first step takes its own) */\n"
+        "  for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? {0}_position(counts, i) : {1};\n"
+        "  s->applied_u_v = {1};\n  s->fresh = 1;\n",
+        P, zero);
   } else {
-    o += fmt::format("    const {0} y = {1}_position(counts, i);\n", real, P);
+    o += "  for (i = 0; i < 3; ++i) {\n";
+    if (plan && plan->filter_tracking_error) {
+      o += fmt::format("    const {0} y = {1}_position(counts, i) - {1}_plan_x[0][i];\n", real, P);
+    } else {
+      o += fmt::format("    const {0} y = {1}_position(counts, i);\n", real, P);
+    }
+    o += fmt::format(
+        "    /* at rest on y: s1 = s2 = b2 y */\n"
+        "    s->s1[i] = s->s2[i] = {0}_b2[i] * y;\n"
+        "  }}\n",
+        P);
   }
   o += fmt::format(
-      "    /* at rest on y: s1 = s2 = b2 y */\n"
-      "    s->s1[i] = s->s2[i] = {0}_b2[i] * y;\n"
-      "  }}\n"
       "  s->last_u_v = {1};\n  s->period = 0u;\n  s->steps = 0u;\n  s->caught = 0;\n"
       "  s->mode = {2}_DISARMED;\n  s->trip = {2}_TRIP_NONE;\n  s->trip_coordinate = -1;\n"
       "  s->trip_value = s->trip_limit = {1};\n  s->trip_period = 0u;\n}}\n\n",
@@ -484,7 +543,54 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "  e[0] = {0}_position(counts, 0);\n  e[1] = {0}_position(counts, 1);\n"
       "  e[2] = {0}_position(counts, 2);\n",
       P);
-  if (plan && plan->filter_tracking_error) {
+  // the stationary law, Controller::Law's order
+  const std::string law = fmt::format(
+      "-((({0}_K[4] * (e[4] - {0}_x_ref[4]) + {0}_K[2] * (e[2] - {0}_x_ref[2])) +\n"
+      "          {0}_K[0] * (e[0] - {0}_x_ref[0])) +\n"
+      "         (({0}_K[5] * (e[5] - {0}_x_ref[5]) + {0}_K[3] * (e[3] - {0}_x_ref[3])) +\n"
+      "          {0}_K[1] * (e[1] - {0}_x_ref[1])))",
+      P);
+  if (kalman) {
+    o += fmt::format(
+        "  if (s->fresh) {{\n"
+        "    /* the first period: at rest on the readings */\n"
+        "    s->fresh = 0;\n"
+        "    for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? e[i] : {1};\n"
+        "{3}"
+        "  }} else {{\n"
+        "    {2} a[6], b[6];\n"
+        "    const {2} *x = s->xh, u0 = s->applied_u_v;\n"
+        "{4}"
+        "    /* the update in the C++'s order (Controller::KalmanUpdate) */\n"
+        "    for (i = 0; i < 6; ++i) {{\n"
+        "      a[i] = (({0}_kf_l[i] * e[0] + {0}_kf_l[6 + i] * e[1]) + {0}_kf_l[12 + i] * e[2]) +\n"
+        "             (({0}_kf_m[i] * x[0] + {0}_kf_m[6 + i] * x[1]) + {0}_kf_m[12 + i] * x[2]);\n"
+        "    }}\n"
+        "    for (i = 0; i < 6; ++i)\n"
+        "      b[i] = ({0}_kf_m[18 + i] * x[3] + {0}_kf_m[24 + i] * x[4]) + {0}_kf_m[30 + i] * "
+        "x[5];\n"
+        "    for (i = 0; i < 6; ++i) s->xh[i] = (a[i] + b[i]) + {0}_kf_n[i] * u0;\n"
+        "  }}\n"
+        "  for (i = 0; i < 6; ++i) e[i] = s->xh[i];\n",
+        P, zero, real,
+        plan ? std::string()
+             : fmt::format("    for (i = 0; i < 6; ++i) e[i] = s->xh[i];\n"
+                           "    /* the law u = -K (xh - x_ref), its terms summed as the C++'s */\n"
+                           "    v = {};\n",
+                           law),
+        plan ? std::string()
+             : fmt::format(
+                   "    /* the law folded into the update, before it (Controller::KalmanLaw) */\n"
+                   "    v = ((((({0}_kf_c + {0}_kf_gy[0] * e[0]) + {0}_kf_gy[1] * e[1]) + "
+                   "{0}_kf_gy[2] "
+                   "* e[2]) +\n"
+                   "         (({0}_kf_gx[0] * x[0] + {0}_kf_gx[1] * x[1]) + {0}_kf_gx[2] * x[2])) "
+                   "+\n"
+                   "         (({0}_kf_gx[3] * x[3] + {0}_kf_gx[4] * x[4]) + {0}_kf_gx[5] * x[5])) "
+                   "+\n"
+                   "        {0}_kf_gu * u0;\n",
+                   P));
+  } else if (plan && plan->filter_tracking_error) {
     o += fmt::format(
         "  e[3] = r[3] + {0}_filter(s, 0, e[0] - r[0]);\n"
         "  e[4] = r[4] + {0}_filter(s, 1, e[1] - r[1]);\n"
@@ -496,13 +602,6 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
         "  e[5] = {0}_filter(s, 2, e[2]);\n",
         P);
   }
-  // the stationary law, Controller::Law's order
-  const std::string law = fmt::format(
-      "-((({0}_K[4] * (e[4] - {0}_x_ref[4]) + {0}_K[2] * (e[2] - {0}_x_ref[2])) +\n"
-      "          {0}_K[0] * (e[0] - {0}_x_ref[0])) +\n"
-      "         (({0}_K[5] * (e[5] - {0}_x_ref[5]) + {0}_K[3] * (e[3] - {0}_x_ref[3])) +\n"
-      "          {0}_K[1] * (e[1] - {0}_x_ref[1])))",
-      P);
   if (plan) {
     o += fmt::format(
         "  out->planned = 0;\n"
@@ -519,8 +618,10 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
         "  }}\n",
         P, law, real);
   } else {
-    o += "  /* the law u = -K (xh - x_ref), its terms summed as the C++ sums them */\n";
-    o += fmt::format("  v = {}\n", law + ";");
+    if (!kalman) {
+      o += "  /* the law u = -K (xh - x_ref), its terms summed as the C++ sums them */\n";
+      o += fmt::format("  v = {}\n", law + ";");
+    }
     if (has_signal) {
       o += fmt::format(
           "  /* plus the test signal (0 V outside its impulses: the sum as the C++'s) */\n"
@@ -625,8 +726,12 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
   }
   o += fmt::format(
       "    if (ok) {{\n      s->mode = {0}_RUNNING;\n      out->u_v = u;\n    }}\n  }}\n"
+      "{1}"
       "  out->mode = s->mode;\n  out->trip = s->trip;\n}}\n",
-      U);
+      U,
+      kalman ? "  /* what the drive got: the next period's prediction (Controller::Applied) */\n"
+               "  s->applied_u_v = out->u_v;\n"
+             : "");
   return g;
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -105,7 +106,25 @@ void ControllerParams::Validate() const {
         "controller: test signal: amplitude and start must be finite, period > 0, width >= 0");
   }
   if (tracking) tracking->Validate(period_s);
-  if (full_state) return;  // no filters to check
+  if (full_state) return;  // no filters or estimator to check
+  if (estimator != EstimatorKind::kFilters) {
+    const EstimatorModel* e = estimator_model.get();
+    if (e == nullptr) {
+      throw InputError(fmt::format(
+          "controller: the {} estimator needs its model (Ad, Bd, L): expected estimator_model set",
+          ToString(estimator)));
+    }
+    if (!e->Ad.allFinite() || !e->Bd.allFinite() || !e->L.allFinite()) {
+      throw InputError(fmt::format("controller: the {} estimator's Ad, Bd and L must be finite",
+                                   ToString(estimator)));
+    }
+    if (estimator == EstimatorKind::kExtendedKalman &&
+        (e->model == nullptr || !e->W.allFinite() || !e->V.allFinite() || !e->P0.allFinite())) {
+      throw InputError(
+          "controller: the ekf estimator needs the nonlinear model and finite W, V and P0");
+    }
+    return;  // the filters are not used
+  }
   const double nyquist = 0.5 / period_s;
   const auto cutoff = [&](double fc, const char* which) {
     if (!(fc > 0.0) || !std::isfinite(fc)) {
@@ -139,9 +158,128 @@ DerivativeFilter MakeFilter(const ControllerParams& p, double cutoff_hz) {
 }
 }  // namespace
 
+std::string_view ToString(EstimatorKind kind) {
+  switch (kind) {
+    case EstimatorKind::kFilters:
+      return "filters";
+    case EstimatorKind::kKalman:
+      return "kalman";
+    case EstimatorKind::kExtendedKalman:
+      return "ekf";
+  }
+  return "?";
+}
+
+std::optional<EstimatorKind> ParseEstimatorKind(std::string_view name) {
+  for (EstimatorKind k :
+       {EstimatorKind::kFilters, EstimatorKind::kKalman, EstimatorKind::kExtendedKalman}) {
+    if (name == ToString(k)) return k;
+  }
+  return std::nullopt;
+}
+
+Controller::Linear Controller::LinearOf(const ControllerParams& p) {
+  Controller::Linear l;
+  if (p.estimator_model == nullptr) return l;
+  const EstimatorModel& e = *p.estimator_model;
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 6; ++i) l.ad[6 * j + i] = e.Ad(i, j);
+  }
+  for (int i = 0; i < 6; ++i) l.bd[i] = e.Bd[i];
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 6; ++i) l.l[6 * j + i] = e.L(i, j);
+  }
+  Eigen::Matrix<double, 6, 6> ILC = Eigen::Matrix<double, 6, 6>::Identity();
+  ILC.leftCols<3>() -= e.L;
+  const Eigen::Matrix<double, 6, 6> M = ILC * e.Ad;
+  const Eigen::Matrix<double, 6, 1> N = ILC * e.Bd;
+  for (int j = 0; j < 6; ++j) {
+    for (int i = 0; i < 6; ++i) l.m[6 * j + i] = M(i, j);
+  }
+  for (int i = 0; i < 6; ++i) l.n[i] = N[i];
+  const Eigen::Matrix<double, 1, 6> gx = -p.K * M;
+  const Eigen::Matrix<double, 1, 3> gy = -p.K * e.L;
+  for (int i = 0; i < 6; ++i) l.gx[i] = gx[i];
+  for (int i = 0; i < 3; ++i) l.gy[i] = gy[i];
+  l.gu = -(p.K * N)(0, 0);
+  l.c = (p.K * p.x_ref)(0, 0);
+  return l;
+}
+
+namespace {
+// the EKF's prediction: one classical RK4 step of the model over the period
+// under the held command, the drive's force evaluated at each stage (the
+// speed mode's depends on the cart's speed)
+State EkfStep(const EstimatorModel& e, const State& x, double u, double h) noexcept {
+  const auto f = [&](const State& s) { return e.model->Derivative(s, e.actuator.Force(u, s[3])); };
+  const State k1 = f(x);
+  const State k2 = f(x + 0.5 * h * k1);
+  const State k3 = f(x + 0.5 * h * k2);
+  const State k4 = f(x + h * k3);
+  return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+}  // namespace
+
+void Controller::EkfUpdate(double y0, double y1, double y2, double* out) noexcept {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  const EstimatorModel& e = *params_.estimator_model;
+  const double u = memory_.applied_u_v, h = params_.period_s;
+  const State x = Eigen::Map<const State>(memory_.xh);
+  const State xp = EkfStep(e, x, u, h);
+  // the step's Jacobian by forward differences (steps ~1e-7 of each
+  // coordinate: the truncation and the round-off then both near 1e-8 of F)
+  Matrix6 F;
+  for (int j = 0; j < 6; ++j) {
+    const double d = 1e-7 * std::max(1.0, std::abs(x[j]));
+    State xj = x;
+    xj[j] += d;
+    F.col(j) = (EkfStep(e, xj, u, h) - xp) / d;
+  }
+  const Matrix6 Pp = F * memory_.P * F.transpose() + e.W;
+  const Eigen::Matrix3d S = Pp.topLeftCorner<3, 3>() + e.V;
+  // K = Pp C^T S^-1, S symmetric positive definite
+  const Eigen::LLT<Eigen::Matrix3d> llt(S);
+  const Eigen::Matrix<double, 6, 3> K = llt.solve(Pp.leftCols<3>().transpose()).transpose();
+  const Eigen::Vector3d r(y0 - xp[0], y1 - xp[1], y2 - xp[2]);
+  State xn = xp + K * r;
+  Matrix6 IKC = Matrix6::Identity();
+  IKC.leftCols<3>() -= K;
+  Matrix6 P = IKC * Pp * IKC.transpose() + K * e.V * K.transpose();  // Joseph form
+  P = 0.5 * (P + P.transpose()).eval();
+  if (llt.info() != Eigen::Success || !xn.allFinite() || !P.allFinite()) {
+    // a reading the model cannot follow: keep the prediction's numbers out of
+    // the law (the supervisor trips on the non-finite estimate)
+    xn.setConstant(std::numeric_limits<double>::quiet_NaN());
+  } else {
+    memory_.P = P;
+  }
+  for (int i = 0; i < 6; ++i) memory_.xh[i] = out[i] = xn[i];
+}
+
+void Controller::Skip(std::int64_t periods) noexcept {
+  if (periods <= 0) return;
+  memory_.period += periods;
+  if (params_.full_state || params_.estimator == EstimatorKind::kFilters || memory_.fresh) return;
+  const std::int64_t n = std::min(periods, kMaxSkipPredicted);
+  for (std::int64_t k = 0; k < n; ++k) {
+    if (params_.estimator == EstimatorKind::kKalman) {
+      double p[6];
+      KalmanPredict(p);
+      for (int i = 0; i < 6; ++i) memory_.xh[i] = p[i];
+    } else {
+      const EstimatorModel& e = *params_.estimator_model;
+      const State x = Eigen::Map<const State>(memory_.xh);
+      const State xp = EkfStep(e, x, memory_.applied_u_v, params_.period_s);
+      for (int i = 0; i < 6; ++i) memory_.xh[i] = xp[i];
+      memory_.P += e.W;  // (the Jacobian's growth left out: the skip is short)
+    }
+  }
+}
+
 Controller::Controller(const ControllerParams& params)
     : params_(Validated(params)),
       signal_(params_.test_signal.InPeriods(params_.period_s)),
+      linear_(LinearOf(params_)),
       memory_{MakeFilter(params_, params_.filters.cart_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz),
               MakeFilter(params_, params_.filters.link_cutoff_hz), 0.0} {}

@@ -1,6 +1,7 @@
 #include "cpdip/control/kalman.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
@@ -97,6 +98,40 @@ Eigen::Matrix<double, 6, 1> DefaultProcessNoise(double period_s) {
 Eigen::Vector3d DefaultMeasurementNoise(const Rig& rig, const Eigen::Vector3d& noise_variance) {
   const Eigen::Vector3d res = ControllerParams::FromRig(rig).resolution;
   return noise_variance + res.cwiseProduct(res) / 12.0;
+}
+
+EstimatorModel DesignEstimatorModel(const Rig& rig, double period_s, EstimatorKind kind,
+                                    const std::optional<Eigen::Matrix<double, 6, 1>>& process_noise,
+                                    const Eigen::Vector3d& measurement_noise) {
+  const Eigen::Matrix<double, 6, 1> w = process_noise.value_or(DefaultProcessNoise(period_s));
+  if (!(w.array() >= 0.0).all() || !w.allFinite() || !(measurement_noise.array() > 0.0).all() ||
+      !measurement_noise.allFinite()) {
+    throw InputError(fmt::format(
+        "estimator: process noise [{}] and measurement noise [{}]: expected finite variances, "
+        "W >= 0 and V > 0",
+        fmt::join(w, ", "), fmt::join(measurement_noise, ", ")));
+  }
+  const SampledModel m = SampledUprightModel(rig, period_s);
+  KalmanDesign d;
+  try {
+    d = DiscreteKalman(m.Ad, m.Bd, m.C, w.asDiagonal().toDenseMatrix(),
+                       measurement_noise.asDiagonal().toDenseMatrix(), period_s);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("estimator: the {} estimator of rig '{}' at {} s: {}",
+                                 ToString(kind), rig.name, period_s, e.what()));
+  }
+  EstimatorModel e;
+  e.Ad = d.Ad;
+  e.Bd = d.Bd;
+  e.L = d.L;
+  if (kind == EstimatorKind::kExtendedKalman) {
+    e.model = std::make_shared<const EulerLagrangeModel>(rig);
+    e.actuator = rig.actuator;
+    e.W = d.W;
+    e.V = d.V;
+    e.P0 = d.P_posterior;
+  }
+  return e;
 }
 
 LqgAnalysis AnalyseLqg(const KalmanDesign& f, const Gain& K) {

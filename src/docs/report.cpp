@@ -26,6 +26,7 @@
 #include "cpdip/docs/report.hpp"
 #include "cpdip/docs/reproduce.hpp"
 #include "cpdip/docs/simulation.hpp"
+#include "cpdip/docs/study.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/csv_table.hpp"
@@ -392,6 +393,7 @@ ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int b
   data["experiments"] = Experiments(rig, dir, files);
   data["frequency"] = Frequency(rig);
   data["basin"] = Basin(rig, basin_grid, dir, files);
+  data["estimators"] = EstimatorStudy(rig);
   data["identification"] = Identification(rig, dir, files);
   data["decimation"] = {{"method", "minmax"},
                         {"buckets", kReportBuckets},

@@ -19,6 +19,7 @@
 #include <sstream>
 
 #include "cpdip/control/design.hpp"
+#include "cpdip/control/kalman.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
@@ -135,6 +136,7 @@ ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::stri
 
 constexpr std::array<std::string_view, 2> kEstimators = {"filters", "tracking-error"};
 constexpr std::array<std::string_view, 1> kFrom = {"down"};
+constexpr std::array<std::string_view, 3> kEstimatorKinds = {"ekf", "filters", "kalman"};
 
 std::vector<ScenarioField> MakeSchema() {
   std::vector<ScenarioField> t;
@@ -497,6 +499,63 @@ std::vector<ScenarioField> MakeSchema() {
     t.push_back(f);
   }
 
+  // [estimator]
+  {
+    ScenarioField f = Field("estimator", "kind", "",
+                            "the controller's estimator: \"filters\" (eq 32's, the paper's), "
+                            "\"kalman\" (the steady-state Kalman filter of the sampled upright "
+                            "model) or \"ekf\" (an extended Kalman filter on the nonlinear model)",
+                            Kind::kChoice);
+    f.choices = kEstimatorKinds;
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      return V(std::string(ToString(s.config.controller.estimator)));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.estimator = *ParseEstimatorKind(std::get<std::string>(v));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Vector("estimator", "process_noise", "m^2, rad^2, rad^2, (m/s)^2, (rad/s)^2",
+                             "the Kalman filters' W diagonal: the state's variance added per "
+                             "period (x, th1, th2, xd, th1d, th2d)",
+                             6, 0.0, 1e6);
+    f.allow_inf = false;
+    f.unset = "1 m/s^2 on the cart, 10 rad/s^2 on each joint held over a period";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.config.controller.process_noise) return std::nullopt;
+      return V(ToList(*s.config.controller.process_noise));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.process_noise =
+          Eigen::Matrix<double, 6, 1>(FromList(std::get<std::vector<double>>(v)));
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(ToList(DefaultProcessNoise(s.config.controller.period_s)));
+    };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f = Vector("estimator", "measurement_noise", "m^2, rad^2, rad^2",
+                             "the Kalman filters' V diagonal: the variance of the measured x, "
+                             "th1, th2",
+                             3, 0.0, 1e6);
+    f.allow_inf = false;
+    f.min_open = true;
+    f.unset = "[noise] variance plus each encoder's count^2 / 12";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.config.controller.measurement_noise) return std::nullopt;
+      return V(ToList(*s.config.controller.measurement_noise));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      s.config.controller.measurement_noise = FromList(std::get<std::vector<double>>(v));
+    };
+    f.effective = [](const Scenario& s) -> std::optional<V> {
+      return V(ToList(DefaultMeasurementNoise(s.config.rig, s.config.noise_variance)));
+    };
+    t.push_back(f);
+  }
+
   // [disturbance]: the test signal on the command and a force pulse on the cart
   const auto impulse = [&t](std::string_view key, std::string_view unit, std::string_view meaning,
                             double min, bool open, double max, auto get, auto set) {
@@ -715,12 +774,15 @@ const std::vector<ScenarioField>& Schema() {
   return schema;
 }
 
-constexpr std::array<ScenarioSection, 7> kSections = {
+constexpr std::array<ScenarioSection, 8> kSections = {
     ScenarioSection{"", "the run as a whole"},
     ScenarioSection{"controller",
                     "the rig's computer: the gain (or its LQR design), eq 32's filters, the "
                     "command's limits"},
     ScenarioSection{"noise", "measurement noise (Fig 7)"},
+    ScenarioSection{"estimator",
+                    "the controller's estimator of the state (docs/estimation.md): eq 32's "
+                    "filters, or a Kalman filter (its W and V)"},
     ScenarioSection{"disturbance",
                     "impulses added to the command (Fig 8) and a force pulse on the cart"},
     ScenarioSection{"limits", "the simulator's fall verdict, on the true state"},
@@ -1034,6 +1096,14 @@ void ApplyOverrides(Scenario& s, const ScenarioOverrides& o) {
     }
     s.config.duration_s = d;
   }
+  if (o.estimator) {
+    s.config.controller.estimator = *o.estimator;
+    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("estimator"); });
+    if (*o.estimator != EstimatorKind::kFilters && !o.ideal && !s.config.ideal) {
+      s.assumptions.push_back(
+          fmt::format("estimator: {} (from {})", ToString(*o.estimator), o.estimator_name));
+    }
+  }
   if (o.ideal) {
     s.config.ideal = true;
     s.config.substeps = 4;
@@ -1067,6 +1137,20 @@ void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool design
             fmt::format("noise variances {}, {}, {} (the scenario's)",
                         FormatNumber(c.noise_variance[0]), FormatNumber(c.noise_variance[1]),
                         FormatNumber(c.noise_variance[2])));
+  }
+  if (c.controller.estimator != preset.controller.estimator ||
+      c.controller.process_noise != preset.controller.process_noise ||
+      c.controller.measurement_noise != preset.controller.measurement_noise) {
+    if (c.controller.estimator == EstimatorKind::kFilters || c.ideal) {
+      // (the ideal loop reads the exact state: no estimator runs)
+      std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("estimator"); });
+    } else {
+      replace("estimator",
+              fmt::format("estimator: {}, W {}, V {} (the scenario's)",
+                          ToString(c.controller.estimator),
+                          c.controller.process_noise ? "given" : "the default",
+                          c.controller.measurement_noise ? "given" : "from the noise"));
+    }
   }
   const TestSignal &a = c.controller.test_signal, &b = preset.controller.test_signal;
   if (a.impulse_amplitude_v != b.impulse_amplitude_v || a.impulse_period_s != b.impulse_period_s ||

@@ -200,6 +200,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     plant.SetArmed(!stopping && (supervisor.state() == SupervisorState::kArmed ||
                                  supervisor.state() == SupervisorState::kRunning));
     plant.Write(u);
+    controller.Applied(u);
     last_u = u;
     const std::int64_t t_done = NowNs();
 

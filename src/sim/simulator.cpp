@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "cpdip/control/kalman.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/loop/period.hpp"
@@ -40,6 +41,13 @@ ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
     p.max_voltage_v = std::numeric_limits<double>::infinity();
     p.max_slew_v_per_s = std::numeric_limits<double>::infinity();
     p.test_signal = TestSignal{};
+    return p;
+  }
+  p.estimator = s.estimator;
+  if (s.estimator != EstimatorKind::kFilters) {
+    p.estimator_model = std::make_shared<const EstimatorModel>(DesignEstimatorModel(
+        c.rig, s.period_s, s.estimator, s.process_noise,
+        s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance))));
   }
   return p;
 }

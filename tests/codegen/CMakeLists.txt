@@ -17,7 +17,7 @@ set(cpdip_codegen_presets fig3 fig6 fig7 fig7-literal fig8 swingup)
 file(READ ${PROJECT_SOURCE_DIR}/rigs/paper.toml paper_rig)
 string(REPLACE "[encoders]\n" "[encoders]\nlink1_zero = \"hanging\"\n" hanging_rig "${paper_rig}")
 file(WRITE ${gen_dir}/hanging.toml "${hanging_rig}")
-file(WRITE ${gen_dir}/limits.toml "name = 'limits'
+set(limits_text "name = 'limits'
 preset = 'fig8'
 rig = 'hanging.toml'
 reference = [0.01, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -31,7 +31,20 @@ link_rate = 30.0
 [noise]
 variance = [1e-8, 1e-6, 1e-6]
 ")
+file(WRITE ${gen_dir}/limits.toml "${limits_text}")
 list(APPEND cpdip_codegen_presets ${gen_dir}/limits.toml)
+# the Kalman filter in place of eq 32's (issue 29): on Fig 7's noise, and
+# with the limits above
+file(WRITE ${gen_dir}/kalman.toml "name = 'kalman'
+preset = 'fig7'
+[estimator]
+kind = 'kalman'
+")
+string(REPLACE "name = 'limits'" "name = 'kalman_limits'" kalman_limits "${limits_text}")
+file(WRITE ${gen_dir}/kalman_limits.toml "${kalman_limits}[estimator]
+kind = 'kalman'
+")
+list(APPEND cpdip_codegen_presets ${gen_dir}/kalman.toml ${gen_dir}/kalman_limits.toml)
 # the second compiler: clang beside gcc, gcc beside clang
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
   find_program(CPDIP_ALT_CC NAMES clang clang-14)

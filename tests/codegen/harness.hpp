@@ -127,6 +127,7 @@ struct CppController {
     Step s;
     s.out = controller.Step(m);
     s.u = supervisor.Update(m, s.out, r.t_s);
+    controller.Applied(s.u);  // as StepPeriod: the Kalman filter predicts with it
     return s;
   }
 };
@@ -388,6 +389,20 @@ inline std::vector<Generated> Select(bool is_double) {
   std::vector<Generated> v;
   for (const Generated& g : All())
     if (g.is_double == is_double) v.push_back(g);
+  return v;
+}
+
+/// Select's controllers whose estimator is eq 32's filters (every preset;
+/// a scenario file by its [estimator])
+inline std::vector<Generated> SelectFilters(bool is_double) {
+  std::vector<Generated> v;
+  for (const Generated& g : Select(is_double)) {
+    const std::string p = g.preset;
+    if (!p.ends_with(".toml") ||
+        LoadScenarioFile(p).config.controller.estimator == EstimatorKind::kFilters) {
+      v.push_back(g);
+    }
+  }
   return v;
 }
 

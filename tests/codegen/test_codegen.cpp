@@ -91,10 +91,13 @@ INSTANTIATE_TEST_SUITE_P(Codegen, DoubleCode, ::testing::ValuesIn(Select(true)),
 // ------------------------------------------------------------ float: the bound
 
 /// The float code against the C++ double controller, each period's command
-/// within FloatBounds (harness.hpp: the bound and its argument).
+/// within FloatBounds (harness.hpp: the bound and its argument). The bound
+/// follows eq 32's filters: the Kalman controllers have none derived
+/// (docs/codegen.md) and are checked in the loop below.
 class FloatCode : public ::testing::TestWithParam<Generated> {};
+class FloatFilterCode : public ::testing::TestWithParam<Generated> {};
 
-TEST_P(FloatCode, WithinTheRoundingBoundOfTheCppController) {
+TEST_P(FloatFilterCode, WithinTheRoundingBoundOfTheCppController) {
   const Generated& g = GetParam();
   const Reference ref = ReferenceOf(g.preset);
   double worst_ratio = 0.0, worst_bound = 0.0;
@@ -188,6 +191,8 @@ TEST_P(FloatCode, DoesWhatTheCppControllerDoesInTheLoop) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Codegen, FloatCode, ::testing::ValuesIn(Select(false)),
+                         [](const auto& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Codegen, FloatFilterCode, ::testing::ValuesIn(SelectFilters(false)),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // ------------------------------------------------------------ the supervisor's other paths

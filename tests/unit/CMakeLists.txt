@@ -18,6 +18,7 @@ add_executable(cpdip_tests
   test_reach.cpp
   test_swingup.cpp
   test_kalman.cpp
+  test_estimator.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

@@ -718,25 +718,68 @@ std::string ServedPort(const Proc& p) {
   return "0";
 }
 
-TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
-  const fs::path log = Temp("cpdip_rt_sim.log");
+// What the clock's jitter explains, exactly: replay the periods the loop
+// ran (their indices in the log: an overrun passes deadlines over, and the
+// rig then moves through them on the held command) with the library's own
+// plant, controller and supervisor. Returns how many of the records' true
+// states and commands differ from the replay's (0: bit for bit).
+std::size_t ReplayDiffers(const SimulationConfig& c, const runlog::Scan& s) {
+  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+  Controller controller(EffectiveControllerParams(c));
+  // the limits the run used, from its log's header (null: none, +inf)
+  const nlohmann::json header = nlohmann::json::parse(s.header_json);
+  const auto limit = [&](const char* key) {
+    const auto& v = header["limits"][key];
+    return v.is_null() ? std::numeric_limits<double>::infinity() : v.get<double>();
+  };
+  SupervisorLimits limits;
+  limits.cart_travel_m = limit("cart_travel_m");
+  limits.angle_window_rad = limit("angle_window_rad");
+  limits.cart_rate_m_per_s = limit("cart_rate_m_per_s");
+  limits.link_rate_rad_per_s = limit("link_rate_rad_per_s");
+  limits.stale_after_s = limit("stale_after_s");
+  Supervisor supervisor(limits);
+  supervisor.Arm();
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
+    const runlog::CycleRecord& rec = s.cycles[i];
+    for (std::uint64_t j = i == 0 ? rec.cycle : s.cycles[i - 1].cycle; j < rec.cycle; ++j) {
+      plant.Advance(1e-3);  // one period at a time, as the loop's rig moves
+    }
+    // the deadlines passed over, as the runner tells its controller of them
+    if (i > 0) controller.Skip(static_cast<std::int64_t>(rec.cycle - s.cycles[i - 1].cycle) - 1);
+    const double t = static_cast<double>(rec.cycle) * 1e-3;
+    const PeriodResult r = StepPeriod(plant, controller, supervisor, i == 0, t);
+    for (int j = 0; j < 6; ++j) differ += plant.state()[j] != rec.true_state[j] ? 1 : 0;
+    differ += r.u_v != rec.u_v ? 1 : 0;
+  }
+  return differ;
+}
+
+// `cpdip ARGS` against the in-process simulated rig, untimed (kUntimed), its
+// JSON: run again once when it ended early after periods passed over (the
+// rig moved on a held command while this machine stopped the loop; a run
+// with none is simulate's, exactly)
+nlohmann::json RunSimulatedRig(const std::string& name, const std::vector<std::string>& args) {
   const auto run_once = [&] {
-    const Proc p =
-        Spawn("run_sim",
-              Args({"run", "--preset", "fig6", "--duration", "10", "--json", "--log", log.string()},
-                   kUntimed));
+    const Proc p = Spawn(name, Args(args, kUntimed));
     const int code = Wait(p);
     EXPECT_TRUE(code == 0 || code == 5) << code << ": " << Slurp(p.err);
     return Json(p);
   };
   nlohmann::json run = run_once();
-  // a trip after periods passed over: the rig moved on a held command while
-  // this machine stopped the loop (a run with none is simulate's, exactly)
   if (run["stopped_by"] != "duration" && run["skipped"].get<int>() > 0) {
     Retrying(fmt::format("{} after {} periods passed over", run["trip_detail"].dump(),
                          run["skipped"].get<int>()));
     run = run_once();
   }
+  return run;
+}
+
+TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
+  const fs::path log = Temp("cpdip_rt_sim.log");
+  const nlohmann::json run = RunSimulatedRig(
+      "run_sim", {"run", "--preset", "fig6", "--duration", "10", "--json", "--log", log.string()});
   const Proc q = Spawn("sim", {"simulate", "--preset", "fig6", "--duration", "10", "--json"});
   ASSERT_EQ(Wait(q), 0) << Slurp(q.err);
   const nlohmann::json sim = Json(q);
@@ -774,34 +817,9 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
   const SimulationConfig c = Preset("fig6");
   const runlog::Scan s = runlog::ScanFile(log);
   ASSERT_EQ(s.cycles.size(), run["executed"].get<std::size_t>());
-  SimulatedPlant plant(EffectivePlantParams(c), c.x0);
-  Controller controller(EffectiveControllerParams(c));
-  // the limits the run used, from its log's header (null: none, +inf)
-  const nlohmann::json header = nlohmann::json::parse(s.header_json);
-  const auto limit = [&](const char* key) {
-    const auto& v = header["limits"][key];
-    return v.is_null() ? std::numeric_limits<double>::infinity() : v.get<double>();
-  };
-  SupervisorLimits limits;
-  limits.cart_travel_m = limit("cart_travel_m");
-  limits.angle_window_rad = limit("angle_window_rad");
-  limits.cart_rate_m_per_s = limit("cart_rate_m_per_s");
-  limits.link_rate_rad_per_s = limit("link_rate_rad_per_s");
-  limits.stale_after_s = limit("stale_after_s");
-  EXPECT_EQ(limits.angle_window_rad, c.angle_limit_rad);  // the rig's real limits by default
-  Supervisor supervisor(limits);
-  supervisor.Arm();
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < s.cycles.size(); ++i) {
-    const runlog::CycleRecord& rec = s.cycles[i];
-    for (std::uint64_t j = i == 0 ? rec.cycle : s.cycles[i - 1].cycle; j < rec.cycle; ++j) {
-      plant.Advance(1e-3);  // one period at a time, as the loop's rig moves
-    }
-    const double t = static_cast<double>(rec.cycle) * 1e-3;
-    const PeriodResult r = StepPeriod(plant, controller, supervisor, i == 0, t);
-    for (int j = 0; j < 6; ++j) differ += plant.state()[j] != rec.true_state[j] ? 1 : 0;
-    differ += r.u_v != rec.u_v ? 1 : 0;
-  }
+  EXPECT_EQ(nlohmann::json::parse(s.header_json)["limits"]["angle_window_rad"].get<double>(),
+            c.angle_limit_rad);  // the rig's real limits by default
+  const std::size_t differ = ReplayDiffers(c, s);
   EXPECT_EQ(differ, 0u) << "of " << s.cycles.size() << " records";
 
   // and with no period passed over, the run is simulate's: its ranges are
@@ -820,6 +838,28 @@ TEST(CliRun, TheSimulatedRigInRealTimeBalancesAsSimulateDoes) {
     check("th2_deg", cp.resolution[2] * kDegPerRad * 1.0001);
     check("u_v", 0.0);
   }
+  fs::remove(log);
+}
+
+// The Kalman filter in the real-time loop (issue 29): it balances, and the
+// log's every record is the library's loop with the same estimator, bit for
+// bit (its prediction takes the command the supervisor wrote).
+TEST(CliRun, TheKalmanFilterInRealTimeIsTheLibrarysLoop) {
+  const fs::path log = Temp("cpdip_rt_kalman.log");
+  const nlohmann::json run =
+      RunSimulatedRig("run_kalman", {"run", "--preset", "fig6", "--estimator", "kalman",
+                                     "--duration", "3", "--json", "--log", log.string()});
+  EXPECT_EQ(run["stopped_by"], "duration");
+  EXPECT_FALSE(run["tripped"].get<bool>());
+  SimulationConfig c = Preset("fig6");
+  c.controller.estimator = EstimatorKind::kKalman;
+  const runlog::Scan s = runlog::ScanFile(log);
+  ASSERT_EQ(s.cycles.size(), run["executed"].get<std::size_t>());
+  EXPECT_NE(
+      nlohmann::json::parse(s.header_json)["scenario"].get<std::string>().find("kind = 'kalman'"),
+      std::string::npos)
+      << "the log's scenario names its estimator";
+  EXPECT_EQ(ReplayDiffers(c, s), 0u) << "of " << s.cycles.size() << " records";
   fs::remove(log);
 }
 

@@ -40,6 +40,14 @@ void ExpectSameConfig(const SimulationConfig& a, const SimulationConfig& b, cons
   EXPECT_EQ(pa.test_signal.impulse_period_s, pb.test_signal.impulse_period_s) << w;
   EXPECT_EQ(pa.test_signal.impulse_width_s, pb.test_signal.impulse_width_s) << w;
   EXPECT_EQ(pa.test_signal.impulse_start_s, pb.test_signal.impulse_start_s) << w;
+  // the estimator and the matrices designed for it
+  EXPECT_EQ(pa.estimator, pb.estimator) << w;
+  ASSERT_EQ(pa.estimator_model == nullptr, pb.estimator_model == nullptr) << w;
+  if (pa.estimator_model) {
+    EXPECT_EQ(pa.estimator_model->L, pb.estimator_model->L) << w;
+    EXPECT_EQ(pa.estimator_model->Ad, pb.estimator_model->Ad) << w;
+    EXPECT_EQ(pa.estimator_model->W, pb.estimator_model->W) << w;
+  }
   // a swing-up's schedule: the same plan and gains, number for number
   ASSERT_EQ(pa.tracking == nullptr, pb.tracking == nullptr) << w;
   if (pa.tracking) {
@@ -110,6 +118,8 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
       "umax = 12.0\ndiscrete = true\ncart_cutoff = 40.0\nlink_cutoff = 12.5\ndamping = 0.8\n"
       "max_voltage = 9.0\nslew_limit = 5000.0\n"
       "[noise]\nvariance = [1e-7, 2e-6, 3e-6]\n"
+      "[estimator]\nkind = \"ekf\"\nprocess_noise = [1e-12, 1e-10, 1e-10, 1e-6, 1e-4, 2e-4]\n"
+      "measurement_noise = [2e-7, 3e-6, 4e-6]\n"
       "[disturbance]\nimpulse_amplitude = 0.5\nimpulse_period = 3.0\nimpulse_width = 0.1\n"
       "impulse_start = 0.25\npulse_force = 1.5\npulse_start = 0.5\npulse_duration = 0.02\n"
       "[limits]\nangle_deg = 45.0\nrail = 0.7\n"

@@ -60,7 +60,7 @@ const titles = await tab.$$eval('section h2', (hs) => hs.map((h) => h.textConten
 for (const f of ['Fig. 2', 'Fig. 3', 'Fig. 6', 'Fig. 7', 'Fig. 8', 'Fig. 7 (literal)']) {
   check(titles.some((t) => t.startsWith(f)), `a section titled "${f}..."`);
 }
-for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'identification', 'animation']) {
+for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'estimators', 'identification', 'animation']) {
   check(state.sections.includes(want), `section ${want} present`);
 }
 fs.mkdirSync(path.join(out, 'screens'), { recursive: true });

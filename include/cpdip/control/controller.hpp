@@ -26,10 +26,13 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <string_view>
 #include <vector>
 
 #include "cpdip/control/derivative_filter.hpp"
 #include "cpdip/core/types.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip {
@@ -106,6 +109,40 @@ struct TrackingSchedule {
   void Validate(double controller_period_s) const;
 };
 
+/// How the controller estimates the state from the three positions
+/// (docs/estimation.md).
+enum class EstimatorKind {
+  kFilters,         ///< "filters": eq 32's filtered derivatives of the readings (the paper's)
+  kKalman,          ///< "kalman": the steady-state Kalman filter of the sampled upright model
+  kExtendedKalman,  ///< "ekf": an extended Kalman filter on the nonlinear model
+};
+std::string_view ToString(EstimatorKind kind);
+/// "filters", "kalman" or "ekf"; nullopt for anything else.
+std::optional<EstimatorKind> ParseEstimatorKind(std::string_view name);
+
+/// The model-based estimators' constants (control/kalman.hpp designs them;
+/// sim/'s EffectiveControllerParams builds them for a configuration). Each
+/// period k, with the command u_k-1 the plant got in the last period:
+///
+///   x_k|k-1 = Ad x_k-1|k-1 + Bd u_k-1             (EKF: one RK4 step of the model)
+///   x_k|k   = x_k|k-1 + L (y_k - C x_k|k-1)       C = [I3 0]
+///
+/// the EKF's gain from its own covariance, propagated with the step's
+/// Jacobian (by forward differences) and W, and updated with V (Joseph form).
+/// The first period after Reset takes x = [y_0, 0, 0, 0] (at rest, as the
+/// filters start), and the EKF's covariance P0.
+struct EstimatorModel {
+  Eigen::Matrix<double, 6, 6> Ad = Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix<double, 6, 1> Bd = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Matrix<double, 6, 3> L = Eigen::Matrix<double, 6, 3>::Zero();
+  // the EKF's
+  std::shared_ptr<const EulerLagrangeModel> model;  ///< the nonlinear model; null: no EKF
+  ActuatorParams actuator;                          ///< volts to force on the cart
+  Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();   ///< process noise
+  Eigen::Matrix3d V = Eigen::Matrix3d::Identity();                       ///< measurement noise
+  Eigen::Matrix<double, 6, 6> P0 = Eigen::Matrix<double, 6, 6>::Zero();  ///< the first covariance
+};
+
 /// Everything constant about the controller. Units in the names, SI inside.
 struct ControllerParams {
   Gain K = Gain::Zero();        ///< u = -K (xh - x_ref), V per SI state unit
@@ -130,6 +167,11 @@ struct ControllerParams {
   /// estimated on the tracking error: xh = [y, x_plan_d + H(y - y_plan)],
   /// eq 32's filters on a small, slow signal instead of the swing itself.
   std::shared_ptr<const TrackingSchedule> tracking;
+  /// The estimator of the rates (and, model-based, of the positions too);
+  /// eq 32's `filters` unless set. A model-based one needs `estimator_model`
+  /// and replaces the filters, also while a schedule is tracked.
+  EstimatorKind estimator = EstimatorKind::kFilters;
+  std::shared_ptr<const EstimatorModel> estimator_model;
 
   /// The rig's part of the controller: its [filters], [actuator] max_voltage
   /// and the encoders' resolutions; K = 0, x_ref = 0, Ts = 1 ms.
@@ -166,11 +208,17 @@ class Controller {
   /// With a schedule: whether its end has been reached (the stationary law
   /// holds from then on); false without one.
   bool caught() const noexcept { return memory_.caught; }
+  /// The command the plant got in this period, after the supervisor (0 V
+  /// while disarmed or tripped): what a model-based estimator predicts with
+  /// in the next Step. Step takes its own command as applied until told
+  /// otherwise; loop/period.hpp's StepPeriod and the runtime tell it.
+  void Applied(double u_v) noexcept { memory_.applied_u_v = u_v; }
   /// `periods` periods passed without a Step (a real-time loop's skipped
-  /// deadlines): the schedule and the test signal move on by as many.
-  void Skip(std::int64_t periods) noexcept {
-    if (periods > 0) memory_.period += periods;
-  }
+  /// deadlines): the schedule and the test signal move on by as many, and a
+  /// model-based estimate is predicted over them (at most kMaxSkipPredicted;
+  /// past that it stays where it is, and the loop's own checks judge it).
+  void Skip(std::int64_t periods) noexcept;
+  static constexpr std::int64_t kMaxSkipPredicted = 100;
   /// With a schedule not yet ended: the plan's state of the next Step's
   /// period (what a silent plant is predicted about); null otherwise.
   const State* upcoming() const noexcept {
@@ -197,11 +245,33 @@ class Controller {
     return -(even + odd);
   }
 
+  /// the model-based estimators' matrices, copied out of estimator_model
+  /// (column-major): the period reads them without an indirection
+  struct Linear {
+    double ad[36] = {}, bd[6] = {}, l[18] = {};
+    double m[36] = {}, n[6] = {};  ///< (I - L C) Ad, (I - L C) Bd
+    /// the law on the update, -K (x_k|k - x_ref) = gx x_k-1|k-1 + gy y_k
+    /// + gu u_k-1 + c: gx = -K M, gy = -K L, gu = -K N, c = K x_ref
+    double gx[6] = {}, gy[3] = {}, gu = 0.0, c = 0.0;
+  };
+  /// Linear's numbers for `p` (what the Controller runs, and what the
+  /// generated C writes as its constants); zeros without an estimator_model.
+  static Linear LinearOf(const ControllerParams& p);
+
  private:
   const ControllerParams params_;
   const TestSignal::Periods signal_;  ///< the test signal in whole periods
+  const Linear linear_;
   // working memory
   ControllerOutput StepTracking(const Measurement& m) noexcept;
+  /// the estimate e[6] from the readings y0..y2, by the chosen estimator
+  /// (filters: of y - r, plus r's rates, when r is given)
+  void Estimate(double y0, double y1, double y2, double* e) noexcept;
+  void KalmanUpdate(double y0, double y1, double y2, double* e) noexcept;
+  double KalmanLaw(double y0, double y1, double y2) const noexcept;
+  void EkfUpdate(double y0, double y1, double y2, double* e) noexcept;
+  /// the model-based prediction x_k|k-1 of the next period from memory_.xh
+  void KalmanPredict(double* p) const noexcept;
   /// the slew and range limits on the law's v: out.u_v, out.saturated
   void Limit(double v, ControllerOutput& out) noexcept {
     double u = v;
@@ -213,6 +283,7 @@ class Controller {
     out.u_v = u;
     out.saturated = std::abs(u) >= params_.max_voltage_v || u != v;
     memory_.last_u_v = u;
+    memory_.applied_u_v = u;
   }
 
   struct Memory {
@@ -220,6 +291,11 @@ class Controller {
     double last_u_v = 0.0;
     std::int64_t period = 0;  ///< periods since Reset (the schedule's, the test signal's index)
     bool caught = false;      ///< the schedule has ended
+    // the model-based estimators'
+    double applied_u_v = 0.0;  ///< the command the plant got last
+    bool fresh = true;         ///< the next Step is the first
+    double xh[6] = {};         ///< x_k|k
+    Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();  ///< the EKF's
   } memory_;
 };
 
@@ -232,8 +308,15 @@ inline void Controller::Reset(const Measurement& first) noexcept {
                 (first.positions + params_.zero_counts).cwiseProduct(params_.resolution))
           : first.positions;
   memory_.last_u_v = 0.0;
+  memory_.applied_u_v = 0.0;
   memory_.period = 0;
   memory_.caught = false;
+  memory_.fresh = true;
+  if (params_.estimator != EstimatorKind::kFilters) {
+    for (int i = 0; i < 6; ++i) memory_.xh[i] = i < 3 ? y[i] : 0.0;
+    if (params_.estimator_model) memory_.P = params_.estimator_model->P0;
+    return;
+  }
   if (params_.tracking && params_.tracking->filter_tracking_error) {
     // the filters on the tracking error, at rest on the first period's
     const State& r = params_.tracking->x.front();
@@ -272,7 +355,9 @@ inline void Controller::Reset(const Measurement& first) noexcept {
     e[0] = m.in_counts ? (m.positions[0] + zc[0]) * res[0] : m.positions[0];
     e[1] = m.in_counts ? (m.positions[1] + zc[1]) * res[1] : m.positions[1];
     e[2] = m.in_counts ? (m.positions[2] + zc[2]) * res[2] : m.positions[2];
-    if (s.filter_tracking_error) {
+    if (params_.estimator != EstimatorKind::kFilters) {
+      Estimate(e[0], e[1], e[2], e);
+    } else if (s.filter_tracking_error) {
       e[3] = r[3] + memory_.x.Step(e[0] - r[0]);
       e[4] = r[4] + memory_.th1.Step(e[1] - r[1]);
       e[5] = r[5] + memory_.th2.Step(e[2] - r[2]);
@@ -296,13 +381,80 @@ inline void Controller::Reset(const Measurement& first) noexcept {
   if (params_.full_state) {
     out.u_v = v;
     memory_.last_u_v = v;
+    memory_.applied_u_v = v;
     return out;
   }
   Limit(v, out);
   return out;
 }
 
-inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
+// The Kalman filter's period as plain loops in a fixed order (the generated
+// C writes the same loops, so that it is bit for bit this in double):
+// p_i = ((Bd_i u + Ad_i0 x_0) + Ad_i1 x_1) + ... + Ad_i5 x_5.
+inline void Controller::KalmanPredict(double* p) const noexcept {
+  const double u = memory_.applied_u_v;
+  for (int i = 0; i < 6; ++i) p[i] = linear_.bd[i] * u;
+  for (int j = 0; j < 6; ++j) {
+    const double xj = memory_.xh[j];
+    for (int i = 0; i < 6; ++i) p[i] += linear_.ad[6 * j + i] * xj;
+  }
+}
+
+// The update in one matrix product, x_k|k = M x_k-1|k-1 + L y_k + N u_k-1
+// with M = (I - L C) Ad and N = (I - L C) Bd (the prediction folded in),
+// summed as
+//   x_i = ((((L_i0 y0 + L_i1 y1) + L_i2 y2) + ((M_i0 x0 + M_i1 x1) + M_i2 x2))
+//          + ((M_i3 x3 + M_i4 x4) + M_i5 x5)) + N_i u
+// (the generated C sums the same terms in the same order): the chains from
+// one period's estimate and command to the next estimate are then short.
+[[gnu::always_inline]] inline void Controller::KalmanUpdate(double y0, double y1, double y2,
+                                                            double* e) noexcept {
+  const double u = memory_.applied_u_v;
+  const Linear& k = linear_;
+  const double* x = memory_.xh;
+  double a[6], b[6];
+  for (int i = 0; i < 6; ++i) {
+    a[i] = ((k.l[i] * y0 + k.l[6 + i] * y1) + k.l[12 + i] * y2) +
+           ((k.m[i] * x[0] + k.m[6 + i] * x[1]) + k.m[12 + i] * x[2]);
+  }
+  for (int i = 0; i < 6; ++i) b[i] = (k.m[18 + i] * x[3] + k.m[24 + i] * x[4]) + k.m[30 + i] * x[5];
+  for (int i = 0; i < 6; ++i) e[i] = memory_.xh[i] = (a[i] + b[i]) + k.n[i] * u;
+}
+
+// u = -K (x_k|k - x_ref) with x_k|k's expression substituted (Linear's gx,
+// gy, gu, c: algebraically the law on the update's estimate; its rounding
+// differs), summed as (((c + gy y) + (gx x)_0..2) + (gx x)_3..5) + gu u: the
+// command then waits on the last command by one product and one sum only.
+[[gnu::always_inline]] inline double Controller::KalmanLaw(double y0, double y1,
+                                                           double y2) const noexcept {
+  const Linear& k = linear_;
+  const double* x = memory_.xh;
+  const double a = ((k.c + k.gy[0] * y0) + k.gy[1] * y1) + k.gy[2] * y2;
+  const double b = (k.gx[0] * x[0] + k.gx[1] * x[1]) + k.gx[2] * x[2];
+  const double d = (k.gx[3] * x[3] + k.gx[4] * x[4]) + k.gx[5] * x[5];
+  return ((a + b) + d) + k.gu * memory_.applied_u_v;
+}
+
+[[gnu::always_inline]] inline void Controller::Estimate(double y0, double y1, double y2,
+                                                        double* e) noexcept {
+  if (memory_.fresh) {
+    // the first period: at rest on the readings, as the filters start
+    memory_.fresh = false;
+    memory_.xh[0] = y0;
+    memory_.xh[1] = y1;
+    memory_.xh[2] = y2;
+    memory_.xh[3] = memory_.xh[4] = memory_.xh[5] = 0.0;
+    for (int i = 0; i < 6; ++i) e[i] = memory_.xh[i];
+    return;
+  }
+  if (params_.estimator == EstimatorKind::kKalman) {
+    KalmanUpdate(y0, y1, y2, e);
+  } else {
+    EkfUpdate(y0, y1, y2, e);
+  }
+}
+
+[[gnu::always_inline]] inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   if (params_.tracking) return StepTracking(m);
   ControllerOutput out;
   if (params_.full_state) {
@@ -316,6 +468,7 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
     out.u_v = Law(params_, out.estimate);
     out.saturated = false;
     memory_.last_u_v = out.u_v;
+    memory_.applied_u_v = out.u_v;
     return out;
   }
   // the estimate: the readings and eq 32's rates of them, as scalars (a
@@ -326,12 +479,27 @@ inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
   const double x = m.in_counts ? (m.positions[0] + zc[0]) * res[0] : m.positions[0];
   const double th1 = m.in_counts ? (m.positions[1] + zc[1]) * res[1] : m.positions[1];
   const double th2 = m.in_counts ? (m.positions[2] + zc[2]) * res[2] : m.positions[2];
-  const double xd = memory_.x.Step(x), th1d = memory_.th1.Step(th1), th2d = memory_.th2.Step(th2);
-  out.estimate << x, th1, th2, xd, th1d, th2d;
-  // the law, the test signal of this period, then the slew and range limits
+  double v;
+  if (params_.estimator == EstimatorKind::kFilters) {
+    const double xd = memory_.x.Step(x), th1d = memory_.th1.Step(th1), th2d = memory_.th2.Step(th2);
+    out.estimate << x, th1, th2, xd, th1d, th2d;
+    v = Law(params_, x, th1, th2, xd, th1d, th2d);
+  } else if (params_.estimator == EstimatorKind::kKalman && !memory_.fresh) {
+    // the law folded into the update: from the last estimate, the readings
+    // and the last command (KalmanLaw), before the update overwrites the first
+    v = KalmanLaw(x, th1, th2);
+    double e[6];
+    KalmanUpdate(x, th1, th2, e);
+    out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
+  } else {
+    double e[6];
+    Estimate(x, th1, th2, e);
+    out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
+    v = Law(params_, e[0], e[1], e[2], e[3], e[4], e[5]);
+  }
+  // the test signal of this period, then the slew and range limits
   const std::int64_t k = memory_.period++;
-  const double v = Law(params_, x, th1, th2, xd, th1d, th2d) +
-                   TestSignal::VoltageAt(k, signal_, params_.test_signal.impulse_amplitude_v);
+  v += TestSignal::VoltageAt(k, signal_, params_.test_signal.impulse_amplitude_v);
   Limit(v, out);
   return out;
 }

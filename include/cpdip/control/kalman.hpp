@@ -59,6 +59,16 @@ Eigen::Matrix<double, 6, 1> DefaultProcessNoise(double period_s);
 /// each encoder's quantisation, resolution^2 / 12.
 Eigen::Vector3d DefaultMeasurementNoise(const Rig& rig, const Eigen::Vector3d& noise_variance);
 
+/// The controller's model-based estimator for `rig` at `period_s`: the
+/// Kalman filter of SampledUprightModel with W = diag(process_noise, else
+/// DefaultProcessNoise) and V = diag(measurement_noise) (Ad, Bd, L); for the
+/// EKF also the rig's Euler-Lagrange model, its drive, W, V and, as the first
+/// covariance, the steady filter's a-posteriori P. InputError when the rig's
+/// filter has no stabilising solution.
+EstimatorModel DesignEstimatorModel(const Rig& rig, double period_s, EstimatorKind kind,
+                                    const std::optional<Eigen::Matrix<double, 6, 1>>& process_noise,
+                                    const Eigen::Vector3d& measurement_noise);
+
 /// The loop u_k = -K x_k|k with the filter: its poles (z-plane) and its
 /// margins at the plant input, beside the state-feedback loop's (the LQR's,
 /// u_k = -K x_k on the same sampled plant).

@@ -20,3 +20,20 @@ nlohmann::json DriveStudy(const Rig& rig);
 std::string DriveStudySummary(const nlohmann::json& study);
 
 }  // namespace cpdip::docs
+
+namespace cpdip::docs {
+
+/// The comparison of `cpdip study estimator` (issue 29, docs/estimation.md):
+/// eq 32's filters, the Kalman filter and the EKF on Figs 6-8, fig7-literal
+/// (erratum 11) and Fig 7 with 1x, 3x and 10x its noise's standard deviation (each Kalman filter
+/// designed for the noise it meets), and the basin along Fig 3's ray.
+/// {"estimators": [...], "cases": [{"case", "preset", "noise_scale",
+/// "noise_variance", "results": {NAME: {"fell", "fell_at_s", "tripped",
+/// "ranges": {"x_mm", "th1_deg", "th2_deg", "u_v"}, "rms_u_v"}}}],
+/// "basin": {"ray", "criterion", "results": {NAME: {"radius", "upper",
+/// "bounded", "runs"}}}, "fig7_rms_u_ratio": kalman / filters}.
+nlohmann::json EstimatorStudy(const Rig& rig);
+/// The study as a table for humans (and the report).
+std::string EstimatorStudyText(const nlohmann::json& study);
+
+}  // namespace cpdip::docs

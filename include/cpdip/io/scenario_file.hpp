@@ -71,14 +71,15 @@ void ReplaceRig(Scenario& scenario, const Rig& rig);
 /// What a front (the program's options, the Python module's arguments)
 /// changes in a scenario before it runs; each absent or false changes nothing.
 struct ScenarioOverrides {
-  std::optional<Gain> gain;          ///< u = -K (x - x_ref): replaces the designed or given K
-  std::optional<State> x0;           ///< the switch-on state
-  std::optional<double> duration_s;  ///< the run's length, s (finite, > 0)
-  bool ideal = false;                ///< exact full-state feedback, no sensors or limits
+  std::optional<Gain> gain;                ///< u = -K (x - x_ref): replaces the designed or given K
+  std::optional<State> x0;                 ///< the switch-on state
+  std::optional<double> duration_s;        ///< the run's length, s (finite, > 0)
+  bool ideal = false;                      ///< exact full-state feedback, no sensors or limits
+  std::optional<EstimatorKind> estimator;  ///< the controller's estimator
   /// the names the messages give each override ("--gain" for the program,
   /// "gain" for Python)
   std::string gain_name = "--gain", x0_name = "--x0", duration_name = "--duration",
-              ideal_name = "--ideal";
+              ideal_name = "--ideal", estimator_name = "--estimator";
 };
 /// Applies `o` to `s`, its assumptions saying so (as `cpdip simulate` prints
 /// them); InputError naming the override for a duration that is not finite

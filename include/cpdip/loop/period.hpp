@@ -7,6 +7,7 @@
 ///   2. out_k = controller.Step(m_k)            estimate, command, saturation
 ///   3. u_k   = supervisor.Update(m_k, out_k)   0 V unless running
 ///   4. plant.Write(u_k)                        held until the next write
+///   5. controller.Applied(u_k)                 what a model-based estimator predicts with
 ///
 /// The caller records the period and moves its clock (a simulator advances
 /// the plant by Ts; a real-time loop sleeps to the next deadline).
@@ -37,6 +38,7 @@ template <class PlantT>
   const ControllerOutput out = controller.Step(m);
   const double u = supervisor.Update(m, out, now_s);
   plant.Write(u);
+  controller.Applied(u);
   return PeriodResult{m, out, u};
 }
 

@@ -16,6 +16,7 @@
 /// of `cpdip params` and Violations() all read that table, so a section is added
 /// by adding a struct member and a SectionSpec, without touching the others.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -116,6 +117,16 @@ struct ActuatorParams {
   /// the drive's largest force either way, N (its current limit); the default
   /// 1e6 N limits nothing a rig of this size reaches
   double force_limit_n = 1e6;
+  /// The force on the cart, N, for a command (V) and the cart speed (m/s):
+  /// force mode newton_per_volt * u; speed mode, a proportional velocity loop,
+  /// speed_loop_gain * (speed_per_volt * u - xd); either limited to
+  /// +-force_limit_n (plant/actuator.hpp's Actuator, the controller's EKF).
+  double Force(double volts, double cart_speed) const noexcept {
+    const double f = model == ActuatorModel::kSpeed
+                         ? speed_loop_gain * (speed_per_volt * volts - cart_speed)
+                         : newton_per_volt * volts;
+    return std::clamp(f, -force_limit_n, force_limit_n);
+  }
 };
 
 /// The rail the cart runs on.

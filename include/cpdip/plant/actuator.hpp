@@ -20,10 +20,7 @@ struct Actuator {
   /// friction c is first order: time constant M / (speed_loop_gain + c),
   /// bandwidth (speed_loop_gain + c) / (2 pi M).
   double Force(double volts, double cart_speed) const noexcept {
-    const double f = params.model == ActuatorModel::kSpeed
-                         ? params.speed_loop_gain * (params.speed_per_volt * volts - cart_speed)
-                         : params.newton_per_volt * volts;
-    return std::clamp(f, -params.force_limit_n, params.force_limit_n);
+    return params.Force(volts, cart_speed);
   }
   /// Whether the force depends on the state (the speed mode does).
   bool DependsOnState() const { return params.model == ActuatorModel::kSpeed; }

@@ -10,7 +10,8 @@
 ///   a simulated rig advances to the deadline (held by hand until armed)
 ///   m = plant.Read()      (a silent network plant: the controller's prediction,
 ///                          x̂_{k+1} = Ad x̂_k + Bd u_k, for up to `silence_limit` periods)
-///   out = controller.Step(m); u = supervisor.Update(m, out); plant.Write(u)
+///   out = controller.Step(m); u = supervisor.Update(m, out); plant.Write(u);
+///   controller.Applied(u)
 ///   compute = write done - read start; one cycle record to the log's ring
 ///   done after the next deadline: an overrun, counted; the schedule moves on
 ///   to the next deadline still ahead (whole periods skipped);

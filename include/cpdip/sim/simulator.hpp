@@ -64,6 +64,13 @@ struct ControllerSettings {
   /// a swing-up's schedule, tracked from t = 0, then the law above (the
   /// catch); null: the law above throughout
   std::shared_ptr<const TrackingSchedule> tracking;
+  /// the estimator (docs/estimation.md): eq 32's filters (the paper's), the
+  /// steady-state Kalman filter of the sampled upright model, or the EKF
+  EstimatorKind estimator = EstimatorKind::kFilters;
+  /// the Kalman filter's W (6) and V (3) diagonals; absent: DefaultProcessNoise
+  /// at the period, and DefaultMeasurementNoise with the run's noise variance
+  std::optional<Eigen::Matrix<double, 6, 1>> process_noise;
+  std::optional<Eigen::Vector3d> measurement_noise;
 };
 
 struct SimulationConfig {
