@@ -199,7 +199,7 @@ TEST(Estimator, EveryPresetBalancesWithTheKalmanFilters) {
 }
 
 // Fig 7's noise (seeded, so the same run every time): the Kalman filter's
-// command is much quieter than the filters' (measured 1.36 V RMS against
+// command is much quieter than the filters' (measured 1.35 V RMS against
 // 4.17 V; asserted at half, room for a change of the noise's seed or the
 // default W).
 TEST(Estimator, KalmanQuietsTheCommandOnFig7sNoise) {

@@ -6,7 +6,8 @@
 ///
 /// Each period k, with the encoder readings y_k = [x, th1, th2] (m, rad):
 ///
-///   xh_k = [y_k, H(y)_k]                         the estimate (eq 32 filters on y)
+///   xh_k = [y_k, H(y)_k]                         the estimate (eq 32 filters on y;
+///                                                or a Kalman filter: EstimatorKind)
 ///   v_k  = -K (xh_k - x_ref) + d(t_k)            d: an optional test signal (Fig 8)
 ///   u_k  = sat_{+-Umax}(slew(v_k, u_{k-1}))      V, held for the period
 ///
@@ -16,9 +17,9 @@
 /// state (the ideal loop: same law, no filters).
 ///
 /// Constant parameters (ControllerParams, validated once) are apart from the
-/// working memory (the filters' states and the last command), as in MuJoCo's
-/// mjModel/mjData: Reset() clears the memory, Step() is noexcept and
-/// allocation-free, so a real-time thread may call it.
+/// working memory (the filters' or the Kalman filter's state and the last
+/// command), as in MuJoCo's mjModel/mjData: Reset() clears the memory, Step()
+/// is noexcept and allocation-free, so a real-time thread may call it.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -264,8 +265,8 @@ class Controller {
   const Linear linear_;
   // working memory
   ControllerOutput StepTracking(const Measurement& m) noexcept;
-  /// the estimate e[6] from the readings y0..y2, by the chosen estimator
-  /// (filters: of y - r, plus r's rates, when r is given)
+  /// a model-based estimate e[6] from the readings y0..y2 (the first period
+  /// after Reset: at rest on them), by the Kalman filter or the EKF
   void Estimate(double y0, double y1, double y2, double* e) noexcept;
   void KalmanUpdate(double y0, double y1, double y2, double* e) noexcept;
   double KalmanLaw(double y0, double y1, double y2) const noexcept;
