@@ -118,6 +118,35 @@ BENCHMARK(BM_Batch1024)->Unit(benchmark::kMillisecond)->UseRealTime()->Iteration
 void BM_Batch1024OneThread(benchmark::State& st) { RunBatch1024(st, 1); }
 BENCHMARK(BM_Batch1024OneThread)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
+// `cpdip batch --preset fig6 --th1 -0.1:0.1:20 --th2 -0.1:0.1:20 --duration 2`:
+// 400 runs through the rig's chain (encoders, eq 32's filters or a Kalman
+// filter, +-10 V) on all cores. The Kalman filter's batch against the
+// filters' is what a model-based estimator costs a grid: its period, and
+// its design (a DARE) once for the grid, not once per run (target: at most
+// 1.2x)
+void RunBatch400(benchmark::State& st, cpdip::EstimatorKind kind) {
+  std::vector<cpdip::SimulationConfig> grid;
+  for (int i = 0; i < 20; ++i) {
+    for (int j = 0; j < 20; ++j) {
+      cpdip::SimulationConfig c = cpdip::Preset("fig6");
+      c.controller.estimator = kind;
+      c.duration_s = 2.0;
+      c.record = false;
+      c.x0[1] = -0.1 + 0.2 * i / 19.0;
+      c.x0[2] = -0.1 + 0.2 * j / 19.0;
+      grid.push_back(c);
+    }
+  }
+  for (auto _ : st) {
+    const auto results = cpdip::SimulateBatch(grid, 0);
+    cpdip_bench::Opaque(results.back().summary.th1_max);
+  }
+}
+void BM_Batch400Filters(benchmark::State& st) { RunBatch400(st, cpdip::EstimatorKind::kFilters); }
+BENCHMARK(BM_Batch400Filters)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+void BM_Batch400Kalman(benchmark::State& st) { RunBatch400(st, cpdip::EstimatorKind::kKalman); }
+BENCHMARK(BM_Batch400Kalman)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
 }  // namespace
 
 namespace {

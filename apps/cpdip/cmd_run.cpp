@@ -48,6 +48,10 @@ void InstallStopHandlers() {
 
 // ---------------------------------------------------------------- run
 
+// `cpdip run` against a network plant that never sent one valid measurement
+// (main.cpp's list of exit codes)
+constexpr int kPlantSilentExit = 7;
+
 struct RunOptions {
   LiveRequest live;
   std::string scenario, preset, params, plant = "sim", log, arm, estimator;
@@ -105,6 +109,7 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   } else {
     std::cout << docs::RunText(j);
   }
+  if (!j["plant_answered"].get<bool>()) throw ExitStatus{kPlantSilentExit};
   if (r.stopped_by == rt::StoppedBy::kTrip) throw ExitStatus{5};
 }
 

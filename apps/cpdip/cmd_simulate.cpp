@@ -197,65 +197,42 @@ std::vector<double> Range(const std::string& option, const std::string& text) {
 }
 
 void RunBatch(const BatchOptions& o, const CLI::App& app) {
-  const Scenario base = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                        app.count("--duration") > 0, o.ideal, o.estimator);
-  Scenario with_rig = base;
-  if (!o.params.empty()) SetRigOption(with_rig, o.params);
-  std::vector<Gain> gains = {base.config.controller.K};
+  BatchRequest rq;
+  rq.scenario = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
+                                app.count("--duration") > 0, o.ideal, o.estimator);
+  if (!o.params.empty()) {
+    // the rig file's physics, sensors and drive under the scenario's gain
+    SetRigOption(rq.scenario, o.params);
+    rq.scenario.assumptions.push_back("rig: from --params " + o.params);
+  }
   if (!o.gains.empty()) {
-    gains.clear();
     std::size_t start = 0;
     while (start <= o.gains.size()) {
       const std::size_t end = std::min(o.gains.find(';', start), o.gains.size());
       const std::vector<double> k =
           ParseNumberList("--gains", o.gains.substr(start, end - start), 6);
-      gains.push_back(Eigen::Map<const Gain>(k.data()));
+      rq.gains.push_back(Eigen::Map<const Gain>(k.data()));
       start = end + 1;
     }
   }
   if (o.threads < 0 || o.threads > 1024) {
     throw InputError(fmt::format("--threads {}: expected 0 (all cores) to 1024", o.threads));
   }
-  std::vector<SimulationConfig> configs;
-  std::vector<std::array<double, 3>> labels;  // gain index, th1(0), th2(0)
-  const std::vector<double> th1 = Range("--th1", o.th1), th2 = Range("--th2", o.th2);
-  for (std::size_t g = 0; g < gains.size(); ++g) {
-    for (double a : th1) {
-      for (double b : th2) {
-        SimulationConfig c = with_rig.config;
-        c.controller.K = gains[g];
-        c.x0[1] = a;
-        c.x0[2] = b;
-        c.record = false;
-        configs.push_back(c);
-        labels.push_back({static_cast<double>(g), a, b});
-      }
-    }
-  }
+  rq.threads = o.threads;
+  rq.th1 = Range("--th1", o.th1);
+  rq.th2 = Range("--th2", o.th2);
   // a progress bar on a terminal; Ctrl-C keeps the runs done so far
   InstallStopHandler();
   Progress progress("batch", o.json);
-  progress.Expect(configs.size());
+  progress.Expect(BatchConfigs(rq).size());
   BatchControl control;
   control.stop = &StopFlag();
   control.progress = [&progress](std::size_t n) { progress.Done(n); };
-  const std::vector<SimulationResult> results = SimulateBatch(configs, o.threads, control);
+  const BatchAnswer answer = RunBatch(rq, control);
   progress.Finish();
-  nlohmann::json runs = nlohmann::json::array();
-  int fell = 0;
-  std::size_t skipped = 0;
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    if (results[i].skipped) {
-      ++skipped;
-      continue;
-    }
-    nlohmann::json j = SummaryJson(base, results[i]);
-    j["gain_index"] = static_cast<int>(labels[i][0]);
-    j["th1_0"] = labels[i][1];
-    j["th2_0"] = labels[i][2];
-    fell += results[i].fell ? 1 : 0;
-    runs.push_back(j);
-  }
+  const nlohmann::json& runs = answer.runs;
+  const int fell = answer.fell_count;
+  const std::size_t skipped = answer.skipped;
   if (!o.out.empty()) {
     std::ofstream csv(o.out);
     csv << "gain_index,th1_0,th2_0,fell,fell_at_s,x_min_mm,x_max_mm,th1_min_deg,th1_max_deg,"
@@ -280,7 +257,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
               {"skipped", skipped}});
   } else {
     std::cout << fmt::format("{} runs ({} gains x {} x {} initial angles), {} fell\n", runs.size(),
-                             gains.size(), th1.size(), th2.size(), fell);
+                             answer.gains, rq.th1.size(), rq.th2.size(), fell);
     for (const auto& j : runs) {
       std::cout << fmt::format(
           "  K#{} th1(0) = {:+.4f} th2(0) = {:+.4f} rad: {}\n", j["gain_index"].get<int>(),
@@ -292,7 +269,7 @@ void RunBatch(const BatchOptions& o, const CLI::App& app) {
   if (skipped > 0) {
     std::cout.flush();
     std::cerr << fmt::format("cpdip: stopped: {} of {} runs were not run; the output is partial\n",
-                             skipped, results.size());
+                             skipped, answer.total);
     throw ExitStatus{kStoppedExit};
   }
 }

@@ -108,12 +108,15 @@ void RunPlan(const PlanOptions& o) {
         {"out", plan.feasible && !o.out.empty() ? nlohmann::json(o.out) : nlohmann::json()},
     };
     if (needed) {
+      // each with the other limit as the rig has it; null: none up to the search's end
       j["needed"] = {
           {"max_voltage_v",
            needed->max_voltage_v ? nlohmann::json(*needed->max_voltage_v) : nlohmann::json()},
           {"rail_half_travel_m", needed->rail_half_travel_m
                                      ? nlohmann::json(*needed->rail_half_travel_m)
-                                     : nlohmann::json()}};
+                                     : nlohmann::json()},
+          {"max_voltage_searched_v", needed->max_voltage_searched_v},
+          {"rail_searched_m", needed->rail_searched_m}};
     }
     EmitJson(j);
   } else {
@@ -137,21 +140,23 @@ void RunPlan(const PlanOptions& o) {
     } else {
       std::cout << "  no plan within these limits\n";
       if (needed) {
-        std::cout << "  what would make one (found by the planner, to 2%):\n";
+        // each figure with the other limit as the rig has it
+        std::cout << "  what would make one (found by the planner, to 2%), each with the other "
+                     "limit as it is:\n";
         std::cout << (needed->max_voltage_v
-                          ? fmt::format("    actuator.max_voltage >= {:.3g} V (with the rail's "
-                                        "{:g} m)\n",
+                          ? fmt::format("    actuator.max_voltage >= {:.3g} V (with the rig's "
+                                        "rail, {:g} m)\n",
                                         *needed->max_voltage_v, L.rail_half_travel_m)
-                          : fmt::format("    no max_voltage up to {:g} V\n",
-                                        10.0 * L.max_voltage_v));
+                          : fmt::format("    no actuator.max_voltage up to {:g} V does (with the "
+                                        "rig's rail, {:g} m)\n",
+                                        needed->max_voltage_searched_v, L.rail_half_travel_m));
         std::cout << (needed->rail_half_travel_m
-                          ? fmt::format("    rail.half_travel >= {:.3g} m{}\n",
-                                        *needed->rail_half_travel_m,
-                                        needed->rail_half_travel_m == L.rail_half_travel_m
-                                            ? " (the rig's, with that voltage)"
-                                            : fmt::format(" (with {:g} V)", L.max_voltage_v))
-                          : fmt::format("    no rail.half_travel up to {:g} m\n",
-                                        10.0 * L.rail_half_travel_m));
+                          ? fmt::format("    rail.half_travel >= {:.3g} m (with the rig's {:g} "
+                                        "V)\n",
+                                        *needed->rail_half_travel_m, L.max_voltage_v)
+                          : fmt::format("    no rail.half_travel up to {:g} m does (with the "
+                                        "rig's {:g} V)\n",
+                                        needed->rail_searched_m, L.max_voltage_v));
       }
     }
   }

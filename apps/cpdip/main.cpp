@@ -2,8 +2,11 @@
 //
 // Exit codes: 0 success; 2 bad input (options, files, values), message on
 // stderr; 3 a numerical failure that was caught instead of printing NaN;
-// 4 an internal error; 5 `cpdip run` ended by a supervisor trip; 1 `cpdip
-// log check` found a damaged log.
+// 4 an internal error; 5 `cpdip run` ended by a supervisor trip; 6 a
+// program cpdip runs is missing or failed (`cpdip plot`'s gnuplot); 7
+// `cpdip run` against a network plant that never answered (not one valid
+// measurement); 1 `cpdip log check` found a damaged log; 130 stopped by
+// Ctrl-C, the output partial.
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>

@@ -176,8 +176,10 @@ RoaAnswer Roa(const ReachSetup& p, const RoaRequest& rq, Executor& exec,
 }
 
 MonteCarloAnswer RunMonteCarlo(const ReachSetup& p, const MonteCarloOptions& mo, Executor& exec) {
-  if (mo.samples < 1) throw InputError("--samples N: expected N >= 1");
-  ValidateUncertainties(p.base, mo.uncertainties);
+  if (mo.samples < 1) {
+    throw InputError(fmt::format("{} {}: expected 1 or more", mo.samples_name, mo.samples));
+  }
+  ValidateUncertainties(p.base, mo.uncertainties, mo.uncertainty_name);
   MonteCarloAnswer a;
   // the nominal rig first: what a zero uncertainty must give
   a.nominal_caught = exec.Run({p.base}).front().caught;
@@ -222,13 +224,15 @@ TuneAnswer RunTune(const ReachSetup& p, const TuneRequest& rq, Executor& exec) {
   } else if (rq.objective == "montecarlo") {
     obj.kind = TuneObjective::Kind::kMonteCarlo;
     if (rq.uncertainties.empty()) {
-      throw InputError(fmt::format("{} montecarlo: give {} KEY=REL,...", rq.objective_name,
-                                   rq.uncertainty_name));
+      throw InputError(fmt::format("{} montecarlo: give {} (the rig keys' relative half-widths)",
+                                   rq.objective_name, rq.uncertainty_name));
     }
     obj.montecarlo.samples = rq.samples;
     obj.montecarlo.uncertainties = rq.uncertainties;
     obj.montecarlo.seed = rq.seed;
-    ValidateUncertainties(p.base, obj.montecarlo.uncertainties);
+    obj.montecarlo.samples_name = rq.samples_name;
+    obj.montecarlo.uncertainty_name = rq.uncertainty_name;
+    ValidateUncertainties(p.base, obj.montecarlo.uncertainties, rq.uncertainty_name);
   } else {
     throw InputError(
         fmt::format("{} {}: expected roa or montecarlo", rq.objective_name, rq.objective));
@@ -238,7 +242,7 @@ TuneAnswer RunTune(const ReachSetup& p, const TuneRequest& rq, Executor& exec) {
     actuator = ParseActuatorModel(p.scenario.design->actuator, "controller.actuator");
   }
   TuneAnswer a;
-  a.result = Tune(p.base, obj, rq.budget, actuator, exec);
+  a.result = Tune(p.base, obj, rq.budget, actuator, exec, rq.budget_name);
   const TuneResult& r = a.result;
   const double gain = r.paper.objective > 0 ? r.best.objective / r.paper.objective
                                             : (r.best.objective > 0 ? 1e300 : 1.0);

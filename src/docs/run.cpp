@@ -10,6 +10,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/format.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/loop_plant.hpp"
@@ -119,13 +120,25 @@ nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
                   {"rejected", p.rejected},
                   {"lost_measurements", p.lost_measurements},
                   {"send_failed", p.send_failed}};
+  // a network plant that never sent one valid measurement: nothing ran
+  j["plant_answered"] = plant == "sim" || p.received > 0;
   j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
                  {"th1_deg", RangeJson(r.th1_rad, kDegPerRad)},
                  {"th2_deg", RangeJson(r.th2_rad, kDegPerRad)},
                  {"u_v", RangeJson(r.u_v, 1.0)}};
   if (r.tracking_error_max) {
-    j["swingup"] = {{"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
-                    {"tracking_error_max", StateJson(*r.tracking_error_max)}};
+    // judged on the estimate at the end (a rig gives no true state), as a
+    // simulated swing-up is on its true state
+    const State& xe = r.last_estimate;
+    j["swingup"] = {
+        {"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
+        {"tracking_error_max", StateJson(*r.tracking_error_max)},
+        {"final_estimate",
+         {{"x_m", xe[0]},
+          {"th1_deg", xe[1] * kDegPerRad},
+          {"th12_deg", (xe[1] + xe[2]) * kDegPerRad}}},
+        {"balanced",
+         tripped ? false : r.caught_at_s.has_value() && AllFinite(xe) && SwingupBalancedAt(xe)}};
   } else {
     j["swingup"] = nullptr;
   }
@@ -269,14 +282,27 @@ std::string RunText(const nlohmann::json& j) {
   };
   out += fmt::format("  measured x {}, th1 {}, th2 {}; command {}\n", range("x_mm", "mm"),
                      range("th1_deg", "deg"), range("th2_deg", "deg"), range("u_v", "V"));
+  if (!j["swingup"].is_null()) {
+    const auto& w = j["swingup"];
+    const auto& e = w["tracking_error_max"];
+    const auto& f = w["final_estimate"];
+    out += fmt::format(
+        "  swing-up: {}; largest |estimate - plan| {:.4f} m, th1 {:.4f} rad, th2 {:.4f} rad; at "
+        "the end (estimate) x {:.4f} m, th1 {:.3f} deg, th1 + th2 {:.3f} deg: {}\n",
+        w["caught_at_s"].is_null()
+            ? std::string("not caught")
+            : fmt::format("caught at {:.3f} s", w["caught_at_s"].get<double>()),
+        e["x_m"].get<double>(), e["th1_rad"].get<double>(), e["th2_rad"].get<double>(),
+        f["x_m"].get<double>(), f["th1_deg"].get<double>(), f["th12_deg"].get<double>(),
+        w["balanced"].get<bool>() ? "balanced" : "NOT balanced");
+  }
   const auto& rt = j["realtime"];
   out += fmt::format("  real time: SCHED_FIFO {}, memory locked {}, cpu {}\n",
                      rt["sched_fifo"].get<bool>() ? "yes" : "no",
                      rt["memory_locked"].get<bool>() ? "yes" : "no",
                      rt["cpu"].is_null() ? std::string("not pinned") : rt["cpu"].dump());
   for (const auto& n : rt["notes"]) out += "  note: " + n.get<std::string>() + "\n";
-  if (j["plant"].get<std::string>() != "sim" &&
-      j["packets"]["received"].get<std::uint64_t>() == 0) {
+  if (!j["plant_answered"].get<bool>()) {
     out +=
         "  note: the plant never answered (no valid measurement): is it running, and at that "
         "address?\n";

@@ -20,15 +20,19 @@ nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
   if (plan == nullptr) return nullptr;
   const State worst = r.tracking_error_max.value_or(State::Zero());
   const State& xf = r.final_state;
-  const double th1 = std::abs(xf[1]) * kDegPerRad, th12 = std::abs(xf[1] + xf[2]) * kDegPerRad;
   return {{"plan_duration_s", plan->samples() * plan->period_s},
           {"tracking_error_max", StateJson(worst)},
           {"final",
            {{"x_m", xf[0]},
             {"th1_deg", xf[1] * kDegPerRad},
             {"th12_deg", (xf[1] + xf[2]) * kDegPerRad}}},
-          // `roa`'s criterion at the end: both links within 1 deg, the cart within 5 cm
-          {"balanced", !r.fell && !r.tripped && th1 < 1.0 && th12 < 1.0 && std::abs(xf[0]) < 0.05}};
+          {"balanced", !r.fell && !r.tripped && SwingupBalancedAt(xf)}};
+}
+
+bool SwingupBalancedAt(const State& x) {
+  // `roa`'s criterion at the end: both links within 1 deg, the cart within 5 cm
+  return std::abs(x[1]) * kDegPerRad < 1.0 && std::abs(x[1] + x[2]) * kDegPerRad < 1.0 &&
+         std::abs(x[0]) < 0.05;
 }
 
 nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
@@ -95,8 +99,12 @@ ScenarioRun SimulateScenario(const Scenario& s, const PeriodObserver& observer) 
     if (observer) observer(v);
   });
   run.summary = SummaryJson(s, run.result);
-  run.summary["first_movement"] =
-      have_first ? MovementJson(first_x, s.config.x0, first_t) : nlohmann::json(nullptr);
+  // (Fig 3's test of the first movement from near upright: none for a
+  // swing-up, which starts hanging along its plan)
+  const bool swingup = s.config.controller.tracking != nullptr;
+  run.summary["first_movement"] = have_first && !swingup
+                                      ? MovementJson(first_x, s.config.x0, first_t)
+                                      : nlohmann::json(nullptr);
   run.summary["caught"] = !run.result.fell;
   return run;
 }
@@ -140,6 +148,78 @@ std::string SummaryText(const nlohmann::json& j) {
   out += "  assumptions:\n";
   for (const auto& a : j["assumptions"]) out += "    - " + a.get<std::string>() + "\n";
   return out;
+}
+
+std::vector<SimulationConfig> BatchConfigs(const BatchRequest& rq) {
+  if (rq.th1.empty() || rq.th2.empty()) {
+    throw InputError("batch: expected at least one initial angle of each link (th1, th2)");
+  }
+  for (const std::vector<double>* v : {&rq.th1, &rq.th2}) {
+    for (double a : *v) {
+      if (!std::isfinite(a)) throw InputError("batch: expected finite initial angles, rad");
+    }
+  }
+  if (rq.threads < 0 || rq.threads > 1024) {
+    throw InputError(fmt::format("threads {}: expected 0 (all cores) to 1024", rq.threads));
+  }
+  const std::vector<Gain> gains =
+      rq.gains.empty() ? std::vector<Gain>{rq.scenario.config.controller.K} : rq.gains;
+  std::vector<SimulationConfig> configs;
+  configs.reserve(gains.size() * rq.th1.size() * rq.th2.size());
+  for (const Gain& k : gains) {
+    for (double a : rq.th1) {
+      for (double b : rq.th2) {
+        SimulationConfig c = rq.scenario.config;
+        c.controller.K = k;
+        c.x0[1] = a;
+        c.x0[2] = b;
+        c.record = false;
+        configs.push_back(std::move(c));
+      }
+    }
+  }
+  return configs;
+}
+
+BatchAnswer RunBatch(const BatchRequest& rq, const BatchControl& control) {
+  const std::vector<SimulationConfig> configs = BatchConfigs(rq);
+  const std::vector<SimulationResult> results = SimulateBatch(configs, rq.threads, control);
+  BatchAnswer a;
+  a.total = results.size();
+  a.gains = rq.gains.empty() ? 1 : rq.gains.size();
+  // each run's assumptions say what it ran: its gain and its switch-on
+  Scenario run = rq.scenario;
+  const auto replace = [&run](std::string_view topic, std::string text) {
+    std::erase_if(run.assumptions, [&](const std::string& x) { return x.starts_with(topic); });
+    run.assumptions.push_back(std::move(text));
+  };
+  const std::size_t per_gain = rq.th1.size() * rq.th2.size();
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    if (results[i].skipped) {
+      ++a.skipped;
+      continue;
+    }
+    const int g = static_cast<int>(i / per_gain);
+    const double th1 = configs[i].x0[1], th2 = configs[i].x0[2];
+    run.config.controller.K = configs[i].controller.K;
+    run.config.x0 = configs[i].x0;
+    replace("switch-on", fmt::format("switch-on at th1 = {}, th2 = {} rad (the batch's grid)",
+                                     FormatNumber(th1), FormatNumber(th2)));
+    if (!rq.gains.empty()) {
+      replace("gain", fmt::format("gain: K#{} of {}", g, rq.gains_name));
+    }
+    nlohmann::json j = SummaryJson(run, results[i]);
+    j["gain_index"] = g;
+    j["th1_0"] = th1;
+    j["th2_0"] = th2;
+    a.runs.push_back(std::move(j));
+    a.gain_index.push_back(g);
+    a.th1_0.push_back(th1);
+    a.th2_0.push_back(th2);
+    a.fell.push_back(results[i].fell);
+    a.fell_count += results[i].fell ? 1 : 0;
+  }
+  return a;
 }
 
 void WriteRunFiles(const std::string& dir, const SimulationResult& r,

@@ -248,7 +248,7 @@ std::vector<double> CheckedPasses(const SwingRecord& r) {
     throw InputError(fmt::format(
         "{}: the swing passes through hanging (theta = 0) {} time(s) in {:.3f} s; the fit needs "
         "at least one full swing (3 passes). Record longer, or check the angle's zero: theta "
-        "must be 0 with the pendulum hanging (--offset)",
+        "must be 0 with the pendulum hanging (an angle offset shifts it)",
         src, passes.size(), static_cast<double>(n - 1) * r.period_s));
   }
   return passes;

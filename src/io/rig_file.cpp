@@ -55,6 +55,7 @@ class RigReader {
 
   void Throw() {
     if (errors_.empty()) return;
+    io_detail::SortByLine(errors_, source_);
     std::string message;
     for (const std::string& e : errors_) message += (message.empty() ? "" : "\n") + e;
     throw InputError(message);
@@ -285,6 +286,7 @@ Rig ParseRig(std::string_view text, std::string_view source) {
     throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
+  io_detail::RefuseOtherKind(root, source, io_detail::FileKind::kRig);
   return RigReader(root, source).Read();
 }
 

@@ -818,8 +818,10 @@ class ScenarioReader {
   bool ok() const { return errors_.empty(); }
   void Throw() const {
     if (errors_.empty()) return;
+    std::vector<std::string> sorted = errors_;
+    io_detail::SortByLine(sorted, source_);
     std::string m;
-    for (const std::string& e : errors_) m += (m.empty() ? "" : "\n") + e;
+    for (const std::string& e : sorted) m += (m.empty() ? "" : "\n") + e;
     throw InputError(m);
   }
 
@@ -1058,12 +1060,27 @@ std::string DescribeScenarioRange(const ScenarioField& f) {
   return "";
 }
 
+namespace {
+// the drive the scenario runs, in place of the line that said another
+void RefreshDriveAssumption(Scenario& s) {
+  if (s.own_assumptions) return;  // the file's own words stand
+  const auto at = std::find_if(s.assumptions.begin(), s.assumptions.end(),
+                               [](const std::string& a) { return a.starts_with("actuator"); });
+  if (at != s.assumptions.end()) {
+    *at = DriveAssumption(s.config);
+  } else {
+    s.assumptions.push_back(DriveAssumption(s.config));
+  }
+}
+}  // namespace
+
 Scenario PresetScenario(const std::string& name) {
   Scenario s;
   s.config = Preset(name);
   s.name = name;
   s.preset = name;
   s.assumptions = PresetAssumptions(name);
+  RefreshDriveAssumption(s);
   if (name == "swingup") s.swingup.emplace();  // Preset's spec: the defaults
   return s;
 }
@@ -1071,6 +1088,7 @@ Scenario PresetScenario(const std::string& name) {
 void ReplaceRig(Scenario& s, const Rig& rig) {
   s.config.rig = rig;
   if (s.swingup) swingup::ReplanSwingup(s.config, *s.swingup);
+  RefreshDriveAssumption(s);
 }
 
 void ApplyOverrides(Scenario& s, const ScenarioOverrides& o) {
@@ -1169,10 +1187,64 @@ void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool design
 
 }  // namespace
 
+namespace io_detail {
+
+void RefuseOtherKind(const toml::table& root, std::string_view source, FileKind reading) {
+  // what marks each kind at a file's top: the names only its own schema has
+  std::vector<std::string> rig_marks, scenario_marks;
+  const auto scenario_has = [](std::string_view name) {
+    return std::any_of(
+               Schema().begin(), Schema().end(),
+               [&](const ScenarioField& f) { return f.section.empty() && f.key == name; }) ||
+           std::any_of(kSections.begin(), kSections.end(),
+                       [&](const ScenarioSection& s) { return !s.name.empty() && s.name == name; });
+  };
+  const auto rig_has = [](std::string_view name) {
+    for (const SectionSpec& s : RigSchema()) {
+      if (!s.name.empty() && s.name == name) return true;
+      if (s.name.empty()) {
+        for (const FieldSpec& f : s.fields) {
+          if (f.key == name) return true;
+        }
+      }
+    }
+    return false;
+  };
+  for (auto&& [key, node] : root) {
+    const std::string k(key.str());
+    const bool in_rig = rig_has(k), in_scenario = scenario_has(k);
+    const std::string shown = node.is_table() ? "[" + k + "]" : k;
+    if (in_rig && !in_scenario) rig_marks.push_back(shown);
+    if (in_scenario && !in_rig) scenario_marks.push_back(shown);
+  }
+  const auto marks = [](std::vector<std::string> v) {
+    std::sort(v.begin(), v.end());
+    if (v.size() > 4) v.resize(4);
+    return fmt::format("{}", fmt::join(v, ", "));
+  };
+  if (reading == FileKind::kScenario && !rig_marks.empty() && scenario_marks.empty()) {
+    throw InputError(fmt::format(
+        "{}: this looks like a rig file, not a scenario ({} at its top): give it as the rig "
+        "(the program's --params {}; Python's params= or cpdip.Rig.load), and a scenario file "
+        "or a preset as the scenario",
+        source, marks(rig_marks), source));
+  }
+  if (reading == FileKind::kRig && !scenario_marks.empty() && rig_marks.empty()) {
+    throw InputError(fmt::format(
+        "{}: this looks like a scenario file, not a rig ({} at its top): give it as the "
+        "scenario (the program's SCENARIO argument; Python's scenario= or "
+        "cpdip.Scenario.load), and a rig file to --params (params=)",
+        source, marks(scenario_marks)));
+  }
+}
+
+}  // namespace io_detail
+
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir) {
   const toml::table root = io_detail::ParseToml(text, source);
   ScenarioReader r(root, source);
+  io_detail::RefuseOtherKind(root, source, io_detail::FileKind::kScenario);
   r.CheckKnown();
   const std::vector<ScenarioField>& schema = Schema();
   const auto field = [&](std::string_view section, std::string_view key) -> const ScenarioField& {
@@ -1280,7 +1352,10 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
     }
   }
   if (!has_design) s.design.reset();
-  if (!s.own_assumptions) RefreshAssumptions(s, preset, designed);
+  if (!s.own_assumptions) {
+    RefreshAssumptions(s, preset, designed);
+    RefreshDriveAssumption(s);
+  }
 
   // a swing-up: any [swingup] key (their set makes the spec), or the
   // preset; the plan for the final rig and spec, the start hanging and the

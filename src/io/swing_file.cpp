@@ -73,6 +73,22 @@ std::string_view AngleUnitName(AngleUnit unit) {
   return "rad";
 }
 
+double AngleToRadians(AngleUnit unit, std::int64_t counts_per_rev) {
+  switch (unit) {
+    case AngleUnit::kRad:
+      return 1.0;
+    case AngleUnit::kDeg:
+      return kRadPerDeg;
+    case AngleUnit::kCounts:
+      break;
+  }
+  if (counts_per_rev <= 0) {
+    throw InputError(fmt::format(
+        "angles in encoder counts need the counts per revolution (> 0), got {}", counts_per_rev));
+  }
+  return 2.0 * std::numbers::pi / static_cast<double>(counts_per_rev);
+}
+
 SwingRecord ParseSwingCsv(std::string_view text, std::string_view source,
                           const SwingCsvOptions& o) {
   if (o.unit == AngleUnit::kCounts && o.counts_per_rev <= 0) {
@@ -86,10 +102,7 @@ SwingRecord ParseSwingCsv(std::string_view text, std::string_view source,
         fmt::format("{}: angle offset {} rad must be finite and the step tolerance {} in (0, 1)",
                     source, o.offset_rad, o.max_step_deviation));
   }
-  const double to_rad = o.unit == AngleUnit::kRad ? 1.0
-                        : o.unit == AngleUnit::kDeg
-                            ? kRadPerDeg
-                            : 2.0 * std::numbers::pi / static_cast<double>(o.counts_per_rev);
+  const double to_rad = AngleToRadians(o.unit, o.counts_per_rev);
   std::optional<std::size_t> t_col, th_col;
   std::size_t needed = 0, header_line = 0;
   std::vector<double> t, th;
@@ -133,8 +146,9 @@ SwingRecord ParseSwingCsv(std::string_view text, std::string_view source,
     if (!(std::abs(thi) <= kMaxSwingAngle)) {
       throw InputError(fmt::format(
           "{}:{}: theta = {} is {:.6g} rad from hanging: a free swing stays within 2 pi of it "
-          "(check --units, --counts-per-rev and --offset)",
-          source, line_no, fields[*th_col], thi));
+          "(check {}, {} and {})",
+          source, line_no, fields[*th_col], thi, o.units_name, o.counts_per_rev_name,
+          o.offset_name));
     }
     if (!th.empty() && std::abs(thi - th.back()) > std::numbers::pi) {
       throw InputError(fmt::format(

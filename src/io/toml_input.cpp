@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -85,6 +86,22 @@ std::size_t EditDistance(std::string_view a, std::string_view b) {
 }
 
 }  // namespace
+
+void SortByLine(std::vector<std::string>& errors, std::string_view source) {
+  const auto line = [&](const std::string& e) -> long {
+    if (!e.starts_with(source) || e.size() <= source.size() || e[source.size()] != ':') return 0;
+    long n = 0;
+    std::size_t i = source.size() + 1;
+    if (i >= e.size() || !std::isdigit(static_cast<unsigned char>(e[i]))) return 0;
+    for (; i < e.size() && std::isdigit(static_cast<unsigned char>(e[i])); ++i) {
+      n = n * 10 + (e[i] - '0');
+      if (n > 100000000) break;
+    }
+    return n;
+  };
+  std::stable_sort(errors.begin(), errors.end(),
+                   [&](const std::string& a, const std::string& b) { return line(a) < line(b); });
+}
 
 std::string Hint(std::string_view key, const std::vector<std::string>& known) {
   std::string best;

@@ -33,6 +33,20 @@ std::string TomlString(const std::string& s);
 /// an integer literal; inf as inf.
 std::string TomlFloat(double v);
 
+/// Errors that begin "SOURCE:LINE:" in the order of their lines (a stable
+/// sort; those without a line keep their place before the others).
+void SortByLine(std::vector<std::string>& errors, std::string_view source);
+
+/// The file kinds a reader expects.
+enum class FileKind { kRig, kScenario };
+/// Refuses, with one InputError saying what the file looks like and where it
+/// goes, a file of the other kind: a rig file (its [cart], [link1], ...
+/// sections, gravity) read as a scenario, or a scenario ([controller],
+/// preset, duration, ...) read as a rig; a file with marks of both kinds is
+/// left to the reader's own messages. (scenario_file.cpp: it knows both
+/// schemas.)
+void RefuseOtherKind(const toml::table& root, std::string_view source, FileKind reading);
+
 /// "# " + text, wrapped at word boundaries to lines of at most 88 characters
 /// (continuation lines indented), for the commented printers.
 std::string CommentBlock(std::string_view text);

@@ -48,11 +48,32 @@ SimulationConfig Preset(const std::string& name) {
   return c;
 }
 
+std::string DriveAssumption(const SimulationConfig& c) {
+  const ActuatorParams& a = c.rig.actuator;
+  const double volts = c.controller.max_voltage_v.value_or(a.max_voltage_v);
+  std::string limit;
+  if (a.force_limit_n < 1e6) {
+    limit = fmt::format(", the force limited to +-{} N", FormatNumber(a.force_limit_n));
+  }
+  if (a.model == ActuatorModel::kSpeed) {
+    return fmt::format(
+        "actuator: speed mode, {} m/s per V into a {} N s/m speed loop, +-{} V{} (the rig's "
+        "[actuator])",
+        FormatNumber(a.speed_per_volt), FormatNumber(a.speed_loop_gain), FormatNumber(volts),
+        limit);
+  }
+  if (a.newton_per_volt == 1.0 && volts == 10.0 && limit.empty()) {
+    return "actuator: force mode, 1 N per V, +-10 V (the paper's circuit: E = u)";
+  }
+  return fmt::format("actuator: force mode, {} N per V, +-{} V{} (the rig's [actuator])",
+                     FormatNumber(a.newton_per_volt), FormatNumber(volts), limit);
+}
+
 std::vector<std::string> PresetAssumptions(const std::string& name) {
   std::vector<std::string> a = {
       "gains: the paper's eq 31, K = [31.6228, -152.2980, -363.5368, 28.6113, -40.1372, "
       "-25.3043]",
-      "actuator: force mode, 1 N per V, +-10 V (the paper's circuit: E = u)",
+      DriveAssumption(SimulationConfig{}),
   };
   if (name == "fig3") {
     a.push_back("switch-on at [0, -0.3, 0.5, 0, 0, 0], the Fig 3 test; angle limit 60 deg");

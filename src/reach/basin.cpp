@@ -104,7 +104,8 @@ int StateIndex(const std::string& name, const std::string& what) {
 RayResult RayRadius(const SimulationConfig& base, const State& direction, const RayOptions& o,
                     Executor& executor) {
   if (!direction.allFinite() || direction.isZero(0.0)) {
-    throw InputError("--ray: expected a finite direction that is not all zeros");
+    throw InputError(
+        fmt::format("{}: expected a finite direction that is not all zeros", o.ray_name));
   }
   if (!(o.tolerance > 0.0) || !(o.tolerance < 1.0)) {
     throw InputError(
@@ -177,22 +178,28 @@ RayResult RayRadius(const SimulationConfig& base, const State& direction, const 
 }
 
 void PlaneSpec::Validate() const {
-  if (axes[0] == axes[1]) throw InputError("--plane: expected two different state names");
+  if (axes[0] == axes[1]) {
+    throw InputError(fmt::format("{}: expected two different state names", plane_name));
+  }
   for (int a : axes) {
-    if (a < 0 || a > 5) throw InputError(fmt::format("--plane: axis {} is not a state index", a));
+    if (a < 0 || a > 5) {
+      throw InputError(fmt::format("{}: axis {} is not a state index", plane_name, a));
+    }
   }
   for (const auto& range : {first, second}) {
     if (!std::isfinite(range[0]) || !std::isfinite(range[1]) || !(range[0] <= range[1])) {
-      throw InputError(fmt::format("--range {}:{}: expected finite A <= B", range[0], range[1]));
+      throw InputError(fmt::format("{} {}:{}: expected finite A <= B (from A to B)", range_name,
+                                   range[0], range[1]));
     }
   }
   for (int n : grid) {
     if (n < 1 || n > 2001) {
-      throw InputError(fmt::format("--grid {}: expected 1 to 2001 values per axis", n));
+      throw InputError(fmt::format("{} {}: expected 1 to 2001 values per axis", grid_name, n));
     }
   }
   if (static_cast<long>(grid[0]) * grid[1] > 1000000) {
-    throw InputError(fmt::format("--grid {},{}: expected at most 1e6 runs", grid[0], grid[1]));
+    throw InputError(
+        fmt::format("{} {},{}: expected at most 1e6 runs", grid_name, grid[0], grid[1]));
   }
 }
 

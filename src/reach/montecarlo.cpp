@@ -78,31 +78,32 @@ std::vector<Uncertainty> ParseUncertainties(const std::string& text, const std::
   return out;
 }
 
-void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncertainty>& us) {
+void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncertainty>& us,
+                           const std::string& what) {
   for (const Uncertainty& u : us) {
     if (!std::isfinite(u.rel) || u.rel < 0.0) {
-      throw InputError(fmt::format(
-          "--uncertainty {}={}: expected a finite relative half-width >= 0", u.key, u.rel));
+      throw InputError(
+          fmt::format("{} {}={}: expected a finite relative half-width >= 0", what, u.key, u.rel));
     }
     if (u.key == kNoiseKey) continue;  // variances stay >= 0 for rel <= 1
     const FieldSpec* f = FindField(u.key);
     if (f == nullptr) {
-      throw InputError(fmt::format("--uncertainty {}: not a numeric rig key; expected one of: {}",
-                                   u.key, NumericKeys()));
+      throw InputError(fmt::format("{} {}: not a numeric rig key; expected one of: {}", what, u.key,
+                                   NumericKeys()));
     }
     const double nominal = std::get<double>(f->get(base.rig));
     for (double end : {nominal * (1.0 - u.rel), nominal * (1.0 + u.rel)}) {
       if (!InRange(*f, end)) {
-        throw InputError(fmt::format(
-            "--uncertainty {}={}: {} x (1 +- {}) reaches {}, outside the key's range ({})", u.key,
-            u.rel, nominal, u.rel, end, DescribeRange(*f)));
+        throw InputError(
+            fmt::format("{} {}={}: {} x (1 +- {}) reaches {}, outside the key's range ({})", what,
+                        u.key, u.rel, nominal, u.rel, end, DescribeRange(*f)));
       }
     }
   }
   for (const Uncertainty& u : us) {
     if (u.key == kNoiseKey && u.rel > 1.0) {
       throw InputError(fmt::format(
-          "--uncertainty noise.variance={}: expected at most 1 (a variance stays >= 0)", u.rel));
+          "{} noise.variance={}: expected at most 1 (a variance stays >= 0)", what, u.rel));
     }
   }
 }
@@ -117,7 +118,7 @@ SimulationConfig Perturbed(const SimulationConfig& base, const std::vector<Uncer
       continue;
     }
     const FieldSpec* f = FindField(us[k].key);
-    if (f == nullptr) throw InputError(fmt::format("--uncertainty {}: not a rig key", us[k].key));
+    if (f == nullptr) throw InputError(fmt::format("uncertainty {}: not a rig key", us[k].key));
     f->set(c.rig, FieldValue(std::get<double>(f->get(base.rig)) * factor));
   }
   return c;
@@ -148,9 +149,9 @@ std::vector<std::vector<double>> MonteCarloDraws(long samples, std::size_t keys,
 MonteCarloResult MonteCarlo(const SimulationConfig& base, const MonteCarloOptions& o,
                             Executor& executor) {
   if (o.samples < 1 || o.samples > 10000000) {
-    throw InputError(fmt::format("--samples {}: expected 1 to 1e7", o.samples));
+    throw InputError(fmt::format("{} {}: expected 1 to 1e7", o.samples_name, o.samples));
   }
-  ValidateUncertainties(base, o.uncertainties);
+  ValidateUncertainties(base, o.uncertainties, o.uncertainty_name);
   MonteCarloResult r;
   r.samples = o.samples;
   r.draws = MonteCarloDraws(o.samples, o.uncertainties.size(), o.seed);

@@ -47,9 +47,10 @@ double Score(const SimulationConfig& base, const TuneDesign& d, const TuneObject
 }  // namespace
 
 TuneResult Tune(const SimulationConfig& base, const TuneObjective& obj, int budget,
-                const std::optional<ActuatorModel>& actuator, Executor& executor) {
+                const std::optional<ActuatorModel>& actuator, Executor& executor,
+                const std::string& budget_name) {
   if (budget < 1 || budget > 100000) {
-    throw InputError(fmt::format("--budget {}: expected 1 to 100000 designs", budget));
+    throw InputError(fmt::format("{} {}: expected 1 to 100000 designs", budget_name, budget));
   }
   if (obj.kind == TuneObjective::Kind::kRoa && obj.rays.empty()) {
     throw InputError("tune: the roa objective needs at least one ray");

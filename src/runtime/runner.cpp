@@ -218,6 +218,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       r.th2_rad.Add(y[2]);
     }
     r.u_v.Add(u);
+    r.last_estimate = out.estimate;
     const bool overran = t_done > deadline + period_ns;
     if (log || tap) {
       runlog::CycleRecord c;

@@ -10,9 +10,12 @@
 #include <mutex>
 #include <numbers>
 #include <optional>
+#include <string>
 #include <system_error>
 #include <thread>
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "cpdip/control/kalman.hpp"
@@ -22,7 +25,10 @@
 
 namespace cpdip {
 
-ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
+namespace {
+
+// EffectiveControllerParams but the estimator's constants (a DARE to design)
+ControllerParams ParamsWithoutEstimator(const SimulationConfig& c) {
   const ControllerSettings& s = c.controller;
   ControllerParams p = ControllerParams::FromRig(c.rig);
   p.K = s.K;
@@ -44,11 +50,62 @@ ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
     return p;
   }
   p.estimator = s.estimator;
-  if (s.estimator != EstimatorKind::kFilters) {
-    p.estimator_model = std::make_shared<const EstimatorModel>(DesignEstimatorModel(
-        c.rig, s.period_s, s.estimator, s.process_noise,
-        s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance))));
+  return p;
+}
+
+// whether the run's controller needs an estimator model designed for it
+bool NeedsEstimatorModel(const SimulationConfig& c) {
+  return !c.ideal && c.controller.estimator != EstimatorKind::kFilters;
+}
+
+std::shared_ptr<const EstimatorModel> DesignEstimatorFor(const SimulationConfig& c) {
+  const ControllerSettings& s = c.controller;
+  return std::make_shared<const EstimatorModel>(DesignEstimatorModel(
+      c.rig, s.period_s, s.estimator, s.process_noise,
+      s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance))));
+}
+
+// what an estimator's design depends on, exactly: every number of the rig
+// (its schema's keys), the period, the kind and both noises, as hex floats
+std::string EstimatorKey(const SimulationConfig& c) {
+  std::string key;
+  for (const SectionSpec& section : RigSchema()) {
+    for (const FieldSpec& f : section.fields) {
+      if (f.kind == FieldKind::kText || f.kind == FieldKind::kTextList) continue;
+      std::visit(
+          [&key](const auto& v) {
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, double>) {
+              key += fmt::format("{:a};", v);
+            } else if constexpr (std::is_same_v<T, std::string>) {
+              key += v + ";";
+            } else if constexpr (std::is_same_v<T, std::int64_t> || std::is_same_v<T, bool>) {
+              key += fmt::format("{};", v);
+            }
+          },
+          f.get(c.rig));
+    }
   }
+  const ControllerSettings& s = c.controller;
+  key += fmt::format("|{:a}|{}|", s.period_s, static_cast<int>(s.estimator));
+  if (s.process_noise) {
+    for (double w : *s.process_noise) key += fmt::format("{:a},", w);
+  }
+  const Eigen::Vector3d v =
+      s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance));
+  key += "|";
+  for (double x : v) key += fmt::format("{:a},", x);
+  return key;
+}
+
+// ValidateSimulation's checks of everything but the controller's parameters
+void ValidateShape(const SimulationConfig& c);
+
+}  // namespace
+
+ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
+  ControllerParams p = ParamsWithoutEstimator(c);
+  if (NeedsEstimatorModel(c)) p.estimator_model = DesignEstimatorFor(c);
   return p;
 }
 
@@ -84,6 +141,14 @@ SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& c) {
 }
 
 void ValidateSimulation(const SimulationConfig& c) {
+  // (the run's shape first: the estimator's design needs a valid period and rig)
+  ValidateShape(c);
+  EffectiveControllerParams(c).Validate();
+}
+
+namespace {
+
+void ValidateShape(const SimulationConfig& c) {
   const auto finite_pos = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (!finite_pos(c.duration_s) || c.duration_s > 1e6) {
     throw InputError(
@@ -111,7 +176,6 @@ void ValidateSimulation(const SimulationConfig& c) {
         "|th1 + th2| < pi/2 only");
   }
   EffectivePlantParams(c).Validate();
-  EffectiveControllerParams(c).Validate();
   EffectiveSupervisorLimits(c).Validate();
   if (c.computation_delay_s >= ts) {
     throw InputError(
@@ -120,14 +184,12 @@ void ValidateSimulation(const SimulationConfig& c) {
   }
 }
 
-namespace {
+}  // namespace
 
-// the simulator's own verdict, from the true state: why the run ends here,
-// or null while it goes on (the text is built only for a fall)
-// (during a swing-up the links pass through 180 deg: only the rail applies
-// until the catch)
-std::optional<std::string> FallReason(const SimulationConfig& c, const State& x, bool left_domain,
-                                      bool swinging) {
+// the text is built only for a fall; during a swing-up the links pass
+// through 180 deg: only the rail applies until the catch
+std::optional<std::string> FallVerdict(const SimulationConfig& c, const State& x, bool left_domain,
+                                       bool swinging) {
   const double th12 = x[1] + x[2];
   if (left_domain) {
     return "the state left the Brayton-Moser domain (|th1| or |th1 + th2| reached pi/2)";
@@ -147,17 +209,22 @@ std::optional<std::string> FallReason(const SimulationConfig& c, const State& x,
   return std::nullopt;
 }
 
+namespace {
+
 // One run: a simulated clock over the plant, the controller, the supervisor
 // and the recorder. Simulate drives one; SimulateBatch also advances up to
 // SimulatedPlant::kLockstepLanes in lockstep (their plants in SIMD lanes).
 class Run {
  public:
-  explicit Run(const SimulationConfig& config, const PeriodObserver* observer = nullptr)
+  // `controller`: EffectiveControllerParams(config), or the same with an
+  // estimator model designed once for several runs
+  Run(const SimulationConfig& config, const ControllerParams& controller,
+      const PeriodObserver* observer = nullptr)
       : c_(config),
         observer_(observer),
         steps_(std::lround(config.duration_s / config.controller.period_s)),
         plant_(EffectivePlantParams(config), config.x0),
-        controller_(EffectiveControllerParams(config)),
+        controller_(controller),
         supervisor_(EffectiveSupervisorLimits(config)),
         recorder_(config.record, static_cast<std::size_t>(steps_) + 1, config.controller.x_ref) {
     supervisor_.Arm();  // the simulated operator switches on at t = 0
@@ -169,7 +236,7 @@ class Run {
     const double t = static_cast<double>(k_) * c_.controller.period_s;
     const State& x = plant_.state();
     const bool swinging = controller_.params().tracking != nullptr && !controller_.caught();
-    if (std::optional<std::string> reason = FallReason(c_, x, plant_.left_domain(), swinging)) {
+    if (std::optional<std::string> reason = FallVerdict(c_, x, plant_.left_domain(), swinging)) {
       result_.fell = true;
       result_.fell_at_s = t;
       result_.fell_reason = std::move(*reason);
@@ -258,8 +325,10 @@ void RunLockstep(std::vector<Run>& runs, double period_s) {
 SimulationResult Simulate(const SimulationConfig& c) { return Simulate(c, PeriodObserver{}); }
 
 SimulationResult Simulate(const SimulationConfig& c, const PeriodObserver& observer) {
-  ValidateSimulation(c);
-  Run run(c, &observer);
+  ValidateShape(c);
+  const ControllerParams controller = EffectiveControllerParams(c);  // designed once
+  controller.Validate();
+  Run run(c, controller, &observer);
   while (run.Sample()) run.Advance();
   return run.Finish();
 }
@@ -271,9 +340,23 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
 
 std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>& configs,
                                             int threads, const BatchControl& control) {
-  for (std::size_t i = 0; i < configs.size(); ++i) {  // refuse before starting any
+  // refuse before starting any; each distinct estimator designed once (a
+  // Kalman filter's DARE for a whole grid of initial states or gains)
+  std::vector<ControllerParams> controllers;
+  controllers.reserve(configs.size());
+  std::map<std::string, std::shared_ptr<const EstimatorModel>> designed;
+  for (std::size_t i = 0; i < configs.size(); ++i) {
     try {
-      ValidateSimulation(configs[i]);
+      const SimulationConfig& c = configs[i];
+      ValidateShape(c);
+      ControllerParams p = ParamsWithoutEstimator(c);
+      if (NeedsEstimatorModel(c)) {
+        std::shared_ptr<const EstimatorModel>& model = designed[EstimatorKey(c)];
+        if (!model) model = DesignEstimatorFor(c);
+        p.estimator_model = model;
+      }
+      p.Validate();
+      controllers.push_back(std::move(p));
     } catch (const InputError& e) {
       throw InputError(configs.size() == 1 ? std::string(e.what())
                                            : fmt::format("run {}: {}", i + 1, e.what()));
@@ -317,11 +400,13 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
       }
       try {
         if (!Lockstep(configs[item[0]])) {
-          out[item[0]] = Simulate(configs[item[0]]);
+          Run run(configs[item[0]], controllers[item[0]]);
+          while (run.Sample()) run.Advance();
+          out[item[0]] = run.Finish();
         } else {
           std::vector<Run> runs;
           runs.reserve(item.size());
-          for (std::size_t i : item) runs.emplace_back(configs[i]);
+          for (std::size_t i : item) runs.emplace_back(configs[i], controllers[i]);
           RunLockstep(runs, configs[item[0]].controller.period_s);
           for (std::size_t j = 0; j < item.size(); ++j) out[item[j]] = runs[j].Finish();
         }

@@ -553,11 +553,11 @@ NeededLimits FindNeededLimits(const Rig& rig, const PlanRequest& request) {
     return hi;
   };
   const double v0 = request.limits.max_voltage_v, rail0 = request.limits.rail_half_travel_m;
+  needed.max_voltage_searched_v = 10.0 * v0;
+  needed.rail_searched_m = 10.0 * rail0;
+  // each with the other limit as the request has it
   needed.max_voltage_v = least(v0, [&](double v) { return feasible(v, rail0); });
-  // the rail with the rig's voltage; if no rail up to 10x does, with the least voltage
   needed.rail_half_travel_m = least(rail0, [&](double rail) { return feasible(v0, rail); });
-  if (!needed.rail_half_travel_m && needed.max_voltage_v)
-    needed.rail_half_travel_m = rail0;  // the rig's rail serves at the least voltage
   return needed;
 }
 

@@ -41,7 +41,7 @@ gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 # tests scripts/stress.sh repeats on a loaded machine (TIMEOUT only guards
 # against a hang: each test bounds its own waits)
 add_executable(cpdip_runtime_tests test_runtime.cpp)
-target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
+target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip cpdip_docs GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)
 target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "cli_run.hpp"
+#include "cpdip/core/error.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 
@@ -742,6 +743,108 @@ TEST(Cli, TheDriveStudysVerdictsAreWhatSimulateSaysOfThatDrive) {
     EXPECT_EQ(s["first_movement"]["x"], row["fig3_first_movement"]["x"]) << row.dump();
     EXPECT_EQ(s["first_movement"]["th2"], row["fig3_first_movement"]["th2"]) << row.dump();
   }
+}
+
+}  // namespace
+}  // namespace cpdip
+
+// What a newcomer meets at the command line: the printed assumptions say
+// what ran (the drive of the rig given, the batch's own switch-on), a rig
+// file given as a scenario (or the reverse) is named as such, and a run
+// against a plant that never answered does not exit 0.
+namespace cpdip {
+namespace {
+
+TEST(CliNewcomer, TheAssumptionsNameTheDriveThatRan) {
+  const std::string rig_file = std::string(CPDIP_SOURCE_DIR) + "/rigs/swingup.toml";
+  const Rig rig = LoadRigFile(rig_file);  // the drive as the rig file gives it
+  ASSERT_NE(rig.actuator.newton_per_volt, 1.0);
+  const std::string expected =
+      fmt::format("actuator: force mode, {:g} N per V", rig.actuator.newton_per_volt);
+  const Result r = RunCli("simulate --preset fig6 --duration 0.2 --json --params " + rig_file);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  bool named = false;
+  for (const auto& a : j["assumptions"]) {
+    const std::string s = a.get<std::string>();
+    EXPECT_EQ(s.find("1 N per V"), std::string::npos) << s;
+    named = named || s.starts_with(expected);
+  }
+  EXPECT_TRUE(named) << j["assumptions"].dump();
+  // the built-in rig's own words stay the paper's
+  const auto plain =
+      nlohmann::json::parse(RunCli("simulate --preset fig6 --duration 0.2 --json").out);
+  EXPECT_NE(plain["assumptions"].dump().find("force mode, 1 N per V, +-10 V"), std::string::npos);
+}
+
+TEST(CliNewcomer, ABatchsAssumptionsSayEachRunsSwitchOnAndGain) {
+  const Result r = RunCli(
+      "batch --preset fig6 --th1 0.1:0.1:1 --th2=-0.05:0:2 --duration 0.2 --json "
+      "--gains='31.6228,-152.2980,-363.5368,28.6113,-40.1372,-25.3043;"
+      "31.6228,-154.0841,-364.6620,51.1444,-35.3161,-40.3124'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto runs = nlohmann::json::parse(r.out)["runs"];
+  ASSERT_EQ(runs.size(), 4u);
+  for (const auto& run : runs) {
+    const std::string a = run["assumptions"].dump();
+    EXPECT_EQ(a.find("th1 = 0.02"), std::string::npos) << a;  // the preset's, not the run's
+    EXPECT_NE(a.find(fmt::format("switch-on at th1 = {}, th2 = {} rad",
+                                 FormatNumber(run["th1_0"].get<double>()),
+                                 FormatNumber(run["th2_0"].get<double>()))),
+              std::string::npos)
+        << a;
+    EXPECT_NE(a.find(fmt::format("gain: K#{} of --gains", run["gain_index"].get<int>())),
+              std::string::npos)
+        << a;
+  }
+  // each run's gain is its own, not the scenario's
+  EXPECT_EQ(runs[3]["gain"][3].get<double>(), 51.1444);
+  EXPECT_EQ(runs[0]["gain"][3].get<double>(), 28.6113);
+}
+
+TEST(CliNewcomer, AFileOfTheOtherKindIsNamedOnce) {
+  const std::string rig_file = std::string(CPDIP_SOURCE_DIR) + "/rigs/paper.toml";
+  const Result as_scenario = RunCli("simulate " + rig_file);
+  EXPECT_EQ(as_scenario.code, 2);
+  EXPECT_NE(as_scenario.err.find("this looks like a rig file"), std::string::npos)
+      << as_scenario.err;
+  EXPECT_NE(as_scenario.err.find("--params"), std::string::npos) << as_scenario.err;
+  EXPECT_EQ(std::count(as_scenario.err.begin(), as_scenario.err.end(), '\n'), 1)
+      << as_scenario.err;  // one line, not one per section
+  const auto dir = std::filesystem::temp_directory_path() / "cpdip_newcomer";
+  std::filesystem::create_directories(dir);
+  const auto scenario = dir / "scenario.toml";
+  std::ofstream(scenario) << "preset = \"fig6\"\nduration = 2.0\n[noise]\nvariance = [0, 0, 0]\n";
+  const Result as_rig = RunCli("simulate --preset fig6 --params " + scenario.string());
+  EXPECT_EQ(as_rig.code, 2);
+  EXPECT_NE(as_rig.err.find("this looks like a scenario file"), std::string::npos) << as_rig.err;
+  EXPECT_EQ(std::count(as_rig.err.begin(), as_rig.err.end(), '\n'), 1) << as_rig.err;
+  std::filesystem::remove_all(dir);
+}
+
+// nothing listens on loopback's UDP port 1: not one measurement comes back
+TEST(CliNewcomer, ARunWhosePlantNeverAnsweredExitsSeven) {
+  const Result r = RunCli("run --plant udp://127.0.0.1:1 --duration 0.3 --no-rt --json");
+  ASSERT_EQ(r.code, 7) << r.out << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["plant_answered"].get<bool>());
+  EXPECT_EQ(j["packets"]["received"].get<int>(), 0);
+  const Result text = RunCli("run --plant udp://127.0.0.1:1 --duration 0.3 --no-rt");
+  EXPECT_EQ(text.code, 7);
+  EXPECT_NE(text.out.find("the plant never answered"), std::string::npos) << text.out;
+  // the simulated rig always answers
+  const Result sim = RunCli("run --preset fig6 --duration 0.3 --no-rt --json");
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  EXPECT_TRUE(nlohmann::json::parse(sim.out)["plant_answered"].get<bool>());
+}
+
+TEST(CliNewcomer, ASimulatedSwingUpPrintsNoFirstMovement) {
+  const Result r = RunCli("simulate --preset swingup --duration 0.2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("first movement"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("swing-up:"), std::string::npos) << r.out;
+  const Result fig3 = RunCli("simulate --preset fig3");
+  EXPECT_NE(fig3.out.find("first movement"), std::string::npos) << fig3.out;
 }
 
 }  // namespace

@@ -232,6 +232,46 @@ TEST(Estimator, BatchEqualsSimulate) {
   }
 }
 
+// A batch designs each distinct Kalman filter once (one DARE for a grid of
+// initial states, not two per run) and gives every run the filter of its own
+// rig, period and noise: runs that differ only in x0, in the rig's mass, in
+// the measurement noise or in the period each equal Simulate of their own
+// configuration bit for bit, which a filter shared across any of these
+// differences would break (the estimates would differ at the first period)
+TEST(Estimator, ABatchSharesAFilterOnlyAmongRunsItFits) {
+  SimulationConfig base = WithEstimator(Preset("fig7"), EstimatorKind::kKalman);
+  base.duration_s = 0.5;
+  std::vector<SimulationConfig> configs(6, base);
+  configs[1].x0[1] = 0.03;                // the same filter as run 0
+  configs[2].rig.cart.mass_kg *= 1.2;     // another rig
+  configs[3].noise_variance[1] *= 4.0;    // another V
+  configs[4].controller.period_s = 2e-3;  // another period
+  configs[5].controller.process_noise = Eigen::Matrix<double, 6, 1>::Constant(1e-6);  // another W
+  const std::vector<SimulationResult> batch = SimulateBatch(configs, 2);
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const SimulationResult one = Simulate(configs[i]);
+    ASSERT_EQ(batch[i].trajectory.size(), one.trajectory.size()) << i;
+    for (std::size_t k = 0; k < one.trajectory.size(); ++k) {
+      ASSERT_EQ(batch[i].trajectory[k].estimated, one.trajectory[k].estimated) << i << " " << k;
+      ASSERT_EQ(batch[i].trajectory[k].u, one.trajectory[k].u) << i << " " << k;
+    }
+  }
+  // and the filters differ where the runs do: each change moves the estimate
+  for (std::size_t i = 2; i < configs.size(); ++i) {
+    EXPECT_NE(batch[i].trajectory[5].estimated, batch[0].trajectory[5].estimated) << i;
+  }
+  // a bad period is refused as such, before any design
+  SimulationConfig bad = base;
+  bad.controller.period_s = -1.0;
+  try {
+    SimulateBatch({bad, base}, 1);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("run 1: sample period -1 s"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Estimator, ScenarioSectionReadsWritesAndRefuses) {
   const std::string text =
       "preset = \"fig7\"\n[estimator]\nkind = \"kalman\"\n"

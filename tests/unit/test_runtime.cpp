@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "cpdip/core/units.hpp"
+#include "cpdip/docs/run.hpp"
 #include "cpdip/loop/period.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -1184,6 +1185,23 @@ TEST(CliRun, ASwingUpFromHangingOverTheNetworkBalancesAlsoAtOnePercentLoss) {
   // room is what the simulated chain needs (0.02 rad); 0.25 rad is half the bound
   EXPECT_LT(sw["tracking_error_max"]["th1_rad"].get<double>(), 0.25) << clean.detail;
   EXPECT_LT(sw["tracking_error_max"]["th2_rad"].get<double>(), 0.25) << clean.detail;
+  // whether it swung up, said by the run itself: the last estimate is the
+  // log's last record's, and balanced is the criterion on it
+  const runlog::Scan scan = runlog::ScanFile(log);
+  ASSERT_FALSE(scan.cycles.empty());
+  const auto& last = scan.cycles.back();
+  const auto& fe = sw["final_estimate"];
+  EXPECT_NEAR(fe["th1_deg"].get<double>(), last.estimate[1] * kDegPerRad, 1e-9);
+  EXPECT_NEAR(fe["x_m"].get<double>(), last.estimate[0], 1e-12);
+  const bool within = std::abs(last.estimate[1]) * kDegPerRad < 1.0 &&
+                      std::abs(last.estimate[1] + last.estimate[2]) * kDegPerRad < 1.0 &&
+                      std::abs(last.estimate[0]) < 0.05;
+  EXPECT_EQ(sw["balanced"].get<bool>(), within) << clean.detail;
+  const std::string text = docs::RunText(clean.pair.runner);
+  EXPECT_NE(text.find(fmt::format("swing-up: caught at {:.3f} s", sw["caught_at_s"].get<double>())),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find(within ? ": balanced\n" : ": NOT balanced\n"), std::string::npos) << text;
   const Swing lossy = SwungRun({"--loss", "0.01", "--seed", "7"}, log);
   EXPECT_TRUE(lossy.swung) << lossy.detail << lossy.pair.runner_err;
   EXPECT_GT(lossy.pair.runner["predicted"].get<int>(), 0);  // the lost ones were bridged

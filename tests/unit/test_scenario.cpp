@@ -15,6 +15,7 @@
 
 #include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/io/rig_file.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -266,6 +267,86 @@ TEST(ScenarioFile, EveryProblemIsListedWithItsLine) {
       InputError);
   // the delay must be shorter than the period
   EXPECT_THROW(ParseScenario("computation_delay = 0.001\n", "d.toml", "."), InputError);
+}
+
+// A file's problems in the order of its lines, whatever order the table
+// keeps them in (toml++ sorts keys by name)
+TEST(ScenarioFile, ProblemsComeInTheOrderOfTheirLines) {
+  const std::string text =
+      "zeta = 1\n"      // 1
+      "alpha = 2\n"     // 2
+      "[mid]\n"         // 3
+      "x = 1\n"         //
+      "[controller]\n"  //
+      "bogus = 3\n";    // 6
+  try {
+    ParseScenario(text, "o.toml", ".");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    const std::size_t a = m.find("o.toml:1:"), b = m.find("o.toml:2:"), c = m.find("o.toml:3:"),
+                      d = m.find("o.toml:6:");
+    ASSERT_NE(a, std::string::npos) << m;
+    ASSERT_NE(d, std::string::npos) << m;
+    EXPECT_LT(a, b) << m;
+    EXPECT_LT(b, c) << m;
+    EXPECT_LT(c, d) << m;
+  }
+}
+
+// A rig file read as a scenario, and a scenario read as a rig: one line that
+// names the file's kind and where it goes, not a line per section
+TEST(ScenarioFile, AFileOfTheOtherKindIsNamedAsSuch) {
+  const std::string rig_text = FormatRig(DefaultRig(), true);
+  try {
+    ParseScenario(rig_text, "rig.toml", ".");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_TRUE(m.starts_with("rig.toml: this looks like a rig file")) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  const std::string scenario_text = FormatScenario(PresetScenario("fig8"), true);
+  try {
+    ParseRig(scenario_text, "scenario.toml");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_TRUE(m.starts_with("scenario.toml: this looks like a scenario file")) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  // a file with marks of both kinds keeps the reader's own messages
+  try {
+    ParseScenario("duration = 2\n[cart]\nmass = 1\n", "both.toml", ".");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("both.toml:2: unknown section \"cart\""),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// The assumption about the drive is the drive the scenario runs: the rig
+// given replaces the preset's words (rigs/swingup.toml's 2 N/V)
+TEST(ScenarioFile, TheDriveAssumptionFollowsTheRig) {
+  Scenario s = PresetScenario("fig6");
+  Rig rig = DefaultRig();
+  rig.actuator.newton_per_volt = 2.0;
+  rig.actuator.max_voltage_v = 7.5;
+  ReplaceRig(s, rig);
+  const auto has = [&s](std::string_view text) {
+    return std::any_of(s.assumptions.begin(), s.assumptions.end(),
+                       [&](const std::string& a) { return a.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("actuator: force mode, 2 N per V, +-7.5 V"))
+      << fmt::format("{}", fmt::join(s.assumptions, " | "));
+  EXPECT_FALSE(has("1 N per V"));
+  rig.actuator.model = ActuatorModel::kSpeed;
+  ReplaceRig(s, rig);
+  EXPECT_TRUE(has("actuator: speed mode, 0.1 m/s per V into a 30 N s/m speed loop"));
+  EXPECT_EQ(std::count_if(s.assumptions.begin(), s.assumptions.end(),
+                          [](const std::string& a) { return a.starts_with("actuator"); }),
+            1);
 }
 
 TEST(ScenarioFile, ThePresetsPrintedFileShowsWhatAbsentKeysTake) {

@@ -521,10 +521,25 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   req.limits = swingup::LimitsOf(enough);
   req.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
   EXPECT_TRUE(swingup::PlanSwingUp(enough, req).feasible);
+  // each figure holds with the other limit as the rig has it: no rail up to
+  // 10x (5 m) serves at 3 V, which the planner confirms at 5 m, and the
+  // text says so instead of naming today's rail
+  EXPECT_TRUE(j["needed"]["rail_half_travel_m"].is_null()) << j.dump();
+  EXPECT_EQ(j["needed"]["rail_searched_m"].get<double>(), 5.0);
+  Rig long_rail = weak;
+  long_rail.rail.half_travel_m = 5.0;
+  swingup::PlanRequest at_3v;
+  at_3v.limits = swingup::LimitsOf(long_rail);
+  at_3v.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
+  EXPECT_FALSE(swingup::PlanSwingUp(long_rail, at_3v).feasible);
   // and the text form says it too
   const testing::Result t = testing::RunCli("swingup plan --params " + weak_file.string());
   EXPECT_EQ(t.code, 3);
   EXPECT_NE(t.out.find("actuator.max_voltage >="), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("no rail.half_travel up to 5 m does (with the rig's 3 V)"),
+            std::string::npos)
+      << t.out;
+  EXPECT_EQ(t.out.find("the rig's, with that voltage"), std::string::npos) << t.out;
 }
 
 TEST(CliSwingup, BadOptionsExitTwo) {

@@ -79,7 +79,8 @@ struct TuneRequest {
   long samples = 100;
   std::vector<Uncertainty> uncertainties;
   std::uint64_t seed = 1;
-  std::string uncertainty_name = "--uncertainty", objective_name = "--objective";
+  std::string uncertainty_name = "--uncertainty", objective_name = "--objective",
+              budget_name = "--budget", samples_name = "--samples";
 };
 struct TuneAnswer {
   nlohmann::json doc;  ///< `cpdip tune --json`

@@ -22,6 +22,10 @@ enum class AngleUnit { kRad, kDeg, kCounts };
 AngleUnit ParseAngleUnit(std::string_view text, std::string_view what);
 std::string_view AngleUnitName(AngleUnit unit);
 
+/// Radians per unit of `unit` (counts: 2 pi / counts_per_rev; InputError
+/// unless counts_per_rev > 0).
+double AngleToRadians(AngleUnit unit, std::int64_t counts_per_rev = 0);
+
 struct SwingCsvOptions {
   AngleUnit unit = AngleUnit::kRad;
   std::int64_t counts_per_rev = 0;  ///< decoded counts per revolution, for kCounts (> 0)
@@ -29,6 +33,9 @@ struct SwingCsvOptions {
   /// The largest allowed deviation of a sampling step from the record's
   /// mean step, as a fraction of it: the fit assumes uniform sampling.
   double max_step_deviation = 0.01;
+  /// how the front calling names the options in messages (Python: "units", ...)
+  std::string units_name = "--units", counts_per_rev_name = "--counts-per-rev",
+              offset_name = "--offset";
 };
 
 /// The largest distance, in sample periods, of a time stamp from the

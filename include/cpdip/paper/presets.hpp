@@ -15,7 +15,13 @@ namespace cpdip {
 std::vector<std::string> PresetNames();
 /// The preset's configuration; InputError naming the presets otherwise.
 SimulationConfig Preset(const std::string& name);
-/// Each preset's assumptions, printed with its results.
+/// Each preset's assumptions, printed with its results (the drive's line
+/// for the built-in rig; PresetScenario and ReplaceRig state the one a
+/// scenario runs, DriveAssumption).
 std::vector<std::string> PresetAssumptions(const std::string& name);
+/// The assumption "actuator: ..." that says which drive `config` runs: its
+/// rig's [actuator] (force or speed mode, gain, force limit) and the
+/// command's limit (the controller's, else the rig's).
+std::string DriveAssumption(const SimulationConfig& config);
 
 }  // namespace cpdip

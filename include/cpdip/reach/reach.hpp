@@ -92,6 +92,8 @@ struct RayOptions {
   int points = 15;
   /// the largest scale tried; a direction caught up to it is unbounded
   double max_scale = 256.0;
+  /// how the front calling names the direction in messages (Python: "ray")
+  std::string ray_name = "--ray";
 };
 
 struct RayResult {
@@ -125,6 +127,8 @@ struct PlaneSpec {
   std::array<double, 2> first = {-0.3, 0.3};   ///< the first axis from A to B
   std::array<double, 2> second = {-0.3, 0.3};  ///< the second from C to D
   std::array<int, 2> grid = {21, 21};          ///< N values of the first, M of the second
+  /// how the front calling names them in messages (Python: "plane", ...)
+  std::string plane_name = "--plane", range_name = "--range", grid_name = "--grid";
   void Validate() const;
 };
 
@@ -165,7 +169,9 @@ std::vector<Uncertainty> ParseUncertainties(const std::string& text, const std::
 
 /// Throws InputError unless every key exists and is numeric, rel >= 0 and
 /// finite, and both ends (1 +- rel) x nominal are valid values of the key.
-void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncertainty>& u);
+/// `what` names them in messages as the front calling does.
+void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncertainty>& u,
+                           const std::string& what = "--uncertainty");
 
 /// The configuration with each key at nominal x (1 + rel u_k), u_k in [-1, 1].
 SimulationConfig Perturbed(const SimulationConfig& base, const std::vector<Uncertainty>& u,
@@ -191,6 +197,8 @@ struct MonteCarloOptions {
   long samples = 100;
   std::vector<Uncertainty> uncertainties;
   std::uint64_t seed = 1;
+  /// how the front calling names them in messages (Python: "samples", ...)
+  std::string samples_name = "--samples", uncertainty_name = "--uncertainty";
 };
 
 struct MonteCarloResult {
@@ -252,7 +260,9 @@ struct TuneResult {
 /// (x, th1, th2, th1d, th2d; xd unweighted as in the paper) within two
 /// decades of the paper's, umax held at 10 V, starting from the paper's,
 /// for `budget` evaluations (the paper's counts as the first).
+/// `budget_name` names the budget in messages as the front calling does.
 TuneResult Tune(const SimulationConfig& base, const TuneObjective& objective, int budget,
-                const std::optional<ActuatorModel>& actuator, Executor& executor);
+                const std::optional<ActuatorModel>& actuator, Executor& executor,
+                const std::string& budget_name = "--budget");
 
 }  // namespace cpdip

@@ -91,7 +91,8 @@ struct RunnerResult {
   /// a swing-up: the largest |estimate - plan| per coordinate over the
   /// measured periods that tracked the plan (absent without a schedule)
   std::optional<State> tracking_error_max;
-  std::optional<double> caught_at_s;  ///< a swing-up: the first period of the stationary law
+  std::optional<double> caught_at_s;    ///< a swing-up: the first period of the stationary law
+  State last_estimate = State::Zero();  ///< the controller's estimate at the last period run
 };
 
 /// A second consumer of the loop's cycle records besides the log (the live

@@ -103,6 +103,17 @@ double EffectiveRailLimit(const SimulationConfig& config);
 /// Throws InputError naming what is wrong; Simulate and SimulateBatch call it.
 void ValidateSimulation(const SimulationConfig& config);
 
+/// The simulator's fall verdict on a true state x (its own, from the state
+/// itself; the supervisor's trips come from the estimate): why a run ends at
+/// x, or empty while it goes on. In this order: the plant left the
+/// Brayton-Moser domain (`left_domain`), x is not finite, |th1| or the top
+/// link's absolute angle |th1 + th2| passed config.angle_limit_rad (not while
+/// `swinging` up along a plan: the links pass through pi), |x| left the rail
+/// (EffectiveRailLimit). Simulate, SimulateBatch and the Python environment
+/// (cpdip.env) all end a run by it.
+std::optional<std::string> FallVerdict(const SimulationConfig& config, const State& x,
+                                       bool left_domain = false, bool swinging = false);
+
 struct SimulationResult {
   bool fell = false;
   /// SimulateBatch was stopped (BatchControl::stop) before this run started:

@@ -127,11 +127,13 @@ double MaxDefect(const Rig& rig, const Collocation& c);
 /// request's rail) and the least rail half travel (with the request's
 /// voltage) for which the planner finds one, each by bisection on a log
 /// scale to 2% between the request's value and 10 times it, with plans of
-/// the same duration (or min_time). When no rail up to 10x serves at the
-/// request's voltage but a higher voltage does, the rail is the request's.
+/// the same duration (or min_time). Each figure holds with the other limit
+/// as the request has it; one that no value up to 10x serves is empty.
 struct NeededLimits {
-  std::optional<double> max_voltage_v;       ///< empty: none up to 10x the rig's
-  std::optional<double> rail_half_travel_m;  ///< empty: none up to 10x the rig's
+  std::optional<double> max_voltage_v;       ///< with the request's rail; empty: none up to 10x
+  std::optional<double> rail_half_travel_m;  ///< with the request's voltage; empty: none up to 10x
+  double max_voltage_searched_v = 0.0;       ///< the search's upper end, 10x the request's
+  double rail_searched_m = 0.0;              ///< the search's upper end, 10x the request's
 };
 NeededLimits FindNeededLimits(const Rig& rig, const PlanRequest& request);
 
