@@ -1,7 +1,7 @@
 """cpdip from Python: the cart-pole double inverted pendulum's models, circuits,
 LQR design and simulator, over the same C++ library as the `cpdip` program.
 
-Conventions (docs/conventions.md): the state is [x, th1, th2, xd, th1d, th2d]
+Conventions (docs/CONVENTIONS.md): the state is [x, th1, th2, xd, th1d, th2d]
 in m, rad, m/s, rad/s; angles from upright, counter-clockwise positive, th2
 relative to link 1; the input u is the drive's command in V (1 V = 1 N on the
 built-in rig) and the controller is u = -K (x_hat - x_ref). Bad input raises
@@ -25,6 +25,7 @@ from ._cpdip import (  # noqa: F401
     SimulationResult,
     __version__,
     bryson,
+    c2d,
     cluster,
     controllability,
     cost_matrix,
@@ -49,8 +50,30 @@ from ._cpdip import (  # noqa: F401
     synth_swing,
     tune,
 )
-from ._cpdip import batch as _batch
+from . import _calls, _cpdip  # noqa: E402
 from . import env  # noqa: E402,F401
+
+# the compiled functions with their signatures (inspect.signature, help) and
+# refused calls explained: the misspelt keyword named, the argument of the
+# wrong type named (cpdip._calls)
+for _name in ("bryson", "c2d", "cluster", "controllability", "cost_matrix", "design", "dlqr", "lqr", "lqrd",
+              "margins", "poles", "identify", "montecarlo", "presets", "read_log", "report", "reproduce",
+              "roa", "run", "simulate", "study_drive", "swingup_plan", "synth_swing", "tune"):
+    globals()[_name] = _calls.wrap(getattr(_cpdip, _name))
+for _cls in (Circuit, Model, Rig, RigSection, Scenario, SimulationResult):
+    _calls.wrap_class(_cls)
+_batch = _calls.wrap(_cpdip.batch, "batch")
+del _name, _cls
+
+
+def _rig_from_toml(text):
+    """A read-only rig unpickled: a Rig of one's own."""
+    return Rig.parse(text, "<pickle>")
+
+
+# a read-only view pickles as the rig it shows (a compiled function cannot
+# be pickled by reference: this one is Python's)
+_cpdip.FrozenRig.__reduce__ = lambda self: (_rig_from_toml, (self.to_toml(False),))
 
 __all__ = [
     "BatchResult",
@@ -64,6 +87,7 @@ __all__ = [
     "SimulationResult",
     "batch",
     "bryson",
+    "c2d",
     "cluster",
     "controllability",
     "cost_matrix",
@@ -127,7 +151,12 @@ class BatchResult:
 
 
 def batch(scenario="fig6", **kwargs):
-    """A grid of initial angles (th1 x th2, rad) for each gain, on all cores,
-    as `cpdip batch`; returns a BatchResult. Ctrl-C stops it and returns the
-    runs done so far (partial = True). See help(cpdip._cpdip.batch)."""
+    """A grid of initial angles (th1 x th2, RADIANS) for each gain, on all
+    cores, as `cpdip batch`; returns a BatchResult. Ctrl-C stops it and
+    returns the runs done so far (partial = True). See
+    help(cpdip._cpdip.batch)."""
     return BatchResult(_batch(scenario, **kwargs))
+
+
+batch.__signature__ = _calls.signature_of(_cpdip.batch).replace(
+    return_annotation="cpdip.BatchResult")

@@ -14,6 +14,7 @@ from ._cpdip import (
     SimulationResult as SimulationResult,
     __version__ as __version__,
     bryson as bryson,
+    c2d as c2d,
     cluster as cluster,
     controllability as controllability,
     cost_matrix as cost_matrix,

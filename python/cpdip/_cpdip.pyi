@@ -36,6 +36,11 @@ class RigSection:
     def __setattr__(self, key: str, value: Any) -> None: ...
     def to_dict(self) -> Dict[str, Any]: ...
 
+class FrozenRig(Rig):
+    """A read-only view of the rig a Model, a Scenario or an environment
+    holds: setting a key raises InputError saying how to change it; copy()
+    gives a Rig of one's own."""
+
 class Rig:
     """The physical rig. Rig() is the built-in rig (rigs/paper.toml); every
     key of a rig file is an attribute: rig.gravity (m/s^2), rig.cart.mass
@@ -72,6 +77,11 @@ class Rig:
     def schema() -> List[Dict[str, Any]]:
         """Each key's symbol, SI unit, meaning and valid range."""
     def to_dict(self) -> Dict[str, Any]: ...
+
+class FrozenRig(Rig):
+    """A read-only view of the rig a Model, a Scenario or an environment
+    holds: setting a key raises InputError saying how to change it; copy()
+    gives a Rig of one's own."""
 
 class Circuit:
     """An equivalent circuit: L (H), 1/C (1/F), R (Ohm), A, B, S."""
@@ -121,15 +131,23 @@ class Model:
     def circuit(self, mode: str = "exact", equilibrium: str = "upright") -> Circuit: ...
 
 def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
-    """(K, P): the continuous LQR (MATLAB's [K, S] = lqr(A, B, Q, R))."""
+    """(K, P), two values: the continuous LQR (MATLAB's [K, S] = lqr(A, B, Q, R)
+    without E; python-control's lqr returns (K, S, E): E is poles(A, B, K))."""
 def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> Tuple[np.ndarray, np.ndarray]:
-    """(K, P): the discrete LQR (MATLAB's dlqr)."""
+    """(K, P), two values: the discrete LQR on the discrete A, B (MATLAB's dlqr)."""
+def c2d(A: ArrayLike, B: ArrayLike, Ts: float) -> Tuple[np.ndarray, np.ndarray]:
+    """(Ad, Bd): the continuous system sampled with a zero-order hold at Ts
+    (s), as MATLAB's c2d(sys, Ts, 'zoh'): what poles, margins and cost_matrix
+    take with Ts > 0."""
 def lqrd(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, Ts: float) -> Tuple[np.ndarray, np.ndarray]:
     """(K, P): the plant sampled with a zero-order hold at Ts (s), then dlqr."""
 def bryson(max_errors: Sequence[float], u_max: float = 10.0) -> Tuple[np.ndarray, np.ndarray]:
     """(Q, R) by Bryson's rule."""
-def poles(A: ArrayLike, B: ArrayLike, K: ArrayLike, Ts: float = 0.0) -> np.ndarray: ...
-def margins(A: ArrayLike, B: ArrayLike, K: ArrayLike, Ts: float = 0.0) -> Dict[str, Any]: ...
+def poles(A: ArrayLike, B: ArrayLike, K: ArrayLike, Ts: float = 0.0) -> np.ndarray:
+    """eig(A - B K); with Ts > 0, A and B are the discrete system (c2d)."""
+def margins(A: ArrayLike, B: ArrayLike, K: ArrayLike, Ts: float = 0.0) -> Dict[str, Any]:
+    """The margins at the plant input (inf: unbounded; *_db keys in dB); with
+    Ts > 0, A and B are the discrete system (c2d)."""
 def controllability(A: ArrayLike, B: ArrayLike) -> Dict[str, Any]: ...
 def cost_matrix(A: ArrayLike, B: ArrayLike, K: ArrayLike, Q: ArrayLike, R: ArrayLike,
                 Ts: float = 0.0) -> Optional[np.ndarray]: ...

@@ -9,11 +9,15 @@ the paper's rig) per step.
 The observation is the state [x, th1, th2, xd, th1d, th2d] (m, rad, m/s,
 rad/s): the true state, or with signal_chain=True what the controller sees
 (the encoders' counts, the scenario's measurement noise and eq 32's filters).
-The action is the drive's command u in V, clipped to +-max_voltage (10 V).
+The action is the drive's command u in V (one number, or a sequence or
+array of one), clipped to +-max_voltage (10 V).
 The reward is minus the paper's LQR stage cost, -(x'Qx + R u^2) Ts, with
-Q = diag(10, 100, 2500, 0, 0.1, 0.1) and R = 0.01. An episode terminates when
-a link leaves the angle limit (30 deg, the simulator's fall verdict) or the
-cart its rail, and is truncated at the horizon (10 s).
+Q = diag(10, 100, 2500, 0, 0.1, 0.1) and R = 0.01. An episode terminates by
+the simulator's own fall verdict (the same function as `cpdip simulate`'s):
+|th1| or the top link's absolute angle |th1 + th2| beyond the angle limit
+(30 deg, in radians here as every angle of the environment), the cart off
+its rail, or a state no longer finite; info['fell_reason'] says which, as
+the simulator's summary does. It is truncated at the horizon (10 s).
 
 CartPoleDouble subclasses gymnasium.Env when gymnasium is importable, and
 works the same without it. CartPoleDoubleVector steps N rigs in lockstep on
@@ -67,6 +71,21 @@ class Box:
         return f"Box({self.low}, {self.high}, {self.shape}, {self.dtype})"
 
 
+def _command(action, n):
+    # n commands (V) from a number, a sequence or an array of n finite numbers
+    try:
+        u = np.asarray(action, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise _cpdip.InputError(
+            f"action: expected {n} command{'s' if n > 1 else ''} (V), got {action!r}") from None
+    if u.size != n:
+        raise _cpdip.InputError(
+            f"action: expected {n} command{'s' if n > 1 else ''} (V), got {u.size} values")
+    if not np.all(np.isfinite(u)):
+        raise _cpdip.InputError(f"action: expected finite commands (V), got {u.tolist()}")
+    return u
+
+
 def _box(low, high):
     if _spaces is not None:
         return _spaces.Box(np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64),
@@ -79,7 +98,10 @@ class _Core:
 
     def _setup(self, scenario, num_envs, signal_chain, horizon, angle_limit, init_noise, lockstep):
         self.scenario = scenario
-        self._plants = _cpdip._Plants(scenario, num_envs, signal_chain, lockstep)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise _cpdip.InputError(
+                f"num_envs = {num_envs!r}: expected a whole number of environments from 1 to 2^20")
+        self._plants = _cpdip._Plants(scenario, int(num_envs), signal_chain, lockstep)
         self.rig = self._plants.rig
         self.period = self._plants.period
         self.max_voltage = self._plants.max_voltage
@@ -90,6 +112,7 @@ class _Core:
             raise _cpdip.InputError(f"horizon = {horizon}: expected a finite time > 0 s")
         if not (0 < angle_limit <= np.pi):
             raise _cpdip.InputError(f"angle_limit = {angle_limit}: expected 0 < angle_limit <= pi rad")
+        self._plants.set_angle_limit(float(angle_limit))
         if not (init_noise >= 0 and np.isfinite(init_noise)):
             raise _cpdip.InputError(f"init_noise = {init_noise}: expected a finite half-width >= 0 rad")
         self.horizon = float(horizon)
@@ -111,9 +134,9 @@ class _Core:
         x0[1:3] = rng.uniform(-self.init_noise, self.init_noise, size=2)
         return x0
 
-    def _fallen(self, x):
-        return (np.abs(x[..., 1]) > self.angle_limit) | (np.abs(x[..., 2]) > self.angle_limit) | (
-            np.abs(x[..., 0]) > self.rail)
+    def _verdict(self):
+        # the simulator's fall verdict on each rig's true state: a reason, or None
+        return self._plants.verdict()
 
     def _cost(self, x, u):
         return ((x * x) @ Q_DIAGONAL + R_WEIGHT * u * u) * self.period
@@ -123,9 +146,11 @@ class CartPoleDouble(_Core, _Base):
     """One rig. scenario: a preset's name (default 'fig6'), a scenario file or
     a cpdip.Scenario (its rig, drive, sensors and noise); signal_chain: the
     observation through the encoders, noise and eq 32's filters; horizon: the
-    episode's length, s; angle_limit: the fall verdict, rad (default the
-    scenario's, 30 deg; off the rail is a fall too); init_noise: the
-    initial angles drawn uniformly within +-init_noise rad of upright."""
+    episode's length, s; angle_limit: the fall angle of the simulator's
+    verdict on |th1| and |th1 + th2|, rad (default the scenario's, 30 deg;
+    off the rail and a non-finite state end it too); init_noise: the
+    initial angles drawn uniformly within +-init_noise rad of upright.
+    Every angle here is in radians."""
 
     metadata = {"render_modes": []}
 
@@ -153,37 +178,51 @@ class CartPoleDouble(_Core, _Base):
         self._plants.reset(0, x0, noise_seed)
         self._steps = 0
         self._done = False
-        return self._plants.observation()[0].copy(), {"state": self._plants.states()[0], "t": 0.0}
+        self._obs = self._plants.observation()[0].copy()
+        self._state = self._plants.states()[0]
+        return self._obs.copy(), {"state": self._state, "t": 0.0}
 
     def step(self, action):
-        """One period under the command `action` (V; clipped to the drive's
-        limit): (observation, reward, terminated, truncated, info)."""
+        """One period under the command `action` (V: a number, or a sequence
+        or array of one; clipped to the drive's limit): (observation, reward,
+        terminated, truncated, info). A terminated step's info has
+        'fell_reason', the simulator's words. A step whose state is no
+        longer finite terminates with the last finite observation and
+        state (never NaN) and the cost of that state under `action`."""
         if self._done:
             raise _cpdip.InputError("step after the episode ended: call reset() first")
-        u = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -self.max_voltage,
-                          self.max_voltage))
+        u = float(np.clip(_command(action, 1)[0], -self.max_voltage, self.max_voltage))
         self._plants.step(np.array([u]))
         self._steps += 1
+        reason = self._verdict()[0]
         x = self._plants.states()[0]
         obs = self._plants.observation()[0].copy()
-        terminated = bool(self._fallen(x))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(obs))):
+            x, obs = self._state, self._obs.copy()  # the last finite ones
+        self._state, self._obs = x, obs
+        terminated = reason is not None
         truncated = not terminated and self._steps >= self.max_steps
         self._done = terminated or truncated
         cost = float(self._cost(x, u))
-        return obs, -cost, terminated, truncated, {"state": x, "u": u, "t": self._steps * self.period,
-                                                   "cost": cost}
+        info = {"state": x, "u": u, "t": self._steps * self.period, "cost": cost}
+        if terminated:
+            info["fell_reason"] = reason
+        return obs, -cost, terminated, truncated, info
 
 
 class CartPoleDoubleVector(_Core):
-    """N rigs stepped together, in lockstep on the batch's SIMD lanes (the
-    same numbers as N CartPoleDouble, bit for bit). reset(seed=s) seeds
-    environment i with s + i, as Gymnasium's vector environments do. An
-    environment that ends is reset at once (its final observation in
-    info['final_observation'], masked by info['_final_observation'])."""
+    """N rigs (num_envs, a whole number) stepped together, in lockstep on the
+    batch's SIMD lanes (the same numbers as N CartPoleDouble, bit for bit),
+    with CartPoleDouble's arguments (angles in radians). reset() comes
+    first; reset(seed=s) seeds environment i with s + i, as Gymnasium's
+    vector environments do. An environment that ends is reset at once (its
+    final observation in info['final_observation'], masked by
+    info['_final_observation']; the verdict's words in
+    info['fell_reason'], None where it goes on)."""
 
     def __init__(self, num_envs, scenario="fig6", *, signal_chain=False, horizon=10.0,
                  angle_limit=None, init_noise=0.05):
-        self._setup(scenario, int(num_envs), signal_chain, horizon, angle_limit, init_noise,
+        self._setup(scenario, num_envs, signal_chain, horizon, angle_limit, init_noise,
                     lockstep=True)
         self.num_envs = int(num_envs)
         self.single_observation_space = _box(self._obs_low, self._obs_high)
@@ -193,6 +232,7 @@ class CartPoleDoubleVector(_Core):
         self.action_space = _box(np.full((n, 1), -self.max_voltage), np.full((n, 1), self.max_voltage))
         self._rngs = [np.random.default_rng() for _ in range(n)]
         self._steps = np.zeros(n, dtype=np.int64)
+        self._started = False
 
     def _reset_one(self, i, options):
         x0 = self._initial_state(self._rngs[i], options)
@@ -205,21 +245,30 @@ class CartPoleDoubleVector(_Core):
             if seed is not None:
                 self._rngs[i] = np.random.default_rng(seed + i)
             self._reset_one(i, options)
-        return self._plants.observation(), {"state": self._plants.states()}
+        self._started = True
+        self._obs = self._plants.observation()
+        self._state = self._plants.states()
+        return self._obs.copy(), {"state": self._state.copy()}
 
     def step(self, actions):
         """Commands (N,) or (N, 1), V: (observations (N, 6), rewards (N,),
-        terminated (N,), truncated (N,), info)."""
-        u = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs), -self.max_voltage,
-                    self.max_voltage)
+        terminated (N,), truncated (N,), info). A rig whose state is no
+        longer finite terminates with its last finite observation and state."""
+        if not self._started:
+            raise _cpdip.InputError("step before reset(): call reset() first")
+        u = np.clip(_command(actions, self.num_envs), -self.max_voltage, self.max_voltage)
         self._plants.step(u)
         self._steps += 1
+        reasons = self._verdict()
         x = self._plants.states()
         obs = self._plants.observation()
-        terminated = self._fallen(x)
+        bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(obs).all(axis=1))
+        x[bad] = self._state[bad]  # the last finite ones
+        obs[bad] = self._obs[bad]
+        terminated = np.array([r is not None for r in reasons])
         truncated = ~terminated & (self._steps >= self.max_steps)
         rewards = -self._cost(x, u)
-        info = {"state": x, "u": u}
+        info = {"state": x, "u": u, "fell_reason": reasons}
         done = terminated | truncated
         if done.any():
             info["final_observation"] = obs.copy()
@@ -227,4 +276,6 @@ class CartPoleDoubleVector(_Core):
             for i in np.flatnonzero(done):
                 self._reset_one(i, None)
             obs = self._plants.observation()
+            x = self._plants.states()
+        self._obs, self._state = obs.copy(), x.copy()
         return obs, rewards, terminated, truncated, info

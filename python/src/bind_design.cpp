@@ -5,12 +5,16 @@
 
 #include <Eigen/LU>
 
+#include <cmath>
+#include <limits>
+
 #include "common.hpp"
 #include "cpdip/control/analysis.hpp"
 #include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/docs/design.hpp"
+#include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/paper/paper.hpp"
 
 namespace cpdip::py {
@@ -48,15 +52,24 @@ Weights CheckWeights(const pyb::object& a, const pyb::object& b, const pyb::obje
   return w;
 }
 
+// the margins as python-control's stability_margins and MATLAB's margin give
+// them: an unbounded margin is inf (so 20 * log10 works), a gain that may
+// drop to 0 a lower factor of 0 (-inf dB), no gain crossover a phase margin
+// of inf; the frequencies None where there is none
 pyb::dict MarginsDict(const Margins& mg) {
+  const double inf = std::numeric_limits<double>::infinity();
   const auto opt = [](const std::optional<double>& v) {
     return v ? pyb::object(pyb::float_(*v)) : pyb::object(pyb::none());
   };
+  const double upper = mg.gain_upper.value_or(inf), lower = mg.gain_lower.value_or(0.0);
+  const auto db = [](double factor) { return 20.0 * std::log10(factor); };
   pyb::dict d;
   d["closed_loop_stable"] = mg.closed_loop_stable;
-  d["gain_upper"] = opt(mg.gain_upper);
-  d["gain_lower"] = opt(mg.gain_lower);
-  d["phase_deg"] = opt(mg.phase_deg);
+  d["gain_upper"] = upper;
+  d["gain_upper_db"] = db(upper);
+  d["gain_lower"] = lower;
+  d["gain_lower_db"] = db(lower);
+  d["phase_deg"] = mg.phase_deg.value_or(inf);
   d["gain_crossover_rad_s"] = opt(mg.gain_crossover_rad_s);
   d["phase_crossovers_rad_s"] = mg.phase_crossovers_rad_s;
   d["min_return_difference"] = mg.min_return_difference;
@@ -96,9 +109,10 @@ void BindDesign(pyb::module_& m) {
         return pyb::make_tuple(res.K, res.P);
       },
       pyb::arg("A"), pyb::arg("B"), pyb::arg("Q"), pyb::arg("R"),
-      "(K, P): the continuous LQR, u = -K x minimising the integral of x'Qx + u'Ru, P the "
-      "CARE's stabilising solution (MATLAB's [K, S] = lqr(A, B, Q, R)). Q may be given as its "
-      "diagonal, R as a number.");
+      "(K, P), two values: the continuous LQR, u = -K x minimising the integral of x'Qx + "
+      "u'Ru, P the CARE's stabilising solution (MATLAB's [K, S] = lqr(A, B, Q, R) without its "
+      "E; python-control's lqr returns (K, S, E): the closed-loop poles E are cpdip.poles(A, "
+      "B, K)). Q may be given as its diagonal, R as a number.");
   m.def(
       "dlqr",
       [](const pyb::object& a, const pyb::object& b, const pyb::object& q, const pyb::object& r) {
@@ -107,7 +121,24 @@ void BindDesign(pyb::module_& m) {
         return pyb::make_tuple(res.K, res.P);
       },
       pyb::arg("A"), pyb::arg("B"), pyb::arg("Q"), pyb::arg("R"),
-      "(K, P): the discrete LQR on x[k+1] = A x[k] + B u[k], u[k] = -K x[k] (MATLAB's dlqr)");
+      "(K, P), two values: the discrete LQR on x[k+1] = A x[k] + B u[k], u[k] = -K x[k] "
+      "(MATLAB's [K, S] = dlqr(...) without E; the poles: cpdip.poles(A, B, K, Ts)). A and B "
+      "are the discrete system's: cpdip.c2d samples a continuous one.");
+  m.def(
+      "c2d",
+      [](const pyb::object& a, const pyb::object& b, double ts) {
+        const auto [A, B] = System(a, b);
+        if (!(ts > 0.0) || !std::isfinite(ts)) {
+          throw InputError(fmt::format("Ts = {}: expected a finite sample period > 0 s", ts));
+        }
+        const ZeroOrderHold z = DiscretizeZoh(A, B, ts);
+        return pyb::make_tuple(z.Phi, z.Gamma);
+      },
+      pyb::arg("A"), pyb::arg("B"), pyb::arg("Ts"),
+      "(Ad, Bd): the continuous system dx/dt = A x + B u sampled with a zero-order hold at Ts "
+      "(s): x[k+1] = Ad x[k] + Bd u[k], Ad = exp(A Ts), Bd = the integral of exp(A t) B over "
+      "[0, Ts] (MATLAB's c2d(sys, Ts, 'zoh'), python-control's sample_system, SciPy's "
+      "cont2discrete). What poles, margins and cost_matrix take with Ts > 0.");
   m.def(
       "lqrd",
       [](const pyb::object& a, const pyb::object& b, const pyb::object& q, const pyb::object& r,
@@ -141,8 +172,9 @@ void BindDesign(pyb::module_& m) {
         return out;
       },
       pyb::arg("A"), pyb::arg("B"), pyb::arg("K"), pyb::arg("Ts") = 0.0,
-      "The closed loop's poles, eig(A - B K): s (Ts = 0) or z (the sampled loop), rightmost "
-      "first");
+      "The closed loop's poles, eig(A - B K): s (Ts = 0: A, B continuous) or z (Ts > 0: A, B "
+      "the discrete system x[k+1] = A x[k] + B u[k], e.g. from cpdip.c2d(A, B, Ts); not the "
+      "continuous A, B), rightmost first");
   m.def(
       "margins",
       [](const pyb::object& a, const pyb::object& b, const pyb::object& k, double ts) {
@@ -151,9 +183,13 @@ void BindDesign(pyb::module_& m) {
         return MarginsDict(LoopMargins(A, B, GainOf(k, 1, A.rows()), PeriodOf(ts)));
       },
       pyb::arg("A"), pyb::arg("B"), pyb::arg("K"), pyb::arg("Ts") = 0.0,
-      "The loop's margins broken at the plant input, L(s) = K (sI - A)^-1 B: the gain factors "
-      "(upper, lower; None: unbounded or none), the phase margin in deg, and the smallest "
-      "|1 + L| (an LQR's is >= 1)");
+      "The loop's margins broken at the plant input, L(s) = K (sI - A)^-1 B (Ts = 0: A, B "
+      "continuous), or L(z) = K (zI - A)^-1 B (Ts > 0: A, B the discrete system x[k+1] = A "
+      "x[k] + B u[k], e.g. from cpdip.c2d(A, B, Ts); not the continuous A, B): the gain "
+      "factors gain_upper (inf: unbounded) and gain_lower (0: the gain may drop to 0) with "
+      "their *_db (20 log10), the phase margin phase_deg in deg (inf: no gain crossover), "
+      "the crossover frequencies in rad/s (None: none), and the smallest |1 + L| (an LQR's "
+      "is >= 1), as python-control's stability_margins gives them");
   m.def(
       "controllability",
       [](const pyb::object& a, const pyb::object& b) {
@@ -181,8 +217,9 @@ void BindDesign(pyb::module_& m) {
       },
       pyb::arg("A"), pyb::arg("B"), pyb::arg("K"), pyb::arg("Q"), pyb::arg("R"),
       pyb::arg("Ts") = 0.0,
-      "P with x0' P x0 the cost of a given K from x0 (a Lyapunov equation); None when the loop "
-      "is unstable");
+      "P with x0' P x0 the cost of a given K from x0 (a Lyapunov equation; Ts > 0: the Stein "
+      "equation, A and B the discrete system, e.g. from cpdip.c2d); None when the loop is "
+      "unstable");
   m.def(
       "design",
       [](const pyb::object& rig, const std::string& model, const pyb::object& q, double r,

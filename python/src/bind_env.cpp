@@ -8,6 +8,9 @@
 
 #include <algorithm>
 #include <memory>
+#include <numbers>
+#include <optional>
+#include <string>
 
 #include "common.hpp"
 #include "cpdip/control/controller.hpp"
@@ -39,6 +42,7 @@ class Plants {
     rail_ = EffectiveRailLimit(s.config);
     angle_limit_ = s.config.angle_limit_rad;
     rig_ = s.config.rig;
+    verdict_ = c;  // the simulator's fall verdict, at the environment's angle limit
     // the SIMD lanes when asked and the plant can (a force-mode drive, RK4)
     lockstep_ = lockstep && params_.ConstantForceRk4();
     plants_.resize(static_cast<std::size_t>(n));
@@ -95,6 +99,19 @@ class Plants {
     for (int i = 0; i < n_; ++i) Observe(i, plants_[static_cast<std::size_t>(i)]->Read());
   }
 
+  // the fall angle of the verdict, rad (the environment's angle_limit)
+  void set_angle_limit(double rad) {
+    if (!(rad > 0.0) || !(rad <= std::numbers::pi)) {
+      throw InputError(fmt::format("angle_limit = {}: expected 0 < angle_limit <= pi rad", rad));
+    }
+    verdict_.angle_limit_rad = rad;
+  }
+  // the simulator's verdict on rig i's true state: why its run ends, or empty
+  std::optional<std::string> Verdict(int i) const {
+    const SimulatedPlant& p = *plants_[static_cast<std::size_t>(i)];
+    return FallVerdict(verdict_, p.state(), p.left_domain(), false);
+  }
+
   const State& state(int i) const { return plants_[static_cast<std::size_t>(i)]->state(); }
   const double* observation() const { return obs_.data(); }
   double time(int i) const { return plants_[static_cast<std::size_t>(i)]->time(); }
@@ -117,6 +134,7 @@ class Plants {
   double max_voltage_ = 10.0;
   double rail_ = 0.5, angle_limit_ = 0.5;
   Rig rig_;
+  SimulationConfig verdict_;
   bool lockstep_ = false;
   SimulatedPlantParams params_;
   ControllerParams estimator_params_;
@@ -142,8 +160,27 @@ void BindEnv(pyb::module_& m) {
       .def_property_readonly("lockstep", &Plants::lockstep)
       .def_property_readonly("rail", &Plants::rail,
                              "the cart's travel limit, m (off the rail: fallen)")
-      .def_property_readonly("angle_limit", &Plants::angle_limit, "the fall verdict, rad")
-      .def_property_readonly("rig", [](const Plants& p) { return std::make_shared<Rig>(p.rig()); })
+      .def_property_readonly("angle_limit", &Plants::angle_limit, "the scenario's fall angle, rad")
+      .def("set_angle_limit", &Plants::set_angle_limit, pyb::arg("rad"),
+           "the fall angle of verdict(), rad")
+      .def(
+          "verdict",
+          [](const Plants& p) {
+            pyb::list out;
+            for (int i = 0; i < p.size(); ++i) {
+              const std::optional<std::string> v = p.Verdict(i);
+              out.append(v ? pyb::object(pyb::str(*v)) : pyb::object(pyb::none()));
+            }
+            return out;
+          },
+          "The simulator's fall verdict on each rig's true state (cpdip's FallVerdict): why "
+          "its run ends (a str), or None while it goes on")
+      .def_property_readonly("rig",
+                             [](const Plants& p) {
+                               return Frozen(p.rig(),
+                                             "make the environment again from a scenario with "
+                                             "the rig changed (Scenario.rig = r)");
+                             })
       .def(
           "reset",
           [](Plants& p, int i, const pyb::object& x0, std::uint64_t seed) {

@@ -162,7 +162,7 @@ void BindModel(pyb::module_& m) {
       .def_readonly("resistance", &Circuit::resistance, "R, 3x3, Ohm")
       .def_readonly("A", &Circuit::A, "6x6, the circuit's state matrix")
       .def_property_readonly(
-          "B", [](const Circuit& c) { return Eigen::MatrixXd(c.B); }, "6x1")
+          "B", [](const Circuit& c) { return ReadOnly(Eigen::MatrixXd(c.B)); }, "6x1")
       .def_readonly("to_mechanical", &Circuit::to_mechanical,
                     "6x6 S: the mechanical state is S times the circuit's")
       .def_readonly("warnings", &Circuit::warnings)
@@ -225,8 +225,14 @@ void BindModel(pyb::module_& m) {
       .def(pyb::init([](const pyb::object& rig) { return Model(ToRig(rig)); }),
            pyb::arg("rig") = pyb::none(),
            "rig: a cpdip.Rig, a rig file's path, or None for the built-in rig")
-      .def_property_readonly("rig",
-                             [](const Model& md) { return std::make_shared<Rig>(md.el.rig()); })
+      .def_property_readonly(
+          "rig",
+          [](const Model& md) {
+            return Frozen(md.el.rig(),
+                          "a model is built once from its rig: r = model.rig.copy(), change r, "
+                          "then cpdip.Model(r)");
+          },
+          "The model's rig, read-only (a model is built once from it; copy() to change it)")
       .def(
           "derivative",
           [](const Model& md, const pyb::object& x, const pyb::object& force) {
@@ -268,7 +274,8 @@ void BindModel(pyb::module_& m) {
           },
           pyb::arg("q"), "M(q), 3x3, at q = [x, th1, th2]")
       .def_property_readonly(
-          "damping_matrix", [](const Model& md) { return Eigen::MatrixXd(md.el.DampingMatrix()); },
+          "damping_matrix",
+          [](const Model& md) { return ReadOnly(Eigen::MatrixXd(md.el.DampingMatrix())); },
           "D, 3x3: the friction's generalised forces are -D qd (docs/paper.md erratum 2)")
       .def(
           "linearize",

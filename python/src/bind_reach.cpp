@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <iostream>
+#include <limits>
 
 #include "common.hpp"
 #include "cpdip/core/error.hpp"
@@ -74,18 +75,68 @@ std::optional<State> OptionalState(const pyb::object& v, const char* what) {
 }
 
 std::vector<Uncertainty> Uncertainties(const pyb::object& u, const char* what) {
-  // a dict {key: rel} or the program's text "key=rel,..."
+  // a dict {key: rel} (checked against the rig by the library), or the
+  // program's text "key=rel,..."
   if (pyb::isinstance<pyb::dict>(u)) {
-    std::string text;
+    std::vector<Uncertainty> out;
     for (const auto& [k, v] : u.cast<pyb::dict>()) {
-      if (!text.empty()) text += ',';
-      text += fmt::format("{}={}", pyb::str(k).cast<std::string>(), ToFinite(v, what));
+      if (!pyb::isinstance<pyb::str>(k)) {
+        throw InputError(fmt::format("{}: key {}: expected a rig key's name, e.g. 'cart.mass'",
+                                     what, pyb::repr(k).cast<std::string>()));
+      }
+      Uncertainty x;
+      x.key = k.cast<std::string>();
+      x.rel = ToFinite(v, fmt::format("{}['{}']", what, x.key));
+      out.push_back(x);
     }
-    return ParseUncertainties(text, what);
+    if (out.empty()) {
+      throw InputError(
+          fmt::format("{}: expected at least one rig key with its relative half-width, e.g. "
+                      "{{'cart.mass': 0.05}}",
+                      what));
+    }
+    return out;
   }
   if (pyb::isinstance<pyb::str>(u)) return ParseUncertainties(u.cast<std::string>(), what);
-  throw InputError(
-      fmt::format("{}: expected a dict {{key: relative half-width}} or 'key=rel,...'", what));
+  throw InputError(fmt::format(
+      "{} = {}: expected a dict {{'cart.mass': 0.05, ...}} of relative half-widths (or the "
+      "program's text 'cart.mass=0.05,...')",
+      what, pyb::repr(u).cast<std::string>()));
+}
+
+// roa's plane with its grids as numpy arrays: caught and ran (N, M) bool,
+// fell_at_s (N, M) s (inf: did not fall; nan: not run), the axes' values
+// (N,) and (M,) under their names, boundary (K, 2)
+pyb::dict PlaneArrays(const PlaneResult& p, const pyb::handle& doc) {
+  pyb::dict d = pyb::reinterpret_borrow<pyb::dict>(doc);
+  const auto n = static_cast<pyb::ssize_t>(p.first.size()),
+             k = static_cast<pyb::ssize_t>(p.second.size());
+  pyb::array_t<bool> caught({n, k}), ran({n, k});
+  pyb::array_t<double> fell({n, k});
+  for (pyb::ssize_t i = 0; i < n; ++i) {
+    for (pyb::ssize_t j = 0; j < k; ++j) {
+      const Verdict& v = p.cell[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      caught.mutable_at(i, j) = v.ran && v.caught;
+      ran.mutable_at(i, j) = v.ran;
+      fell.mutable_at(i, j) = !v.ran              ? std::numeric_limits<double>::quiet_NaN()
+                              : v.fell_at_s < 0.0 ? std::numeric_limits<double>::infinity()
+                                                  : v.fell_at_s;
+    }
+  }
+  d["caught"] = caught;
+  d["ran"] = ran;
+  d["fell_at_s"] = fell;
+  const std::string a = StateNames()[static_cast<std::size_t>(p.spec.axes[0])];
+  const std::string b = StateNames()[static_cast<std::size_t>(p.spec.axes[1])];
+  d[pyb::str(a)] = pyb::array_t<double>(n, p.first.data());
+  d[pyb::str(b)] = pyb::array_t<double>(k, p.second.data());
+  pyb::array_t<double> boundary({static_cast<pyb::ssize_t>(p.boundary.size()), pyb::ssize_t{2}});
+  for (std::size_t i = 0; i < p.boundary.size(); ++i) {
+    boundary.mutable_at(static_cast<pyb::ssize_t>(i), 0) = p.boundary[i][0];
+    boundary.mutable_at(static_cast<pyb::ssize_t>(i), 1) = p.boundary[i][1];
+  }
+  d["boundary"] = boundary;
+  return d;
 }
 
 }  // namespace
@@ -131,14 +182,17 @@ void BindReach(pyb::module_& m) {
             Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
         docs::RoaRequest rq;
         rq.ray = OptionalState(ray, "ray");
+        rq.ray_options.ray_name = "ray";
         if (plane.is_none() && (!range.is_none() || !grid.is_none())) {
           throw InputError("range and grid go with plane=('th1', 'th2')");
         }
         if (!plane.is_none()) {
-          const auto axes = plane.cast<std::vector<std::string>>();
-          if (axes.size() != 2)
-            throw InputError("plane: expected two state names, e.g. ('th1', 'th2')");
+          const std::vector<std::string> axes =
+              ToStrings(plane, "plane", 2, "two state names, e.g. ('th1', 'th2')");
           PlaneSpec spec;
+          spec.plane_name = "plane";
+          spec.range_name = "range";
+          spec.grid_name = "grid";
           spec.axes = {StateIndex(axes[0], "plane"), StateIndex(axes[1], "plane")};
           if (!range.is_none()) {
             const Eigen::MatrixXd r = ToMatrix(range, "range", 2, 2);
@@ -146,11 +200,13 @@ void BindReach(pyb::module_& m) {
             spec.second = {r(1, 0), r(1, 1)};
           }
           if (!grid.is_none()) {
-            const auto g = grid.cast<std::vector<int>>();
-            if (g.size() != 2 || g[0] < 1 || g[1] < 1 || g[0] > 2001 || g[1] > 2001) {
-              throw InputError("grid: expected (N, M), whole numbers from 1 to 2001");
+            const std::vector<long> g =
+                ToWholeNumbers(grid, "grid", 2, "(N, M), whole numbers from 1 to 2001");
+            if (g[0] < 1 || g[1] < 1 || g[0] > 2001 || g[1] > 2001) {
+              throw InputError(fmt::format(
+                  "grid = ({}, {}): expected (N, M), whole numbers from 1 to 2001", g[0], g[1]));
             }
-            spec.grid = {g[0], g[1]};
+            spec.grid = {static_cast<int>(g[0]), static_cast<int>(g[1])};
           }
           rq.plane = spec;
         }
@@ -159,7 +215,9 @@ void BindReach(pyb::module_& m) {
         rq.ray_options.max_scale = max_scale;
         docs::RoaAnswer a;
         WithExecutor(p, threads, progress, "roa", [&](Executor& e) { a = docs::Roa(p, rq, e); });
-        return FromJson(a.doc);
+        pyb::dict out = FromJson(a.doc).cast<pyb::dict>();
+        if (a.plane && out.contains("plane")) out["plane"] = PlaneArrays(*a.plane, out["plane"]);
+        return out;
       },
       pyb::arg("scenario") = "fig6", pyb::kw_only(), pyb::arg("ray") = pyb::none(),
       pyb::arg("plane") = pyb::none(), pyb::arg("range") = pyb::none(),
@@ -169,10 +227,13 @@ void BindReach(pyb::module_& m) {
       pyb::arg("fall_angle") = 90.0, pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05,
       pyb::arg("threads") = 0, pyb::arg("progress") = pyb::none(),
       "The basin of attraction as `cpdip roa --json` (a dict): the radius along a ray (a "
-      "direction from upright, 6 numbers) and/or a grid on a plane (two state names, "
-      "range ((A, B), (C, D)), grid (N, M)); the criterion: judged at horizon s (default 10), "
-      "fallen past fall_angle deg, settled within settle_angle deg and settle_cart m. Ctrl-C "
-      "returns the partial answer (partial: True).");
+      "direction from upright [x, th1, th2, xd, th1d, th2d] in m, rad, m/s, rad/s) and/or a "
+      "grid on a plane (two state names, range ((A, B), (C, D)) in the states' SI units, "
+      "grid (N, M)), the plane's 'caught' (N, M) bool, 'ran' (N, M) bool, 'fell_at_s' (N, M) "
+      "(inf: did not fall; nan: not run), the axes' values (N,) and (M,) under their names "
+      "and 'boundary' (K, 2) as numpy arrays; the criterion: judged at horizon s (default "
+      "10), fallen past fall_angle DEGREES, settled within settle_angle DEGREES and "
+      "settle_cart m. Ctrl-C returns the partial answer (partial: True).");
 
   m.def(
       "montecarlo",
@@ -180,13 +241,15 @@ void BindReach(pyb::module_& m) {
          std::uint64_t seed, const pyb::object& params, const pyb::object& gain, bool ideal,
          const pyb::object& horizon, double fall_angle, double settle_angle, double settle_cart,
          int threads, const pyb::object& progress) {
-        if (samples < 1) throw InputError("samples: expected N >= 1");
+        if (samples < 1) throw InputError(fmt::format("samples = {}: expected 1 or more", samples));
         const docs::ReachSetup p =
             Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
         MonteCarloOptions mo;
         mo.samples = samples;
         mo.uncertainties = Uncertainties(uncertainty, "uncertainty");
         mo.seed = seed;
+        mo.samples_name = "samples";
+        mo.uncertainty_name = "uncertainty";
         docs::MonteCarloAnswer a;
         WithExecutor(p, threads, progress, "montecarlo",
                      [&](Executor& e) { a = docs::RunMonteCarlo(p, mo, e); });
@@ -199,7 +262,8 @@ void BindReach(pyb::module_& m) {
       pyb::arg("progress") = pyb::none(),
       "Robustness as `cpdip montecarlo --json`: the success rate over `samples` rigs drawn "
       "uniformly within uncertainty {'cart.mass': 0.05, ...} (relative half-widths of rig "
-      "keys, or 'noise.variance'), its 95% Wilson interval and the sensitivity ranking.");
+      "keys, or 'noise.variance'), its 95% Wilson interval and the sensitivity ranking; the "
+      "criterion's fall_angle and settle_angle in DEGREES, settle_cart m, horizon s.");
 
   m.def(
       "tune",
@@ -213,6 +277,8 @@ void BindReach(pyb::module_& m) {
         docs::TuneRequest rq;
         rq.objective_name = "objective";
         rq.uncertainty_name = "uncertainty";
+        rq.budget_name = "budget";
+        rq.samples_name = "samples";
         rq.objective = objective;
         rq.budget = budget;
         if (!rays.is_none()) {
@@ -236,8 +302,9 @@ void BindReach(pyb::module_& m) {
       pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05, pyb::arg("threads") = 0,
       pyb::arg("progress") = pyb::none(),
       "Bryson's allowed errors searched (NLopt's Sbplx) for the LQR that reaches furthest, as "
-      "`cpdip tune --json`: objective 'roa' (the mean radius along rays, rows of 6) or "
-      "'montecarlo' (the success rate over uncertainty); budget designs, the paper's first.");
+      "`cpdip tune --json`: objective 'roa' (the mean radius along rays, rows of 6 in m, rad, "
+      "m/s, rad/s) or 'montecarlo' (the success rate over uncertainty); budget designs, the "
+      "paper's first; the criterion's fall_angle and settle_angle in DEGREES.");
 
   m.def(
       "reproduce",
@@ -305,22 +372,36 @@ void BindReach(pyb::module_& m) {
          double g, const std::string& experiment, const pyb::object& rig, const std::string& units,
          std::int64_t counts_per_rev, double offset, int extra_starts) {
         SwingRecord rec;
+        SwingCsvOptions co;
+        co.unit = ParseAngleUnit(units, "units");
+        co.counts_per_rev = counts_per_rev;
+        co.offset_rad = offset;
+        co.units_name = "units";
+        co.counts_per_rev_name = "counts_per_rev";
+        co.offset_name = "offset";
         if (pyb::isinstance<pyb::str>(record) || pyb::hasattr(record, "__fspath__")) {
-          SwingCsvOptions co;
-          co.unit = ParseAngleUnit(units, "units");
-          co.counts_per_rev = counts_per_rev;
-          co.offset_rad = offset;
           rec = LoadSwingCsv(pyb::module_::import("os").attr("fspath")(record).cast<std::string>(),
                              co);
         } else {
+          // an array of angles in `units` (as a record's theta column), every `period` s
           const Eigen::MatrixXd a = ToMatrix(record, "record", -1, 1);
           if (!(period > 0.0) || !std::isfinite(period)) {
             throw InputError(fmt::format(
                 "period = {}: an array of angles needs its sample period, s (> 0)", period));
           }
+          if (co.unit == AngleUnit::kCounts && counts_per_rev <= 0) {
+            throw InputError(fmt::format(
+                "counts_per_rev = {}: angles in encoder counts need the counts per revolution "
+                "(> 0)",
+                counts_per_rev));
+          }
+          if (!std::isfinite(offset)) {
+            throw InputError(fmt::format("offset = {}: expected a finite angle, rad", offset));
+          }
+          const double to_rad = AngleToRadians(co.unit, counts_per_rev);
           rec.period_s = period;
           rec.theta_rad.assign(a.data(), a.data() + a.rows());
-          for (double& v : rec.theta_rad) v += offset;
+          for (double& v : rec.theta_rad) v = v * to_rad + offset;
           rec.source = "record";
           CheckSwingRecord(rec);
         }
@@ -368,9 +449,10 @@ void BindReach(pyb::module_& m) {
       pyb::arg("offset") = 0.0, pyb::arg("extra_starts") = 1,
       "The free-swing fit of eq 24 as `cpdip identify --json`: J (kg m^2 about the pivot) and b "
       "(N m s/rad) with 95% intervals, from a swing record's CSV (t, theta) or an array of "
-      "angles from hanging (rad) every `period` s; the body's mass (kg) and com (m), or "
+      "angles from hanging every `period` s, either in `units` ('rad', 'deg' or 'counts' with "
+      "counts_per_rev) plus `offset` (rad); the body's mass (kg) and com (m), or "
       "experiment='elbow-locked'|'bottom-locked' on a rig. Adds 't', 'measured' and 'fitted' "
-      "arrays.");
+      "arrays (rad).");
 
   m.def(
       "synth_swing",
@@ -389,7 +471,8 @@ void BindReach(pyb::module_& m) {
         s.rate_hz = rate;
         s.noise_std_rad = noise_std;
         if (!counts_per_rev.is_none()) {
-          const auto c = counts_per_rev.cast<std::int64_t>();
+          const long c = ToWholeNumber(counts_per_rev, "counts_per_rev",
+                                       "a whole number of counts per revolution (0: none)");
           if (c < 0)
             throw InputError(fmt::format("counts_per_rev = {}: expected 0 (none) or more", c));
           s.counts_per_rev = c;

@@ -134,10 +134,21 @@ void SetKey(Rig& rig, const Key& k, const pyb::handle& value) {
 using RigPtr = std::shared_ptr<Rig>;
 
 // rig.cart, rig.link1, ...: a view of one section of the rig it came from
+// (`frozen`: how to change a read-only rig instead; empty: a rig of one's own)
 struct RigSection {
   RigPtr rig;
   std::string name;
+  std::string frozen;
 };
+
+// how to change `self` when it is a read-only view (a FrozenRig), else empty
+std::string FrozenHow(const pyb::handle& self) {
+  return pyb::isinstance<FrozenRig>(self) ? self.cast<const FrozenRig&>().how : std::string();
+}
+
+[[noreturn]] void RefuseEdit(const std::string& how, const std::string& key) {
+  throw InputError(fmt::format("rig key {}: this rig is read-only; {}", key, how));
+}
 
 pyb::list SectionKeys(std::string_view section) {
   pyb::list out;
@@ -186,6 +197,7 @@ void BindRig(pyb::module_& m) {
                throw pyb::attribute_error(
                    fmt::format("rig section [{}] has no key '{}'", s.name, key));
              }
+             if (!s.frozen.empty()) RefuseEdit(s.frozen, s.name + "." + key);
              SetKey(*s.rig, *k, value);
            })
       .def("__dir__", [](const RigSection& s) { return SectionKeys(s.name); })
@@ -246,8 +258,10 @@ void BindRig(pyb::module_& m) {
           pyb::arg("key"), "The value of a qualified key, 'link1.mass' or 'gravity'")
       .def(
           "set",
-          [](Rig& r, const std::string& key, const pyb::object& value) {
-            SetKey(r, Resolve(key), value);
+          [](const pyb::object& self, const std::string& key, const pyb::object& value) {
+            const Key k = Resolve(key);
+            if (const std::string how = FrozenHow(self); !how.empty()) RefuseEdit(how, key);
+            SetKey(self.cast<Rig&>(), k, value);
           },
           pyb::arg("key"), pyb::arg("value"),
           "Sets a qualified key, checked as in a rig file (InputError)")
@@ -297,20 +311,22 @@ void BindRig(pyb::module_& m) {
           },
           "The rig as nested dicts, as `cpdip params --json`")
       .def("__getattr__",
-           [](const RigPtr& r, const std::string& name) -> pyb::object {
-             if (IsSection(name)) return pyb::cast(RigSection{r, name});
+           [](const pyb::object& self, const std::string& name) -> pyb::object {
+             const RigPtr r = self.cast<RigPtr>();
+             if (IsSection(name)) return pyb::cast(RigSection{r, name, FrozenHow(self)});
              if (const auto k = FindKey("", name)) return ToPython(k->field->get(*r));
              throw pyb::attribute_error(fmt::format("cpdip.Rig has no attribute '{}'", name));
            })
       .def("__setattr__",
-           [](const RigPtr& r, const std::string& name, const pyb::object& value) {
+           [](const pyb::object& self, const std::string& name, const pyb::object& value) {
              if (IsSection(name)) {
                throw pyb::attribute_error(
                    fmt::format("rig.{0} is a section: set its keys (rig.{0}.KEY = value)", name));
              }
              const auto k = FindKey("", name);
              if (!k) throw pyb::attribute_error(fmt::format("cpdip.Rig has no key '{}'", name));
-             SetKey(*r, *k, value);
+             if (const std::string how = FrozenHow(self); !how.empty()) RefuseEdit(how, name);
+             SetKey(self.cast<Rig&>(), *k, value);
            })
       .def("__dir__",
            [](const pyb::object& self) {
@@ -339,6 +355,22 @@ void BindRig(pyb::module_& m) {
                        [](const std::string& text) {
                          return std::make_shared<Rig>(ParseRig(text, "<pickle>"));
                        }));
+
+  // (pickled as a rig of one's own: cpdip/__init__.py's FrozenRig.__reduce__)
+  pyb::class_<FrozenRig, Rig, std::shared_ptr<FrozenRig>>(
+      m, "FrozenRig",
+      "A read-only view of the rig a Model, a Scenario or an environment holds: a cpdip.Rig "
+      "whose keys read as any rig's; setting one raises cpdip.InputError saying how to change "
+      "it (copy() gives a rig of one's own)")
+      .def("__repr__", [](const FrozenRig& r) {
+        return fmt::format(
+            "cpdip.Rig(name={:?}, m0={} kg, m1={} kg, m2={} kg, l1={} m, l2={} m; read-only)",
+            r.name, r.cart.mass_kg, r.link1.mass_kg, r.link2.mass_kg, r.link1.com_m, r.link2.com_m);
+      });
+}
+
+std::shared_ptr<FrozenRig> Frozen(const Rig& rig, std::string how_to_change) {
+  return std::make_shared<FrozenRig>(rig, std::move(how_to_change));
 }
 
 }  // namespace cpdip::py

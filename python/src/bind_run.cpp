@@ -61,7 +61,9 @@ void BindRun(pyb::module_& m) {
       "within arm_window deg); realtime: SCHED_FIFO at priority on cpu with locked memory, "
       "where permitted (on a thread of its own; the notes say what was refused). Ctrl-C stops "
       "it (stopped_by 'KeyboardInterrupt') with the document of what ran; a trip ends it with "
-      "tripped True.");
+      "tripped True; a network plant that never sent one valid measurement leaves "
+      "plant_answered False (the program exits 7); a swing-up's 'swingup' says whether it was "
+      "caught and balanced.");
 }
 
 }  // namespace cpdip::py

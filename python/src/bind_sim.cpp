@@ -151,30 +151,40 @@ void BindSim(pyb::module_& m) {
       .def_readonly("name", &Scenario::name)
       .def_readonly("assumptions", &Scenario::assumptions)
       .def_property(
-          "rig", [](const Scenario& s) { return std::make_shared<Rig>(s.config.rig); },
+          "rig",
+          [](const Scenario& s) {
+            return Frozen(s.config.rig,
+                          "assign a whole rig: r = scenario.rig.copy(), change r, then "
+                          "scenario.rig = r");
+          },
           [](Scenario& s, const pyb::object& rig) { ReplaceRig(s, ToRig(rig)); },
-          "The plant's rig (a copy; assign a Rig or a path to replace it: a swing-up's plan is "
-          "made again for it)")
+          "The plant's rig, read-only (assign a Rig or a path to replace it: a swing-up's plan "
+          "is made again for it)")
       .def_property(
-          "gain", [](const Scenario& s) { return Eigen::MatrixXd(s.config.controller.K); },
+          "gain",
+          [](const Scenario& s) { return ReadOnly(Eigen::MatrixXd(s.config.controller.K)); },
           [](Scenario& s, const pyb::object& k) {
             ScenarioOverrides o;
             o.gain_name = "gain";
             o.gain = Gain(ToMatrix(k, "gain", 1, 6));
             ApplyOverrides(s, o);
           },
-          "K, 1x6, V per SI unit: u = -K (x_hat - x_ref)")
+          "K, 1x6, V per SI unit: u = -K (x_hat - x_ref); read-only (assign a whole gain: "
+          "k = s.gain.copy(); k[0, 1] = ...; s.gain = k)")
       .def_property_readonly(
-          "x_ref", [](const Scenario& s) { return Eigen::VectorXd(s.config.controller.x_ref); })
+          "x_ref",
+          [](const Scenario& s) { return ReadOnly(Eigen::VectorXd(s.config.controller.x_ref)); },
+          "The state the controller holds (6), read-only")
       .def_property(
-          "x0", [](const Scenario& s) { return Eigen::VectorXd(s.config.x0); },
+          "x0", [](const Scenario& s) { return ReadOnly(Eigen::VectorXd(s.config.x0)); },
           [](Scenario& s, const pyb::object& x) {
             ScenarioOverrides o;
             o.x0_name = "x0";
             o.x0 = ToState(x, "x0");
             ApplyOverrides(s, o);
           },
-          "The switch-on state [x, th1, th2, xd, th1d, th2d]")
+          "The switch-on state [x, th1, th2, xd, th1d, th2d] (m, rad, m/s, rad/s); read-only "
+          "(assign a whole state)")
       .def_property(
           "duration", [](const Scenario& s) { return s.config.duration_s; },
           [](Scenario& s, double d) {
@@ -192,7 +202,7 @@ void BindSim(pyb::module_& m) {
           "The noise's seed: the same seed, the same run")
       .def_property_readonly(
           "noise_variance",
-          [](const Scenario& s) { return Eigen::VectorXd(s.config.noise_variance); },
+          [](const Scenario& s) { return ReadOnly(Eigen::VectorXd(s.config.noise_variance)); },
           "The measurement noise's variance, m^2, rad^2, rad^2")
       .def_property_readonly(
           "swingup", [](const Scenario& s) { return s.config.controller.tracking != nullptr; },
@@ -232,7 +242,9 @@ void BindSim(pyb::module_& m) {
       .def_property_readonly("fell", [](const Result& r) { return r.run.result.fell; })
       .def_property_readonly("caught", [](const Result& r) { return !r.run.result.fell; })
       .def_property_readonly(
-          "final_state", [](const Result& r) { return Eigen::VectorXd(r.run.result.final_state); })
+          "final_state",
+          [](const Result& r) { return ReadOnly(Eigen::VectorXd(r.run.result.final_state)); },
+          "The true state at the last sample (6), read-only")
       .def("__len__", [](const Result& r) { return r.run.result.trajectory.size(); })
       .def("__repr__", [](const Result& r) {
         return fmt::format("cpdip.SimulationResult({} samples, {})", r.run.result.trajectory.size(),
@@ -268,82 +280,52 @@ void BindSim(pyb::module_& m) {
       [](const pyb::object& scenario, const pyb::object& th1, const pyb::object& th2,
          const pyb::object& gains, const pyb::object& params, const pyb::object& duration,
          int threads, bool ideal, const pyb::object& progress) {
-        Scenario base = ToScenario(scenario);
-        Prepare(base, pyb::none(), pyb::none(), pyb::none(), duration, ideal, pyb::none());
-        Scenario with_rig = base;
-        if (!params.is_none()) ReplaceRig(with_rig, ToRig(params));
+        docs::BatchRequest rq;
+        rq.scenario = ToScenario(scenario);
+        Prepare(rq.scenario, params, pyb::none(), pyb::none(), duration, ideal, pyb::none());
         const Eigen::MatrixXd a = ToMatrix(th1, "th1", -1, 1), b = ToMatrix(th2, "th2", -1, 1);
-        if (a.rows() < 1 || b.rows() < 1)
-          throw InputError("th1, th2: expected at least one angle each");
-        std::vector<Gain> ks = {base.config.controller.K};
+        rq.th1.assign(a.data(), a.data() + a.rows());
+        rq.th2.assign(b.data(), b.data() + b.rows());
         if (!gains.is_none()) {
           const Eigen::MatrixXd g = ToMatrix(gains, "gains", -1, 6);
-          ks.clear();
-          for (Eigen::Index i = 0; i < g.rows(); ++i) ks.push_back(g.row(i));
+          for (Eigen::Index i = 0; i < g.rows(); ++i) rq.gains.push_back(g.row(i));
         }
         if (threads < 0 || threads > 1024) {
           throw InputError(fmt::format("threads = {}: expected 0 (all cores) to 1024", threads));
         }
-        std::vector<SimulationConfig> configs;
-        std::vector<std::array<double, 3>> labels;
-        for (std::size_t g = 0; g < ks.size(); ++g) {
-          for (Eigen::Index i = 0; i < a.rows(); ++i) {
-            for (Eigen::Index j = 0; j < b.rows(); ++j) {
-              SimulationConfig c = with_rig.config;
-              c.controller.K = ks[g];
-              c.x0[1] = a(i, 0);
-              c.x0[2] = b(j, 0);
-              c.record = false;
-              configs.push_back(c);
-              labels.push_back({static_cast<double>(g), a(i, 0), b(j, 0)});
-            }
-          }
-        }
+        rq.threads = threads;
+        rq.gains_name = "gains";
         std::atomic<bool> stop{false};
-        ProgressArg shown(progress, "batch", configs.size());
+        ProgressArg shown(progress, "batch", docs::BatchConfigs(rq).size());
         BatchControl control;
         control.stop = &stop;
         control.progress = shown.Counter();
-        std::vector<SimulationResult> results;
-        const bool interrupted =
-            RunInterruptible([&] { results = SimulateBatch(configs, threads, control); }, &stop,
-                             [&] { shown.Show(); });
+        docs::BatchAnswer answer;
+        const bool interrupted = RunInterruptible([&] { answer = docs::RunBatch(rq, control); },
+                                                  &stop, [&] { shown.Show(); });
         shown.Finish();
-        pyb::list runs;
-        std::size_t skipped = 0, kept = 0;
-        for (const auto& r : results) skipped += r.skipped ? 1 : 0;
-        kept = results.size() - skipped;
-        pyb::array_t<long> gain_index(static_cast<pyb::ssize_t>(kept));
-        pyb::array_t<double> th1_0(static_cast<pyb::ssize_t>(kept)),
-            th2_0(static_cast<pyb::ssize_t>(kept));
-        pyb::array_t<bool> fell(static_cast<pyb::ssize_t>(kept));
-        std::size_t row = 0;
-        int fell_count = 0;
-        for (std::size_t i = 0; i < results.size(); ++i) {
-          if (results[i].skipped) continue;
-          nlohmann::json j = docs::SummaryJson(base, results[i]);
-          j["gain_index"] = static_cast<int>(labels[i][0]);
-          j["th1_0"] = labels[i][1];
-          j["th2_0"] = labels[i][2];
-          runs.append(FromJson(j));
-          gain_index.mutable_data()[row] = static_cast<long>(labels[i][0]);
-          th1_0.mutable_data()[row] = labels[i][1];
-          th2_0.mutable_data()[row] = labels[i][2];
-          fell.mutable_data()[row] = results[i].fell;
-          fell_count += results[i].fell ? 1 : 0;
-          ++row;
+        const auto kept = static_cast<pyb::ssize_t>(answer.gain_index.size());
+        pyb::array_t<long> gain_index(kept);
+        pyb::array_t<double> th1_0(kept), th2_0(kept);
+        pyb::array_t<bool> fell(kept);
+        for (pyb::ssize_t i = 0; i < kept; ++i) {
+          const auto k = static_cast<std::size_t>(i);
+          gain_index.mutable_data()[i] = answer.gain_index[k];
+          th1_0.mutable_data()[i] = answer.th1_0[k];
+          th2_0.mutable_data()[i] = answer.th2_0[k];
+          fell.mutable_data()[i] = answer.fell[k];
         }
-        if (interrupted || skipped > 0) {
+        if (interrupted || answer.skipped > 0) {
           std::cerr << fmt::format(
-              "cpdip: stopped: {} of {} runs were not run; the result is partial\n", skipped,
-              results.size());
+              "cpdip: stopped: {} of {} runs were not run; the result is partial\n", answer.skipped,
+              answer.total);
         }
         pyb::dict out;
-        out["runs"] = runs;
+        out["runs"] = FromJson(answer.runs);
         out["count"] = kept;
-        out["fell"] = fell_count;
-        out["partial"] = skipped > 0;
-        out["skipped"] = skipped;
+        out["fell"] = answer.fell_count;
+        out["partial"] = answer.skipped > 0;
+        out["skipped"] = answer.skipped;
         pyb::dict arrays;
         arrays["gain_index"] = gain_index;
         arrays["th1_0"] = th1_0;

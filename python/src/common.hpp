@@ -41,10 +41,43 @@ Eigen::MatrixXd ToMatrix(const pyb::handle& v, std::string_view what, Eigen::Ind
                          Eigen::Index cols = -1);
 /// A finite number; InputError naming `what` otherwise.
 double ToFinite(const pyb::handle& v, std::string_view what);
+/// A whole number (an int, or a number with a whole value; not a bool);
+/// InputError naming `what`, `expected` and the value otherwise.
+long ToWholeNumber(const pyb::handle& v, std::string_view what, std::string_view expected);
+/// `count` whole numbers (ints, or numbers with whole values; not bools)
+/// from a sequence; InputError naming `what`, `expected` and the value
+/// otherwise (never pybind11's "Unable to cast").
+std::vector<long> ToWholeNumbers(const pyb::handle& v, std::string_view what, std::size_t count,
+                                 std::string_view expected);
+/// `count` strings from a sequence (a str alone is not one); InputError
+/// naming `what` and `expected` otherwise.
+std::vector<std::string> ToStrings(const pyb::handle& v, std::string_view what, std::size_t count,
+                                   std::string_view expected);
 
 /// The rig of an argument: a cpdip.Rig, a path to a rig file (str or
 /// os.PathLike), or None (the built-in rig).
 Rig ToRig(const pyb::handle& v);
+
+/// A read-only view of a rig another object holds (Model.rig, Scenario.rig,
+/// the environment's rig): a cpdip.Rig whose keys read as any rig's, and
+/// whose assignments raise cpdip.InputError saying `how` to change it
+/// instead (a copy() is an ordinary Rig), never an edit silently lost.
+struct FrozenRig : Rig {
+  FrozenRig(const Rig& rig, std::string how_to_change) : Rig(rig), how(std::move(how_to_change)) {}
+  std::string how;
+};
+/// Model.rig's, Scenario.rig's: a FrozenRig of `rig`
+std::shared_ptr<FrozenRig> Frozen(const Rig& rig, std::string how_to_change);
+
+/// A numpy copy of a matrix or vector that refuses element assignment
+/// (ValueError: assignment destination is read-only): what a property
+/// returns, so that `s.gain[0, 1] = 1` raises instead of editing a copy.
+template <class M>
+pyb::array ReadOnly(const M& m) {
+  pyb::array a = pyb::cast(m);
+  a.attr("setflags")(pyb::arg("write") = false);
+  return a;
+}
 
 /// The `progress=` argument of the long calls: None (nothing), True (a line on
 /// stderr), or a callable(done, total), total None when not known ahead.
@@ -81,7 +114,8 @@ void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, co
 /// Runs `work` with the GIL released, checking every 50 ms for Ctrl-C
 /// (PyErr_CheckSignals); on KeyboardInterrupt sets *stop, waits for the work
 /// to end and returns true (the KeyboardInterrupt cleared). `tick` runs on
-/// the calling thread with the GIL, between the checks (progress).
+/// the calling thread with the GIL, between the checks (progress); when it
+/// throws, *stop is set, the work is waited for and the exception rethrown.
 template <class Work, class Tick>
 bool RunInterruptible(Work&& work, std::atomic<bool>* stop, Tick&& tick) {
   std::atomic<bool> done{false};
@@ -114,7 +148,19 @@ bool RunInterruptible(Work&& work, std::atomic<bool>* stop, Tick&& tick) {
       interrupted = true;
       stop->store(true);
     }
-    tick();
+    try {
+      tick();
+    } catch (...) {
+      // the tick's own exception (a progress callback that raised, or was
+      // called with the wrong arguments): the workers stopped and joined,
+      // then it reaches the caller as it was raised
+      stop->store(true);
+      {
+        pyb::gil_scoped_release release;
+        worker.join();
+      }
+      throw;
+    }
   }
   worker.join();
   if (error) std::rethrow_exception(error);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "common.hpp"
 #include "cpdip/core/error.hpp"
@@ -116,6 +117,65 @@ double ToFinite(const pyb::handle& v, std::string_view what) {
   if (!std::isfinite(d))
     throw InputError(fmt::format("{} = {}: expected a finite number", what, d));
   return d;
+}
+
+namespace {
+// a whole number's value, or empty
+std::optional<long> WholeValue(const pyb::handle& e) {
+  if (pyb::isinstance<pyb::bool_>(e) ||
+      (!pyb::hasattr(e, "__index__") && !pyb::isinstance<pyb::float_>(e))) {
+    return std::nullopt;
+  }
+  const double d = pyb::cast<double>(pyb::float_(pyb::reinterpret_borrow<pyb::object>(e)));
+  if (!std::isfinite(d) || d != std::floor(d) || std::abs(d) > 1e15) return std::nullopt;
+  return static_cast<long>(d);
+}
+}  // namespace
+
+namespace {
+// "WHAT = VALUE: expected EXPECTED"
+InputError Refused(const pyb::handle& v, std::string_view what, std::string_view expected) {
+  return InputError(
+      fmt::format("{} = {}: expected {}", what, pyb::repr(v).cast<std::string>(), expected));
+}
+
+// each of `count` items of a sequence (not a str) converted by `one`, which
+// gives empty for an item it refuses
+template <class T, class One>
+std::vector<T> Items(const pyb::handle& v, std::string_view what, std::size_t count,
+                     std::string_view expected, One&& one) {
+  if (pyb::isinstance<pyb::str>(v) || !pyb::isinstance<pyb::sequence>(v)) {
+    throw Refused(v, what, expected);
+  }
+  const pyb::sequence seq = pyb::reinterpret_borrow<pyb::sequence>(v);
+  if (seq.size() != count) throw Refused(v, what, expected);
+  std::vector<T> out;
+  for (const pyb::handle& e : seq) {
+    std::optional<T> item = one(e);
+    if (!item) throw Refused(v, what, expected);
+    out.push_back(std::move(*item));
+  }
+  return out;
+}
+}  // namespace
+
+long ToWholeNumber(const pyb::handle& v, std::string_view what, std::string_view expected) {
+  if (const std::optional<long> n = WholeValue(v)) return *n;
+  throw Refused(v, what, expected);
+}
+
+std::vector<long> ToWholeNumbers(const pyb::handle& v, std::string_view what, std::size_t count,
+                                 std::string_view expected) {
+  return Items<long>(v, what, count, expected, WholeValue);
+}
+
+std::vector<std::string> ToStrings(const pyb::handle& v, std::string_view what, std::size_t count,
+                                   std::string_view expected) {
+  return Items<std::string>(v, what, count, expected,
+                            [](const pyb::handle& e) -> std::optional<std::string> {
+                              if (!pyb::isinstance<pyb::str>(e)) return std::nullopt;
+                              return e.cast<std::string>();
+                            });
 }
 
 Rig ToRig(const pyb::handle& v) {

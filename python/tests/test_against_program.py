@@ -127,8 +127,19 @@ def test_roa_equals_the_program():
                    "--plane", "th1,th2", "--grid", "5,4", "--range", "-0.2:0.2,-0.1:0.1")
     res = cpdip.roa("fig6", ray=[0, -0.3, 0.5, 0, 0, 0], tolerance=1e-2, plane=("th1", "th2"),
                     grid=(5, 4), range=((-0.2, 0.2), (-0.1, 0.1)))
+    # the plane's grids come as numpy arrays: the program's lists, with a
+    # run's "did not fall" (null) as inf and 'ran' beside
+    plane, want = res.pop("plane"), doc.pop("plane")
     assert res == doc
-    assert res["partial"] is False and len(res["plane"]["caught"]) == 5
+    np.testing.assert_array_equal(plane.pop("caught"), np.array(want.pop("caught"), dtype=bool))
+    fell = np.array([[np.inf if v is None else v for v in row] for row in want.pop("fell_at_s")])
+    np.testing.assert_array_equal(plane.pop("fell_at_s"), fell)
+    assert plane.pop("ran").all()
+    np.testing.assert_array_equal(plane.pop("th1"), want.pop("th1"))
+    np.testing.assert_array_equal(plane.pop("th2"), want.pop("th2"))
+    np.testing.assert_array_equal(plane.pop("boundary"), np.array(want.pop("boundary")).reshape(-1, 2))
+    assert plane == want  # the rest: axes, grid, fraction_caught, runs
+    assert res["partial"] is False
 
 
 def test_montecarlo_equals_the_program():

@@ -30,7 +30,8 @@ answers = {
 import os, sys
 c = cpdip.cluster()
 with open(os.path.join(sys.argv[1], f"answer.{c['size']}.{c['rank']}.json"), "w") as f:
-    json.dump({"cluster": c, "answers": answers}, f, sort_keys=True)
+    json.dump({"cluster": c, "answers": answers}, f, sort_keys=True,
+              default=lambda a: a.tolist())  # (roa's plane: numpy arrays)
 '''
 
 

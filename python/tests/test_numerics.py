@@ -119,11 +119,12 @@ def test_lqr_margins_hold_the_return_difference():
     K, _ = cpdip.lqr(A, B, Q, R)
     m = cpdip.margins(A, B, K)
     # Kalman's inequality |1 + L(jw)| >= 1 for any LQR: a phase margin of at
-    # least 60 deg and an upper gain margin of infinity (the grid's rounding)
+    # least 60 deg and an upper gain margin of infinity (the grid's rounding),
+    # inf as python-control gives it
     assert m["closed_loop_stable"]
     assert m["min_return_difference"] >= 1 - 1e-9
-    assert m["phase_deg"] is None or m["phase_deg"] >= 60 - 1e-6
-    assert m["gain_upper"] is None
+    assert m["phase_deg"] >= 60 - 1e-6
+    assert m["gain_upper"] == float("inf") and m["gain_upper_db"] == float("inf")
 
 
 def test_brayton_moser_gives_the_same_motion():
