@@ -68,3 +68,8 @@ foreach(t IN LISTS cpdip_web_tests)
     set_tests_properties(web.${t} PROPERTIES LABELS wallclock)
   endif()
 endforeach()
+
+# the docs' links and named pages resolve, and they name no issue numbers
+# (scripts/check_docs.py, tested on a made-up tree first)
+find_package(Python3 COMPONENTS Interpreter)
+add_test(NAME docs.links COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_check_docs.py)

@@ -16,7 +16,7 @@ import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
 import path from 'node:path';
-import { setup, sleep, withTimeout } from './harness.mjs';
+import { setup, sleep, withTimeout, track } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('live-test');
 
@@ -24,17 +24,16 @@ const { cli, out, check, finish } = setup('live-test');
 const duration = 4;
 const proc = spawn(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--live', '127.0.0.1:0',
   '--live-wait', '30', '--out', path.join(out, 'live'), '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
-let stdout = '', stderr = '';
-proc.stdout.on('data', (d) => (stdout += d));
-const exited = new Promise((r) => proc.on('exit', (code) => r(code)));
+// (on any failure the harness prints how the run ended)
+const run = track(proc, 'cpdip simulate --live');
+const exited = run.exited;
 const port = await withTimeout(new Promise((resolve) => {
-  proc.stderr.on('data', (d) => {
-    stderr += d;
-    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\//.exec(stderr);
+  proc.stderr.on('data', () => {
+    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\//.exec(run.stderr);
     if (m) resolve(Number(m[1]));
   });
 }), 20000, 'the live address on stderr');
-check(port > 0, `simulate --live serves on port ${port} (${stderr.trim()})`);
+check(port > 0, `simulate --live serves on port ${port} (${run.stderr.trim()})`);
 const url = `ws://127.0.0.1:${port}`;
 
 // a raw WebSocket client for the bad input: the text messages it gets
@@ -128,7 +127,7 @@ for (const x of sockets) x.s.destroy();
 
 const code = await withTimeout(exited, 60000, 'simulate to end');
 check(code === 0, `simulate --live exit ${code}`);
-const summary = JSON.parse(stdout || '{}');
+const summary = JSON.parse(run.stdout || '{}');
 const live = summary.live || {};
 console.log('live counters:', JSON.stringify(live));
 for (const k of ['bad_json', 'unknown_op', 'bad_channel', 'unsupported_op', 'binary_refused', 'oversized', 'bad_handshake']) {

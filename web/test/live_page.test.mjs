@@ -6,26 +6,36 @@
 //
 // env: CPDIP_CLI, OUT (a scratch folder), CHROMIUM (default /usr/bin/chromium)
 import { spawn } from 'node:child_process';
+import fs from 'node:fs';
 import path from 'node:path';
-import { setup, sleep, launchChromium } from './harness.mjs';
+import { setup, sleep, launchChromium, track } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('live-page-test');
 
-// real time where permitted, and no overrun trip: the test is of the page,
-// not of this machine's timing
-const proc = spawn(cli, ['run', '--preset', 'fig6', '--plant', 'sim', '--duration', '120',
-  '--max-overruns', '100000', '--live', '127.0.0.1:0', '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
-let stdout = '', stderr = '';
-proc.stdout.on('data', (d) => (stdout += d));
-let exitCode = null;
-const exited = new Promise((r) => proc.on('exit', (code) => { exitCode = code; r(code); }));
+// real time where permitted, and the limits the test needs: it is of the
+// page, not of this machine's timing. A loaded machine may stall the loop
+// long enough (a virtual CPU descheduled, at SCHED_FIFO too) for the
+// simulated links to fall on a held command: without a trip on the angle
+// window or the cart's travel, and none on overruns, nothing but the page's
+// stop ends the run (or its 120 s), whatever the machine does
+const scenario = path.join(out, 'page.toml');
+fs.writeFileSync(scenario, [
+  'preset = "fig6"',
+  '[supervisor]',
+  'cart_travel = inf',
+  'angle_window_deg = inf',
+  ''].join('\n'));
+const proc = spawn(cli, ['run', scenario, '--plant', 'sim', '--duration', '120',
+  '--max-overruns', '1000000000', '--live', '127.0.0.1:0', '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
+// (on any failure the harness prints how the run ended: its exit, its trip, its stderr)
+const run = track(proc, 'cpdip run --live');
+const exited = run.exited;
 const { port, token } = await Promise.race([
-  new Promise((resolve) => proc.stderr.on('data', (d) => {
-    stderr += d;
-    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\/ \(Foxglove: ws:\/\/127\.0\.0\.1:\d+\) token ([0-9a-f]{32})/.exec(stderr);
+  new Promise((resolve) => proc.stderr.on('data', () => {
+    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\/ \(Foxglove: ws:\/\/127\.0\.0\.1:\d+\) token ([0-9a-f]{32})/.exec(run.stderr);
     if (m) resolve({ port: Number(m[1]), token: m[2] });
   })),
-  sleep(20000).then(() => { throw new Error(`no live address: ${stderr}`); }),
+  sleep(20000).then(() => { throw new Error('no live address'); }),
 ]);
 check(port > 0 && token.length === 32, `run --live serves on ${port} with a 128-bit token`);
 
@@ -34,15 +44,7 @@ const tab = await browser.newPage({ viewport: { width: 1100, height: 1000 } });
 const consoleErrors = [];
 tab.on('console', (m) => { if (m.type() === 'error' || m.type() === 'warning') consoleErrors.push(m.text()); });
 tab.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
-try {
-  await tab.goto(`http://127.0.0.1:${port}/`);
-} catch (e) {
-  // (seen once in a full run, not reproduced in 40 since: what the run said
-  // when the page could not reach it)
-  await sleep(500);
-  console.error(`the page could not load: run exit ${exitCode}; its stderr: ${stderr}; its stdout: ${stdout.slice(0, 4000)}`);
-  throw e;
-}
+await tab.goto(`http://127.0.0.1:${port}/`);
 await tab.waitForFunction(() => window.cpdipLive && window.cpdipLive.connected && (window.cpdipLive.counts['/cpdip/state'] || 0) > 10, null, { timeout: 60000 });
 const s0 = await tab.evaluate(() => ({ frames: window.cpdipLive.frames, t: window.cpdipLive.state.t, scene: window.cpdipLive.scene }));
 // the animation moves: ten frames more and half a second of the run later
@@ -67,7 +69,7 @@ const refused = await tab.evaluate(() => window.cpdipLive.stop);
 // the run goes on: its time moves past where it was (waited for, up to 30 s)
 await tab.waitForFunction((t) => window.cpdipLive.state.t > t + 0.2, s1.t, { timeout: 30000 }).catch(() => {});
 const still = await tab.evaluate(() => ({ t: window.cpdipLive.state.t, connected: window.cpdipLive.connected }));
-check(refused.status === 403 && exitCode === null && still.connected && still.t > s1.t,
+check(refused.status === 403 && run.code === null && still.connected && still.t > s1.t,
   `a wrong token: ${refused.status} "${refused.text}", the run goes on (t = ${still.t.toFixed(2)} s)`);
 
 // with the token: the run ends
@@ -79,7 +81,7 @@ const accepted = await tab.evaluate(() => window.cpdipLive.stop);
 check(accepted.status === 200, `the token: ${accepted.status} "${accepted.text}"`);
 const code = await Promise.race([exited, sleep(30000).then(() => 'still running')]);
 check(code === 0, `the run ended: exit ${code}`);
-const summary = JSON.parse(stdout || '{}');
+const summary = JSON.parse(run.stdout || '{}');
 check(summary.stopped_by === 'page' && summary.live && summary.live.stop_refused >= 1 && summary.live.stop_accepted === 1,
   `stopped_by ${summary.stopped_by}, stop refused ${summary.live?.stop_refused}, accepted ${summary.live?.stop_accepted}`);
 check(summary.cycles < 120000, `it ended before its 120 s: ${summary.cycles} cycles`);
@@ -87,5 +89,5 @@ await tab.waitForFunction(() => window.cpdipLive.closed, null, { timeout: 30000 
 check(await tab.evaluate(() => window.cpdipLive.closed), 'the page says the run has ended');
 
 await browser.close();
-if (exitCode === null) proc.kill('SIGKILL');
+if (run.code === null) proc.kill('SIGKILL');
 finish(`screenshot ${path.join(out, 'live.png')}`);

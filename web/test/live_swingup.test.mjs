@@ -6,7 +6,7 @@
 // env: CPDIP_CLI, OUT (a scratch folder), CHROMIUM (default /usr/bin/chromium)
 import { spawn } from 'node:child_process';
 import path from 'node:path';
-import { setup, sleep, launchChromium } from './harness.mjs';
+import { setup, sleep, launchChromium, track } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('live-swingup-test');
 
@@ -18,16 +18,15 @@ const proc = spawn(cli, ['simulate', '--preset', 'swingup', '--live', '127.0.0.1
   '--live-wait', '60', '--speed', '0.5', '--json'], { stdio: ['ignore', 'pipe', 'pipe'] });
 // (what the page drew, frame by frame, is kept by a script of the test's:
 // a look at one moment would depend on when this machine gets to it)
-let stderr = '';
-let exitCode = null;
-const exited = new Promise((r) => proc.on('exit', (code) => { exitCode = code; r(code); }));
+// (on any failure the harness prints how the run ended)
+const run = track(proc, 'cpdip simulate --live');
+const exited = run.exited;
 const port = await Promise.race([
-  new Promise((resolve) => proc.stderr.on('data', (d) => {
-    stderr += d;
-    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\//.exec(stderr);
+  new Promise((resolve) => proc.stderr.on('data', () => {
+    const m = /live: http:\/\/127\.0\.0\.1:(\d+)\//.exec(run.stderr);
     if (m) resolve(Number(m[1]));
   })),
-  sleep(30000).then(() => { throw new Error(`no live address: ${stderr}`); }),
+  sleep(30000).then(() => { throw new Error('no live address'); }),
 ]);
 
 const browser = await launchChromium();
@@ -62,5 +61,4 @@ await tab.screenshot({ path: path.join(out, 'live-swingup.png'), fullPage: true 
 await browser.close();
 const code = await Promise.race([exited, sleep(60000).then(() => 'still running')]);
 check(code === 0, `the simulation ended: exit ${code}`);
-if (exitCode === null) proc.kill('SIGKILL');
 finish(`screenshot ${path.join(out, 'live-swingup.png')}`);
