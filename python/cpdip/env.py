@@ -135,7 +135,8 @@ class _Core:
         return x0
 
     def _verdict(self):
-        # the simulator's fall verdict on each rig's true state: a reason, or None
+        # the simulator's fall verdict on each rig's true state: (fell (N,),
+        # {i: its reason} for the rigs that fell)
         return self._plants.verdict()
 
     def _cost(self, x, u):
@@ -194,7 +195,7 @@ class CartPoleDouble(_Core, _Base):
         u = float(np.clip(_command(action, 1)[0], -self.max_voltage, self.max_voltage))
         self._plants.step(np.array([u]))
         self._steps += 1
-        reason = self._verdict()[0]
+        reason = self._verdict()[1].get(0)
         x = self._plants.states()[0]
         obs = self._plants.observation()[0].copy()
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(obs))):
@@ -259,16 +260,18 @@ class CartPoleDoubleVector(_Core):
         u = np.clip(_command(actions, self.num_envs), -self.max_voltage, self.max_voltage)
         self._plants.step(u)
         self._steps += 1
-        reasons = self._verdict()
+        terminated, reasons = self._verdict()
         x = self._plants.states()
         obs = self._plants.observation()
         bad = ~(np.isfinite(x).all(axis=1) & np.isfinite(obs).all(axis=1))
         x[bad] = self._state[bad]  # the last finite ones
         obs[bad] = self._obs[bad]
-        terminated = np.array([r is not None for r in reasons])
         truncated = ~terminated & (self._steps >= self.max_steps)
         rewards = -self._cost(x, u)
-        info = {"state": x, "u": u, "fell_reason": reasons}
+        why = [None] * self.num_envs
+        for i, text in reasons.items():
+            why[i] = text
+        info = {"state": x, "u": u, "fell_reason": why}
         done = terminated | truncated
         if done.any():
             info["final_observation"] = obs.copy()

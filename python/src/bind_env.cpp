@@ -166,15 +166,19 @@ void BindEnv(pyb::module_& m) {
       .def(
           "verdict",
           [](const Plants& p) {
-            pyb::list out;
+            // (N,) bool, and the reasons of the rigs that fell only: a step
+            // of many rigs builds no string for those that go on
+            pyb::array_t<bool> fell(p.size());
+            pyb::dict reasons;
             for (int i = 0; i < p.size(); ++i) {
               const std::optional<std::string> v = p.Verdict(i);
-              out.append(v ? pyb::object(pyb::str(*v)) : pyb::object(pyb::none()));
+              fell.mutable_data()[i] = v.has_value();
+              if (v) reasons[pyb::int_(i)] = *v;
             }
-            return out;
+            return pyb::make_tuple(fell, reasons);
           },
-          "The simulator's fall verdict on each rig's true state (cpdip's FallVerdict): why "
-          "its run ends (a str), or None while it goes on")
+          "The simulator's fall verdict on each rig's true state (cpdip's FallVerdict): "
+          "(fell (N,) bool, {i: why rig i's run ends} for those that fell)")
       .def_property_readonly("rig",
                              [](const Plants& p) {
                                return Frozen(p.rig(),

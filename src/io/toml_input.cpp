@@ -113,6 +113,24 @@ std::string Hint(std::string_view key, const std::vector<std::string>& known) {
       best = k;
     }
   }
+  // a key written without its unit's suffix, or with a wrong one
+  // ("angle_window" for "angle_window_deg"): the known key it begins
+  if (best_d > 2) {
+    const auto word_prefix = [](std::string_view whole, std::string_view part) {
+      return whole.size() > part.size() && whole.starts_with(part) && whole[part.size()] == '_';
+    };
+    for (const std::string& k : known) {
+      const std::size_t cut = k.rfind('_');
+      const std::string_view stem =
+          cut == std::string::npos ? "" : std::string_view(k).substr(0, cut);
+      if ((key.size() >= 4 && word_prefix(k, key)) ||
+          (stem.find('_') != std::string_view::npos && word_prefix(key, stem))) {
+        best = k;
+        best_d = 0;
+        break;
+      }
+    }
+  }
   std::string list;
   for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
   if (best_d <= 2) return fmt::format("did you mean \"{}\"? (known: {})", best, list);

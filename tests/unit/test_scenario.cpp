@@ -294,6 +294,25 @@ TEST(ScenarioFile, ProblemsComeInTheOrderOfTheirLines) {
   }
 }
 
+// A key written without its unit's suffix, or with another unit's, is
+// pointed at the key it means; a key sharing only a first word is not
+TEST(ScenarioFile, AKeyWithoutItsUnitIsPointedAtTheOneItMeans) {
+  const auto message = [](const std::string& text) {
+    try {
+      ParseScenario(text, "u.toml", ".");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("[supervisor]\nangle_window = 3\n").find("did you mean \"angle_window_deg\""),
+            std::string::npos);
+  EXPECT_NE(
+      message("[supervisor]\nangle_window_rad = 3\n").find("did you mean \"angle_window_deg\""),
+      std::string::npos);
+  EXPECT_EQ(message("[supervisor]\nlink_foo = 3\n").find("did you mean"), std::string::npos);
+}
+
 // A rig file read as a scenario, and a scenario read as a rig: one line that
 // names the file's kind and where it goes, not a line per section
 TEST(ScenarioFile, AFileOfTheOtherKindIsNamedAsSuch) {
