@@ -59,7 +59,9 @@ add_library(cpdip
   reach/basin.cpp
   reach/montecarlo.cpp
   reach/tune.cpp
+  reach/robustness.cpp
   codegen/controller.cpp
+  codegen/parts.cpp
   # the rig's side of the protocol, in C99 (firmware/): the one codec and
   # plant-side logic, over the host port for `plant serve`
   ../firmware/src/protocol.c

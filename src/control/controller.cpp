@@ -151,10 +151,29 @@ const ControllerParams& Validated(const ControllerParams& p) {
   p.Validate();
   return p;
 }
-// the full-state loop has no filters; any valid filter stands in, unused
-DerivativeFilter MakeFilter(const ControllerParams& p, double cutoff_hz) {
-  return p.full_state ? DerivativeFilter(0.1, 1.0, 1.0)
-                      : DerivativeFilter(cutoff_hz, p.filters.damping, p.period_s);
+
+// the parameters' choice of parts: one line per kind
+Controller::Estimator MakeEstimator(const ControllerParams& p) {
+  using E = Controller::Estimator;
+  if (p.full_state) return E(std::in_place_type<FullStateEstimator>);
+  switch (p.estimator) {
+    case EstimatorKind::kFilters:
+      if (p.tracking && p.tracking->filter_tracking_error) {
+        return E(std::in_place_type<ErrorRateFilters>, p.filters, p.period_s);
+      }
+      return E(std::in_place_type<RateFilters>, p.filters, p.period_s);
+    case EstimatorKind::kKalman:
+      return E(std::in_place_type<SteadyKalman>, Controller::LinearOf(p));
+    case EstimatorKind::kExtendedKalman:
+      return E(std::in_place_type<ExtendedKalman>, p.estimator_model, p.period_s);
+  }
+  throw InputError("controller: unknown estimator kind");
+}
+
+Controller::LawPart MakeLaw(const ControllerParams& p) {
+  using L = Controller::LawPart;
+  if (p.tracking) return L(std::in_place_type<ScheduleLaw>, p.tracking, p.K, p.x_ref);
+  return L(std::in_place_type<StationaryLaw>, p.K, p.x_ref, p.test_signal, p.period_s);
 }
 }  // namespace
 
@@ -178,10 +197,8 @@ std::optional<EstimatorKind> ParseEstimatorKind(std::string_view name) {
   return std::nullopt;
 }
 
-Controller::Linear Controller::LinearOf(const ControllerParams& p) {
-  Controller::Linear l;
-  if (p.estimator_model == nullptr) return l;
-  const EstimatorModel& e = *p.estimator_model;
+KalmanConstants KalmanConstants::Of(const EstimatorModel& e, const Gain& K, const State& x_ref) {
+  KalmanConstants l;
   for (int j = 0; j < 6; ++j) {
     for (int i = 0; i < 6; ++i) l.ad[6 * j + i] = e.Ad(i, j);
   }
@@ -197,13 +214,18 @@ Controller::Linear Controller::LinearOf(const ControllerParams& p) {
     for (int i = 0; i < 6; ++i) l.m[6 * j + i] = M(i, j);
   }
   for (int i = 0; i < 6; ++i) l.n[i] = N[i];
-  const Eigen::Matrix<double, 1, 6> gx = -p.K * M;
-  const Eigen::Matrix<double, 1, 3> gy = -p.K * e.L;
+  const Eigen::Matrix<double, 1, 6> gx = -K * M;
+  const Eigen::Matrix<double, 1, 3> gy = -K * e.L;
   for (int i = 0; i < 6; ++i) l.gx[i] = gx[i];
   for (int i = 0; i < 3; ++i) l.gy[i] = gy[i];
-  l.gu = -(p.K * N)(0, 0);
-  l.c = (p.K * p.x_ref)(0, 0);
+  l.gu = -(K * N)(0, 0);
+  l.c = (K * x_ref)(0, 0);
   return l;
+}
+
+Controller::Linear Controller::LinearOf(const ControllerParams& p) {
+  if (p.estimator_model == nullptr) return {};
+  return KalmanConstants::Of(*p.estimator_model, p.K, p.x_ref);
 }
 
 namespace {
@@ -220,11 +242,11 @@ State EkfStep(const EstimatorModel& e, const State& x, double u, double h) noexc
 }
 }  // namespace
 
-void Controller::EkfUpdate(double y0, double y1, double y2, double* out) noexcept {
+void ExtendedKalman::Update(double y0, double y1, double y2, double* out) noexcept {
   using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  const EstimatorModel& e = *params_.estimator_model;
-  const double u = memory_.applied_u_v, h = params_.period_s;
-  const State x = Eigen::Map<const State>(memory_.xh);
+  const EstimatorModel& e = *model_;
+  const double u = applied_u_v_, h = period_s_;
+  const State x = Eigen::Map<const State>(xh_);
   const State xp = EkfStep(e, x, u, h);
   // the step's Jacobian by forward differences (steps ~1e-7 of each
   // coordinate: the truncation and the round-off then both near 1e-8 of F)
@@ -235,7 +257,7 @@ void Controller::EkfUpdate(double y0, double y1, double y2, double* out) noexcep
     xj[j] += d;
     F.col(j) = (EkfStep(e, xj, u, h) - xp) / d;
   }
-  const Matrix6 Pp = F * memory_.P * F.transpose() + e.W;
+  const Matrix6 Pp = F * P_ * F.transpose() + e.W;
   const Eigen::Matrix3d S = Pp.topLeftCorner<3, 3>() + e.V;
   // K = Pp C^T S^-1, S symmetric positive definite
   const Eigen::LLT<Eigen::Matrix3d> llt(S);
@@ -251,37 +273,39 @@ void Controller::EkfUpdate(double y0, double y1, double y2, double* out) noexcep
     // the law (the supervisor trips on the non-finite estimate)
     xn.setConstant(std::numeric_limits<double>::quiet_NaN());
   } else {
-    memory_.P = P;
+    P_ = P;
   }
-  for (int i = 0; i < 6; ++i) memory_.xh[i] = out[i] = xn[i];
+  for (int i = 0; i < 6; ++i) xh_[i] = out[i] = xn[i];
+}
+
+void SteadyKalman::Skip(std::int64_t periods) noexcept {
+  if (fresh_) return;
+  const std::int64_t n = std::min(periods, kMaxSkipPredicted);
+  for (std::int64_t k = 0; k < n; ++k) {
+    double p[6];
+    Predict(p);
+    for (int i = 0; i < 6; ++i) xh_[i] = p[i];
+  }
+}
+
+void ExtendedKalman::Skip(std::int64_t periods) noexcept {
+  if (fresh_) return;
+  const std::int64_t n = std::min(periods, kMaxSkipPredicted);
+  for (std::int64_t k = 0; k < n; ++k) {
+    const State x = Eigen::Map<const State>(xh_);
+    const State xp = EkfStep(*model_, x, applied_u_v_, period_s_);
+    for (int i = 0; i < 6; ++i) xh_[i] = xp[i];
+    P_ += model_->W;  // (the Jacobian's growth left out: the skip is short)
+  }
 }
 
 void Controller::Skip(std::int64_t periods) noexcept {
   if (periods <= 0) return;
-  memory_.period += periods;
-  if (params_.full_state || params_.estimator == EstimatorKind::kFilters || memory_.fresh) return;
-  const std::int64_t n = std::min(periods, kMaxSkipPredicted);
-  for (std::int64_t k = 0; k < n; ++k) {
-    if (params_.estimator == EstimatorKind::kKalman) {
-      double p[6];
-      KalmanPredict(p);
-      for (int i = 0; i < 6; ++i) memory_.xh[i] = p[i];
-    } else {
-      const EstimatorModel& e = *params_.estimator_model;
-      const State x = Eigen::Map<const State>(memory_.xh);
-      const State xp = EkfStep(e, x, memory_.applied_u_v, params_.period_s);
-      for (int i = 0; i < 6; ++i) memory_.xh[i] = xp[i];
-      memory_.P += e.W;  // (the Jacobian's growth left out: the skip is short)
-    }
-  }
+  std::visit([periods](auto& law) { law.Skip(periods); }, law_);
+  std::visit([periods](auto& e) { e.Skip(periods); }, estimator_);
 }
 
 Controller::Controller(const ControllerParams& params)
-    : params_(Validated(params)),
-      signal_(params_.test_signal.InPeriods(params_.period_s)),
-      linear_(LinearOf(params_)),
-      memory_{MakeFilter(params_, params_.filters.cart_cutoff_hz),
-              MakeFilter(params_, params_.filters.link_cutoff_hz),
-              MakeFilter(params_, params_.filters.link_cutoff_hz), 0.0} {}
+    : params_(Validated(params)), estimator_(MakeEstimator(params_)), law_(MakeLaw(params_)) {}
 
 }  // namespace cpdip

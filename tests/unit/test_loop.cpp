@@ -442,6 +442,61 @@ TEST(Loop, ThePeriodStepAllocatesNothing) {
   EXPECT_EQ(supervisor.state(), SupervisorState::kRunning);
 }
 
+// every estimator with every law (control/estimators.hpp, control/laws.hpp):
+// the parts the parameters name, each period noexcept and allocation-free,
+// the command finite, the schedule's periods planned and then the catch
+TEST(Loop, EveryEstimatorWithEveryLawStepsWithoutAllocating) {
+  struct Kind {
+    const char* name;
+    EstimatorKind estimator;
+    bool full_state, on_error;
+  };
+  const Kind kinds[] = {{"filters", EstimatorKind::kFilters, false, false},
+                        {"filters on the tracking error", EstimatorKind::kFilters, false, true},
+                        {"kalman", EstimatorKind::kKalman, false, false},
+                        {"ekf", EstimatorKind::kExtendedKalman, false, false},
+                        {"full state", EstimatorKind::kFilters, true, false}};
+  for (const Kind& kind : kinds) {
+    for (const bool schedule : {false, true}) {
+      if (kind.on_error && !schedule) continue;  // (the error needs a plan)
+      SCOPED_TRACE(std::string(kind.name) + (schedule ? ", a schedule" : ", stationary"));
+      SimulationConfig c = Preset("fig7");
+      c.controller.estimator = kind.estimator;
+      c.ideal = kind.full_state;
+      const int n = 300;
+      if (schedule) {
+        auto s = std::make_shared<TrackingSchedule>();
+        for (int k = 0; k <= n; ++k) s->x.push_back(c.x0 * (1.0 - static_cast<double>(k) / n));
+        s->u.assign(n, 0.0);
+        s->K.assign(n, c.controller.K);
+        s->filter_tracking_error = kind.on_error;
+        c.controller.tracking = s;
+      }
+      SimulatedPlant plant(EffectivePlantParams(c), c.x0);
+      Controller controller(EffectiveControllerParams(c));
+      EXPECT_EQ(controller.params().tracking != nullptr, schedule);
+      Supervisor supervisor(EffectiveSupervisorLimits(c));
+      supervisor.Arm();
+      double sum = 0.0;
+      int planned = 0;
+      const long before = g_allocations.load();
+      for (int k = 0; k < 600; ++k) {
+        const PeriodResult p = StepPeriod(plant, controller, supervisor, k == 0, k * 1e-3);
+        sum += p.u_v;
+        planned += p.output.planned != nullptr;
+        if (k == 100) controller.Skip(2);  // the skipped periods' prediction allocates nothing
+        plant.Advance(1e-3);
+      }
+      EXPECT_EQ(g_allocations.load() - before, 0);
+      EXPECT_TRUE(std::isfinite(sum));
+      // the schedule's n periods, less the two skipped ones, are planned ones
+      EXPECT_EQ(planned, schedule ? n - 2 : 0);
+      EXPECT_EQ(controller.caught(), schedule);
+      EXPECT_FALSE(supervisor.tripped()) << Describe(supervisor.trip());
+    }
+  }
+}
+
 // a swing-up's schedule (here a short made-up one: the catch comes at
 // period 300) through the period step: no allocation, before or after the
 // catch, and the hand-over at the schedule's end

@@ -14,6 +14,8 @@ using Matrix3 = Eigen::Matrix3d;              ///< M(q), C(q, qd), D
 using Vector6 = Eigen::Matrix<double, 6, 1>;  ///< a state or a 6-vector
 using Matrix6 = Eigen::Matrix<double, 6, 6>;  ///< a state matrix A
 using State = Vector6;                        ///< [x, th1, th2, xd, th1d, th2d]
+/// The gain of u = -K (x - x_ref) on [x, th1, th2, xd, th1d, th2d].
+using Gain = Eigen::Matrix<double, 1, 6>;
 
 /// Whether every entry is finite, without a branch per entry (Eigen's
 /// allFinite tests them one by one; a loop asks this of its state every
