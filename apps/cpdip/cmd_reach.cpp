@@ -1,4 +1,4 @@
-// cpdip roa | montecarlo | tune: how far the controller reaches (issue 15).
+// cpdip roa | montecarlo | tune | robustness: how far the controller reaches.
 // The runs go through an Executor (cluster.hpp): all cores here, or split
 // over MPI ranks, with the same answer; only rank 0 writes.
 
@@ -16,6 +16,7 @@
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/reach.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "cpdip/reach/robustness.hpp"
 #include "plot.hpp"
 
 namespace cpdip::cli {
@@ -291,6 +292,46 @@ void RunTune(const TuneCliOptions& o) {
   Emit(o.common, a.doc, a.text, a.result.partial);
 }
 
+// ---------------------------------------------------------------------------
+// robustness
+
+struct RobustnessCliOptions {
+  Common common;
+  std::string criteria;
+  int points = 21;
+};
+
+void RunRobustness(const RobustnessCliOptions& o) {
+  InstallStopHandler();
+  const ReachSetup p = Prepare(o.common);
+  docs::RobustnessRequest rq;
+  rq.criteria = o.criteria;
+  rq.points = o.points;
+  // the options checked before any run
+  SelectCriteria(p.base, rq.criteria);
+  if (rq.points < 2 || rq.points > 1001) {
+    throw InputError(
+        fmt::format("--points {}: expected 2 to 1001 values per criterion", rq.points));
+  }
+  Progress progress("robustness", o.common.json);
+  std::unique_ptr<Executor> exec = MakeExecutor(p.criterion, o.common.threads, &progress);
+  const docs::RobustnessAnswer a = docs::RunRobustness(p, rq, *exec);
+  progress.Finish();
+  if (!o.common.out.empty() && ClusterRoot()) {
+    std::string csv = "criterion,unit,value,caught,fell_at_s\n";
+    for (const RobustnessScore& s : a.result.criteria) {
+      for (std::size_t i = 0; i < s.values.size(); ++i) {
+        const Verdict& v = s.verdicts[i];
+        if (!v.ran) continue;
+        csv += fmt::format("{},{},{},{},{}\n", s.name, s.unit, s.values[i], v.caught ? 1 : 0,
+                           v.fell_at_s < 0 ? "" : fmt::format("{}", v.fell_at_s));
+      }
+    }
+    WriteText(fs::path(o.common.out) / "robustness.csv", csv);
+  }
+  Emit(o.common, a.doc, a.text, a.result.partial);
+}
+
 }  // namespace
 
 void AddReachCommands(CLI::App& app) {
@@ -336,6 +377,18 @@ void AddReachCommands(CLI::App& app) {
   t->add_option("--uncertainty", tu.uncertainty, "montecarlo: KEY=REL,...");
   t->add_option("--seed", tu.seed, "montecarlo: the draws' seed (the same for every design)");
   t->callback([] { RunTune(tu); });
+
+  static RobustnessCliOptions ro;
+  CLI::App* b = app.add_subcommand(
+      "robustness",
+      "Robustness benchmark: each criterion swept over its range, the others nominal; the "
+      "score is the fraction caught");
+  AddCommon(b, ro.common);
+  b->add_option("--criteria", ro.criteria,
+                "a,b,...: the criteria to sweep (default all): " +
+                    fmt::format("{}", fmt::join(RobustnessCriterionNames(), ", ")));
+  b->add_option("--points", ro.points, "values per criterion, ends included (default 21)");
+  b->callback([] { RunRobustness(ro); });
 }
 
 }  // namespace cpdip::cli

@@ -43,6 +43,8 @@ from ._cpdip import (  # noqa: F401
     reproduce,
     revision,
     roa,
+    robustness,
+    robustness_criteria,
     run,
     simulate,
     study_drive,
@@ -58,7 +60,8 @@ from . import env  # noqa: E402,F401
 # wrong type named (cpdip._calls)
 for _name in ("bryson", "c2d", "cluster", "controllability", "cost_matrix", "design", "dlqr", "lqr", "lqrd",
               "margins", "poles", "identify", "montecarlo", "presets", "read_log", "report", "reproduce",
-              "roa", "run", "simulate", "study_drive", "swingup_plan", "synth_swing", "tune"):
+              "roa", "robustness", "robustness_criteria", "run", "simulate", "study_drive", "swingup_plan",
+              "synth_swing", "tune"):
     globals()[_name] = _calls.wrap(getattr(_cpdip, _name))
 for _cls in (Circuit, Model, Rig, RigSection, Scenario, SimulationResult):
     _calls.wrap_class(_cls)
@@ -105,6 +108,8 @@ __all__ = [
     "report",
     "reproduce",
     "roa",
+    "robustness",
+    "robustness_criteria",
     "run",
     "simulate",
     "study_drive",

@@ -32,6 +32,8 @@ from ._cpdip import (
     reproduce as reproduce,
     revision as revision,
     roa as roa,
+    robustness as robustness,
+    robustness_criteria as robustness_criteria,
     run as run,
     simulate as simulate,
     study_drive as study_drive,

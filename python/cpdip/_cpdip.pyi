@@ -211,6 +211,12 @@ def montecarlo(scenario: ScenarioLike = "fig6", *, samples: int, uncertainty: Un
                seed: int = 1, params: RigLike = None, gain: Optional[ArrayLike] = None, ideal: bool = False,
                horizon: Optional[float] = None, fall_angle: float = 90.0, settle_angle: float = 1.0,
                settle_cart: float = 0.05, threads: int = 0, progress: Progress = None) -> Dict[str, Any]: ...
+def robustness(scenario: ScenarioLike = "fig6", *, criteria: Union[None, str, Sequence[str]] = None,
+               points: int = 21, params: RigLike = None, gain: Optional[ArrayLike] = None,
+               ideal: bool = False, horizon: Optional[float] = None, fall_angle: float = 90.0,
+               settle_angle: float = 1.0, settle_cart: float = 0.05, threads: int = 0,
+               progress: Progress = None) -> Dict[str, Any]: ...
+def robustness_criteria() -> List[str]: ...
 def tune(scenario: ScenarioLike = "fig6", *, objective: str = "roa", budget: int = 40,
          rays: Optional[ArrayLike] = None, tolerance: float = 0.01, samples: int = 100,
          uncertainty: Union[None, Dict[str, float], str] = None, seed: int = 1, params: RigLike = None,

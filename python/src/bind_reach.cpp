@@ -266,6 +266,54 @@ void BindReach(pyb::module_& m) {
       "criterion's fall_angle and settle_angle in DEGREES, settle_cart m, horizon s.");
 
   m.def(
+      "robustness",
+      [](const pyb::object& scenario, const pyb::object& criteria, int points,
+         const pyb::object& params, const pyb::object& gain, bool ideal, const pyb::object& horizon,
+         double fall_angle, double settle_angle, double settle_cart, int threads,
+         const pyb::object& progress) {
+        const docs::ReachSetup p =
+            Setup(scenario, params, gain, ideal, horizon, fall_angle, settle_angle, settle_cart);
+        docs::RobustnessRequest rq;
+        rq.criteria_name = "criteria";
+        rq.points_name = "points";
+        rq.points = points;
+        if (pyb::isinstance<pyb::str>(criteria)) {
+          rq.criteria = criteria.cast<std::string>();
+        } else if (!criteria.is_none()) {
+          std::string text;
+          for (const pyb::handle& c : criteria) {
+            if (!pyb::isinstance<pyb::str>(c)) {
+              throw InputError(fmt::format(
+                  "criteria: expected names (str), e.g. ['cart.mass', 'actuator.delay'], got {}",
+                  pyb::str(pyb::type::of(c)).cast<std::string>()));
+            }
+            text += (text.empty() ? "" : ",") + c.cast<std::string>();
+          }
+          rq.criteria = text;
+        }
+        SelectCriteria(p.base, rq.criteria, "criteria");  // before any run
+        docs::RobustnessAnswer a;
+        WithExecutor(p, threads, progress, "robustness",
+                     [&](Executor& e) { a = docs::RunRobustness(p, rq, e); });
+        return FromJson(a.doc);
+      },
+      pyb::arg("scenario") = "fig6", pyb::kw_only(), pyb::arg("criteria") = pyb::none(),
+      pyb::arg("points") = 21, pyb::arg("params") = pyb::none(), pyb::arg("gain") = pyb::none(),
+      pyb::arg("ideal") = false, pyb::arg("horizon") = pyb::none(), pyb::arg("fall_angle") = 90.0,
+      pyb::arg("settle_angle") = 1.0, pyb::arg("settle_cart") = 0.05, pyb::arg("threads") = 0,
+      pyb::arg("progress") = pyb::none(),
+      "The robustness benchmark as `cpdip robustness --json`: each criterion (a list of "
+      "names, or None for all: cpdip.robustness_criteria()) swept over its range at `points` "
+      "values with the others nominal, the controller the nominal rig's; each criterion's "
+      "values, caught (1, 0, None: not run) and score (the fraction caught), and 'overall' "
+      "(the mean of the scores); the criterion's fall_angle and settle_angle in DEGREES, "
+      "settle_cart m, horizon s.");
+
+  m.def(
+      "robustness_criteria", [] { return RobustnessCriterionNames(); },
+      "The robustness benchmark's criteria, in its order (cpdip.robustness).");
+
+  m.def(
       "tune",
       [](const pyb::object& scenario, const std::string& objective, int budget,
          const pyb::object& rays, double tolerance, long samples, const pyb::object& uncertainty,

@@ -150,6 +150,20 @@ def test_montecarlo_equals_the_program():
     assert res == doc
 
 
+def test_robustness_equals_the_program():
+    doc = run_json("robustness", "--preset", "fig7", "--criteria", "cart.mass,actuator.delay,noise.command",
+                   "--points", "4", "--horizon", "3")
+    res = cpdip.robustness("fig7", criteria=["cart.mass", "actuator.delay", "noise.command"], points=4,
+                           horizon=3)
+    assert res == doc
+    assert [c["name"] for c in res["criteria"]] == ["cart.mass", "actuator.delay", "noise.command"]
+    assert cpdip.robustness_criteria()[0] == "cart.mass"
+    with pytest.raises(cpdip.InputError, match="criteria"):
+        cpdip.robustness("fig7", criteria=["cart.colour"])
+    with pytest.raises(cpdip.InputError, match="points"):
+        cpdip.robustness("fig7", criteria="cart.mass", points=1)
+
+
 def test_tune_equals_the_program():
     doc = run_json("tune", "--preset", "fig6", "--budget", "3", "--tolerance", "0.05",
                    "--horizon", "4", "--ray=0,0.1,0,0,0,0")

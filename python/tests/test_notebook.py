@@ -47,7 +47,10 @@ def test_the_quickstart_notebook_runs_from_the_environment(tmp_path):
     assert specs.returncode == 0, specs.stderr
     kernel = json.loads(specs.stdout).get("cpdip")
     assert kernel, "no Jupyter kernel 'cpdip': scripts/python.sh registers it"
-    assert os.path.abspath(kernel["spec"]["argv"][0]) == os.path.join(VENV, "bin", "python"), kernel
+    # (one kernel name per user: the last checkout whose scripts/python.sh ran owns it)
+    assert os.path.abspath(kernel["spec"]["argv"][0]) == os.path.join(VENV, "bin", "python"), (
+        f"the Jupyter kernel 'cpdip' runs {kernel['spec']['argv'][0]}, another checkout's "
+        f"environment: run scripts/python.sh in this one again")
     # the notebook names that kernel
     source = nbformat.read(NOTEBOOK, as_version=4)
     assert source.metadata.kernelspec.name == "cpdip"

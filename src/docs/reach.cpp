@@ -283,4 +283,53 @@ TuneAnswer RunTune(const ReachSetup& p, const TuneRequest& rq, Executor& exec) {
   return a;
 }
 
+nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r,
+                              const std::vector<RobustnessCriterion>& criteria, int points) {
+  nlohmann::json list = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.criteria.size(); ++i) {
+    const RobustnessScore& s = r.criteria[i];
+    nlohmann::json caught = nlohmann::json::array(), fell = nlohmann::json::array();
+    for (const Verdict& v : s.verdicts) {
+      caught.push_back(VerdictJson(v));
+      fell.push_back(v.fell_at_s < 0 ? nlohmann::json(nullptr) : nlohmann::json(v.fell_at_s));
+    }
+    list.push_back({{"name", s.name},
+                    {"unit", s.unit},
+                    {"meaning", criteria[i].meaning},
+                    {"nominal", s.nominal},
+                    {"values", s.values},
+                    {"caught", caught},
+                    {"fell_at_s", fell},
+                    {"ran", s.ran},
+                    {"score", s.score}});
+  }
+  return {{"scenario", scenario},
+          {"points", points},
+          {"criteria", list},
+          {"overall", r.overall},
+          {"partial", r.partial}};
+}
+
+RobustnessAnswer RunRobustness(const ReachSetup& p, const RobustnessRequest& rq, Executor& exec) {
+  const std::vector<RobustnessCriterion> criteria =
+      SelectCriteria(p.base, rq.criteria, rq.criteria_name);
+  RobustnessAnswer a;
+  a.result = Robustness(p.base, criteria, rq.points, exec, rq.points_name);
+  const RobustnessResult& r = a.result;
+  a.doc = RobustnessJson(p.scenario.name, r, criteria, rq.points);
+  a.doc["criterion"] = CriterionJson(p.criterion, p.base.ideal);
+  a.text = fmt::format(
+      "criterion: {}\nloop: {}\neach criterion at {} values from its range, the others "
+      "nominal ('#' caught, '.' not, ' ' not run); the controller is the nominal rig's\n",
+      p.criterion.Describe(), a.doc["criterion"]["loop"].get<std::string>(), rq.points);
+  for (const RobustnessScore& s : r.criteria) {
+    std::string strip;
+    for (const Verdict& v : s.verdicts) strip += !v.ran ? ' ' : (v.caught ? '#' : '.');
+    a.text += fmt::format("  {:<22} {:>9.4g} .. {:<9.4g} {:<9} score {:.3f}  {}\n", s.name,
+                          s.values.front(), s.values.back(), s.unit, s.score, strip);
+  }
+  a.text += fmt::format("overall (the mean of the scores): {:.3f}\n", r.overall);
+  return a;
+}
+
 }  // namespace cpdip::docs

@@ -282,6 +282,16 @@ std::vector<ScenarioField> MakeSchema() {
     t.push_back(f);
   }
   {
+    ScenarioField f =
+        Number("", "drive_delay", "s",
+               "the drive's transport delay: the command takes effect this much later, a whole "
+               "number of periods (0 V until the first arrives)",
+               0.0, false, 0.1);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.drive_delay_s); };
+    f.set = [](Scenario& s, const V& v) { s.config.drive_delay_s = std::get<double>(v); };
+    t.push_back(f);
+  }
+  {
     ScenarioField f = Field("", "assumptions", "",
                             "decisions the results depend on, printed with them; in place of "
                             "what the preset and the other keys imply",
@@ -496,6 +506,16 @@ std::vector<ScenarioField> MakeSchema() {
     f.set = [](Scenario& s, const V& v) {
       s.config.noise_variance = FromList(std::get<std::vector<double>>(v));
     };
+    t.push_back(f);
+  }
+  {
+    ScenarioField f =
+        Number("noise", "command", "V",
+               "white noise added to the command at the drive, its standard deviation (drawn "
+               "from the run's seed, a stream apart from the measurement noise's)",
+               0.0, false, 100.0);
+    f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.command_noise_v); };
+    f.set = [](Scenario& s, const V& v) { s.config.command_noise_v = std::get<double>(v); };
     t.push_back(f);
   }
 

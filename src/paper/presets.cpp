@@ -26,14 +26,16 @@ SimulationConfig Preset(const std::string& name) {
   } else if (name == "fig6") {
   } else if (name == "fig7") {
     // the cart's variance read as 1e-6 m^2 (docs/paper.md), the links' as printed
-    c.noise_variance << 1e-6, paper::kFig7LinkNoiseVariance, paper::kFig7LinkNoiseVariance;
+    c.noise_variance << paper::kFig7CartNoiseVarianceRead, paper::kFig7LinkNoiseVariance,
+        paper::kFig7LinkNoiseVariance;
   } else if (name == "fig7-literal") {
     c.noise_variance << paper::kFig7CartNoiseVariance, paper::kFig7LinkNoiseVariance,
         paper::kFig7LinkNoiseVariance;
   } else if (name == "swingup") {
     // from hanging: the plan within the rig's limits, tracked through the
     // rig's chain with Fig 7's noise, caught by eq 31's gain
-    c.noise_variance << 1e-6, paper::kFig7LinkNoiseVariance, paper::kFig7LinkNoiseVariance;
+    c.noise_variance << paper::kFig7CartNoiseVarianceRead, paper::kFig7LinkNoiseVariance,
+        paper::kFig7LinkNoiseVariance;
     swingup::ApplySwingup(c, swingup::SwingupSpec{});
   } else if (name == "fig8") {
     c.controller.test_signal.impulse_amplitude_v = paper::kFig8ImpulseV;

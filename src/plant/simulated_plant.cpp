@@ -38,6 +38,14 @@ void SimulatedPlantParams::Validate() const {
     throw InputError(
         fmt::format("computation delay {} s: expected a finite delay >= 0", computation_delay_s));
   }
+  if (command_delay_periods < 0 || command_delay_periods > kMaxCommandDelayPeriods) {
+    throw InputError(fmt::format("command delay {} periods: expected 0 to {} whole periods",
+                                 command_delay_periods, kMaxCommandDelayPeriods));
+  }
+  if (!(command_noise_v >= 0.0) || !std::isfinite(command_noise_v)) {
+    throw InputError(fmt::format("command noise {} V: expected a finite standard deviation >= 0 V",
+                                 command_noise_v));
+  }
 }
 
 bool SimulatedPlantParams::ConstantForceRk4() const {
@@ -66,8 +74,17 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
       el_(params_.rig),
       actuator_{params_.rig.actuator},
       stick_slip_(params_.rig.cart.HasRailFriction() && !params_.ideal),
+      drive_effects_(params_.command_delay_periods > 0 || params_.command_noise_v > 0.0),
       sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
                params_.seed) {
+  // the command's noise: a stream of its own (the seed's splitmix64 image),
+  // so that the measurement noise's draws are those of the same seed without it
+  if (params_.command_noise_v > 0.0) {
+    std::uint64_t z = params_.seed + 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    command_noise_.emplace(z ^ (z >> 31));
+  }
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
   stuck_ = stick_slip_ && x0[3] == 0.0;
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
@@ -190,6 +207,19 @@ void SimulatedPlant::Integrate(double duration, double u) {
     const auto f = [&](const State& z) { return el_.Derivative(z, ForceNow(u, z)); };
     for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
   }
+}
+
+double SimulatedPlant::Drive(double u_v) noexcept {
+  if (command_noise_) {
+    u_v += command_noise_->Sample(params_.command_noise_v * params_.command_noise_v);
+  }
+  const int d = params_.command_delay_periods;
+  if (d == 0) return u_v;
+  // a ring of the last d commands: the oldest leaves as the newest enters
+  const double out = delay_line_[static_cast<std::size_t>(delay_head_)];
+  delay_line_[static_cast<std::size_t>(delay_head_)] = u_v;
+  delay_head_ = delay_head_ + 1 == d ? 0 : delay_head_ + 1;
+  return out;
 }
 
 void SimulatedPlant::Advance(double dt) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "cpdip/control/kalman.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/reach/reach.hpp"
 
@@ -108,9 +109,18 @@ void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncer
   }
 }
 
+SimulationConfig DesignedFor(const SimulationConfig& base) {
+  SimulationConfig c = base;
+  ControllerSettings& s = c.controller;
+  if (!s.model_rig) s.model_rig = base.rig;
+  if (!s.measurement_noise)
+    s.measurement_noise = DefaultMeasurementNoise(*s.model_rig, base.noise_variance);
+  return c;
+}
+
 SimulationConfig Perturbed(const SimulationConfig& base, const std::vector<Uncertainty>& us,
                            const std::vector<double>& draws) {
-  SimulationConfig c = base;
+  SimulationConfig c = DesignedFor(base);
   for (std::size_t k = 0; k < us.size(); ++k) {
     const double factor = 1.0 + us[k].rel * draws[k];
     if (us[k].key == kNoiseKey) {

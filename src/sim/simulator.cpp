@@ -27,10 +27,15 @@ namespace cpdip {
 
 namespace {
 
+// the rig the controller is built for
+const Rig& ModelRig(const SimulationConfig& c) {
+  return c.controller.model_rig ? *c.controller.model_rig : c.rig;
+}
+
 // EffectiveControllerParams but the estimator's constants (a DARE to design)
 ControllerParams ParamsWithoutEstimator(const SimulationConfig& c) {
   const ControllerSettings& s = c.controller;
-  ControllerParams p = ControllerParams::FromRig(c.rig);
+  ControllerParams p = ControllerParams::FromRig(ModelRig(c));
   p.K = s.K;
   p.x_ref = s.x_ref;
   p.period_s = s.period_s;
@@ -60,9 +65,10 @@ bool NeedsEstimatorModel(const SimulationConfig& c) {
 
 std::shared_ptr<const EstimatorModel> DesignEstimatorFor(const SimulationConfig& c) {
   const ControllerSettings& s = c.controller;
+  const Rig& rig = ModelRig(c);
   return std::make_shared<const EstimatorModel>(DesignEstimatorModel(
-      c.rig, s.period_s, s.estimator, s.process_noise,
-      s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance))));
+      rig, s.period_s, s.estimator, s.process_noise,
+      s.measurement_noise.value_or(DefaultMeasurementNoise(rig, c.noise_variance))));
 }
 
 // what an estimator's design depends on, exactly: every number of the rig
@@ -83,7 +89,7 @@ std::string EstimatorKey(const SimulationConfig& c) {
               key += fmt::format("{};", v);
             }
           },
-          f.get(c.rig));
+          f.get(ModelRig(c)));
     }
   }
   const ControllerSettings& s = c.controller;
@@ -92,7 +98,7 @@ std::string EstimatorKey(const SimulationConfig& c) {
     for (double w : *s.process_noise) key += fmt::format("{:a},", w);
   }
   const Eigen::Vector3d v =
-      s.measurement_noise.value_or(DefaultMeasurementNoise(c.rig, c.noise_variance));
+      s.measurement_noise.value_or(DefaultMeasurementNoise(ModelRig(c), c.noise_variance));
   key += "|";
   for (double x : v) key += fmt::format("{:a},", x);
   return key;
@@ -109,6 +115,12 @@ ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
   return p;
 }
 
+int DriveDelayPeriods(const SimulationConfig& c) {
+  if (c.ideal || !(c.drive_delay_s > 0.0)) return 0;
+  const double n = c.drive_delay_s / c.controller.period_s;
+  return std::isfinite(n) && n < 1e6 ? static_cast<int>(std::llround(n)) : -1;
+}
+
 SimulatedPlantParams EffectivePlantParams(const SimulationConfig& c) {
   SimulatedPlantParams p;
   p.rig = c.rig;
@@ -119,6 +131,8 @@ SimulatedPlantParams EffectivePlantParams(const SimulationConfig& c) {
   p.noise_variance = c.noise_variance;
   p.force_pulse = c.ideal ? ForcePulse{} : c.force_pulse;
   p.computation_delay_s = c.computation_delay_s;
+  p.command_delay_periods = DriveDelayPeriods(c);
+  p.command_noise_v = c.ideal ? 0.0 : c.command_noise_v;
   p.seed = c.seed;
   return p;
 }
@@ -174,6 +188,19 @@ void ValidateShape(const SimulationConfig& c) {
     throw InputError(
         "a swing-up needs the Euler-Lagrange plant: the Brayton-Moser form holds for |th1|, "
         "|th1 + th2| < pi/2 only");
+  }
+  if (!(c.drive_delay_s >= 0.0) || !(c.drive_delay_s <= 0.1)) {
+    throw InputError(fmt::format("drive delay {} s: expected 0 to 0.1 s", c.drive_delay_s));
+  }
+  if (const double n = c.drive_delay_s / ts;
+      std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n)) {
+    throw InputError(fmt::format(
+        "drive delay {} s: expected a whole number of sample periods ({} s): {:.4g} is not",
+        c.drive_delay_s, ts, n));
+  }
+  if (!(c.command_noise_v >= 0.0) || !std::isfinite(c.command_noise_v)) {
+    throw InputError(fmt::format("command noise {} V: expected a finite standard deviation >= 0 V",
+                                 c.command_noise_v));
   }
   EffectivePlantParams(c).Validate();
   EffectiveSupervisorLimits(c).Validate();

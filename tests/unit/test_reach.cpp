@@ -19,6 +19,7 @@
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "cpdip/reach/robustness.hpp"
 
 namespace cpdip {
 namespace {
@@ -271,6 +272,110 @@ TEST(MonteCarlo, RefusesKeysAndWidthsItCannotDraw) {
   EXPECT_THROW(ParseUncertainties("cart.mass=0.1,cart.mass=0.2", "--uncertainty"), InputError);
 }
 
+// The robustness sweep's rig criteria against the loop written apart (Kane's
+// equations, the ideal loop and the criterion by hand): each value's verdict
+// is that loop's on the rig with that one key changed, under the nominal K;
+// the values are the nominal's +-25% in even steps.
+TEST(Robustness, ARigKeysVerdictsAreThoseOfALoopWrittenApart) {
+  SimulationConfig base = IdealFig3();
+  base.controller.x_ref = State::Zero();
+  base.x0 = 0.8 * kFig3Direction;  // near the nominal radius (about 0.85): some values fall
+  const std::vector<RobustnessCriterion> cs = SelectCriteria(base, "cart.mass,link2.com");
+  ASSERT_EQ(cs.size(), 2u);
+  LocalExecutor exec(Criterion{}, 0);
+  const int points = 5;
+  const RobustnessResult r = Robustness(base, cs, points, exec);
+  ASSERT_EQ(r.criteria.size(), 2u);
+  double mean = 0.0;
+  int differ = 0;
+  for (std::size_t c = 0; c < 2; ++c) {
+    const RobustnessScore& s = r.criteria[c];
+    EXPECT_EQ(s.name, c == 0 ? "cart.mass" : "link2.com");
+    const double nominal = c == 0 ? base.rig.cart.mass_kg : base.rig.link2.com_m;
+    ASSERT_EQ(s.values.size(), static_cast<std::size_t>(points));
+    long caught = 0;
+    for (int i = 0; i < points; ++i) {
+      // the values: 0.75, 0.875, 1, 1.125, 1.25 of nominal (to rounding)
+      EXPECT_NEAR(s.values[i], nominal * (0.75 + 0.125 * i), 1e-15 * nominal) << s.name;
+      Rig rig = base.rig;
+      (c == 0 ? rig.cart.mass_kg : rig.link2.com_m) = s.values[i];
+      const bool by_hand = IdealCaughtByHand(rig, base.controller.K, base.x0);
+      EXPECT_EQ(s.verdicts[i].caught, by_hand) << s.name << " = " << s.values[i];
+      caught += by_hand;
+      differ += by_hand != IdealCaughtByHand(base.rig, base.controller.K, base.x0);
+    }
+    EXPECT_EQ(s.caught, caught);
+    EXPECT_EQ(s.ran, points);
+    EXPECT_DOUBLE_EQ(s.score, static_cast<double>(caught) / points);
+    mean += s.score / 2.0;
+  }
+  EXPECT_DOUBLE_EQ(r.overall, mean);
+  EXPECT_GT(differ, 0) << "no value changed the verdict: the test would not see a wrong key";
+}
+
+// The drive's criteria through the full chain: each value's verdict is that
+// of the run built by hand (the drive delay or the command noise set, the
+// controller the nominal rig's) and judged by the same criterion; the delay
+// runs in whole periods.
+TEST(Robustness, TheDrivesCriteriaAreTheirOwnRuns) {
+  Criterion crit;
+  crit.horizon_s = 3.0;
+  const SimulationConfig base = JudgedConfig(Preset("fig7"), crit);
+  const std::vector<RobustnessCriterion> cs =
+      SelectCriteria(base, "actuator.delay,noise.command,actuator.gain");
+  LocalExecutor exec(crit, 0);
+  const RobustnessResult r = Robustness(base, cs, 3, exec);
+  const double want[3][3] = {{0.0, 0.010, 0.020}, {0.0, 0.5, 1.0}, {0.5, 1.0, 1.5}};
+  for (std::size_t c = 0; c < 3; ++c) {
+    const RobustnessScore& s = r.criteria[c];
+    for (std::size_t i = 0; i < 3; ++i) {
+      // (a delay of whole periods: 10 x 1 ms to the rounding of the product)
+      EXPECT_NEAR(s.values[i], want[c][i], 1e-15) << s.name;
+      SimulationConfig run = base;
+      if (c == 0) run.drive_delay_s = want[c][i];
+      if (c == 1) run.command_noise_v = want[c][i];
+      if (c == 2) run.rig.actuator.newton_per_volt = want[c][i] * base.rig.actuator.newton_per_volt;
+      run.controller.model_rig = base.rig;
+      const SimulationResult res = Simulate(run);
+      EXPECT_EQ(s.verdicts[i].caught, Judge(res, run, crit).caught) << s.name << " " << want[c][i];
+    }
+  }
+  // the nominal points are the nominal run
+  const bool nominal = Judge(Simulate(base), base, crit).caught;
+  EXPECT_EQ(r.criteria[0].verdicts[0].caught, nominal);
+  EXPECT_EQ(r.criteria[2].verdicts[1].caught, nominal);
+}
+
+// The controller the sweep runs is the nominal rig's: a Kalman filter is
+// designed for the nominal rig, not for the plant it runs on.
+TEST(Robustness, TheControllerDoesNotKnowThePlantsRig) {
+  SimulationConfig base = Preset("fig7");
+  base.controller.estimator = EstimatorKind::kKalman;
+  SimulationConfig heavy = DesignedFor(base);
+  heavy.rig.cart.mass_kg *= 1.25;
+  const ControllerParams nominal = EffectiveControllerParams(base);
+  const ControllerParams run = EffectiveControllerParams(heavy);
+  EXPECT_EQ(run.estimator_model->Ad, nominal.estimator_model->Ad);
+  EXPECT_EQ(run.estimator_model->L, nominal.estimator_model->L);
+  // while a rig given to the run itself (no DesignedFor) is designed for
+  SimulationConfig told = base;
+  told.rig.cart.mass_kg *= 1.25;
+  EXPECT_NE(EffectiveControllerParams(told).estimator_model->Ad, nominal.estimator_model->Ad);
+}
+
+TEST(Robustness, RefusesWhatItCannotSweep) {
+  const SimulationConfig base = Preset("fig6");
+  EXPECT_THROW(SelectCriteria(base, "cart.colour"), InputError);
+  EXPECT_THROW(SelectCriteria(base, "cart.mass,cart.mass"), InputError);
+  EXPECT_THROW(SelectCriteria(base, "cart.mass,"), InputError);
+  LocalExecutor exec(Criterion{}, 0);
+  EXPECT_THROW(Robustness(base, SelectCriteria(base, "cart.mass"), 1, exec), InputError);
+  SimulationConfig weightless = base;
+  weightless.rig.link1.com_m = 0.0;  // +-25% of nothing is an empty range
+  EXPECT_THROW(Robustness(weightless, SelectCriteria(weightless, "link1.com"), 3, exec),
+               InputError);
+}
+
 TEST(Tune, BeatsThePapersDesignOnTheSameCriterion) {
   // the full loop (+-10 V, the rig's sensors and filters), a short horizon
   // and one ray to keep the test short; the paper's Q, R is the first design
@@ -312,6 +417,9 @@ TEST(ReachCli, BadInputIsRefusedByName) {
            {"montecarlo --samples 0 --uncertainty cart.mass=0.1", "--samples"},
            {"tune --objective basin", "--objective"},
            {"tune --budget 0", "--budget"},
+           {"robustness --criteria cart.colour", "cart.colour"},
+           {"robustness --criteria cart.mass --points 1", "--points"},
+           {"robustness --criteria cart.mass --points 2000", "--points"},
        }) {
     const testing::Result r = RunCli(c.args);
     EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
@@ -335,6 +443,29 @@ TEST(ReachCli, RoaJsonHasTheContractsKeys) {
   EXPECT_EQ(p["caught"][1][0], 1);  // th1 = 0, th2 = -0.1: well inside (radius ~0.85 along Fig 3's)
   EXPECT_TRUE(p["fraction_caught"].is_number());
   EXPECT_TRUE(r.err.empty()) << "no progress bar when stderr is not a terminal: " << r.err;
+}
+
+TEST(ReachCli, RobustnessJsonHasTheContractsKeys) {
+  const testing::Result r = RunCli(
+      "robustness --preset fig3 --ideal --criteria cart.mass,actuator.delay --points 3 "
+      "--horizon 2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario"], "fig3");
+  ASSERT_EQ(j["criteria"].size(), 2u);
+  double mean = 0.0;
+  for (const nlohmann::json& c : j["criteria"]) {
+    for (const char* key : {"name", "values", "caught", "score"}) EXPECT_TRUE(c.contains(key));
+    EXPECT_EQ(c["values"].size(), 3u);
+    EXPECT_EQ(c["caught"].size(), 3u);
+    int caught = 0;
+    for (const nlohmann::json& v : c["caught"]) caught += v.get<int>();
+    EXPECT_DOUBLE_EQ(c["score"].get<double>(), caught / 3.0);
+    mean += c["score"].get<double>() / 2.0;
+  }
+  EXPECT_EQ(j["criteria"][0]["name"], "cart.mass");
+  EXPECT_EQ(j["criteria"][1]["values"], nlohmann::json({0.0, 0.01, 0.02}));
+  EXPECT_DOUBLE_EQ(j["overall"].get<double>(), mean);
 }
 
 TEST(ReachCli, OutWritesThePlanesCsvAndFigure) {

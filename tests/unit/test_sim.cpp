@@ -750,5 +750,80 @@ TEST(Simulator, LockstepDerivativesEqualDerivativeExactly) {
   }
 }
 
+// The drive's transport delay: a plant with a delay of d periods fed u_k
+// moves exactly as one without it fed u_k-d (0 V for k < d), bit for bit:
+// the delay is the command sequence shifted and nothing else.
+TEST(Plant, ADriveDelayIsTheCommandsOfDPeriodsBefore) {
+  SimulatedPlantParams p = EffectivePlantParams(Preset("fig6"));
+  p.noise_variance.setZero();
+  const State x0 = (State() << 0.0, 0.05, -0.02, 0.0, 0.0, 0.0).finished();
+  for (const int d : {1, 3, 20}) {
+    SimulatedPlantParams delayed = p;
+    delayed.command_delay_periods = d;
+    SimulatedPlant a(delayed, x0), b(p, x0);
+    std::vector<double> u;
+    for (int k = 0; k < 200; ++k) u.push_back(std::sin(0.05 * k) * 3.0 + 0.5);
+    for (int k = 0; k < 200; ++k) {
+      a.Write(u[static_cast<std::size_t>(k)]);
+      b.Write(k >= d ? u[static_cast<std::size_t>(k - d)] : 0.0);
+      EXPECT_EQ(a.command_v(), b.command_v()) << "d " << d << ", period " << k;
+      a.Advance(1e-3);
+      b.Advance(1e-3);
+    }
+    EXPECT_EQ(a.state(), b.state()) << "d " << d;
+  }
+}
+
+// White noise on the command: over 40000 periods its sample mean is within 4
+// standard errors of 0 (sigma / sqrt(n) = 0.0025 V) and its sample standard
+// deviation within 3% of sigma (the standard error of a sample deviation is
+// sigma / sqrt(2 n), 0.35%: 3% is over 8 of them); the same seed gives the
+// same noise, and the measurement noise draws what it drew without it.
+TEST(Plant, CommandNoiseHasItsDeviationAndLeavesTheMeasurementNoiseAlone) {
+  SimulationConfig c = Preset("fig7");
+  c.command_noise_v = 0.5;
+  const SimulatedPlantParams noisy = EffectivePlantParams(c);
+  c.command_noise_v = 0.0;
+  const SimulatedPlantParams quiet = EffectivePlantParams(c);
+  SimulatedPlant a(noisy, c.x0), b(quiet, c.x0), a2(noisy, c.x0);
+  const int n = 40000;
+  double sum = 0.0, sum2 = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const Measurement ma = a.Read(), mb = b.Read();
+    ASSERT_EQ(ma.positions, mb.positions) << "period " << k;
+    a.Write(1.0);  // the noise rides on the command
+    a2.Write(1.0);
+    ASSERT_EQ(a.command_v(), a2.command_v());
+    const double e = a.command_v() - 1.0;
+    sum += e;
+    sum2 += e * e;
+    a.Hold(1e-3);  // the clock moves, the rig stays (the measurements stay comparable)
+    a2.Hold(1e-3);
+    b.Hold(1e-3);
+  }
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_LT(std::abs(mean), 4.0 * 0.5 / std::sqrt(n));
+  EXPECT_NEAR(sd, 0.5, 0.03 * 0.5);
+}
+
+TEST(Simulator, ADriveDelayOfPartPeriodsOrOutOfRangeIsRefused) {
+  SimulationConfig c = Preset("fig6");
+  c.drive_delay_s = 0.0025;  // 2.5 periods
+  try {
+    ValidateSimulation(c);
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("whole number of sample periods"), std::string::npos)
+        << e.what();
+  }
+  c.drive_delay_s = 0.2;
+  EXPECT_THROW(ValidateSimulation(c), InputError);
+  c.drive_delay_s = 0.003;
+  EXPECT_NO_THROW(ValidateSimulation(c));
+  EXPECT_EQ(DriveDelayPeriods(c), 3);
+  c.command_noise_v = -1.0;
+  EXPECT_THROW(ValidateSimulation(c), InputError);
+}
+
 }  // namespace
 }  // namespace cpdip

@@ -13,6 +13,7 @@
 
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "cpdip/reach/robustness.hpp"
 
 namespace cpdip::docs {
 
@@ -88,5 +89,25 @@ struct TuneAnswer {
   TuneResult result;
 };
 TuneAnswer RunTune(const ReachSetup& setup, const TuneRequest& request, Executor& executor);
+
+/// `robustness`: every criterion named (all without), `points` values each.
+struct RobustnessRequest {
+  std::string criteria;  ///< "a,b,c"; empty: all
+  int points = 21;
+  std::string criteria_name = "--criteria", points_name = "--points";
+};
+struct RobustnessAnswer {
+  nlohmann::json doc;  ///< `cpdip robustness --json`
+  std::string text;
+  RobustnessResult result;
+};
+/// InputError for an unknown criterion, a point count out of range, or a
+/// criterion the scenario's values give an empty or non-finite range.
+RobustnessAnswer RunRobustness(const ReachSetup& setup, const RobustnessRequest& request,
+                               Executor& executor);
+/// {"scenario", "criterion", "points", "criteria": [{"name", "unit", "meaning",
+/// "nominal", "values", "caught", "fell_at_s", "score"}], "overall", "partial"}
+nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r,
+                              const std::vector<RobustnessCriterion>& criteria, int points);
 
 }  // namespace cpdip::docs

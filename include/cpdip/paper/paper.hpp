@@ -140,6 +140,10 @@ inline constexpr Range kFig6Th2Deg = {-1.7, 0.97};
 /// printed (10^-4; read as m^2 it is a 10 mm standard deviation, docs/paper.md
 /// erratum 11).
 inline constexpr double kFig7CartNoiseVariance = 1e-4;
+/// Fig 7's cart variance as the presets read it, m^2: the decision of
+/// docs/paper.md erratum 11 (a 1 mm standard deviation),
+/// not a printed number.
+inline constexpr double kFig7CartNoiseVarianceRead = 1e-6;
 /// Fig 7: the variance of the white noise added to each link angle, rad^2.
 inline constexpr double kFig7LinkNoiseVariance = 1e-5;
 

@@ -49,7 +49,16 @@ struct SimulatedPlantParams {
   Eigen::Vector3d noise_variance = Eigen::Vector3d::Zero();  ///< m^2, rad^2, rad^2
   ForcePulse force_pulse;
   double computation_delay_s = 0.0;  ///< in [0, the period)
-  std::uint64_t seed = 1;            ///< of the measurement noise
+  /// The drive's transport delay in whole periods: a command written takes
+  /// effect at the Write this many Writes later (0 V before), 0 to
+  /// kMaxCommandDelayPeriods.
+  int command_delay_periods = 0;
+  /// White Gaussian noise added to each command at the drive, its standard
+  /// deviation in V (0: none), drawn from a stream of its own seeded by
+  /// `seed` (the measurement noise's draws stay what they were).
+  double command_noise_v = 0.0;
+  std::uint64_t seed = 1;  ///< of the measurement noise (and the command's)
+  static constexpr int kMaxCommandDelayPeriods = 128;
   /// InputError naming what is wrong (the rig included).
   void Validate() const;
   /// Whether Advance integrates the Euler-Lagrange model by RK4 with a force
@@ -75,6 +84,8 @@ class SimulatedPlant final : public Plant {
   void Hold(double dt);
 
   const State& state() const { return x_; }
+  /// The command the drive applies now, V (after its noise and delay).
+  double command_v() const { return pending_ ? u_pending_ : u_active_; }
   double time() const { return t_; }
   /// The Brayton-Moser plant's state left its domain (|th1| or |th1 + th2|
   /// reached pi/2): the plant stops there.
@@ -110,6 +121,9 @@ class SimulatedPlant final : public Plant {
 
  private:
   double ForceNow(double u_v, const State& z) const noexcept;
+  // the drive's noise and delay line on a command written (Write's, when
+  // either is there)
+  double Drive(double u_v) noexcept;
   void Integrate(double duration, double u_v);
   void IntegrateStickSlip(double h, double u_v);
   // `substeps` constant-force RK4 steps of h, sin and cos carried between
@@ -161,6 +175,11 @@ class SimulatedPlant final : public Plant {
   const Actuator actuator_;
   const bool
       stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
+  const bool drive_effects_;  ///< a command delay or command noise
+  // the drive's delay line (the commands written, oldest at head_) and noise
+  std::array<double, SimulatedPlantParams::kMaxCommandDelayPeriods> delay_line_{};
+  int delay_head_ = 0;
+  std::optional<GaussianNoise> command_noise_;
   // last: its 2.6 KB (a Mersenne Twister's state) are read only by the loop
   // with sensors
   SensorModel sensors_;
@@ -185,6 +204,7 @@ inline Measurement SimulatedPlant::Read() noexcept {
 
 // Inline, as Read is: a batch writes every run's command every period.
 inline void SimulatedPlant::Write(double u_v) noexcept {
+  if (drive_effects_) u_v = Drive(u_v);
   if (params_.computation_delay_s > 0.0) {
     u_pending_ = u_v;
     pending_ = true;

@@ -173,7 +173,14 @@ std::vector<Uncertainty> ParseUncertainties(const std::string& text, const std::
 void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncertainty>& u,
                            const std::string& what = "--uncertainty");
 
-/// The configuration with each key at nominal x (1 + rel u_k), u_k in [-1, 1].
+/// `base` with its controller pinned to what it is now: built for base's
+/// rig (ControllerSettings::model_rig) and, for a model-based estimator,
+/// base's measurement noise, so that changes to the plant's rig or noise
+/// that follow are the plant's alone (the controller does not know them).
+SimulationConfig DesignedFor(const SimulationConfig& base);
+
+/// The configuration with each key at nominal x (1 + rel u_k), u_k in [-1, 1]
+/// (the controller designed for the nominal rig: DesignedFor).
 SimulationConfig Perturbed(const SimulationConfig& base, const std::vector<Uncertainty>& u,
                            const std::vector<double>& draws);
 

@@ -71,6 +71,12 @@ struct ControllerSettings {
   /// at the period, and DefaultMeasurementNoise with the run's noise variance
   std::optional<Eigen::Matrix<double, 6, 1>> process_noise;
   std::optional<Eigen::Vector3d> measurement_noise;
+  /// The rig the controller is built for (its filters, voltage limit,
+  /// encoders, and the model-based estimators' design); absent: the plant's.
+  /// A study of a plant that departs from the design (Monte Carlo, the
+  /// robustness sweep) keeps the nominal rig here: the controller does not
+  /// know the rig it runs on.
+  std::optional<Rig> model_rig;
 };
 
 struct SimulationConfig {
@@ -85,6 +91,11 @@ struct SimulationConfig {
   Eigen::Vector3d noise_variance = Eigen::Vector3d::Zero();  ///< m^2, rad^2, rad^2
   ForcePulse force_pulse;                                    ///< on the cart
   double computation_delay_s = 0.0;  ///< the command takes effect this long into its period
+  /// the drive's transport delay: a command takes effect this much later, a
+  /// whole number of periods (0 V before the first arrives); at most 0.1 s
+  double drive_delay_s = 0.0;
+  /// white noise on the command at the drive, its standard deviation, V
+  double command_noise_v = 0.0;
   SupervisorConfig supervisor;
   std::uint64_t seed = 1;
   double angle_limit_rad = 0.5235987755982988;  ///< 30 deg: the fall verdict
@@ -96,6 +107,8 @@ struct SimulationConfig {
 /// What each part of the loop is built from.
 ControllerParams EffectiveControllerParams(const SimulationConfig& config);
 SimulatedPlantParams EffectivePlantParams(const SimulationConfig& config);
+/// The drive delay in whole periods (0 in the ideal loop).
+int DriveDelayPeriods(const SimulationConfig& config);
 SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& config);
 /// |x| beyond this: off the rail (the scenario's limit, else the rig's half travel)
 double EffectiveRailLimit(const SimulationConfig& config);
