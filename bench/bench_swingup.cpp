@@ -54,6 +54,42 @@ void BM_SwingupPlan(benchmark::State& st, bool warm) {
 BENCHMARK_CAPTURE(BM_SwingupPlan, cold, false)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(BM_SwingupPlan, warm, true)->Unit(benchmark::kMillisecond)->Iterations(10);
 
+// BM_SwingupReplan: a replan as the swing runs it, warm from the plan in
+// use: the preset's 4 s plan, 1 s along it, from its state there perturbed
+// (2 cm, 0.03 rad on each link, 0.1 per s on each rate) to upright over
+// the remaining 3 s, at the preset's interval density (113 intervals).
+// Issue 38's target: at most half the replanning interval.
+void BM_SwingupReplan(benchmark::State& st) {
+  const cpdip::Rig rig = cpdip::DefaultRig();
+  const cpdip::swingup::SwingupSpec spec;
+  const cpdip::swingup::PlanRequest nominal = spec.Request(rig);
+  const cpdip::swingup::Plan plan = cpdip::swingup::PlanSwingUp(rig, nominal);
+  if (!plan.feasible) {
+    st.SkipWithError("the preset's plan did not converge");
+    return;
+  }
+  const double t0 = 1.0;
+  cpdip::swingup::PlanRequest r = nominal;
+  cpdip::State from = plan.x[static_cast<std::size_t>(std::lround(t0 / plan.period_s))];
+  from += (cpdip::State() << 0.02, 0.03, -0.03, 0.1, 0.1, -0.1).finished();
+  r.start = from;
+  r.warm_offset_s = t0;
+  r.duration_s = plan.duration_s - t0;
+  r.intervals = static_cast<int>(std::ceil(nominal.intervals * r.duration_s / plan.duration_s));
+  int iterations = 0;
+  for (auto _ : st) {
+    const cpdip::swingup::Plan p = cpdip::swingup::PlanSwingUp(rig, r, &plan);
+    if (!p.feasible) {
+      st.SkipWithError("the replan did not converge");
+      break;
+    }
+    iterations = p.solver.iterations;
+    benchmark::DoNotOptimize(p.energy_v2s);
+  }
+  st.counters["ipopt_iterations"] = iterations;
+}
+BENCHMARK(BM_SwingupReplan)->Unit(benchmark::kMillisecond)->Iterations(5);
+
 void BM_ControllerStepTracking(benchmark::State& st) {
   const cpdip::SimulationConfig c = cpdip::Preset("swingup");
   cpdip::ControllerParams p = cpdip::EffectiveControllerParams(c);

@@ -69,6 +69,8 @@ std::string StatusName(Ipopt::ApplicationReturnStatus s) {
   return "unknown";
 }
 
+PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t);
+
 // The transcription. Variables: for k = 0..N-1 the block [x_k, u_k, x_c, u_c]
 // (14), then [x_N, u_N], then T when the duration is free. Constraints: per
 // interval 6 Hermite rows then 6 Simpson rows; then, in speed mode with a
@@ -91,6 +93,12 @@ class Transcription : public Ipopt::TNLP {
     if (dm_.beta == 0.0 && alpha > 0.0) u_max_ = std::min(u_max_, r_.limits.force_limit_n / alpha);
   }
 
+  /// a warm start from part of the way along another plan (or from another
+  /// start): its motion, not its multipliers
+  bool Shifted() const {
+    return warm_ != nullptr &&
+           (r_.start.has_value() || r_.warm_offset_s != 0.0 || warm_->intervals() != n_);
+  }
   Index NumVars() const { return hs_.NumVars(); }
   Index NumDefects() const { return hs_.NumDefects(); }
   Index NumForceRows() const { return force_rows_ ? 2 * n_ + 1 : 0; }
@@ -126,14 +134,15 @@ class Transcription : public Ipopt::TNLP {
     };
     for (int k = 0; k < n_; ++k) point(Knot(k)), point(Mid(k));
     point(Knot(n_));
-    // the hanging rest with 0 V, the upright rest with 0 V
-    const State from = State{0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0};
+    // the hanging rest with 0 V (or the request's start, its command free),
+    // the upright rest with 0 V
+    const State from = r_.start.value_or(State{0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0});
     const State to = State{0.0, r_.final_th1_rad, 0.0, 0.0, 0.0, 0.0};
     for (int i = 0; i < kNx; ++i) {
       x_l[Knot(0) + i] = x_u[Knot(0) + i] = from[i];
       x_l[Knot(n_) + i] = x_u[Knot(n_) + i] = to[i];
     }
-    x_l[Knot(0) + kNx] = x_u[Knot(0) + kNx] = 0.0;
+    if (!r_.start) x_l[Knot(0) + kNx] = x_u[Knot(0) + kNx] = 0.0;
     x_l[Knot(n_) + kNx] = x_u[Knot(n_) + kNx] = 0.0;
     if (free_time_) x_l[TimeIndex()] = r_.min_duration_s, x_u[TimeIndex()] = r_.max_duration_s;
     (void)n;
@@ -145,6 +154,26 @@ class Transcription : public Ipopt::TNLP {
 
   bool get_starting_point(Index n, bool init_x, Number* z, bool init_z, Number* z_L, Number* z_U,
                           Index m, bool init_lambda, Number* lambda) override {
+    if (warm_ != nullptr && Shifted()) {
+      // a replan: the warm plan from its offset on, stretched over this
+      // plan's duration, the first knot the start itself
+      const double T = duration_, span = warm_->duration_s - r_.warm_offset_s;
+      auto along = [&](double s, Number* p) {
+        const PlanPoint q = InterpolateWith(
+            dm_, *warm_, std::clamp(r_.warm_offset_s + s * span, 0.0, warm_->duration_s));
+        for (int i = 0; i < kNx; ++i) p[i] = q.x[i];
+        p[kNx] = std::clamp(q.u, -u_max_, u_max_);
+      };
+      for (int k = 0; k <= n_; ++k) {
+        along(static_cast<double>(k) / n_, z + Knot(k));
+        if (k < n_) along((k + 0.5) / n_, z + Mid(k));
+      }
+      if (r_.start) {
+        for (int i = 0; i < kNx; ++i) z[Knot(0) + i] = (*r_.start)[i];
+      }
+      if (free_time_) z[TimeIndex()] = T;
+      return true;
+    }
     if (warm_ != nullptr && static_cast<Index>(warm_->z.size()) == n) {
       std::copy(warm_->z.begin(), warm_->z.end(), z);
       if (init_z && static_cast<Index>(warm_->z_lower.size()) == n) {
@@ -310,7 +339,7 @@ Solve RunIpopt(const DriveModel& dm, const PlanRequest& r, double duration_s, bo
   // IPOPT relaxes every bound, the defects' zero among them, by 1e-8 unless told
   // not to: the defects then stay within constr_viol_tol
   o.SetNumericValue("bound_relax_factor", 0.0);
-  if (warm != nullptr && static_cast<Index>(warm->z.size()) == nlp->NumVars()) {
+  if (warm != nullptr && !nlp->Shifted() && static_cast<Index>(warm->z.size()) == nlp->NumVars()) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("warm_start_bound_push", 1e-9);
     o.SetNumericValue("warm_start_mult_bound_push", 1e-9);
@@ -359,6 +388,16 @@ void Check(const PlanRequest& r) {
   if (!(L.max_cart_speed_m_s > 0.0)) bad("cart speed limit", L.max_cart_speed_m_s, "expected > 0");
   if (!(std::isfinite(r.tolerance) && r.tolerance > 0.0 && r.tolerance < 1e-2))
     bad("tolerance", r.tolerance, "expected 0 < tolerance < 1e-2");
+  if (r.start && !r.start->allFinite()) {
+    throw InputError("swing-up plan: the start state must be finite");
+  }
+  if (r.min_time && (r.start || r.warm_offset_s != 0.0)) {
+    throw InputError(
+        "swing-up plan: a replan (a start or a warm offset) has its duration given: expected "
+        "min_time false");
+  }
+  if (!std::isfinite(r.warm_offset_s) || r.warm_offset_s < 0.0)
+    bad("warm offset", r.warm_offset_s, "expected a finite offset >= 0 s");
 }
 
 PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t) {
@@ -486,7 +525,15 @@ Plan PlanSwingUp(const Rig& rig, const PlanRequest& request, const Plan* warm) {
   Plan plan;
   plan.limits = request.limits;
   const auto start = std::chrono::steady_clock::now();
-  const Collocation* warm_c = warm != nullptr && warm->collocation.intervals() == request.intervals
+  const bool replan = request.start.has_value() || request.warm_offset_s != 0.0;
+  if (warm != nullptr && request.warm_offset_s != 0.0 &&
+      !(request.warm_offset_s > 0.0 && request.warm_offset_s < warm->duration_s)) {
+    throw InputError(
+        fmt::format("swing-up plan: warm offset {} s: expected within the warm plan's 0 .. {} s",
+                    request.warm_offset_s, warm->duration_s));
+  }
+  const Collocation* warm_c = warm != nullptr && warm->collocation.intervals() > 0 &&
+                                      (replan || warm->collocation.intervals() == request.intervals)
                                   ? &warm->collocation
                                   : nullptr;
   Solve s;

@@ -305,6 +305,54 @@ TEST(SwingupPlan, AVoltageTooSmallHasNoPlan) {
   EXPECT_FALSE(p.feasible) << p.solver.status;
 }
 
+// A replan from part of the way along the plan: from a state off it (where
+// an estimate would be), warm from the plan at that time, over the time
+// left. Its first sample is the state it was planned from and its last the
+// upright rest, both fixed by the transcription's bounds (exact); it is a
+// motion of the model as the first plan is (the same windows, the same
+// independent integrator and bound).
+TEST(SwingupPlan, AReplanStartsWhereItWasPlannedFromAndEndsUpright) {
+  const swingup::Plan& p = BuiltInPlan();
+  ASSERT_TRUE(p.feasible);
+  swingup::PlanRequest r;
+  r.limits = swingup::LimitsOf(DefaultRig());
+  r.limits.max_link_rate_rad_s = 10.0;
+  const double t0 = 0.8;
+  State from = p.x[800];
+  from += (State() << 0.02, 0.03, -0.03, 0.1, 0.1, -0.1).finished();
+  r.start = from;
+  r.warm_offset_s = t0;
+  r.duration_s = p.duration_s - t0;
+  r.intervals = 110;
+  const swingup::Plan q = swingup::PlanSwingUp(DefaultRig(), r, &p);
+  ASSERT_TRUE(q.feasible) << q.solver.status;
+  EXPECT_EQ(q.x.front(), from);
+  EXPECT_EQ(q.x.back(), State::Zero());
+  EXPECT_EQ(q.t.size(), 2201u);  // 2.2 s at 1 ms
+  const EulerLagrangeModel model(DefaultRig());
+  const Actuator drive{DefaultRig().actuator};
+  double worst = 0.0;
+  for (int start = 0; start + 50 < static_cast<int>(q.t.size()); start += 50) {
+    State x = q.x[start];
+    for (int j = start; j < start + 50; ++j) {
+      const double u = q.u[j];
+      x = DopriIntegrate([&](const State& s) { return model.Derivative(s, drive.Force(u, s[3])); },
+                         x, 1e-3);
+      worst = std::max(worst, (x - q.x[j + 1]).head<3>().cwiseAbs().maxCoeff());
+    }
+  }
+  EXPECT_LT(worst, 1e-3);
+  // the warm start is the plan's motion, not a cold guess: fewer iterations
+  // than the plan from hanging took
+  EXPECT_LT(q.solver.iterations, p.solver.iterations);
+  // a replan has its duration given; its warm offset lies on the warm plan
+  r.min_time = true;
+  EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r, &p), InputError);
+  r.min_time = false;
+  r.warm_offset_s = 5.0;
+  EXPECT_THROW(swingup::PlanSwingUp(DefaultRig(), r, &p), InputError);
+}
+
 TEST(SwingupPlan, BadRequestsAreInputErrors) {
   swingup::PlanRequest r;
   r.limits = swingup::LimitsOf(DefaultRig());

@@ -61,6 +61,16 @@ struct PlanRequest {
   /// where th1 ends: 0 (upright through the shorter way in the guess) or
   /// 2 pi; both are the upright rest
   double final_th1_rad = 0.0;
+  /// where the plan starts: absent, the hanging rest [0, pi, 0, 0, 0, 0] with
+  /// 0 V; given (a replan from an estimate), that state with the first
+  /// command free within the limits
+  std::optional<State> start;
+  /// with a warm plan: the new plan's t = 0 is the warm plan's t =
+  /// warm_offset_s (a replan from part of the way along it), and the guess
+  /// is the warm plan from there on, stretched over the new duration and
+  /// its intervals (IPOPT's multipliers are kept only for the same problem:
+  /// no start, no offset, the same intervals)
+  double warm_offset_s = 0.0;
 };
 
 /// The collocation solution: the knots and midpoints as IPOPT returned them.
@@ -103,11 +113,13 @@ struct Plan {
   Collocation collocation;
 };
 
-/// Plans a swing-up from the hanging rest [0, pi, 0, 0, 0, 0] to the upright
-/// rest [0, final_th1, 0, 0, 0, 0] for `rig` (its model and drive). With
-/// `warm` (a previous plan with the same number of intervals), IPOPT starts
-/// from its solution and multipliers. Throws InputError on a bad request; an
-/// infeasible one returns feasible = false with IPOPT's status.
+/// Plans a swing-up from the hanging rest [0, pi, 0, 0, 0, 0] (or the
+/// request's start) to the upright rest [0, final_th1, 0, 0, 0, 0] for `rig`
+/// (its model and drive). With `warm` (a previous plan with the same number
+/// of intervals), IPOPT starts from its solution and multipliers; with a
+/// start or a warm offset, from the warm plan's motion from the offset on.
+/// Throws InputError on a bad request; an infeasible one returns feasible =
+/// false with IPOPT's status.
 Plan PlanSwingUp(const Rig& rig, const PlanRequest& request, const Plan* warm = nullptr);
 
 /// The state and command of the collocation at time t (0 <= t <= T): the
