@@ -1176,6 +1176,23 @@ void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool design
                         FormatNumber(c.noise_variance[0]), FormatNumber(c.noise_variance[1]),
                         FormatNumber(c.noise_variance[2])));
   }
+  if (c.drive_delay_s != preset.drive_delay_s) {
+    std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("drive delay"); });
+    if (c.drive_delay_s > 0.0) {
+      s.assumptions.push_back(fmt::format(
+          "drive delay {} s: the drive applies each command this much later (the scenario's)",
+          FormatNumber(c.drive_delay_s)));
+    }
+  }
+  if (c.command_noise_v != preset.command_noise_v) {
+    std::erase_if(s.assumptions,
+                  [](const std::string& x) { return x.starts_with("command noise"); });
+    if (c.command_noise_v > 0.0) {
+      s.assumptions.push_back(fmt::format(
+          "command noise {} V (standard deviation) on the drive's input (the scenario's)",
+          FormatNumber(c.command_noise_v)));
+    }
+  }
   if (c.controller.estimator != preset.controller.estimator ||
       c.controller.process_noise != preset.controller.process_noise ||
       c.controller.measurement_noise != preset.controller.measurement_noise) {
@@ -1411,7 +1428,9 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       if (about("cart filter")) blame = node("controller", "cart_cutoff");
       if (about("link filter")) blame = node("controller", "link_cutoff");
       if (about("damping")) blame = node("controller", "damping");
-      if (about("delay")) blame = node("", "computation_delay");
+      if (about("computation delay")) blame = node("", "computation_delay");
+      if (about("drive delay")) blame = node("", "drive_delay");
+      if (about("command noise")) blame = node("noise", "command");
       if (about("duration")) blame = node("", "duration");
       if (!blame) blame = node("", "period");
       if (!blame) blame = node("", "duration");

@@ -71,6 +71,8 @@ void ExpectSameConfig(const SimulationConfig& a, const SimulationConfig& b, cons
   EXPECT_EQ(a.force_pulse.start_s, b.force_pulse.start_s) << w;
   EXPECT_EQ(a.force_pulse.duration_s, b.force_pulse.duration_s) << w;
   EXPECT_EQ(a.computation_delay_s, b.computation_delay_s) << w;
+  EXPECT_EQ(a.drive_delay_s, b.drive_delay_s) << w;
+  EXPECT_EQ(a.command_noise_v, b.command_noise_v) << w;
   EXPECT_EQ(a.seed, b.seed) << w;
   EXPECT_EQ(a.angle_limit_rad, b.angle_limit_rad) << w;
   EXPECT_EQ(a.rail_limit_m, b.rail_limit_m) << w;
@@ -113,12 +115,12 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
       "name = \"everything\"\npreset = \"fig8\"\nduration = 1.5\nseed = 42\nperiod = 0.002\n"
       "substeps = 3\nplant = \"bm\"\nintegrator = \"dopri\"\nideal = false\n"
       "initial_state = [0.01, 0.02, -0.03, 0.0, 0.1, 0.0]\nreference = [0.02, 0, 0, 0, 0, 0]\n"
-      "computation_delay = 0.0005\nassumptions = [\"a\", \"b\"]\n"
+      "computation_delay = 0.0005\ndrive_delay = 0.004\nassumptions = [\"a\", \"b\"]\n"
       "[controller]\nmodel = \"exact-circuit\"\nactuator = \"speed\"\n"
       "bryson = [0.3, 0.1, 0.02, inf, 1, 1]\n"
       "umax = 12.0\ndiscrete = true\ncart_cutoff = 40.0\nlink_cutoff = 12.5\ndamping = 0.8\n"
       "max_voltage = 9.0\nslew_limit = 5000.0\n"
-      "[noise]\nvariance = [1e-7, 2e-6, 3e-6]\n"
+      "[noise]\nvariance = [1e-7, 2e-6, 3e-6]\ncommand = 0.3\n"
       "[estimator]\nkind = \"ekf\"\nprocess_noise = [1e-12, 1e-10, 1e-10, 1e-6, 1e-4, 2e-4]\n"
       "measurement_noise = [2e-7, 3e-6, 4e-6]\n"
       "[disturbance]\nimpulse_amplitude = 0.5\nimpulse_period = 3.0\nimpulse_width = 0.1\n"
@@ -132,6 +134,9 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
   EXPECT_EQ(s.config.plant, PlantForm::kBraytonMoser);
   EXPECT_EQ(s.config.controller.period_s, 0.002);
   EXPECT_EQ(s.config.computation_delay_s, 0.0005);
+  EXPECT_EQ(s.config.drive_delay_s, 0.004);
+  EXPECT_EQ(DriveDelayPeriods(s.config), 2);  // at the file's 2 ms period
+  EXPECT_EQ(s.config.command_noise_v, 0.3);
   EXPECT_EQ(*s.config.controller.link_cutoff_hz, 12.5);
   EXPECT_EQ(EffectiveControllerParams(s.config).filters.link_cutoff_hz, 12.5);
   EXPECT_EQ(s.config.controller.max_slew_v_per_s, 5000.0);
@@ -439,6 +444,11 @@ TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
                 .find("e.toml:3: controller: link filter cutoff 600 Hz"),
             std::string::npos);
   EXPECT_NE(message("duration = 0.0005\n").find("e.toml:1: sample period"), std::string::npos);
+  // a drive delay of part of a period, on its own line
+  EXPECT_NE(
+      message("period = 0.001\ndrive_delay = 0.0025\n").find("e.toml:2: drive delay 0.0025 s"),
+      std::string::npos)
+      << message("period = 0.001\ndrive_delay = 0.0025\n");
 }
 
 TEST(ScenarioFile, TheDocumentationShowsThePrintedScenario) {
