@@ -307,12 +307,6 @@ void RunRobustness(const RobustnessCliOptions& o) {
   docs::RobustnessRequest rq;
   rq.criteria = o.criteria;
   rq.points = o.points;
-  // the options checked before any run
-  SelectCriteria(p.base, rq.criteria);
-  if (rq.points < 2 || rq.points > 1001) {
-    throw InputError(
-        fmt::format("--points {}: expected 2 to 1001 values per criterion", rq.points));
-  }
   Progress progress("robustness", o.common.json);
   std::unique_ptr<Executor> exec = MakeExecutor(p.criterion, o.common.threads, &progress);
   const docs::RobustnessAnswer a = docs::RunRobustness(p, rq, *exec);

@@ -291,7 +291,6 @@ void BindReach(pyb::module_& m) {
           }
           rq.criteria = text;
         }
-        SelectCriteria(p.base, rq.criteria, "criteria");  // before any run
         docs::RobustnessAnswer a;
         WithExecutor(p, threads, progress, "robustness",
                      [&](Executor& e) { a = docs::RunRobustness(p, rq, e); });

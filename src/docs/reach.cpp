@@ -283,11 +283,9 @@ TuneAnswer RunTune(const ReachSetup& p, const TuneRequest& rq, Executor& exec) {
   return a;
 }
 
-nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r,
-                              const std::vector<RobustnessCriterion>& criteria, int points) {
+nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r, int points) {
   nlohmann::json list = nlohmann::json::array();
-  for (std::size_t i = 0; i < r.criteria.size(); ++i) {
-    const RobustnessScore& s = r.criteria[i];
+  for (const RobustnessScore& s : r.criteria) {
     nlohmann::json caught = nlohmann::json::array(), fell = nlohmann::json::array();
     for (const Verdict& v : s.verdicts) {
       caught.push_back(VerdictJson(v));
@@ -295,7 +293,7 @@ nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResul
     }
     list.push_back({{"name", s.name},
                     {"unit", s.unit},
-                    {"meaning", criteria[i].meaning},
+                    {"meaning", s.meaning},
                     {"nominal", s.nominal},
                     {"values", s.values},
                     {"caught", caught},
@@ -311,12 +309,11 @@ nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResul
 }
 
 RobustnessAnswer RunRobustness(const ReachSetup& p, const RobustnessRequest& rq, Executor& exec) {
-  const std::vector<RobustnessCriterion> criteria =
-      SelectCriteria(p.base, rq.criteria, rq.criteria_name);
   RobustnessAnswer a;
-  a.result = Robustness(p.base, criteria, rq.points, exec, rq.points_name);
+  a.result = Robustness(p.base, SelectCriteria(p.base, rq.criteria, rq.criteria_name), rq.points,
+                        exec, rq.points_name);
   const RobustnessResult& r = a.result;
-  a.doc = RobustnessJson(p.scenario.name, r, criteria, rq.points);
+  a.doc = RobustnessJson(p.scenario.name, r, rq.points);
   a.doc["criterion"] = CriterionJson(p.criterion, p.base.ideal);
   a.text = fmt::format(
       "criterion: {}\nloop: {}\neach criterion at {} values from its range, the others "

@@ -8,6 +8,7 @@
 
 #include "../numerics/simd_level.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/splitmix.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/numerics/rk4.hpp"
 #include "cpdip/numerics/sincos.hpp"
@@ -77,14 +78,14 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
       drive_effects_(params_.command_delay_periods > 0 || params_.command_noise_v > 0.0),
       sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
                params_.seed) {
-  // the command's noise: a stream of its own (the seed's splitmix64 image),
-  // so that the measurement noise's draws are those of the same seed without it
+  // the command's noise: a stream of its own (seeded by the seed's
+  // SplitMix64 image), so that the measurement noise's draws are those of
+  // the same seed without it
   if (params_.command_noise_v > 0.0) {
-    std::uint64_t z = params_.seed + 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    command_noise_.emplace(z ^ (z >> 31));
+    std::uint64_t state = params_.seed;
+    command_noise_.emplace_back(SplitMix64(state));
   }
+  delay_line_.assign(static_cast<std::size_t>(params_.command_delay_periods), 0.0);
   if (!x0.allFinite()) throw InputError("the initial state must be finite");
   stuck_ = stick_slip_ && x0[3] == 0.0;
   if (params_.form == PlantForm::kBraytonMoser) bm_.emplace(params_.rig);
@@ -210,15 +211,14 @@ void SimulatedPlant::Integrate(double duration, double u) {
 }
 
 double SimulatedPlant::Drive(double u_v) noexcept {
-  if (command_noise_) {
-    u_v += command_noise_->Sample(params_.command_noise_v * params_.command_noise_v);
+  if (!command_noise_.empty()) {
+    u_v += command_noise_.front().Sample(params_.command_noise_v * params_.command_noise_v);
   }
-  const int d = params_.command_delay_periods;
-  if (d == 0) return u_v;
+  if (delay_line_.empty()) return u_v;
   // a ring of the last d commands: the oldest leaves as the newest enters
-  const double out = delay_line_[static_cast<std::size_t>(delay_head_)];
-  delay_line_[static_cast<std::size_t>(delay_head_)] = u_v;
-  delay_head_ = delay_head_ + 1 == d ? 0 : delay_head_ + 1;
+  const double out = delay_line_[delay_head_];
+  delay_line_[delay_head_] = u_v;
+  delay_head_ = delay_head_ + 1 == delay_line_.size() ? 0 : delay_head_ + 1;
   return out;
 }
 

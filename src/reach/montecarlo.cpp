@@ -6,6 +6,7 @@
 
 #include "cpdip/control/kalman.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/core/splitmix.hpp"
 #include "cpdip/reach/reach.hpp"
 
 namespace cpdip {
@@ -37,13 +38,6 @@ std::string NumericKeys() {
 
 bool InRange(const FieldSpec& f, double v) {
   return std::isfinite(v) && (f.min_open ? v > f.min : v >= f.min) && v <= f.max;
-}
-
-std::uint64_t SplitMix(std::uint64_t& s) {
-  std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
 }
 
 }  // namespace
@@ -147,9 +141,9 @@ std::vector<std::vector<double>> MonteCarloDraws(long samples, std::size_t keys,
   std::vector<std::vector<double>> d(static_cast<std::size_t>(samples), std::vector<double>(keys));
   for (long s = 0; s < samples; ++s) {
     std::uint64_t state = seed * 0xd1b54a32d192ed03ULL + static_cast<std::uint64_t>(s);
-    SplitMix(state);
+    SplitMix64(state);
     for (std::size_t k = 0; k < keys; ++k) {
-      const double u01 = static_cast<double>(SplitMix(state) >> 11) * 0x1.0p-53;  // [0, 1)
+      const double u01 = static_cast<double>(SplitMix64(state) >> 11) * 0x1.0p-53;  // [0, 1)
       d[static_cast<std::size_t>(s)][k] = 2.0 * u01 - 1.0;
     }
   }

@@ -169,6 +169,7 @@ RobustnessResult Robustness(const SimulationConfig& base,
     RobustnessScore s;
     s.name = c.name;
     s.unit = c.unit;
+    s.meaning = c.meaning;
     s.nominal = c.nominal;
     for (int i = 0; i < points; ++i) {
       const double t = static_cast<double>(i) / static_cast<double>(points - 1);

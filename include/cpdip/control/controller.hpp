@@ -242,20 +242,19 @@ template <class E, class L>
       last_u_v_ = out.u_v;
       return out;
     } else {
-      const double y[3] = {y0, y1, y2};
       double v;
       if constexpr (std::is_same_v<E, SteadyKalman> && std::is_same_v<L, StationaryLaw>) {
         if (est.primed()) {
           // the law folded into the update: from the last estimate, the
           // readings and the last command, before the update overwrites the first
-          v = est.FoldedLaw(y[0], y[1], y[2]);
-          est.Estimate(m, y[0], y[1], y[2], p.reference, e);
+          v = est.FoldedLaw(y0, y1, y2);
+          est.Estimate(m, y0, y1, y2, p.reference, e);
         } else {
-          est.Estimate(m, y[0], y[1], y[2], p.reference, e);
+          est.Estimate(m, y0, y1, y2, p.reference, e);
           v = law.Feedback(p, e);
         }
       } else {
-        est.Estimate(m, y[0], y[1], y[2], p.reference, e);
+        est.Estimate(m, y0, y1, y2, p.reference, e);
         v = law.Feedback(p, e);
       }
       out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
@@ -268,12 +267,16 @@ template <class E, class L>
 }
 
 [[gnu::always_inline]] inline ControllerOutput Controller::Step(const Measurement& m) noexcept {
-  // the paper's loop (eq 32's filters, the stationary law: every balance)
-  // first, on a path of its own
+  // the stationary law with eq 32's filters (the paper's loop: every
+  // balance) or with the exact state (the ideal loop: the batches and the
+  // basins), each on a path of its own
   double y[3];
   Readings(m, y);
-  if (RateFilters* e = std::get_if<RateFilters>(&estimator_)) [[likely]] {
-    if (StationaryLaw* law = std::get_if<StationaryLaw>(&law_)) [[likely]] {
+  if (StationaryLaw* law = std::get_if<StationaryLaw>(&law_)) [[likely]] {
+    if (RateFilters* e = std::get_if<RateFilters>(&estimator_)) [[likely]] {
+      return StepWith(*e, *law, m, y[0], y[1], y[2]);
+    }
+    if (FullStateEstimator* e = std::get_if<FullStateEstimator>(&estimator_)) {
       return StepWith(*e, *law, m, y[0], y[1], y[2]);
     }
   }

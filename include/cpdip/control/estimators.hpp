@@ -66,8 +66,8 @@ class FullStateEstimator {
  public:
   static constexpr bool kReadsPositions = false;
   void Reset(double, double, double, const State*) noexcept {}
-  void Estimate(const Measurement& m, double, double, double, const State*,
-                double* e) const noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement& m, double, double, double, const State*,
+                                       double* e) const noexcept {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     for (int i = 0; i < 6; ++i) e[i] = m.has_full_state ? m.full_state[i] : nan;
   }
@@ -88,8 +88,8 @@ class RateFilters {
     th1_.Reset(y1);
     th2_.Reset(y2);
   }
-  void Estimate(const Measurement&, double y0, double y1, double y2, const State*,
-                double* e) noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
+                                       const State*, double* e) noexcept {
     e[0] = y0;
     e[1] = y1;
     e[2] = y2;
@@ -116,8 +116,8 @@ class ErrorRateFilters {
     const State& r = *ref;
     filters_.Reset(y0 - r[0], y1 - r[1], y2 - r[2], nullptr);
   }
-  void Estimate(const Measurement& m, double y0, double y1, double y2, const State* ref,
-                double* e) noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement& m, double y0, double y1, double y2,
+                                       const State* ref, double* e) noexcept {
     const State& r = *ref;
     double d[6];
     filters_.Estimate(m, y0 - r[0], y1 - r[1], y2 - r[2], nullptr, d);
@@ -185,8 +185,8 @@ class SteadyKalman : public ModelEstimatorMemory {
   static constexpr bool kReadsPositions = true;
   explicit SteadyKalman(const KalmanConstants& k) : k_(k) {}
   void Reset(double y0, double y1, double y2, const State*) noexcept { ResetMemory(y0, y1, y2); }
-  void Estimate(const Measurement&, double y0, double y1, double y2, const State*,
-                double* e) noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
+                                       const State*, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
   }
   void Skip(std::int64_t periods) noexcept;
@@ -251,8 +251,8 @@ class ExtendedKalman : public ModelEstimatorMemory {
     ResetMemory(y0, y1, y2);
     P_ = model_->P0;
   }
-  void Estimate(const Measurement&, double y0, double y1, double y2, const State*,
-                double* e) noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
+                                       const State*, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
   }
   void Skip(std::int64_t periods) noexcept;

@@ -118,11 +118,11 @@ class StationaryLaw {
         x_ref_(x_ref),
         signal_(signal.InPeriods(period_s)),
         amplitude_v_(signal.impulse_amplitude_v) {}
-  LawPeriod Begin() noexcept { return {period_++, nullptr, nullptr}; }
-  double Feedback(const LawPeriod&, const double* e) const noexcept {
+  [[gnu::always_inline]] LawPeriod Begin() noexcept { return {period_++, nullptr, nullptr}; }
+  [[gnu::always_inline]] double Feedback(const LawPeriod&, const double* e) const noexcept {
     return StateFeedback(K_, x_ref_, e[0], e[1], e[2], e[3], e[4], e[5]);
   }
-  double WithSignal(const LawPeriod& p, double v) const noexcept {
+  [[gnu::always_inline]] double WithSignal(const LawPeriod& p, double v) const noexcept {
     return v + TestSignal::VoltageAt(p.k, signal_, amplitude_v_);
   }
   void Reset() noexcept { period_ = 0; }

@@ -107,7 +107,6 @@ RobustnessAnswer RunRobustness(const ReachSetup& setup, const RobustnessRequest&
                                Executor& executor);
 /// {"scenario", "criterion", "points", "criteria": [{"name", "unit", "meaning",
 /// "nominal", "values", "caught", "fell_at_s", "score"}], "overall", "partial"}
-nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r,
-                              const std::vector<RobustnessCriterion>& criteria, int points);
+nlohmann::json RobustnessJson(const std::string& scenario, const RobustnessResult& r, int points);
 
 }  // namespace cpdip::docs

@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "cpdip/model/brayton_moser.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
@@ -176,10 +177,13 @@ class SimulatedPlant final : public Plant {
   const bool
       stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
   const bool drive_effects_;  ///< a command delay or command noise
-  // the drive's delay line (the commands written, oldest at head_) and noise
-  std::array<double, SimulatedPlantParams::kMaxCommandDelayPeriods> delay_line_{};
-  int delay_head_ = 0;
-  std::optional<GaussianNoise> command_noise_;
+  // the drive's delay line (the last commands written, the oldest at
+  // delay_head_) and its noise's generator (none, or one): on the heap, and
+  // only when the run has them, so that a batch's plants stay as small as
+  // they were (a generator is 2.5 KB)
+  std::vector<double> delay_line_;
+  std::size_t delay_head_ = 0;
+  std::vector<GaussianNoise> command_noise_;
   // last: its 2.6 KB (a Mersenne Twister's state) are read only by the loop
   // with sensors
   SensorModel sensors_;

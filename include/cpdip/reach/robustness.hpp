@@ -52,7 +52,7 @@ std::vector<RobustnessCriterion> SelectCriteria(const SimulationConfig& base,
                                                 const std::string& what = "--criteria");
 
 struct RobustnessScore {
-  std::string name, unit;
+  std::string name, unit, meaning;
   double nominal = 0.0;
   std::vector<double> values;     ///< the points run, lo .. hi
   std::vector<Verdict> verdicts;  ///< one per value
