@@ -71,6 +71,7 @@ add_library(cpdip
   swingup/plan.cpp
   swingup/tracking.cpp
   swingup/setup.cpp
+  swingup/replan.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 # The batch's SIMD lanes: each kernel compiled for its instructions alone and

@@ -33,6 +33,12 @@ void RunCodegenController(const CodegenOptions& o) {
   codegen::ValidatePrefix(o.name);
   Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator);
   if (!o.params.empty()) SetRigOption(s, o.params);
+  if (s.config.replanning) {
+    throw InputError(fmt::format(
+        "scenario {}: [swingup] replan_interval = {} s: a board cannot run the planner (IPOPT); "
+        "generate the fixed plan (replan_interval = 0) and replan on the host, or not at all",
+        s.name, s.config.replanning->interval_s));
+  }
   // the command that gives this code again, from the options (not argv: the
   // same inputs always print the same line)
   std::string command = "cpdip codegen controller";

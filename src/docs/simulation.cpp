@@ -20,7 +20,20 @@ nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
   if (plan == nullptr) return nullptr;
   const State worst = r.tracking_error_max.value_or(State::Zero());
   const State& xf = r.final_state;
+  nlohmann::json replanning = nullptr;
+  if (s.config.replanning) {
+    // the periods a replanned schedule took effect in, as seconds
+    std::vector<double> at;
+    for (const std::int64_t k : r.schedule_switches) {
+      at.push_back(static_cast<double>(k) * s.config.controller.period_s);
+    }
+    replanning = {{"interval_s", s.config.replanning->interval_s},
+                  {"latency_s", s.config.replanning->latency_s},
+                  {"asked", r.replans},
+                  {"switched_at_s", at}};
+  }
   return {{"plan_duration_s", plan->samples() * plan->period_s},
+          {"replanning", replanning},
           {"tracking_error_max", StateJson(worst)},
           {"final",
            {{"x_m", xf[0]},
@@ -144,6 +157,13 @@ std::string SummaryText(const nlohmann::json& j) {
         e["th2_rad"].get<double>(), w["final"]["x_m"].get<double>(),
         w["final"]["th1_deg"].get<double>(), w["final"]["th12_deg"].get<double>(),
         w["balanced"].get<bool>() ? "balanced" : "NOT balanced");
+    if (const auto& p = w["replanning"]; !p.is_null()) {
+      out += fmt::format(
+          "  replanned every {} s from the estimate, each in effect {} s later: {} of {} plans "
+          "switched to\n",
+          p["interval_s"].get<double>(), p["latency_s"].get<double>(), p["switched_at_s"].size(),
+          p["asked"].get<int>());
+    }
   }
   out += "  assumptions:\n";
   for (const auto& a : j["assumptions"]) out += "    - " + a.get<std::string>() + "\n";

@@ -136,6 +136,7 @@ ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::stri
 
 constexpr std::array<std::string_view, 2> kEstimators = {"filters", "tracking-error"};
 constexpr std::array<std::string_view, 1> kFrom = {"down"};
+constexpr std::array<std::string_view, 2> kHorizons = {"fixed", "remaining"};
 constexpr std::array<std::string_view, 3> kEstimatorKinds = {"ekf", "filters", "kalman"};
 
 std::vector<ScenarioField> MakeSchema() {
@@ -786,6 +787,34 @@ std::vector<ScenarioField> MakeSchema() {
     };
     t.push_back(f);
   }
+  t.push_back(SwingNumber<&SwingupSpec::replan_interval_s>(
+      "replan_interval", "s",
+      "plan again from the estimate this often while the swing runs, whole periods (0: never)", 0.0,
+      false, 1e4));
+  t.push_back(SwingNumber<&SwingupSpec::replan_latency_s>(
+      "replan_latency", "s",
+      "a replan takes effect this long after the estimate it starts from, whole periods, at "
+      "most replan_interval",
+      0.0, true, 1e4));
+  {
+    ScenarioField f = Field("swingup", "horizon", "",
+                            "a replan's horizon: \"remaining\" (to the first plan's end) or "
+                            "\"fixed\" (duration from each estimate)",
+                            Kind::kChoice);
+    f.choices = kHorizons;
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(std::string(swingup::ToString(s.swingup->horizon)));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Swing(s).horizon = *swingup::ParseHorizon(std::get<std::string>(v));
+    };
+    t.push_back(f);
+  }
+  t.push_back(SwingNumber<&SwingupSpec::min_horizon_s>(
+      "min_horizon", "s", "no replan once the plan in use has less than this left", 0.0, true,
+      1e4));
   return t;
 }
 
@@ -1404,8 +1433,7 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
   if (s.swingup && r.ok() && (replan || !s.config.controller.tracking)) {
     try {
       swingup::SwingupBuild b = swingup::BuildSwingup(s.config.rig, *s.swingup);
-      s.config.controller.tracking = b.schedule;
-      s.config.supervisor.tracking_error = s.swingup->tracking_bound;
+      swingup::UseSwingup(s.config, *s.swingup, b);
       if (!given.count("initial_state")) s.config.x0 = b.plan.x.front();
       if (!given.count("duration")) s.config.duration_s = b.plan.duration_s + s.swingup->settle_s;
     } catch (const InputError& e) {
@@ -1431,7 +1459,9 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
       if (about("computation delay")) blame = node("", "computation_delay");
       if (about("drive delay")) blame = node("", "drive_delay");
       if (about("command noise")) blame = node("noise", "command");
-      if (about("duration")) blame = node("", "duration");
+      if (about("replan_interval =")) blame = node("swingup", "replan_interval");
+      if (about("replan_latency =")) blame = node("swingup", "replan_latency");
+      if (!blame && about("duration")) blame = node("", "duration");
       if (!blame) blame = node("", "period");
       if (!blame) blame = node("", "duration");
       r.Add(fmt::format("{}: {}", blame ? r.Where(*blame) : std::string(source), what));

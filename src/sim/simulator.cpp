@@ -13,6 +13,7 @@
 #include <string>
 #include <system_error>
 #include <thread>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <variant>
@@ -204,6 +205,13 @@ void ValidateShape(const SimulationConfig& c) {
   }
   EffectivePlantParams(c).Validate();
   EffectiveSupervisorLimits(c).Validate();
+  if (c.replanning) {
+    if (!c.controller.tracking) {
+      throw InputError("replanning: only a swing-up (a tracked schedule) is replanned");
+    }
+    if (!c.replanning->make) throw InputError("replanning: no planner given");
+    (void)c.replanning->InPeriods(ts);
+  }
   if (c.computation_delay_s >= ts) {
     throw InputError(
         fmt::format("computation delay {} s: expected less than the sample period {} s",
@@ -212,6 +220,31 @@ void ValidateShape(const SimulationConfig& c) {
 }
 
 }  // namespace
+
+std::pair<std::int64_t, std::int64_t> Replanning::InPeriods(double period_s) const {
+  // whole periods to a part in 1e6 (a decimal interval at 1 ms is not exact
+  // in binary)
+  const auto whole = [period_s](const char* key, double s) {
+    const double n = s / period_s;
+    if (!std::isfinite(n) || !(n >= 1.0 - 1e-6) || n > 1e9 ||
+        std::abs(n - std::round(n)) > 1e-6 * std::max(1.0, n)) {
+      throw InputError(fmt::format(
+          "[swingup] {} = {} s: expected a whole number of the controller's periods ({} s), at "
+          "least one",
+          key, s, period_s));
+    }
+    return static_cast<std::int64_t>(std::llround(n));
+  };
+  const std::int64_t every = whole("replan_interval", interval_s);
+  const std::int64_t latency = whole("replan_latency", latency_s);
+  if (latency > every) {
+    throw InputError(fmt::format(
+        "[swingup] replan_latency = {} s: expected at most replan_interval = {} s (one plan "
+        "at a time)",
+        latency_s, interval_s));
+  }
+  return {every, latency};
+}
 
 // the text is built only for a fall; during a swing-up the links pass
 // through 180 deg: only the rail applies until the catch
@@ -249,12 +282,17 @@ class Run {
       const PeriodObserver* observer = nullptr)
       : c_(config),
         observer_(observer),
+        source_(config.replanning && config.replanning->make ? config.replanning->make(config)
+                                                             : nullptr),
         steps_(std::lround(config.duration_s / config.controller.period_s)),
         plant_(EffectivePlantParams(config), config.x0),
         controller_(controller),
         supervisor_(EffectiveSupervisorLimits(config)),
         recorder_(config.record, static_cast<std::size_t>(steps_) + 1, config.controller.x_ref) {
     supervisor_.Arm();  // the simulated operator switches on at t = 0
+    if (source_) {
+      std::tie(replan_every_, latency_) = config.replanning->InPeriods(config.controller.period_s);
+    }
   }
 
   // Takes sample k (fall check, one period of the loop, the record); returns
@@ -270,7 +308,14 @@ class Run {
       done_ = true;
       return false;
     }
+    if (pending_ && k_ == pending_at_) SwitchToPending();
     const PeriodResult p = StepPeriod(plant_, controller_, supervisor_, k_ == 0, t);
+    if (source_ && k_ > 0 && k_ % replan_every_ == 0 && !pending_ && !controller_.caught() &&
+        supervisor_.state() == SupervisorState::kRunning) {
+      ++result_.replans;
+      pending_ = source_->Plan(p.output.estimate, k_, latency_);
+      pending_origin_ = pending_at_ = k_ + latency_;
+    }
     if (p.output.planned != nullptr) {
       tracking_error_ = tracking_error_.cwiseMax((x - *p.output.planned).cwiseAbs());
     }
@@ -295,6 +340,13 @@ class Run {
   }
 
   void Advance() { plant_.Advance(c_.controller.period_s); }
+  // the plan of period pending_origin_ takes effect now (or is refused)
+  void SwitchToPending() {
+    const bool switched = controller_.SwitchSchedule(pending_, pending_origin_) != nullptr;
+    if (switched) result_.schedule_switches.push_back(k_);
+    source_->Switched(switched);
+    pending_.reset();
+  }
   bool done() const { return done_; }
   SimulatedPlant& plant() { return plant_; }
 
@@ -316,6 +368,11 @@ class Run {
  private:
   const SimulationConfig& c_;
   const PeriodObserver* observer_;
+  std::unique_ptr<ScheduleSource> source_;  // with replanning: the run's planner
+  // the replanned schedule waiting for its period, and that period
+  std::shared_ptr<const TrackingSchedule> pending_;
+  std::int64_t pending_origin_ = 0, pending_at_ = 0;
+  std::int64_t replan_every_ = 1, latency_ = 1;  // in periods
   const long steps_;
   SimulatedPlant plant_;
   Controller controller_;

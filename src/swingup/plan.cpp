@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -326,6 +327,12 @@ struct Solve {
 
 Solve RunIpopt(const DriveModel& dm, const PlanRequest& r, double duration_s, bool free_time,
                const Collocation* warm) {
+  // one solver at a time in the process, from its making to its end:
+  // Debian's IPOPT solves with the sequential MUMPS, whose state is global
+  // (two solves on two threads of a Monte Carlo of replanned swings crash
+  // in dmumps_c); a study of many plans runs them side by side as MPI ranks
+  static std::mutex ipopt_mutex;
+  const std::lock_guard<std::mutex> lock(ipopt_mutex);
   Ipopt::SmartPtr<Transcription> nlp = new Transcription(dm, r, duration_s, free_time, warm);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   Ipopt::OptionsList& o = *app->Options();

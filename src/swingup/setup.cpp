@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/swingup/replan.hpp"
 
 namespace cpdip::swingup {
 
@@ -32,6 +33,16 @@ SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
   if (!(spec.settle_s >= 0.0) || !(spec.settle_s <= 1e4)) {
     throw InputError(fmt::format("swing-up: settle = {} s: expected 0 .. 1e4 s", spec.settle_s));
   }
+  if (spec.replan_interval_s != 0.0 &&
+      !(spec.replan_interval_s > 0.0 && spec.replan_interval_s <= 1e4)) {
+    throw InputError(fmt::format(
+        "swing-up: replan_interval = {} s: expected 0 (none) or a whole number of periods > 0",
+        spec.replan_interval_s));
+  }
+  if (!(spec.min_horizon_s > 0.0) || !(spec.min_horizon_s <= 1e4)) {
+    throw InputError(
+        fmt::format("swing-up: min_horizon = {} s: expected > 0 s", spec.min_horizon_s));
+  }
   if (!(spec.tracking_bound.array() > 0.0).all()) {
     throw InputError("swing-up: every tracking bound must be > 0 (inf: none)");
   }
@@ -49,18 +60,36 @@ SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
   return b;
 }
 
+std::optional<SwingupSpec::Horizon> ParseHorizon(std::string_view name) {
+  if (name == "remaining") return SwingupSpec::Horizon::kRemaining;
+  if (name == "fixed") return SwingupSpec::Horizon::kFixed;
+  return std::nullopt;
+}
+
+std::string_view ToString(SwingupSpec::Horizon h) {
+  return h == SwingupSpec::Horizon::kRemaining ? "remaining" : "fixed";
+}
+
+void UseSwingup(SimulationConfig& c, const SwingupSpec& spec, const SwingupBuild& b) {
+  c.controller.tracking = b.schedule;
+  c.supervisor.tracking_error = spec.tracking_bound;
+  if (spec.replan_interval_s > 0.0) {
+    c.replanning = ReplanningFor(spec, std::make_shared<const Plan>(b.plan), b.schedule);
+  } else {
+    c.replanning.reset();
+  }
+}
+
 Plan ApplySwingup(SimulationConfig& c, const SwingupSpec& spec) {
   SwingupBuild b = BuildSwingup(c.rig, spec);
-  c.controller.tracking = b.schedule;
+  UseSwingup(c, spec, b);
   c.x0 = b.plan.x.front();
   c.duration_s = b.plan.duration_s + spec.settle_s;
-  c.supervisor.tracking_error = spec.tracking_bound;
   return std::move(b.plan);
 }
 
 void ReplanSwingup(SimulationConfig& c, const SwingupSpec& spec) {
-  c.controller.tracking = BuildSwingup(c.rig, spec).schedule;
-  c.supervisor.tracking_error = spec.tracking_bound;
+  UseSwingup(c, spec, BuildSwingup(c.rig, spec));
 }
 
 }  // namespace cpdip::swingup

@@ -249,6 +249,7 @@ void Write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 TEST(Codegen, BadOptionsExitTwoSayingWhat) {
   const fs::path d = TempDir("bad");
   Write(d / "ideal.toml", "preset = 'fig6'\nideal = true\n");
+  Write(d / "replan.toml", "preset = 'swingup'\n[swingup]\nreplan_interval = 0.5\n");
   Write(d / "file", "");
   const std::string out = " --out " + (d / "out").string();
   const struct {
@@ -263,6 +264,8 @@ TEST(Codegen, BadOptionsExitTwoSayingWhat) {
       {"codegen controller --preset fig6 --name a-b" + out, "'-'"},
       {"codegen controller --preset fig6 --name _x" + out, "reserved"},
       {"codegen controller " + (d / "ideal.toml").string() + out, "ideal"},
+      // a board cannot run IPOPT: the fixed plan only
+      {"codegen controller " + (d / "replan.toml").string() + out, "cannot run the planner"},
       {"codegen controller " + (d / "missing.toml").string() + out, "missing.toml"},
       {"codegen controller --preset fig6 --params " + (d / "missing_rig.toml").string() + out,
        "missing_rig.toml"},

@@ -89,6 +89,16 @@ bool HasLine(const std::string& text, const std::string& prefix) {
   return text.rfind(prefix, 0) == 0 || text.find("\n" + prefix) != std::string::npos;
 }
 
+// what ParseScenario says of `text` as the file `name`; "accepted" when nothing
+std::string ParseMessage(const std::string& text, const char* name) {
+  try {
+    ParseScenario(text, name, ".");
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
+
 TEST(ScenarioFile, APrintedPresetGivesExactlyThePresetsRun) {
   for (const std::string& name : PresetNames()) {
     const Scenario preset = PresetScenario(name);
@@ -302,14 +312,7 @@ TEST(ScenarioFile, ProblemsComeInTheOrderOfTheirLines) {
 // A key written without its unit's suffix, or with another unit's, is
 // pointed at the key it means; a key sharing only a first word is not
 TEST(ScenarioFile, AKeyWithoutItsUnitIsPointedAtTheOneItMeans) {
-  const auto message = [](const std::string& text) {
-    try {
-      ParseScenario(text, "u.toml", ".");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  const auto message = [](const std::string& text) { return ParseMessage(text, "u.toml"); };
   EXPECT_NE(message("[supervisor]\nangle_window = 3\n").find("did you mean \"angle_window_deg\""),
             std::string::npos);
   EXPECT_NE(
@@ -431,14 +434,7 @@ TEST(ScenarioFile, TheRigIsTheControllersOneSourceUnlessTheFileSetsIt) {
 }
 
 TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
-  const auto message = [](const std::string& text) {
-    try {
-      ParseScenario(text, "e.toml", ".");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  const auto message = [](const std::string& text) { return ParseMessage(text, "e.toml"); };
   // the link filter above Nyquist: its own line, not the cart filter's
   EXPECT_NE(message("[controller]\ncart_cutoff = 40.0\nlink_cutoff = 600.0\n")
                 .find("e.toml:3: controller: link filter cutoff 600 Hz"),
@@ -449,6 +445,30 @@ TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
       message("period = 0.001\ndrive_delay = 0.0025\n").find("e.toml:2: drive delay 0.0025 s"),
       std::string::npos)
       << message("period = 0.001\ndrive_delay = 0.0025\n");
+}
+
+// A replanned swing-up's interval and latency: whole periods, the latency
+// at least one and at most the interval; the horizon one of two policies
+TEST(ScenarioFile, AReplanOfPartOfAPeriodNamesItsKey) {
+  const auto message = [](const std::string& text) { return ParseMessage(text, "e.toml"); };
+  const std::string head = "preset = \"swingup\"\n[swingup]\n";
+  EXPECT_NE(
+      message(head + "replan_interval = 0.0005\n").find("e.toml:3: [swingup] replan_interval"),
+      std::string::npos)
+      << message(head + "replan_interval = 0.0005\n");
+  EXPECT_NE(message(head + "replan_interval = 0.2\nreplan_latency = 0.0015\n")
+                .find("e.toml:4: [swingup] replan_latency = 0.0015 s: expected a whole number"),
+            std::string::npos)
+      << message(head + "replan_interval = 0.2\nreplan_latency = 0.0015\n");
+  EXPECT_NE(message(head + "replan_interval = 0.2\nreplan_latency = 0.3\n")
+                .find("e.toml:4: [swingup] replan_latency = 0.3 s: expected at most"),
+            std::string::npos)
+      << message(head + "replan_interval = 0.2\nreplan_latency = 0.3\n");
+  EXPECT_NE(message(head + "replan_latency = 0\n").find("e.toml:3"), std::string::npos)
+      << message(head + "replan_latency = 0\n");
+  EXPECT_NE(message(head + "horizon = \"receding\"\n").find("e.toml:3"), std::string::npos)
+      << message(head + "horizon = \"receding\"\n");
+  EXPECT_NE(message(head + "replan_interval = -1\n").find("e.toml:3"), std::string::npos);
 }
 
 TEST(ScenarioFile, TheDocumentationShowsThePrintedScenario) {

@@ -27,6 +27,8 @@
 #include "cpdip/swingup/collocation.hpp"
 #include "cpdip/swingup/dynamics.hpp"
 #include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/replan.hpp"
+#include "cpdip/swingup/setup.hpp"
 #include "cpdip/swingup/tracking.hpp"
 #include "test_support.hpp"
 
@@ -628,6 +630,179 @@ TEST(CliSwingup, SimulatePresetSwingsUpOnBothRigs) {
     // the tracking error stayed well inside the supervisor's bounds
     EXPECT_LT(j["swingup"]["tracking_error_max"]["th1_rad"].get<double>(), 0.25) << params;
   }
+}
+
+}  // namespace
+}  // namespace cpdip
+
+// ------------------------------------------------------------ replanning
+
+namespace cpdip {
+namespace {
+
+// the preset's plan and schedule, made once for the replanning tests
+const swingup::SwingupBuild& PresetBuild() {
+  static const swingup::SwingupBuild b = swingup::BuildSwingup(DefaultRig(), {});
+  return b;
+}
+
+swingup::Replanner PresetReplanner() {
+  const swingup::SwingupBuild& b = PresetBuild();
+  return swingup::Replanner(DefaultRig(), {}, std::make_shared<const swingup::Plan>(b.plan),
+                            b.schedule);
+}
+
+// The prediction over the latency against a second integration of the same
+// law: Dormand-Prince on the Euler-Lagrange model with the drive of
+// plant/actuator.hpp, u = sat(u_j - K_j (x - x_j)) held per period
+TEST(SwingupReplan, ThePredictionIsTheModelUnderTheScheduleInUse) {
+  const swingup::Replanner rp = PresetReplanner();
+  const TrackingSchedule& s = *PresetBuild().schedule;
+  const EulerLagrangeModel model(DefaultRig());
+  const Actuator drive{DefaultRig().actuator};
+  const std::int64_t k = 1200, n = 150;
+  const State from = s.x[k] + (State() << 0.01, 0.02, -0.03, 0.05, 0.2, -0.3).finished();
+  State x = from;
+  for (std::int64_t j = k; j < k + n; ++j) {
+    const auto i = static_cast<std::size_t>(j);
+    const double u = std::clamp(s.u[i] - s.K[i].dot(x - s.x[i]), -10.0, 10.0);
+    x = DopriIntegrate([&](const State& y) { return model.Derivative(y, drive.Force(u, y[3])); }, x,
+                       1e-3);
+  }
+  // RK4 at 0.25 ms against an adaptive integration to 1e-10: both within
+  // 1e-6 of the exact motion over 0.15 s of a swing (rates of 10 rad/s)
+  EXPECT_LT((rp.Predict(from, k, n) - x).cwiseAbs().maxCoeff(), 1e-6);
+  // and from the plan's own state the plan's: its samples are a motion of
+  // the model to the interpolation's 1e-3 per 50 ms (EveryWindowIs...), the
+  // feedback holding the prediction to the plan over the latency
+  EXPECT_LT((rp.Predict(s.x[k], k, n) - s.x[k + n]).head<3>().cwiseAbs().maxCoeff(), 2e-3);
+}
+
+// A replanned schedule starts where the estimate is predicted to be when it
+// takes effect, ends at the upright rest, and is sampled at the loop's
+// period over the horizon that was left
+TEST(SwingupReplan, AScheduleStartsAtThePredictedEstimateAndEndsUpright) {
+  swingup::Replanner rp = PresetReplanner();
+  const TrackingSchedule& first = *PresetBuild().schedule;
+  const std::int64_t k = 1000, latency = 100;
+  const State estimate = first.x[k] + (State() << 0.02, 0.03, -0.03, 0.1, 0.1, -0.1).finished();
+  const std::shared_ptr<const TrackingSchedule> s = rp.Plan(estimate, k, latency);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->x.front(), rp.Predict(estimate, k, latency));  // fixed in the problem: exact
+  // the upright rest, fixed in the problem too
+  EXPECT_LT(s->x.back().cwiseAbs().maxCoeff(), 1e-12);
+  // the horizon left: the first plan's 4 s less the 1.1 s passed, at 1 ms
+  EXPECT_EQ(s->samples(), 4000 - 1100);
+  EXPECT_EQ(s->K.size(), s->u.size());
+  // nothing left to plan: under the minimum horizon (0.5 s), none
+  EXPECT_FALSE(rp.Plan(first.x[3600], 3600, latency));
+  State bad = estimate;
+  bad[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(rp.Plan(bad, k, latency));
+}
+
+// The switch takes effect in period k + latency / Ts of a replan at k =
+// m * interval / Ts, or not at all (a plan IPOPT finds infeasible, or with
+// less than the minimum horizon left: none after 3.5 s of the 4 s plan);
+// the ideal loop replanned from the exact state ends upright
+TEST(SwingupReplan, TheSwitchIsInThePeriodOfTheLatency) {
+  for (const double latency : {0.1, 0.25}) {
+    SimulationConfig c = Preset("swingup");
+    swingup::SwingupSpec spec;
+    spec.replan_interval_s = 0.5;
+    spec.replan_latency_s = latency;
+    swingup::ApplySwingup(c, spec);
+    c.ideal = true;
+    c.record = false;
+    const SimulationResult r = Simulate(c);
+    ASSERT_FALSE(r.fell) << r.fell_reason;
+    const std::int64_t wait = std::lround(latency * 1000);
+    std::int64_t last = 0;
+    for (const std::int64_t at : r.schedule_switches) {
+      EXPECT_EQ((at - wait) % 500, 0) << "a switch in period " << at << ", latency " << latency;
+      EXPECT_GT(at, last);
+      last = at;
+      EXPECT_GE(4.0 - static_cast<double>(at) * 1e-3, spec.min_horizon_s);
+    }
+    // asked at 0.5, 1, ..., 3.5 s (the plan tracked to its end); most take
+    EXPECT_EQ(r.replans, 7);
+    EXPECT_GE(r.schedule_switches.size(), 4u);
+    // the catch's criterion at T + 5 s, as the tracking's ideal loop
+    EXPECT_LT(std::abs(r.final_state[1]), 1e-6);
+    EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1e-6);
+  }
+}
+
+// Shift is linearity: a filter fed e and shifted by an affine a + s (t -
+// t_next) at sample k gives, from then on, what a filter fed e + that affine
+// input from its start gives (once the second's start has died away: after
+// 2 s the 10 Hz filter's transient is below e^-60 of itself)
+TEST(SwingupReplan, AShiftedFilterIsOneThatSawTheShiftedInput) {
+  const double Ts = 1e-3, a = 0.03, slope = -0.4;
+  DerivativeFilter plain(10.0, 0.7, Ts), shifted(10.0, 0.7, Ts);
+  const auto e = [](int j) { return 0.2 * std::sin(3.0 * j * 1e-3) + 1e-3 * std::cos(0.9 * j); };
+  const int k = 2000;
+  const auto affine = [&](int j) { return a + slope * (j - k) * Ts; };
+  plain.Reset(e(0));
+  shifted.Reset(e(0) + affine(0));
+  for (int j = 0; j < k; ++j) {
+    plain.Step(e(j));
+    shifted.Step(e(j) + affine(j));
+  }
+  plain.Shift(a, slope);
+  double worst = 0.0;
+  for (int j = k; j < k + 500; ++j) {
+    worst =
+        std::max(worst, std::abs(plain.Step(e(j) + affine(j)) - shifted.Step(e(j) + affine(j))));
+  }
+  // the two differ by rounding only (outputs of order 1 rad/s)
+  EXPECT_LT(worst, 1e-9);
+}
+
+// A switch is refused, and the schedule offered kept, where it cannot hold:
+// no schedule, the next period outside the one offered, after the catch
+TEST(SwingupReplan, ASwitchOutsideItsScheduleIsRefused) {
+  const SimulationConfig c = Preset("swingup");
+  ControllerParams p = EffectiveControllerParams(c);
+  Controller swing(p);
+  Measurement m;
+  m.positions << 0.0, kPi, 0.0;
+  swing.Reset(m);
+  for (int j = 0; j < 10; ++j) swing.Step(m);
+  EXPECT_EQ(swing.period(), 10);
+  std::shared_ptr<const TrackingSchedule> next = PresetBuild().schedule;
+  EXPECT_FALSE(swing.SwitchSchedule(next, 11));                    // starts after the next period
+  EXPECT_FALSE(swing.SwitchSchedule(next, 10 - next->samples()));  // ended before it
+  EXPECT_TRUE(next);                                               // (kept)
+  // the same schedule from period 5 on: the next period is its sample 5
+  const State* before = swing.upcoming();
+  ASSERT_NE(before, nullptr);
+  EXPECT_TRUE(swing.SwitchSchedule(next, 5));
+  EXPECT_FALSE(next);  // (taken)
+  EXPECT_EQ(*swing.upcoming(), PresetBuild().schedule->x[5]);
+  ControllerParams stationary = p;
+  stationary.tracking.reset();
+  Controller still(stationary);
+  std::shared_ptr<const TrackingSchedule> offered = PresetBuild().schedule;
+  EXPECT_FALSE(still.SwitchSchedule(offered, 0));
+  EXPECT_EQ(still.period(), -1);
+}
+
+// The rig's signal chain replanned every 0.5 s swings up and balances:
+// eq 32's filters on the tracking error go on across each switch
+TEST(SwingupReplan, TheFullChainReplannedEndsBalanced) {
+  SimulationConfig c = Preset("swingup");
+  swingup::SwingupSpec spec;
+  spec.replan_interval_s = 0.5;
+  swingup::ApplySwingup(c, spec);
+  c.record = false;
+  const SimulationResult r = Simulate(c);
+  ASSERT_FALSE(r.fell) << r.fell_reason;
+  ASSERT_FALSE(r.tripped) << r.trip_detail;
+  EXPECT_GE(r.schedule_switches.size(), 4u);
+  EXPECT_LT(std::abs(r.final_state[1]), 1.0 * kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1.0 * kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[0]), 0.05);
 }
 
 }  // namespace

@@ -147,6 +147,23 @@ class Controller {
     return std::visit([](const auto& law) { return law.upcoming(); }, law_);
   }
 
+  /// A swing-up's schedule replaced at this period boundary (a replan,
+  /// docs/swingup.md): from the next Step on, `next`, whose sample 0 is the
+  /// period `origin` (counted from Reset, as period()); an estimate about
+  /// the reference (eq 32's filters on the tracking error) goes on from
+  /// where it was. Returns the schedule replaced, for the caller to release
+  /// where freeing memory is allowed; null, and `next` kept, when refused:
+  /// no schedule, caught already, or the next period outside `next`.
+  /// Noexcept and allocation-free.
+  std::shared_ptr<const TrackingSchedule> SwitchSchedule(
+      std::shared_ptr<const TrackingSchedule>& next, std::int64_t origin) noexcept;
+  /// The next Step's period, counted from Reset (0: the first Step); -1
+  /// without a schedule.
+  std::int64_t period() const noexcept {
+    const ScheduleLaw* law = std::get_if<ScheduleLaw>(&law_);
+    return law != nullptr ? law->period() : -1;
+  }
+
   /// The law alone: -K (xh - x_ref), before any limit (StateFeedback's
   /// order). The ideal loop and Step evaluate exactly this expression.
   static double Law(const ControllerParams& p, const State& xh) noexcept {

@@ -27,6 +27,20 @@ class DerivativeFilter {
     // s1' = -a1 y + s2, s2' = b2 u - a2 y follows s1 = s2 = b2 u (and b2 = -b0)
     s1_ = s2_ = b2_ * position;
   }
+  /// As if `offset + slope (t - t_next)` had been added to every past input
+  /// (t_next the next sample's time; slope per second): the memory of that
+  /// affine input in steady state added to the filter's, so that the next
+  /// output moves by `slope` and nothing rings. A tracked reference that
+  /// changes (a replanned schedule) shifts the tracking error by as much.
+  void Shift(double offset, double slope_per_s) noexcept {
+    // for u_j = a + s T j forever the output is ys = 2 b0 s T / (1 + a1 + a2)
+    // (= s up to Tustin's warp) and, after sample j, s1 = b2 u_(j-1) -
+    // (a1 + a2) ys, s2 = b2 u_j - a2 ys (from the recursion with y = ys)
+    const double step = slope_per_s * period_s_;
+    const double ys = 2.0 * b0_ * step / (1.0 + a1_ + a2_);
+    s1_ += b2_ * (offset - 2.0 * step) - (a1_ + a2_) * ys;
+    s2_ += b2_ * (offset - step) - a2_ * ys;
+  }
   /// Feeds one sample, returns the rate estimate.
   double Step(double u) noexcept {
     const double y = b0_ * u + s1_;

@@ -20,6 +20,12 @@
 ///   void Applied(double u_v)                the command the plant got this
 ///                                           period (what a model predicts with)
 ///   void Skip(std::int64_t periods)         periods passed without a reading
+///   void Rebase(const State& from, const State& to)
+///                                           the law's reference of the next
+///                                           period changes from `from` to `to`
+///                                           (a schedule switched): an estimate
+///                                           about the reference stays where it
+///                                           is; the others ignore it
 ///
 /// A new kind of estimator is a new type here, one enumerator of
 /// EstimatorKind and one line of the Controller's choice of parts.
@@ -66,6 +72,7 @@ class FullStateEstimator {
  public:
   static constexpr bool kReadsPositions = false;
   void Reset(double, double, double, const State*) noexcept {}
+  void Rebase(const State&, const State&) noexcept {}
   [[gnu::always_inline]] void Estimate(const Measurement& m, double, double, double, const State*,
                                        double* e) const noexcept {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -87,6 +94,14 @@ class RateFilters {
     x_.Reset(y0);
     th1_.Reset(y1);
     th2_.Reset(y2);
+  }
+  void Rebase(const State&, const State&) noexcept {}
+  /// As if `offset[i] + slope[i] (t - t_next)` had been added to every past
+  /// reading i (DerivativeFilter::Shift).
+  void Shift(const double* offset, const double* slope_per_s) noexcept {
+    x_.Shift(offset[0], slope_per_s[0]);
+    th1_.Shift(offset[1], slope_per_s[1]);
+    th2_.Shift(offset[2], slope_per_s[2]);
   }
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
                                        const State*, double* e) noexcept {
@@ -115,6 +130,14 @@ class ErrorRateFilters {
   void Reset(double y0, double y1, double y2, const State* ref) noexcept {
     const State& r = *ref;
     filters_.Reset(y0 - r[0], y1 - r[1], y2 - r[2], nullptr);
+  }
+  /// The error y - r becomes y - to: the filters' memory shifted by from - to
+  /// in the positions and its rates, so that the estimate r_d + H(y - r)
+  /// goes on from where it was (the rates' offset enters H as a ramp).
+  void Rebase(const State& from, const State& to) noexcept {
+    const double offset[3] = {from[0] - to[0], from[1] - to[1], from[2] - to[2]};
+    const double slope[3] = {from[3] - to[3], from[4] - to[4], from[5] - to[5]};
+    filters_.Shift(offset, slope);
   }
   [[gnu::always_inline]] void Estimate(const Measurement& m, double y0, double y1, double y2,
                                        const State* ref, double* e) noexcept {
@@ -185,6 +208,7 @@ class SteadyKalman : public ModelEstimatorMemory {
   static constexpr bool kReadsPositions = true;
   explicit SteadyKalman(const KalmanConstants& k) : k_(k) {}
   void Reset(double y0, double y1, double y2, const State*) noexcept { ResetMemory(y0, y1, y2); }
+  void Rebase(const State&, const State&) noexcept {}
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
                                        const State*, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
@@ -251,6 +275,7 @@ class ExtendedKalman : public ModelEstimatorMemory {
     ResetMemory(y0, y1, y2);
     P_ = model_->P0;
   }
+  void Rebase(const State&, const State&) noexcept {}
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
                                        const State*, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);

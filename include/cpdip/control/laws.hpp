@@ -143,14 +143,21 @@ class StationaryLaw {
 /// on, the stationary law (the catch; no test signal during a swing-up).
 /// The period count, not the measurement's time, indexes it: the loop calls
 /// Step once a period, with a predicted measurement when the plant is silent.
+///
+/// A replanned schedule replaces the one in use at a period boundary
+/// (Switch): its sample 0 is the period it was planned in, `origin`, so
+/// that in period k it is at sample k - origin. The switch swaps a pointer
+/// (no allocation; the schedule it replaces is handed back, for the caller
+/// to release where freeing memory is allowed).
 class ScheduleLaw {
  public:
   ScheduleLaw(std::shared_ptr<const TrackingSchedule> schedule, const Gain& K, const State& x_ref)
       : schedule_(std::move(schedule)), K_(K), x_ref_(x_ref), n_(schedule_->samples()) {}
   [[gnu::always_inline]] LawPeriod Begin() noexcept {
-    const std::int64_t k = period_ < n_ ? period_ : n_;
+    const std::int64_t local = period_ - origin_;
+    const std::int64_t k = local < n_ ? local : n_;
     caught_ = k >= n_;
-    if (period_ <= n_) ++period_;  // (a Skip past the end: k stays n)
+    if (local <= n_) ++period_;  // (a Skip past the end: k stays n)
     const State* r = &schedule_->x[static_cast<std::size_t>(k)];
     return {k, r, caught_ ? nullptr : r};
   }
@@ -165,6 +172,9 @@ class ScheduleLaw {
   }
   double WithSignal(const LawPeriod&, double v) const noexcept { return v; }
   void Reset() noexcept {
+    if (first_) schedule_ = std::move(first_);  // (the schedule of construction again)
+    n_ = schedule_->samples();
+    origin_ = 0;
     period_ = 0;
     caught_ = false;
   }
@@ -173,14 +183,38 @@ class ScheduleLaw {
   bool caught() const noexcept { return caught_; }
   const State* upcoming() const noexcept {
     if (caught_) return nullptr;
-    return &schedule_->x[static_cast<std::size_t>(period_ < n_ ? period_ : n_)];
+    const std::int64_t local = period_ - origin_;
+    return &schedule_->x[static_cast<std::size_t>(local < n_ ? local : n_)];
+  }
+  /// The next Begin's period, counted from Reset.
+  std::int64_t period() const noexcept { return period_; }
+  /// The schedule in use and the period of its sample 0.
+  const TrackingSchedule& schedule() const noexcept { return *schedule_; }
+  std::int64_t origin() const noexcept { return origin_; }
+
+  /// From the next period on, `next` (sample 0 in period `origin`) instead
+  /// of the schedule in use, which is returned (null and `next` untouched
+  /// when refused: after the catch, or the next period not within `next`'s
+  /// samples, origin <= period < origin + samples). The first schedule is
+  /// kept for Reset.
+  std::shared_ptr<const TrackingSchedule> Switch(std::shared_ptr<const TrackingSchedule>& next,
+                                                 std::int64_t origin) noexcept {
+    if (caught_ || !next || period_ < origin || period_ - origin >= next->samples()) return {};
+    std::shared_ptr<const TrackingSchedule> old = std::move(schedule_);
+    schedule_ = std::move(next);
+    if (!first_) first_ = old;  // the one of construction, held for Reset
+    n_ = schedule_->samples();
+    origin_ = origin;
+    return old;
   }
 
  private:
   std::shared_ptr<const TrackingSchedule> schedule_;
+  std::shared_ptr<const TrackingSchedule> first_;  // after a Switch: the schedule of construction
   Gain K_;
   State x_ref_;
   std::int64_t n_;
+  std::int64_t origin_ = 0;
   std::int64_t period_ = 0;
   bool caught_ = false;
 };

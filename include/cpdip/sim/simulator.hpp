@@ -25,8 +25,10 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cpdip/control/controller.hpp"
@@ -79,6 +81,44 @@ struct ControllerSettings {
   std::optional<Rig> model_rig;
 };
 
+struct SimulationConfig;
+
+/// What plans a running swing-up again (swingup/replan.hpp's Replanner).
+/// Asked in period k with the controller's estimate of that period and the
+/// periods its answer will wait before it takes effect, it answers a
+/// schedule whose sample 0 is period k + latency (from the estimate
+/// predicted over the wait), or null (the schedule in use goes on). A
+/// real-time loop asks it off its own thread.
+class ScheduleSource {
+ public:
+  virtual ~ScheduleSource() = default;
+  /// A schedule from `estimate`, the controller's estimate in period `k`
+  /// (counted from the switch-on), its sample 0 in period k + latency;
+  /// null: none.
+  virtual std::shared_ptr<const TrackingSchedule> Plan(const State& estimate, std::int64_t k,
+                                                       std::int64_t latency) = 0;
+  /// Whether the last schedule Plan gave was switched to (a later plan is
+  /// warm from the one in use, and measured from its start).
+  virtual void Switched(bool switched) = 0;
+};
+
+/// A swing-up replanned while it runs (docs/swingup.md): every
+/// `interval_s` the source plans from the estimate of that period k, and
+/// the schedule takes effect in period k + latency / Ts, the planner's time
+/// modelled so (a real-time run switches in the same period, or not at all
+/// when its plan is late). Both whole numbers of periods; latency at least
+/// one period and at most the interval.
+struct Replanning {
+  double interval_s = 0.5;
+  double latency_s = 0.1;
+  /// makes each run's source (its own warm start) from the run's
+  /// configuration, once per run
+  std::function<std::unique_ptr<ScheduleSource>(const SimulationConfig&)> make;
+  /// interval and latency in periods of `period_s` (InputError unless whole
+  /// numbers of periods, 1 <= latency <= interval)
+  std::pair<std::int64_t, std::int64_t> InPeriods(double period_s) const;
+};
+
 struct SimulationConfig {
   Rig rig = DefaultRig();  ///< the plant's physics, sensors and drive
   ControllerSettings controller;
@@ -102,6 +142,8 @@ struct SimulationConfig {
   /// |x| beyond this: off the rail; absent: the rig's rail.half_travel
   std::optional<double> rail_limit_m;
   bool record = true;  ///< keep every sample
+  /// a swing-up replanned as it runs; absent: its one schedule throughout
+  std::optional<Replanning> replanning;
 };
 
 /// What each part of the loop is built from.
@@ -138,6 +180,10 @@ struct SimulationResult {
   /// a swing-up: the largest |x - x_plan| of the true state per coordinate
   /// over the periods that tracked the plan (absent without one)
   std::optional<State> tracking_error_max;
+  /// with replanning: the periods a replanned schedule took effect in, and
+  /// how many plans were asked for (a plan may be refused or infeasible)
+  std::vector<std::int64_t> schedule_switches;
+  int replans = 0;
   std::optional<double> trip_at_s;
   std::string trip_reason;  ///< ToString(TripReason), e.g. "angle_window"
   std::string trip_detail;  ///< Describe(trip)

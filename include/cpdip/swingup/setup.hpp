@@ -6,6 +6,7 @@
 
 #include <limits>
 #include <optional>
+#include <string_view>
 
 #include "cpdip/core/types.hpp"
 #include "cpdip/sim/simulator.hpp"
@@ -39,6 +40,17 @@ struct SwingupSpec {
   /// the full chain with Fig 7's noise shows (0.025 m, 0.02 rad, 0.6 rad/s)
   State tracking_bound = (State() << 0.15, 0.5, 0.5, 1.5, 6.0, 6.0).finished();
 
+  /// Replanning while the swing runs (docs/swingup.md): every
+  /// replan_interval_s from the estimate (0: never), taking effect
+  /// replan_latency_s later, over the horizon's policy: kRemaining, to the
+  /// first plan's end (no replan with less than min_horizon_s left), or
+  /// kFixed, duration_s from each estimate.
+  enum class Horizon { kRemaining, kFixed };
+  double replan_interval_s = 0.0;
+  double replan_latency_s = 0.1;
+  Horizon horizon = Horizon::kRemaining;
+  double min_horizon_s = 0.5;
+
   PlanRequest Request(const Rig& rig) const;  ///< the plan's request for `rig`
   TrackingWeights Weights() const;
 };
@@ -48,9 +60,17 @@ struct SwingupBuild {
   std::shared_ptr<const TrackingSchedule> schedule;
 };
 
+/// "remaining" or "fixed"; nullopt for anything else.
+std::optional<SwingupSpec::Horizon> ParseHorizon(std::string_view name);
+std::string_view ToString(SwingupSpec::Horizon horizon);
+
 /// Plans for `rig` and derives the schedule. Throws InputError when no plan
 /// exists within the rig's limits (saying so and naming `cpdip swingup plan`).
 SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec);
+
+/// Sets `config`'s schedule (and, with a replan interval, its replanning
+/// from that plan, for the controller's model rig) from a build.
+void UseSwingup(SimulationConfig& config, const SwingupSpec& spec, const SwingupBuild& build);
 
 /// Makes `config` a swing-up of its rig: the schedule, the start at the
 /// hanging rest, the duration T + settle, the supervisor's tracking bound;
