@@ -35,12 +35,14 @@ Rig LoadRigOption(const std::string& path);
 /// and gains made again for that rig (ReplaceRig: a plan is its rig's).
 void SetRigOption(Scenario& scenario, const std::string& path);
 
-/// The scenario of a file or a preset (fig6 when neither), with the
+/// The scenario of a file or a preset (fig6 when neither), on the rig of
+/// --params (a preset made for it: a swing-up planned once), with the
 /// --gain, --x0, --duration and --ideal overrides of `simulate` (empty or
 /// false: none); InputError naming the option otherwise.
 Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
-                         bool duration_given, bool ideal, const std::string& estimator = "");
+                         bool duration_given, bool ideal, const std::string& estimator = "",
+                         const std::string& params = "");
 /// --estimator filters|kalman|ekf on a command that runs the controller
 void AddEstimatorOption(CLI::App* command, std::string& estimator);
 

@@ -31,8 +31,8 @@ void WriteFile(const std::filesystem::path& path, const std::string& text) {
 
 void RunCodegenController(const CodegenOptions& o) {
   codegen::ValidatePrefix(o.name);
-  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator);
-  if (!o.params.empty()) SetRigOption(s, o.params);
+  Scenario s =
+      ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator, o.params);
   if (s.config.replanning) {
     throw InputError(fmt::format(
         "scenario {}: [swingup] replan_interval = {} s: a board cannot run the planner (IPOPT); "

@@ -70,8 +70,7 @@ using docs::ReachSetup;
 
 ReachSetup Prepare(const Common& o) {
   Scenario scenario =
-      ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal, o.estimator);
-  if (!o.params.empty()) SetRigOption(scenario, o.params);
+      ResolveScenario(o.scenario, o.preset, o.gain, "", 0.0, false, o.ideal, o.estimator, o.params);
   ReachSetup p = docs::PrepareReach(std::move(scenario), MakeCriterion(o),
                                     o.horizon_option && o.horizon_option->count() > 0);
   if (!o.out.empty() && ClusterRoot()) {

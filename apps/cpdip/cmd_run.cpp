@@ -63,11 +63,10 @@ struct RunOptions {
 
 void RunRun(const RunOptions& o, const CLI::App& app) {
   docs::RunRequest rq;
+  // the rig file's physics, sensors and drive under the scenario's gain
   rq.scenario = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                app.count("--duration") > 0, false, o.estimator);
+                                app.count("--duration") > 0, false, o.estimator, o.params);
   if (!o.params.empty()) {
-    // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(rq.scenario, o.params);
     rq.scenario.assumptions.push_back("rig: from --params " + o.params);
   }
   rq.plant = o.plant;
@@ -125,7 +124,12 @@ struct ServeOptions {
 };
 
 void RunServe(const ServeOptions& o) {
-  Scenario s = ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false);
+  // a plant needs the start, not the controller's plan: a preset's swing-up
+  // is not planned (a scenario file's is, as it is read)
+  Scenario s = o.scenario.empty()
+                   ? PresetScenario(o.preset.empty() ? "fig6" : o.preset, LoadRigOption(o.params),
+                                    /*plan=*/false)
+                   : ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false);
   if (!o.params.empty()) s.config.rig = LoadRigOption(o.params);
   ValidateSimulation(s.config);
   rt::PlantServerConfig cfg;

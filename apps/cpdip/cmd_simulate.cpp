@@ -22,12 +22,17 @@ namespace cpdip::cli {
 
 Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
-                         bool duration_given, bool ideal, const std::string& estimator) {
+                         bool duration_given, bool ideal, const std::string& estimator,
+                         const std::string& params) {
   if (!file.empty() && !preset.empty()) {
     throw InputError("give a scenario file or --preset, not both");
   }
-  Scenario s =
-      !file.empty() ? LoadScenarioFile(file) : PresetScenario(preset.empty() ? "fig6" : preset);
+  // a preset on --params' rig is made for it (a swing-up planned once)
+  Scenario s = !file.empty() ? LoadScenarioFile(file)
+               : params.empty()
+                   ? PresetScenario(preset.empty() ? "fig6" : preset)
+                   : PresetScenario(preset.empty() ? "fig6" : preset, LoadRigOption(params));
+  if (!file.empty() && !params.empty()) SetRigOption(s, params);
   ScenarioOverrides o;
   if (!gain.empty()) o.gain = Eigen::Map<const Gain>(ParseNumberList("--gain", gain, 6).data());
   if (!x0.empty()) o.x0 = Eigen::Map<const State>(ParseNumberList("--x0", x0, 6).data());
@@ -88,11 +93,10 @@ runlog::CycleRecord LiveRecord(const PeriodView& v) {
 }
 
 void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
+  // the rig file's physics, sensors and drive under the scenario's gain
   Scenario s = ResolveScenario(o.scenario, o.preset, o.gain, o.x0, o.duration_s,
-                               app.count("--duration") > 0, o.ideal, o.estimator);
+                               app.count("--duration") > 0, o.ideal, o.estimator, o.params);
   if (!o.params.empty()) {
-    // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(s, o.params);
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   s.config.record = !o.out.empty();
@@ -198,11 +202,10 @@ std::vector<double> Range(const std::string& option, const std::string& text) {
 
 void RunBatch(const BatchOptions& o, const CLI::App& app) {
   BatchRequest rq;
+  // the rig file's physics, sensors and drive under the scenario's gain
   rq.scenario = ResolveScenario(o.scenario, o.preset, "", "", o.duration_s,
-                                app.count("--duration") > 0, o.ideal, o.estimator);
+                                app.count("--duration") > 0, o.ideal, o.estimator, o.params);
   if (!o.params.empty()) {
-    // the rig file's physics, sensors and drive under the scenario's gain
-    SetRigOption(rq.scenario, o.params);
     rq.scenario.assumptions.push_back("rig: from --params " + o.params);
   }
   if (!o.gains.empty()) {

@@ -37,7 +37,8 @@ struct PlanOptions {
   swingup::SwingupSpec spec = CommandSpec();  // the options write into it
   // given on the command line (else a scenario's [swingup] says)
   CLI::Option *duration_opt = nullptr, *min_time_opt = nullptr, *intervals_opt = nullptr,
-              *rate_opt = nullptr, *speed_opt = nullptr, *margin_opt = nullptr;
+              *rate_opt = nullptr, *speed_opt = nullptr, *margin_opt = nullptr,
+              *headroom_opt = nullptr;
 };
 
 // inf (no limit) as null: JSON has no infinity
@@ -77,6 +78,14 @@ void RunPlan(const PlanOptions& o) {
     if (given(o.rate_opt)) spec.max_link_rate_rad_s = given_spec.max_link_rate_rad_s;
     if (given(o.speed_opt)) spec.max_cart_speed_m_s = given_spec.max_cart_speed_m_s;
     if (given(o.margin_opt)) spec.rail_margin_m = given_spec.rail_margin_m;
+    if (given(o.headroom_opt)) spec.voltage_headroom = given_spec.voltage_headroom;
+  }
+  if (!(spec.voltage_headroom > 0.0 && spec.voltage_headroom <= 1.0)) {
+    throw InputError(
+        fmt::format("--voltage-headroom {}: expected a fraction of the rig's max_voltage, "
+                    "0 < h <= 1 (1: the whole range; a scenario's swing-up leaves 0.2 to the "
+                    "feedback)",
+                    spec.voltage_headroom));
   }
   const swingup::PlanRequest request = spec.Request(rig);
   const swingup::Plan plan = swingup::PlanSwingUp(rig, request);
@@ -199,6 +208,10 @@ void AddSwingupCommand(CLI::App& app) {
                               "|xd| at most this, m/s (default inf: none)");
   o.margin_opt = p->add_option("--rail-margin", o.spec.rail_margin_m,
                                "keep |x| this far inside the rail's half travel, m (default 0.1)");
+  o.headroom_opt = p->add_option(
+      "--voltage-headroom", o.spec.voltage_headroom,
+      "the plan's |u| within this fraction of the rig's max_voltage, the rest left to the "
+      "feedback (default 1: the whole range; the swingup preset's 0.8)");
   p->add_flag("!--no-needed", o.needed,
               "when no plan exists, do not search for the limits that would make one");
   p->add_option("--out", o.out, "write the plan at the loop's 1 ms as CSV (docs/swingup.md)");

@@ -1123,9 +1123,11 @@ void RefreshDriveAssumption(Scenario& s) {
 }
 }  // namespace
 
-Scenario PresetScenario(const std::string& name) {
+Scenario PresetScenario(const std::string& name) { return PresetScenario(name, DefaultRig()); }
+
+Scenario PresetScenario(const std::string& name, const Rig& rig, bool plan) {
   Scenario s;
-  s.config = Preset(name);
+  s.config = Preset(name, rig, plan);
   s.name = name;
   s.preset = name;
   s.assumptions = PresetAssumptions(name);

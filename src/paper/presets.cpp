@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <numbers>
+
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/paper/paper.hpp"
@@ -12,8 +14,11 @@ std::vector<std::string> PresetNames() {
   return {"fig3", "fig6", "fig7", "fig7-literal", "fig8", "swingup"};
 }
 
-SimulationConfig Preset(const std::string& name) {
+SimulationConfig Preset(const std::string& name) { return Preset(name, DefaultRig()); }
+
+SimulationConfig Preset(const std::string& name, const Rig& rig, bool plan) {
   SimulationConfig c;
+  c.rig = rig;
   c.controller.K = paper::Eq31Gain();
   // the operator lifts the links by hand: a small offset at switch-on
   c.x0 << 0.0, 0.02, -0.02, 0.0, 0.0, 0.0;
@@ -36,7 +41,11 @@ SimulationConfig Preset(const std::string& name) {
     // rig's chain with Fig 7's noise, caught by eq 31's gain
     c.noise_variance << paper::kFig7CartNoiseVarianceRead, paper::kFig7LinkNoiseVariance,
         paper::kFig7LinkNoiseVariance;
-    swingup::ApplySwingup(c, swingup::SwingupSpec{});
+    if (plan) {
+      swingup::ApplySwingup(c, swingup::SwingupSpec{});
+    } else {
+      c.x0 << 0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0;  // (the plan's start)
+    }
   } else if (name == "fig8") {
     c.controller.test_signal.impulse_amplitude_v = paper::kFig8ImpulseV;
     c.controller.test_signal.impulse_period_s = paper::kFig8ImpulsePeriodS;

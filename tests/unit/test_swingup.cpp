@@ -18,6 +18,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/rig_file.hpp"
+#include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/dopri.hpp"
 #include "cpdip/paper/paper.hpp"
@@ -596,13 +597,48 @@ TEST(CliSwingup, BadOptionsExitTwo) {
   for (const std::string args :
        {"--duration -1", "--duration 1e9", "--duration 3 --min-time", "--from up", "--intervals 3",
         "--max-link-rate -1", "--max-link-rate nan", "--max-cart-speed 0", "--rail-margin 0.6",
-        "--params /nonexistent/rig.toml", "a.toml --params b.toml", "--bogus", "--duration"}) {
+        "--params /nonexistent/rig.toml", "a.toml --params b.toml", "--bogus", "--duration",
+        "--voltage-headroom 0", "--voltage-headroom 1.5", "--voltage-headroom nan"}) {
     const testing::Result r = testing::RunCli("swingup plan --no-needed " + args);
     EXPECT_EQ(r.code, 2) << args << "\n" << r.out << r.err;
     EXPECT_FALSE(r.err.empty()) << args;
   }
   EXPECT_EQ(testing::RunCli("swingup").code, 2);
   EXPECT_EQ(testing::RunCli("swingup nothing").code, 2);
+  EXPECT_NE(testing::RunCli("swingup plan --voltage-headroom 1.5").err.find("--voltage-headroom"),
+            std::string::npos);
+}
+
+// --voltage-headroom: the plan within that fraction of the rig's 10 V (the
+// preset's 0.8 for 4 s), the limit reported as such
+TEST(CliSwingup, TheVoltageHeadroomBoundsThePlan) {
+  const testing::Result r =
+      testing::RunCli("swingup plan --duration 4 --voltage-headroom 0.8 --no-needed --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_EQ(j["limits"]["max_voltage_v"].get<double>(), 0.8 * 10.0);
+  // IPOPT's bound met to its tolerance, 1e-9 relative
+  EXPECT_LE(j["max_abs_u_v"].get<double>(), 8.0 * (1.0 + 1e-9));
+}
+
+// A preset on a rig file is made for it once: the same swing-up as the
+// preset on the built-in rig with its rig replaced (and planned again); a
+// plant's preset has the swing-up's start without the plan
+TEST(SwingupSetup, APresetOnARigIsThePresetWithItsRigReplaced) {
+  const Rig strong = LoadRigFile(std::filesystem::path(CPDIP_SOURCE_DIR) / "rigs" / "swingup.toml");
+  Scenario replaced = PresetScenario("swingup");
+  ReplaceRig(replaced, strong);
+  const Scenario made = PresetScenario("swingup", strong);
+  ASSERT_TRUE(made.config.controller.tracking);
+  EXPECT_EQ(made.config.controller.tracking->x, replaced.config.controller.tracking->x);
+  EXPECT_EQ(made.config.controller.tracking->u, replaced.config.controller.tracking->u);
+  EXPECT_EQ(made.assumptions, replaced.assumptions);
+  EXPECT_EQ(made.config.x0, replaced.config.x0);
+  EXPECT_EQ(made.config.duration_s, replaced.config.duration_s);
+  const SimulationConfig plant = Preset("swingup", strong, /*plan=*/false);
+  EXPECT_FALSE(plant.controller.tracking);
+  EXPECT_EQ(plant.x0, made.config.x0);
 }
 
 // `cpdip simulate --preset swingup` on the built-in rig and on

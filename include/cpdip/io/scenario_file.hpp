@@ -63,6 +63,9 @@ struct Scenario {
 
 /// The built-in preset as a Scenario (config, name, assumptions).
 Scenario PresetScenario(const std::string& name);
+/// The preset on `rig` (ReplaceRig's result without planning for the
+/// built-in rig first).
+Scenario PresetScenario(const std::string& name, const Rig& rig, bool plan = true);
 
 /// A new rig for a scenario (`--params`): a swing-up's plan and gains are
 /// made again for it with the scenario's spec (a plan is its rig's).

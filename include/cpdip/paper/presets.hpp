@@ -15,6 +15,10 @@ namespace cpdip {
 std::vector<std::string> PresetNames();
 /// The preset's configuration; InputError naming the presets otherwise.
 SimulationConfig Preset(const std::string& name);
+/// The preset on `rig` (its physics, sensors and drive under the preset's
+/// gain; the swing-up planned once, for it). `plan` false: the swing-up's
+/// start without its plan (what a plant needs, `cpdip plant serve`).
+SimulationConfig Preset(const std::string& name, const Rig& rig, bool plan = true);
 /// Each preset's assumptions, printed with its results (the drive's line
 /// for the built-in rig; PresetScenario and ReplaceRig state the one a
 /// scenario runs, DriveAssumption).
