@@ -93,8 +93,9 @@
       joined.push(new Array(n).fill(opts.band[1] * opts.scale));
       joined.push(new Array(n).fill(opts.band[0] * opts.scale));
       const hi = series.length;
-      series.push({ label: 'paper, measured (max)', stroke: '#999', width: 1, dash: [4, 4] });
-      series.push({ label: 'paper, measured (min)', stroke: '#999', width: 1, dash: [4, 4] });
+      const [upper, lower] = opts.bandLabels || ['band (max)', 'band (min)'];
+      series.push({ label: upper, stroke: '#999', width: 1, dash: [4, 4] });
+      series.push({ label: lower, stroke: '#999', width: 1, dash: [4, 4] });
       bands.push({ series: [hi, hi + 1], fill: 'rgba(120,120,120,0.15)' });
     }
     const chart = new uPlot(
@@ -443,6 +444,7 @@
           yLabel: `${col} (${d.unit})`,
           scale: d.scale,
           band,
+          bandLabels: g.band_labels,
           sync: g.id,
           caption: band ? (g.band_caption || 'grey band: the range the paper measured on the rig') : null,
           runs: g.runs.map((r) => ({ label: r.label, csv: r.csv, column: col, t: r.series.t, y: r.series[col] })),

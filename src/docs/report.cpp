@@ -149,12 +149,15 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
           {"x", {paper::kFig6CartMm.min * 1e-3, paper::kFig6CartMm.max * 1e-3}},
           {"th1", {paper::kFig6Th1Deg.min * kRadPerDeg, paper::kFig6Th1Deg.max * kRadPerDeg}},
           {"th2", {paper::kFig6Th2Deg.min * kRadPerDeg, paper::kFig6Th2Deg.max * kRadPerDeg}}};
+      jg["band_labels"] = {"paper, measured (max)", "paper, measured (min)"};
     }
     if (std::string(g.id) == "swingup") {
       // the cart's travel against the rail
       jg["bands"] = {{"x", {-rig.rail.half_travel_m, rig.rail.half_travel_m}}};
       jg["band_caption"] =
           "grey band: the rail's travel (rail.half_travel); the plan keeps 0.1 m inside it";
+      // (the paper has no swing-up: nothing of it in the legend)
+      jg["band_labels"] = {"rail's end (+)", "rail's end (-)"};
     }
     jg["runs"] = nlohmann::json::array();
     for (std::size_t i = 0; i < runs.size(); ++i) {

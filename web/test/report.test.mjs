@@ -134,6 +134,14 @@ const other = await tab.evaluate(() => ({ ...window.cpdipReport.animation }));
 check(other.frame === 0 && other.run !== moved.run, `another trajectory chosen: ${other.run}`);
 check(consoleErrors.length === 0, `still no console error after the animation (${consoleErrors.join('; ')})`);
 
+// the bands' legends: the paper's measured range where it has one (Fig 6),
+// the rail's ends on the swing-up (the paper has no swing-up)
+const legends = await tab.evaluate(() => Object.fromEntries(Object.entries(window.cpdipReport.figures)
+  .filter(([, f]) => f.kind === 'time').map(([id, f]) => [id, f.chart.series.map((s) => s.label)])));
+check(legends['fig6-x'].includes('paper, measured (max)'), `fig6's band: ${legends['fig6-x'].join(', ')}`);
+check(!legends['swingup-x'].some((l) => l.includes('paper')) && legends['swingup-x'].includes("rail's end (+)"),
+  `the swing-up's band: ${legends['swingup-x'].join(', ')}`);
+
 // 6. data read back equals the CSV after the documented decimation
 const sources = await tab.evaluate(() => {
   const out = [];
