@@ -1404,7 +1404,11 @@ TEST(CliRun, BadInputIsRefusedWithTheOptionAndTheValue) {
       {{"plant", "serve", "--watchdog", "0"}, "watchdog 0 periods"},
       {{"rt-check", "--seconds", "0.1"}, "--seconds 0.1: expected 0.5 to 3600"},
       {{"log", "check", "/nonexistent.log"}, "cannot read"},
+      // a replanned swing-up runs in simulation only, so far
+      {{"run", Temp("cpdip_rt_replan.toml").string()}, "replanning runs in `simulate` only"},
   };
+  std::ofstream(Temp("cpdip_rt_replan.toml"))
+      << "preset = \"swingup\"\n[swingup]\nreplan_interval = 0.5\n";
   for (const auto& c : cases) {
     const Ran r = RunCli(c.args);
     std::string line;
