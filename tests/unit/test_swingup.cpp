@@ -739,34 +739,35 @@ TEST(SwingupReplan, AScheduleStartsAtThePredictedEstimateAndEndsUpright) {
 
 // The switch takes effect in period k + latency / Ts of a replan at k =
 // m * interval / Ts, or not at all (a plan IPOPT finds infeasible, or with
-// less than the minimum horizon left: none after 3.5 s of the 4 s plan);
+// less than the minimum horizon left);
 // the ideal loop replanned from the exact state ends upright
 TEST(SwingupReplan, TheSwitchIsInThePeriodOfTheLatency) {
-  for (const double latency : {0.1, 0.25}) {
-    SimulationConfig c = Preset("swingup");
-    swingup::SwingupSpec spec;
-    spec.replan_interval_s = 0.5;
-    spec.replan_latency_s = latency;
-    swingup::ApplySwingup(c, spec);
-    c.ideal = true;
-    c.record = false;
-    const SimulationResult r = Simulate(c);
-    ASSERT_FALSE(r.fell) << r.fell_reason;
-    const std::int64_t wait = std::lround(latency * 1000);
-    std::int64_t last = 0;
-    for (const std::int64_t at : r.schedule_switches) {
-      EXPECT_EQ((at - wait) % 500, 0) << "a switch in period " << at << ", latency " << latency;
-      EXPECT_GT(at, last);
-      last = at;
-      EXPECT_GE(4.0 - static_cast<double>(at) * 1e-3, spec.min_horizon_s);
-    }
-    // asked at 0.5, 1, ..., 3.5 s (the plan tracked to its end); most take
-    EXPECT_EQ(r.replans, 7);
-    EXPECT_GE(r.schedule_switches.size(), 4u);
-    // the catch's criterion at T + 5 s, as the tracking's ideal loop
-    EXPECT_LT(std::abs(r.final_state[1]), 1e-6);
-    EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1e-6);
+  // 0.25 s, not the default 0.1 (one plan costs 4 s under ASan: one run)
+  const double latency = 0.25;
+  SimulationConfig c = Preset("swingup");
+  swingup::SwingupSpec spec;
+  spec.replan_interval_s = 0.75;
+  spec.replan_latency_s = latency;
+  swingup::ApplySwingup(c, spec);
+  c.ideal = true;
+  c.record = false;
+  const SimulationResult r = Simulate(c);
+  ASSERT_FALSE(r.fell) << r.fell_reason;
+  const std::int64_t wait = std::lround(latency * 1000);
+  std::int64_t last = 0;
+  for (const std::int64_t at : r.schedule_switches) {
+    EXPECT_EQ((at - wait) % 750, 0) << "a switch in period " << at << ", latency " << latency;
+    EXPECT_GT(at, last);
+    last = at;
+    EXPECT_GE(4.0 - static_cast<double>(at) * 1e-3, spec.min_horizon_s);
   }
+  // asked at 0.75, 1.5, 2.25, 3 and 3.75 s (the plan tracked to its end),
+  // the last with nothing left; most of the four others take
+  EXPECT_EQ(r.replans, 5);
+  EXPECT_GE(r.schedule_switches.size(), 3u);
+  // the catch's criterion at T + 5 s, as the tracking's ideal loop
+  EXPECT_LT(std::abs(r.final_state[1]), 1e-6);
+  EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1e-6);
 }
 
 // Shift is linearity: a filter fed e and shifted by an affine a + s (t -
@@ -806,7 +807,7 @@ TEST(SwingupReplan, ASwitchOutsideItsScheduleIsRefused) {
   swing.Reset(m);
   for (int j = 0; j < 10; ++j) swing.Step(m);
   EXPECT_EQ(swing.period(), 10);
-  std::shared_ptr<const TrackingSchedule> next = PresetBuild().schedule;
+  std::shared_ptr<const TrackingSchedule> next = p.tracking;       // (one plan: the preset's)
   EXPECT_FALSE(swing.SwitchSchedule(next, 11));                    // starts after the next period
   EXPECT_FALSE(swing.SwitchSchedule(next, 10 - next->samples()));  // ended before it
   EXPECT_TRUE(next);                                               // (kept)
@@ -815,11 +816,11 @@ TEST(SwingupReplan, ASwitchOutsideItsScheduleIsRefused) {
   ASSERT_NE(before, nullptr);
   EXPECT_TRUE(swing.SwitchSchedule(next, 5));
   EXPECT_FALSE(next);  // (taken)
-  EXPECT_EQ(*swing.upcoming(), PresetBuild().schedule->x[5]);
+  EXPECT_EQ(*swing.upcoming(), p.tracking->x[5]);
   ControllerParams stationary = p;
   stationary.tracking.reset();
   Controller still(stationary);
-  std::shared_ptr<const TrackingSchedule> offered = PresetBuild().schedule;
+  std::shared_ptr<const TrackingSchedule> offered = p.tracking;
   EXPECT_FALSE(still.SwitchSchedule(offered, 0));
   EXPECT_EQ(still.period(), -1);
 }
