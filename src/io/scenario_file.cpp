@@ -136,7 +136,7 @@ ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::stri
 
 constexpr std::array<std::string_view, 2> kEstimators = {"filters", "tracking-error"};
 constexpr std::array<std::string_view, 1> kFrom = {"down"};
-constexpr std::array<std::string_view, 2> kHorizons = {"fixed", "remaining"};
+constexpr std::array<std::string_view, 1> kHorizons = {"remaining"};
 constexpr std::array<std::string_view, 3> kEstimatorKinds = {"ekf", "filters", "kalman"};
 
 std::vector<ScenarioField> MakeSchema() {
@@ -798,8 +798,8 @@ std::vector<ScenarioField> MakeSchema() {
       0.0, true, 1e4));
   {
     ScenarioField f = Field("swingup", "horizon", "",
-                            "a replan's horizon: \"remaining\" (to the first plan's end) or "
-                            "\"fixed\" (duration from each estimate)",
+                            "a replan's horizon: \"remaining\" (to the first plan's end), so "
+                            "far the only policy",
                             Kind::kChoice);
     f.choices = kHorizons;
     f.unset = "no swing-up";

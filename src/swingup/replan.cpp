@@ -55,7 +55,7 @@ std::shared_ptr<const TrackingSchedule> Replanner::Plan(const State& estimate, s
   r.min_time = false;
   r.start = from;
   r.warm_offset_s = offset;
-  r.duration_s = spec_.horizon == SwingupSpec::Horizon::kRemaining ? left : first_duration_s_;
+  r.duration_s = left;  // (Horizon::kRemaining, the one policy)
   // the first plan's density of intervals (a shorter plan, fewer: faster)
   r.intervals =
       std::max(10, static_cast<int>(std::ceil(spec_.intervals * r.duration_s / first_duration_s_)));

@@ -62,12 +62,12 @@ SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
 
 std::optional<SwingupSpec::Horizon> ParseHorizon(std::string_view name) {
   if (name == "remaining") return SwingupSpec::Horizon::kRemaining;
-  if (name == "fixed") return SwingupSpec::Horizon::kFixed;
   return std::nullopt;
 }
 
 std::string_view ToString(SwingupSpec::Horizon h) {
-  return h == SwingupSpec::Horizon::kRemaining ? "remaining" : "fixed";
+  (void)h;  // (one policy so far)
+  return "remaining";
 }
 
 void UseSwingup(SimulationConfig& c, const SwingupSpec& spec, const SwingupBuild& b) {

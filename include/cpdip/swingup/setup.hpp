@@ -43,9 +43,10 @@ struct SwingupSpec {
   /// Replanning while the swing runs (docs/swingup.md): every
   /// replan_interval_s from the estimate (0: never), taking effect
   /// replan_latency_s later, over the horizon's policy: kRemaining, to the
-  /// first plan's end (no replan with less than min_horizon_s left), or
-  /// kFixed, duration_s from each estimate.
-  enum class Horizon { kRemaining, kFixed };
+  /// first plan's end (no replan with less than min_horizon_s left). (A
+  /// receding horizon waits for the early catch: its plan's end, where the
+  /// catch now comes, would never arrive.)
+  enum class Horizon { kRemaining };
   double replan_interval_s = 0.0;
   double replan_latency_s = 0.1;
   Horizon horizon = Horizon::kRemaining;
@@ -60,7 +61,7 @@ struct SwingupBuild {
   std::shared_ptr<const TrackingSchedule> schedule;
 };
 
-/// "remaining" or "fixed"; nullopt for anything else.
+/// "remaining"; nullopt for anything else.
 std::optional<SwingupSpec::Horizon> ParseHorizon(std::string_view name);
 std::string_view ToString(SwingupSpec::Horizon horizon);
 
