@@ -308,14 +308,12 @@ void Controller::Skip(std::int64_t periods) noexcept {
 std::shared_ptr<const TrackingSchedule> Controller::SwitchSchedule(
     std::shared_ptr<const TrackingSchedule>& next, std::int64_t origin) noexcept {
   ScheduleLaw* law = std::get_if<ScheduleLaw>(&law_);
-  if (law == nullptr || law->caught() || !next) return {};
-  const std::int64_t local = law->period() - origin;
-  if (local < 0 || local >= next->samples()) return {};
-  // the next period's reference before and after (as upcoming() gives it)
+  if (law == nullptr || law->upcoming() == nullptr) return {};  // (none, or caught)
+  // the next period's reference before and after the switch (the law refuses
+  // one outside `next`)
   const State from = *law->upcoming();
-  const State& to = next->x[static_cast<std::size_t>(local)];
   std::shared_ptr<const TrackingSchedule> old = law->Switch(next, origin);
-  std::visit([&](auto& e) { e.Rebase(from, to); }, estimator_);
+  if (old) std::visit([&](auto& e) { e.Rebase(from, *law->upcoming()); }, estimator_);
   return old;
 }
 

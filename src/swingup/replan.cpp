@@ -15,7 +15,11 @@ namespace cpdip::swingup {
 Replanner::Replanner(const Rig& rig, const SwingupSpec& spec,
                      std::shared_ptr<const swingup::Plan> first,
                      std::shared_ptr<const TrackingSchedule> schedule)
-    : rig_(rig), spec_(spec), in_use_(std::move(first)), in_use_schedule_(std::move(schedule)) {
+    : rig_(rig),
+      model_(DriveModel::Of(EulerLagrangeModel(rig))),
+      spec_(spec),
+      in_use_(std::move(first)),
+      in_use_schedule_(std::move(schedule)) {
   if (!in_use_ || !in_use_->feasible || !in_use_schedule_) {
     throw InputError("swing-up replanning: the first plan is not feasible: nothing to replan");
   }
@@ -24,7 +28,6 @@ Replanner::Replanner(const Rig& rig, const SwingupSpec& spec,
 }
 
 State Replanner::Predict(const State& x0, std::int64_t k, std::int64_t periods) const {
-  const DriveModel model = DriveModel::Of(EulerLagrangeModel(rig_));
   const TrackingSchedule& s = *in_use_schedule_;
   const double u_max = rig_.actuator.max_voltage_v;
   constexpr int kSubsteps = 4;
@@ -35,7 +38,7 @@ State Replanner::Predict(const State& x0, std::int64_t k, std::int64_t periods) 
     if (i < 0 || i >= s.samples()) break;  // (past the schedule: held)
     const auto n = static_cast<std::size_t>(i);
     const double u = std::clamp(s.u[n] - s.K[n].dot(x - s.x[n]), -u_max, u_max);
-    const auto f = [&](const State& y) { return State(model.Derivative<double>(y, u)); };
+    const auto f = [&](const State& y) { return State(model_.Derivative<double>(y, u)); };
     for (int m = 0; m < kSubsteps; ++m) x = Rk4Step(f, x, h);
   }
   return x;

@@ -188,9 +188,6 @@ class ScheduleLaw {
   }
   /// The next Begin's period, counted from Reset.
   std::int64_t period() const noexcept { return period_; }
-  /// The schedule in use and the period of its sample 0.
-  const TrackingSchedule& schedule() const noexcept { return *schedule_; }
-  std::int64_t origin() const noexcept { return origin_; }
 
   /// From the next period on, `next` (sample 0 in period `origin`) instead
   /// of the schedule in use, which is returned (null and `next` untouched

@@ -12,6 +12,7 @@
 
 #include "cpdip/model/rig.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "cpdip/swingup/dynamics.hpp"
 #include "cpdip/swingup/plan.hpp"
 #include "cpdip/swingup/setup.hpp"
 
@@ -41,14 +42,9 @@ class Replanner final : public ScheduleSource {
   /// predicted: there the state is held).
   State Predict(const State& x, std::int64_t k, std::int64_t periods) const;
 
-  /// The plan tracked now (the last one switched to) and its sample 0's period.
-  const swingup::Plan& in_use() const { return *in_use_; }
-  std::int64_t in_use_origin() const { return in_use_origin_; }
-  /// The last plan made (switched to or not); null when the last Plan gave none.
-  const swingup::Plan* last() const { return last_.get(); }
-
  private:
   Rig rig_;
+  DriveModel model_;  // the planner's model of rig_, for the prediction
   SwingupSpec spec_;
   double period_s_ = 1e-3, first_duration_s_ = 0.0;
   std::shared_ptr<const swingup::Plan> in_use_, last_;
