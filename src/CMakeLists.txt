@@ -43,6 +43,7 @@ add_library(cpdip
   runtime/realtime.cpp
   runtime/udp.cpp
   runtime/runner.cpp
+  runtime/planner_thread.cpp
   runtime/plant_server.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp

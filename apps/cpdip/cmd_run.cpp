@@ -69,12 +69,6 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   if (!o.params.empty()) {
     rq.scenario.assumptions.push_back("rig: from --params " + o.params);
   }
-  if (rq.scenario.config.replanning) {
-    throw InputError(fmt::format(
-        "scenario {}: [swingup] replan_interval = {} s: replanning runs in `simulate` only so far "
-        "(not in real time); replan_interval = 0 runs the fixed plan",
-        rq.scenario.name, rq.scenario.config.replanning->interval_s));
-  }
   rq.plant = o.plant;
   rq.log = o.log;
   rq.arm = o.arm;

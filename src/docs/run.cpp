@@ -6,6 +6,7 @@
 #include <ctime>
 #include <memory>
 #include <optional>
+#include <tuple>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
@@ -87,14 +88,35 @@ rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
   cfg.limits = EffectiveSupervisorLimits(c);
   cfg.duration_s = c.duration_s;
   rt::SetPrediction(cfg, c.rig);
+  if (c.replanning) {
+    std::tie(cfg.replan_every, cfg.replan_latency) = c.replanning->InPeriods(c.controller.period_s);
+    if (c.replanning->make) cfg.replanner = c.replanning->make(c);
+  }
   return cfg;
 }
 
 namespace {
 
-nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
-                       const runlog::Writer* log, const std::string& plant,
-                       const std::string& arm) {
+// a replanned swing-up's plans (simulate's "replanning", with what became
+// of each in real time); null without replanning
+nlohmann::json ReplansJson(const rt::RunnerConfig& cfg, const rt::RunnerResult::Replans& r) {
+  if (!cfg.replanner) return nullptr;
+  const double ts = cfg.controller.period_s;
+  std::vector<double> at;
+  for (const std::int64_t k : r.switched_at) at.push_back(static_cast<double>(k) * ts);
+  return {{"interval_s", static_cast<double>(cfg.replan_every) * ts},
+          {"latency_s", static_cast<double>(cfg.replan_latency) * ts},
+          {"asked", r.asked},
+          {"switched_at_s", at},
+          {"late", r.late},
+          {"refused", r.refused},
+          {"no_plan", r.no_plan},
+          {"busy", r.busy}};
+}
+
+nlohmann::json RunJson(const rt::RunnerConfig& cfg, const rt::RunnerResult& r,
+                       const rt::RealtimeStatus& rts, const runlog::Writer* log,
+                       const std::string& plant, const std::string& arm) {
   nlohmann::json j;
   j["cycles"] = r.cycles;
   j["executed"] = r.executed;
@@ -132,6 +154,7 @@ nlohmann::json RunJson(const rt::RunnerResult& r, const rt::RealtimeStatus& rts,
     const State& xe = r.last_estimate;
     j["swingup"] = {
         {"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
+        {"replanning", ReplansJson(cfg, r.replans)},
         {"tracking_error_max", StateJson(*r.tracking_error_max)},
         {"final_estimate",
          {{"x_m", xe[0]},
@@ -209,6 +232,7 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
     if (c != rts.cpu) writer_cpus.push_back(c);
   }
   if (pin) pin(writer_cpus);
+  cfg.helper_cpus = writer_cpus;  // the planner too, off the loop's core
   std::unique_ptr<runlog::Writer> log;
   if (!rq.log.empty()) {
     nlohmann::json h;
@@ -238,7 +262,7 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
   RunOutcome out;
   rt::RunLoop(cfg, *plant, log.get(), stop, out.result, tap);
   if (log) log->Close();
-  out.doc = RunJson(out.result, rts, log.get(), rq.plant, arm);
+  out.doc = RunJson(cfg, out.result, rts, log.get(), rq.plant, arm);
   return out;
 }
 
@@ -295,6 +319,15 @@ std::string RunText(const nlohmann::json& j) {
         e["x_m"].get<double>(), e["th1_rad"].get<double>(), e["th2_rad"].get<double>(),
         f["x_m"].get<double>(), f["th1_deg"].get<double>(), f["th12_deg"].get<double>(),
         w["balanced"].get<bool>() ? "balanced" : "NOT balanced");
+    if (const auto& p = w["replanning"]; !p.is_null()) {
+      out += fmt::format(
+          "  replanned every {} s from the estimate, each due {} s later: {} of {} plans switched "
+          "to ({} late, {} refused, {} without a plan; {} not asked, the planner busy)\n",
+          p["interval_s"].get<double>(), p["latency_s"].get<double>(), p["switched_at_s"].size(),
+          p["asked"].get<std::uint64_t>(), p["late"].get<std::uint64_t>(),
+          p["refused"].get<std::uint64_t>(), p["no_plan"].get<std::uint64_t>(),
+          p["busy"].get<std::uint64_t>());
+    }
   }
   const auto& rt = j["realtime"];
   out += fmt::format("  real time: SCHED_FIFO {}, memory locked {}, cpu {}\n",

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <pthread.h>
-#include <sched.h>
 #include <unistd.h>
 
 #include <boost/crc.hpp>
@@ -18,6 +17,7 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/loop/supervisor.hpp"
+#include "cpdip/runtime/realtime.hpp"
 #include "wire.hpp"
 
 namespace cpdip::runlog {
@@ -159,28 +159,14 @@ Writer::Writer(const std::filesystem::path& path, const std::string& header_json
     fd_ = -1;
     throw InputError(fmt::format("--log {}: cannot write: {}", path.string(), why));
   }
-  // an ordinary thread from its first instruction: SCHED_OTHER, on `cpus`,
-  // whatever the starting thread's policy and core (the loop's, perhaps)
-  pthread_attr_t attr;
-  pthread_attr_init(&attr);
-  pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
-  pthread_attr_setschedpolicy(&attr, SCHED_OTHER);
-  sched_param none{};
-  pthread_attr_setschedparam(&attr, &none);
-  if (!cpus_.empty()) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    for (int c : cpus_) CPU_SET(c, &set);
-    pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
-  }
-  const int e = pthread_create(
-      &thread_, &attr,
+  // an ordinary thread whatever the starting thread's policy and core
+  const int e = rt::StartOrdinaryThread(
+      thread_, cpus_,
       [](void* self) -> void* {
         static_cast<Writer*>(self)->Run();
         return nullptr;
       },
       this);
-  pthread_attr_destroy(&attr);
   if (e != 0) {
     ::close(fd_);
     fd_ = -1;

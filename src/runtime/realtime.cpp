@@ -39,6 +39,25 @@ std::vector<int> AllowedCpus() {
   return cpus;
 }
 
+int StartOrdinaryThread(pthread_t& thread, const std::vector<int>& cpus, void* (*run)(void*),
+                        void* arg) noexcept {
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+  pthread_attr_setschedpolicy(&attr, SCHED_OTHER);
+  sched_param none{};
+  pthread_attr_setschedparam(&attr, &none);
+  if (!cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : cpus) CPU_SET(c, &set);
+    pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+  }
+  const int e = pthread_create(&thread, &attr, run, arg);
+  pthread_attr_destroy(&attr);
+  return e;
+}
+
 namespace {
 // touches a stack region now so that the loop never page-faults on it
 [[gnu::noinline]] void PrefaultStack() {

@@ -12,6 +12,7 @@
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/linear_response.hpp"
 #include "cpdip/plant/actuator.hpp"
+#include "cpdip/runtime/planner_thread.hpp"
 
 namespace cpdip::rt {
 
@@ -55,6 +56,16 @@ void RunnerConfig::Validate() const {
   if (!predict_A.allFinite() || !predict_B.allFinite()) {
     throw InputError("the prediction model is not finite");
   }
+  if (replanner) {
+    if (controller.tracking == nullptr) {
+      throw InputError("replanning: only a swing-up (a tracked schedule) is replanned");
+    }
+    if (!(replan_every >= 1 && replan_latency >= 1 && replan_latency <= replan_every)) {
+      throw InputError(
+          fmt::format("replanning every {} periods, latency {}: expected 1 <= latency <= interval",
+                      replan_every, replan_latency));
+    }
+  }
 }
 
 void SetPrediction(RunnerConfig& config, const Rig& rig) {
@@ -64,6 +75,30 @@ void SetPrediction(RunnerConfig& config, const Rig& rig) {
   config.predict_A = m.Ad;
   config.predict_B = m.Bd;
 }
+
+namespace {
+
+void Replanned(PlannerThread::Outcome o, std::int64_t due, RunnerResult::Replans& r) noexcept {
+  switch (o) {
+    case PlannerThread::Outcome::kSwitched:
+      ++r.switched;
+      if (r.switched_at.size() < r.switched_at.capacity()) r.switched_at.push_back(due);
+      break;
+    case PlannerThread::Outcome::kRefused:
+      ++r.refused;
+      break;
+    case PlannerThread::Outcome::kLate:
+      ++r.late;
+      break;
+    case PlannerThread::Outcome::kNoPlan:
+      ++r.no_plan;
+      break;
+    case PlannerThread::Outcome::kNone:
+      break;
+  }
+}
+
+}  // namespace
 
 void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
              const std::atomic<bool>* stop, RunnerResult& r, CycleTap* tap) {
@@ -81,6 +116,14 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   };
 
   // the first deadline a few periods ahead, so that the set-up is behind us
+  // a replanned swing-up: its planner's thread, and room for every switch
+  std::unique_ptr<PlannerThread> planner;
+  if (cfg.replanner) {
+    planner = std::make_unique<PlannerThread>(cfg.replanner, cfg.replan_latency, cfg.helper_cpus);
+    r.replans.switched_at.reserve(
+        static_cast<std::size_t>(periods / static_cast<std::uint64_t>(cfg.replan_every) + 1));
+  }
+
   const std::int64_t t0 = NowNs() + 5 * period_ns;
   plant.Begin(t0);
   if (cfg.arm == ArmMode::kImmediate) {
@@ -125,6 +168,16 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     const bool fresh = plant.fresh();
     const bool live = supervisor.state() == SupervisorState::kArmed ||
                       supervisor.state() == SupervisorState::kRunning;
+    // a replanned schedule due in this period: switched to if ready
+    if (planner && planner->in_flight()) {
+      const std::int64_t due = planner->due();
+      const PlannerThread::Outcome o = planner->Poll(controller);
+      if (o != PlannerThread::Outcome::kNone) {
+        Replanned(o, due, r.replans);
+        push(runlog::EventRecord{k, now_s, runlog::EventKind::kReplan,
+                                 static_cast<std::uint16_t>(o), static_cast<double>(due)});
+      }
+    }
     ControllerOutput out;
     bool predicted = false;
     if (fresh) {
@@ -196,6 +249,18 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
 
     if (tracking && !r.caught_at_s && controller.caught()) r.caught_at_s = now_s;
     double u = started ? supervisor.Update(m, out, now_s) : 0.0;
+    // a plan from this period's estimate, every replan_every periods of the swing
+    if (planner && started && !controller.caught() &&
+        supervisor.state() == SupervisorState::kRunning) {
+      const std::int64_t p = controller.period() - 1;  // the period just stepped
+      if (p > 0 && p % cfg.replan_every == 0) {
+        if (planner->Ask(out.estimate, p)) {
+          ++r.replans.asked;
+        } else {
+          ++r.replans.busy;
+        }
+      }
+    }
     if (stopping || supervisor.tripped()) u = 0.0;
     plant.SetArmed(!stopping && (supervisor.state() == SupervisorState::kArmed ||
                                  supervisor.state() == SupervisorState::kRunning));

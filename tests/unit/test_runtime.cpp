@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -41,6 +42,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/runtime/log.hpp"
+#include "cpdip/runtime/planner_thread.hpp"
 #include "cpdip/runtime/plant_server.hpp"
 #include "cpdip/runtime/protocol.hpp"
 #include "cpdip/runtime/realtime.hpp"
@@ -329,6 +331,182 @@ TEST(Runner, ALoopPeriodAllocatesNothingOnTheLoopsThread) {
   EXPECT_EQ(r.executed + r.skipped, 300u);
   EXPECT_EQ(log.stats().records, 1 + r.executed + 2 + r.overruns);  // header, cycles, arm, stop
   fs::remove(path);
+}
+
+// ---------------------------------------------------------------- replanning in real time
+
+// A schedule that holds the rig upright (x_plan = 0, u_plan = 0, the
+// stationary gain), `samples` long: what the replanning mechanism is tested
+// on, without IPOPT (swingup/ tests the plans themselves).
+std::shared_ptr<const TrackingSchedule> UprightSchedule(const Gain& K, int samples) {
+  auto s = std::make_shared<TrackingSchedule>();
+  s->x.assign(static_cast<std::size_t>(samples) + 1, State::Zero());
+  s->u.assign(static_cast<std::size_t>(samples), 0.0);
+  s->K.assign(static_cast<std::size_t>(samples), K);
+  return s;
+}
+
+// The loop's periods as they pass (the tap runs on the loop's thread, once a
+// period): how far the loop got, for a planner to watch; and, from the first
+// period on, the loop thread's allocations counted.
+class PeriodCounter final : public rt::CycleTap {
+ public:
+  void Push(const runlog::CycleRecord& c) noexcept override {
+    t_counting = true;
+    cycle.store(c.cycle, std::memory_order_release);
+  }
+  std::atomic<std::uint64_t> cycle{0};
+};
+
+// A planner whose every schedule ends in period `end` (so that the period
+// the swing-up is caught in tells which schedule was in use); the first
+// plan, with `slow`, returns only once the loop has run `slow_periods`
+// periods past the period the plan was due in (at most 10 s).
+class TestSource final : public ScheduleSource {
+ public:
+  TestSource(Gain K, std::int64_t end, const PeriodCounter& counter, std::int64_t slow_periods)
+      : K_(K), end_(end), counter_(counter), slow_periods_(slow_periods) {}
+  std::shared_ptr<const TrackingSchedule> Plan(const State& estimate, std::int64_t k,
+                                               std::int64_t latency) override {
+    asked.push_back({k, estimate});
+    if (slow_periods_ > 0 && asked.size() == 1) {
+      slow_from = counter_.cycle.load(std::memory_order_acquire);
+      const auto until = std::chrono::steady_clock::now() + 10s;
+      while (counter_.cycle.load(std::memory_order_acquire) <
+                 static_cast<std::uint64_t>(k + latency + slow_periods_) &&
+             std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(1ms);
+      }
+      slow_to = counter_.cycle.load(std::memory_order_acquire);
+    }
+    return UprightSchedule(K_, static_cast<int>(end_ - (k + latency)));
+  }
+  void Switched(bool switched) override { feedback.push_back(switched); }
+
+  std::vector<std::pair<std::int64_t, State>> asked;
+  std::vector<bool> feedback;
+  std::uint64_t slow_from = 0, slow_to = 0;
+
+ private:
+  Gain K_;
+  std::int64_t end_;
+  const PeriodCounter& counter_;
+  std::int64_t slow_periods_;
+};
+
+struct Replanned {
+  rt::RunnerResult result;
+  runlog::Scan scan;
+  long allocations = 0;
+};
+
+// fig6's controller tracking a 3 s upright schedule for 1.5 s, replanned
+// every 200 periods with a latency of 150, each plan ending in period 1000
+Replanned RunReplanned(const std::shared_ptr<TestSource>& source, PeriodCounter& counter) {
+  const SimulationConfig c = Preset("fig6");
+  rt::RunnerConfig cfg = Fig6Runner(1.5);
+  cfg.max_overruns = std::numeric_limits<int>::max();  // a loaded machine's stalls: no trip
+  cfg.controller.tracking = UprightSchedule(cfg.controller.K, 3000);
+  cfg.replanner = source;
+  cfg.replan_every = 200;
+  cfg.replan_latency = 150;
+  rt::SimulatedLoopPlant plant(EffectivePlantParams(c), c.x0);
+  const fs::path path = Temp("cpdip_rt_replan.log");
+  Replanned out;
+  {
+    runlog::Writer log(path, "{}");
+    t_allocations = 0;
+    rt::RunLoop(cfg, plant, &log, nullptr, out.result, &counter);
+    t_counting = false;
+    out.allocations = t_allocations;
+    log.Close();
+  }
+  out.scan = runlog::ScanFile(path);
+  fs::remove(path);
+  return out;
+}
+
+TEST(Runner, AReplannedScheduleIsSwitchedInItsPeriodWithoutAnAllocation) {
+  PeriodCounter counter;
+  const Gain K = Fig6Runner(1.0).controller.K;
+  auto source = std::make_shared<TestSource>(K, 1000, counter, 0);
+  const Replanned r = RunReplanned(source, counter);
+  const rt::RunnerResult::Replans& p = r.result.replans;
+  // from the first period on, the loop's thread allocated nothing, across
+  // every switch (the schedules replaced are freed on the planner's thread)
+  EXPECT_EQ(r.allocations, 0);
+  // asked after periods 200, 400, 600, 800 (the swing caught at 1000 asks
+  // no more), less any a stall passed over; each due 150 periods later
+  ASSERT_FALSE(source->asked.empty());
+  EXPECT_EQ(p.asked, source->asked.size());
+  EXPECT_LE(p.asked, 4u);
+  EXPECT_EQ(p.busy, 0u);
+  EXPECT_EQ(p.switched + p.late + p.refused + p.no_plan, p.asked);
+  for (const auto& [k, estimate] : source->asked) {
+    EXPECT_EQ(k % 200, 0) << k;
+    // from the estimate of that period: the log's cycle k (an immediate arm:
+    // the loop's period is the controller's)
+    const auto it = std::find_if(r.scan.cycles.begin(), r.scan.cycles.end(),
+                                 [k = k](const auto& c) { return c.cycle == std::uint64_t(k); });
+    ASSERT_NE(it, r.scan.cycles.end()) << k;
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(estimate[i], it->estimate[i]) << k;
+  }
+  // switched in the period k + latency, and the planner told so
+  int events = 0;
+  for (const auto& e : r.scan.events) {
+    if (e.kind != runlog::EventKind::kReplan) continue;
+    ++events;
+    EXPECT_EQ(static_cast<std::int64_t>(e.value) % 200, 150);
+    if (e.reason == static_cast<std::uint16_t>(rt::PlannerThread::Outcome::kSwitched)) {
+      EXPECT_EQ(e.cycle, static_cast<std::uint64_t>(e.value));
+    }
+  }
+  EXPECT_EQ(events, static_cast<int>(p.asked));
+  ASSERT_EQ(p.switched_at.size(), p.switched);
+  for (const std::int64_t at : p.switched_at) EXPECT_EQ(at % 200, 150);
+  EXPECT_EQ(std::count(source->feedback.begin(), source->feedback.end(), true),
+            static_cast<long>(p.switched));
+  // a plan 150 ms in a thread of its own that does nothing but return: at
+  // least one of them in time on any machine that runs the loop at all.
+  // The schedule in use is the replanned one: caught at its end, period
+  // 1000, not at 3000 as the first schedule would be
+  ASSERT_GE(p.switched, 1u);
+  ASSERT_TRUE(r.result.caught_at_s.has_value());
+  EXPECT_NEAR(*r.result.caught_at_s, 1.0, 1.5e-3);
+  EXPECT_EQ(r.result.stopped_by, rt::StoppedBy::kDuration);
+}
+
+TEST(Runner, ASlowReplanNeverDelaysAPeriodAndIsDroppedWhenLate) {
+  PeriodCounter counter;
+  const Gain K = Fig6Runner(1.0).controller.K;
+  // the first plan (asked after period 200, due in 350) returns only once
+  // the loop has reached period 370: the loop cannot be waiting for it
+  auto source = std::make_shared<TestSource>(K, 1000, counter, 20);
+  const Replanned r = RunReplanned(source, counter);
+  const rt::RunnerResult::Replans& p = r.result.replans;
+  ASSERT_GE(source->asked.size(), 1u);
+  EXPECT_EQ(source->asked.front().first, 200);
+  // while it ran, the loop went on past its period (the wait ended on the
+  // loop's progress, not on the 10 s limit)
+  EXPECT_GE(source->slow_to, 370u);
+  EXPECT_GE(source->slow_to - source->slow_from, 150u);
+  // every period of the run was run or passed over after an overrun (the
+  // runner's own count), none missing for the planner
+  EXPECT_EQ(r.result.cycles, 1500u);
+  // not switched to in period 350: late, and the planner told so
+  ASSERT_FALSE(source->feedback.empty());
+  EXPECT_FALSE(source->feedback.front());
+  EXPECT_GE(p.late, 1u);
+  bool late_350 = false;
+  for (const auto& e : r.scan.events) {
+    if (e.kind == runlog::EventKind::kReplan && e.value == 350.0) {
+      late_350 = e.reason == static_cast<std::uint16_t>(rt::PlannerThread::Outcome::kLate);
+    }
+  }
+  EXPECT_TRUE(late_350);
+  for (const std::int64_t at : p.switched_at) EXPECT_NE(at, 350);
+  EXPECT_EQ(r.allocations, 0);
+  EXPECT_EQ(r.result.stopped_by, rt::StoppedBy::kDuration);
 }
 
 // a plant whose read takes 1.6 ms: every period ends after the next deadline
@@ -1104,16 +1282,19 @@ struct Swing {
   std::string detail;
 };
 
-Swing SwingAgainstServe(const std::vector<std::string>& serve_args, const fs::path& log) {
+// the runner on `scenario` (the swing-up preset unless given)
+Swing SwingAgainstServe(const std::vector<std::string>& serve_args, const fs::path& log,
+                        const std::vector<std::string>& scenario) {
   fs::remove(log);
   const Proc plant = Spawn(
       "serve", Args({"plant", "serve", "--preset", "swingup", "--listen", "127.0.0.1:0", "--json"},
                     serve_args));
   const std::string port = ServedPort(plant);
   const Proc runner =
-      Spawn("runner", Args({"run", "--preset", "swingup", "--plant", "udp://127.0.0.1:" + port,
-                            "--duration", "9", "--json", "--log", log.string()},
-                           kUntimed));
+      Spawn("runner",
+            Args(Args(Args({"run"}, scenario), {"--plant", "udp://127.0.0.1:" + port, "--duration",
+                                                "9", "--json", "--log", log.string()}),
+                 kUntimed));
   Swing s;
   s.pair.runner_code = Wait(runner);
   std::this_thread::sleep_for(1000ms);
@@ -1142,8 +1323,9 @@ Swing SwingAgainstServe(const std::vector<std::string>& serve_args, const fs::pa
 
 // a swing that failed on the machine's timing alone (periods passed over,
 // the plant's watchdog) is run once more, saying so
-Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log) {
-  Swing s = SwingAgainstServe(serve_args, log);
+Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log,
+               const std::vector<std::string>& scenario = {"--preset", "swingup"}) {
+  Swing s = SwingAgainstServe(serve_args, log, scenario);
   if (!s.swung) {
     const auto count = [](const nlohmann::json& j, const char* key) {
       return j.contains(key) && j[key].is_number() ? j[key].get<std::uint64_t>() : 0;
@@ -1161,7 +1343,7 @@ Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log) 
           fmt::format("the swing-up did not end balanced ({}), with {} periods passed "
                       "over, watchdog trips or late measurements",
                       s.detail, stalls));
-      s = SwingAgainstServe(serve_args, log);
+      s = SwingAgainstServe(serve_args, log, scenario);
     }
   }
   return s;
@@ -1404,11 +1586,7 @@ TEST(CliRun, BadInputIsRefusedWithTheOptionAndTheValue) {
       {{"plant", "serve", "--watchdog", "0"}, "watchdog 0 periods"},
       {{"rt-check", "--seconds", "0.1"}, "--seconds 0.1: expected 0.5 to 3600"},
       {{"log", "check", "/nonexistent.log"}, "cannot read"},
-      // a replanned swing-up runs in simulation only, so far
-      {{"run", Temp("cpdip_rt_replan.toml").string()}, "replanning runs in `simulate` only"},
   };
-  std::ofstream(Temp("cpdip_rt_replan.toml"))
-      << "preset = \"swingup\"\n[swingup]\nreplan_interval = 0.5\n";
   for (const auto& c : cases) {
     const Ran r = RunCli(c.args);
     std::string line;
@@ -1484,6 +1662,55 @@ TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
   for (const char* key : {"rig", "scenario", "gain", "realtime", "limits", "period_s"}) {
     EXPECT_TRUE(header.contains(key)) << key;
   }
+  fs::remove(log);
+}
+
+TEST(CliRun, AReplannedSwingUpBalancesARigFivePercentOffTheRunnersModel) {
+  // the plant: the built-in rig with both links 5% heavier and a drive 5%
+  // weaker; the runner plans and replans on the built-in rig
+  const Ran rig = RunCli({"params", "--plain"});
+  ASSERT_EQ(rig.code, 0) << rig.err;
+  std::string text = rig.out;
+  for (const auto& [from, to] :
+       {std::pair<std::string, std::string>{"mass = 0.096\n", "mass = 0.1008\n"},
+        {"mass = 0.12\n", "mass = 0.126\n"},
+        {"newton_per_volt = 1.0\n", "newton_per_volt = 0.95\n"}}) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  const fs::path off = Temp("cpdip_rt_off.toml"), scenario = Temp("cpdip_rt_replan.toml");
+  std::ofstream(off) << text;
+  std::ofstream(scenario) << "preset = \"swingup\"\n[swingup]\nreplan_interval = 0.5\n"
+                             "replan_latency = 0.25\n";
+  const fs::path log = Temp("cpdip_rt_swing_off.log");
+  const Swing s = SwungRun({"--params", off.string()}, log, {scenario.string()});
+  EXPECT_TRUE(s.swung) << s.detail << s.pair.runner_err << s.pair.plant_err;
+  const auto& sw = s.pair.runner["swingup"];
+  ASSERT_TRUE(sw.is_object()) << s.detail;
+  const auto& p = sw["replanning"];
+  ASSERT_TRUE(p.is_object()) << s.detail;
+  EXPECT_EQ(p["interval_s"].get<double>(), 0.5);
+  EXPECT_EQ(p["latency_s"].get<double>(), 0.25);
+  // asked every 0.5 s of the 4 s swing (after 0.5 .. 3.5 s; a period passed
+  // over after an overrun asks nothing), or not while the planner was busy;
+  // each ended in its period one way or another (how many in time is the
+  // machine's: IPOPT under the sanitizers is slower)
+  const auto n = [&p](const char* key) { return p[key].get<std::uint64_t>(); };
+  EXPECT_GE(n("asked"), 1u) << p.dump();
+  EXPECT_LE(n("asked") + n("busy"), 7u) << p.dump();
+  EXPECT_EQ(p["switched_at_s"].size() + n("late") + n("refused") + n("no_plan"), n("asked"))
+      << p.dump();
+  for (const auto& at : p["switched_at_s"]) {
+    // in the period 0.25 s after a multiple of 0.5 s of the swing
+    EXPECT_NEAR(std::fmod(at.get<double>(), 0.5), 0.25, 1e-9) << p.dump();
+  }
+  const std::string said = docs::RunText(s.pair.runner);
+  EXPECT_NE(said.find("replanned every 0.5 s from the estimate, each due 0.25 s later"),
+            std::string::npos)
+      << said;
+  fs::remove(off);
+  fs::remove(scenario);
   fs::remove(log);
 }
 

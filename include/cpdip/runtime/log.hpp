@@ -68,6 +68,9 @@ enum class EventKind : std::uint16_t {
   kDropout = 4,  ///< the ring was full (value: records lost); or the plant fell silent
   kStop = 5,     ///< the run ended (reason: 0 duration, 1 signal, 2 trip)
   kSilence = 6,  ///< the plant fell silent (value: periods) or spoke again (value 0)
+  /// a replanned schedule's period came (reason: PlannerThread::Outcome,
+  /// 1 switched, 2 refused, 3 late, 4 no plan; value: that controller period)
+  kReplan = 7,
 };
 
 struct EventRecord {

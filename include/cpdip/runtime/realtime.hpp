@@ -6,6 +6,8 @@
 /// SCHED_FIFO and a pinned core; and a histogram of latencies that records
 /// without allocating. docs/realtime.md says how to set up the machine.
 
+#include <pthread.h>
+
 #include <array>
 #include <cstdint>
 #include <string>
@@ -38,6 +40,13 @@ struct RealtimeStatus {
 RealtimeStatus ApplyRealtime(const RealtimeRequest& request);
 /// The cores this process may run on, in order.
 std::vector<int> AllowedCpus();
+/// Starts `run(arg)` on a new thread that is ordinary from its first
+/// instruction: SCHED_OTHER, on `cpus` (empty: where the process may run),
+/// whatever the calling thread's policy and core (the loop's, perhaps). The
+/// log's writer and the swing-up's planner run so. 0, or pthread_create's
+/// error number.
+int StartOrdinaryThread(pthread_t& thread, const std::vector<int>& cpus, void* (*run)(void*),
+                        void* arg) noexcept;
 
 /// The smallest and largest of a series.
 struct Range {

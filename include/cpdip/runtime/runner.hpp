@@ -28,17 +28,22 @@
 /// schedule on (Controller::Skip), and a silent plant is predicted as the
 /// plan plus the last measured deviation from it. The run ends at its duration, at a stop request
 /// (a signal: 0 V at once, one last cycle record with the 0 V command) or at
-/// a trip (0 V, latched, the reason kept). Nothing in the loop allocates, locks
+/// a trip (0 V, latched, the reason kept). A replanned swing-up asks its
+/// planner (runtime/planner_thread.hpp) after the Step of every
+/// `replan_every`-th period and switches to the answer before the Step of
+/// the period it is due in, if ready. Nothing in the loop allocates, locks
 /// a contended mutex, logs or does I/O beyond the plant's own.
 
 #include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "cpdip/control/controller.hpp"
+#include "cpdip/control/schedule_source.hpp"
 #include "cpdip/loop/supervisor.hpp"
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/loop_plant.hpp"
@@ -65,6 +70,16 @@ struct RunnerConfig {
   /// (the linearised rig with its drive, zero-order hold at Ts).
   Eigen::Matrix<double, 6, 6> predict_A = Eigen::Matrix<double, 6, 6>::Identity();
   Eigen::Matrix<double, 6, 1> predict_B = Eigen::Matrix<double, 6, 1>::Zero();
+  /// A swing-up replanned as it runs (docs/swingup.md, "Replanning"; null:
+  /// its one schedule throughout): after the Step of each controller period
+  /// k > 0 that is a multiple of `replan_every`, while swinging, `replanner`
+  /// is asked on a thread of its own (PlannerThread) from the estimate of
+  /// period k, and its schedule is switched to in period k + `replan_latency`
+  /// if ready by then. Both in periods, 1 <= latency <= every.
+  std::shared_ptr<ScheduleSource> replanner;
+  std::int64_t replan_every = 0, replan_latency = 0;
+  /// the cores the helper threads (the planner) may run on; empty: any
+  std::vector<int> helper_cpus;
   /// InputError naming what is wrong.
   void Validate() const;
 };
@@ -91,7 +106,16 @@ struct RunnerResult {
   /// a swing-up: the largest |estimate - plan| per coordinate over the
   /// measured periods that tracked the plan (absent without a schedule)
   std::optional<State> tracking_error_max;
-  std::optional<double> caught_at_s;    ///< a swing-up: the first period of the stationary law
+  std::optional<double> caught_at_s;  ///< a swing-up: the first period of the stationary law
+  /// a replanned swing-up (RunnerConfig::replanner): the plans asked, and
+  /// what became of them in their periods (a plan still running at the
+  /// run's end is in none); a request not made because one was still in
+  /// flight, `busy`
+  struct Replans {
+    std::uint64_t asked = 0, switched = 0, refused = 0, late = 0, no_plan = 0, busy = 0;
+    /// the controller periods (since the swing began) that switched
+    std::vector<std::int64_t> switched_at;
+  } replans;
   State last_estimate = State::Zero();  ///< the controller's estimate at the last period run
 };
 

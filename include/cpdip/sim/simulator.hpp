@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "cpdip/control/controller.hpp"
+#include "cpdip/control/schedule_source.hpp"
 #include "cpdip/core/types.hpp"
 #include "cpdip/loop/recorder.hpp"
 #include "cpdip/loop/supervisor.hpp"
@@ -82,25 +83,6 @@ struct ControllerSettings {
 };
 
 struct SimulationConfig;
-
-/// What plans a running swing-up again (swingup/replan.hpp's Replanner).
-/// Asked in period k with the controller's estimate of that period and the
-/// periods its answer will wait before it takes effect, it answers a
-/// schedule whose sample 0 is period k + latency (from the estimate
-/// predicted over the wait), or null (the schedule in use goes on). A
-/// real-time loop asks it off its own thread.
-class ScheduleSource {
- public:
-  virtual ~ScheduleSource() = default;
-  /// A schedule from `estimate`, the controller's estimate in period `k`
-  /// (counted from the switch-on), its sample 0 in period k + latency;
-  /// null: none.
-  virtual std::shared_ptr<const TrackingSchedule> Plan(const State& estimate, std::int64_t k,
-                                                       std::int64_t latency) = 0;
-  /// Whether the last schedule Plan gave was switched to (a later plan is
-  /// warm from the one in use, and measured from its start).
-  virtual void Switched(bool switched) = 0;
-};
 
 /// A swing-up replanned while it runs (docs/swingup.md): every
 /// `interval_s` the source plans from the estimate of that period k, and
