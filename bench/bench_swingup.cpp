@@ -55,9 +55,10 @@ BENCHMARK_CAPTURE(BM_SwingupPlan, cold, false)->Unit(benchmark::kMillisecond)->I
 BENCHMARK_CAPTURE(BM_SwingupPlan, warm, true)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 // BM_SwingupReplan: a replan as the swing runs it, warm from the plan in
-// use: the preset's 4 s plan, 1 s along it, from its state there perturbed
-// (2 cm, 0.03 rad on each link, 0.1 per s on each rate) to upright over
-// the remaining 3 s, at the preset's interval density (113 intervals).
+// use: the preset's plan (5 s), 1 s along it, from its state there
+// perturbed (2 cm, 0.03 rad on each link, 0.1 per s on each rate) to
+// upright over the remaining 4 s, at the preset's interval density (120
+// intervals).
 // Issue 38's target: at most half the replanning interval.
 void BM_SwingupReplan(benchmark::State& st) {
   const cpdip::Rig rig = cpdip::DefaultRig();

@@ -73,6 +73,7 @@ add_library(cpdip
   swingup/tracking.cpp
   swingup/setup.cpp
   swingup/replan.cpp
+  swingup/catch.cpp
 )
 add_library(cpdip::cpdip ALIAS cpdip)
 # The batch's SIMD lanes: each kernel compiled for its instructions alone and

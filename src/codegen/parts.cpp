@@ -373,6 +373,12 @@ std::unique_ptr<EstimatorCode> EstimatorCodeFor(const ControllerParams& c) {
 }
 
 std::unique_ptr<LawCode> LawCodeFor(const ControllerParams& c) {
+  if (c.tracking && (c.catch_region.array() > 0.0).any()) {
+    throw InputError(
+        "codegen: [swingup] early_catch = true is not generated yet (the hand-over shifts the "
+        "filters on the tracking error, which the generated filters cannot); expected "
+        "early_catch = false, the catch at the plan's end");
+  }
   if (c.tracking) return std::make_unique<ScheduleCode>(*c.tracking);
   return std::make_unique<StationaryCode>();
 }

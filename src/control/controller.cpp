@@ -106,6 +106,9 @@ void ControllerParams::Validate() const {
         "controller: test signal: amplitude and start must be finite, period > 0, width >= 0");
   }
   if (tracking) tracking->Validate(period_s);
+  if (!catch_region.allFinite() || (catch_region.array() < 0.0).any()) {
+    throw InputError("controller: the early catch's half-widths must be finite and >= 0 (0: none)");
+  }
   if (full_state) return;  // no filters or estimator to check
   if (estimator != EstimatorKind::kFilters) {
     const EstimatorModel* e = estimator_model.get();
@@ -172,7 +175,9 @@ Controller::Estimator MakeEstimator(const ControllerParams& p) {
 
 Controller::LawPart MakeLaw(const ControllerParams& p) {
   using L = Controller::LawPart;
-  if (p.tracking) return L(std::in_place_type<ScheduleLaw>, p.tracking, p.K, p.x_ref);
+  if (p.tracking) {
+    return L(std::in_place_type<ScheduleLaw>, p.tracking, p.K, p.x_ref, p.catch_region);
+  }
   return L(std::in_place_type<StationaryLaw>, p.K, p.x_ref, p.test_signal, p.period_s);
 }
 }  // namespace

@@ -32,7 +32,12 @@ nlohmann::json SwingupJson(const Scenario& s, const SimulationResult& r) {
                   {"asked", r.replans},
                   {"switched_at_s", at}};
   }
+  const State& box = s.config.controller.catch_region;
+  const nlohmann::json early =
+      (box.array() > 0.0).any() ? nlohmann::json{{"half_widths", StateJson(box)}} : nullptr;
   return {{"plan_duration_s", plan->samples() * plan->period_s},
+          {"caught_at_s", r.caught_at_s ? nlohmann::json(*r.caught_at_s) : nullptr},
+          {"early_catch", early},
           {"replanning", replanning},
           {"tracking_error_max", StateJson(worst)},
           {"final",
@@ -163,6 +168,17 @@ std::string SummaryText(const nlohmann::json& j) {
           "switched to\n",
           p["interval_s"].get<double>(), p["latency_s"].get<double>(), p["switched_at_s"].size(),
           p["asked"].get<int>());
+    }
+    if (const auto& c = w["early_catch"]; !c.is_null()) {
+      const auto& h = c["half_widths"];
+      out += fmt::format(
+          "  early catch inside |x| <= {:.4f} m, |th1| <= {:.4f} rad, |th2| <= {:.4f} rad, |xd| <= "
+          "{:.4f} m/s, |th1d| <= {:.4f} rad/s, |th2d| <= {:.4f} rad/s: {}\n",
+          h["x_m"].get<double>(), h["th1_rad"].get<double>(), h["th2_rad"].get<double>(),
+          h["xd_m_s"].get<double>(), h["th1d_rad_s"].get<double>(), h["th2d_rad_s"].get<double>(),
+          w["caught_at_s"].is_null()
+              ? std::string("not caught")
+              : fmt::format("caught at {:.3f} s", w["caught_at_s"].get<double>()));
     }
   }
   out += "  assumptions:\n";

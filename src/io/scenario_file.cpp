@@ -751,9 +751,19 @@ std::vector<ScenarioField> MakeSchema() {
     };
     t.push_back(f);
   }
-  t.push_back(SwingNumber<&SwingupSpec::r>(
-      "r", "", "the tracking LQR's R (1: the paper's 0.01 outruns eq 32's filters)", 0.0, true,
-      1e12));
+  {
+    ScenarioField f = Number("swingup", "r", "",
+                             "the tracking LQR's R, per V^2 (absent: 0.2 per (N/V)^2 of the "
+                             "drive; the paper's 0.01 outruns eq 32's filters)",
+                             0.0, true, 1e12);
+    f.unset = "0.2 per (N/V)^2 of the rig's drive";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup || !s.swingup->r) return std::nullopt;
+      return V(*s.swingup->r);
+    };
+    f.set = [](Scenario& s, const V& v) { Swing(s).r = std::get<double>(v); };
+    t.push_back(f);
+  }
   {
     ScenarioField f = Field("swingup", "estimator", "",
                             "the rates during the swing: \"tracking-error\" (eq 32's filters on "
@@ -815,6 +825,20 @@ std::vector<ScenarioField> MakeSchema() {
   t.push_back(SwingNumber<&SwingupSpec::min_horizon_s>(
       "min_horizon", "s", "no replan once the plan in use has less than this left", 0.0, true,
       1e4));
+  {
+    ScenarioField f = Field("swingup", "early_catch", "",
+                            "hand over to the stationary gain once the estimate is inside the "
+                            "box it is checked to catch from, before the plan's end "
+                            "(docs/swingup.md)",
+                            Kind::kBoolean);
+    f.unset = "no swing-up";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.swingup) return std::nullopt;
+      return V(s.swingup->early_catch);
+    };
+    f.set = [](Scenario& s, const V& v) { Swing(s).early_catch = std::get<bool>(v); };
+    t.push_back(f);
+  }
   return t;
 }
 

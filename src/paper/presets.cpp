@@ -90,10 +90,11 @@ std::vector<std::string> PresetAssumptions(const std::string& name) {
     a.push_back("switch-on at [0, -0.3, 0.5, 0, 0, 0], the Fig 3 test; angle limit 60 deg");
   } else if (name == "swingup") {
     a.push_back(
-        "switch-on hanging at rest, [0, pi, 0, 0, 0, 0]; a 4 s plan within 80% of the rig's "
+        "switch-on hanging at rest, [0, pi, 0, 0, 0, 0]; a 5 s plan within 80% of the rig's "
         "max_voltage, the rail's half travel less 0.1 m and link rates of 10 rad/s (IPOPT), "
-        "tracked by a time-varying LQR (the paper's Q, R = 1) with the rates filtered on the "
-        "tracking error, then eq 31's gain; Fig 7's noise (docs/swingup.md)");
+        "tracked by a time-varying LQR (the paper's Q, R = 0.2 per (N/V)^2 of the drive) with "
+        "the rates filtered on the tracking error, the cart within 0.3 m of the plan, then eq "
+        "31's gain; Fig 7's noise (docs/swingup.md)");
   } else {
     a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand)");
   }

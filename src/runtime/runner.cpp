@@ -247,7 +247,12 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       }
     }
 
-    if (tracking && !r.caught_at_s && controller.caught()) r.caught_at_s = now_s;
+    // (while disarmed the swing has not begun: a silent plant's predicted
+    // periods step the schedule, but no catch is one)
+    if (tracking && !r.caught_at_s && supervisor.state() != SupervisorState::kDisarmed &&
+        controller.caught()) {
+      r.caught_at_s = now_s;
+    }
     double u = started ? supervisor.Update(m, out, now_s) : 0.0;
     // a plan from this period's estimate, every replan_every periods of the swing
     if (planner && started && !controller.caught() &&

@@ -43,6 +43,7 @@ ControllerParams ParamsWithoutEstimator(const SimulationConfig& c) {
   p.max_slew_v_per_s = s.max_slew_v_per_s;
   p.test_signal = s.test_signal;
   p.tracking = s.tracking;
+  p.catch_region = s.catch_region;
   p.filters.cart_cutoff_hz = s.cart_cutoff_hz.value_or(p.filters.cart_cutoff_hz);
   p.filters.link_cutoff_hz = s.link_cutoff_hz.value_or(p.filters.link_cutoff_hz);
   p.filters.damping = s.damping.value_or(p.filters.damping);
@@ -319,6 +320,7 @@ class Run {
     if (p.output.planned != nullptr) {
       tracking_error_ = tracking_error_.cwiseMax((x - *p.output.planned).cwiseAbs());
     }
+    if (swinging && !result_.caught_at_s && controller_.caught()) result_.caught_at_s = t;
     recorder_.Add(t, x, p.u_v, p.measurement.positions, p.output.estimate,
                   p.output.saturated && supervisor_.state() == SupervisorState::kRunning);
     if (observer_ != nullptr && *observer_) {

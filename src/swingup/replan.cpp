@@ -66,7 +66,7 @@ std::shared_ptr<const TrackingSchedule> Replanner::Plan(const State& estimate, s
   if (!plan->feasible) return nullptr;
   std::shared_ptr<TrackingSchedule> schedule;
   try {
-    schedule = TrackPlan(rig_, *plan, spec_.Weights());
+    schedule = TrackPlan(rig_, *plan, spec_.Weights(rig_));
   } catch (const NumericalError&) {
     return nullptr;  // (a recursion that diverged: the schedule in use goes on)
   }

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/swingup/catch.hpp"
 #include "cpdip/swingup/replan.hpp"
 
 namespace cpdip::swingup {
@@ -22,10 +23,17 @@ PlanRequest SwingupSpec::Request(const Rig& rig) const {
   return r;
 }
 
-TrackingWeights SwingupSpec::Weights() const {
+double SwingupSpec::DefaultR(const Rig& rig) {
+  const ActuatorParams& a = rig.actuator;
+  const double n_per_v =
+      a.model == ActuatorModel::kSpeed ? a.speed_loop_gain * a.speed_per_volt : a.newton_per_volt;
+  return kForceWeight * n_per_v * n_per_v;
+}
+
+TrackingWeights SwingupSpec::Weights(const Rig& rig) const {
   TrackingWeights w = TrackingWeights::Paper();
   if (q) w.Q = q->asDiagonal();
-  w.R = r;
+  w.R = r ? *r : DefaultR(rig);
   return w;
 }
 
@@ -54,7 +62,7 @@ SwingupBuild BuildSwingup(const Rig& rig, const SwingupSpec& spec) {
         "--params RIG` says what voltage or rail would do",
         rig.name, b.plan.solver.status));
   }
-  std::shared_ptr<TrackingSchedule> schedule = TrackPlan(rig, b.plan, spec.Weights());
+  std::shared_ptr<TrackingSchedule> schedule = TrackPlan(rig, b.plan, spec.Weights(rig));
   schedule->filter_tracking_error = spec.filter_tracking_error;
   b.schedule = std::move(schedule);
   return b;
@@ -73,6 +81,8 @@ std::string_view ToString(SwingupSpec::Horizon h) {
 void UseSwingup(SimulationConfig& c, const SwingupSpec& spec, const SwingupBuild& b) {
   c.controller.tracking = b.schedule;
   c.supervisor.tracking_error = spec.tracking_bound;
+  c.controller.catch_region =
+      spec.early_catch ? FindCatchRegion(c, CatchCriterion()).half_widths : State::Zero();
   if (spec.replan_interval_s > 0.0) {
     c.replanning = ReplanningFor(spec, std::make_shared<const Plan>(b.plan), b.schedule);
   } else {

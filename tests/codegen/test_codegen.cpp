@@ -250,6 +250,7 @@ TEST(Codegen, BadOptionsExitTwoSayingWhat) {
   const fs::path d = TempDir("bad");
   Write(d / "ideal.toml", "preset = 'fig6'\nideal = true\n");
   Write(d / "replan.toml", "preset = 'swingup'\n[swingup]\nreplan_interval = 0.5\n");
+  Write(d / "early.toml", "preset = 'swingup'\n[swingup]\nearly_catch = true\n");
   Write(d / "file", "");
   const std::string out = " --out " + (d / "out").string();
   const struct {
@@ -266,6 +267,8 @@ TEST(Codegen, BadOptionsExitTwoSayingWhat) {
       {"codegen controller " + (d / "ideal.toml").string() + out, "ideal"},
       // a board cannot run IPOPT: the fixed plan only
       {"codegen controller " + (d / "replan.toml").string() + out, "cannot run the planner"},
+      {"codegen controller " + (d / "early.toml").string() + out,
+       "early_catch = true is not generated"},
       {"codegen controller " + (d / "missing.toml").string() + out, "missing.toml"},
       {"codegen controller --preset fig6 --params " + (d / "missing_rig.toml").string() + out,
        "missing_rig.toml"},

@@ -19,6 +19,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/decimate.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip {
 namespace {
@@ -202,7 +203,7 @@ TEST(ReportCommand, WritesOneSelfContainedPageAndItsCsvFiles) {
                                          std::vector<std::string>{"t", "x", "th1", "th2", "u"});
   EXPECT_EQ(plan.values[2].front(), std::numbers::pi);
   EXPECT_EQ(plan.values[2].back(), 0.0);
-  EXPECT_EQ(plan.values[0].back(), 4.0);
+  EXPECT_EQ(plan.values[0].back(), swingup::SwingupSpec{}.duration_s);  // the preset's T
   EXPECT_EQ(sw["bands"]["x"], (nlohmann::json{-0.5, 0.5}));
   // the basin grid as asked, every cell a fall time or balanced (null)
   ASSERT_EQ(data["basin"]["fell_at_s"].size(), 5U);

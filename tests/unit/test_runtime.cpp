@@ -49,6 +49,7 @@
 #include "cpdip/runtime/runner.hpp"
 #include "cpdip/runtime/udp.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 extern char** environ;
 
@@ -1358,11 +1359,12 @@ TEST(CliRun, ASwingUpFromHangingOverTheNetworkBalancesAlsoAtOnePercentLoss) {
   ASSERT_FALSE(clean.pair.runner["armed_at_s"].is_null()) << clean.detail;
   const double armed = clean.pair.runner["armed_at_s"].get<double>();
   EXPECT_LT(armed, 1.0);
-  // caught at the plan's end, 4000 periods after the arming (the schedule
+  // caught at the plan's end, T / Ts periods after the arming (the schedule
   // follows the clock: skipped periods move it on)
   const auto& sw = clean.pair.runner["swingup"];
   ASSERT_TRUE(sw.is_object()) << clean.detail;
-  EXPECT_NEAR(sw["caught_at_s"].get<double>(), armed + 4.0, 1.5e-3) << clean.detail;
+  EXPECT_NEAR(sw["caught_at_s"].get<double>(), armed + swingup::SwingupSpec{}.duration_s, 1.5e-3)
+      << clean.detail;
   // the estimate stayed near the plan: a tenth of the supervisor's bounds'
   // room is what the simulated chain needs (0.02 rad); 0.25 rad is half the bound
   EXPECT_LT(sw["tracking_error_max"]["th1_rad"].get<double>(), 0.25) << clean.detail;
@@ -1408,12 +1410,12 @@ TEST(CliRun, APlantSilentMidSwingTripsTheRunnerAtItsSilenceLimitWithZeroVolts) {
   ASSERT_GE(s.cycles.size(), 2u);
   const std::size_t fresh_at = LastFresh(s);
   const std::uint64_t last_fresh = s.cycles[fresh_at].cycle;
-  // mid-swing: the last measurement came within the plan's 4000 periods
+  // mid-swing: the last measurement came within the plan's T / Ts periods
   const auto arm = std::find_if(s.events.begin(), s.events.end(),
                                 [](const auto& e) { return e.kind == runlog::EventKind::kArm; });
   ASSERT_NE(arm, s.events.end());
   EXPECT_GE(last_fresh, arm->cycle + 2000);
-  EXPECT_LT(last_fresh, arm->cycle + 4000);
+  EXPECT_LT(last_fresh, arm->cycle + 5000);
   // tripped in the first period past the limit, bridged until then, 0 V
   EXPECT_GE(s.cycles.back().cycle - last_fresh, 51u);
   EXPECT_LE(s.cycles[s.cycles.size() - 2].cycle - last_fresh, 50u);
@@ -1666,15 +1668,17 @@ TEST(CliRun, VersionNamesTheSourceRevisionAndTheLogHeaderCarriesIt) {
 }
 
 TEST(CliRun, AReplannedSwingUpBalancesARigFivePercentOffTheRunnersModel) {
-  // the plant: the built-in rig with both links 5% heavier and a drive 5%
-  // weaker; the runner plans and replans on the built-in rig
-  const Ran rig = RunCli({"params", "--plain"});
-  ASSERT_EQ(rig.code, 0) << rig.err;
-  std::string text = rig.out;
+  // the runner plans and replans on rigs/swingup.toml (its 2 N/V drive: the
+  // built-in 1 N/V rig's swing against a rig 5% off is lost to 2 ms of
+  // measurement delay, and so to the sanitizers' timing, docs/swingup.md);
+  // the plant: both links 5% heavier, the drive 5% weaker
+  const fs::path rig_file = fs::path(CPDIP_SOURCE_DIR) / "rigs" / "swingup.toml";
+  std::ifstream in(rig_file);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   for (const auto& [from, to] :
-       {std::pair<std::string, std::string>{"mass = 0.096\n", "mass = 0.1008\n"},
-        {"mass = 0.12\n", "mass = 0.126\n"},
-        {"newton_per_volt = 1.0\n", "newton_per_volt = 0.95\n"}}) {
+       {std::pair<std::string, std::string>{"\nmass = 0.096\n", "\nmass = 0.1008\n"},
+        {"\nmass = 0.12\n", "\nmass = 0.126\n"},
+        {"\nnewton_per_volt = 2.0\n", "\nnewton_per_volt = 1.9\n"}}) {
     const std::size_t at = text.find(from);
     ASSERT_NE(at, std::string::npos) << from;
     text.replace(at, from.size(), to);
@@ -1684,7 +1688,8 @@ TEST(CliRun, AReplannedSwingUpBalancesARigFivePercentOffTheRunnersModel) {
   std::ofstream(scenario) << "preset = \"swingup\"\n[swingup]\nreplan_interval = 0.5\n"
                              "replan_latency = 0.25\n";
   const fs::path log = Temp("cpdip_rt_swing_off.log");
-  const Swing s = SwungRun({"--params", off.string()}, log, {scenario.string()});
+  const Swing s =
+      SwungRun({"--params", off.string()}, log, {scenario.string(), "--params", rig_file.string()});
   EXPECT_TRUE(s.swung) << s.detail << s.pair.runner_err << s.pair.plant_err;
   const auto& sw = s.pair.runner["swingup"];
   ASSERT_TRUE(sw.is_object()) << s.detail;
@@ -1692,13 +1697,15 @@ TEST(CliRun, AReplannedSwingUpBalancesARigFivePercentOffTheRunnersModel) {
   ASSERT_TRUE(p.is_object()) << s.detail;
   EXPECT_EQ(p["interval_s"].get<double>(), 0.5);
   EXPECT_EQ(p["latency_s"].get<double>(), 0.25);
-  // asked every 0.5 s of the 4 s swing (after 0.5 .. 3.5 s; a period passed
+  // asked every 0.5 s of the T s swing (after 0.5 .. T - 0.5 s; a period passed
   // over after an overrun asks nothing), or not while the planner was busy;
   // each ended in its period one way or another (how many in time is the
   // machine's: IPOPT under the sanitizers is slower)
   const auto n = [&p](const char* key) { return p[key].get<std::uint64_t>(); };
   EXPECT_GE(n("asked"), 1u) << p.dump();
-  EXPECT_LE(n("asked") + n("busy"), 7u) << p.dump();
+  const auto asks =
+      static_cast<std::uint64_t>(std::lround(swingup::SwingupSpec{}.duration_s / 0.5)) - 1;
+  EXPECT_LE(n("asked") + n("busy"), asks) << p.dump();
   EXPECT_EQ(p["switched_at_s"].size() + n("late") + n("refused") + n("no_plan"), n("asked"))
       << p.dump();
   for (const auto& at : p["switched_at_s"]) {

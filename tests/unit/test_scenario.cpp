@@ -19,6 +19,7 @@
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
+#include "cpdip/swingup/setup.hpp"
 
 namespace cpdip {
 namespace {
@@ -216,7 +217,7 @@ TEST(ScenarioFile, TheSwingupSectionPlansTracksAndReadsBack) {
   // T + settle; an empty [swingup] (as printed without one) is none
   const Scenario down = ParseScenario("[swingup]\nfrom = \"down\"\n", "down.toml", ".");
   ASSERT_TRUE(down.swingup);
-  EXPECT_EQ(down.config.duration_s, 9.0);
+  EXPECT_EQ(down.config.duration_s, swingup::SwingupSpec{}.duration_s + 5.0);  // T + settle
   const Scenario longer =
       ParseScenario("duration = 12.0\n[swingup]\nfrom = \"down\"\n", "longer.toml", ".");
   EXPECT_EQ(longer.config.duration_s, 12.0);
@@ -469,6 +470,9 @@ TEST(ScenarioFile, AReplanOfPartOfAPeriodNamesItsKey) {
   EXPECT_NE(message(head + "horizon = \"receding\"\n").find("e.toml:3"), std::string::npos)
       << message(head + "horizon = \"receding\"\n");
   EXPECT_NE(message(head + "replan_interval = -1\n").find("e.toml:3"), std::string::npos);
+  // the early catch is on or off
+  EXPECT_NE(message(head + "early_catch = 1\n").find("e.toml:3"), std::string::npos)
+      << message(head + "early_catch = 1\n");
 }
 
 TEST(ScenarioFile, TheDocumentationShowsThePrintedScenario) {

@@ -13,8 +13,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <Eigen/Eigenvalues>
 #include <unsupported/Eigen/MatrixFunctions>
 #include "cli_run.hpp"
+#include "cpdip/control/kalman.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/rig_file.hpp"
@@ -25,6 +27,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/actuator.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "cpdip/swingup/catch.hpp"
 #include "cpdip/swingup/collocation.hpp"
 #include "cpdip/swingup/dynamics.hpp"
 #include "cpdip/swingup/plan.hpp"
@@ -660,7 +663,7 @@ TEST(CliSwingup, SimulatePresetSwingsUpOnBothRigs) {
     EXPECT_FALSE(j["tripped"].get<bool>()) << params << j["trip_detail"];
     ASSERT_TRUE(j["swingup"].is_object()) << params;
     EXPECT_TRUE(j["swingup"]["balanced"].get<bool>()) << params << j["swingup"].dump();
-    EXPECT_EQ(j["swingup"]["plan_duration_s"].get<double>(), 4.0);
+    EXPECT_EQ(j["swingup"]["plan_duration_s"].get<double>(), swingup::SwingupSpec{}.duration_s);
     // it started hanging: th1 went from 180 deg to 0
     EXPECT_GT(j["ranges"]["th1_deg"][1].get<double>(), 179.0);
     // the tracking error stayed well inside the supervisor's bounds
@@ -727,11 +730,12 @@ TEST(SwingupReplan, AScheduleStartsAtThePredictedEstimateAndEndsUpright) {
   EXPECT_EQ(s->x.front(), rp.Predict(estimate, k, latency));  // fixed in the problem: exact
   // the upright rest, fixed in the problem too
   EXPECT_LT(s->x.back().cwiseAbs().maxCoeff(), 1e-12);
-  // the horizon left: the first plan's 4 s less the 1.1 s passed, at 1 ms
-  EXPECT_EQ(s->samples(), 4000 - 1100);
+  // the horizon left: the first plan's T less the 1.1 s passed, at 1 ms
+  const auto n = static_cast<std::int64_t>(first.samples());
+  EXPECT_EQ(s->samples(), n - 1100);
   EXPECT_EQ(s->K.size(), s->u.size());
   // nothing left to plan: under the minimum horizon (0.5 s), none
-  EXPECT_FALSE(rp.Plan(first.x[3600], 3600, latency));
+  EXPECT_FALSE(rp.Plan(first.x[n - 400], n - 400, latency));
   State bad = estimate;
   bad[2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_FALSE(rp.Plan(bad, k, latency));
@@ -746,7 +750,7 @@ TEST(SwingupReplan, TheSwitchIsInThePeriodOfTheLatency) {
   const double latency = 0.25;
   SimulationConfig c = Preset("swingup");
   swingup::SwingupSpec spec;
-  spec.replan_interval_s = 0.75;
+  spec.replan_interval_s = 1.25;
   spec.replan_latency_s = latency;
   swingup::ApplySwingup(c, spec);
   c.ideal = true;
@@ -756,15 +760,16 @@ TEST(SwingupReplan, TheSwitchIsInThePeriodOfTheLatency) {
   const std::int64_t wait = std::lround(latency * 1000);
   std::int64_t last = 0;
   for (const std::int64_t at : r.schedule_switches) {
-    EXPECT_EQ((at - wait) % 750, 0) << "a switch in period " << at << ", latency " << latency;
+    EXPECT_EQ((at - wait) % 1250, 0) << "a switch in period " << at << ", latency " << latency;
     EXPECT_GT(at, last);
     last = at;
-    EXPECT_GE(4.0 - static_cast<double>(at) * 1e-3, spec.min_horizon_s);
+    EXPECT_GE(spec.duration_s - static_cast<double>(at) * 1e-3, spec.min_horizon_s);
   }
-  // asked at 0.75, 1.5, 2.25, 3 and 3.75 s (the plan tracked to its end),
-  // the last with nothing left; most of the four others take
-  EXPECT_EQ(r.replans, 5);
-  EXPECT_GE(r.schedule_switches.size(), 3u);
+  // asked at 1.25, 2.5 and 3.75 s of the 5 s plan (tracked to its end),
+  // each with 0.75 s or more left; most take
+  ASSERT_EQ(spec.duration_s, 5.0);
+  EXPECT_EQ(r.replans, 3);
+  EXPECT_GE(r.schedule_switches.size(), 2u);
   // the catch's criterion at T + 5 s, as the tracking's ideal loop
   EXPECT_LT(std::abs(r.final_state[1]), 1e-6);
   EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1e-6);
@@ -840,6 +845,135 @@ TEST(SwingupReplan, TheFullChainReplannedEndsBalanced) {
   EXPECT_LT(std::abs(r.final_state[1]), 1.0 * kPi / 180);
   EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), 1.0 * kPi / 180);
   EXPECT_LT(std::abs(r.final_state[0]), 0.05);
+}
+
+// ---------------------------------------------------------------- the early catch
+
+// the preset's swing-up with the early catch, its region found once
+struct EarlyCatch {
+  SimulationConfig config;
+  swingup::CatchRegion region;
+};
+const EarlyCatch& EarlyCatchSetup() {
+  static const EarlyCatch e = [] {
+    EarlyCatch e{Preset("swingup"), {}};
+    swingup::UseSwingup(e.config, {}, PresetBuild());
+    e.region = swingup::FindCatchRegion(e.config, swingup::CatchCriterion());
+    e.config.controller.catch_region = e.region.half_widths;
+    return e;
+  }();
+  return e;
+}
+const SimulationConfig& EarlyCatchConfig() { return EarlyCatchSetup().config; }
+
+bool Inside(const State& x, const State& ref, const State& h) {
+  return ((x - ref).cwiseAbs().array() <= h.array()).all();
+}
+
+TEST(SwingupCatch, TheLinearBoxLeavesTheLawUnsaturatedAndTheBoxIsAMultipleOfIt) {
+  // closed forms on the linear box (the box found over its scale): at each
+  // of its 64 vertices the stationary law asks at most max_voltage (|K v|,
+  // summed here), and the sampled linear loop is stable; the box found is
+  // 1.25^n or 0.7^n times it
+  const EarlyCatch& e = EarlyCatchSetup();
+  const State& h = e.region.half_widths;
+  ASSERT_TRUE((h.array() > 0.0).all()) << h.transpose();
+  ASSERT_GT(e.region.scale, 0.0);
+  const State linear = h / e.region.scale;
+  const ControllerParams p = EffectiveControllerParams(e.config);
+  double largest = 0.0;
+  for (int s = 0; s < 64; ++s) {
+    State v;
+    for (int i = 0; i < 6; ++i) v[i] = ((s >> i) & 1) ? linear[i] : -linear[i];
+    double u = 0.0;
+    for (int i = 0; i < 6; ++i) u += p.K[i] * v[i];
+    largest = std::max(largest, std::abs(u));
+  }
+  EXPECT_LE(largest, p.max_voltage_v * (1 + 1e-9));
+  const SampledModel m = SampledUprightModel(e.config.rig, p.period_s);
+  const Eigen::MatrixXd A = m.Ad - m.Bd * Eigen::MatrixXd(p.K);
+  EXPECT_LT(A.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+  const double grown = std::log(e.region.scale) / std::log(1.25);
+  const double shrunk = std::log(e.region.scale) / std::log(0.7);
+  EXPECT_TRUE(std::abs(grown - std::round(grown)) < 1e-9 ||
+              std::abs(shrunk - std::round(shrunk)) < 1e-9)
+      << e.region.scale;
+  // 64 runs per size tried: the linear box and each multiple after it
+  EXPECT_EQ(e.region.runs % 64, 0);
+  // the links within small angles: the linearisation's region (sin th = th
+  // within 1%: |th| < 0.25 rad)
+  EXPECT_LT(h[1], 0.25);
+  EXPECT_LT(h[2], 0.25);
+}
+
+TEST(SwingupCatch, EveryStateDrawnInsideTheBoxIsCaughtByTheStationaryLoop) {
+  // the region's own check runs its 64 vertices; this runs 24 states drawn
+  // uniformly inside (a seed of its own, noise seeds of their own) through
+  // the full chain: filters started at rest there, Fig 7's noise, +-10 V,
+  // the rail; caught = the simulator's fall verdict never, and both links
+  // within 1 deg and the cart within 5 cm after 3 s
+  const SimulationConfig& swing = EarlyCatchConfig();
+  const State& h = swing.controller.catch_region;
+  SimulationConfig base = swing;
+  base.controller.tracking = nullptr;
+  base.controller.catch_region = State::Zero();
+  base.supervisor.tracking_error.reset();
+  base.duration_s = 3.0;
+  base.record = false;
+  std::mt19937_64 rng(20261222);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<SimulationConfig> runs;
+  for (int n = 0; n < 24; ++n) {
+    SimulationConfig c = base;
+    for (int i = 0; i < 6; ++i) c.x0[i] = base.controller.x_ref[i] + unit(rng) * h[i];
+    c.seed = 1000 + static_cast<std::uint64_t>(n);
+    runs.push_back(c);
+  }
+  const std::vector<SimulationResult> results = SimulateBatch(runs);
+  for (std::size_t n = 0; n < results.size(); ++n) {
+    const SimulationResult& r = results[n];
+    EXPECT_FALSE(r.fell) << n << ": from " << runs[n].x0.transpose() << ": " << r.fell_reason;
+    const State& xf = r.final_state;
+    EXPECT_LT(std::abs(xf[1]), kPi / 180) << n;
+    EXPECT_LT(std::abs(xf[1] + xf[2]), kPi / 180) << n;
+    EXPECT_LT(std::abs(xf[0]), 0.05) << n;
+  }
+}
+
+TEST(SwingupCatch, TheHandOverComesAfterTheFirstEstimateInsideTheBoxAndNotBefore) {
+  SimulationConfig c = EarlyCatchConfig();
+  c.record = true;
+  const SimulationResult r = Simulate(c);
+  ASSERT_FALSE(r.fell) << r.fell_reason;
+  ASSERT_FALSE(r.tripped) << r.trip_detail;
+  ASSERT_TRUE(r.caught_at_s.has_value());
+  const State& h = c.controller.catch_region;
+  // the first recorded estimate inside the box, recomputed here from the record
+  const auto& samples = r.trajectory;
+  std::optional<double> first;
+  for (const auto& sample : samples) {
+    if (Inside(sample.estimated, c.controller.x_ref, h)) {
+      first = sample.t;
+      break;
+    }
+  }
+  const double end = PresetBuild().schedule->samples() * c.controller.period_s;
+  ASSERT_TRUE(first.has_value());
+  // inside before the plan's end: the stationary law from the next period
+  ASSERT_LT(*first, end);
+  EXPECT_NEAR(*r.caught_at_s, *first + c.controller.period_s, 1e-9);
+  EXPECT_LT(*r.caught_at_s, end);
+  // and it ends balanced
+  EXPECT_LT(std::abs(r.final_state[1]), kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[1] + r.final_state[2]), kPi / 180);
+  EXPECT_LT(std::abs(r.final_state[0]), 0.05);
+  // without the early catch, at the plan's end
+  SimulationConfig plain = c;
+  plain.controller.catch_region = State::Zero();
+  plain.record = false;
+  const SimulationResult q = Simulate(plain);
+  ASSERT_TRUE(q.caught_at_s.has_value());
+  EXPECT_NEAR(*q.caught_at_s, end, 1e-9);
 }
 
 }  // namespace

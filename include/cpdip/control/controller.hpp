@@ -85,6 +85,11 @@ struct ControllerParams {
   /// estimated on the tracking error: xh = [y, x_plan_d + H(y - y_plan)],
   /// eq 32's filters on a small, slow signal instead of the swing itself.
   std::shared_ptr<const TrackingSchedule> tracking;
+  /// The early catch (docs/swingup.md): with a schedule, the law above from
+  /// the period after the first estimate within these half-widths of x_ref
+  /// (|xh_i - x_ref_i| <= h_i for all six), before the schedule's end; zero
+  /// (the default): at its end only. Each finite and >= 0.
+  State catch_region = State::Zero();
   /// The estimator of the rates (and, model-based, of the positions too);
   /// eq 32's `filters` unless set. A model-based one needs `estimator_model`
   /// and replaces the filters, also while a schedule is tracked.
@@ -192,6 +197,18 @@ class Controller {
   ControllerOutput StepWith(E& estimator, L& law, const Measurement& m, double y0, double y1,
                             double y2) noexcept;
   ControllerOutput StepAnyPair(const Measurement& m, double y0, double y1, double y2) noexcept;
+  /// a schedule's early catch after this period's estimate `e`: from the
+  /// next period on the stationary law, and an estimate about the
+  /// reference moved from the plan's next state to the plan's end
+  template <class E, class L>
+  [[gnu::always_inline]] static void CatchEarly(E& estimator, L& law, const double* e) noexcept {
+    if constexpr (std::is_same_v<L, ScheduleLaw>) {
+      if (law.InCatchRegion(e)) [[unlikely]] {
+        const State from = *law.upcoming();
+        estimator.Rebase(from, law.CatchNow());
+      }
+    }
+  }
   /// the slew and range limits on the law's v: out.u_v, out.saturated
   void Limit(double v, ControllerOutput& out) noexcept {
     double u = v;
@@ -257,6 +274,7 @@ template <class E, class L>
       out.u_v = law.Feedback(p, e);
       out.saturated = false;
       last_u_v_ = out.u_v;
+      CatchEarly(est, law, e);
       return out;
     } else {
       double v;
@@ -278,6 +296,7 @@ template <class E, class L>
       out.planned = p.planned;
       Limit(law.WithSignal(p, v), out);
       est.Applied(out.u_v);
+      CatchEarly(est, law, e);
       return out;
     }
   }

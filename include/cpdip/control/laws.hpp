@@ -151,11 +151,19 @@ class StationaryLaw {
 /// to release where freeing memory is allowed).
 class ScheduleLaw {
  public:
-  ScheduleLaw(std::shared_ptr<const TrackingSchedule> schedule, const Gain& K, const State& x_ref)
-      : schedule_(std::move(schedule)), K_(K), x_ref_(x_ref), n_(schedule_->samples()) {}
+  /// `catch_region`: the early catch's half-widths about x_ref (zero: none;
+  /// ControllerParams::catch_region).
+  ScheduleLaw(std::shared_ptr<const TrackingSchedule> schedule, const Gain& K, const State& x_ref,
+              const State& catch_region = State::Zero())
+      : schedule_(std::move(schedule)),
+        K_(K),
+        x_ref_(x_ref),
+        region_(catch_region),
+        catches_early_((catch_region.array() > 0.0).any()),
+        n_(schedule_->samples()) {}
   [[gnu::always_inline]] LawPeriod Begin() noexcept {
     const std::int64_t local = period_ - origin_;
-    const std::int64_t k = local < n_ ? local : n_;
+    const std::int64_t k = early_ || local >= n_ ? n_ : local;
     caught_ = k >= n_;
     if (local <= n_) ++period_;  // (a Skip past the end: k stays n)
     const State* r = &schedule_->x[static_cast<std::size_t>(k)];
@@ -171,18 +179,35 @@ class ScheduleLaw {
     return schedule_->u[k] - (even + odd);
   }
   double WithSignal(const LawPeriod&, double v) const noexcept { return v; }
+  /// The early catch: whether the estimate `e` of this period is inside the
+  /// region while the schedule runs (never without a region).
+  [[gnu::always_inline]] bool InCatchRegion(const double* e) const noexcept {
+    if (!catches_early_ || caught_ || early_) return false;
+    const double* h = region_.data();
+    const double* r = x_ref_.data();
+    return std::abs(e[0] - r[0]) <= h[0] && std::abs(e[1] - r[1]) <= h[1] &&
+           std::abs(e[2] - r[2]) <= h[2] && std::abs(e[3] - r[3]) <= h[3] &&
+           std::abs(e[4] - r[4]) <= h[4] && std::abs(e[5] - r[5]) <= h[5];
+  }
+  /// The stationary law from the next period on (the early catch); its
+  /// reference is the schedule's end, which is returned.
+  const State& CatchNow() noexcept {
+    early_ = true;
+    return schedule_->x.back();
+  }
   void Reset() noexcept {
     if (first_) schedule_ = std::move(first_);  // (the schedule of construction again)
     n_ = schedule_->samples();
     origin_ = 0;
     period_ = 0;
     caught_ = false;
+    early_ = false;
   }
   const State* FirstReference() const noexcept { return &schedule_->x.front(); }
   void Skip(std::int64_t periods) noexcept { period_ += periods; }
   bool caught() const noexcept { return caught_; }
   const State* upcoming() const noexcept {
-    if (caught_) return nullptr;
+    if (caught_ || early_) return nullptr;
     const std::int64_t local = period_ - origin_;
     return &schedule_->x[static_cast<std::size_t>(local < n_ ? local : n_)];
   }
@@ -196,7 +221,8 @@ class ScheduleLaw {
   /// kept for Reset.
   std::shared_ptr<const TrackingSchedule> Switch(std::shared_ptr<const TrackingSchedule>& next,
                                                  std::int64_t origin) noexcept {
-    if (caught_ || !next || period_ < origin || period_ - origin >= next->samples()) return {};
+    if (caught_ || early_ || !next || period_ < origin || period_ - origin >= next->samples())
+      return {};
     std::shared_ptr<const TrackingSchedule> old = std::move(schedule_);
     schedule_ = std::move(next);
     if (!first_) first_ = old;  // the one of construction, held for Reset
@@ -210,10 +236,13 @@ class ScheduleLaw {
   std::shared_ptr<const TrackingSchedule> first_;  // after a Switch: the schedule of construction
   Gain K_;
   State x_ref_;
+  State region_;
+  bool catches_early_;
   std::int64_t n_;
   std::int64_t origin_ = 0;
   std::int64_t period_ = 0;
   bool caught_ = false;
+  bool early_ = false;  // caught early: the stationary law from the next Begin
 };
 
 }  // namespace cpdip

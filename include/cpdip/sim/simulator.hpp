@@ -67,6 +67,9 @@ struct ControllerSettings {
   /// a swing-up's schedule, tracked from t = 0, then the law above (the
   /// catch); null: the law above throughout
   std::shared_ptr<const TrackingSchedule> tracking;
+  /// with a schedule: the early catch's box about x_ref (ControllerParams::
+  /// catch_region; swingup/catch.hpp finds one); zero: the catch at its end
+  State catch_region = State::Zero();
   /// the estimator (docs/estimation.md): eq 32's filters (the paper's), the
   /// steady-state Kalman filter of the sampled upright model, or the EKF
   EstimatorKind estimator = EstimatorKind::kFilters;
@@ -165,6 +168,9 @@ struct SimulationResult {
   /// with replanning: the periods a replanned schedule took effect in, and
   /// how many plans were asked for (a plan may be refused or infeasible)
   std::vector<std::int64_t> schedule_switches;
+  /// a swing-up: the period after which the stationary law holds (the
+  /// first whose Step ended caught: the plan's end, or the early catch)
+  std::optional<double> caught_at_s;
   int replans = 0;
   std::optional<double> trip_at_s;
   std::string trip_reason;  ///< ToString(TripReason), e.g. "angle_window"
