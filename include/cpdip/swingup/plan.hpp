@@ -96,9 +96,11 @@ struct SolverInfo {
 struct Plan {
   bool feasible = false;  ///< IPOPT converged to a point within every limit
   double duration_s = 0.0;
-  /// the 1 ms samples (period_s apart), t = 0 .. T: the state of the
-  /// collocation's cubic interpolation, and the command held over
-  /// [t_k, t_k + Ts), the quadratic's value at the middle of that sample
+  /// the 1 ms samples (period_s apart), t = 0 .. T: the command held over
+  /// [t_k, t_k + Ts), the quadratic's value at the middle of that sample,
+  /// within the voltage limit; the state, the model's motion under the held
+  /// commands from the interval's knot (RK4 at 0.125 ms), started again from
+  /// the collocation's state at each knot (docs/swingup.md, "The samples")
   double period_s = 1e-3;
   std::vector<double> t;
   std::vector<State> x;
