@@ -115,7 +115,6 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     if (log) log->Push(e);
   };
 
-  // the first deadline a few periods ahead, so that the set-up is behind us
   // a replanned swing-up: its planner's thread, and room for every switch
   std::unique_ptr<PlannerThread> planner;
   if (cfg.replanner) {
@@ -124,6 +123,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
         static_cast<std::size_t>(periods / static_cast<std::uint64_t>(cfg.replan_every) + 1));
   }
 
+  // the first deadline a few periods ahead, so that the set-up is behind us
   const std::int64_t t0 = NowNs() + 5 * period_ns;
   plant.Begin(t0);
   if (cfg.arm == ArmMode::kImmediate) {
