@@ -7,10 +7,14 @@
 // BM_ControllerStepTracking: one period of the controller in its swing-up
 // mode (the eq 32 filters on the tracking error, u = u_plan - K(t) (xh -
 // x_plan)), beside bench_sim.cpp's BM_ControllerStep (the stationary law)
-// in the same run; issue 26's target: at most 1.5x its time.
+// in the same run; issue 26's target: at most 1.5x its time. With the
+// Kalman filter along the plan (BM_TvkfControllerStepTracking) and the EKF
+// (BM_EkfControllerStepTracking) in its place: the estimators of the swing
+// that docs/swingup.md compares.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <optional>
 
 #include "bench_util.hpp"
 #include "cpdip/control/controller.hpp"
@@ -91,8 +95,9 @@ void BM_SwingupReplan(benchmark::State& st) {
 }
 BENCHMARK(BM_SwingupReplan)->Unit(benchmark::kMillisecond)->Iterations(5);
 
-void BM_ControllerStepTracking(benchmark::State& st) {
-  const cpdip::SimulationConfig c = cpdip::Preset("swingup");
+void ControllerStepTrackingWith(benchmark::State& st, std::optional<cpdip::EstimatorKind> kind) {
+  cpdip::SimulationConfig c = cpdip::Preset("swingup");
+  if (kind) c.controller.estimator = *kind;
   cpdip::ControllerParams p = cpdip::EffectiveControllerParams(c);
   const cpdip::TrackingSchedule& s = *p.tracking;
   cpdip::Controller controller(p);
@@ -118,6 +123,22 @@ void BM_ControllerStepTracking(benchmark::State& st) {
     cpdip_bench::Opaque(out.u_v);
   }
 }
+// the preset's estimator: eq 32's filters on the tracking error in the
+// swing (filters-kalman)
+void BM_ControllerStepTracking(benchmark::State& st) { ControllerStepTrackingWith(st, {}); }
 BENCHMARK(BM_ControllerStepTracking);
+// the Kalman filter along the plan in the swing (tvkf), and the EKF
+void BM_TvkfControllerStepTracking(benchmark::State& st) {
+  ControllerStepTrackingWith(st, cpdip::EstimatorKind::kPlanKalman);
+}
+BENCHMARK(BM_TvkfControllerStepTracking);
+void BM_EkfControllerStepTracking(benchmark::State& st) {
+  ControllerStepTrackingWith(st, cpdip::EstimatorKind::kExtendedKalman);
+}
+BENCHMARK(BM_EkfControllerStepTracking);
+void BM_FiltersControllerStepTracking(benchmark::State& st) {
+  ControllerStepTrackingWith(st, cpdip::EstimatorKind::kFilters);
+}
+BENCHMARK(BM_FiltersControllerStepTracking);
 
 }  // namespace

@@ -43,7 +43,7 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
                          bool duration_given, bool ideal, const std::string& estimator = "",
                          const std::string& params = "");
-/// --estimator filters|kalman|ekf on a command that runs the controller
+/// --estimator filters|kalman|ekf|tvkf on a command that runs the controller
 void AddEstimatorOption(CLI::App* command, std::string& estimator);
 
 /// "cpdip 0.1.0 (revision 2fa56b2c1d3e)": the version and the git revision

@@ -52,7 +52,9 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
 void AddEstimatorOption(CLI::App* command, std::string& estimator) {
   command->add_option("--estimator", estimator,
                       "the controller's estimator: filters (eq 32's, default), kalman (the "
-                      "steady-state Kalman filter) or ekf (extended, on the nonlinear model); "
+                      "steady-state Kalman filter), ekf (extended, on the nonlinear model) or "
+                      "tvkf (time-varying, along a swing-up's plan), filters-kalman (filters in a "
+                      "swing, Kalman from the catch); "
                       "docs/estimation.md");
 }
 

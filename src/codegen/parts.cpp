@@ -77,6 +77,11 @@ class FiltersCode final : public EstimatorCode {
         x.P);
   }
   void Estimate(const Context& x, const LawCode& law, std::string& o) const override {
+    EstimateOnly(x, o);
+    law.Feedback(x, o);
+  }
+  /// the rates into e[3..5], without the law
+  void EstimateOnly(const Context& x, std::string& o) const {
     if (on_error_) {
       o += fmt::format(
           "  /* the estimator: the rates on the tracking error (ErrorRateFilters) */\n"
@@ -91,7 +96,6 @@ class FiltersCode final : public EstimatorCode {
           "  e[5] = {0}_filter(s, 2, e[2]);\n",
           x.P);
     }
-    law.Feedback(x, o);
   }
   void Applied(const Context&, std::string&) const override {}
 
@@ -154,6 +158,11 @@ class KalmanCode final : public EstimatorCode {
         x.P, x.zero);
   }
   void Estimate(const Context& x, const LawCode& law, std::string& o) const override {
+    EstimateOnly(x, law, o);
+    if (!Folds(law)) law.Feedback(x, o);
+  }
+  /// the estimate into e (and, folded, the law's v)
+  void EstimateOnly(const Context& x, const LawCode& law, std::string& o) const {
     const bool folds = Folds(law);
     o += fmt::format(
         "  /* the estimator (SteadyKalman) */\n"
@@ -196,7 +205,6 @@ class KalmanCode final : public EstimatorCode {
                   "        {0}_kf_gu * u0;\n",
                   x.P)
             : std::string());
-    if (!folds) law.Feedback(x, o);
   }
   void Applied(const Context&, std::string& o) const override {
     o += "  /* what the drive got: the next period's prediction (Controller::Applied) */\n"
@@ -206,6 +214,46 @@ class KalmanCode final : public EstimatorCode {
  private:
   /// the Controller folds the stationary law alone into the update
   static bool Folds(const LawCode& law) { return law.plan() == nullptr; }
+};
+
+/// eq 32's filters through a swing, the steady-state Kalman filter from the
+/// catch on (cpdip::FiltersThenKalman): in the first period caught the
+/// estimate is still the filters', and the Kalman filter's x_k|k; it
+/// updates from the next period on (`fresh`: not yet started)
+class FiltersThenKalmanCode final : public EstimatorCode {
+ public:
+  explicit FiltersThenKalmanCode(bool on_error) : filters_(on_error) {}
+  std::string Fields(const Context& x) const override {
+    return filters_.Fields(x) + kalman_.Fields(x);
+  }
+  void Constants(const Context& x, const LawCode& law, std::string& o) const override {
+    filters_.Constants(x, law, o);
+    kalman_.Constants(x, law, o);
+  }
+  void Functions(const Context& x, std::string& o) const override { filters_.Functions(x, o); }
+  void Reset(const Context& x, const LawCode& law, std::string& o) const override {
+    filters_.Reset(x, law, o);
+    kalman_.Reset(x, law, o);
+  }
+  void Estimate(const Context& x, const LawCode& law, std::string& o) const override {
+    o += "  if (!s->caught || s->fresh) {\n";
+    filters_.EstimateOnly(x, o);
+    o += "    if (s->caught) {\n"
+         "      /* the first period caught: the Kalman filter starts from the filters'\n"
+         "       * estimate (FiltersThenKalman::Balance) */\n"
+         "      s->fresh = 0;\n"
+         "      for (i = 0; i < 6; ++i) s->xh[i] = e[i];\n"
+         "    }\n"
+         "  } else {\n";
+    kalman_.EstimateOnly(x, law, o);
+    o += "  }\n";
+    law.Feedback(x, o);
+  }
+  void Applied(const Context& x, std::string& o) const override { kalman_.Applied(x, o); }
+
+ private:
+  FiltersCode filters_;
+  KalmanCode kalman_;
 };
 
 // ------------------------------------------------------------ laws
@@ -365,6 +413,15 @@ std::unique_ptr<EstimatorCode> EstimatorCodeFor(const ControllerParams& c) {
       return std::make_unique<KalmanCode>();
     case EstimatorKind::kExtendedKalman:
       break;
+    case EstimatorKind::kFiltersThenKalman:
+      if (!c.tracking) return std::make_unique<KalmanCode>();  // (the Controller's choice too)
+      return std::make_unique<FiltersThenKalmanCode>(c.tracking->filter_tracking_error);
+    case EstimatorKind::kPlanKalman:
+      throw InputError(
+          "codegen: the tvkf estimator is not generated: it needs the plan's linearisation, "
+          "42 numbers a period (1.7 MB for a 5 s plan in double, past a board's flash), and a 6x6 "
+          "covariance update each period; expected --estimator filters (on the tracking error) "
+          "or kalman");
   }
   throw InputError(
       "codegen: the ekf estimator is not generated: it needs sin and cos (the generated code "

@@ -68,6 +68,18 @@ void TrackingSchedule::Validate(double controller_period_s) const {
                     "expected the same period",
                     period_s, controller_period_s));
   }
+  if (Phi.size() != Gamma.size() || (!Phi.empty() && Phi.size() != n)) {
+    throw InputError(fmt::format(
+        "controller: tracking schedule with {} commands, {} Phi and {} Gamma: expected as many "
+        "of each as commands, or none",
+        n, Phi.size(), Gamma.size()));
+  }
+  for (std::size_t k = 0; k < Phi.size(); ++k) {
+    if (!Phi[k].allFinite() || !Gamma[k].allFinite()) {
+      throw InputError(fmt::format(
+          "controller: tracking schedule sample {}: expected a finite linearisation", k));
+    }
+  }
   for (std::size_t k = 0; k <= n; ++k) {
     if (!x[k].allFinite() || (k < n && (!std::isfinite(u[k]) || !K[k].allFinite()))) {
       throw InputError(
@@ -126,7 +138,17 @@ void ControllerParams::Validate() const {
       throw InputError(
           "controller: the ekf estimator needs the nonlinear model and finite W, V and P0");
     }
-    return;  // the filters are not used
+    if (estimator == EstimatorKind::kPlanKalman) {
+      if (!e->W.allFinite() || !e->V.allFinite() || !e->P0.allFinite()) {
+        throw InputError("controller: the tvkf estimator needs finite W, V and P0");
+      }
+      if (tracking && tracking->Phi.empty()) {
+        throw InputError(
+            "controller: the tvkf estimator needs the schedule's linearisation (Phi, Gamma: "
+            "swingup::TrackPlan keeps it)");
+      }
+    }
+    if (estimator != EstimatorKind::kFiltersThenKalman) return;  // the filters are not used
   }
   const double nyquist = 0.5 / period_s;
   const auto cutoff = [&](double fc, const char* which) {
@@ -169,6 +191,17 @@ Controller::Estimator MakeEstimator(const ControllerParams& p) {
       return E(std::in_place_type<SteadyKalman>, Controller::LinearOf(p));
     case EstimatorKind::kExtendedKalman:
       return E(std::in_place_type<ExtendedKalman>, p.estimator_model, p.period_s);
+    case EstimatorKind::kPlanKalman:
+      return E(std::in_place_type<PlanKalman>, p.estimator_model);
+    case EstimatorKind::kFiltersThenKalman:
+      // without a schedule: the Kalman filter alone (folded into a stationary law)
+      if (!p.tracking) return E(std::in_place_type<SteadyKalman>, Controller::LinearOf(p));
+      if (!p.tracking->filter_tracking_error) {
+        return E(std::in_place_type<ReadingFiltersThenKalman>, p.filters, p.period_s,
+                 Controller::LinearOf(p));
+      }
+      return E(std::in_place_type<FiltersThenKalman>, p.filters, p.period_s,
+               Controller::LinearOf(p));
   }
   throw InputError("controller: unknown estimator kind");
 }
@@ -190,13 +223,18 @@ std::string_view ToString(EstimatorKind kind) {
       return "kalman";
     case EstimatorKind::kExtendedKalman:
       return "ekf";
+    case EstimatorKind::kPlanKalman:
+      return "tvkf";
+    case EstimatorKind::kFiltersThenKalman:
+      return "filters-kalman";
   }
   return "?";
 }
 
 std::optional<EstimatorKind> ParseEstimatorKind(std::string_view name) {
   for (EstimatorKind k :
-       {EstimatorKind::kFilters, EstimatorKind::kKalman, EstimatorKind::kExtendedKalman}) {
+       {EstimatorKind::kFilters, EstimatorKind::kKalman, EstimatorKind::kExtendedKalman,
+        EstimatorKind::kPlanKalman, EstimatorKind::kFiltersThenKalman}) {
     if (name == ToString(k)) return k;
   }
   return std::nullopt;
@@ -247,6 +285,35 @@ State EkfStep(const EstimatorModel& e, const State& x, double u, double h) noexc
 }
 }  // namespace
 
+namespace {
+// The measurement update of the filters that carry their covariance (the
+// EKF, the Kalman filter along a plan): from the prediction xp and its
+// covariance Pp, the gain Pp C^T (C Pp C^T + V)^-1 (C = [I3 0], S
+// symmetric positive definite: Cholesky), the estimate into xh and out, P
+// in Joseph form. A reading the model cannot follow gives NaN (the
+// supervisor trips on the non-finite estimate) and leaves P as it was.
+void CovarianceUpdate(const State& xp, const Eigen::Matrix<double, 6, 6>& Pp,
+                      const Eigen::Matrix3d& V, double y0, double y1, double y2,
+                      Eigen::Matrix<double, 6, 6>& P, double* xh, double* out) noexcept {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  const Eigen::Matrix3d S = Pp.topLeftCorner<3, 3>() + V;
+  const Eigen::LLT<Eigen::Matrix3d> llt(S);
+  const Eigen::Matrix<double, 6, 3> K = llt.solve(Pp.leftCols<3>().transpose()).transpose();
+  const Eigen::Vector3d r(y0 - xp[0], y1 - xp[1], y2 - xp[2]);
+  State xn = xp + K * r;
+  Matrix6 IKC = Matrix6::Identity();
+  IKC.leftCols<3>() -= K;
+  Matrix6 Pn = IKC * Pp * IKC.transpose() + K * V * K.transpose();  // Joseph form
+  Pn = 0.5 * (Pn + Pn.transpose()).eval();
+  if (llt.info() != Eigen::Success || !xn.allFinite() || !Pn.allFinite()) {
+    xn.setConstant(std::numeric_limits<double>::quiet_NaN());
+  } else {
+    P = Pn;
+  }
+  for (int i = 0; i < 6; ++i) xh[i] = out[i] = xn[i];
+}
+}  // namespace
+
 void ExtendedKalman::Update(double y0, double y1, double y2, double* out) noexcept {
   using Matrix6 = Eigen::Matrix<double, 6, 6>;
   const EstimatorModel& e = *model_;
@@ -262,25 +329,7 @@ void ExtendedKalman::Update(double y0, double y1, double y2, double* out) noexce
     xj[j] += d;
     F.col(j) = (EkfStep(e, xj, u, h) - xp) / d;
   }
-  const Matrix6 Pp = F * P_ * F.transpose() + e.W;
-  const Eigen::Matrix3d S = Pp.topLeftCorner<3, 3>() + e.V;
-  // K = Pp C^T S^-1, S symmetric positive definite
-  const Eigen::LLT<Eigen::Matrix3d> llt(S);
-  const Eigen::Matrix<double, 6, 3> K = llt.solve(Pp.leftCols<3>().transpose()).transpose();
-  const Eigen::Vector3d r(y0 - xp[0], y1 - xp[1], y2 - xp[2]);
-  State xn = xp + K * r;
-  Matrix6 IKC = Matrix6::Identity();
-  IKC.leftCols<3>() -= K;
-  Matrix6 P = IKC * Pp * IKC.transpose() + K * e.V * K.transpose();  // Joseph form
-  P = 0.5 * (P + P.transpose()).eval();
-  if (llt.info() != Eigen::Success || !xn.allFinite() || !P.allFinite()) {
-    // a reading the model cannot follow: keep the prediction's numbers out of
-    // the law (the supervisor trips on the non-finite estimate)
-    xn.setConstant(std::numeric_limits<double>::quiet_NaN());
-  } else {
-    P_ = P;
-  }
-  for (int i = 0; i < 6; ++i) xh_[i] = out[i] = xn[i];
+  CovarianceUpdate(xp, F * P_ * F.transpose() + e.W, e.V, y0, y1, y2, P_, xh_, out);
 }
 
 void SteadyKalman::Skip(std::int64_t periods) noexcept {
@@ -301,6 +350,54 @@ void ExtendedKalman::Skip(std::int64_t periods) noexcept {
     const State xp = EkfStep(*model_, x, applied_u_v_, period_s_);
     for (int i = 0; i < 6; ++i) xh_[i] = xp[i];
     P_ += model_->W;  // (the Jacobian's growth left out: the skip is short)
+  }
+}
+
+void PlanKalman::Prepare(const TrackingSchedule* along, std::int64_t k) noexcept {
+  const EstimatorModel& m = *model_;
+  const Eigen::Map<const State> x(xh_);
+  along_ = along;
+  k_ = k;
+  if (along != nullptr) {
+    const auto j = static_cast<std::size_t>(k);
+    const Matrix6& Phi = along->Phi[j];
+    const State a = along->x[j + 1] + Phi * (x - along->x[j]);
+    for (int i = 0; i < 6; ++i) {
+      a_[i] = a[i];
+      g_[i] = along->Gamma[j][i];
+    }
+    u0_ = along->u[j];
+    Pp_.noalias() = Phi * P_ * Phi.transpose();
+  } else {
+    const State a = m.Ad * x;
+    for (int i = 0; i < 6; ++i) {
+      a_[i] = a[i];
+      g_[i] = m.Bd[i];
+    }
+    u0_ = 0.0;
+    Pp_.noalias() = m.Ad * P_ * m.Ad.transpose();
+  }
+  Pp_ += m.W;
+}
+
+void PlanKalman::Update(double y0, double y1, double y2, double* out) noexcept {
+  const EstimatorModel& m = *model_;
+  const double du = applied_u_v_ - u0_;
+  State xp;
+  for (int i = 0; i < 6; ++i) xp[i] = a_[i] + g_[i] * du;
+  CovarianceUpdate(xp, Pp_, m.V, y0, y1, y2, P_, xh_, out);
+}
+
+void PlanKalman::Skip(std::int64_t periods) noexcept {
+  if (fresh_) return;
+  const std::int64_t n = std::min(periods, kMaxSkipPredicted);
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double du = applied_u_v_ - u0_;
+    for (int i = 0; i < 6; ++i) xh_[i] = a_[i] + g_[i] * du;
+    P_ = Pp_;
+    const TrackingSchedule* along = along_;
+    const std::int64_t k = k_ + 1;
+    Prepare(along != nullptr && k < along->samples() ? along : nullptr, k);
   }
 }
 

@@ -124,9 +124,11 @@ EstimatorModel DesignEstimatorModel(const Rig& rig, double period_s, EstimatorKi
   e.Ad = d.Ad;
   e.Bd = d.Bd;
   e.L = d.L;
-  if (kind == EstimatorKind::kExtendedKalman) {
-    e.model = std::make_shared<const EulerLagrangeModel>(rig);
-    e.actuator = rig.actuator;
+  if (kind == EstimatorKind::kExtendedKalman || kind == EstimatorKind::kPlanKalman) {
+    if (kind == EstimatorKind::kExtendedKalman) {
+      e.model = std::make_shared<const EulerLagrangeModel>(rig);
+      e.actuator = rig.actuator;
+    }
     e.W = d.W;
     e.V = d.V;
     e.P0 = d.P_posterior;

@@ -137,7 +137,8 @@ ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::stri
 constexpr std::array<std::string_view, 2> kEstimators = {"filters", "tracking-error"};
 constexpr std::array<std::string_view, 1> kFrom = {"down"};
 constexpr std::array<std::string_view, 1> kHorizons = {"remaining"};
-constexpr std::array<std::string_view, 3> kEstimatorKinds = {"ekf", "filters", "kalman"};
+constexpr std::array<std::string_view, 5> kEstimatorKinds = {"ekf", "filters", "filters-kalman",
+                                                             "kalman", "tvkf"};
 
 std::vector<ScenarioField> MakeSchema() {
   std::vector<ScenarioField> t;
@@ -525,7 +526,10 @@ std::vector<ScenarioField> MakeSchema() {
     ScenarioField f = Field("estimator", "kind", "",
                             "the controller's estimator: \"filters\" (eq 32's, the paper's), "
                             "\"kalman\" (the steady-state Kalman filter of the sampled upright "
-                            "model) or \"ekf\" (an extended Kalman filter on the nonlinear model)",
+                            "model), \"ekf\" (an extended Kalman filter on the nonlinear model) "
+                            "or \"tvkf\" (the time-varying Kalman filter along a swing-up's plan, "
+                            "then the upright model's); \"filters-kalman\": eq 32's filters on a "
+                            "swing-up's tracking error, the upright Kalman filter from the catch",
                             Kind::kChoice);
     f.choices = kEstimatorKinds;
     f.get = [](const Scenario& s) -> std::optional<V> {

@@ -41,6 +41,9 @@ SimulationConfig Preset(const std::string& name, const Rig& rig, bool plan) {
     // rig's chain with Fig 7's noise, caught by eq 31's gain
     c.noise_variance << paper::kFig7CartNoiseVarianceRead, paper::kFig7LinkNoiseVariance,
         paper::kFig7LinkNoiseVariance;
+    // the estimator the Monte Carlo chose (docs/swingup.md): eq 32's filters
+    // on the tracking error through the swing, the Kalman filter once caught
+    c.controller.estimator = EstimatorKind::kFiltersThenKalman;
     if (plan) {
       swingup::ApplySwingup(c, swingup::SwingupSpec{});
     } else {
@@ -92,9 +95,11 @@ std::vector<std::string> PresetAssumptions(const std::string& name) {
     a.push_back(
         "switch-on hanging at rest, [0, pi, 0, 0, 0, 0]; a 5 s plan within 80% of the rig's "
         "max_voltage, the rail's half travel less 0.1 m and link rates of 10 rad/s (IPOPT), "
-        "tracked by a time-varying LQR (the paper's Q, R = 0.2 per (N/V)^2 of the drive) with "
-        "the rates filtered on the tracking error, the cart within 0.3 m of the plan, then eq "
-        "31's gain; Fig 7's noise (docs/swingup.md)");
+        "tracked by a time-varying LQR (the paper's Q, R = 0.2 per (N/V)^2 of the drive), the "
+        "cart within 0.3 m of the plan, then eq 31's gain; Fig 7's noise (docs/swingup.md)");
+    a.push_back(
+        "estimator: filters-kalman, eq 32's filters on the tracking error through the swing, "
+        "the upright Kalman filter (W the default, V from the noise) from the catch on");
   } else {
     a.push_back("switch-on at th1 = 0.02, th2 = -0.02 rad (the links lifted by hand)");
   }

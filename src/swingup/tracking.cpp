@@ -71,6 +71,8 @@ std::shared_ptr<TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
   s->x = plan.x;
   s->u.assign(plan.u.begin(), plan.u.begin() + static_cast<std::ptrdiff_t>(n));
   s->K.resize(n);
+  s->Phi.resize(n);
+  s->Gamma.resize(n);
   Matrix6 P = UprightCostToGo(rig, weights, Ts);
   for (std::size_t j = n; j-- > 0;) {
     const Linearization l = Linearize(model, plan.x[j], plan.u[j]);
@@ -83,6 +85,8 @@ std::shared_ptr<TrackingSchedule> TrackPlan(const Rig& rig, const Plan& plan,
     Matrix6 next = weights.Q + Phi.transpose() * P * (Phi - Gamma * K);
     P = 0.5 * (next + next.transpose());  // symmetric against round-off
     s->K[j] = K;
+    s->Phi[j] = Phi;
+    s->Gamma[j] = Gamma;
   }
   for (std::size_t j = 0; j < n; ++j) {
     if (!s->K[j].allFinite()) {

@@ -5,6 +5,7 @@
 // upright, every preset with each estimator, the scenario's [estimator]
 // section and the program's --estimator.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -27,6 +28,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "test_support.hpp"
 
 namespace cpdip {
 namespace {
@@ -192,10 +194,115 @@ TEST(Estimator, EveryPresetBalancesWithTheKalmanFilters) {
     }
   }
   const Scenario s = PresetScenario("swingup");
-  const SimulationResult r = Simulate(WithEstimator(s.config, EstimatorKind::kExtendedKalman));
-  EXPECT_FALSE(r.fell) << r.fell_reason;
-  EXPECT_FALSE(r.tripped) << r.trip_detail;
-  EXPECT_LT(std::abs(r.final_state[1]) + std::abs(r.final_state[2]), 0.05) << "caught upright";
+  for (EstimatorKind kind : {EstimatorKind::kExtendedKalman, EstimatorKind::kPlanKalman,
+                             EstimatorKind::kFiltersThenKalman, EstimatorKind::kFilters}) {
+    const SimulationResult r = Simulate(WithEstimator(s.config, kind));
+    EXPECT_FALSE(r.fell) << ToString(kind) << ": " << r.fell_reason;
+    EXPECT_FALSE(r.tripped) << ToString(kind) << ": " << r.trip_detail;
+    EXPECT_LT(std::abs(r.final_state[1]) + std::abs(r.final_state[2]), 0.05)
+        << ToString(kind) << ": caught upright";
+  }
+}
+
+// Without a schedule the Kalman filter along the plan is the upright
+// model's time-varying filter from P0, the steady-state filter's a-posteriori
+// covariance (the DARE's): the recursion starts at its fixed point, so its
+// estimates are the steady-state filter's (SteadyKalman, the DARE's L) to
+// round-off, period by period, on random readings and applied commands.
+TEST(Estimator, WithoutAScheduleTheFilterAlongThePlanIsTheSteadyStateFilter) {
+  const SimulationConfig c = Preset("fig7");
+  Controller a(EffectiveControllerParams(WithEstimator(c, EstimatorKind::kPlanKalman)));
+  Controller b(EffectiveControllerParams(WithEstimator(c, EstimatorKind::kKalman)));
+  std::mt19937_64 gen(38);
+  std::normal_distribution<double> n(0.0, 0.002);
+  Eigen::Vector3d y(0.01, 0.02, -0.02);
+  a.Reset(At(y));
+  b.Reset(At(y));
+  double worst = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    y += Eigen::Vector3d(n(gen), n(gen), n(gen));
+    const State ea = a.Step(At(y)).estimate, eb = b.Step(At(y)).estimate;
+    worst = std::max(worst, (ea - eb).cwiseAbs().maxCoeff());
+    const double u = 100.0 * n(gen);
+    a.Applied(u);
+    b.Applied(u);
+  }
+  // the covariance's recursion holds its fixed point to the DARE's residual
+  // and round-off (~1e-13 relative): states of order 0.1, 1e-10 with room
+  EXPECT_LT(worst, 1e-10);
+}
+
+// "filters-kalman", the swing-up's default: through the swing and in the
+// first period caught the estimate is eq 32's filters on the tracking error,
+// bit for bit (the "filters" loop's estimate on the same readings); from the
+// next period on it is the steady-state Kalman filter's equations written
+// out with the design's matrices (DiscreteKalman's Ad, Bd, L), started from
+// that estimate: to round-off, 1e-12 of the state's size.
+TEST(Estimator, FiltersThenKalmanIsTheFiltersThroughTheSwingAndTheKalmanFilterAfter) {
+  const SimulationConfig c = PresetScenario("swingup").config;
+  ASSERT_EQ(c.controller.estimator, EstimatorKind::kFiltersThenKalman) << "the preset's default";
+  const ControllerParams p = EffectiveControllerParams(c);
+  Controller a(p);
+  Controller b(EffectiveControllerParams(WithEstimator(c, EstimatorKind::kFilters)));
+  const TrackingSchedule& s = *p.tracking;
+  const int n = s.samples();
+  const SampledModel m = SampledUprightModel(c.rig, p.period_s);
+  const KalmanDesign d =
+      DiscreteKalman(m.Ad, m.Bd, m.C, DefaultProcessNoise(p.period_s).asDiagonal(),
+                     DefaultMeasurementNoise(c.rig, c.noise_variance).asDiagonal(), p.period_s);
+  testing::PlanReadings reading(s, 1e-3, 38);  // 1 mm, 1 mrad
+  Eigen::Vector3d y = reading(0);
+  a.Reset(At(y));
+  b.Reset(At(y));
+  VectorXd xh(6);
+  double u_applied = 0.0;
+  for (int k = 0; k < n + 1000; ++k) {
+    if (k > 0) y = reading(k);
+    const ControllerOutput out = a.Step(At(y));
+    if (k <= n) {
+      const State filters = b.Step(At(y)).estimate;
+      ASSERT_EQ(out.estimate, filters) << "period " << k;
+      xh = filters;
+    } else {
+      const VectorXd xp = d.Ad * xh + d.Bd * u_applied;
+      xh = xp + d.L * (y - d.C * xp);
+      ASSERT_LT((out.estimate - xh).norm(), 1e-12 * std::max(1.0, xh.norm())) << "period " << k;
+    }
+    u_applied = out.u_v + 100.0 * reading.Normal();
+    a.Applied(u_applied);
+    b.Applied(u_applied);
+  }
+  EXPECT_TRUE(a.caught());
+}
+
+// Why the swing-up's default is "filters-kalman" (docs/swingup.md): on Fig
+// 7's noise (seeded: the same run every time) the balance after the catch
+// needs much less command than with eq 32's filters throughout, which
+// chatter to the limit (measured 1.32 V RMS against 4.29 V over the 4.5 s
+// after the first half second of balance; asserted at half, room for a
+// change of seed or W), and both swing up and are caught.
+TEST(Estimator, TheSwingUpsDefaultQuietsTheBalanceAfterTheCatch) {
+  SimulationConfig c = PresetScenario("swingup").config;
+  c.record = true;
+  const double catch_s = c.controller.tracking->samples() * c.controller.period_s;
+  const auto rms_after = [&](const SimulationResult& r) {
+    double sum = 0.0;
+    int count = 0;
+    for (const auto& sample : r.trajectory) {
+      if (sample.t < catch_s + 0.5) continue;
+      sum += sample.u * sample.u;
+      ++count;
+    }
+    EXPECT_GT(count, 4000) << "the balance after the catch was recorded";
+    return std::sqrt(sum / std::max(count, 1));
+  };
+  const SimulationResult def = Simulate(c);
+  const SimulationResult filters = Simulate(WithEstimator(c, EstimatorKind::kFilters));
+  ASSERT_FALSE(def.fell) << def.fell_reason;
+  ASSERT_FALSE(filters.fell) << filters.fell_reason;
+  const double q = rms_after(def), f = rms_after(filters);
+  std::printf("RMS command after the catch: filters-kalman %.3f V, filters %.3f V\n", q, f);
+  EXPECT_LT(q, 0.5 * f);
 }
 
 // Fig 7's noise (seeded, so the same run every time): the Kalman filter's
@@ -287,10 +394,23 @@ TEST(Estimator, ScenarioSectionReadsWritesAndRefuses) {
   EXPECT_EQ(back.config.controller.estimator, EstimatorKind::kKalman);
   EXPECT_EQ(*back.config.controller.process_noise, *s.config.controller.process_noise);
   EXPECT_EQ(*back.config.controller.measurement_noise, *s.config.controller.measurement_noise);
-  // every preset printed reads back with its estimator (filters)
+  // every preset printed reads back with its estimator (filters; the
+  // swing-up's filters-kalman)
   for (const char* name : {"fig3", "fig6", "fig7", "fig7-literal", "fig8", "swingup"}) {
     const Scenario p = ParseScenario(FormatScenario(PresetScenario(name)), name, ".");
-    EXPECT_EQ(p.config.controller.estimator, EstimatorKind::kFilters) << name;
+    EXPECT_EQ(p.config.controller.estimator, std::string(name) == "swingup"
+                                                 ? EstimatorKind::kFiltersThenKalman
+                                                 : EstimatorKind::kFilters)
+        << name;
+  }
+  // and each kind by its name
+  for (const char* kind : {"filters", "kalman", "ekf", "tvkf", "filters-kalman"}) {
+    const Scenario k = ParseScenario(
+        fmt::format("preset = \"fig7\"\n[estimator]\nkind = \"{}\"\n", kind), "k.toml", ".");
+    EXPECT_EQ(ToString(k.config.controller.estimator), kind);
+    EXPECT_EQ(ParseScenario(FormatScenario(k), "k2.toml", ".").config.controller.estimator,
+              k.config.controller.estimator)
+        << kind;
   }
   const struct {
     std::string text, says;
@@ -383,6 +503,10 @@ TEST(Estimator, CodegenTakesTheKalmanFilterAndRefusesTheEkf) {
   const auto r = cpdip::testing::RunCli("codegen controller --estimator ekf --out /tmp");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("ekf estimator is not generated"), std::string::npos) << r.err;
+  const auto t =
+      cpdip::testing::RunCli("codegen controller --preset swingup --estimator tvkf --out /tmp");
+  EXPECT_EQ(t.code, 2);
+  EXPECT_NE(t.err.find("tvkf estimator is not generated"), std::string::npos) << t.err;
   const std::string dir =
       (std::filesystem::temp_directory_path() / ("cpdip_kf_gen_" + std::to_string(::getpid())))
           .string();

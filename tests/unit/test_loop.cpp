@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "cpdip/control/controller.hpp"
+#include "cpdip/control/kalman.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/loop/period.hpp"
 #include "cpdip/loop/supervisor.hpp"
@@ -455,6 +456,8 @@ TEST(Loop, EveryEstimatorWithEveryLawStepsWithoutAllocating) {
                         {"filters on the tracking error", EstimatorKind::kFilters, false, true},
                         {"kalman", EstimatorKind::kKalman, false, false},
                         {"ekf", EstimatorKind::kExtendedKalman, false, false},
+                        {"tvkf", EstimatorKind::kPlanKalman, false, false},
+                        {"filters-kalman", EstimatorKind::kFiltersThenKalman, false, true},
                         {"full state", EstimatorKind::kFilters, true, false}};
   for (const Kind& kind : kinds) {
     for (const bool schedule : {false, true}) {
@@ -469,6 +472,11 @@ TEST(Loop, EveryEstimatorWithEveryLawStepsWithoutAllocating) {
         for (int k = 0; k <= n; ++k) s->x.push_back(c.x0 * (1.0 - static_cast<double>(k) / n));
         s->u.assign(n, 0.0);
         s->K.assign(n, c.controller.K);
+        // (the Kalman filter along the plan's linearisation: the upright model's)
+        const EstimatorModel upright = DesignEstimatorModel(
+            c.rig, 1e-3, EstimatorKind::kKalman, std::nullopt, Eigen::Vector3d::Constant(1e-6));
+        s->Phi.assign(n, upright.Ad);
+        s->Gamma.assign(n, upright.Bd);
         s->filter_tracking_error = kind.on_error;
         c.controller.tracking = s;
       }

@@ -1,9 +1,14 @@
 #pragma once
 // Constants and rigs that several test files share.
 
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <numbers>
+#include <random>
 
+#include "cpdip/control/laws.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip::testing {
@@ -22,5 +27,25 @@ inline Rig RichRig() {
   rig.link2.friction_n_m_s_per_rad = 0.004;
   return rig;
 }
+
+/// Encoder readings about a schedule's planned positions: sample k's (the
+/// plan's end past its last) plus seeded normal noise of `sd` on each; the
+/// same generator gives the commands' noise (Normal).
+class PlanReadings {
+ public:
+  PlanReadings(const TrackingSchedule& s, double sd, std::uint64_t seed)
+      : s_(s), gen_(seed), noise_(0.0, sd) {}
+  Eigen::Vector3d operator()(int k) {
+    const auto j = static_cast<std::size_t>(std::min(k, s_.samples()));
+    const Eigen::Matrix<double, 6, 1>& x = s_.x[j];
+    return Eigen::Vector3d(x[0] + Normal(), x[1] + Normal(), x[2] + Normal());
+  }
+  double Normal() { return noise_(gen_); }
+
+ private:
+  const TrackingSchedule& s_;
+  std::mt19937_64 gen_;
+  std::normal_distribution<double> noise_;
+};
 
 }  // namespace cpdip::testing

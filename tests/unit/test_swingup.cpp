@@ -380,6 +380,29 @@ swingup::TrackingWeights SwingWeights() {
   return w;
 }
 
+// The zero-order hold of the model's linearisation at (x, u) over Ts,
+// written here: A, B by central differences of the Euler-Lagrange model with
+// the drive's law (not the planner's AutoDiff model), the hold as the
+// exponential of the augmented matrix [[A, B], [0, 0]] Ts.
+std::pair<Matrix6, Vector6> IndependentZoh(const Rig& rig, const State& x, double u, double Ts) {
+  const EulerLagrangeModel model(rig);
+  const Actuator drive{rig.actuator};
+  const auto f = [&](const State& s, double v) {
+    return State(model.Derivative(s, drive.Force(v, s[3])));
+  };
+  Eigen::Matrix<double, 7, 7> aug = Eigen::Matrix<double, 7, 7>::Zero();
+  const double hx = 1e-6, hu = 1e-5;
+  for (int i = 0; i < 6; ++i) {
+    State dp = x, dm = x;
+    dp[i] += hx;
+    dm[i] -= hx;
+    aug.block<6, 1>(0, i) = (f(dp, u) - f(dm, u)) / (2 * hx);
+  }
+  aug.block<6, 1>(0, 6) = (f(x, u + hu) - f(x, u - hu)) / (2 * hu);
+  const Eigen::Matrix<double, 7, 7> e = (aug * Ts).exp();
+  return {e.block<6, 6>(0, 0), e.block<6, 1>(0, 6)};
+}
+
 // The gains along the plan against a recursion written here: A, B by
 // central differences of the Euler-Lagrange model with the drive's law (not
 // the planner's AutoDiff model), the zero-order hold as the exponential of
@@ -393,23 +416,8 @@ TEST(SwingupTracking, GainsAreThoseOfAnIndependentRecursion) {
   const std::size_t n = p.x.size() - 1;
   ASSERT_EQ(schedule->K.size(), n);
   ASSERT_EQ(schedule->x.size(), n + 1);
-  const EulerLagrangeModel model(DefaultRig());
-  const Actuator drive{DefaultRig().actuator};
-  const auto f = [&](const State& x, double u) {
-    return State(model.Derivative(x, drive.Force(u, x[3])));
-  };
   const auto zoh = [&](const State& x, double u) {
-    Eigen::Matrix<double, 7, 7> aug = Eigen::Matrix<double, 7, 7>::Zero();
-    const double hx = 1e-6, hu = 1e-5;
-    for (int i = 0; i < 6; ++i) {
-      State dp = x, dm = x;
-      dp[i] += hx;
-      dm[i] -= hx;
-      aug.block<6, 1>(0, i) = (f(dp, u) - f(dm, u)) / (2 * hx);
-    }
-    aug.block<6, 1>(0, 6) = (f(x, u + hu) - f(x, u - hu)) / (2 * hu);
-    const Eigen::Matrix<double, 7, 7> e = (aug * p.period_s).exp();
-    return std::pair<Matrix6, Vector6>(e.block<6, 6>(0, 0), e.block<6, 1>(0, 6));
+    return IndependentZoh(DefaultRig(), x, u, p.period_s);
   };
   Matrix6 P = swingup::UprightCostToGo(DefaultRig(), w, p.period_s);
   {
@@ -437,6 +445,70 @@ TEST(SwingupTracking, GainsAreThoseOfAnIndependentRecursion) {
   EXPECT_LT(worst, 1e-6);
   // and the stationary end: the last gain is the upright sampled LQR's
   // (P at the end is the DARE's)
+}
+
+// The time-varying Kalman filter along the plan ("tvkf") against its
+// equations written here with the independent linearisation above: on
+// readings about the plan (1 mm and 1 mrad of noise) and commands the
+// plant got that differ from the plan's, through the swing and 0.5 s past
+// the catch (there the upright model's hold, IndependentZoh at rest). The
+// covariance starts at the design's P0 and is propagated by hand.
+TEST(SwingupTracking, TheKalmanFilterAlongThePlanIsItsEquations) {
+  SimulationConfig c = PresetScenario("swingup").config;
+  c.controller.estimator = EstimatorKind::kPlanKalman;
+  const ControllerParams p = EffectiveControllerParams(c);
+  ASSERT_TRUE(p.tracking && p.estimator_model);
+  const TrackingSchedule& s = *p.tracking;
+  const EstimatorModel& em = *p.estimator_model;
+  const int n = s.samples();
+  Controller controller(p);
+  testing::PlanReadings reading(s, 1e-3, 38);  // 1 mm, 1 mrad
+  Eigen::Vector3d y = reading(0);
+  const auto at = [](const Eigen::Vector3d& r) {
+    Measurement m;
+    m.positions = r;
+    return m;
+  };
+  controller.Reset(at(y));
+  State xh;
+  xh << y, 0.0, 0.0, 0.0;  // the first period: at rest on the readings
+  Matrix6 P = em.P0;
+  double u_applied = 0.0, worst = 0.0;
+  const auto [Fup, Gup] = IndependentZoh(DefaultRig(), State::Zero(), 0.0, p.period_s);
+  for (int k = 0; k < n + 500; ++k) {
+    if (k > 0) {
+      y = reading(k);
+      State xp;
+      Matrix6 F;
+      if (k <= n) {
+        const auto j = static_cast<std::size_t>(k - 1);
+        const auto [Fk, Gk] = IndependentZoh(DefaultRig(), s.x[j], s.u[j], p.period_s);
+        xp = s.x[j + 1] + Fk * (xh - s.x[j]) + Gk * (u_applied - s.u[j]);
+        F = Fk;
+      } else {
+        xp = Fup * xh + Gup * u_applied;
+        F = Fup;
+      }
+      const Matrix6 Pp = F * P * F.transpose() + em.W;
+      const Eigen::Matrix3d S = Pp.topLeftCorner<3, 3>() + em.V;
+      const Eigen::Matrix<double, 6, 3> L = Pp.leftCols<3>() * S.inverse();
+      xh = xp + L * (y - xp.head<3>());
+      Matrix6 IKC = Matrix6::Identity();
+      IKC.leftCols<3>() -= L;
+      P = IKC * Pp * IKC.transpose() + L * em.V * L.transpose();
+    }
+    const ControllerOutput out = controller.Step(at(y));
+    worst = std::max(worst, (out.estimate - xh).cwiseAbs().maxCoeff());
+    // the plant got the plan's command and 0.1 V (standard deviation) more
+    u_applied = (k < n ? s.u[static_cast<std::size_t>(k)] : 0.0) + 100.0 * reading.Normal();
+    controller.Applied(u_applied);
+  }
+  // The linearisations differ by ~1e-9 relative (central differences, see
+  // above); the estimate's error from it is that times the deviation from
+  // the plan (~1e-3) and the filter's gains: ~1e-11 of a state of order 1,
+  // 1e-8 leaves room for 5500 periods of accumulation in a stable filter.
+  std::printf("worst estimate difference %.3g\n", worst);
+  EXPECT_LT(worst, 1e-8);
 }
 
 // The ideal loop (exact state, no limits) on the model the plan was made

@@ -24,10 +24,11 @@
 /// The controller is two parts and the limits: an estimator (one type per
 /// kind, control/estimators.hpp: eq 32's filters on the readings or on a
 /// schedule's tracking error, the steady-state Kalman filter, the EKF, the
-/// ideal loop's full state) and a law (control/laws.hpp: the stationary law
-/// with its test signal, a schedule then the stationary law). The
-/// parameters choose the two types once, at construction; Step dispatches
-/// on them by two switches (std::visit over each variant), each pair's period
+/// Kalman filter along a plan, the filters through a swing and the Kalman
+/// filter after it, the ideal loop's full state) and a law (control/laws.hpp:
+/// the stationary law with its test signal, a schedule then the stationary
+/// law). The parameters choose the two types once, at construction; Step
+/// dispatches on them by a switch on each (StepAnyPair), each pair's period
 /// compiled as one piece: no virtual call, no allocation.
 
 #include <Eigen/Core>
@@ -56,9 +57,14 @@ enum class EstimatorKind {
   kFilters,         ///< "filters": eq 32's filtered derivatives of the readings (the paper's)
   kKalman,          ///< "kalman": the steady-state Kalman filter of the sampled upright model
   kExtendedKalman,  ///< "ekf": an extended Kalman filter on the nonlinear model
+  kPlanKalman,      ///< "tvkf": the time-varying Kalman filter along a swing-up's plan
+  /// "filters-kalman": eq 32's filters on the tracking error in a swing,
+  /// the upright Kalman filter from the catch on
+  kFiltersThenKalman,
 };
 std::string_view ToString(EstimatorKind kind);
-/// "filters", "kalman" or "ekf"; nullopt for anything else.
+/// "filters", "kalman", "ekf", "tvkf" or "filters-kalman"; nullopt for
+/// anything else.
 std::optional<EstimatorKind> ParseEstimatorKind(std::string_view name);
 
 /// Everything constant about the controller. Units in the names, SI inside.
@@ -185,9 +191,11 @@ class Controller {
   using Linear = KalmanConstants;
   static Linear LinearOf(const ControllerParams& p);
 
-  /// The parts, one alternative per kind (the first of each the default).
+  /// The parts, one alternative per kind (filters-kalman: one per way of
+  /// filtering the swing; the first of each the default).
   using Estimator =
-      std::variant<RateFilters, ErrorRateFilters, SteadyKalman, ExtendedKalman, FullStateEstimator>;
+      std::variant<RateFilters, ErrorRateFilters, SteadyKalman, ExtendedKalman, PlanKalman,
+                   FiltersThenKalman, ReadingFiltersThenKalman, FullStateEstimator>;
   using LawPart = std::variant<StationaryLaw, ScheduleLaw>;
 
  private:
@@ -268,7 +276,7 @@ template <class E, class L>
       // the ideal loop: the exact state, the law alone (no limit, no test
       // signal); a measurement without the state reads NaN, which the
       // supervisor trips on
-      est.Estimate(m, 0.0, 0.0, 0.0, p.reference, e);
+      est.Estimate(m, 0.0, 0.0, 0.0, p, e);
       out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
       out.planned = p.planned;
       out.u_v = law.Feedback(p, e);
@@ -283,13 +291,13 @@ template <class E, class L>
           // the law folded into the update: from the last estimate, the
           // readings and the last command, before the update overwrites the first
           v = est.FoldedLaw(y0, y1, y2);
-          est.Estimate(m, y0, y1, y2, p.reference, e);
+          est.Estimate(m, y0, y1, y2, p, e);
         } else {
-          est.Estimate(m, y0, y1, y2, p.reference, e);
+          est.Estimate(m, y0, y1, y2, p, e);
           v = law.Feedback(p, e);
         }
       } else {
-        est.Estimate(m, y0, y1, y2, p.reference, e);
+        est.Estimate(m, y0, y1, y2, p, e);
         v = law.Feedback(p, e);
       }
       out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
@@ -321,18 +329,29 @@ template <class E, class L>
   return StepAnyPair(m, y[0], y[1], y[2]);
 }
 
-// the other pairs: nested visits of one variant each (libstdc++ compiles
-// each into a switch; a visit of two variants at once calls through a
-// table), each pair's period inlined into its case, the whole out of the
-// caller's loop (its code would crowd the paper's path)
+// the other pairs: a visit of the estimator (libstdc++ compiles it into a
+// switch; a visit of two variants at once calls through a table) and the
+// law by its index, each pair's period inlined into its case, the whole out
+// of the caller's loop (its code would crowd the paper's path)
 [[gnu::noinline]] inline ControllerOutput Controller::StepAnyPair(const Measurement& m, double y0,
                                                                   double y1, double y2) noexcept {
+  // the swing-up's pairs first, spelled out (std::visit's call wrappers are
+  // not always inlined into a case this large, and a call per period costs
+  // what the period does)
+  if (ScheduleLaw* law = std::get_if<ScheduleLaw>(&law_)) {
+    if (FiltersThenKalman* e = std::get_if<FiltersThenKalman>(&estimator_)) {
+      return StepWith(*e, *law, m, y0, y1, y2);
+    }
+    if (ErrorRateFilters* e = std::get_if<ErrorRateFilters>(&estimator_)) {
+      return StepWith(*e, *law, m, y0, y1, y2);
+    }
+  }
   return std::visit(
       [&](auto& e) __attribute__((always_inline)) {
-        return std::visit(
-            [&](auto& law)
-                __attribute__((always_inline)) { return StepWith(e, law, m, y0, y1, y2); },
-            law_);
+        if (ScheduleLaw* law = std::get_if<ScheduleLaw>(&law_)) {
+          return StepWith(e, *law, m, y0, y1, y2);
+        }
+        return StepWith(e, *std::get_if<StationaryLaw>(&law_), m, y0, y1, y2);
       },
       estimator_);
 }

@@ -13,10 +13,11 @@
 ///   void Reset(y0, y1, y2, const State* ref) the memory at rest on the first
 ///                                           readings (ref: the law's first
 ///                                           reference, or null)
-///   void Estimate(m, y0, y1, y2, const State* ref, double* e)
+///   void Estimate(m, y0, y1, y2, const LawPeriod& p, double* e)
 ///                                           this period's estimate e[6] from
 ///                                           the readings y (SI) and the law's
-///                                           reference of the period (or null)
+///                                           period p (its reference, or null;
+///                                           the schedule it tracks, or null)
 ///   void Applied(double u_v)                the command the plant got this
 ///                                           period (what a model predicts with)
 ///   void Skip(std::int64_t periods)         periods passed without a reading
@@ -36,6 +37,7 @@
 #include <memory>
 
 #include "cpdip/control/derivative_filter.hpp"
+#include "cpdip/control/laws.hpp"
 #include "cpdip/control/measurement.hpp"
 #include "cpdip/core/types.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
@@ -51,7 +53,9 @@ namespace cpdip {
 ///   x_k|k   = x_k|k-1 + L (y_k - C x_k|k-1)       C = [I3 0]
 ///
 /// the EKF's gain from its own covariance, propagated with the step's
-/// Jacobian (by forward differences) and W, and updated with V (Joseph form).
+/// Jacobian (by forward differences) and W, and updated with V (Joseph form);
+/// the Kalman filter along the plan's likewise, with the plan's
+/// linearisation (PlanKalman).
 /// The first period after Reset takes x = [y_0, 0, 0, 0] (at rest, as the
 /// filters start), and the EKF's covariance P0.
 struct EstimatorModel {
@@ -60,7 +64,8 @@ struct EstimatorModel {
   Eigen::Matrix<double, 6, 3> L = Eigen::Matrix<double, 6, 3>::Zero();
   // the EKF's
   std::shared_ptr<const EulerLagrangeModel> model;  ///< the nonlinear model; null: no EKF
-  ActuatorParams actuator;                          ///< volts to force on the cart
+  // the EKF's and the Kalman filter's along the plan
+  ActuatorParams actuator;  ///< volts to force on the cart
   Eigen::Matrix<double, 6, 6> W = Eigen::Matrix<double, 6, 6>::Zero();   ///< process noise
   Eigen::Matrix3d V = Eigen::Matrix3d::Identity();                       ///< measurement noise
   Eigen::Matrix<double, 6, 6> P0 = Eigen::Matrix<double, 6, 6>::Zero();  ///< the first covariance
@@ -73,8 +78,8 @@ class FullStateEstimator {
   static constexpr bool kReadsPositions = false;
   void Reset(double, double, double, const State*) noexcept {}
   void Rebase(const State&, const State&) noexcept {}
-  [[gnu::always_inline]] void Estimate(const Measurement& m, double, double, double, const State*,
-                                       double* e) const noexcept {
+  [[gnu::always_inline]] void Estimate(const Measurement& m, double, double, double,
+                                       const LawPeriod&, double* e) const noexcept {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     for (int i = 0; i < 6; ++i) e[i] = m.has_full_state ? m.full_state[i] : nan;
   }
@@ -104,7 +109,7 @@ class RateFilters {
     th2_.Shift(offset[2], slope_per_s[2]);
   }
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
-                                       const State*, double* e) noexcept {
+                                       const LawPeriod&, double* e) noexcept {
     e[0] = y0;
     e[1] = y1;
     e[2] = y2;
@@ -140,10 +145,10 @@ class ErrorRateFilters {
     filters_.Shift(offset, slope);
   }
   [[gnu::always_inline]] void Estimate(const Measurement& m, double y0, double y1, double y2,
-                                       const State* ref, double* e) noexcept {
-    const State& r = *ref;
+                                       const LawPeriod& p, double* e) noexcept {
+    const State& r = *p.reference;
     double d[6];
-    filters_.Estimate(m, y0 - r[0], y1 - r[1], y2 - r[2], nullptr, d);
+    filters_.Estimate(m, y0 - r[0], y1 - r[1], y2 - r[2], LawPeriod{}, d);
     e[0] = y0;
     e[1] = y1;
     e[2] = y2;
@@ -210,11 +215,18 @@ class SteadyKalman : public ModelEstimatorMemory {
   void Reset(double y0, double y1, double y2, const State*) noexcept { ResetMemory(y0, y1, y2); }
   void Rebase(const State&, const State&) noexcept {}
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
-                                       const State*, double* e) noexcept {
+                                       const LawPeriod&, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
   }
   void Skip(std::int64_t periods) noexcept;
 
+  /// Takes over from another estimator: `x` its estimate of this period
+  /// (x_k|k); the next Estimate updates from there with the command the
+  /// plant got.
+  void TakeOver(const double* x) noexcept {
+    for (int i = 0; i < 6; ++i) xh_[i] = x[i];
+    fresh_ = false;
+  }
   /// Whether the next Estimate updates (rather than starting at rest): then
   /// FoldedLaw gives the stationary law's command on the update's estimate.
   bool primed() const noexcept { return !fresh_; }
@@ -277,7 +289,7 @@ class ExtendedKalman : public ModelEstimatorMemory {
   }
   void Rebase(const State&, const State&) noexcept {}
   [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
-                                       const State*, double* e) noexcept {
+                                       const LawPeriod&, double* e) noexcept {
     if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
   }
   void Skip(std::int64_t periods) noexcept;
@@ -288,6 +300,113 @@ class ExtendedKalman : public ModelEstimatorMemory {
   double period_s_;
   Eigen::Matrix<double, 6, 6> P_;
 };
+
+/// The time-varying Kalman filter along a swing-up's plan ("tvkf",
+/// docs/estimation.md). While a schedule is tracked, the prediction into
+/// period k+1 is the plan's linearisation about its samples
+/// (TrackingSchedule::Phi, Gamma):
+///
+///   x_k+1|k = x_plan[k+1] + Phi[k] (x_k|k - x_plan[k]) + Gamma[k] (u_k - u_plan[k])
+///   P_k+1|k = Phi[k] P_k|k Phi[k]' + W
+///
+/// and without one (balancing, or from the catch on) the upright model's,
+/// x_k+1|k = Ad x_k|k + Bd u_k, P_k+1|k = Ad P Ad' + W; u_k the command the
+/// plant got. The update is the EKF's: the gain from P_k+1|k and V, Joseph
+/// form. The covariance is propagated each period (no table of gains), so
+/// the filter follows a replanned schedule from the period it is switched
+/// in, and from the catch on converges to the steady-state filter. The
+/// first period after Reset is at rest on the readings with P0.
+class PlanKalman : public ModelEstimatorMemory {
+ public:
+  static constexpr bool kReadsPositions = true;
+  explicit PlanKalman(std::shared_ptr<const EstimatorModel> model)
+      : model_(std::move(model)), P_(model_->P0) {}
+  void Reset(double y0, double y1, double y2, const State*) noexcept {
+    ResetMemory(y0, y1, y2);
+    P_ = model_->P0;
+    along_ = nullptr;
+  }
+  /// (the prediction into the next period was made in this one, on the
+  /// schedule then in use; only a Skip would read that schedule again)
+  void Rebase(const State&, const State&) noexcept { along_ = nullptr; }
+  [[gnu::always_inline]] void Estimate(const Measurement&, double y0, double y1, double y2,
+                                       const LawPeriod& p, double* e) noexcept {
+    if (!Start(y0, y1, y2, e)) Update(y0, y1, y2, e);
+    Prepare(p.schedule, p.k);
+  }
+  /// Each skipped period predicted (along the schedule of the last Estimate
+  /// while it runs, else on the upright model), at most kMaxSkipPredicted.
+  void Skip(std::int64_t periods) noexcept;
+
+ private:
+  void Update(double y0, double y1, double y2, double* e) noexcept;
+  /// the prediction into the next period, but for the command: from
+  /// sample k of `along` (null: the upright model)
+  void Prepare(const TrackingSchedule* along, std::int64_t k) noexcept;
+  std::shared_ptr<const EstimatorModel> model_;
+  Eigen::Matrix<double, 6, 6> P_;   ///< P_k|k
+  Eigen::Matrix<double, 6, 6> Pp_;  ///< P_k+1|k
+  double a_[6] = {}, g_[6] = {};    ///< x_k+1|k = a + g (u_k - u0)
+  double u0_ = 0.0;
+  const TrackingSchedule* along_ = nullptr;  ///< the last Prepare's schedule (for Skip)
+  std::int64_t k_ = 0;                       ///< and its sample
+};
+
+/// Eq 32's filters on the tracking error while a schedule is tracked, then
+/// from the catch on the Kalman filter of the upright model ("filters-kalman",
+/// docs/estimation.md): the filters need no model through the swing, where a
+/// rig a few percent off its model biases a Kalman filter's estimate; the
+/// Kalman filter's command is the quieter on the balance. In the first
+/// period caught the estimate is still the filters' (about the plan's end,
+/// the law's reference then); the steady-state Kalman filter (SteadyKalman,
+/// not folded into the law) takes it as its x_k|k and updates from the next
+/// period on. `Filters`: ErrorRateFilters, or RateFilters when the schedule
+/// filters the readings (TrackingSchedule::filter_tracking_error false).
+/// The Controller builds it with a schedule only; without one, "kalman".
+template <class Filters>
+class FiltersThenKalmanOf {
+ public:
+  static constexpr bool kReadsPositions = true;
+  FiltersThenKalmanOf(const FilterParams& f, double period_s, const KalmanConstants& kalman)
+      : filters_(f, period_s), kalman_(kalman) {}
+  void Reset(double y0, double y1, double y2, const State* ref) noexcept {
+    swinging_ = true;
+    filters_.Reset(y0, y1, y2, ref);
+    kalman_.Reset(y0, y1, y2, ref);
+  }
+  void Rebase(const State& from, const State& to) noexcept { filters_.Rebase(from, to); }
+  [[gnu::always_inline]] void Estimate(const Measurement& m, double y0, double y1, double y2,
+                                       const LawPeriod& p, double* e) noexcept {
+    if (p.schedule != nullptr) [[likely]] {  // (the swing: the law tracks a schedule)
+      filters_.Estimate(m, y0, y1, y2, p, e);
+      return;
+    }
+    Balance(m, y0, y1, y2, p, e);
+  }
+  void Applied(double u_v) noexcept { kalman_.Applied(u_v); }
+  void Skip(std::int64_t periods) noexcept {
+    if (!swinging_) kalman_.Skip(periods);
+  }
+
+ private:
+  // after the catch (out of the swing's line: the swing's period stays short)
+  [[gnu::noinline]] void Balance(const Measurement& m, double y0, double y1, double y2,
+                                 const LawPeriod& p, double* e) noexcept {
+    if (swinging_) {
+      // the first period caught: the filters' estimate, the Kalman filter's start
+      swinging_ = false;
+      filters_.Estimate(m, y0, y1, y2, p, e);
+      kalman_.TakeOver(e);
+      return;
+    }
+    kalman_.Estimate(m, y0, y1, y2, p, e);
+  }
+  Filters filters_;
+  SteadyKalman kalman_;
+  bool swinging_ = true;  ///< not yet caught
+};
+using FiltersThenKalman = FiltersThenKalmanOf<ErrorRateFilters>;
+using ReadingFiltersThenKalman = FiltersThenKalmanOf<RateFilters>;
 
 /// The most periods a model-based estimator predicts over in one Skip; past
 /// that the estimate stays where it is, and the loop's own checks judge it.

@@ -78,6 +78,13 @@ struct TrackingSchedule {
   std::vector<State> x;    ///< samples() + 1 planned states; the last is where the plan ends
   std::vector<double> u;   ///< samples() planned commands, V
   std::vector<Gain> K;     ///< samples() gains on xh - x[k]
+  /// The linearisation the gains came from (empty: not kept): for each
+  /// sample k, x_{k+1} - x[k+1] ~ Phi[k] (x_k - x[k]) + Gamma[k] (u_k - u[k]),
+  /// the zero-order hold of the model's Jacobians at (x[k], u[k]) over one
+  /// period. The time-varying Kalman filter along the plan (EstimatorKind::
+  /// kPlanKalman) predicts with it; samples() of each, or none.
+  std::vector<Matrix6> Phi;
+  std::vector<Vector6> Gamma;
   /// true: the rates are estimated on the tracking error, x_plan_d +
   /// H(y - y_plan); false: eq 32's filters on the readings, H(y), as when
   /// balancing (their lag at swing-up speeds is what the first avoids)
@@ -88,13 +95,16 @@ struct TrackingSchedule {
   void Validate(double controller_period_s) const;
 };
 
-/// One period of a law: its index since Reset, the reference an estimator
-/// may estimate about (null: none), and the planned state the supervisor
-/// checks the tracking error against (null: none).
+/// One period of a law: its index since Reset (while a schedule is
+/// tracked: the sample of `schedule`), the reference an estimator may
+/// estimate about (null: none), the planned state the supervisor checks the
+/// tracking error against (null: none), and the schedule tracked in this
+/// period (null: none, or caught), valid until the period ends.
 struct LawPeriod {
   std::int64_t k = 0;
   const State* reference = nullptr;
   const State* planned = nullptr;
+  const TrackingSchedule* schedule = nullptr;
 };
 
 /// u = -K (e - x_ref), summed in a fixed order: the order of Eigen's SSE2
@@ -167,7 +177,7 @@ class ScheduleLaw {
     caught_ = k >= n_;
     if (local <= n_) ++period_;  // (a Skip past the end: k stays n)
     const State* r = &schedule_->x[static_cast<std::size_t>(k)];
-    return {k, r, caught_ ? nullptr : r};
+    return {k, r, caught_ ? nullptr : r, caught_ ? nullptr : schedule_.get()};
   }
   [[gnu::always_inline]] double Feedback(const LawPeriod& p, const double* e) const noexcept {
     if (caught_) return StateFeedback(K_, x_ref_, e[0], e[1], e[2], e[3], e[4], e[5]);

@@ -39,7 +39,9 @@ struct Linearization {
 Linearization Linearize(const DriveModel& model, const State& x, double u);
 
 /// The schedule of a feasible plan for the controller: the plan's states
-/// and commands and the time-varying gains, sampled at the plan's period.
+/// and commands, the time-varying gains and the linearisation they came
+/// from (Phi_k, Gamma_k: what the Kalman filter along the plan predicts
+/// with), sampled at the plan's period.
 /// P at the plan's end: the upright sampled LQR's (the same Q, R, period).
 /// Throws InputError for an infeasible plan or weights that are not finite,
 /// Q not symmetric positive semidefinite or R <= 0.
