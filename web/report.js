@@ -532,6 +532,36 @@
       e.estimators.map((name) => `${name} ${num(b.results[name].radius, 3)}`).join(', ') + '.' }));
   }
 
+  // ---- robustness (issue 38) ----
+  function robustnessSection() {
+    const r = data.robustness;
+    if (!r || !r.cases.length) return;
+    const s = section('robustness', 'Robustness: one quantity at a time',
+      `cpdip robustness: each criterion swept over its range at ${r.points} values with the others nominal (the controller designed for the nominal rig); a criterion's score is the fraction of its runs caught and balanced (${r.cases[0].criterion}). The swing-up of this release beside the one before it (a 4 s plan, R = 1, the cart within 0.15 m of the plan, eq 32's filters throughout), and fig6's balance.`);
+    const colors = { swingup: '#1f77b4', 'swingup-before': '#ff7f0e', fig6: '#2ca02c' };
+    const names = r.cases[0].criteria.map((c) => c.name);
+    const groups = r.cases.map((c) => ({
+      label: `${c.label}: overall ${num(c.overall, 3)}`, color: colors[c.id] || '#555', size: 9,
+      x: c.criteria.map((_, i) => i + 1), y: c.criteria.map((k) => k.score),
+    }));
+    xyChart(s, 'robustness', {
+      title: 'score per criterion (numbered as in the table below)', xLabel: 'criterion', yLabel: 'score (fraction caught)',
+      width: Math.min(760, width(s, 760)), height: 340, xRange: [0, names.length + 1], yRange: [-0.05, 1.05], groups,
+    });
+    const rows = names.map((name, i) => {
+      const k = r.cases[0].criteria[i];
+      return [String(i + 1), name, `${num(k.values[0], 3)} .. ${num(k.values[k.values.length - 1], 3)} ${k.unit}`,
+        ...r.cases.map((c) => {
+          const m = c.criteria.find((x) => x.name === name);
+          if (!m) return '-';
+          const strip = m.caught.map((v) => (v === null ? ' ' : v ? '#' : '.')).join('');
+          return `${num(m.score, 3)}  ${strip}`;
+        })];
+    });
+    rows.push(['', 'overall', '', ...r.cases.map((c) => num(c.overall, 3))]);
+    s.append(table(['#', 'criterion', 'range', ...r.cases.map((c) => c.label)], rows, 'data mono'));
+  }
+
   // ---- identification ----
   function identificationSection() {
     const s = section('identification', 'Free-swing identification (Section 2.3, eq 24)',
@@ -674,7 +704,7 @@
     header.append(el('p', { class: 'lead', text: `${data.reproduce.paper}. ${data.version}. Figures are numbered as in the paper where it has one.` }));
     header.append(toc);
     main.textContent = '';
-    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, estimatorSection, identificationSection, animationSection, reproduceSection];
+    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, estimatorSection, robustnessSection, identificationSection, animationSection, reproduceSection];
     for (const step of steps) {
       try {
         step();

@@ -15,6 +15,7 @@
 #include <complex>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -23,6 +24,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/format.hpp"
+#include "cpdip/docs/reach.hpp"
 #include "cpdip/docs/report.hpp"
 #include "cpdip/docs/reproduce.hpp"
 #include "cpdip/docs/simulation.hpp"
@@ -38,6 +40,7 @@
 #include "cpdip/paper/paper.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/reach/reach.hpp"
+#include "cpdip/reach/robustness.hpp"
 #include "cpdip/swingup/setup.hpp"
 
 namespace cpdip::docs {
@@ -93,8 +96,8 @@ nlohmann::json Experiments(const Rig& rig, const fs::path& dir, std::vector<std:
   // within its limits (the section is left out)
   std::optional<swingup::Plan> plan;
   {
-    SimulationConfig c = Preset("fig7");  // the swing-up preset's chain, this rig
-    c.rig = rig;
+    // the swing-up preset's chain (its noise, its estimator), this rig
+    SimulationConfig c = Preset("swingup", rig, false);
     try {
       plan = swingup::ApplySwingup(c, swingup::SwingupSpec{});
       c.record = true;
@@ -259,6 +262,53 @@ nlohmann::json Frequency(const Rig& rig) {
   return j;
 }
 
+// The swing-up of before this release, for the robustness section: a 4 s
+// plan, R = 1, the cart's tracking bound 0.15 m, eq 32's filters throughout
+// (docs/swingup.md, "How robust").
+constexpr const char* kSwingupBefore =
+    "name = \"swingup-before\"\npreset = \"swingup\"\n[estimator]\nkind = \"filters\"\n"
+    "[swingup]\nduration = 4.0\nr = 1.0\ntracking_bound = [0.15, 0.5, 0.5, 1.5, 6.0, 6.0]\n";
+
+// the robustness benchmark (`cpdip robustness`, docs/reach.md) of the
+// swing-up of this release beside the one before and fig6's balance, each
+// criterion at 21 values with the others nominal; a case whose swing-up has
+// no plan on this rig is left out
+nlohmann::json RobustnessView(const Rig& rig) {
+  struct Case {
+    const char* id;
+    const char* label;
+    std::function<Scenario()> scenario;
+  };
+  const std::vector<Case> cases = {
+      {"swingup", "swing-up (this release)", [&] { return PresetScenario("swingup", rig); }},
+      {"swingup-before", "swing-up (before: 4 s, R = 1, 0.15 m, filters)",
+       [&] {
+         Scenario s = ParseScenario(kSwingupBefore, "the report's swing-up of before", ".");
+         ReplaceRig(s, rig);
+         return s;
+       }},
+      {"fig6", "fig6 (balance)", [&] { return PresetScenario("fig6", rig); }},
+  };
+  constexpr int kPoints = 21;
+  nlohmann::json out = {{"points", kPoints}, {"cases", nlohmann::json::array()}};
+  for (const Case& c : cases) {
+    try {
+      const ReachSetup setup = PrepareReach(c.scenario(), Criterion(), false);
+      LocalExecutor executor(setup.criterion, 0);
+      const RobustnessResult r =
+          Robustness(setup.base, SelectCriteria(setup.base, ""), kPoints, executor);
+      nlohmann::json j = RobustnessJson(c.id, r, kPoints);
+      j["id"] = c.id;
+      j["label"] = c.label;
+      j["criterion"] = setup.criterion.Describe();
+      out["cases"].push_back(std::move(j));
+    } catch (const InputError&) {
+      // (no plan within this rig's limits: that swing-up is left out)
+    }
+  }
+  return out;
+}
+
 // the basin map: `cpdip roa --plane th1,th2` for the eq 31 gains on fig6's
 // full signal chain, by roa's criterion (reach/reach.hpp)
 nlohmann::json Basin(const Rig& rig, int grid, const fs::path& dir,
@@ -397,6 +447,7 @@ ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int b
   data["frequency"] = Frequency(rig);
   data["basin"] = Basin(rig, basin_grid, dir, files);
   data["estimators"] = EstimatorStudy(rig);
+  data["robustness"] = RobustnessView(rig);
   data["identification"] = Identification(rig, dir, files);
   data["decimation"] = {{"method", "minmax"},
                         {"buckets", kReportBuckets},

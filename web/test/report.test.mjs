@@ -60,8 +60,27 @@ const titles = await tab.$$eval('section h2', (hs) => hs.map((h) => h.textConten
 for (const f of ['Fig. 2', 'Fig. 3', 'Fig. 6', 'Fig. 7', 'Fig. 8', 'Fig. 7 (literal)']) {
   check(titles.some((t) => t.startsWith(f)), `a section titled "${f}..."`);
 }
-for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'estimators', 'identification', 'animation']) {
+for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'estimators', 'robustness', 'identification', 'animation']) {
   check(state.sections.includes(want), `section ${want} present`);
+}
+// the robustness section's fig6 column: the scores and strips of `cpdip
+// robustness --preset fig6`, run here on its own
+{
+  const rob = spawnSync(cli, ['robustness', '--preset', 'fig6', '--json'], { encoding: 'utf8', timeout: 300000 });
+  assert.equal(rob.status, 0, `cpdip robustness failed: ${rob.stderr}`);
+  const want = JSON.parse(rob.stdout);
+  const cells = await tab.$$eval('section#robustness table tbody tr', (trs) => trs.map((tr) => [...tr.children].map((td) => td.textContent)));
+  const heads = await tab.$$eval('section#robustness table thead th', (ths) => ths.map((th) => th.textContent));
+  const col = heads.findIndex((h) => h.startsWith('fig6'));
+  check(col > 0, `the robustness table has a fig6 column (${heads.join(' | ')})`);
+  for (const c of want.criteria) {
+    const row = cells.find((r) => r[1] === c.name);
+    const strip = c.caught.map((v) => (v === null ? ' ' : v ? '#' : '.')).join('');
+    check(row && row[col].endsWith(strip) && Math.abs(parseFloat(row[col]) - c.score) < 5e-4,
+      `robustness ${c.name}: the page's fig6 ${row ? row[col] : '(no row)'} is robustness's ${c.score.toFixed(3)} ${strip}`);
+  }
+  const overall = cells.find((r) => r[1] === 'overall');
+  check(overall && Math.abs(parseFloat(overall[col]) - want.overall) < 5e-4, `robustness overall: ${overall ? overall[col] : '-'} against ${want.overall}`);
 }
 fs.mkdirSync(path.join(out, 'screens'), { recursive: true });
 for (const id of state.sections) {
