@@ -28,6 +28,12 @@ FieldSpec Number(std::string_view key, std::string_view symbol, std::string_view
   return f;
 }
 
+// a key a file may leave out (the built-in rig's value then)
+FieldSpec Optional(FieldSpec f) {
+  f.required = false;
+  return f;
+}
+
 template <auto Outer, auto Inner>
 FieldSpec Integer(std::string_view key, std::string_view unit, std::string_view meaning, double min,
                   double max) {
@@ -221,7 +227,7 @@ struct Schema {
       Number<&Rig::filters, &FilterParams::damping>("damping", "zeta", "", "eq 32 damping ratio",
                                                     0.0, true, 10.0),
   };
-  std::array<FieldSpec, 6> actuator = {
+  std::array<FieldSpec, 8> actuator = {
       Number<&Rig::actuator, &ActuatorParams::max_voltage_v>(
           "max_voltage", "", "V", "the command saturates at +-this", 0.0, true, 1e4),
       Number<&Rig::actuator, &ActuatorParams::newton_per_volt>(
@@ -249,14 +255,20 @@ struct Schema {
           1e3),
       Number<&Rig::actuator, &ActuatorParams::speed_loop_gain>(
           "speed_loop_gain", "", "N s/m", "speed mode: force per unit speed error", 0.0, true, 1e6),
-      [] {
-        FieldSpec f = Number<&Rig::actuator, &ActuatorParams::force_limit_n>(
-            "force_limit", "", "N",
-            "the drive's largest force either way (its current limit), in both modes; 1e6: none",
-            0.0, true, 1e6);
-        f.required = false;
-        return f;
-      }(),
+      Optional(Number<&Rig::actuator, &ActuatorParams::force_limit_n>(
+          "force_limit", "", "N",
+          "the drive's largest force either way (its current limit), in both modes; 1e6: none", 0.0,
+          true, 1e6)),
+      Optional(Number<&Rig::actuator, &ActuatorParams::lag_s>(
+          "lag_s", "", "s",
+          "the drive's first-order lag: it acts on v, dv/dt = (u - v) / lag_s, in either mode; "
+          "0: none",
+          0.0, false, 1.0)),
+      Optional(Number<&Rig::actuator, &ActuatorParams::delay_s>(
+          "delay_s", "", "s",
+          "the drive's dead time: a command takes effect this much after it is written, a whole "
+          "number of the run's periods; 0: none",
+          0.0, false, 0.1)),
   };
   std::array<FieldSpec, 1> rail = {
       Number<&Rig::rail, &RailParams::half_travel_m>(

@@ -69,6 +69,12 @@ std::string DriveAssumption(const SimulationConfig& c) {
   if (a.force_limit_n < 1e6) {
     limit = fmt::format(", the force limited to +-{} N", FormatNumber(a.force_limit_n));
   }
+  // the drive's lag and dead time (a scenario's drive_delay has a line of its own)
+  if (a.lag_s > 0.0) limit += fmt::format(", a {} ms lag", FormatNumber(a.lag_s * 1e3));
+  if (a.delay_s > 0.0) limit += fmt::format(", a {} ms dead time", FormatNumber(a.delay_s * 1e3));
+  if ((a.lag_s > 0.0 || a.delay_s + c.drive_delay_s > 0.0) && c.controller.tracking) {
+    limit += " (the swing-up's plan and its gains leave them out: the simulated rig has them)";
+  }
   if (a.model == ActuatorModel::kSpeed) {
     return fmt::format(
         "actuator: speed mode, {} m/s per V into a {} N s/m speed loop, +-{} V{} (the rig's "

@@ -51,8 +51,8 @@ void SimulatedPlantParams::Validate() const {
 
 bool SimulatedPlantParams::ConstantForceRk4() const {
   return form == PlantForm::kEulerLagrange && integrator == Integrator::kRk4 &&
-         (ideal || rig.actuator.model == ActuatorModel::kForce) && computation_delay_s == 0.0 &&
-         (ideal || !rig.cart.HasRailFriction());
+         (ideal || (rig.actuator.model == ActuatorModel::kForce && rig.actuator.lag_s == 0.0)) &&
+         computation_delay_s == 0.0 && (ideal || !rig.cart.HasRailFriction());
 }
 
 namespace {
@@ -74,6 +74,7 @@ SimulatedPlant::SimulatedPlant(const SimulatedPlantParams& params, const State& 
       serial_(NextSerial()),
       el_(params_.rig),
       actuator_{params_.rig.actuator},
+      lag_s_(params_.ideal ? 0.0 : params_.rig.actuator.lag_s),
       stick_slip_(params_.rig.cart.HasRailFriction() && !params_.ideal),
       drive_effects_(params_.command_delay_periods > 0 || params_.command_noise_v > 0.0),
       sensors_(params_.rig, params_.ideal ? Eigen::Vector3d::Zero() : params_.noise_variance,
@@ -162,13 +163,13 @@ void ConstantForceStepsSse2(const EulerLagrangeModel& el, State& x, EulerLagrang
 
 }  // namespace
 
-void SimulatedPlant::StepConstantForce(double force, double h) {
+void SimulatedPlant::StepConstantForce(double force, double h, int n) {
   EulerLagrangeModel::Trig t = CarriedTrig();
   State x = x_;
   if (simd::CurrentLevel() == simd::Level::kSse2) {
-    ConstantForceStepsSse2(el_, x, t, force, h, params_.substeps);
+    ConstantForceStepsSse2(el_, x, t, force, h, n);
   } else {
-    ConstantForceStepsAvx2(el_, x, t, force, h, params_.substeps);
+    ConstantForceStepsAvx2(el_, x, t, force, h, n);
   }
   x_ = x;
   CarryTrig(t);
@@ -176,9 +177,31 @@ void SimulatedPlant::StepConstantForce(double force, double h) {
 
 void SimulatedPlant::Integrate(double duration, double u) {
   if (left_domain_ || !(duration > 0.0)) return;
-  const double h = duration / params_.substeps;
+  const int n = params_.substeps;
+  if (!(lag_s_ > 0.0)) {
+    Steps(duration, n, u);
+    return;
+  }
+  const double h = duration / n;
+  // The drive's lag, exactly: over a sub-step from v0 with u held, v(s) = u
+  // + (v0 - u) e^(-s / lag). The drive acts through each sub-step on v's
+  // mean over it, u + (v0 - u) (lag / h) (1 - e^(-h / lag)), so that a
+  // force-mode drive's impulse over the sub-step is exact; the force within
+  // a sub-step is held (h = Ts / substeps, a quarter of a millisecond by
+  // default).
+  const double decay = std::exp(-h / lag_s_);
+  const double mean = lag_s_ / h * -std::expm1(-h / lag_s_);
+  for (int i = 0; i < n && !left_domain_; ++i) {
+    const double v_mean = u + (drive_v_ - u) * mean;
+    drive_v_ = u + (drive_v_ - u) * decay;
+    Steps(h, 1, v_mean);
+  }
+}
+
+void SimulatedPlant::Steps(double duration, int n, double u) {
+  const double h = duration / n;
   if (stick_slip_) {
-    for (int i = 0; i < params_.substeps; ++i) IntegrateStickSlip(h, u);
+    for (int i = 0; i < n; ++i) IntegrateStickSlip(h, u);
     return;
   }
   if (params_.integrator == Integrator::kDormandPrince) {
@@ -196,17 +219,17 @@ void SimulatedPlant::Integrate(double duration, double u) {
   } else if (bm_) {
     const auto f = [&](const State& z) { return bm_->MechanicalDerivative(z, ForceNow(u, z)); };
     try {
-      for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+      for (int i = 0; i < n; ++i) x_ = Rk4Step(f, x_, h);
     } catch (const BmDomainError&) {
       left_domain_ = true;
     }
   } else if (params_.ideal || !actuator_.DependsOnState()) {
     // the force does not depend on the state: evaluated once for the step
     // (the lockstep lanes of plant/lanes.hpp compute exactly this step)
-    StepConstantForce(ForceNow(u, x_), h);
+    StepConstantForce(ForceNow(u, x_), h, n);
   } else {
     const auto f = [&](const State& z) { return el_.Derivative(z, ForceNow(u, z)); };
-    for (int i = 0; i < params_.substeps; ++i) x_ = Rk4Step(f, x_, h);
+    for (int i = 0; i < n; ++i) x_ = Rk4Step(f, x_, h);
   }
 }
 
@@ -249,6 +272,8 @@ void SimulatedPlant::Hold(double dt) {
     u_active_ = u_pending_;
     pending_ = false;
   }
+  // the drive's lag goes on as the hand holds the cart
+  if (lag_s_ > 0.0) drive_v_ = u_active_ + (drive_v_ - u_active_) * std::exp(-dt / lag_s_);
   Tick(dt);
 }
 

@@ -100,10 +100,13 @@ std::vector<RobustnessCriterion> RobustnessCriteria(const SimulationConfig& base
     const double ts = base.controller.period_s;
     RobustnessCriterion d =
         Range("actuator.delay", "s",
-              "the drive's transport delay, 0 to 20 ms in whole periods (beside the scenario's "
-              "computation delay)",
-              base.drive_delay_s, 0.0, kMaxDriveDelay,
-              [](SimulationConfig& s, double x) { s.drive_delay_s = x; });
+              "the drive's dead time (the rig's actuator.delay_s, a scenario's drive_delay in "
+              "it), 0 to 20 ms in whole periods (beside the scenario's computation delay)",
+              base.rig.actuator.delay_s + base.drive_delay_s, 0.0, kMaxDriveDelay,
+              [](SimulationConfig& s, double x) {
+                s.rig.actuator.delay_s = x;
+                s.drive_delay_s = 0.0;
+              });
     d.snap = [ts](double x) { return std::round(x / ts) * ts; };
     v.push_back(d);
   }

@@ -118,8 +118,10 @@ ControllerParams EffectiveControllerParams(const SimulationConfig& c) {
 }
 
 int DriveDelayPeriods(const SimulationConfig& c) {
-  if (c.ideal || !(c.drive_delay_s > 0.0)) return 0;
-  const double n = c.drive_delay_s / c.controller.period_s;
+  // the rig's dead time and the scenario's on one delay line
+  const double delay = c.rig.actuator.delay_s + c.drive_delay_s;
+  if (c.ideal || !(delay > 0.0)) return 0;
+  const double n = delay / c.controller.period_s;
   return std::isfinite(n) && n < 1e6 ? static_cast<int>(std::llround(n)) : -1;
 }
 
@@ -199,6 +201,13 @@ void ValidateShape(const SimulationConfig& c) {
     throw InputError(fmt::format(
         "drive delay {} s: expected a whole number of sample periods ({} s): {:.4g} is not",
         c.drive_delay_s, ts, n));
+  }
+  if (const double n = c.rig.actuator.delay_s / ts;
+      std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n)) {
+    throw InputError(fmt::format(
+        "actuator.delay_s = {} s: expected a whole number of the run's periods ({} s): {:.4g} "
+        "periods is not",
+        c.rig.actuator.delay_s, ts, n));
   }
   if (!(c.command_noise_v >= 0.0) || !std::isfinite(c.command_noise_v)) {
     throw InputError(fmt::format("command noise {} V: expected a finite standard deviation >= 0 V",

@@ -825,5 +825,70 @@ TEST(Simulator, ADriveDelayOfPartPeriodsOrOutOfRangeIsRefused) {
   EXPECT_THROW(ValidateSimulation(c), InputError);
 }
 
+// The drive's lag and the rig's dead time against their closed forms: 1 V
+// written every period from t = 0 through a 2-period dead time and a 4 ms
+// lag reaches the drive as v(t) = 1 - e^(-(t - 2 Ts) / lag) from t = 2 Ts
+// (0 before); with no rail friction the only horizontal force on the whole
+// rig is the drive's (gravity is vertical, the joints' torques internal), so
+// the horizontal momentum p = (M(q) qd)_0 is its impulse, newton_per_volt
+// (t' - lag (1 - e^(-t' / lag))), t' = t - 2 Ts. The drive's voltage is
+// exact to rounding (1e-13: a product of 4 x 60 exponentials' factors); the
+// momentum to RK4's global error, which the lag's force, held at its exact
+// mean over each quarter-millisecond sub-step, adds to: 1e-9 N s is 1e-7 of
+// the impulse, and the same run with the lag left out misses it by 4e-3.
+TEST(Plant, TheDrivesLagAndDeadTimeAreTheirClosedForms) {
+  SimulationConfig c = Preset("fig6");
+  c.noise_variance.setZero();
+  c.rig.cart.friction_n_s_per_m = 0.0;
+  c.rig.actuator.newton_per_volt = 0.8;
+  c.rig.actuator.lag_s = 0.004;
+  c.rig.actuator.delay_s = 0.002;
+  ValidateSimulation(c);
+  const SimulatedPlantParams p = EffectivePlantParams(c);
+  ASSERT_EQ(p.command_delay_periods, 2);
+  EXPECT_FALSE(p.ConstantForceRk4());  // (the lag's force varies over a period)
+  const State x0 = State::Zero();
+  SimulatedPlant plant(p, x0);
+  const EulerLagrangeModel el(c.rig);
+  const double ts = 1e-3, lag = 0.004, d = 2 * ts;
+  double worst_v = 0.0, worst_p = 0.0, without_lag = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    plant.Write(1.0);
+    plant.Advance(ts);
+    const double t = (k + 1) * ts, tp = std::max(0.0, t - d);
+    const double v = tp > 0.0 ? 1.0 - std::exp(-tp / lag) : 0.0;
+    worst_v = std::max(worst_v, std::abs(plant.drive_v() - v));
+    const State& x = plant.state();
+    const double momentum = (el.MassMatrix(x.head<3>()) * x.tail<3>())[0];
+    const double impulse = 0.8 * (tp - lag * -std::expm1(-tp / lag));
+    worst_p = std::max(worst_p, std::abs(momentum - impulse));
+    without_lag = std::max(without_lag, std::abs(momentum - 0.8 * tp));
+  }
+  EXPECT_LT(worst_v, 1e-13);
+  EXPECT_LT(worst_p, 1e-9);
+  EXPECT_GT(without_lag, 1e-3);  // (the check can tell a lag from none)
+}
+
+// The rig's dead time is the delay line a scenario's drive_delay is: the
+// same run either way, bit for bit, and the two add up.
+TEST(Plant, TheRigsDeadTimeIsTheScenariosDriveDelay) {
+  SimulationConfig a = Preset("fig6"), b = Preset("fig6");
+  a.rig.actuator.delay_s = 0.003;
+  b.drive_delay_s = 0.003;
+  EXPECT_EQ(EffectivePlantParams(a).command_delay_periods, 3);
+  EXPECT_EQ(Simulate(a).final_state, Simulate(b).final_state);
+  b.rig.actuator.delay_s = 0.002;
+  EXPECT_EQ(DriveDelayPeriods(b), 5);
+  a.rig.actuator.delay_s = 0.0025;
+  try {
+    ValidateSimulation(a);
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("actuator.delay_s = 0.0025 s: expected a whole number"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace cpdip

@@ -117,6 +117,16 @@ struct ActuatorParams {
   /// the drive's largest force either way, N (its current limit); the default
   /// 1e6 N limits nothing a rig of this size reaches
   double force_limit_n = 1e6;
+  /// the drive's first-order lag, s (0: none): the voltage the drive acts on,
+  /// v, follows the command u as dv/dt = (u - v) / lag_s, and the force is
+  /// Force(v, xd); in either mode (a current loop's or an input filter's
+  /// bandwidth, 1 / (2 pi lag_s) Hz)
+  double lag_s = 0.0;
+  /// the drive's dead time, s (0: none): a command takes effect this much
+  /// after it is written, a whole number of the run's periods (checked where
+  /// the period is known: a simulation, `plant serve`); the simulator's one
+  /// delay line, which a scenario's `drive_delay` adds to
+  double delay_s = 0.0;
   /// The force on the cart, N, for a command (V) and the cart speed (m/s):
   /// force mode newton_per_volt * u; speed mode, a proportional velocity loop,
   /// speed_loop_gain * (speed_per_volt * u - xd); either limited to

@@ -52,7 +52,10 @@ struct SimulatedPlantParams {
   double computation_delay_s = 0.0;  ///< in [0, the period)
   /// The drive's transport delay in whole periods: a command written takes
   /// effect at the Write this many Writes later (0 V before), 0 to
-  /// kMaxCommandDelayPeriods.
+  /// kMaxCommandDelayPeriods. The one delay line: sim/'s
+  /// EffectivePlantParams puts the rig's actuator.delay_s and a scenario's
+  /// drive_delay here (rig.actuator.delay_s itself is not read by the plant).
+  /// The rig's actuator.lag_s is the plant's own (a state of the drive).
   int command_delay_periods = 0;
   /// White Gaussian noise added to each command at the drive, its standard
   /// deviation in V (0: none), drawn from a stream of its own seeded by
@@ -63,8 +66,8 @@ struct SimulatedPlantParams {
   /// InputError naming what is wrong (the rig included).
   void Validate() const;
   /// Whether Advance integrates the Euler-Lagrange model by RK4 with a force
-  /// constant over the step (ideal, or the force-mode drive; no delay): such
-  /// plants can advance in lockstep.
+  /// constant over the step (ideal, or the force-mode drive without a lag; no
+  /// computation delay): such plants can advance in lockstep.
   bool ConstantForceRk4() const;
 };
 
@@ -87,6 +90,9 @@ class SimulatedPlant final : public Plant {
   const State& state() const { return x_; }
   /// The command the drive applies now, V (after its noise and delay).
   double command_v() const { return pending_ ? u_pending_ : u_active_; }
+  /// The voltage the drive acts on, V: the command through the drive's lag
+  /// (actuator.lag_s; without one, the command in effect).
+  double drive_v() const { return lag_s_ > 0.0 ? drive_v_ : u_active_; }
   double time() const { return t_; }
   /// The Brayton-Moser plant's state left its domain (|th1| or |th1 + th2|
   /// reached pi/2): the plant stops there.
@@ -125,11 +131,15 @@ class SimulatedPlant final : public Plant {
   // the drive's noise and delay line on a command written (Write's, when
   // either is there)
   double Drive(double u_v) noexcept;
+  // over `duration` with the command u_v held: through the drive's lag when
+  // there is one, a sub-step at a time (Steps)
   void Integrate(double duration, double u_v);
+  // n sub-steps over `duration` with the drive acting on u_v throughout
+  void Steps(double duration, int n, double u_v);
   void IntegrateStickSlip(double h, double u_v);
   // `substeps` constant-force RK4 steps of h, sin and cos carried between
   // them (and between periods while the angles stay those they were for)
-  void StepConstantForce(double force_n, double h);
+  void StepConstantForce(double force_n, double h, int n);
   // the sin and cos of x_'s angles: those carried over when x_'s angles are
   // still the ones they belong to, else computed
   const EulerLagrangeModel::Trig& CarriedTrig() noexcept;
@@ -158,6 +168,7 @@ class SimulatedPlant final : public Plant {
   double u_active_ = 0.0, u_pending_ = 0.0;
   bool pending_ = false;
   bool left_domain_ = false;
+  double drive_v_ = 0.0;   ///< the drive's lag: the voltage it acts on
   bool stuck_ = false;     ///< rail friction: the cart held by stiction
   double slip_dir_ = 0.0;  ///< rail friction: the way a cart breaking away moves
   // Rk4StepConstantForce's carried sin and cos, and the angles they are of
@@ -174,6 +185,7 @@ class SimulatedPlant final : public Plant {
   const EulerLagrangeModel el_;
   std::optional<BraytonMoserModel> bm_;
   const Actuator actuator_;
+  const double lag_s_;  ///< params_.rig.actuator.lag_s (0 in the ideal loop)
   const bool
       stick_slip_;  ///< the rig's rail friction, Coulomb and stiction (not in the ideal loop)
   const bool drive_effects_;  ///< a command delay or command noise
