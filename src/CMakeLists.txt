@@ -25,6 +25,7 @@ add_library(cpdip
   control/lqr.cpp
   control/analysis.cpp
   control/controller.cpp
+  control/excitation.cpp
   control/design.cpp
   control/kalman.cpp
   plant/sensors.cpp
@@ -187,7 +188,7 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
   add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
               docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp docs/estimator_study.cpp
               docs/reproduce.cpp docs/report.cpp docs/codegen.cpp
-              docs/kalman.cpp)
+              docs/kalman.cpp docs/excite.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # JSON and text around the library's calls, none of it a hot path: -O1 in
   # Release, as the program's own code (apps/cpdip/CMakeLists.txt), for the

@@ -21,5 +21,6 @@ void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
 void AddSwingupCommand(CLI::App& app);    // swingup plan
 void AddCodegenCommand(CLI::App& app);    // codegen controller
 void AddKalmanCommand(CLI::App& app);     // kalman
+void AddExciteCommand(CLI::App& app);     // excite
 
 }  // namespace cpdip::cli

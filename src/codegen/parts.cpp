@@ -436,6 +436,13 @@ std::unique_ptr<LawCode> LawCodeFor(const ControllerParams& c) {
         "filters on the tracking error, which the generated filters cannot); expected "
         "early_catch = false, the catch at the plan's end");
   }
+  if (c.test_signal.excitation) {
+    throw InputError(fmt::format(
+        "codegen: an [excitation] is not generated: its {} samples ({} s at {} s) are a table "
+        "past a board's flash, and identification excites from the host (`cpdip run` against "
+        "the board as a network plant); expected a scenario without [excitation]",
+        c.test_signal.excitation->v.size(), c.test_signal.excitation->spec.duration_s, c.period_s));
+  }
   if (c.tracking) return std::make_unique<ScheduleCode>(*c.tracking);
   return std::make_unique<StationaryCode>();
 }

@@ -120,6 +120,27 @@ swingup::SwingupSpec& Swing(Scenario& s) {
   return *s.swingup;
 }
 
+ExcitationSpec& Excite(Scenario& s) {
+  if (!s.excitation) s.excitation.emplace();
+  return *s.excitation;
+}
+
+// an [excitation] number: absent without one, the spec's value with one
+template <auto Member>
+ScenarioField ExciteNumber(std::string_view key, std::string_view unit, std::string_view meaning,
+                           double min, bool min_open, double max) {
+  ScenarioField f = Number("excitation", key, unit, meaning, min, min_open, max);
+  f.unset = "no excitation";
+  f.get = [](const Scenario& s) -> std::optional<V> {
+    if (!s.excitation) return std::nullopt;
+    return V((*s.excitation).*Member);
+  };
+  f.set = [](Scenario& s, const V& v) { Excite(s).*Member = std::get<double>(v); };
+  return f;
+}
+
+constexpr std::array<std::string_view, 3> kExcitations = {"chirp", "prbs", "multisine"};
+
 // a [swingup] number: absent without a swing-up, the spec's value with one
 template <auto Member>
 ScenarioField SwingNumber(std::string_view key, std::string_view unit, std::string_view meaning,
@@ -843,6 +864,68 @@ std::vector<ScenarioField> MakeSchema() {
     f.set = [](Scenario& s, const V& v) { Swing(s).early_catch = std::get<bool>(v); };
     t.push_back(f);
   }
+
+  // [excitation]: an identification's test signal (control/excitation.hpp)
+  {
+    ScenarioField f = Field("excitation", "kind", "",
+                            "\"chirp\" (exponential sweep), \"prbs\" (+-A held at a clock of "
+                            "2.5 f1) or \"multisine\"; this key, or any other of [excitation], "
+                            "adds it to the command while the loop balances",
+                            Kind::kChoice);
+    f.choices = kExcitations;
+    f.unset = "no excitation";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.excitation) return std::nullopt;
+      return V(std::string(ToString(s.excitation->kind)));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      const std::string& k = std::get<std::string>(v);
+      Excite(s).kind = k == "prbs"        ? ExcitationKind::kPrbs
+                       : k == "multisine" ? ExcitationKind::kMultisine
+                                          : ExcitationKind::kChirp;
+    };
+    t.push_back(f);
+  }
+  t.push_back(ExciteNumber<&ExcitationSpec::amplitude_v>(
+      "amplitude_v", "V",
+      "its largest |v|, added before the command's limit (`cpdip excite` picks one for a share of "
+      "the rail)",
+      0.0, false, 1e4));
+  {
+    ScenarioField f =
+        Vector("excitation", "band_hz", "Hz",
+               "[f0, f1]: the band it spans, 0 < f0 < f1 <= the Nyquist frequency", 2, 0.0, 1e6);
+    f.unset = "no excitation";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.excitation) return std::nullopt;
+      return V(std::vector<double>{s.excitation->f0_hz, s.excitation->f1_hz});
+    };
+    f.set = [](Scenario& s, const V& v) {
+      const std::vector<double>& b = std::get<std::vector<double>>(v);
+      Excite(s).f0_hz = b[0];
+      Excite(s).f1_hz = b[1];
+    };
+    t.push_back(f);
+  }
+  t.push_back(ExciteNumber<&ExcitationSpec::start_s>(
+      "start_s", "s", "when it begins, from the run's start", 0.0, false, 1e6));
+  t.push_back(ExciteNumber<&ExcitationSpec::duration_s>(
+      "duration_s", "s", "how long it lasts (at least one cycle of f0)", 0.0, true, 1e6));
+  {
+    ScenarioField f = Field("excitation", "seed", "", "the PRBS's coin and the multisine's phases",
+                            Kind::kInteger);
+    f.min = 0;
+    f.max = 9007199254740992.0;  // 2^53
+    f.unset = "no excitation";
+    f.get = [](const Scenario& s) -> std::optional<V> {
+      if (!s.excitation) return std::nullopt;
+      return V(static_cast<std::int64_t>(s.excitation->seed));
+    };
+    f.set = [](Scenario& s, const V& v) {
+      Excite(s).seed = static_cast<std::uint64_t>(std::get<std::int64_t>(v));
+    };
+    t.push_back(f);
+  }
   return t;
 }
 
@@ -851,7 +934,7 @@ const std::vector<ScenarioField>& Schema() {
   return schema;
 }
 
-constexpr std::array<ScenarioSection, 8> kSections = {
+constexpr std::array<ScenarioSection, 9> kSections = {
     ScenarioSection{"", "the run as a whole"},
     ScenarioSection{"controller",
                     "the rig's computer: the gain (or its LQR design), eq 32's filters, the "
@@ -871,6 +954,9 @@ constexpr std::array<ScenarioSection, 8> kSections = {
                     "the defaults) plans for the rig, tracks the plan and catches with the gain "
                     "above; the run starts hanging and lasts the plan plus `settle` unless "
                     "initial_state or duration say otherwise"},
+    ScenarioSection{"excitation",
+                    "a test signal for identification (docs/identification.md), added to the "
+                    "command while the loop balances, inside the supervisor's limits"},
 };
 
 std::string KeyName(const ScenarioField& f) {
@@ -1469,6 +1555,22 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
     } catch (const InputError& e) {
       const toml::node* sw = root.get("swingup");
       r.Add(fmt::format("{}: [swingup]: {}", sw ? r.Where(*sw) : std::string(source), e.what()));
+    }
+  }
+
+  // an [excitation]: sampled at the run's period (its keys' errors on their lines)
+  if (s.excitation && r.ok()) {
+    try {
+      s.config.controller.test_signal.excitation =
+          MakeExcitation(*s.excitation, s.config.controller.period_s);
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      const toml::node* at = nullptr;
+      for (const std::string_view key : {"amplitude_v", "band_hz", "start_s", "duration_s"}) {
+        if (what.starts_with(fmt::format("excitation.{} =", key))) at = node("excitation", key);
+      }
+      if (at == nullptr) at = root.get("excitation");
+      r.Add(fmt::format("{}: {}", at ? r.Where(*at) : std::string(source), what));
     }
   }
 

@@ -9,6 +9,7 @@ add_executable(cpdip_tests
   test_circuit.cpp
   test_lqr.cpp
   test_sim.cpp
+  test_excitation.cpp
   test_loop.cpp
   test_scenario.cpp
   test_ident.cpp

@@ -162,9 +162,10 @@ TEST(ScenarioFile, EveryKeyIsPrintedAndEveryNonDefaultValueReadsBack) {
     // every key set above is printed as a key; its alternatives (a gain beside
     // a design, q and r beside Bryson's rule) and the absent rig as comments
     const std::string key(f.key);
-    // (and no swing-up: its section stays commented, below it has a test)
-    const bool alternative =
-        key == "gain" || key == "q" || key == "r" || key == "rig" || f.section == "swingup";
+    // (and no swing-up or excitation: their sections stay commented, below
+    // they have tests)
+    const bool alternative = key == "gain" || key == "q" || key == "r" || key == "rig" ||
+                             f.section == "swingup" || f.section == "excitation";
     EXPECT_TRUE(HasLine(printed, (alternative ? "# " : "") + key + " = ")) << key;
   }
   // the designed gain is shown with its value

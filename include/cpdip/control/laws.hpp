@@ -29,6 +29,7 @@
 #include <memory>
 #include <vector>
 
+#include "cpdip/control/excitation.hpp"
 #include "cpdip/core/types.hpp"
 
 namespace cpdip {
@@ -42,6 +43,9 @@ namespace cpdip {
 /// rather than reading a clock, an impulse of 0.2 s at 1 ms is 200 periods
 /// every time, and the generated C (codegen/) computes the same integers.
 struct TestSignal {
+  /// an identification's excitation (control/excitation.hpp), added beside
+  /// the impulses; null: none
+  std::shared_ptr<const Excitation> excitation;
   double impulse_amplitude_v = 0.0;
   double impulse_period_s = 4.0;
   double impulse_width_s = 0.2;
@@ -127,13 +131,15 @@ class StationaryLaw {
       : K_(K),
         x_ref_(x_ref),
         signal_(signal.InPeriods(period_s)),
-        amplitude_v_(signal.impulse_amplitude_v) {}
+        amplitude_v_(signal.impulse_amplitude_v),
+        excitation_(signal.excitation) {}
   [[gnu::always_inline]] LawPeriod Begin() noexcept { return {period_++, nullptr, nullptr}; }
   [[gnu::always_inline]] double Feedback(const LawPeriod&, const double* e) const noexcept {
     return StateFeedback(K_, x_ref_, e[0], e[1], e[2], e[3], e[4], e[5]);
   }
   [[gnu::always_inline]] double WithSignal(const LawPeriod& p, double v) const noexcept {
-    return v + TestSignal::VoltageAt(p.k, signal_, amplitude_v_);
+    const double d = TestSignal::VoltageAt(p.k, signal_, amplitude_v_);
+    return excitation_ ? v + d + excitation_->VoltageAt(p.k) : v + d;
   }
   void Reset() noexcept { period_ = 0; }
   const State* FirstReference() const noexcept { return nullptr; }
@@ -146,6 +152,7 @@ class StationaryLaw {
   State x_ref_;
   TestSignal::Periods signal_;
   double amplitude_v_;
+  std::shared_ptr<const Excitation> excitation_;
   std::int64_t period_ = 0;
 };
 

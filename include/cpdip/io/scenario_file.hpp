@@ -57,6 +57,9 @@ struct Scenario {
   /// set when the run is a swing-up from hanging ([swingup], the swingup
   /// preset): config.controller.tracking is this spec's plan for config.rig
   std::optional<swingup::SwingupSpec> swingup;
+  /// set when the scenario has an [excitation]: config.controller.
+  /// test_signal.excitation is it sampled at the period
+  std::optional<ExcitationSpec> excitation;
   std::vector<std::string> assumptions;
   bool own_assumptions = false;  ///< the file's `assumptions` key replaced them
 };
