@@ -53,6 +53,11 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
+# the reference BLAS and LAPACK through Debian's alternatives (libblas.so,
+# liblapack.so): FindBLAS would otherwise link ATLAS's own libraries by name
+# where libceres-dev has brought them in (scripts/deps.sh keeps the
+# alternatives where they were: the same numbers on every machine)
+set(BLA_VENDOR Generic)
 find_package(LAPACK REQUIRED)
 find_package(Threads REQUIRED)
 # CRC-32 (the network protocol) and CRC-32C (the runtime's log) from Boost.CRC,
@@ -67,6 +72,15 @@ if(TARGET NLopt::nlopt)
 else()
   set(CPDIP_NLOPT_TARGET NLopt::nlopt_cxx)
 endif()
+
+# Ceres (Debian's libceres-dev): identify's least squares over a logged run,
+# with automatic derivatives (ident/log_fit.cpp). Its target links ATLAS's
+# libf77blas and libatlas by name, and the loader would then bind the
+# reference LAPACK's calls to ATLAS's BLAS (other rounding in every LAPACK
+# result, the program's and the Python module's apart): its BLAS and LAPACK
+# are replaced by ours (the static libceres.a calls only standard LAPACK)
+find_package(Ceres REQUIRED)
+include(cmake/ceres_blas.cmake)
 
 # SIMD: SLEEF (Debian's libsleef-dev) for sin/cos in vector registers, 1 ULP,
 # and xsimd (libxsimd-dev, header-only) for the batch kernels' arithmetic
@@ -193,4 +207,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cpdipConfigVersion.
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpdipConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/cpdipConfigVersion.cmake
+              cmake/ceres_blas.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpdip)

@@ -11,9 +11,13 @@
 #include <string>
 
 #include "bench_util.hpp"
+#include "cpdip/control/excitation.hpp"
+#include "cpdip/ident/log_fit.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/swing_file.hpp"
+#include "cpdip/paper/presets.hpp"
+#include "cpdip/sim/simulator.hpp"
 
 namespace {
 
@@ -81,5 +85,81 @@ void BM_IdentifySwingSciPy(benchmark::State& st) {
   std::filesystem::remove(out);
 }
 BENCHMARK(BM_IdentifySwingSciPy)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(1);
+
+}  // namespace
+
+// BM_IdentifyLog: 7 keys fitted to 30 s of a balanced run's log at 1 kHz
+// (30 000 periods; issue 39: at most 10 s, and at most 50 times its
+// baseline), and BM_IdentifyLogBaseline, the one simulation that made that
+// log, in the same run.
+namespace {
+
+struct LogCase {
+  cpdip::SimulationConfig config;
+  cpdip::RunRecord run;
+};
+
+const LogCase& ThirtySeconds() {
+  static const LogCase c = [] {
+    LogCase l;
+    cpdip::SimulationConfig& s = l.config;
+    s = cpdip::Preset("fig6");
+    s.controller.model_rig = s.rig;
+    s.controller.estimator = cpdip::EstimatorKind::kKalman;
+    s.rig.actuator.newton_per_volt = 0.8;
+    s.rig.actuator.lag_s = 0.004;
+    s.rig.actuator.delay_s = 0.002;
+    s.rig.cart.coulomb_friction_n = 0.3;
+    cpdip::ExcitationSpec e;
+    e.amplitude_v = 3.0;
+    e.f0_hz = 0.2;
+    e.f1_hz = 2.0;
+    e.start_s = 0.5;
+    e.duration_s = 29.5;
+    s.controller.test_signal.excitation = cpdip::MakeExcitation(e, s.controller.period_s);
+    s.duration_s = 30.0;
+    s.record = true;
+    const cpdip::SimulationResult r = cpdip::Simulate(s);
+    l.run.source = "bench";
+    l.run.period_s = s.controller.period_s;
+    for (const cpdip::Sample& p : r.trajectory) {
+      if (p.t > 30.0 - 0.5e-3) break;
+      l.run.t_s.push_back(p.t);
+      l.run.u_v.push_back(p.u);
+      l.run.measured.push_back(p.measured);
+      l.run.estimate.push_back(p.estimated);
+    }
+    return l;
+  }();
+  return c;
+}
+
+void BM_IdentifyLog(benchmark::State& st) {
+  const LogCase& c = ThirtySeconds();
+  cpdip::LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s", "cart.friction",
+            "cart.coulomb_friction",    "link1.friction", "link2.friction"};
+  o.max_delay_periods = 5;
+  cpdip::LogFit f;
+  for (auto _ : st) {
+    f = cpdip::FitLog(cpdip::DefaultRig(), c.run, o);
+    cpdip_bench::Opaque(f.fitted[0].value);
+  }
+  st.counters["periods"] = static_cast<double>(f.periods);
+  st.counters["iterations"] = f.iterations;
+  st.counters["gain_pct_off"] = 100.0 * (f.fitted[0].value / 0.8 - 1.0);
+}
+BENCHMARK(BM_IdentifyLog)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+void BM_IdentifyLogBaseline(benchmark::State& st) {
+  const LogCase& c = ThirtySeconds();
+  cpdip::SimulationConfig s = c.config;
+  s.record = false;  // (the run alone: the strongest baseline)
+  for (auto _ : st) {
+    cpdip::SimulationResult r = cpdip::Simulate(s);
+    cpdip_bench::Opaque(r.final_state[0]);
+  }
+}
+BENCHMARK(BM_IdentifyLogBaseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace

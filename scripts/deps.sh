@@ -21,6 +21,7 @@ packages=(
   ninja-build                # the scripts' builds: Ninja keeps both cores busy across targets
   liblapack-dev              # LAPACK: the Riccati solvers' Schur forms
   libnlopt-cxx-dev           # Nelder-Mead simplex for the swing fit (eq 24), Sbplx for tune
+  libceres-dev               # Ceres: identify's least squares over a logged run (automatic derivatives)
   coinor-libipopt-dev        # IPOPT (with MUMPS): the swing-up plan's collocation
   libboost-dev               # Boost.CRC (the log), Beast and Asio (the live view)
   libeigen3-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
@@ -100,8 +101,25 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 echo "deps.sh: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
+# libceres-dev depends on ATLAS, whose alternatives (priority 35) would take
+# libblas.so.3 and liblapack.so.3 over from the reference ones (10) for every
+# program on the machine: what they point to is kept, and set back after
+blas_alternatives=(libblas.so.3-x86_64-linux-gnu liblapack.so.3-x86_64-linux-gnu libblas.so-x86_64-linux-gnu
+  liblapack.so-x86_64-linux-gnu)
+declare -A blas_before=()
+for a in "${blas_alternatives[@]}"; do
+  blas_before[$a]="$(update-alternatives --query "$a" 2>/dev/null | sed -n 's/^Value: //p')"
+done
 if ! $sudo apt-get install -y --no-install-recommends "${missing[@]}"; then
   $sudo apt-get update
   $sudo apt-get install -y --no-install-recommends "${missing[@]}"
 fi
+for a in "${blas_alternatives[@]}"; do
+  before="${blas_before[$a]}"
+  now="$(update-alternatives --query "$a" 2>/dev/null | sed -n 's/^Value: //p')"
+  if [ -n "$before" ] && [ "$now" != "$before" ]; then
+    echo "deps.sh: $a back to $before (the install moved it to $now)"
+    $sudo update-alternatives --set "$a" "$before"
+  fi
+done
 web_modules

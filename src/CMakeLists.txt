@@ -48,6 +48,7 @@ add_library(cpdip
   runtime/plant_server.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp
+  ident/log_fit.cpp
   ident/rig_update.cpp
   io/toml_input.cpp
   io/rig_file.cpp
@@ -128,7 +129,7 @@ target_include_directories(cpdip PUBLIC
 target_compile_features(cpdip PUBLIC cxx_std_20)
 target_link_libraries(cpdip
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} ${CPDIP_SLEEF_LIBRARY}
+  PRIVATE fmt::fmt tomlplusplus::tomlplusplus Boost::headers LAPACK::LAPACK ${CPDIP_NLOPT_TARGET} Ceres::ceres ${CPDIP_SLEEF_LIBRARY}
           ${CPDIP_IPOPT_LIBRARY} ${CPDIP_MATIO_LIBRARY}
           $<BUILD_INTERFACE:cpdip_warnings>
 )
@@ -188,7 +189,7 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
   add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
               docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp docs/estimator_study.cpp
               docs/reproduce.cpp docs/report.cpp docs/codegen.cpp
-              docs/kalman.cpp docs/excite.cpp)
+              docs/kalman.cpp docs/excite.cpp docs/log_fit.cpp docs/run_record.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # JSON and text around the library's calls, none of it a hot path: -O1 in
   # Release, as the program's own code (apps/cpdip/CMakeLists.txt), for the

@@ -13,6 +13,9 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/identification.hpp"
+#include "cpdip/docs/log_fit.hpp"
+#include "cpdip/docs/run_record.hpp"
+#include "cpdip/ident/log_fit.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/rig_file.hpp"
@@ -23,6 +26,9 @@ namespace {
 
 struct IdentifyOptions {
   std::string file, experiment, params, update_rig, out, fit_csv, units = "rad";
+  std::string log, csv, fit;  // a logged run's fit (issue 39)
+  double window = 0.25;
+  int max_delay = 10;
   double mass = 0.0, com = 0.0, g = 9.80665, offset = 0.0, max_step_deviation = 0.01;
   std::int64_t counts_per_rev = 0;
   int extra_starts = 1;
@@ -37,7 +43,54 @@ struct SynthOptions {
   std::uint64_t seed = 1;
 };
 
+// `identify --log RUN.log | --csv RUN.csv --fit KEYS`: rig keys from a logged run
+void RunLogFit(const IdentifyOptions& o) {
+  if (!o.log.empty() && !o.csv.empty()) throw InputError("identify: give --log or --csv, not both");
+  if (!o.file.empty() || !o.experiment.empty() || !o.update_rig.empty()) {
+    throw InputError(
+        "identify: --log/--csv fits a logged run; a swing record, --experiment and "
+        "--update-rig are the free swings' (give one or the other)");
+  }
+  if (o.fit.empty()) {
+    throw InputError(
+        fmt::format("identify: --fit KEY,...: expected the rig keys to fit, some of {}",
+                    fmt::join(FittableKeys(), ", ")));
+  }
+  const docs::LoadedRun loaded = o.log.empty() ? docs::LoadRunCsv(o.csv) : docs::LoadRunLog(o.log);
+  // the rig to start from: --params, else the log's own, else the built-in one
+  const Rig start =
+      !o.params.empty() ? LoadRigOption(o.params) : loaded.rig.value_or(LoadRigOption(""));
+  LogFitOptions fo;
+  for (std::size_t pos = 0; pos <= o.fit.size();) {
+    std::size_t comma = o.fit.find(',', pos);
+    if (comma == std::string::npos) comma = o.fit.size();
+    fo.keys.push_back(o.fit.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  fo.window_s = o.window;
+  fo.max_delay_periods = o.max_delay;
+  const LogFit fit = FitLog(start, loaded.run, fo);
+  const std::string& source = loaded.run.source;
+  if (!o.out.empty()) {
+    Rig rig = fit.rig;
+    rig.assumptions.push_back(docs::LogFitAssumption(fit, source));
+    std::ofstream f(o.out);
+    f << FormatRig(rig);
+    if (!f) throw InputError(fmt::format("--out {}: cannot write the fitted rig", o.out));
+  }
+  if (o.json) {
+    EmitJson(docs::LogFitJson(fit, source, loaded.skipped));
+  } else {
+    std::cout << docs::LogFitText(fit, source, loaded.skipped);
+    if (!o.out.empty()) std::cout << fmt::format("wrote {}\n", o.out);
+  }
+}
+
 void RunIdentify(const IdentifyOptions& o, const CLI::App& app) {
+  if (!o.log.empty() || !o.csv.empty()) {
+    RunLogFit(o);
+    return;
+  }
   if (o.file.empty()) {
     throw InputError(
         "identify: give a swing record (CSV with columns t, theta), or `identify synth` to "
@@ -216,7 +269,8 @@ void AddIdentifyCommand(CLI::App& app) {
   c->add_option("--params", opt.params, "rig file for --experiment (built-in rig if absent)");
   c->add_option("--update-rig", opt.update_rig,
                 "rig file to update with the experiment's link inertia and joint friction");
-  c->add_option("--out", opt.out, "where --update-rig writes the updated rig");
+  c->add_option("--out", opt.out,
+                "where --update-rig writes the updated rig; with --log/--csv, the fitted rig");
   c->add_option("--units", opt.units, "theta in rad (default), deg or counts");
   c->add_option("--counts-per-rev", opt.counts_per_rev,
                 "decoded encoder counts per revolution, for --units counts");
@@ -228,6 +282,17 @@ void AddIdentifyCommand(CLI::App& app) {
                 "coarse-stage starts on either side of the frequency guess (default 1)");
   c->add_option("--fit-csv", opt.fit_csv,
                 "write t,theta,theta_fit,residual (rad; the record beside the fitted model)");
+  c->add_option("--log", opt.log,
+                "a run's log (cpdip run --log): fit --fit's rig keys to its counts under its "
+                "commands (multiple shooting, Ceres)");
+  c->add_option("--csv", opt.csv,
+                "the same from an exported log (cpdip log export) or a trajectory.csv");
+  c->add_option("--fit", opt.fit,
+                "with --log/--csv: the rig keys to fit, comma-separated (actuator.delay_s "
+                "scanned over whole periods)");
+  c->add_option("--window", opt.window, "with --log/--csv: each shooting window, s (default 0.25)");
+  c->add_option("--max-delay", opt.max_delay,
+                "with --log/--csv: the delay scan's range, periods (default 10)");
   c->add_flag("--json", opt.json, "the result as JSON");
 
   static SynthOptions syn;

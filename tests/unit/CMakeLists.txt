@@ -10,6 +10,7 @@ add_executable(cpdip_tests
   test_lqr.cpp
   test_sim.cpp
   test_excitation.cpp
+  test_log_fit.cpp
   test_loop.cpp
   test_scenario.cpp
   test_ident.cpp

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 
 #include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/model/euler_lagrange_terms.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip::swingup {
@@ -56,41 +57,14 @@ struct DriveModel {
 
   /// f(x, u): the state derivative [qd, qdd] under command u. The same
   /// equations as EulerLagrangeModel::Derivative (its header gives them),
-  /// written with std::sin and std::cos and an adjugate solve over any
-  /// scalar type.
+  /// over any scalar type (model/euler_lagrange_terms.hpp: std::sin and
+  /// std::cos, an adjugate solve).
   template <class T>
   Eigen::Matrix<T, 6, 1> Derivative(const Eigen::Matrix<T, 6, 1>& x, const T& u) const {
-    using std::cos;
-    using std::sin;
     const auto& k = coefficients;
-    const double m_total = k[0], a = k[1], b = k[2], c = k[3], j12 = k[5], j2 = k[6];
-    const double k1 = k[8], k2 = k[9], d00 = k[10], d11 = k[11], d12 = k[12], d22 = k[13];
-    const T s1 = sin(x[1]), c1 = cos(x[1]), s2 = sin(x[2]), c2 = cos(x[2]);
-    const T s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
-    const T w0 = x[3], w1 = x[4], w2 = x[5], w12 = w1 + w2;
-
-    const T m02 = -(b * c12);
-    const T m01 = m02 - a * c1;
-    const T m11 = j12 + 2.0 * c * c2;
-    const T m12 = j2 + c * c2;
-
-    const T force = Force(u, w0);
-    const T r0 = force - d00 * w0 - (a * s1 * w1 * w1 + b * s12 * w12 * w12);
-    const T r1 = -(d11 * w1 + d12 * w2) + c * s2 * w2 * (2.0 * w1 + w2) + k1 * s1 + k2 * s12;
-    const T r2 = -(d12 * w1 + d22 * w2) - c * s2 * w1 * w1 + k2 * s12;
-
-    const T a00 = m11 * j2 - m12 * m12;
-    const T a01 = m02 * m12 - m01 * j2;
-    const T a02 = m01 * m12 - m02 * m11;
-    const T a11 = m_total * j2 - m02 * m02;
-    const T a12 = m01 * m02 - m_total * m12;
-    const T a22 = m_total * m11 - m01 * m01;
-    const T det = m_total * a00 + m01 * a01 + m02 * a02;
-
-    Eigen::Matrix<T, 6, 1> xdot;
-    xdot << w0, w1, w2, (a00 * r0 + a01 * r1 + a02 * r2) / det,
-        (a01 * r0 + a11 * r1 + a12 * r2) / det, (a02 * r0 + a12 * r1 + a22 * r2) / det;
-    return xdot;
+    const ElTerms<double> terms{k[0], k[1], k[2],  k[3],  k[5],  k[6],
+                                k[8], k[9], k[10], k[11], k[12], k[13]};
+    return ElDerivative(terms, x, Force(u, x[3]));
   }
 };
 

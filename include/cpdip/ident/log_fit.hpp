@@ -1,0 +1,98 @@
+#pragma once
+/// @file
+/// The rig from its own runs (issue 39, docs/identification.md): chosen rig
+/// keys fitted to a logged run's counts under its logged commands.
+///
+/// Method: multiple shooting. The run is cut into windows (0.25 s by
+/// default); each window starts from a state of its own, a free parameter
+/// started at the logged estimate, and is simulated open loop under the
+/// logged commands (RK4, the drive's lag and dead time, the rail's Coulomb
+/// friction smoothed as Fc tanh(xd / 1 mm/s)); the residuals are the logged
+/// positions less the simulated ones, each channel over its noise. The rig
+/// is unstable, so a single simulation over the whole run diverges from the
+/// log within a second whatever the keys; over a window of a quarter second
+/// the upright's fastest pole (about 10 /s) grows an error of the start by
+/// e^2.5 at most, so that every window's residuals stay informative and the
+/// fit cannot diverge with the rig. The windows' states and the keys are
+/// solved together by Levenberg-Marquardt (Ceres, automatic derivatives; the
+/// windows' states eliminated by a Schur complement). The dead time is
+/// found by a scan over whole periods, the rest continuously; the dead
+/// time's interval is the periods the scan's likelihood ratio cannot rule
+/// out, and the other keys' intervals are joined over them.
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cpdip/core/types.hpp"
+#include "cpdip/model/rig.hpp"
+
+namespace cpdip {
+
+/// A run as the controller saw it: each period's reading and the command it
+/// wrote (applied from that period on, before the drive's dead time).
+struct RunRecord {
+  std::string source;                     ///< the file, for messages
+  double period_s = 1e-3;                 ///< Ts
+  std::vector<double> t_s;                ///< each period's time
+  std::vector<double> u_v;                ///< the command written in that period, V
+  std::vector<Eigen::Vector3d> measured;  ///< x, th1, th2 as read (m, rad)
+  std::vector<State> estimate;            ///< the controller's estimate (the windows' starts)
+  std::size_t size() const { return t_s.size(); }
+};
+
+/// The rig keys FitLog can fit (the ones the model of the counts has), in
+/// the schema's spelling: actuator.delay_s among them (scanned).
+const std::vector<std::string>& FittableKeys();
+
+struct LogFitOptions {
+  std::vector<std::string> keys;  ///< to fit; each one of FittableKeys()
+  double window_s = 0.25;         ///< each window's length, s
+  int max_delay_periods = 10;     ///< the scan's range for actuator.delay_s: 0 .. this
+  int max_iterations = 50;        ///< Levenberg-Marquardt's
+  int substeps = 1;               ///< RK4 steps per period in the fit's model
+  int threads = 2;
+};
+
+struct FittedKey {
+  std::string key;
+  double start = 0.0;  ///< the rig's value the fit started from
+  double value = 0.0;
+  /// from the Jacobian at the optimum (the keys' block of the inverse of
+  /// J'J, the windows' states eliminated), scaled by the residuals' variance
+  /// and widened for their correlation at one period
+  double std_error = 0.0;
+  /// value -+ 1.96 std_error, joined over every dead time the scan cannot
+  /// rule out; the delay's: the whole periods whose likelihood ratio to the
+  /// best is within chi-square's 95% point (3.84)
+  double ci95_lo = 0.0, ci95_hi = 0.0;
+};
+
+struct LogFit {
+  std::vector<FittedKey> fitted;  ///< in the order asked
+  Rig rig;                        ///< the start rig with the fitted values
+  /// the scan's cost per delay (periods 0 ..) when actuator.delay_s is fitted
+  std::vector<double> delay_costs;
+  Eigen::MatrixXd correlation;  ///< of the continuous keys, in the order asked (delay left out)
+  /// pairs |correlation| > 0.99: a pair this log cannot tell apart
+  std::vector<std::pair<std::string, std::string>> indistinguishable;
+  Eigen::Vector3d residual_rms = Eigen::Vector3d::Zero();  ///< m, rad, rad
+  /// each channel's residuals' autocorrelation at one period (0 for white
+  /// residuals), and the factor the intervals were widened by for it
+  Eigen::Vector3d residual_lag1 = Eigen::Vector3d::Zero();
+  double interval_inflation = 1.0;
+  std::size_t periods = 0;  ///< fitted (windows x window length)
+  int windows = 0;
+  int iterations = 0;
+  bool converged = false;
+  std::string method;  ///< a sentence
+};
+
+/// Fits `options.keys` of `start` to `run`. InputError for a key that is not
+/// in the schema or not in the model, a window longer than the run, a run
+/// too short for one window, or keys the run cannot identify (named).
+LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& options);
+
+}  // namespace cpdip

@@ -1,0 +1,602 @@
+#include "cpdip/ident/log_fit.hpp"
+
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "cpdip/core/error.hpp"
+#include "log_model.hpp"
+
+namespace cpdip {
+
+namespace {
+
+using ident::Constant;
+using ident::kConstants;
+
+struct KeyInfo {
+  const char* key;
+  int constant;  ///< ident::Constant, or -1 for the delay (scanned)
+  double lower;  ///< the fit's bound
+  double scale;  ///< a typical size, for a key whose value is 0
+};
+
+// the keys the model of the counts has (the schema's spelling)
+constexpr KeyInfo kKeys[] = {
+    {"cart.mass", ident::kCartMass, 1e-6, 0.1},
+    {"cart.friction", ident::kCartFriction, 0.0, 0.1},
+    {"cart.coulomb_friction", ident::kCoulomb, 0.0, 0.05},
+    {"link1.mass", ident::kLink1Mass, 1e-6, 0.01},
+    {"link1.com", ident::kLink1Com, 0.0, 0.01},
+    {"link1.length", ident::kLink1Length, 1e-6, 0.01},
+    {"link1.inertia", ident::kLink1Inertia, 0.0, 1e-4},
+    {"link1.friction", ident::kLink1Friction, 0.0, 1e-4},
+    {"link2.mass", ident::kLink2Mass, 1e-6, 0.01},
+    {"link2.com", ident::kLink2Com, 0.0, 0.01},
+    {"link2.inertia", ident::kLink2Inertia, 0.0, 1e-5},
+    {"link2.friction", ident::kLink2Friction, 0.0, 1e-5},
+    {"gravity", ident::kGravity, 1e-6, 1.0},
+    {"actuator.newton_per_volt", ident::kNewtonPerVolt, 1e-6, 0.1},
+    {"actuator.speed_per_volt", ident::kSpeedPerVolt, 1e-6, 0.01},
+    {"actuator.speed_loop_gain", ident::kSpeedLoopGain, 1e-6, 1.0},
+    {"actuator.lag_s", ident::kLag, 1e-6,
+     1e-3},  // (> 0: the model's derivative in it is smooth there)
+    {"actuator.delay_s", -1, 0.0, 1e-3},
+};
+
+constexpr int kMaxKeys = 12;
+
+std::array<double, kConstants> Constants(const Rig& r) {
+  std::array<double, kConstants> p{};
+  p[ident::kCartMass] = r.cart.mass_kg;
+  p[ident::kLink1Mass] = r.link1.mass_kg;
+  p[ident::kLink2Mass] = r.link2.mass_kg;
+  p[ident::kLink1Com] = r.link1.com_m;
+  p[ident::kLink2Com] = r.link2.com_m;
+  p[ident::kLink1Length] = r.link1.length_m;
+  p[ident::kLink1Inertia] = r.link1.inertia_kg_m2;
+  p[ident::kLink2Inertia] = r.link2.inertia_kg_m2;
+  p[ident::kGravity] = r.gravity_m_per_s2;
+  p[ident::kCartFriction] = r.cart.friction_n_s_per_m;
+  p[ident::kLink1Friction] = r.link1.friction_n_m_s_per_rad;
+  p[ident::kLink2Friction] = r.link2.friction_n_m_s_per_rad;
+  p[ident::kCoulomb] = r.cart.coulomb_friction_n;
+  p[ident::kNewtonPerVolt] = r.actuator.newton_per_volt;
+  p[ident::kSpeedPerVolt] = r.actuator.speed_per_volt;
+  p[ident::kSpeedLoopGain] = r.actuator.speed_loop_gain;
+  p[ident::kLag] = r.actuator.lag_s;
+  return p;
+}
+
+double* Member(Rig& r, int c) {
+  switch (c) {
+    case ident::kCartMass:
+      return &r.cart.mass_kg;
+    case ident::kLink1Mass:
+      return &r.link1.mass_kg;
+    case ident::kLink2Mass:
+      return &r.link2.mass_kg;
+    case ident::kLink1Com:
+      return &r.link1.com_m;
+    case ident::kLink2Com:
+      return &r.link2.com_m;
+    case ident::kLink1Length:
+      return &r.link1.length_m;
+    case ident::kLink1Inertia:
+      return &r.link1.inertia_kg_m2;
+    case ident::kLink2Inertia:
+      return &r.link2.inertia_kg_m2;
+    case ident::kGravity:
+      return &r.gravity_m_per_s2;
+    case ident::kCartFriction:
+      return &r.cart.friction_n_s_per_m;
+    case ident::kLink1Friction:
+      return &r.link1.friction_n_m_s_per_rad;
+    case ident::kLink2Friction:
+      return &r.link2.friction_n_m_s_per_rad;
+    case ident::kCoulomb:
+      return &r.cart.coulomb_friction_n;
+    case ident::kNewtonPerVolt:
+      return &r.actuator.newton_per_volt;
+    case ident::kSpeedPerVolt:
+      return &r.actuator.speed_per_volt;
+    case ident::kSpeedLoopGain:
+      return &r.actuator.speed_loop_gain;
+    case ident::kLag:
+      return &r.actuator.lag_s;
+    default:
+      return nullptr;
+  }
+}
+
+// what every window's cost reads
+struct Shared {
+  std::array<double, kConstants> base{};
+  std::array<int, kMaxKeys> index{};  ///< the constant each fitted key is
+  int n = 0;                          ///< fitted continuous keys
+  ident::Form form;
+  bool lagged = false;  ///< a lag in the model (fitted, or the rig's > 0)
+  double ts = 1e-3;
+  int substeps = 2;
+  std::vector<double> u;  ///< the commands after the dead time, one per period
+  const std::vector<Eigen::Vector3d>* y = nullptr;
+  Eigen::Vector3d weight = Eigen::Vector3d::Ones();  ///< 1 / each channel's noise
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< the encoders' mean reading error
+};
+
+// the lag's voltage is the commands' own: run from this many periods before
+// a window (the drive's lag is at most 1 s; e^-5 of a 0.1 s lag is left)
+constexpr std::size_t kLagHistory = 500;
+
+template <int N>
+struct WindowCost {
+  const Shared* s;
+  std::size_t k0, length;
+  template <class T>
+  bool operator()(const T* start, const T* theta, T* r) const {
+    std::array<T, kConstants> p;
+    for (int i = 0; i < kConstants; ++i)
+      p[static_cast<std::size_t>(i)] = T(s->base[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < N; ++i)
+      p[static_cast<std::size_t>(s->index[static_cast<std::size_t>(i)])] = theta[i];
+    T v(0.0);
+    if (s->lagged) {
+      const std::size_t h0 = k0 > kLagHistory ? k0 - kLagHistory : 0;
+      v = T(s->u[h0]);
+      for (std::size_t k = h0; k < k0; ++k) v = ident::LagPeriod(p[ident::kLag], v, s->u[k], s->ts);
+    }
+    Eigen::Matrix<T, 6, 1> x;
+    for (int i = 0; i < 6; ++i) x[i] = start[i];
+    const std::vector<Eigen::Vector3d>& y = *s->y;
+    for (std::size_t j = 0; j < length; ++j) {
+      const std::size_t k = k0 + j;
+      for (int c = 0; c < 3; ++c) {
+        r[3 * j + static_cast<std::size_t>(c)] = (x[c] - s->offset[c] - y[k][c]) * s->weight[c];
+      }
+      if (j + 1 < length) {
+        if (s->lagged) {
+          ident::Period(p, s->form, x, v, s->u[k], s->ts, s->substeps);
+        } else {
+          T vv(s->u[k]);
+          ident::Period(p, s->form, x, vv, s->u[k], s->ts, s->substeps);
+        }
+      }
+    }
+    return true;
+  }
+};
+
+struct Solved {
+  double cost = 0.0;
+  int iterations = 0;
+  bool converged = false;
+  std::vector<double> theta;
+  std::vector<std::array<double, 6>> states;
+  Eigen::MatrixXd reduced;  ///< J_theta' J_theta less the windows' states (Schur), when asked
+  std::vector<Eigen::Vector3d> residuals;  ///< per fitted period (unweighted), when asked
+};
+
+// GCC 12 sees Eigen's vectorised 1 x 1 products (N = 1) read past their
+// object (-Warray-bounds): a known false positive of its (GCC bug 106247)
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#endif
+template <int N>
+Solved SolveN(const Shared& s, const std::vector<std::size_t>& starts, std::size_t length,
+              const std::vector<State>& estimate, std::vector<double> theta,
+              const std::vector<double>& lower, int max_iterations, int threads, bool analyse) {
+  Solved out;
+  out.states.resize(starts.size());
+  ceres::Problem::Options po;
+  ceres::Problem problem(po);
+  for (std::size_t w = 0; w < starts.size(); ++w) {
+    for (int i = 0; i < 6; ++i) out.states[w][static_cast<std::size_t>(i)] = estimate[starts[w]][i];
+    auto* cost = new ceres::AutoDiffCostFunction<WindowCost<N>, ceres::DYNAMIC, 6, N>(
+        new WindowCost<N>{&s, starts[w], length}, static_cast<int>(3 * length));
+    problem.AddResidualBlock(cost, nullptr, out.states[w].data(), theta.data());
+  }
+  for (int i = 0; i < N; ++i)
+    problem.SetParameterLowerBound(theta.data(), i, lower[static_cast<std::size_t>(i)]);
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_SCHUR;
+  o.num_threads = std::max(1, threads);
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = 1e-9;
+  o.gradient_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-9;
+  o.logging_type = ceres::SILENT;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& st : out.states) ordering->AddElementToGroup(st.data(), 0);
+  ordering->AddElementToGroup(theta.data(), 1);
+  o.linear_solver_ordering = ordering;
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, &problem, &summary);
+  out.cost = summary.final_cost;
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.theta = theta;
+  if (!analyse) return out;
+
+  // the residuals, and the Jacobian reduced to the keys: for each window,
+  // S -= B' A^-1 B with A its states' normal block and B their coupling
+  ceres::CRSMatrix jac;
+  std::vector<double> res;
+  ceres::Problem::EvaluateOptions eo;
+  eo.num_threads = o.num_threads;
+  // the columns: every window's state in order, then the keys
+  for (auto& st : out.states) eo.parameter_blocks.push_back(st.data());
+  eo.parameter_blocks.push_back(theta.data());
+  problem.Evaluate(eo, nullptr, &res, nullptr, &jac);
+  out.residuals.resize(res.size() / 3);
+  for (std::size_t i = 0; i < out.residuals.size(); ++i) {
+    for (int c = 0; c < 3; ++c)
+      out.residuals[i][c] = res[3 * i + static_cast<std::size_t>(c)] / s.weight[c];
+  }
+  const int theta_col = static_cast<int>(6 * starts.size());
+  Eigen::Matrix<double, N, N> S = Eigen::Matrix<double, N, N>::Zero();
+  const std::size_t rows_per = 3 * length;
+  for (std::size_t w = 0; w < starts.size(); ++w) {
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, N> B = Eigen::Matrix<double, 6, N>::Zero();
+    Eigen::Matrix<double, N, N> C = Eigen::Matrix<double, N, N>::Zero();
+    for (std::size_t rr = w * rows_per; rr < (w + 1) * rows_per; ++rr) {
+      Eigen::Matrix<double, 6, 1> js = Eigen::Matrix<double, 6, 1>::Zero();
+      Eigen::Matrix<double, N, 1> jt = Eigen::Matrix<double, N, 1>::Zero();
+      for (int e = jac.rows[rr]; e < jac.rows[rr + 1]; ++e) {
+        const int col = jac.cols[static_cast<std::size_t>(e)];
+        const double val = jac.values[static_cast<std::size_t>(e)];
+        if (col >= theta_col) {
+          jt[col - theta_col] = val;
+        } else {
+          js[col - static_cast<int>(6 * w)] = val;
+        }
+      }
+      A += js * js.transpose();
+      B += js * jt.transpose();
+      C += jt * jt.transpose();
+    }
+    S += C - B.transpose() * A.ldlt().solve(B);
+  }
+  out.reduced = S;
+  return out;
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
+Solved Solve(const Shared& s, const std::vector<std::size_t>& starts, std::size_t length,
+             const std::vector<State>& estimate, const std::vector<double>& theta,
+             const std::vector<double>& lower, int max_iterations, int threads, bool analyse) {
+  switch (s.n) {
+#define CPDIP_SOLVE(K) \
+  case K:              \
+    return SolveN<K>(s, starts, length, estimate, theta, lower, max_iterations, threads, analyse);
+    CPDIP_SOLVE(1)
+    CPDIP_SOLVE(2)
+    CPDIP_SOLVE(3)
+    CPDIP_SOLVE(4)
+    CPDIP_SOLVE(5)
+    CPDIP_SOLVE(6)
+    CPDIP_SOLVE(7)
+    CPDIP_SOLVE(8)
+    CPDIP_SOLVE(9)
+    CPDIP_SOLVE(10)
+    CPDIP_SOLVE(11)
+    CPDIP_SOLVE(12)
+#undef CPDIP_SOLVE
+    default:
+      throw InputError(
+          fmt::format("identify: {} keys: expected 1 to {} continuous keys", s.n, kMaxKeys));
+  }
+}
+
+double Resolution(const Rig& r, int channel) {
+  const EncoderParams& e = r.encoders;
+  const double per = e.quadrature ? 4.0 : 1.0;
+  constexpr double kTwoPi = 6.283185307179586;
+  if (channel == 0)
+    return e.cart_travel_per_rev_m / (static_cast<double>(e.cart_counts_per_rev) * per);
+  const auto lines = channel == 1 ? e.link1_counts_per_rev : e.link2_counts_per_rev;
+  return kTwoPi / (static_cast<double>(lines) * per);
+}
+
+}  // namespace
+
+const std::vector<std::string>& FittableKeys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    for (const KeyInfo& i : kKeys) k.emplace_back(i.key);
+    return k;
+  }();
+  return keys;
+}
+
+LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
+  if (o.keys.empty()) throw InputError("identify: --fit: expected at least one rig key");
+  // the keys: each known to the model, once
+  std::vector<const KeyInfo*> keys;
+  bool delay = false;
+  for (const std::string& k : o.keys) {
+    const KeyInfo* info = nullptr;
+    for (const KeyInfo& i : kKeys) {
+      if (k == i.key) info = &i;
+    }
+    bool in_schema = false;
+    for (const SectionSpec& sec : RigSchema()) {
+      for (const FieldSpec& f : sec.fields) in_schema = in_schema || QualifiedKey(sec, f) == k;
+    }
+    if (!in_schema) {
+      throw InputError(
+          fmt::format("identify: --fit {}: not a key of the rig schema (cpdip params "
+                      "lists them); expected some of {}",
+                      k, fmt::join(FittableKeys(), ", ")));
+    }
+    if (info == nullptr) {
+      throw InputError(fmt::format(
+          "identify: --fit {}: not in the model of the logged counts (it does not change how "
+          "the rig moves under a command, as the encoders, the filters, the limits, the "
+          "circuit and link 2's length do not); expected some of {}",
+          k, fmt::join(FittableKeys(), ", ")));
+    }
+    if (std::find(keys.begin(), keys.end(), info) != keys.end()) {
+      throw InputError(fmt::format("identify: --fit {}: given twice", k));
+    }
+    keys.push_back(info);
+    if (info->constant < 0) delay = true;
+  }
+  const bool speed = start.actuator.model == ActuatorModel::kSpeed;
+  for (const KeyInfo* k : keys) {
+    const bool speed_key =
+        k->constant == ident::kSpeedPerVolt || k->constant == ident::kSpeedLoopGain;
+    if ((speed_key && !speed) || (k->constant == ident::kNewtonPerVolt && speed)) {
+      throw InputError(fmt::format(
+          "identify: --fit {}: the rig's drive is in {} mode, where this key does not act", k->key,
+          speed ? "speed" : "force"));
+    }
+  }
+  const double ts = run.period_s;
+  if (!(ts > 0.0) || !std::isfinite(ts)) {
+    throw InputError(fmt::format("identify: {}: period {} s: expected > 0", run.source, ts));
+  }
+  const auto length = static_cast<std::size_t>(std::llround(o.window_s / ts));
+  if (!(o.window_s > 0.0) || length < 10) {
+    throw InputError(fmt::format("identify: --window {} s: expected at least 10 periods ({} s)",
+                                 o.window_s, 10 * ts));
+  }
+  if (length > run.size()) {
+    throw InputError(
+        fmt::format("identify: --window {} s is longer than the run ({} periods, {} s of {})",
+                    o.window_s, run.size(), static_cast<double>(run.size()) * ts, run.source));
+  }
+  if (o.max_delay_periods < 0 || o.max_delay_periods > 100) {
+    throw InputError(
+        fmt::format("identify: --max-delay {}: expected 0 to 100 periods", o.max_delay_periods));
+  }
+
+  Shared s;
+  s.base = Constants(start);
+  s.form.speed = speed;
+  s.form.paper_friction = start.friction_model == FrictionModel::kPaper;
+  s.ts = ts;
+  s.substeps = std::max(1, o.substeps);
+  s.y = &run.measured;
+  std::vector<double> theta, lower;
+  for (const KeyInfo* k : keys) {
+    if (k->constant < 0) continue;
+    s.index[static_cast<std::size_t>(s.n++)] = k->constant;
+    theta.push_back(s.base[static_cast<std::size_t>(k->constant)]);
+    lower.push_back(k->lower);
+    if (k->constant == ident::kLag) s.lagged = true;
+  }
+  if (s.base[ident::kLag] > ident::kNoLag) s.lagged = true;
+  if (s.n == 0) {
+    throw InputError(
+        "identify: --fit actuator.delay_s alone: the scan needs at least one "
+        "continuous key beside it (actuator.newton_per_volt, say)");
+  }
+  if (s.n > kMaxKeys) {
+    throw InputError(
+        fmt::format("identify: --fit: {} continuous keys: expected at most {}", s.n, kMaxKeys));
+  }
+  // a lag fitted from 0 starts at a period's worth (the model's derivative
+  // in the lag is nothing at none)
+  for (int i = 0; i < s.n; ++i) {
+    if (s.index[static_cast<std::size_t>(i)] == ident::kLag &&
+        theta[static_cast<std::size_t>(i)] < ts) {
+      theta[static_cast<std::size_t>(i)] = ts;
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    const double q = Resolution(start, c);
+    s.offset[c] = 0.5 * q;              // floor's reading: half a count low on average
+    s.weight[c] = std::sqrt(12.0) / q;  // quantisation's deviation, until the residuals say
+  }
+  std::vector<std::size_t> starts;
+  for (std::size_t k0 = 0; k0 + length <= run.size(); k0 += length) starts.push_back(k0);
+
+  const int d0 = static_cast<int>(std::llround(start.actuator.delay_s / ts));
+  const auto shift = [&](int d) {
+    s.u.assign(run.size(), 0.0);
+    for (std::size_t k = static_cast<std::size_t>(d); k < run.size(); ++k)
+      s.u[k] = run.u_v[k - static_cast<std::size_t>(d)];
+  };
+  LogFit fit;
+  int best_d = d0;
+  // each channel's noise from the residuals of a fit (at the weights so far)
+  const auto reweight = [&](const Solved& r) {
+    Eigen::Vector3d ms = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& e : r.residuals) ms += e.cwiseAbs2();
+    ms /= static_cast<double>(r.residuals.size());
+    for (int c = 0; c < 3; ++c) {
+      if (ms[c] > 0.0) s.weight[c] = 1.0 / std::sqrt(ms[c]);
+    }
+  };
+  if (delay) {
+    // the scan: on every other window (it compares delays; the final fit
+    // uses all), first the channels' noise from a fit at the rig's delay,
+    // then the keys fitted at each whole period from 0 up, each from that
+    // fit's keys; the least cost's delay kept
+    std::vector<std::size_t> some;
+    for (std::size_t w = 0; w < starts.size(); w += starts.size() >= 8 ? 2 : 1) {
+      some.push_back(starts[w]);
+    }
+    shift(std::min(d0, o.max_delay_periods));
+    const Solved first = Solve(s, some, length, run.estimate, theta, lower, 20, o.threads, true);
+    reweight(first);
+    double best = std::numeric_limits<double>::infinity();
+    for (int d = 0; d <= o.max_delay_periods; ++d) {
+      shift(d);
+      const Solved r =
+          Solve(s, some, length, run.estimate, first.theta, lower, 20, o.threads, false);
+      fit.delay_costs.push_back(r.cost);
+      if (r.cost < best) {
+        best = r.cost;
+        best_d = d;
+        theta = r.theta;
+      }
+    }
+  }
+  // the delays the scan cannot tell from the best at 95%: a likelihood
+  // ratio (the residuals weighted by their own noise, so 2 x cost is a
+  // chi-square) within 3.84, chi-square's 95% point at one degree
+  int delay_lo = best_d, delay_hi = best_d;
+  for (std::size_t d = 0; d < fit.delay_costs.size(); ++d) {
+    if (2.0 * (fit.delay_costs[d] - fit.delay_costs[static_cast<std::size_t>(best_d)]) <= 3.84) {
+      delay_lo = std::min(delay_lo, static_cast<int>(d));
+      delay_hi = std::max(delay_hi, static_cast<int>(d));
+    }
+  }
+  shift(best_d);
+  Solved r =
+      Solve(s, starts, length, run.estimate, theta, lower, o.max_iterations, o.threads, true);
+  // the residuals' own noise per channel, then once more with it as the weights
+  reweight(r);
+  const int first_iterations = r.iterations;
+  r = Solve(s, starts, length, run.estimate, r.theta, lower, o.max_iterations, o.threads, true);
+  Eigen::Vector3d rms = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& e : r.residuals) rms += e.cwiseAbs2();
+  rms = (rms / static_cast<double>(r.residuals.size())).cwiseSqrt();
+
+  // whiteness: each channel's autocorrelation at one period within windows
+  Eigen::Vector3d num = Eigen::Vector3d::Zero(), den = Eigen::Vector3d::Zero();
+  for (std::size_t w = 0; w < starts.size(); ++w) {
+    for (std::size_t j = 0; j < length; ++j) {
+      const Eigen::Vector3d& e = r.residuals[w * length + j];
+      den += e.cwiseAbs2();
+      if (j + 1 < length) num += e.cwiseProduct(r.residuals[w * length + j + 1]);
+    }
+  }
+  for (int c = 0; c < 3; ++c) fit.residual_lag1[c] = den[c] > 0.0 ? num[c] / den[c] : 0.0;
+  // an AR(1)'s effective sample: n (1 - rho) / (1 + rho); the variance grows by its inverse
+  const double rho = std::clamp(fit.residual_lag1.maxCoeff(), 0.0, 0.999);
+  fit.interval_inflation = std::sqrt((1.0 + rho) / (1.0 - rho));
+
+  const auto covariance = [&](const Solved& q) {
+    const std::size_t m = 3 * q.residuals.size();
+    const std::size_t p = static_cast<std::size_t>(s.n) + 6 * starts.size();
+    const double sigma2 = m > p ? 2.0 * q.cost / static_cast<double>(m - p) : 1.0;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(q.reduced);
+    const double top = eig.eigenvalues().maxCoeff();
+    if (!(top > 0.0) || eig.eigenvalues().minCoeff() <= 1e-14 * top) {
+      return Eigen::MatrixXd(
+          Eigen::MatrixXd::Constant(s.n, s.n, std::numeric_limits<double>::infinity()));
+    }
+    return Eigen::MatrixXd(q.reduced.inverse() * sigma2 * fit.interval_inflation *
+                           fit.interval_inflation);
+  };
+  const Eigen::MatrixXd cov = covariance(r);
+  // the keys' intervals at every delay the scan cannot rule out, joined
+  std::vector<std::pair<double, double>> hull(static_cast<std::size_t>(s.n));
+  for (int k = 0; k < s.n; ++k) {
+    const double h = 1.96 * std::sqrt(cov(k, k));
+    hull[static_cast<std::size_t>(k)] = {r.theta[static_cast<std::size_t>(k)] - h,
+                                         r.theta[static_cast<std::size_t>(k)] + h};
+  }
+  for (int d = delay_lo; d <= delay_hi; ++d) {
+    if (d == best_d) continue;
+    shift(d);
+    const Solved q =
+        Solve(s, starts, length, run.estimate, r.theta, lower, o.max_iterations, o.threads, true);
+    const Eigen::MatrixXd c = covariance(q);
+    for (int k = 0; k < s.n; ++k) {
+      const double h = 1.96 * std::sqrt(c(k, k));
+      auto& [lo, hi] = hull[static_cast<std::size_t>(k)];
+      lo = std::min(lo, q.theta[static_cast<std::size_t>(k)] - h);
+      hi = std::max(hi, q.theta[static_cast<std::size_t>(k)] + h);
+    }
+  }
+
+  fit.rig = start;
+  int i = 0;
+  std::vector<std::string> weak;
+  for (const KeyInfo* k : keys) {
+    FittedKey f;
+    f.key = k->key;
+    if (k->constant < 0) {
+      f.start = start.actuator.delay_s;
+      f.value = best_d * ts;
+      f.ci95_lo = delay_lo * ts;
+      f.ci95_hi = delay_hi * ts;
+      fit.rig.actuator.delay_s = f.value;
+    } else {
+      f.start = s.base[static_cast<std::size_t>(k->constant)];
+      f.value = r.theta[static_cast<std::size_t>(i)];
+      f.std_error = std::sqrt(cov(i, i));
+      f.ci95_lo = hull[static_cast<std::size_t>(i)].first;
+      f.ci95_hi = hull[static_cast<std::size_t>(i)].second;
+      *Member(fit.rig, k->constant) = f.value;
+      const double size = std::max({std::abs(f.value), std::abs(f.start), k->scale});
+      if (!std::isfinite(f.std_error) || 0.5 * (f.ci95_hi - f.ci95_lo) > size) {
+        weak.push_back(f.key);
+      }
+      ++i;
+    }
+    fit.fitted.push_back(f);
+  }
+  if (!weak.empty()) {
+    throw InputError(fmt::format(
+        "identify: {}: {} not identifiable from this run (the 95% interval wider than the value "
+        "itself): the run does not excite {}; add an [excitation] to the scenario "
+        "(docs/identification.md) or fit fewer keys",
+        run.source, fmt::join(weak, ", "), weak.size() == 1 ? "it" : "them"));
+  }
+  fit.correlation = Eigen::MatrixXd::Identity(s.n, s.n);
+  for (int a = 0; a < s.n; ++a) {
+    for (int b = 0; b < s.n; ++b)
+      fit.correlation(a, b) = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
+  }
+  std::vector<std::string> continuous;
+  for (const KeyInfo* k : keys) {
+    if (k->constant >= 0) continuous.emplace_back(k->key);
+  }
+  for (int a = 0; a < s.n; ++a) {
+    for (int b = a + 1; b < s.n; ++b) {
+      if (std::abs(fit.correlation(a, b)) > 0.99) {
+        fit.indistinguishable.emplace_back(continuous[static_cast<std::size_t>(a)],
+                                           continuous[static_cast<std::size_t>(b)]);
+      }
+    }
+  }
+  fit.residual_rms = rms;
+  fit.periods = starts.size() * length;
+  fit.windows = static_cast<int>(starts.size());
+  fit.iterations = first_iterations + r.iterations;
+  fit.converged = r.converged;
+  fit.method = fmt::format(
+      "multiple shooting: {} windows of {} periods ({} s), each from a state of its own (started "
+      "at the logged estimate), simulated under the logged commands (RK4, {} step{} a period); "
+      "Levenberg-Marquardt (Ceres, automatic derivatives, the windows' states eliminated by a "
+      "Schur complement), the residuals weighted by each channel's own RMS{}",
+      fit.windows, length, static_cast<double>(length) * ts, s.substeps, s.substeps == 1 ? "" : "s",
+      delay ? fmt::format("; the dead time by a scan over 0 to {} periods", o.max_delay_periods)
+            : "");
+  return fit;
+}
+
+}  // namespace cpdip

@@ -1,0 +1,249 @@
+// Identification from a logged run (issue 39): the fit's model against the
+// Euler-Lagrange model, and rig keys recovered from runs the simulator made
+// on a rig that is not the fit's start.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "../../src/ident/log_model.hpp"
+#include "cli_run.hpp"
+#include "cpdip/control/controller.hpp"
+#include "cpdip/control/excitation.hpp"
+#include "cpdip/core/error.hpp"
+#include "cpdip/ident/log_fit.hpp"
+#include "cpdip/model/euler_lagrange.hpp"
+#include "cpdip/paper/presets.hpp"
+#include "cpdip/sim/simulator.hpp"
+
+namespace cpdip {
+namespace {
+
+// The fit's model is the Euler-Lagrange model's equations with the
+// coefficients made from the keys in place: equal to it at any state, to
+// rounding (the two evaluate the same terms in orders that differ), in both
+// friction models.
+TEST(LogFit, TheFitsModelIsTheEulerLagrangeModel) {
+  for (const FrictionModel fm : {FrictionModel::kPhysical, FrictionModel::kPaper}) {
+    Rig rig = DefaultRig();
+    rig.friction_model = fm;
+    rig.link1.inertia_kg_m2 = 1e-4;
+    rig.link2.inertia_kg_m2 = 2e-5;
+    rig.link1.friction_n_m_s_per_rad = 3e-3;
+    rig.link2.friction_n_m_s_per_rad = 1e-3;
+    const EulerLagrangeModel el(rig);
+    std::array<double, ident::kConstants> p{};
+    p[ident::kCartMass] = rig.cart.mass_kg;
+    p[ident::kLink1Mass] = rig.link1.mass_kg;
+    p[ident::kLink2Mass] = rig.link2.mass_kg;
+    p[ident::kLink1Com] = rig.link1.com_m;
+    p[ident::kLink2Com] = rig.link2.com_m;
+    p[ident::kLink1Length] = rig.link1.length_m;
+    p[ident::kLink1Inertia] = rig.link1.inertia_kg_m2;
+    p[ident::kLink2Inertia] = rig.link2.inertia_kg_m2;
+    p[ident::kGravity] = rig.gravity_m_per_s2;
+    p[ident::kCartFriction] = rig.cart.friction_n_s_per_m;
+    p[ident::kLink1Friction] = rig.link1.friction_n_m_s_per_rad;
+    p[ident::kLink2Friction] = rig.link2.friction_n_m_s_per_rad;
+    p[ident::kNewtonPerVolt] = 1.0;
+    ident::Form form;
+    form.paper_friction = fm == FrictionModel::kPaper;
+    for (int i = 0; i < 50; ++i) {
+      State x;
+      x << 0.1 * std::sin(i), 3.0 * std::sin(1.3 * i), 2.0 * std::cos(0.7 * i), std::cos(i),
+          5.0 * std::sin(2.1 * i), 4.0 * std::cos(1.9 * i);
+      const double u = 3.0 * std::sin(0.37 * i);
+      const State want = el.Derivative(x, u);
+      const State got = ident::Derivative(p, form, x, u);
+      for (int j = 0; j < 6; ++j) {
+        EXPECT_NEAR(got[j], want[j], 1e-12 * (1.0 + std::abs(want[j]))) << i << " " << j;
+      }
+    }
+  }
+}
+
+// A balanced run on a "true" rig that is not the built-in one (a 0.8 N/V
+// drive, a 4 ms lag, a 2 ms dead time, 0.3 N of Coulomb friction on the
+// rail), its controller the built-in rig's (eq 31's gain), a chirp over
+// 0.2 to 2 Hz added; the run as the controller logged it.
+RunRecord TrueRun(double noise_scale, std::uint64_t seed, double seconds) {
+  SimulationConfig c = Preset(noise_scale > 0.0 ? "fig7" : "fig6");
+  c.noise_variance *= noise_scale;
+  c.seed = seed;
+  c.controller.model_rig = c.rig;
+  // (the Kalman filter: with eq 32's filters eq 31's gain hunts at 8 V RMS
+  // behind a drive lag of 4 ms; docs/identification.md)
+  c.controller.estimator = EstimatorKind::kKalman;
+  c.rig.actuator.newton_per_volt = 0.8;
+  c.rig.actuator.lag_s = 0.004;
+  c.rig.actuator.delay_s = 0.002;
+  c.rig.cart.coulomb_friction_n = 0.3;
+  ExcitationSpec e;
+  e.kind = ExcitationKind::kChirp;
+  e.amplitude_v = 3.0;
+  e.f0_hz = 0.2;
+  e.f1_hz = 2.0;
+  e.start_s = 0.5;
+  e.duration_s = seconds - 0.5;
+  c.controller.test_signal.excitation = MakeExcitation(e, c.controller.period_s);
+  c.duration_s = seconds;
+  c.record = true;
+  const SimulationResult r = Simulate(c);
+  EXPECT_FALSE(r.fell || r.tripped) << r.fell_reason << r.trip_reason;
+  RunRecord run;
+  run.source = "simulated";
+  run.period_s = c.controller.period_s;
+  for (const Sample& s : r.trajectory) {
+    if (s.t > seconds - 0.5 * run.period_s) break;  // (the last sample ends the run)
+    run.t_s.push_back(s.t);
+    run.u_v.push_back(s.u);
+    run.measured.push_back(s.measured);
+    run.estimate.push_back(s.estimated);
+  }
+  return run;
+}
+
+// Without noise (the encoders' quantisation only), from the built-in rig:
+// the drive's gain, lag and the rail's Coulomb friction within 3% (the
+// issue's figure), the dead time exactly.
+TEST(LogFit, RecoversTheDriveAndTheRailFromAQuantisedRun) {
+  const RunRecord run = TrueRun(0.0, 1, 10.0);
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s",
+            "cart.coulomb_friction"};
+  o.max_delay_periods = 5;
+  const LogFit fit = FitLog(DefaultRig(), run, o);
+  ASSERT_EQ(fit.fitted.size(), 4u);
+  EXPECT_NEAR(fit.fitted[0].value, 0.8, 0.03 * 0.8) << fit.method;
+  EXPECT_NEAR(fit.fitted[1].value, 0.004, 0.03 * 0.004);
+  EXPECT_EQ(fit.fitted[2].value, 0.002);
+  EXPECT_NEAR(fit.fitted[3].value, 0.3, 0.03 * 0.3);
+  EXPECT_EQ(fit.rig.actuator.delay_s, 0.002);
+  for (const FittedKey& f : fit.fitted) {
+    std::cout << f.key << " " << f.value << " [" << f.ci95_lo << ", " << f.ci95_hi << "]\n";
+  }
+  std::cout << fit.residual_rms.transpose() << " lag1 " << fit.residual_lag1.transpose() << " x"
+            << fit.interval_inflation << " it " << fit.iterations << "\n";
+}
+
+// With Fig 7's noise on the encoders' readings: each key within its stated
+// 95% interval, the dead time exactly.
+TEST(LogFit, TheTruthLiesInTheIntervalsWithFig7sNoise) {
+  const RunRecord run = TrueRun(1.0, 3, 10.0);
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s",
+            "cart.coulomb_friction"};
+  o.max_delay_periods = 5;
+  const LogFit fit = FitLog(DefaultRig(), run, o);
+  const double truth[] = {0.8, 0.004, 0.002, 0.3};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const FittedKey& f = fit.fitted[i];
+    std::cout << f.key << " " << f.value << " [" << f.ci95_lo << ", " << f.ci95_hi << "]\n";
+    EXPECT_LE(f.ci95_lo, truth[i]) << f.key;
+    EXPECT_GE(f.ci95_hi, truth[i]) << f.key;
+  }
+  std::cout << fit.residual_rms.transpose() << " lag1 " << fit.residual_lag1.transpose() << " x"
+            << fit.interval_inflation << "\n";
+}
+
+TEST(LogFit, BadRequestsNameWhatIsWrong) {
+  const RunRecord run = TrueRun(0.0, 1, 6.0);
+  const auto message = [&](std::vector<std::string> keys, double window = 0.25) {
+    LogFitOptions o;
+    o.keys = std::move(keys);
+    o.window_s = window;
+    try {
+      FitLog(DefaultRig(), run, o);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({"cart.mas"}).find("cart.mas: not a key of the rig schema"), std::string::npos);
+  EXPECT_NE(message({"link2.length"}).find("not in the model of the logged counts"),
+            std::string::npos);
+  EXPECT_NE(message({"actuator.speed_per_volt"}).find("force mode"), std::string::npos);
+  EXPECT_NE(message({"cart.mass"}, 10.0).find("longer than the run"), std::string::npos)
+      << message({"cart.mass"}, 10.0);
+  // a run without excitation (the rig upright at rest, 0 V): nothing moves,
+  // so no key can be told, and each is named
+  RunRecord still = run;
+  for (std::size_t k = 0; k < still.size(); ++k) {
+    still.u_v[k] = 0.0;
+    still.measured[k].setZero();
+    still.estimate[k].setZero();
+  }
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "cart.friction"};
+  try {
+    FitLog(DefaultRig(), still, o);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "actuator.newton_per_volt, cart.friction not identifiable from this run"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Through the program, as a user meets it: a simulation's trajectory.csv
+// fitted back (the drive's gain within 3%, the dead time exactly), the
+// fitted rig written and read back; a real-time run's log, damaged,
+// refused with the first bad byte.
+TEST(LogFit, TheProgramFitsARunAndRefusesWhatItCannot) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("cpdip_logfit_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string scenario = (dir / "e.toml").string(), rig = (dir / "true.toml").string();
+  std::ofstream(scenario) << "preset = \"fig6\"\nduration = 6.0\n[estimator]\nkind = \"kalman\"\n"
+                             "[excitation]\nkind = \"chirp\"\namplitude_v = 3.0\n"
+                             "band_hz = [0.2, 2.0]\nstart_s = 0.5\nduration_s = 5.5\n";
+  std::ofstream(rig) << testing::RunCli("params").out;
+  {
+    std::string text = testing::Slurp(rig);
+    text.replace(text.find("newton_per_volt = 1.0"), 21, "newton_per_volt = 0.8");
+    text.replace(text.find("delay_s = 0.0"), 13, "delay_s = 0.002");
+    std::ofstream(rig) << text;
+  }
+  const testing::Result sim = testing::RunCli("simulate " + scenario + " --params " + rig +
+                                              " --out " + (dir / "run").string());
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  const std::string fitted = (dir / "fitted.toml").string();
+  const testing::Result fit = testing::RunCli(
+      "identify --csv " + (dir / "run" / "trajectory.csv").string() +
+      " --fit actuator.newton_per_volt,actuator.delay_s --max-delay 4 --json --out " + fitted);
+  ASSERT_EQ(fit.code, 0) << fit.err;
+  const nlohmann::json j = nlohmann::json::parse(fit.out);
+  EXPECT_NEAR(j["fitted"]["actuator.newton_per_volt"]["value"].get<double>(), 0.8, 0.03 * 0.8);
+  EXPECT_EQ(j["fitted"]["actuator.delay_s"]["value"].get<double>(), 0.002);
+  for (const char* k : {"x", "th1", "th2"}) EXPECT_TRUE(j["residual_rms"].contains(k)) << k;
+  EXPECT_TRUE(j.contains("correlation") && j.contains("periods") && j.contains("method"));
+  const testing::Result back = testing::RunCli("params --params " + fitted);
+  EXPECT_EQ(back.code, 0) << back.err;
+  EXPECT_NE(testing::Slurp(fitted).find("identified from"), std::string::npos);
+
+  // a real-time run of a second, logged, then damaged
+  const std::string log = (dir / "run.log").string();
+  const testing::Result run =
+      testing::RunCli("run --preset fig6 --duration 1 --log " + log + " --json");
+  ASSERT_EQ(run.code, 0) << run.err;
+  {
+    std::fstream f(log, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(20000);
+    f.put('\x5a');
+  }
+  const testing::Result damaged =
+      testing::RunCli("identify --log " + log + " --fit actuator.newton_per_volt");
+  EXPECT_EQ(damaged.code, 2);
+  EXPECT_NE(damaged.err.find("damaged at byte"), std::string::npos) << damaged.err;
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cpdip
