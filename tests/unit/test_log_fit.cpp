@@ -117,7 +117,7 @@ TEST(LogFit, RecoversTheDriveAndTheRailFromAQuantisedRun) {
   LogFitOptions o;
   o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s",
             "cart.coulomb_friction"};
-  o.max_delay_periods = 5;
+  o.max_delay_periods = 4;
   const LogFit fit = FitLog(DefaultRig(), run, o);
   ASSERT_EQ(fit.fitted.size(), 4u);
   EXPECT_NEAR(fit.fitted[0].value, 0.8, 0.03 * 0.8) << fit.method;
@@ -139,7 +139,7 @@ TEST(LogFit, TheTruthLiesInTheIntervalsWithFig7sNoise) {
   LogFitOptions o;
   o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s",
             "cart.coulomb_friction"};
-  o.max_delay_periods = 5;
+  o.max_delay_periods = 4;
   const LogFit fit = FitLog(DefaultRig(), run, o);
   const double truth[] = {0.8, 0.004, 0.002, 0.3};
   for (std::size_t i = 0; i < 4; ++i) {

@@ -11,9 +11,10 @@
 /// positions less the simulated ones, each channel over its noise. The rig
 /// is unstable, so a single simulation over the whole run diverges from the
 /// log within a second whatever the keys; over a window of a quarter second
-/// the upright's fastest pole (about 10 /s) grows an error of the start by
-/// e^2.5 at most, so that every window's residuals stay informative and the
-/// fit cannot diverge with the rig. The windows' states and the keys are
+/// the upright's fastest unstable pole (24.3 /s on the built-in rig) grows an
+/// error of the start by e^6 (about 400) at most, against e^24 over a
+/// second, so that every window's residuals change smoothly with its start
+/// and the keys and the fit does not diverge with the rig. The windows' states and the keys are
 /// solved together by Levenberg-Marquardt (Ceres, automatic derivatives; the
 /// windows' states eliminated by a Schur complement). The dead time is
 /// found by a scan over whole periods, the rest continuously; the dead
