@@ -148,6 +148,9 @@ void BM_IdentifyLog(benchmark::State& st) {
   st.counters["periods"] = static_cast<double>(f.periods);
   st.counters["iterations"] = f.iterations;
   st.counters["gain_pct_off"] = 100.0 * (f.fitted[0].value / 0.8 - 1.0);
+  st.counters["lag_pct_off"] = 100.0 * (f.fitted[1].value / 0.004 - 1.0);
+  st.counters["delay_ms"] = 1e3 * f.fitted[2].value;
+  st.counters["coulomb_pct_off"] = 100.0 * (f.fitted[4].value / 0.3 - 1.0);
 }
 BENCHMARK(BM_IdentifyLog)->Unit(benchmark::kMillisecond)->Iterations(1);
 

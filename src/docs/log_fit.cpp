@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 namespace cpdip::docs {
 
 namespace {
@@ -22,6 +24,7 @@ nlohmann::json LogFitJson(const LogFit& fit, const std::string& source, std::siz
   for (const FittedKey& f : fit.fitted) {
     fitted[f.key] = {{"value", f.value},
                      {"ci95", {f.ci95_lo, f.ci95_hi}},
+                     {"at_bound", f.at_bound},
                      {"start", f.start},
                      {"std_error", f.std_error}};
   }
@@ -35,7 +38,9 @@ nlohmann::json LogFitJson(const LogFit& fit, const std::string& source, std::siz
   for (const auto& [a, b] : fit.indistinguishable) pairs.push_back({a, b});
   nlohmann::json scan = nlohmann::json::array();
   for (std::size_t d = 0; d < fit.delay_costs.size(); ++d) {
-    scan.push_back({{"periods", d}, {"cost", fit.delay_costs[d]}});
+    // (a delay the scan's walk did not reach: left out)
+    if (std::isfinite(fit.delay_costs[d]))
+      scan.push_back({{"periods", d}, {"cost", fit.delay_costs[d]}});
   }
   return {{"fitted", fitted},
           {"correlation", {{"keys", ContinuousKeys(fit)}, {"matrix", matrix}}},
@@ -63,8 +68,8 @@ std::string LogFitText(const LogFit& fit, const std::string& source, std::size_t
           "  {:<26} {:.6g}  95% [{:.6g}, {:.6g}]  (whole periods, scanned; from {:.6g})\n", f.key,
           f.value, f.ci95_lo, f.ci95_hi, f.start);
     } else {
-      t += fmt::format("  {:<26} {:.6g}  95% [{:.6g}, {:.6g}]  (from {:.6g})\n", f.key, f.value,
-                       f.ci95_lo, f.ci95_hi, f.start);
+      t += fmt::format("  {:<26} {:.6g}  95% [{:.6g}, {:.6g}]  (from {:.6g}{})\n", f.key, f.value,
+                       f.ci95_lo, f.ci95_hi, f.start, f.at_bound ? "; at its lower bound" : "");
     }
   }
   t += fmt::format("residual RMS: x {:.3g} m, th1 {:.3g} rad, th2 {:.3g} rad\n",

@@ -5,9 +5,9 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
+#include <thread>
 
 #include "cpdip/core/error.hpp"
 #include "log_model.hpp"
@@ -133,6 +133,40 @@ struct Shared {
 // a window (the drive's lag is at most 1 s; e^-5 of a 0.1 s lag is left)
 constexpr std::size_t kLagHistory = 500;
 
+// the lag's voltage at period k0 (0 without a lag: the model then uses the command)
+template <class T>
+T LagVoltageAt(const Shared& s, const T& lag, std::size_t k0) {
+  if (!s.lagged) return T(0.0);
+  using std::exp;
+  const std::size_t h0 = k0 > kLagHistory ? k0 - kLagHistory : 0;
+  T v(s.u[h0]);
+  if (!(lag > ident::kNoLag)) return T(k0 > 0 ? s.u[k0 - 1] : s.u[0]);
+  const T decay = exp(-s.ts / lag);
+  for (std::size_t k = h0; k < k0; ++k) v = s.u[k] + (v - s.u[k]) * decay;
+  return v;
+}
+
+// A window's residuals from its start under the constants p: each
+// position read against the one simulated, over the channel's noise
+template <class T>
+void WindowResiduals(const Shared& s, const std::array<T, kConstants>& p, std::size_t k0,
+                     std::size_t length, const T* start, T* r) {
+  const ident::Model<T> m = ident::MakeModel(p, s.form, s.ts, s.substeps);
+  T v = LagVoltageAt(s, p[ident::kLag], k0);
+  Eigen::Matrix<T, 6, 1> x;
+  for (int i = 0; i < 6; ++i) x[i] = start[i];
+  const std::vector<Eigen::Vector3d>& y = *s.y;
+  for (std::size_t j = 0; j < length; ++j) {
+    const std::size_t k = k0 + j;
+    for (int c = 0; c < 3; ++c) {
+      r[3 * j + static_cast<std::size_t>(c)] = (x[c] - s.offset[c] - y[k][c]) * s.weight[c];
+    }
+    // (without a lag the period sets v to the command)
+    if (j + 1 < length) ident::Period(m, x, v, s.u[k]);
+  }
+}
+
+// A window's residuals in its start and the keys
 template <int N>
 struct WindowCost {
   const Shared* s;
@@ -144,41 +178,80 @@ struct WindowCost {
       p[static_cast<std::size_t>(i)] = T(s->base[static_cast<std::size_t>(i)]);
     for (int i = 0; i < N; ++i)
       p[static_cast<std::size_t>(s->index[static_cast<std::size_t>(i)])] = theta[i];
-    T v(0.0);
-    if (s->lagged) {
-      const std::size_t h0 = k0 > kLagHistory ? k0 - kLagHistory : 0;
-      v = T(s->u[h0]);
-      for (std::size_t k = h0; k < k0; ++k) v = ident::LagPeriod(p[ident::kLag], v, s->u[k], s->ts);
-    }
-    Eigen::Matrix<T, 6, 1> x;
-    for (int i = 0; i < 6; ++i) x[i] = start[i];
-    const std::vector<Eigen::Vector3d>& y = *s->y;
-    for (std::size_t j = 0; j < length; ++j) {
-      const std::size_t k = k0 + j;
-      for (int c = 0; c < 3; ++c) {
-        r[3 * j + static_cast<std::size_t>(c)] = (x[c] - s->offset[c] - y[k][c]) * s->weight[c];
-      }
-      if (j + 1 < length) {
-        if (s->lagged) {
-          ident::Period(p, s->form, x, v, s->u[k], s->ts, s->substeps);
-        } else {
-          T vv(s->u[k]);
-          ident::Period(p, s->form, x, vv, s->u[k], s->ts, s->substeps);
-        }
-      }
-    }
+    WindowResiduals(*s, p, k0, length, start, r);
     return true;
   }
 };
+
+using WindowStates = std::vector<std::array<double, 6>>;
+
+// One window's residuals in its start alone, the keys held (the windows'
+// starts fitted one by one before they are fitted with the keys)
+struct StartCost {
+  const Shared* s;
+  std::array<double, kConstants> p;
+  std::size_t k0, length;
+  template <class T>
+  bool operator()(const T* start, T* r) const {
+    std::array<T, kConstants> q;
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = T(p[i]);
+    WindowResiduals(*s, q, k0, length, start, r);
+    return true;
+  }
+};
+
+std::array<double, kConstants> WithKeys(const Shared& s, const std::vector<double>& theta) {
+  std::array<double, kConstants> p = s.base;
+  for (int i = 0; i < s.n; ++i)
+    p[static_cast<std::size_t>(s.index[static_cast<std::size_t>(i)])] =
+        theta[static_cast<std::size_t>(i)];
+  return p;
+}
+
+// Each window's start fitted alone under the keys theta, from `states`,
+// where `todo` says. A joint fit from starts far off (the logged estimate
+// is the controller's, of its own model) crawls: its one trust region is
+// kept small by the worst window; alone, each window has its own. On two
+// threads, the windows split between them.
+void FitStarts(const Shared& s, const std::vector<double>& theta,
+               const std::vector<std::size_t>& starts, std::size_t length, WindowStates& states,
+               const std::vector<bool>& todo, int threads) {
+  const std::array<double, kConstants> p = WithKeys(s, theta);
+  const auto part = [&](std::size_t first, std::size_t stride) {
+    for (std::size_t w = first; w < starts.size(); w += stride) {
+      if (!todo[w]) continue;
+      ceres::Problem problem;
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<StartCost, ceres::DYNAMIC, 6>(
+              new StartCost{&s, p, starts[w], length}, static_cast<int>(3 * length)),
+          nullptr, states[w].data());
+      ceres::Solver::Options o;
+      o.linear_solver_type = ceres::DENSE_QR;
+      o.max_num_iterations = 30;
+      o.function_tolerance = 1e-6;
+      o.logging_type = ceres::SILENT;
+      ceres::Solver::Summary summary;
+      ceres::Solve(o, &problem, &summary);
+    }
+  };
+  if (threads >= 2 && starts.size() >= 2) {
+    std::thread other(part, 1, 2);
+    part(0, 2);
+    other.join();
+  } else {
+    part(0, 1);
+  }
+}
 
 struct Solved {
   double cost = 0.0;
   int iterations = 0;
   bool converged = false;
   std::vector<double> theta;
-  std::vector<std::array<double, 6>> states;
+  WindowStates states;      ///< each window's fitted start
   Eigen::MatrixXd reduced;  ///< J_theta' J_theta less the windows' states (Schur), when asked
   std::vector<Eigen::Vector3d> residuals;  ///< per fitted period (unweighted), when asked
+  std::vector<double> gradient;  ///< the cost's in the keys, when some are held at a bound
 };
 
 // GCC 12 sees Eigen's vectorised 1 x 1 products (N = 1) read past their
@@ -189,20 +262,26 @@ struct Solved {
 #endif
 template <int N>
 Solved SolveN(const Shared& s, const std::vector<std::size_t>& starts, std::size_t length,
-              const std::vector<State>& estimate, std::vector<double> theta,
-              const std::vector<double>& lower, int max_iterations, int threads, bool analyse) {
+              WindowStates states, std::vector<double> theta, const std::vector<bool>& held,
+              int max_iterations, int threads, bool analyse) {
   Solved out;
-  out.states.resize(starts.size());
+  out.states = std::move(states);
   ceres::Problem::Options po;
   ceres::Problem problem(po);
   for (std::size_t w = 0; w < starts.size(); ++w) {
-    for (int i = 0; i < 6; ++i) out.states[w][static_cast<std::size_t>(i)] = estimate[starts[w]][i];
     auto* cost = new ceres::AutoDiffCostFunction<WindowCost<N>, ceres::DYNAMIC, 6, N>(
         new WindowCost<N>{&s, starts[w], length}, static_cast<int>(3 * length));
     problem.AddResidualBlock(cost, nullptr, out.states[w].data(), theta.data());
   }
-  for (int i = 0; i < N; ++i)
-    problem.SetParameterLowerBound(theta.data(), i, lower[static_cast<std::size_t>(i)]);
+  // keys held at their bound: constant through the solve
+  std::vector<int> constant;
+  for (int i = 0; i < N; ++i) {
+    if (held[static_cast<std::size_t>(i)]) constant.push_back(i);
+  }
+  if (static_cast<int>(constant.size()) == N) problem.SetParameterBlockConstant(theta.data());
+  if (!constant.empty() && static_cast<int>(constant.size()) < N) {
+    problem.SetManifold(theta.data(), new ceres::SubsetManifold(N, constant));
+  }
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_SCHUR;
   o.num_threads = std::max(1, threads);
@@ -221,6 +300,20 @@ Solved SolveN(const Shared& s, const std::vector<std::size_t>& starts, std::size
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.theta = theta;
+  // from here the keys' every column, held or not
+  if (!constant.empty()) {
+    if (static_cast<int>(constant.size()) == N) {
+      problem.SetParameterBlockVariable(theta.data());
+    } else {
+      problem.SetManifold(theta.data(), nullptr);
+    }
+  }
+  if (!constant.empty()) {
+    ceres::Problem::EvaluateOptions go;
+    go.num_threads = o.num_threads;
+    go.parameter_blocks = {theta.data()};
+    problem.Evaluate(go, nullptr, nullptr, &out.gradient, nullptr);
+  }
   if (!analyse) return out;
 
   // the residuals, and the Jacobian reduced to the keys: for each window,
@@ -270,13 +363,31 @@ Solved SolveN(const Shared& s, const std::vector<std::size_t>& starts, std::size
 #pragma GCC diagnostic pop
 #endif
 
+// The model's state `length` periods on from x0 at period k0 under the
+// keys theta: where the next window starts, as the window's own fit has it
+// at its end (the residuals there small), a start far better than the
+// estimate of a controller's model of another rig.
+std::array<double, 6> Propagate(const Shared& s, const std::vector<double>& theta, std::size_t k0,
+                                std::size_t length, const std::array<double, 6>& x0) {
+  const std::array<double, kConstants> p = WithKeys(s, theta);
+  double v = LagVoltageAt(s, p[ident::kLag], k0);
+  Eigen::Matrix<double, 6, 1> x = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(x0.data());
+  const ident::Model<double> m = ident::MakeModel(p, s.form, s.ts, s.substeps);
+  for (std::size_t k = k0; k < k0 + length && k < s.u.size(); ++k) {
+    ident::Period(m, x, v, s.u[k]);
+  }
+  std::array<double, 6> out{};
+  for (int i = 0; i < 6; ++i) out[static_cast<std::size_t>(i)] = x[i];
+  return out;
+}
+
 Solved Solve(const Shared& s, const std::vector<std::size_t>& starts, std::size_t length,
-             const std::vector<State>& estimate, const std::vector<double>& theta,
-             const std::vector<double>& lower, int max_iterations, int threads, bool analyse) {
+             const WindowStates& states, const std::vector<double>& theta,
+             const std::vector<bool>& held, int max_iterations, int threads, bool analyse) {
   switch (s.n) {
 #define CPDIP_SOLVE(K) \
   case K:              \
-    return SolveN<K>(s, starts, length, estimate, theta, lower, max_iterations, threads, analyse);
+    return SolveN<K>(s, starts, length, states, theta, held, max_iterations, threads, analyse);
     CPDIP_SOLVE(1)
     CPDIP_SOLVE(2)
     CPDIP_SOLVE(3)
@@ -294,6 +405,47 @@ Solved Solve(const Shared& s, const std::vector<std::size_t>& starts, std::size_
       throw InputError(
           fmt::format("identify: {} keys: expected 1 to {} continuous keys", s.n, kMaxKeys));
   }
+}
+
+// The keys' lower bounds by an active set, not by Ceres' bounds: Ceres
+// projects a step that would cross a bound onto it, and a key resting
+// there (the rail's viscous friction, say, with a Coulomb friction beside
+// it) then slows Levenberg-Marquardt to a crawl (its steps' ratio of
+// actual to predicted decrease stays near 1/4: 50 iterations, where the
+// unbounded problem converges in 10). So: solve with the keys free; hold
+// each that ends below its bound at the bound, and solve again; let go of
+// a held key whose gradient points inside (the cost falls as it rises);
+// until neither happens (the Karush-Kuhn-Tucker point of the bounded
+// problem), at most twice the keys' number of rounds.
+Solved SolveBounded(const Shared& s, const std::vector<std::size_t>& starts, std::size_t length,
+                    const WindowStates& states, std::vector<double> theta,
+                    const std::vector<double>& lower, std::vector<bool>& held, int max_iterations,
+                    int threads, bool analyse) {
+  const auto n = static_cast<std::size_t>(s.n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (held[i]) theta[i] = lower[i];
+  }
+  Solved r = Solve(s, starts, length, states, theta, held, max_iterations, threads, analyse);
+  for (std::size_t round = 0; round < 2 * n; ++round) {
+    bool changed = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!held[i] && r.theta[i] < lower[i]) {
+        held[i] = true;
+        r.theta[i] = lower[i];
+        changed = true;
+      } else if (held[i] && !r.gradient.empty() && r.gradient[i] < 0.0) {
+        held[i] = false;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+    const int before = r.iterations;
+    r = Solve(s, starts, length, r.states, r.theta, held, max_iterations, threads, analyse);
+    r.iterations += before;
+  }
+  // (a key the last round let go of and that fell below again: at its bound)
+  for (std::size_t i = 0; i < n; ++i) r.theta[i] = std::max(r.theta[i], lower[i]);
+  return r;
 }
 
 double Resolution(const Rig& r, int channel) {
@@ -428,6 +580,17 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   };
   LogFit fit;
   int best_d = d0;
+  // the windows' starts as logged (the controller's estimate)
+  const auto logged = [&](const std::vector<std::size_t>& at) {
+    WindowStates out(at.size());
+    for (std::size_t w = 0; w < at.size(); ++w) {
+      for (int i = 0; i < 6; ++i) out[w][static_cast<std::size_t>(i)] = run.estimate[at[w]][i];
+    }
+    return out;
+  };
+  WindowStates scanned;  // the scan's best fit's starts, on every scan_stride-th window
+  std::vector<bool> held(theta.size(), false), scan_held;  // the keys at their bounds
+  std::size_t scan_stride = 1;
   // each channel's noise from the residuals of a fit (at the weights so far)
   const auto reweight = [&](const Solved& r) {
     Eigen::Vector3d ms = Eigen::Vector3d::Zero();
@@ -438,27 +601,52 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
     }
   };
   if (delay) {
-    // the scan: on every other window (it compares delays; the final fit
-    // uses all), first the channels' noise from a fit at the rig's delay,
-    // then the keys fitted at each whole period from 0 up, each from that
-    // fit's keys; the least cost's delay kept
+    // the scan, on about 20 windows spread over the run (it compares
+    // delays; the final fit uses all): the channels' noise from a fit at
+    // the rig's delay, then the keys fitted at whole periods walking from
+    // there, up and then down, each fit started from its neighbour's, each
+    // walk ending where the cost rises past the interval's threshold (the
+    // cost in the delay one valley: a fit at a wrong delay is worse the
+    // further it is, the lag making up for a period at best)
+    scan_stride = std::max<std::size_t>(1, (starts.size() + 10) / 20);
     std::vector<std::size_t> some;
-    for (std::size_t w = 0; w < starts.size(); w += starts.size() >= 8 ? 2 : 1) {
-      some.push_back(starts[w]);
-    }
-    shift(std::min(d0, o.max_delay_periods));
-    const Solved first = Solve(s, some, length, run.estimate, theta, lower, 20, o.threads, true);
+    for (std::size_t w = 0; w < starts.size(); w += scan_stride) some.push_back(starts[w]);
+    const int from = std::clamp(d0, 0, o.max_delay_periods);
+    shift(from);
+    WindowStates begin = logged(some);
+    FitStarts(s, theta, some, length, begin, std::vector<bool>(some.size(), true), o.threads);
+    const Solved first =
+        SolveBounded(s, some, length, begin, theta, lower, held, 20, o.threads, true);
     reweight(first);
+    fit.delay_costs.assign(static_cast<std::size_t>(o.max_delay_periods) + 1,
+                           std::numeric_limits<double>::quiet_NaN());
     double best = std::numeric_limits<double>::infinity();
-    for (int d = 0; d <= o.max_delay_periods; ++d) {
+    const auto at = [&](int d, const Solved& near, std::vector<bool>& h) {
       shift(d);
-      const Solved r =
-          Solve(s, some, length, run.estimate, first.theta, lower, 20, o.threads, false);
-      fit.delay_costs.push_back(r.cost);
+      // (the starts first: the commands a period later move every window)
+      WindowStates begin = near.states;
+      FitStarts(s, near.theta, some, length, begin, std::vector<bool>(some.size(), true),
+                o.threads);
+      Solved r = SolveBounded(s, some, length, begin, near.theta, lower, h, 20, o.threads, false);
+      fit.delay_costs[static_cast<std::size_t>(d)] = r.cost;
       if (r.cost < best) {
         best = r.cost;
         best_d = d;
         theta = r.theta;
+        scanned = r.states;
+        scan_held = h;
+      }
+      return r;
+    };
+    std::vector<bool> h0 = held;
+    const Solved centre = at(from, first, h0);
+    for (const int step : {1, -1}) {
+      Solved near = centre;
+      std::vector<bool> h = h0;
+      for (int d = from + step; d >= 0 && d <= o.max_delay_periods; d += step) {
+        const double before = near.cost;
+        near = at(d, near, h);
+        if (near.cost > before && 2.0 * (near.cost - best) > 3.84) break;
       }
     }
   }
@@ -467,18 +655,39 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   // chi-square) within 3.84, chi-square's 95% point at one degree
   int delay_lo = best_d, delay_hi = best_d;
   for (std::size_t d = 0; d < fit.delay_costs.size(); ++d) {
+    // (NaN, a delay the walk did not reach, compares false)
     if (2.0 * (fit.delay_costs[d] - fit.delay_costs[static_cast<std::size_t>(best_d)]) <= 3.84) {
       delay_lo = std::min(delay_lo, static_cast<int>(d));
       delay_hi = std::max(delay_hi, static_cast<int>(d));
     }
   }
   shift(best_d);
-  Solved r =
-      Solve(s, starts, length, run.estimate, theta, lower, o.max_iterations, o.threads, true);
-  // the residuals' own noise per channel, then once more with it as the weights
+  // every window's start: the scan's fit where it had the window; else
+  // fitted alone under the scan's keys, from where the scan's fit ends for
+  // the window after it, from the logged estimate beyond (a start
+  // propagated further would grow with the rig's unstable pole)
+  WindowStates states = logged(starts);
+  std::vector<bool> todo(starts.size(), true);
+  if (!scanned.empty()) {
+    for (std::size_t w = 0; w < starts.size(); ++w) {
+      if (w % scan_stride == 0) {
+        states[w] = scanned[w / scan_stride];
+        todo[w] = false;
+      } else if (w % scan_stride == 1) {
+        states[w] = Propagate(s, theta, starts[w - 1], length, states[w - 1]);
+      }
+    }
+  }
+  FitStarts(s, theta, starts, length, states, todo, o.threads);
+  if (!scanned.empty()) held = scan_held;
+  Solved r = SolveBounded(s, starts, length, states, theta, lower, held, o.max_iterations,
+                          o.threads, true);
+  // the residuals' own noise per channel, then once more with it as the
+  // weights (from where the first ended)
   reweight(r);
   const int first_iterations = r.iterations;
-  r = Solve(s, starts, length, run.estimate, r.theta, lower, o.max_iterations, o.threads, true);
+  r = SolveBounded(s, starts, length, r.states, r.theta, lower, held, o.max_iterations, o.threads,
+                   true);
   Eigen::Vector3d rms = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& e : r.residuals) rms += e.cwiseAbs2();
   rms = (rms / static_cast<double>(r.residuals.size())).cwiseSqrt();
@@ -521,8 +730,9 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   for (int d = delay_lo; d <= delay_hi; ++d) {
     if (d == best_d) continue;
     shift(d);
-    const Solved q =
-        Solve(s, starts, length, run.estimate, r.theta, lower, o.max_iterations, o.threads, true);
+    std::vector<bool> h = held;
+    const Solved q = SolveBounded(s, starts, length, r.states, r.theta, lower, h, o.max_iterations,
+                                  o.threads, true);
     const Eigen::MatrixXd c = covariance(q);
     for (int k = 0; k < s.n; ++k) {
       const double h = 1.96 * std::sqrt(c(k, k));
@@ -548,8 +758,10 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
       f.start = s.base[static_cast<std::size_t>(k->constant)];
       f.value = r.theta[static_cast<std::size_t>(i)];
       f.std_error = std::sqrt(cov(i, i));
-      f.ci95_lo = hull[static_cast<std::size_t>(i)].first;
+      // (the bound's side of an interval that reaches past it)
+      f.ci95_lo = std::max(hull[static_cast<std::size_t>(i)].first, k->lower);
       f.ci95_hi = hull[static_cast<std::size_t>(i)].second;
+      f.at_bound = held[static_cast<std::size_t>(i)];
       *Member(fit.rig, k->constant) = f.value;
       const double size = std::max({std::abs(f.value), std::abs(f.start), k->scale});
       if (!std::isfinite(f.std_error) || 0.5 * (f.ci95_hi - f.ci95_lo) > size) {
@@ -589,12 +801,15 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   fit.iterations = first_iterations + r.iterations;
   fit.converged = r.converged;
   fit.method = fmt::format(
-      "multiple shooting: {} windows of {} periods ({} s), each from a state of its own (started "
-      "at the logged estimate), simulated under the logged commands (RK4, {} step{} a period); "
-      "Levenberg-Marquardt (Ceres, automatic derivatives, the windows' states eliminated by a "
-      "Schur complement), the residuals weighted by each channel's own RMS{}",
+      "multiple shooting: {} windows of {} periods ({} s), each from a state of its own (fitted "
+      "alone first, the keys held), simulated under the logged commands (RK4, {} step{} a "
+      "period); Levenberg-Marquardt (Ceres, automatic derivatives, the windows' states "
+      "eliminated by a Schur complement), the keys' lower bounds by an active set, the residuals "
+      "weighted by each channel's own RMS{}",
       fit.windows, length, static_cast<double>(length) * ts, s.substeps, s.substeps == 1 ? "" : "s",
-      delay ? fmt::format("; the dead time by a scan over 0 to {} periods", o.max_delay_periods)
+      delay ? fmt::format("; the dead time by a walk over whole periods within 0 to {}, on {} "
+                          "windows",
+                          o.max_delay_periods, (starts.size() + scan_stride - 1) / scan_stride)
             : "");
   return fit;
 }

@@ -132,6 +132,37 @@ TEST(LogFit, RecoversTheDriveAndTheRailFromAQuantisedRun) {
             << fit.interval_inflation << " it " << fit.iterations << "\n";
 }
 
+// A key whose truth is next to its bound (the rail's viscous friction,
+// 0.001 N s/m, beside 0.3 N of Coulomb friction that the fit's smoothed
+// model takes some of): the fit converges (by its tolerance, not by its
+// iteration limit: Ceres' own bounds crawled here, 50 iterations and not
+// converged) and reports the key held at 0 with its interval from 0, or
+// free and at least 0; the other keys within 3% as above.
+TEST(LogFit, AKeyAtItsBoundIsHeldThereAndTheFitConverges) {
+  const RunRecord run = TrueRun(0.0, 1, 10.0);
+  Rig start = DefaultRig();
+  start.actuator.lag_s = 0.004;
+  start.actuator.delay_s = 0.002;
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "cart.friction", "cart.coulomb_friction"};
+  const LogFit fit = FitLog(start, run, o);
+  for (const FittedKey& f : fit.fitted) {
+    std::cout << f.key << " " << f.value << " [" << f.ci95_lo << ", " << f.ci95_hi << "]"
+              << (f.at_bound ? " at bound" : "") << "\n";
+  }
+  std::cout << "iterations " << fit.iterations << "\n";
+  EXPECT_TRUE(fit.converged) << fit.iterations;
+  EXPECT_NEAR(fit.fitted[0].value, 0.8, 0.03 * 0.8);
+  EXPECT_NEAR(fit.fitted[2].value, 0.3, 0.03 * 0.3);
+  const FittedKey& c = fit.fitted[1];
+  EXPECT_GE(c.value, 0.0);
+  EXPECT_GE(c.ci95_lo, 0.0);
+  if (c.at_bound) {
+    EXPECT_EQ(c.value, 0.0);
+    EXPECT_EQ(c.ci95_lo, 0.0);
+  }
+}
+
 // With Fig 7's noise on the encoders' readings: each key within its stated
 // 95% interval, the dead time exactly.
 TEST(LogFit, TheTruthLiesInTheIntervalsWithFig7sNoise) {

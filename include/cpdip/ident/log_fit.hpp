@@ -69,12 +69,17 @@ struct FittedKey {
   /// rule out; the delay's: the whole periods whose likelihood ratio to the
   /// best is within chi-square's 95% point (3.84)
   double ci95_lo = 0.0, ci95_hi = 0.0;
+  /// the fit ended with the key held at its lower bound (a friction at 0,
+  /// say: the run asks for less than none); its interval then starts at
+  /// the bound
+  bool at_bound = false;
 };
 
 struct LogFit {
   std::vector<FittedKey> fitted;  ///< in the order asked
   Rig rig;                        ///< the start rig with the fitted values
-  /// the scan's cost per delay (periods 0 ..) when actuator.delay_s is fitted
+  /// the scan's cost per delay (periods 0 ..) when actuator.delay_s is
+  /// fitted; NaN at a delay the scan's walk did not reach
   std::vector<double> delay_costs;
   Eigen::MatrixXd correlation;  ///< of the continuous keys, in the order asked (delay left out)
   /// pairs |correlation| > 0.99: a pair this log cannot tell apart
