@@ -163,11 +163,9 @@ void RunServe(const ServeOptions& o) {
   j["periods"] = r.periods;
   j["skipped"] = r.skipped;
   j["port"] = r.port;
-  j["commands"] = {{"received", r.commands.received},
-                   {"applied", r.commands.applied},
-                   {"late", r.commands.late},
-                   {"rejected", r.commands.rejected},
-                   {"dropped", r.commands.dropped}};
+  j["commands"] = {{"received", r.commands.received}, {"applied", r.commands.applied},
+                   {"late", r.commands.late},         {"held", r.commands.held},
+                   {"rejected", r.commands.rejected}, {"dropped", r.commands.dropped}};
   j["measurements"] = {{"sent", r.measurements.sent},
                        {"dropped", r.measurements.dropped},
                        {"duplicated", r.measurements.duplicated}};

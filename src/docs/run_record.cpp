@@ -71,10 +71,11 @@ LoadedRun LoadRunLog(const std::filesystem::path& path) {
       out.rig = ParseRig(h["rig"].get<std::string>(), source + " (its header's rig)");
     }
   }
+  // the loop's longest run, its stale readings marked (the fit's windows
+  // hold new ones only)
   std::vector<bool> running;
   for (const runlog::CycleRecord& c : scan.cycles) {
-    running.push_back(c.supervisor == static_cast<std::uint8_t>(SupervisorState::kRunning) &&
-                      (c.flags & runlog::kCycleFresh) != 0);
+    running.push_back(c.supervisor == static_cast<std::uint8_t>(SupervisorState::kRunning));
   }
   // consecutive cycle indices only
   for (std::size_t i = 1; i < scan.cycles.size(); ++i) {
@@ -92,6 +93,7 @@ LoadedRun LoadRunLog(const std::filesystem::path& path) {
     State e;
     for (int j = 0; j < 6; ++j) e[j] = c.estimate[j];
     r.estimate.push_back(e);
+    r.fresh.push_back((c.flags & runlog::kCycleFresh) != 0);
   }
   r.period_s = PeriodOf(r.t_s, source);
   out.skipped = scan.cycles.size() - (b - a);

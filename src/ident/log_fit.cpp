@@ -125,6 +125,7 @@ struct Shared {
   int substeps = 2;
   std::vector<double> u;  ///< the commands after the dead time, one per period
   const std::vector<Eigen::Vector3d>* y = nullptr;
+  const RunRecord* run = nullptr;                    ///< for which readings are new
   Eigen::Vector3d weight = Eigen::Vector3d::Ones();  ///< 1 / each channel's noise
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< the encoders' mean reading error
 };
@@ -158,8 +159,11 @@ void WindowResiduals(const Shared& s, const std::array<T, kConstants>& p, std::s
   const std::vector<Eigen::Vector3d>& y = *s.y;
   for (std::size_t j = 0; j < length; ++j) {
     const std::size_t k = k0 + j;
+    // (a stale reading, one the controller predicted, is a missing one)
+    const bool fresh = s.run->Fresh(k);
     for (int c = 0; c < 3; ++c) {
-      r[3 * j + static_cast<std::size_t>(c)] = (x[c] - s.offset[c] - y[k][c]) * s.weight[c];
+      r[3 * j + static_cast<std::size_t>(c)] =
+          fresh ? T((x[c] - s.offset[c] - y[k][c]) * s.weight[c]) : T(0.0);
     }
     // (without a lag the period sets v to the command)
     if (j + 1 < length) ident::Period(m, x, v, s.u[k]);
@@ -538,6 +542,7 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   s.ts = ts;
   s.substeps = std::max(1, o.substeps);
   s.y = &run.measured;
+  s.run = &run;
   std::vector<double> theta, lower;
   for (const KeyInfo* k : keys) {
     if (k->constant < 0) continue;
@@ -570,7 +575,23 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
     s.weight[c] = std::sqrt(12.0) / q;  // quantisation's deviation, until the residuals say
   }
   std::vector<std::size_t> starts;
-  for (std::size_t k0 = 0; k0 + length <= run.size(); k0 += length) starts.push_back(k0);
+  // the windows, end to end; a stale reading in one is a missing one, and
+  // a window with fewer than half its readings new is left out (its start
+  // would be seen too little)
+  std::size_t fresh_readings = 0;
+  for (std::size_t k0 = 0; k0 + length <= run.size(); k0 += length) {
+    std::size_t fresh = 0;
+    for (std::size_t j = 0; j < length; ++j) fresh += run.Fresh(k0 + j) ? 1 : 0;
+    if (2 * fresh < length) continue;
+    starts.push_back(k0);
+    fresh_readings += fresh;
+  }
+  if (starts.empty()) {
+    throw InputError(fmt::format(
+        "identify: {}: no window of {} periods (--window {} s) with half its readings new: "
+        "expected a run whose measurements came in time",
+        run.source, length, o.window_s));
+  }
 
   const int d0 = static_cast<int>(std::llround(start.actuator.delay_s / ts));
   const auto shift = [&](int d) {
@@ -591,11 +612,20 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   WindowStates scanned;  // the scan's best fit's starts, on every scan_stride-th window
   std::vector<bool> held(theta.size(), false), scan_held;  // the keys at their bounds
   std::size_t scan_stride = 1;
+  // the new readings a fit's residuals are of (the scan's windows: some)
+  const auto readings = [&](const Solved& r) {
+    if (r.residuals.size() == starts.size() * length) return fresh_readings;
+    std::size_t n = 0;
+    for (std::size_t w = 0; w < starts.size(); w += scan_stride) {
+      for (std::size_t j = 0; j < length; ++j) n += run.Fresh(starts[w] + j) ? 1 : 0;
+    }
+    return n;
+  };
   // each channel's noise from the residuals of a fit (at the weights so far)
   const auto reweight = [&](const Solved& r) {
     Eigen::Vector3d ms = Eigen::Vector3d::Zero();
     for (const Eigen::Vector3d& e : r.residuals) ms += e.cwiseAbs2();
-    ms /= static_cast<double>(r.residuals.size());
+    ms /= static_cast<double>(readings(r));
     for (int c = 0; c < 3; ++c) {
       if (ms[c] > 0.0) s.weight[c] = 1.0 / std::sqrt(ms[c]);
     }
@@ -673,7 +703,7 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
       if (w % scan_stride == 0) {
         states[w] = scanned[w / scan_stride];
         todo[w] = false;
-      } else if (w % scan_stride == 1) {
+      } else if (w % scan_stride == 1 && starts[w] == starts[w - 1] + length) {
         states[w] = Propagate(s, theta, starts[w - 1], length, states[w - 1]);
       }
     }
@@ -690,7 +720,7 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
                    true);
   Eigen::Vector3d rms = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& e : r.residuals) rms += e.cwiseAbs2();
-  rms = (rms / static_cast<double>(r.residuals.size())).cwiseSqrt();
+  rms = (rms / static_cast<double>(readings(r))).cwiseSqrt();
 
   // whiteness: each channel's autocorrelation at one period within windows
   Eigen::Vector3d num = Eigen::Vector3d::Zero(), den = Eigen::Vector3d::Zero();
@@ -707,7 +737,7 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   fit.interval_inflation = std::sqrt((1.0 + rho) / (1.0 - rho));
 
   const auto covariance = [&](const Solved& q) {
-    const std::size_t m = 3 * q.residuals.size();
+    const std::size_t m = 3 * fresh_readings;
     const std::size_t p = static_cast<std::size_t>(s.n) + 6 * starts.size();
     const double sigma2 = m > p ? 2.0 * q.cost / static_cast<double>(m - p) : 1.0;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(q.reduced);
@@ -796,7 +826,7 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
     }
   }
   fit.residual_rms = rms;
-  fit.periods = starts.size() * length;
+  fit.periods = fresh_readings;
   fit.windows = static_cast<int>(starts.size());
   fit.iterations = first_iterations + r.iterations;
   fit.converged = r.converged;

@@ -129,6 +129,8 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     // network's), to the firmware: the newest valid one from the peer counts
     cpdip_fw_peer from;
     long n = 0;
+    const std::uint64_t applied_before = fw.counts.applied;
+    const bool armed_before = fw.armed != 0;
     for (int reads = 0;
          !crashed && reads < 256 &&
          (n = cpdip_fw_udp_receive(&socket.u, buffer.data(), buffer.size(), &from)) >= 0;
@@ -154,6 +156,7 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
         r.watchdog_last_command_at_s = r.watchdog_latest_last_command_at_s;
       }
     }
+    if (armed_before && fw.armed && fw.counts.applied == applied_before) ++r.commands.held;
     r.commands.received = fw.counts.received;
     r.commands.applied = fw.counts.applied;
     r.commands.late = fw.counts.late;

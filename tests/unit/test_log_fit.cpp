@@ -183,6 +183,46 @@ TEST(LogFit, TheTruthLiesInTheIntervalsWithFig7sNoise) {
             << fit.interval_inflation << "\n";
 }
 
+// A reading that came late in a real-time run (the controller predicted
+// it) is a missing one: of the run's 6 000 periods in 24 windows, one stale
+// reading leaves 5 999 fitted, one in every 200 leaves 5 970; the gain as
+// from the whole run; a window with fewer than half its readings new is
+// left out, and a run of nothing but such windows is refused.
+TEST(LogFit, AStaleReadingIsAMissingOne) {
+  RunRecord run = TrueRun(0.0, 1, 6.0);
+  ASSERT_EQ(run.size(), 6000u);
+  Rig start = DefaultRig();
+  start.actuator.lag_s = 0.004;
+  start.actuator.delay_s = 0.002;
+  start.cart.coulomb_friction_n = 0.3;
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt"};
+  run.fresh.assign(run.size(), true);
+  run.fresh[1000] = false;
+  const LogFit one = FitLog(start, run, o);
+  EXPECT_EQ(one.periods, 5999u);
+  EXPECT_EQ(one.windows, 24);
+  EXPECT_NEAR(one.fitted[0].value, 0.8, 0.03 * 0.8);
+  for (std::size_t k = 0; k < run.size(); k += 200) run.fresh[k] = false;
+  const LogFit many = FitLog(start, run, o);
+  EXPECT_EQ(many.periods, 5970u);
+  EXPECT_NEAR(many.fitted[0].value, 0.8, 0.03 * 0.8);
+  // the first window's readings all stale but its last 100: left out
+  for (std::size_t k = 0; k < 150; ++k) run.fresh[k] = false;
+  EXPECT_EQ(FitLog(start, run, o).windows, 23);
+  for (std::size_t k = 0; k < run.size(); k += 2) run.fresh[k] = false;
+  for (std::size_t k = 1; k < run.size(); k += 4) run.fresh[k] = false;
+  try {
+    FitLog(start, run, o);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no window of 250 periods (--window 0.25 s) with half "
+                                         "its readings new"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(LogFit, BadRequestsNameWhatIsWrong) {
   const RunRecord run = TrueRun(0.0, 1, 6.0);
   const auto message = [&](std::vector<std::string> keys, double window = 0.25) {

@@ -480,32 +480,35 @@ TEST(Runner, AReplannedScheduleIsSwitchedInItsPeriodWithoutAnAllocation) {
 TEST(Runner, ASlowReplanNeverDelaysAPeriodAndIsDroppedWhenLate) {
   PeriodCounter counter;
   const Gain K = Fig6Runner(1.0).controller.K;
-  // the first plan (asked after period 200, due in 350) returns only once
-  // the loop has reached period 370: the loop cannot be waiting for it
+  // the first plan (asked after period k = 200, due in k + 150) returns
+  // only once the loop has reached period k + 170: the loop cannot be
+  // waiting for it. (k is 400 or later when a stall on a loaded machine
+  // passed period 200 over: its ask with it)
   auto source = std::make_shared<TestSource>(K, 1000, counter, 20);
   const Replanned r = RunReplanned(source, counter);
   const rt::RunnerResult::Replans& p = r.result.replans;
   ASSERT_GE(source->asked.size(), 1u);
-  EXPECT_EQ(source->asked.front().first, 200);
+  const std::int64_t k = source->asked.front().first;
+  EXPECT_EQ(k % 200, 0) << k;
   // while it ran, the loop went on past its period (the wait ended on the
   // loop's progress, not on the 10 s limit)
-  EXPECT_GE(source->slow_to, 370u);
+  EXPECT_GE(source->slow_to, static_cast<std::uint64_t>(k + 170));
   EXPECT_GE(source->slow_to - source->slow_from, 150u);
   // every period of the run was run or passed over after an overrun (the
   // runner's own count), none missing for the planner
   EXPECT_EQ(r.result.cycles, 1500u);
-  // not switched to in period 350: late, and the planner told so
+  // not switched to in period k + 150: late, and the planner told so
   ASSERT_FALSE(source->feedback.empty());
   EXPECT_FALSE(source->feedback.front());
   EXPECT_GE(p.late, 1u);
-  bool late_350 = false;
+  bool late_due = false;
   for (const auto& e : r.scan.events) {
-    if (e.kind == runlog::EventKind::kReplan && e.value == 350.0) {
-      late_350 = e.reason == static_cast<std::uint16_t>(rt::PlannerThread::Outcome::kLate);
+    if (e.kind == runlog::EventKind::kReplan && e.value == static_cast<double>(k + 150)) {
+      late_due = e.reason == static_cast<std::uint16_t>(rt::PlannerThread::Outcome::kLate);
     }
   }
-  EXPECT_TRUE(late_350);
-  for (const std::int64_t at : p.switched_at) EXPECT_NE(at, 350);
+  EXPECT_TRUE(late_due) << k + 150;
+  for (const std::int64_t at : p.switched_at) EXPECT_NE(at, k + 150);
   EXPECT_EQ(r.allocations, 0);
   EXPECT_EQ(r.result.stopped_by, rt::StoppedBy::kDuration);
 }
@@ -1056,13 +1059,15 @@ struct Pair {
 // until it is told to stop: a second after the runner has ended, so that it
 // reads the runner's last commands however late the runner started.
 Pair RunAgainstServe(const std::vector<std::string>& serve_args, double run_s,
-                     const std::string& log = "") {
+                     const std::string& log = "",
+                     const std::vector<std::string>& runner_args = {}) {
   const Proc plant =
       Spawn("serve", Args({"plant", "serve", "--listen", "127.0.0.1:0", "--json"}, serve_args));
   const std::string port = ServedPort(plant);
   std::vector<std::string> ra = Args(
-      {"run", "--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"},
-      kUntimed);
+      Args({"run"}, runner_args),
+      Args({"--plant", "udp://127.0.0.1:" + port, "--duration", std::to_string(run_s), "--json"},
+           kUntimed));
   if (!log.empty()) ra.insert(ra.end(), {"--log", log});
   const Proc runner = Spawn("runner", ra);
   Pair r;
@@ -1174,6 +1179,10 @@ TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {
   // binomial: 10% +- 4 sigma, sigma = sqrt(0.1 * 0.9 / n)
   const double four_sigma = 4.0 * std::sqrt(0.09 / n);
   EXPECT_NEAR(pc["dropped"].get<double>() / n, 0.1, four_sigma);
+  // a command lost is a period the drive held the one before (or the one
+  // after came in the same period): about as many held as lost, not none
+  EXPECT_GT(pc["held"].get<std::uint64_t>(), 0u);
+  EXPECT_LE(pc["held"].get<std::uint64_t>(), pc["received"].get<std::uint64_t>());
   // measurements: of the sequence numbers the runner saw go by, received plus
   // lost is all of them, and about 10% were lost
   const double got = rp["received"].get<double>(), lost = rp["lost_measurements"].get<double>();
@@ -1717,6 +1726,77 @@ TEST(CliRun, AReplannedSwingUpBalancesARigFivePercentOffTheRunnersModel) {
             std::string::npos)
       << said;
   fs::remove(off);
+  fs::remove(scenario);
+  fs::remove(log);
+}
+
+// The drive and the rail identified from the log of a real-time run, not
+// only from a simulation's. `plant serve` runs a "true"
+// rig that is not the built-in one (0.8 N/V, a 4 ms lag, a 2 ms dead time,
+// 0.3 N of Coulomb friction on the rail; the encoders' quantisation its
+// only noise); the runner balances it with the built-in rig's gain and
+// Kalman filter, a 3 V chirp over 0.2 to 2 Hz added; `cpdip identify --log`
+// fits the four keys back from the built-in rig. The exchange adds no dead
+// time while every command reaches the stand-in before the period it is
+// for (a measurement at the end of period k, its command applied through
+// k + 1, as in `simulate`); a command late past that deadline acts a
+// period later (the stand-in's `"held"` count). The keys within 3% as from
+// a simulation (tests/unit/test_log_fit.cpp).
+TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
+  const fs::path rig = Temp("cpdip_rt_true.toml"), scenario = Temp("cpdip_rt_excite.toml");
+  {
+    const Proc params = Spawn("params", {"params"});
+    ASSERT_EQ(Wait(params), 0);
+    std::string text = Slurp(params.out);
+    for (const auto& [from, to] :
+         {std::pair<std::string, std::string>{"newton_per_volt = 1.0", "newton_per_volt = 0.8"},
+          {"lag_s = 0.0", "lag_s = 0.004"},
+          {"delay_s = 0.0", "delay_s = 0.002"},
+          {"coulomb_friction = 0.0", "coulomb_friction = 0.3"}}) {
+      const std::size_t at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    }
+    std::ofstream(rig) << text;
+  }
+  std::ofstream(scenario) << "preset = \"fig6\"\n[estimator]\nkind = \"kalman\"\n"
+                             "[excitation]\nkind = \"chirp\"\namplitude_v = 3.0\n"
+                             "band_hz = [0.2, 2.0]\nstart_s = 0.5\nduration_s = 7.5\n";
+  const fs::path log = Temp("cpdip_rt_excite.log");
+  const Pair p = BalancedRun([&] {
+    return RunAgainstServe({"--params", rig.string()}, 8.0, log.string(), {scenario.string()});
+  });
+  ExpectBalanced(p);
+  const Proc fit = Spawn("identify", {"identify", "--log", log.string(), "--fit",
+                                      "actuator.newton_per_volt,actuator.lag_s,actuator.delay_s,"
+                                      "cart.coulomb_friction",
+                                      "--max-delay", "4", "--json"});
+  ASSERT_EQ(Wait(fit, 600s), 0) << Slurp(fit.err);
+  const nlohmann::json j = Json(fit);
+  const auto value = [&](const char* key) { return j["fitted"][key]["value"].get<double>(); };
+  // every command in time (none held by the stand-in past its period): the
+  // dead time exact and the keys within 3%; else a held command stretched
+  // the dead time by a period, so that it comes out at 2 or 3 ms, and the
+  // keys are held to 3% only while those periods are under 1% of the run
+  const auto held = p.plant["commands"]["held"].get<std::uint64_t>();
+  const double held_share = static_cast<double>(held) / (8000.0 - 100.0);
+  const double delay = value("actuator.delay_s");
+  if (held == 0) {
+    EXPECT_EQ(delay, 0.002) << j.dump(1);
+  } else {
+    EXPECT_TRUE(delay == 0.002 || delay == 0.003) << held << " held\n" << j.dump(1);
+  }
+  if (held_share < 0.01) {
+    EXPECT_NEAR(value("actuator.newton_per_volt"), 0.8, 0.03 * 0.8) << j.dump(1);
+    EXPECT_NEAR(value("actuator.lag_s"), 0.004, 0.03 * 0.004) << j.dump(1);
+    EXPECT_NEAR(value("cart.coulomb_friction"), 0.3, 0.03 * 0.3) << j.dump(1);
+  }
+  std::cout << "held " << held << ", predicted " << p.runner["predicted"] << ", periods "
+            << j["periods"] << ", skipped " << j["skipped_periods"] << "\n";
+  for (const auto& [k, f] : j["fitted"].items()) {
+    std::cout << k << " " << f["value"] << " " << f["ci95"] << "\n";
+  }
+  fs::remove(rig);
   fs::remove(scenario);
   fs::remove(log);
 }

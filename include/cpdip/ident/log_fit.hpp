@@ -16,8 +16,9 @@
 /// second, so that every window's residuals change smoothly with its start
 /// and the keys and the fit does not diverge with the rig. The windows' states and the keys are
 /// solved together by Levenberg-Marquardt (Ceres, automatic derivatives; the
-/// windows' states eliminated by a Schur complement). The dead time is
-/// found by a scan over whole periods, the rest continuously; the dead
+/// windows' states eliminated by a Schur complement; each window's start
+/// fitted alone first; the keys' bounds by an active set). The dead time is
+/// found by a walk over whole periods, the rest continuously; the dead
 /// time's interval is the periods the scan's likelihood ratio cannot rule
 /// out, and the other keys' intervals are joined over them.
 
@@ -41,7 +42,12 @@ struct RunRecord {
   std::vector<double> u_v;                ///< the command written in that period, V
   std::vector<Eigen::Vector3d> measured;  ///< x, th1, th2 as read (m, rad)
   std::vector<State> estimate;            ///< the controller's estimate (the windows' starts)
+  /// each period's reading new (a real-time run's measurement that came
+  /// late is not: the controller predicted it); empty: all are. The fit
+  /// takes a stale reading as a missing one.
+  std::vector<bool> fresh;
   std::size_t size() const { return t_s.size(); }
+  bool Fresh(std::size_t k) const { return fresh.empty() || fresh[k]; }
 };
 
 /// The rig keys FitLog can fit (the ones the model of the counts has), in
@@ -89,7 +95,7 @@ struct LogFit {
   /// residuals), and the factor the intervals were widened by for it
   Eigen::Vector3d residual_lag1 = Eigen::Vector3d::Zero();
   double interval_inflation = 1.0;
-  std::size_t periods = 0;  ///< fitted (windows x window length)
+  std::size_t periods = 0;  ///< the readings fitted: the windows' new ones
   int windows = 0;
   int iterations = 0;
   bool converged = false;

@@ -61,7 +61,10 @@ struct PlantServerResult {
   std::uint64_t skipped = 0;  ///< periods passed over after a stall (the rig moved through them)
   struct {
     std::uint64_t received = 0, applied = 0, late = 0, rejected = 0, dropped = 0;
-  } commands;  ///< dropped: by the loss fault
+    /// armed periods in which no new command came in time: the drive held
+    /// the last one a period more (the runner's dead time one period longer)
+    std::uint64_t held = 0;
+  } commands;  ///< late: older than one applied; dropped: by the loss fault
   struct {
     std::uint64_t sent = 0, dropped = 0, duplicated = 0;
   } measurements;
