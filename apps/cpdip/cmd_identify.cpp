@@ -6,20 +6,25 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 
 #include "cli_util.hpp"
 #include "commands.hpp"
+#include "cpdip/control/design.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/identification.hpp"
 #include "cpdip/docs/log_fit.hpp"
 #include "cpdip/docs/run_record.hpp"
+#include "cpdip/docs/simulation.hpp"
 #include "cpdip/ident/log_fit.hpp"
 #include "cpdip/ident/pendulum_fit.hpp"
 #include "cpdip/ident/rig_update.hpp"
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/io/swing_file.hpp"
+#include "cpdip/paper/paper.hpp"
+#include "cpdip/sim/simulator.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -27,6 +32,7 @@ namespace {
 struct IdentifyOptions {
   std::string file, experiment, params, update_rig, out, fit_csv, units = "rad";
   std::string log, csv, fit;  // a logged run's fit (issue 39)
+  std::string scenario;       // the run's scenario: its ranges predicted on the fitted rig
   double window = 0.25;
   int max_delay = 10;
   double mass = 0.0, com = 0.0, g = 9.80665, offset = 0.0, max_step_deviation = 0.01;
@@ -42,6 +48,91 @@ struct SynthOptions {
   std::int64_t counts_per_rev = 0;  // absent: the rig's encoder with --experiment, else none
   std::uint64_t seed = 1;
 };
+
+// The loop closed again (`--scenario`): the run's ranges as logged, and as
+// the run's scenario simulated on the start rig and on the fitted one
+// predicts them (the run's controller, the plant replaced), each channel's
+// range's width against the logged; and the gain designed on the fitted
+// rig as `cpdip lqr --params FITTED --discrete` designs it.
+nlohmann::json Calibration(const std::string& scenario_file, const RunRecord& run, const Rig& start,
+                           const Rig& fitted) {
+  const double duration = static_cast<double>(run.size()) * run.period_s;
+  Scenario sc = ResolveScenario(scenario_file, "", "", "", duration, true, false);
+  nlohmann::json logged;
+  {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    for (std::size_t k = 0; k < run.size(); ++k) {
+      if (!run.Fresh(k)) continue;
+      lo = lo.cwiseMin(run.measured[k]);
+      hi = hi.cwiseMax(run.measured[k]);
+    }
+    logged = {{"x_mm", {lo[0] * 1e3, hi[0] * 1e3}},
+              {"th1_deg", {lo[1] * kDegPerRad, hi[1] * kDegPerRad}},
+              {"th2_deg", {lo[2] * kDegPerRad, hi[2] * kDegPerRad}}};
+  }
+  nlohmann::json out = {{"scenario", scenario_file}, {"duration_s", duration}};
+  out["ranges"]["logged"] = logged;
+  for (const auto& [name, rig] :
+       {std::pair<const char*, const Rig*>{"start", &start}, {"fitted", &fitted}}) {
+    Scenario on = sc;
+    on.config.rig = *rig;  // the plant; the controller stays the run's
+    const SimulationResult r = Simulate(on.config);
+    nlohmann::json ranges = docs::SummaryJson(on, r)["ranges"];
+    ranges.erase("u_v");
+    out["ranges"][name] = ranges;
+    out["fell"][name] = r.fell;
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+      const double w = ranges[ch][1].get<double>() - ranges[ch][0].get<double>();
+      const double wl = logged[ch][1].get<double>() - logged[ch][0].get<double>();
+      out["width_error"][name][ch] = wl > 0.0 ? (w - wl) / wl : 0.0;
+    }
+  }
+  const auto gain = [&](const Rig& rig) {
+    const Eigen::Matrix<double, 1, 6> K =
+        DesignGain(rig, "el", paper::Q(), Eigen::MatrixXd::Constant(1, 1, paper::kR), true,
+                   sc.config.controller.period_s, rig.actuator.model);
+    return std::vector<double>(K.data(), K.data() + 6);
+  };
+  out["gain"] = {
+      {"fitted", gain(fitted)},
+      {"start", gain(start)},
+      {"design", fmt::format("LQR on the Euler-Lagrange linearisation with the drive folded in, "
+                             "the paper's Q and R, sampled at {} s (cpdip lqr --params FITTED "
+                             "--discrete --actuator {}); the drive's lag and dead time left out",
+                             sc.config.controller.period_s,
+                             fitted.actuator.model == ActuatorModel::kSpeed ? "speed" : "force")}};
+  return out;
+}
+
+std::string CalibrationText(const nlohmann::json& c) {
+  std::string t = fmt::format("the run's ranges, logged and simulated ({}, {} s):\n",
+                              c["scenario"].get<std::string>(), c["duration_s"].get<double>());
+  t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", "", "logged", "on the start rig",
+                   "on the fitted rig");
+  for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+    const auto cell = [&](const char* which) {
+      const auto& r = c["ranges"][which][ch];
+      std::string s = fmt::format("[{:.4g}, {:.4g}]", r[0].get<double>(), r[1].get<double>());
+      if (std::string(which) != "logged") {
+        s += fmt::format(" ({:+.1f}%)", 100.0 * c["width_error"][which][ch].get<double>());
+      }
+      return s;
+    };
+    t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", ch, cell("logged"), cell("start"),
+                     cell("fitted"));
+  }
+  t += "  (in brackets: the range's width against the logged)\n";
+  const auto k = [](const nlohmann::json& v) {
+    std::string s;
+    for (const auto& e : v) s += fmt::format("{}{:.5g}", s.empty() ? "" : ", ", e.get<double>());
+    return "[" + s + "]";
+  };
+  t += fmt::format("gain on the fitted rig: K = {}\n  (on the start rig: {}; {})\n",
+                   k(c["gain"]["fitted"]), k(c["gain"]["start"]),
+                   c["gain"]["design"].get<std::string>());
+  return t;
+}
 
 // `identify --log RUN.log | --csv RUN.csv --fit KEYS`: rig keys from a logged run
 void RunLogFit(const IdentifyOptions& o) {
@@ -78,10 +169,16 @@ void RunLogFit(const IdentifyOptions& o) {
     f << FormatRig(rig);
     if (!f) throw InputError(fmt::format("--out {}: cannot write the fitted rig", o.out));
   }
+  const nlohmann::json calibration = o.scenario.empty()
+                                         ? nlohmann::json(nullptr)
+                                         : Calibration(o.scenario, loaded.run, start, fit.rig);
   if (o.json) {
-    EmitJson(docs::LogFitJson(fit, source, loaded.skipped));
+    nlohmann::json j = docs::LogFitJson(fit, source, loaded.skipped);
+    if (!calibration.is_null()) j["calibration"] = calibration;
+    EmitJson(j);
   } else {
     std::cout << docs::LogFitText(fit, source, loaded.skipped);
+    if (!calibration.is_null()) std::cout << CalibrationText(calibration);
     if (!o.out.empty()) std::cout << fmt::format("wrote {}\n", o.out);
   }
 }
@@ -291,6 +388,9 @@ void AddIdentifyCommand(CLI::App& app) {
                 "with --log/--csv: the rig keys to fit, comma-separated (actuator.delay_s "
                 "scanned over whole periods)");
   c->add_option("--window", opt.window, "with --log/--csv: each shooting window, s (default 0.25)");
+  c->add_option("--scenario", opt.scenario,
+                "with --log/--csv: the run's scenario file; its ranges predicted on the start and "
+                "the fitted rig beside the logged, and the gain designed on the fitted rig");
   c->add_option("--max-delay", opt.max_delay,
                 "with --log/--csv: the delay scan's range, periods (default 10)");
   c->add_flag("--json", opt.json, "the result as JSON");

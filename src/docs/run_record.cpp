@@ -77,9 +77,13 @@ LoadedRun LoadRunLog(const std::filesystem::path& path) {
   for (const runlog::CycleRecord& c : scan.cycles) {
     running.push_back(c.supervisor == static_cast<std::uint8_t>(SupervisorState::kRunning));
   }
-  // consecutive cycle indices only
+  // periods the runner passed over (an overrun) are in the stretch when
+  // few: the drive held the command before them, their readings missing;
+  // more than kMaxGap ends it
+  constexpr std::uint64_t kMaxGap = 50;
   for (std::size_t i = 1; i < scan.cycles.size(); ++i) {
-    if (scan.cycles[i].cycle != scan.cycles[i - 1].cycle + 1) running[i] = false;
+    const std::uint64_t step = scan.cycles[i].cycle - scan.cycles[i - 1].cycle;
+    if (step == 0 || step > kMaxGap + 1) running[i] = false;
   }
   const auto [a, b] = Longest(running);
   if (b - a < 2) throw InputError(fmt::format("{}: no stretch of periods the loop ran in", source));
@@ -87,6 +91,17 @@ LoadedRun LoadRunLog(const std::filesystem::path& path) {
   r.source = source;
   for (std::size_t i = a; i < b; ++i) {
     const runlog::CycleRecord& c = scan.cycles[i];
+    if (i > a) {
+      const runlog::CycleRecord& before = scan.cycles[i - 1];
+      for (std::uint64_t gap = before.cycle + 1; gap < c.cycle; ++gap) {
+        r.t_s.push_back(r.t_s.back() +
+                        (c.t_s - before.t_s) / static_cast<double>(c.cycle - before.cycle));
+        r.u_v.push_back(r.u_v.back());
+        r.measured.push_back(r.measured.back());
+        r.estimate.push_back(r.estimate.back());
+        r.fresh.push_back(false);
+      }
+    }
     r.t_s.push_back(c.t_s);
     r.u_v.push_back(c.u_v);
     r.measured.emplace_back(c.measured[0], c.measured[1], c.measured[2]);

@@ -288,9 +288,25 @@ TEST(LogFit, TheProgramFitsARunAndRefusesWhatItCannot) {
   const std::string fitted = (dir / "fitted.toml").string();
   const testing::Result fit = testing::RunCli(
       "identify --csv " + (dir / "run" / "trajectory.csv").string() +
-      " --fit actuator.newton_per_volt,actuator.delay_s --max-delay 4 --json --out " + fitted);
+      " --fit actuator.newton_per_volt,actuator.delay_s --max-delay 4 --json --out " + fitted +
+      " --scenario " + scenario);
   ASSERT_EQ(fit.code, 0) << fit.err;
   const nlohmann::json j = nlohmann::json::parse(fit.out);
+  // the loop closed again: the gain on the fitted rig is `cpdip lqr`'s on it
+  const testing::Result lqr =
+      testing::RunCli("lqr --params " + fitted + " --discrete --actuator force --json");
+  ASSERT_EQ(lqr.code, 0) << lqr.err;
+  EXPECT_EQ(j["calibration"]["gain"]["fitted"], nlohmann::json::parse(lqr.out)["K_mechanical"]);
+  for (const char* which : {"logged", "start", "fitted"}) {
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+      EXPECT_EQ(j["calibration"]["ranges"][which][ch].size(), 2u) << which << ch;
+    }
+  }
+  const testing::Result no_scenario =
+      testing::RunCli("identify --csv " + (dir / "run" / "trajectory.csv").string() +
+                      " --fit actuator.newton_per_volt --scenario " + (dir / "none.toml").string());
+  EXPECT_EQ(no_scenario.code, 2);
+  EXPECT_NE(no_scenario.err.find("none.toml"), std::string::npos) << no_scenario.err;
   EXPECT_NEAR(j["fitted"]["actuator.newton_per_volt"]["value"].get<double>(), 0.8, 0.03 * 0.8);
   EXPECT_EQ(j["fitted"]["actuator.delay_s"]["value"].get<double>(), 0.002);
   for (const char* k : {"x", "th1", "th2"}) EXPECT_TRUE(j["residual_rms"].contains(k)) << k;

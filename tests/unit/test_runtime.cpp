@@ -37,6 +37,7 @@
 
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/run.hpp"
+#include "cpdip/docs/run_record.hpp"
 #include "cpdip/loop/period.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -564,6 +565,40 @@ TEST(RuntimeLog, AFullRingDropsAndTheLogSaysHowMany) {
     if (e.kind == runlog::EventKind::kDropout) logged += e.value;
   }
   EXPECT_EQ(logged, static_cast<double>(dropped));
+  fs::remove(path);
+}
+
+// A log's periods the runner passed over (an overrun) are in the run the
+// fit reads: the drive held the command before them (`plant serve` and a
+// firmware hold it), their readings missing; a gap of more than 50 periods
+// ends the stretch
+TEST(RuntimeLog, TheRunReadBackBridgesPeriodsPassedOver) {
+  const fs::path path = Temp("cpdip_rt_gaps.log");
+  {
+    runlog::Writer w(path, "{}", {}, 4096);
+    runlog::CycleRecord c;
+    c.supervisor = static_cast<std::uint8_t>(SupervisorState::kRunning);
+    c.flags = runlog::kCycleFresh;
+    for (std::uint64_t k = 0; k < 1000; ++k) {
+      if ((k >= 500 && k < 503) || (k >= 800 && k < 860)) continue;
+      c.cycle = k;
+      c.t_s = 1e-3 * static_cast<double>(k);
+      c.u_v = static_cast<double>(k);
+      w.Push(c);
+    }
+    w.Close();
+  }
+  const docs::LoadedRun r = docs::LoadRunLog(path);
+  // 0 .. 799, the three passed over at 500 among them; 860 .. 999 the shorter
+  ASSERT_EQ(r.run.size(), 800u);
+  EXPECT_EQ(r.skipped, 140u);
+  EXPECT_EQ(r.run.period_s, 1e-3);
+  for (std::size_t k = 0; k < 800; ++k) {
+    const bool passed_over = k >= 500 && k < 503;
+    EXPECT_EQ(r.run.Fresh(k), !passed_over) << k;
+    EXPECT_EQ(r.run.u_v[k], passed_over ? 499.0 : static_cast<double>(k)) << k;
+    EXPECT_NEAR(r.run.t_s[k], 1e-3 * static_cast<double>(k), 1e-12) << k;
+  }
   fs::remove(path);
 }
 
@@ -1763,34 +1798,73 @@ TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
                              "[excitation]\nkind = \"chirp\"\namplitude_v = 3.0\n"
                              "band_hz = [0.2, 2.0]\nstart_s = 0.5\nduration_s = 7.5\n";
   const fs::path log = Temp("cpdip_rt_excite.log");
-  const Pair p = BalancedRun([&] {
-    return RunAgainstServe({"--params", rig.string()}, 8.0, log.string(), {scenario.string()});
-  });
-  ExpectBalanced(p);
-  const Proc fit = Spawn("identify", {"identify", "--log", log.string(), "--fit",
-                                      "actuator.newton_per_volt,actuator.lag_s,actuator.delay_s,"
-                                      "cart.coulomb_friction",
-                                      "--max-delay", "4", "--json"});
-  ASSERT_EQ(Wait(fit, 600s), 0) << Slurp(fit.err);
-  const nlohmann::json j = Json(fit);
-  const auto value = [&](const char* key) { return j["fitted"][key]["value"].get<double>(); };
-  // every command in time (none held by the stand-in past its period): the
-  // dead time exact and the keys within 3%; else a held command stretched
-  // the dead time by a period, so that it comes out at 2 or 3 ms, and the
-  // keys are held to 3% only while those periods are under 1% of the run
-  const auto held = p.plant["commands"]["held"].get<std::uint64_t>();
-  const double held_share = static_cast<double>(held) / (8000.0 - 100.0);
-  const double delay = value("actuator.delay_s");
-  if (held == 0) {
-    EXPECT_EQ(delay, 0.002) << j.dump(1);
-  } else {
-    EXPECT_TRUE(delay == 0.002 || delay == 0.003) << held << " held\n" << j.dump(1);
+  struct Fitted {
+    Pair pair;
+    int code = -1;
+    std::string err;
+    nlohmann::json json;
+    double held_share = 1.0;  ///< of the armed periods, those the drive held a command over
+  };
+  const auto attempt = [&] {
+    Fitted f;
+    f.pair = BalancedRun([&] {
+      return RunAgainstServe({"--params", rig.string()}, 8.0, log.string(), {scenario.string()});
+    });
+    const Proc fit =
+        Spawn("identify", {"identify", "--log", log.string(), "--fit",
+                           "actuator.newton_per_volt,actuator.lag_s,actuator.delay_s,"
+                           "cart.coulomb_friction",
+                           "--max-delay", "4", "--scenario", scenario.string(), "--json"});
+    f.code = Wait(fit, 600s);
+    f.err = Slurp(fit.err);
+    if (f.code == 0) f.json = Json(fit);
+    f.held_share = static_cast<double>(f.pair.plant["commands"]["held"].get<std::uint64_t>()) /
+                   (8000.0 - 100.0);
+    return f;
+  };
+  // What the log says the drive got is what the drive got only while every
+  // command came in time: a command that missed its period was held over
+  // it by the stand-in (`"held"`), a dead time a period longer that the
+  // log does not show. So the keys are held to the truth on a run with
+  // fewer than 1% of its periods held (one more run if the first was not:
+  // the machine's timing), and on one with more only to a fit that ends
+  Fitted f = attempt();
+  if (f.held_share >= 0.01) {
+    Retrying(fmt::format("{:.1f}% of the periods held a late command", 100.0 * f.held_share));
+    f = attempt();
   }
-  if (held_share < 0.01) {
+  const Pair& p = f.pair;
+  ExpectBalanced(p);
+  ASSERT_EQ(f.code, 0) << f.err;
+  const nlohmann::json& j = f.json;
+  const auto value = [&](const char* key) { return j["fitted"][key]["value"].get<double>(); };
+  for (const auto& [k, v] : j["fitted"].items()) {
+    EXPECT_TRUE(std::isfinite(v["value"].get<double>())) << k;
+  }
+  const auto held = p.plant["commands"]["held"].get<std::uint64_t>();
+  if (f.held_share < 0.01) {
+    // the dead time exact with every command in time, else up to a period more
+    const double delay = value("actuator.delay_s");
+    if (held == 0) {
+      EXPECT_EQ(delay, 0.002) << j.dump(1);
+    } else {
+      EXPECT_TRUE(delay == 0.002 || delay == 0.003) << held << " held\n" << j.dump(1);
+    }
     EXPECT_NEAR(value("actuator.newton_per_volt"), 0.8, 0.03 * 0.8) << j.dump(1);
     EXPECT_NEAR(value("actuator.lag_s"), 0.004, 0.03 * 0.004) << j.dump(1);
     EXPECT_NEAR(value("cart.coulomb_friction"), 0.3, 0.03 * 0.3) << j.dump(1);
+    // and the loop closed again: the run's scenario on the fitted rig
+    // predicts each channel's range (its width) within 10% of the logged
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+      EXPECT_LE(std::abs(j["calibration"]["width_error"]["fitted"][ch].get<double>()), 0.10)
+          << ch << "\n"
+          << j["calibration"].dump(1);
+    }
+  } else {
+    std::cout << "[ NOTE     ] " << 100.0 * f.held_share
+              << "% of the periods held a late command twice: the keys not held to the truth\n";
   }
+  std::cout << j["calibration"]["width_error"].dump() << "\n";
   std::cout << "held " << held << ", predicted " << p.runner["predicted"] << ", periods "
             << j["periods"] << ", skipped " << j["skipped_periods"] << "\n";
   for (const auto& [k, f] : j["fitted"].items()) {
