@@ -37,12 +37,13 @@ CC=clang CXX=clang++ bash scripts/configure.sh build-asan -DCMAKE_BUILD_TYPE=Rel
 cmake --build build-asan -j2
 # (simd.* are the Release suite's lockstep test again with the process capped
 # at AVX2 and SSE2: the same code under the sanitizers as the default run;
-# LogFit.TheTruthLiesInTheIntervalsWithFig7sNoise is the quantised run's fit
-# again on noisier data, the same code, three minutes under the sanitizers)
+# LogFit.TheTruthLiesInTheIntervalsWithFig7sNoise and the coverage test's 20
+# seeded fits are the quantised run's fit again on noisier data, the same
+# code, minutes under the sanitizers)
 # (the sanitizers' options, and Open MPI's own leaks suppressed by library
 # name: scripts/sanitizer-env.sh)
 (source scripts/sanitizer-env.sh && ctest --test-dir build-asan --output-on-failure -j2 \
-  -E '^simd\.|^LogFit\.TheTruthLiesInTheIntervalsWithFig7sNoise$') \
+  -E '^simd\.|^LogFit\.(TheTruthLiesInTheIntervalsWithFig7sNoise|TheIntervalsHoldTheTruthAbout95PercentOfTheTime)$') \
   | tee build-asan/ctest.log
 
 echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="

@@ -722,19 +722,41 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   for (const Eigen::Vector3d& e : r.residuals) rms += e.cwiseAbs2();
   rms = (rms / static_cast<double>(readings(r))).cwiseSqrt();
 
-  // whiteness: each channel's autocorrelation at one period within windows
-  Eigen::Vector3d num = Eigen::Vector3d::Zero(), den = Eigen::Vector3d::Zero();
-  for (std::size_t w = 0; w < starts.size(); ++w) {
-    for (std::size_t j = 0; j < length; ++j) {
-      const Eigen::Vector3d& e = r.residuals[w * length + j];
-      den += e.cwiseAbs2();
-      if (j + 1 < length) num += e.cwiseProduct(r.residuals[w * length + j + 1]);
+  // whiteness: each channel's autocorrelation within windows, at one
+  // period (reported) and on until it first falls below 0 (Geyer's initial
+  // positive sequence): the variance of a mean of correlated residuals
+  // grows by 1 + 2 sum rho_k, the intervals by its root (an AR(1)'s
+  // (1 + rho) / (1 - rho) when the residuals are one); the largest
+  // channel's. (At one lag alone the drive's gain held the truth in 16 of
+  // 20 seeded runs: its residuals stay correlated past a period.)
+  const auto autocorrelation = [&](std::size_t lag) {
+    Eigen::Vector3d num = Eigen::Vector3d::Zero(), den = Eigen::Vector3d::Zero();
+    for (std::size_t w = 0; w < starts.size(); ++w) {
+      for (std::size_t j = 0; j < length; ++j) {
+        const Eigen::Vector3d& e = r.residuals[w * length + j];
+        den += e.cwiseAbs2();
+        if (j + lag < length) num += e.cwiseProduct(r.residuals[w * length + j + lag]);
+      }
+    }
+    Eigen::Vector3d rho = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) rho[c] = den[c] > 0.0 ? num[c] / den[c] : 0.0;
+    return rho;
+  };
+  fit.residual_lag1 = autocorrelation(1);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Array3i open = Eigen::Array3i::Ones();
+  for (std::size_t lag = 1; lag < length / 2 && open.any(); ++lag) {
+    const Eigen::Vector3d rho = autocorrelation(lag);
+    for (int c = 0; c < 3; ++c) {
+      if (!open[c]) continue;
+      if (rho[c] <= 0.0) {
+        open[c] = 0;
+      } else {
+        sum[c] += rho[c];
+      }
     }
   }
-  for (int c = 0; c < 3; ++c) fit.residual_lag1[c] = den[c] > 0.0 ? num[c] / den[c] : 0.0;
-  // an AR(1)'s effective sample: n (1 - rho) / (1 + rho); the variance grows by its inverse
-  const double rho = std::clamp(fit.residual_lag1.maxCoeff(), 0.0, 0.999);
-  fit.interval_inflation = std::sqrt((1.0 + rho) / (1.0 - rho));
+  fit.interval_inflation = std::sqrt(1.0 + 2.0 * sum.maxCoeff());
 
   const auto covariance = [&](const Solved& q) {
     const std::size_t m = 3 * fresh_readings;

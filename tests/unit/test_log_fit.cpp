@@ -183,6 +183,35 @@ TEST(LogFit, TheTruthLiesInTheIntervalsWithFig7sNoise) {
             << fit.interval_inflation << "\n";
 }
 
+// The intervals' coverage over seeded repetitions: 20 runs of Fig 7's
+// noise (seeds 1 to 20, 6 s each), the drive's gain and the rail's Coulomb
+// friction fitted (the lag and dead time given: the scan has its own
+// test). A 95% interval holds the truth in 16 or more of 20 with
+// probability 0.997 (binomial; 15 or fewer: 0.0026), so fewer than 16 says
+// the intervals are too narrow, not bad luck (and the seeds are fixed: the
+// count is the same on every run).
+TEST(LogFit, TheIntervalsHoldTheTruthAbout95PercentOfTheTime) {
+  Rig start = DefaultRig();
+  start.actuator.lag_s = 0.004;
+  start.actuator.delay_s = 0.002;
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "cart.coulomb_friction"};
+  const double truth[] = {0.8, 0.3};
+  int held[] = {0, 0};
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const LogFit fit = FitLog(start, TrueRun(1.0, seed, 6.0), o);
+    for (std::size_t i = 0; i < 2; ++i) {
+      const FittedKey& f = fit.fitted[i];
+      if (f.ci95_lo <= truth[i] && truth[i] <= f.ci95_hi) ++held[i];
+      std::cout << seed << " " << f.key << " " << f.value << " [" << f.ci95_lo << ", " << f.ci95_hi
+                << "]\n";
+    }
+  }
+  EXPECT_GE(held[0], 16) << "actuator.newton_per_volt";
+  EXPECT_GE(held[1], 16) << "cart.coulomb_friction";
+  std::cout << "held the truth: " << held[0] << " and " << held[1] << " of 20\n";
+}
+
 // A reading that came late in a real-time run (the controller predicted
 // it) is a missing one: of the run's 6 000 periods in 24 windows, one stale
 // reading leaves 5 999 fitted, one in every 200 leaves 5 970; the gain as

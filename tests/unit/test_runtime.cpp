@@ -453,14 +453,19 @@ TEST(Runner, AReplannedScheduleIsSwitchedInItsPeriodWithoutAnAllocation) {
     ASSERT_NE(it, r.scan.cycles.end()) << k;
     for (int i = 0; i < 6; ++i) EXPECT_EQ(estimate[i], it->estimate[i]) << k;
   }
-  // switched in the period k + latency, and the planner told so
+  // switched in the period k + latency (or, when a stall passed that one
+  // over, in the first period run after it), and the planner told so
   int events = 0;
   for (const auto& e : r.scan.events) {
     if (e.kind != runlog::EventKind::kReplan) continue;
     ++events;
     EXPECT_EQ(static_cast<std::int64_t>(e.value) % 200, 150);
     if (e.reason == static_cast<std::uint16_t>(rt::PlannerThread::Outcome::kSwitched)) {
-      EXPECT_EQ(e.cycle, static_cast<std::uint64_t>(e.value));
+      const auto due = static_cast<std::uint64_t>(e.value);
+      EXPECT_GE(e.cycle, due);
+      for (const auto& c : r.scan.cycles) {
+        EXPECT_FALSE(c.cycle >= due && c.cycle < e.cycle) << "period " << c.cycle << " ran";
+      }
     }
   }
   EXPECT_EQ(events, static_cast<int>(p.asked));
@@ -1818,7 +1823,12 @@ TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
     f.code = Wait(fit, 600s);
     f.err = Slurp(fit.err);
     if (f.code == 0) f.json = Json(fit);
-    f.held_share = static_cast<double>(f.pair.plant["commands"]["held"].get<std::uint64_t>()) /
+    // (and the stand-in's own stalls: it moves its rig through the periods
+    // it passed over with the command held, reading none)
+    const auto count = [](const nlohmann::json& j, const char* key) {
+      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0;
+    };
+    f.held_share = (count(f.pair.plant["commands"], "held") + count(f.pair.plant, "skipped")) /
                    (8000.0 - 100.0);
     return f;
   };
@@ -1826,11 +1836,14 @@ TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
   // command came in time: a command that missed its period was held over
   // it by the stand-in (`"held"`), a dead time a period longer that the
   // log does not show. So the keys are held to the truth on a run with
-  // fewer than 1% of its periods held (one more run if the first was not:
-  // the machine's timing), and on one with more only to a fit that ends
+  // fewer than 0.2% of its periods held or passed over by the stand-in (one
+  // more run if the first was not: the machine's timing), and on one with
+  // more only to a fit that ends
   Fitted f = attempt();
-  if (f.held_share >= 0.01) {
+  if (f.held_share >= 0.002) {
     Retrying(fmt::format("{:.1f}% of the periods held a late command", 100.0 * f.held_share));
+    std::cout << "[ NOTE     ] the first run: " << f.pair.plant["commands"].dump() << ", skipped "
+              << f.pair.plant["skipped"] << "\n";
     f = attempt();
   }
   const Pair& p = f.pair;
@@ -1842,7 +1855,7 @@ TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
     EXPECT_TRUE(std::isfinite(v["value"].get<double>())) << k;
   }
   const auto held = p.plant["commands"]["held"].get<std::uint64_t>();
-  if (f.held_share < 0.01) {
+  if (f.held_share < 0.002) {
     // the dead time exact with every command in time, else up to a period more
     const double delay = value("actuator.delay_s");
     if (held == 0) {
@@ -1865,8 +1878,9 @@ TEST(CliRun, TheDriveAndTheRailAreIdentifiedFromARealTimeRunsLog) {
               << "% of the periods held a late command twice: the keys not held to the truth\n";
   }
   std::cout << j["calibration"]["width_error"].dump() << "\n";
-  std::cout << "held " << held << ", predicted " << p.runner["predicted"] << ", periods "
-            << j["periods"] << ", skipped " << j["skipped_periods"] << "\n";
+  std::cout << "held " << held << ", plant skipped " << p.plant["skipped"] << ", predicted "
+            << p.runner["predicted"] << ", periods " << j["periods"] << ", skipped "
+            << j["skipped_periods"] << "\n";
   for (const auto& [k, f] : j["fitted"].items()) {
     std::cout << k << " " << f["value"] << " " << f["ci95"] << "\n";
   }

@@ -69,7 +69,7 @@ struct FittedKey {
   double value = 0.0;
   /// from the Jacobian at the optimum (the keys' block of the inverse of
   /// J'J, the windows' states eliminated), scaled by the residuals' variance
-  /// and widened for their correlation at one period
+  /// and widened for their autocorrelation (1 + 2 sum rho_k, summed while positive)
   double std_error = 0.0;
   /// value -+ 1.96 std_error, joined over every dead time the scan cannot
   /// rule out; the delay's: the whole periods whose likelihood ratio to the
