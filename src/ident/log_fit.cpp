@@ -447,8 +447,14 @@ Solved SolveBounded(const Shared& s, const std::vector<std::size_t>& starts, std
     r = Solve(s, starts, length, r.states, r.theta, held, max_iterations, threads, analyse);
     r.iterations += before;
   }
-  // (a key the last round let go of and that fell below again: at its bound)
-  for (std::size_t i = 0; i < n; ++i) r.theta[i] = std::max(r.theta[i], lower[i]);
+  // (a key the last round let go of and that fell below again: at its
+  // bound, and said so)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (r.theta[i] < lower[i]) {
+      r.theta[i] = lower[i];
+      held[i] = true;
+    }
+  }
   return r;
 }
 
