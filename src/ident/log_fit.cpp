@@ -170,6 +170,16 @@ void WindowResiduals(const Shared& s, const std::array<T, kConstants>& p, std::s
   }
 }
 
+// The model's constants: the rig's, the fitted keys' from theta
+template <class T>
+std::array<T, kConstants> WithKeys(const Shared& s, const T* theta) {
+  std::array<T, kConstants> p;
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = T(s.base[i]);
+  for (int i = 0; i < s.n; ++i)
+    p[static_cast<std::size_t>(s.index[static_cast<std::size_t>(i)])] = theta[i];
+  return p;
+}
+
 // A window's residuals in its start and the keys
 template <int N>
 struct WindowCost {
@@ -177,12 +187,7 @@ struct WindowCost {
   std::size_t k0, length;
   template <class T>
   bool operator()(const T* start, const T* theta, T* r) const {
-    std::array<T, kConstants> p;
-    for (int i = 0; i < kConstants; ++i)
-      p[static_cast<std::size_t>(i)] = T(s->base[static_cast<std::size_t>(i)]);
-    for (int i = 0; i < N; ++i)
-      p[static_cast<std::size_t>(s->index[static_cast<std::size_t>(i)])] = theta[i];
-    WindowResiduals(*s, p, k0, length, start, r);
+    WindowResiduals(*s, WithKeys(*s, theta), k0, length, start, r);
     return true;
   }
 };
@@ -204,26 +209,18 @@ struct StartCost {
   }
 };
 
-std::array<double, kConstants> WithKeys(const Shared& s, const std::vector<double>& theta) {
-  std::array<double, kConstants> p = s.base;
-  for (int i = 0; i < s.n; ++i)
-    p[static_cast<std::size_t>(s.index[static_cast<std::size_t>(i)])] =
-        theta[static_cast<std::size_t>(i)];
-  return p;
-}
-
 // Each window's start fitted alone under the keys theta, from `states`,
-// where `todo` says. A joint fit from starts far off (the logged estimate
+// where `refit` says. A joint fit from starts far off (the logged estimate
 // is the controller's, of its own model) crawls: its one trust region is
 // kept small by the worst window; alone, each window has its own. On two
 // threads, the windows split between them.
 void FitStarts(const Shared& s, const std::vector<double>& theta,
                const std::vector<std::size_t>& starts, std::size_t length, WindowStates& states,
-               const std::vector<bool>& todo, int threads) {
-  const std::array<double, kConstants> p = WithKeys(s, theta);
+               const std::vector<bool>& refit, int threads) {
+  const std::array<double, kConstants> p = WithKeys(s, theta.data());
   const auto part = [&](std::size_t first, std::size_t stride) {
     for (std::size_t w = first; w < starts.size(); w += stride) {
-      if (!todo[w]) continue;
+      if (!refit[w]) continue;
       ceres::Problem problem;
       problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<StartCost, ceres::DYNAMIC, 6>(
@@ -373,7 +370,7 @@ Solved SolveN(const Shared& s, const std::vector<std::size_t>& starts, std::size
 // estimate of a controller's model of another rig.
 std::array<double, 6> Propagate(const Shared& s, const std::vector<double>& theta, std::size_t k0,
                                 std::size_t length, const std::array<double, 6>& x0) {
-  const std::array<double, kConstants> p = WithKeys(s, theta);
+  const std::array<double, kConstants> p = WithKeys(s, theta.data());
   double v = LagVoltageAt(s, p[ident::kLag], k0);
   Eigen::Matrix<double, 6, 1> x = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(x0.data());
   const ident::Model<double> m = ident::MakeModel(p, s.form, s.ts, s.substeps);
@@ -703,18 +700,18 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   // the window after it, from the logged estimate beyond (a start
   // propagated further would grow with the rig's unstable pole)
   WindowStates states = logged(starts);
-  std::vector<bool> todo(starts.size(), true);
+  std::vector<bool> refit(starts.size(), true);
   if (!scanned.empty()) {
     for (std::size_t w = 0; w < starts.size(); ++w) {
       if (w % scan_stride == 0) {
         states[w] = scanned[w / scan_stride];
-        todo[w] = false;
+        refit[w] = false;
       } else if (w % scan_stride == 1 && starts[w] == starts[w - 1] + length) {
         states[w] = Propagate(s, theta, starts[w - 1], length, states[w - 1]);
       }
     }
   }
-  FitStarts(s, theta, starts, length, states, todo, o.threads);
+  FitStarts(s, theta, starts, length, states, refit, o.threads);
   if (!scanned.empty()) held = scan_held;
   Solved r = SolveBounded(s, starts, length, states, theta, lower, held, o.max_iterations,
                           o.threads, true);
