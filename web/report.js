@@ -585,6 +585,60 @@
     s.append(table(['experiment', 'J paper (kg m^2)', 'J fit', '95% interval', 'b paper (N m s/rad)', 'b fit', 'RMS residual (rad)'], rows));
   }
 
+  // ---- calibration (cpdip report --calibration RUN.log --fit KEYS) ----
+  function calibrationSection() {
+    const c = data.calibration;
+    if (!c) return;
+    const s = section('calibration', 'Calibration: the rig from its own run',
+      `Rig keys fitted to ${c.source} (${c.periods} readings in ${c.windows} windows): the logged readings, as the fitted rig and as the start rig simulate them under the logged commands (each window from its own start, fitted alone on the start rig), and the residual (logged - fitted rig). Readings that came late are left out.`);
+    const rows = [];
+    for (const [key, f] of Object.entries(c.fitted)) {
+      const u = (data.rig_fields[key] || {}).unit || '';
+      rows.push([key, num(f.start, 6), num(f.value, 6), `${num(f.ci95[0], 6)} .. ${num(f.ci95[1], 6)}`, u, f.at_bound ? 'at its lower bound' : '']);
+    }
+    const keys = table(['key', 'start', 'fitted', '95% interval', 'unit', ''], rows, 'data mono');
+    keys.id = 'calibration-keys';
+    s.append(keys);
+    const ser = c.series;
+    for (const ch of ['x', 'th1', 'th2']) {
+      const d = DISPLAY[ch];
+      timeChart(s, `calibration-${ch}`, {
+        title: `${d.name}: logged, fitted rig, start rig`, yLabel: `${ch} (${d.unit})`, scale: d.scale, height: 240, sync: 'calibration',
+        runs: [
+          { label: 'logged', csv: c.csv, column: ch, t: ser.t, y: ser[ch] },
+          { label: 'fitted rig', csv: c.csv, column: `${ch}_fitted`, t: ser.t, y: ser[`${ch}_fitted`] },
+          { label: 'start rig', csv: c.csv, column: `${ch}_start`, t: ser.t, y: ser[`${ch}_start`] },
+        ],
+      });
+    }
+    for (const ch of ['x', 'th1', 'th2']) {
+      const d = DISPLAY[ch];
+      const mm = ch === 'x';
+      timeChart(s, `calibration-residual-${ch}`, {
+        title: `${ch}: residual (logged - fitted rig), RMS ${num(c.residual_rms[ch] * 1000, 3)} ${mm ? 'mm' : 'mrad'}`,
+        yLabel: mm ? 'mm' : 'mrad', scale: 1000, height: 170, sync: 'calibration',
+        runs: [{ label: 'residual', csv: c.csv, column: `${ch}_residual`, t: ser.t, y: ser[`${ch}_residual`] }],
+      });
+    }
+    s.append(el('p', { class: 'note', text: `The residuals' autocorrelation at one period: x ${num(c.residual_lag1.x, 2)}, th1 ${num(c.residual_lag1.th1, 2)}, th2 ${num(c.residual_lag1.th2, 2)} (0 when white); the intervals widened x${num(c.interval_inflation, 3)} for it.${c.converged ? '' : ' The solver stopped at its iteration limit before converging.'}` }));
+    for (const [a, b] of c.indistinguishable) s.append(el('p', { class: 'note', text: `${a} and ${b}: correlated past 0.99, this run cannot tell them apart.` }));
+    const cal = c.calibration;
+    if (cal) {
+      const cell = (which, ch) => {
+        const r = cal.ranges[which][ch];
+        const w = which === 'logged' ? '' : ` (${(100 * cal.width_error[which][ch] >= 0 ? '+' : '')}${(100 * cal.width_error[which][ch]).toFixed(1)}%)`;
+        return `${num(r[0], 4)} .. ${num(r[1], 4)}${w}`;
+      };
+      const rr = ['x_mm', 'th1_deg', 'th2_deg'].map((ch) => [ch, cell('logged', ch), cell('start', ch), cell('fitted', ch)]);
+      s.append(el('h3', { text: `The run's ranges: logged, and ${cal.scenario} simulated on the start and the fitted rig` }));
+      const t = table(['channel', 'logged', 'start rig', 'fitted rig'], rr, 'data mono');
+      t.id = 'calibration-ranges';
+      s.append(t);
+      s.append(el('p', { class: 'note', text: `In brackets: the range's width against the logged. The gain on the fitted rig: K = [${cal.gain.fitted.map((v) => num(v, 5)).join(', ')}] (on the start rig: [${cal.gain.start.map((v) => num(v, 5)).join(', ')}]); ${cal.gain.design}.` }));
+    }
+    s.append(el('p', { class: 'note', text: `Method: ${c.method}.` }));
+  }
+
   // ---- animation ----
   function animationSection() {
     const s = section('animation', 'Animation: the cart and both links', 'Any of the trajectories above, drawn to scale (every 10th sample).');
@@ -704,7 +758,7 @@
     header.append(el('p', { class: 'lead', text: `${data.reproduce.paper}. ${data.version}. Figures are numbered as in the paper where it has one.` }));
     header.append(toc);
     main.textContent = '';
-    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, estimatorSection, robustnessSection, identificationSection, animationSection, reproduceSection];
+    const steps = [rigSection, circuitSection, polesSection, frequencySection, experimentSections, basinSection, estimatorSection, robustnessSection, identificationSection, calibrationSection, animationSection, reproduceSection];
     for (const step of steps) {
       try {
         step();

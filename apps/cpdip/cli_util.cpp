@@ -55,4 +55,28 @@ void EmitJson(const nlohmann::json& doc) {
   std::cout << doc.dump(2) << '\n';
 }
 
+LoggedRunFit FitLoggedRun(const std::string& log, const std::string& csv, const std::string& params,
+                          const std::string& keys, LogFitOptions options,
+                          std::string_view log_option, std::string_view csv_option) {
+  if (!log.empty() && !csv.empty()) {
+    throw InputError(fmt::format("give {} or {}, not both", log_option, csv_option));
+  }
+  if (keys.empty()) {
+    throw InputError(fmt::format("--fit KEY,...: expected the rig keys to fit, some of {}",
+                                 fmt::join(FittableKeys(), ", ")));
+  }
+  LoggedRunFit out{log.empty() ? LoadRunCsv(csv) : LoadRunLog(log), Rig{}, LogFit{}};
+  // the rig to start from: --params, else the log's own, else the built-in one
+  out.start = !params.empty() ? LoadRigOption(params) : out.loaded.rig.value_or(LoadRigOption(""));
+  options.keys.clear();
+  for (std::size_t pos = 0; pos <= keys.size();) {
+    std::size_t comma = keys.find(',', pos);
+    if (comma == std::string::npos) comma = keys.size();
+    options.keys.push_back(keys.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  out.fit = FitLog(out.start, out.loaded.run, options);
+  return out;
+}
+
 }  // namespace cpdip::cli

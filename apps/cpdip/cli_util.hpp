@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "cpdip/docs/format.hpp"
+#include "cpdip/docs/run_record.hpp"
+#include "cpdip/ident/log_fit.hpp"
 #include "cpdip/io/scenario_file.hpp"
 #include "cpdip/model/rig.hpp"
 #include "cpdip/numerics/spectral.hpp"
@@ -45,6 +47,20 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& params = "");
 /// --estimator filters|kalman|ekf|tvkf on a command that runs the controller
 void AddEstimatorOption(CLI::App* command, std::string& estimator);
+
+/// A logged run's fit as `identify --log|--csv` and `report --calibration`
+/// make it: the run read from `log` (a `run --log` file) or `csv` (its
+/// export or a trajectory.csv), exactly one of them; the fit started from
+/// `params`, else the log's own rig, else the built-in one; `keys` "a,b,...".
+struct LoggedRunFit {
+  LoadedRun loaded;
+  Rig start;
+  LogFit fit;
+};
+LoggedRunFit FitLoggedRun(const std::string& log, const std::string& csv, const std::string& params,
+                          const std::string& keys, LogFitOptions options,
+                          std::string_view log_option = "--log",
+                          std::string_view csv_option = "--csv");
 
 /// "cpdip 0.1.0 (revision 2fa56b2c1d3e)": the version and the git revision
 /// the program was built from (`cpdip --version`, the runtime log's header).

@@ -49,118 +49,20 @@ struct SynthOptions {
   std::uint64_t seed = 1;
 };
 
-// The loop closed again (`--scenario`): the run's ranges as logged, and as
-// the run's scenario simulated on the start rig and on the fitted one
-// predicts them (the run's controller, the plant replaced), each channel's
-// range's width against the logged; and the gain designed on the fitted
-// rig as `cpdip lqr --params FITTED --discrete` designs it.
-nlohmann::json Calibration(const std::string& scenario_file, const RunRecord& run, const Rig& start,
-                           const Rig& fitted) {
-  const double duration = static_cast<double>(run.size()) * run.period_s;
-  Scenario sc = ResolveScenario(scenario_file, "", "", "", duration, true, false);
-  nlohmann::json logged;
-  {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector3d hi = -lo;
-    for (std::size_t k = 0; k < run.size(); ++k) {
-      if (!run.Fresh(k)) continue;
-      lo = lo.cwiseMin(run.measured[k]);
-      hi = hi.cwiseMax(run.measured[k]);
-    }
-    logged = {{"x_mm", {lo[0] * 1e3, hi[0] * 1e3}},
-              {"th1_deg", {lo[1] * kDegPerRad, hi[1] * kDegPerRad}},
-              {"th2_deg", {lo[2] * kDegPerRad, hi[2] * kDegPerRad}}};
-  }
-  nlohmann::json out = {{"scenario", scenario_file}, {"duration_s", duration}};
-  out["ranges"]["logged"] = logged;
-  for (const auto& [name, rig] :
-       {std::pair<const char*, const Rig*>{"start", &start}, {"fitted", &fitted}}) {
-    Scenario on = sc;
-    on.config.rig = *rig;  // the plant; the controller stays the run's
-    const SimulationResult r = Simulate(on.config);
-    nlohmann::json ranges = docs::SummaryJson(on, r)["ranges"];
-    ranges.erase("u_v");
-    out["ranges"][name] = ranges;
-    out["fell"][name] = r.fell;
-    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
-      const double w = ranges[ch][1].get<double>() - ranges[ch][0].get<double>();
-      const double wl = logged[ch][1].get<double>() - logged[ch][0].get<double>();
-      out["width_error"][name][ch] = wl > 0.0 ? (w - wl) / wl : 0.0;
-    }
-  }
-  const auto gain = [&](const Rig& rig) {
-    const Eigen::Matrix<double, 1, 6> K =
-        DesignGain(rig, "el", paper::Q(), Eigen::MatrixXd::Constant(1, 1, paper::kR), true,
-                   sc.config.controller.period_s, rig.actuator.model);
-    return std::vector<double>(K.data(), K.data() + 6);
-  };
-  out["gain"] = {
-      {"fitted", gain(fitted)},
-      {"start", gain(start)},
-      {"design", fmt::format("LQR on the Euler-Lagrange linearisation with the drive folded in, "
-                             "the paper's Q and R, sampled at {} s (cpdip lqr --params FITTED "
-                             "--discrete --actuator {}); the drive's lag and dead time left out",
-                             sc.config.controller.period_s,
-                             fitted.actuator.model == ActuatorModel::kSpeed ? "speed" : "force")}};
-  return out;
-}
-
-std::string CalibrationText(const nlohmann::json& c) {
-  std::string t = fmt::format("the run's ranges, logged and simulated ({}, {} s):\n",
-                              c["scenario"].get<std::string>(), c["duration_s"].get<double>());
-  t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", "", "logged", "on the start rig",
-                   "on the fitted rig");
-  for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
-    const auto cell = [&](const char* which) {
-      const auto& r = c["ranges"][which][ch];
-      std::string s = fmt::format("[{:.4g}, {:.4g}]", r[0].get<double>(), r[1].get<double>());
-      if (std::string(which) != "logged") {
-        s += fmt::format(" ({:+.1f}%)", 100.0 * c["width_error"][which][ch].get<double>());
-      }
-      return s;
-    };
-    t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", ch, cell("logged"), cell("start"),
-                     cell("fitted"));
-  }
-  t += "  (in brackets: the range's width against the logged)\n";
-  const auto k = [](const nlohmann::json& v) {
-    std::string s;
-    for (const auto& e : v) s += fmt::format("{}{:.5g}", s.empty() ? "" : ", ", e.get<double>());
-    return "[" + s + "]";
-  };
-  t += fmt::format("gain on the fitted rig: K = {}\n  (on the start rig: {}; {})\n",
-                   k(c["gain"]["fitted"]), k(c["gain"]["start"]),
-                   c["gain"]["design"].get<std::string>());
-  return t;
-}
-
 // `identify --log RUN.log | --csv RUN.csv --fit KEYS`: rig keys from a logged run
 void RunLogFit(const IdentifyOptions& o) {
-  if (!o.log.empty() && !o.csv.empty()) throw InputError("identify: give --log or --csv, not both");
   if (!o.file.empty() || !o.experiment.empty() || !o.update_rig.empty()) {
     throw InputError(
         "identify: --log/--csv fits a logged run; a swing record, --experiment and "
         "--update-rig are the free swings' (give one or the other)");
   }
-  if (o.fit.empty()) {
-    throw InputError(
-        fmt::format("identify: --fit KEY,...: expected the rig keys to fit, some of {}",
-                    fmt::join(FittableKeys(), ", ")));
-  }
-  const docs::LoadedRun loaded = o.log.empty() ? docs::LoadRunCsv(o.csv) : docs::LoadRunLog(o.log);
-  // the rig to start from: --params, else the log's own, else the built-in one
-  const Rig start =
-      !o.params.empty() ? LoadRigOption(o.params) : loaded.rig.value_or(LoadRigOption(""));
   LogFitOptions fo;
-  for (std::size_t pos = 0; pos <= o.fit.size();) {
-    std::size_t comma = o.fit.find(',', pos);
-    if (comma == std::string::npos) comma = o.fit.size();
-    fo.keys.push_back(o.fit.substr(pos, comma - pos));
-    pos = comma + 1;
-  }
   fo.window_s = o.window;
   fo.max_delay_periods = o.max_delay;
-  const LogFit fit = FitLog(start, loaded.run, fo);
+  const LoggedRunFit logged = FitLoggedRun(o.log, o.csv, o.params, o.fit, fo);
+  const docs::LoadedRun& loaded = logged.loaded;
+  const Rig& start = logged.start;
+  const LogFit& fit = logged.fit;
   const std::string& source = loaded.run.source;
   if (!o.out.empty()) {
     Rig rig = fit.rig;
@@ -169,16 +71,20 @@ void RunLogFit(const IdentifyOptions& o) {
     f << FormatRig(rig);
     if (!f) throw InputError(fmt::format("--out {}: cannot write the fitted rig", o.out));
   }
-  const nlohmann::json calibration = o.scenario.empty()
-                                         ? nlohmann::json(nullptr)
-                                         : Calibration(o.scenario, loaded.run, start, fit.rig);
+  nlohmann::json calibration = nullptr;
+  if (!o.scenario.empty()) {
+    const double duration = static_cast<double>(loaded.run.size()) * loaded.run.period_s;
+    calibration =
+        docs::CalibrationJson(ResolveScenario(o.scenario, "", "", "", duration, true, false),
+                              o.scenario, loaded.run, start, fit.rig);
+  }
   if (o.json) {
     nlohmann::json j = docs::LogFitJson(fit, source, loaded.skipped);
     if (!calibration.is_null()) j["calibration"] = calibration;
     EmitJson(j);
   } else {
     std::cout << docs::LogFitText(fit, source, loaded.skipped);
-    if (!calibration.is_null()) std::cout << CalibrationText(calibration);
+    if (!calibration.is_null()) std::cout << docs::CalibrationText(calibration);
     if (!o.out.empty()) std::cout << fmt::format("wrote {}\n", o.out);
   }
 }

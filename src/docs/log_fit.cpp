@@ -3,6 +3,13 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <limits>
+
+#include "cpdip/control/design.hpp"
+#include "cpdip/core/units.hpp"
+#include "cpdip/docs/simulation.hpp"
+#include "cpdip/paper/paper.hpp"
+#include "cpdip/sim/simulator.hpp"
 
 namespace cpdip::docs {
 
@@ -93,6 +100,85 @@ std::string LogFitAssumption(const LogFit& fit, const std::string& source) {
       "identified from {} ({} periods): {}; by cpdip identify's multiple shooting "
       "over {} windows (docs/identification.md)",
       source, fit.periods, fmt::join(keys, ", "), fit.windows);
+}
+
+nlohmann::json CalibrationJson(const Scenario& sc, const std::string& scenario_file,
+                               const RunRecord& run, const Rig& start, const Rig& fitted) {
+  const double duration = static_cast<double>(run.size()) * run.period_s;
+  nlohmann::json logged;
+  {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    for (std::size_t k = 0; k < run.size(); ++k) {
+      if (!run.Fresh(k)) continue;
+      lo = lo.cwiseMin(run.measured[k]);
+      hi = hi.cwiseMax(run.measured[k]);
+    }
+    logged = {{"x_mm", {lo[0] * 1e3, hi[0] * 1e3}},
+              {"th1_deg", {lo[1] * kDegPerRad, hi[1] * kDegPerRad}},
+              {"th2_deg", {lo[2] * kDegPerRad, hi[2] * kDegPerRad}}};
+  }
+  nlohmann::json out = {{"scenario", scenario_file}, {"duration_s", duration}};
+  out["ranges"]["logged"] = logged;
+  for (const auto& [name, rig] :
+       {std::pair<const char*, const Rig*>{"start", &start}, {"fitted", &fitted}}) {
+    Scenario on = sc;
+    on.config.rig = *rig;  // the plant; the controller stays the run's
+    const SimulationResult r = Simulate(on.config);
+    nlohmann::json ranges = docs::SummaryJson(on, r)["ranges"];
+    ranges.erase("u_v");
+    out["ranges"][name] = ranges;
+    out["fell"][name] = r.fell;
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+      const double w = ranges[ch][1].get<double>() - ranges[ch][0].get<double>();
+      const double wl = logged[ch][1].get<double>() - logged[ch][0].get<double>();
+      out["width_error"][name][ch] = wl > 0.0 ? (w - wl) / wl : 0.0;
+    }
+  }
+  const auto gain = [&](const Rig& rig) {
+    const Eigen::Matrix<double, 1, 6> K =
+        DesignGain(rig, "el", paper::Q(), Eigen::MatrixXd::Constant(1, 1, paper::kR), true,
+                   sc.config.controller.period_s, rig.actuator.model);
+    return std::vector<double>(K.data(), K.data() + 6);
+  };
+  out["gain"] = {
+      {"fitted", gain(fitted)},
+      {"start", gain(start)},
+      {"design", fmt::format("LQR on the Euler-Lagrange linearisation with the drive folded in, "
+                             "the paper's Q and R, sampled at {} s (cpdip lqr --params FITTED "
+                             "--discrete --actuator {}); the drive's lag and dead time left out",
+                             sc.config.controller.period_s,
+                             fitted.actuator.model == ActuatorModel::kSpeed ? "speed" : "force")}};
+  return out;
+}
+
+std::string CalibrationText(const nlohmann::json& c) {
+  std::string t = fmt::format("the run's ranges, logged and simulated ({}, {} s):\n",
+                              c["scenario"].get<std::string>(), c["duration_s"].get<double>());
+  t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", "", "logged", "on the start rig",
+                   "on the fitted rig");
+  for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+    const auto cell = [&](const char* which) {
+      const auto& r = c["ranges"][which][ch];
+      std::string s = fmt::format("[{:.4g}, {:.4g}]", r[0].get<double>(), r[1].get<double>());
+      if (std::string(which) != "logged") {
+        s += fmt::format(" ({:+.1f}%)", 100.0 * c["width_error"][which][ch].get<double>());
+      }
+      return s;
+    };
+    t += fmt::format("  {:<8} {:>22} {:>30} {:>30}\n", ch, cell("logged"), cell("start"),
+                     cell("fitted"));
+  }
+  t += "  (in brackets: the range's width against the logged)\n";
+  const auto k = [](const nlohmann::json& v) {
+    std::string s;
+    for (const auto& e : v) s += fmt::format("{}{:.5g}", s.empty() ? "" : ", ", e.get<double>());
+    return "[" + s + "]";
+  };
+  t += fmt::format("gain on the fitted rig: K = {}\n  (on the start rig: {}; {})\n",
+                   k(c["gain"]["fitted"]), k(c["gain"]["start"]),
+                   c["gain"]["design"].get<std::string>());
+  return t;
 }
 
 }  // namespace cpdip::docs

@@ -24,6 +24,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/core/units.hpp"
 #include "cpdip/docs/format.hpp"
+#include "cpdip/docs/log_fit.hpp"
 #include "cpdip/docs/reach.hpp"
 #include "cpdip/docs/report.hpp"
 #include "cpdip/docs/reproduce.hpp"
@@ -390,6 +391,48 @@ nlohmann::json Identification(const Rig& rig, const fs::path& dir,
   return out;
 }
 
+// a calibration: each fitted period's reading as logged, as the fitted
+// rig and the start rig simulate it (each window from its own start), and
+// the residual (logged - fitted); a reading that came late is left out
+nlohmann::json CalibrationView(const ReportCalibration& c, const fs::path& dir,
+                               std::vector<std::string>& files) {
+  const RunRecord& run = *c.run;
+  const LogFitSeries& ser = c.fit->series;
+  if (ser.fitted.size() != ser.period.size() || ser.start.size() != ser.period.size()) {
+    throw NumericalError("report: the calibration's fit was made without its series");
+  }
+  const std::string name = "calibration.csv";
+  std::ofstream csv(dir / name);
+  csv << "t,window,x,th1,th2,x_fitted,th1_fitted,th2_fitted,x_start,th1_start,th2_start,"
+         "x_residual,th1_residual,th2_residual\n";
+  for (std::size_t i = 0; i < ser.period.size(); ++i) {
+    const std::size_t k = ser.period[i];
+    if (!run.Fresh(k)) continue;
+    const Eigen::Vector3d& y = run.measured[k];
+    const Eigen::Vector3d& f = ser.fitted[i];
+    const Eigen::Vector3d& st = ser.start[i];
+    const Eigen::Vector3d e = y - f;
+    csv << fmt::format(
+        "{:.6f},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
+        "{:.17g},{:.17g},{:.17g},{:.17g}\n",
+        run.t_s[k], ser.window[i], y[0], y[1], y[2], f[0], f[1], f[2], st[0], st[1], st[2], e[0],
+        e[1], e[2]);
+  }
+  if (!csv) throw InputError(fmt::format("{}: cannot write", (dir / name).string()));
+  csv.close();
+  files.push_back(name);
+  const std::vector<std::string> columns = {
+      "t",           "x",       "th1",       "th2",       "x_fitted",   "th1_fitted",
+      "th2_fitted",  "x_start", "th1_start", "th2_start", "x_residual", "th1_residual",
+      "th2_residual"};
+  nlohmann::json out = LogFitJson(*c.fit, run.source, c.skipped);
+  out["csv"] = name;
+  out["series"] =
+      PageSeries(dir / name, columns, std::vector<std::string>(columns.begin() + 1, columns.end()));
+  if (!c.ranges.is_null()) out["calibration"] = c.ranges;
+  return out;
+}
+
 nlohmann::json CircuitView(const Circuit& c) {
   nlohmann::json elements = nlohmann::json::array();
   for (const CircuitElement& e : c.elements) {
@@ -410,7 +453,8 @@ nlohmann::json CircuitView(const Circuit& c) {
 }  // namespace
 
 ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
-                         const std::string& version, const std::string& basin_grid_name) {
+                         const std::string& version, const std::string& basin_grid_name,
+                         const ReportCalibration* calibration) {
   if (basin_grid < 2 || basin_grid > 201) {
     throw InputError(
         fmt::format("{} {}: expected 2 to 201 points per axis", basin_grid_name, basin_grid));
@@ -449,6 +493,7 @@ ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int b
   data["estimators"] = EstimatorStudy(rig);
   data["robustness"] = RobustnessView(rig);
   data["identification"] = Identification(rig, dir, files);
+  if (calibration != nullptr) data["calibration"] = CalibrationView(*calibration, dir, files);
   data["decimation"] = {{"method", "minmax"},
                         {"buckets", kReportBuckets},
                         {"frame_stride", kFrameStride},

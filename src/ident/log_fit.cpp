@@ -147,17 +147,29 @@ T LagVoltageAt(const Shared& s, const T& lag, std::size_t k0) {
   return v;
 }
 
+// A window simulated from its start under the constants p: each(j, x)
+// sees the state at the window's j-th period (before its command acts)
+template <class T, class Each>
+void SimulateWindow(const Shared& s, const std::array<T, kConstants>& p, std::size_t k0,
+                    std::size_t length, const T* start, Each&& each) {
+  const ident::Model<T> m = ident::MakeModel(p, s.form, s.ts, s.substeps);
+  T v = LagVoltageAt(s, p[ident::kLag], k0);
+  Eigen::Matrix<T, 6, 1> x;
+  for (int i = 0; i < 6; ++i) x[i] = start[i];
+  for (std::size_t j = 0; j < length; ++j) {
+    each(j, x);
+    // (without a lag the period sets v to the command)
+    if (j + 1 < length) ident::Period(m, x, v, s.u[k0 + j]);
+  }
+}
+
 // A window's residuals from its start under the constants p: each
 // position read against the one simulated, over the channel's noise
 template <class T>
 void WindowResiduals(const Shared& s, const std::array<T, kConstants>& p, std::size_t k0,
                      std::size_t length, const T* start, T* r) {
-  const ident::Model<T> m = ident::MakeModel(p, s.form, s.ts, s.substeps);
-  T v = LagVoltageAt(s, p[ident::kLag], k0);
-  Eigen::Matrix<T, 6, 1> x;
-  for (int i = 0; i < 6; ++i) x[i] = start[i];
   const std::vector<Eigen::Vector3d>& y = *s.y;
-  for (std::size_t j = 0; j < length; ++j) {
+  SimulateWindow(s, p, k0, length, start, [&](std::size_t j, const Eigen::Matrix<T, 6, 1>& x) {
     const std::size_t k = k0 + j;
     // (a stale reading, one the controller predicted, is a missing one)
     const bool fresh = s.run->Fresh(k);
@@ -165,9 +177,7 @@ void WindowResiduals(const Shared& s, const std::array<T, kConstants>& p, std::s
       r[3 * j + static_cast<std::size_t>(c)] =
           fresh ? T((x[c] - s.offset[c] - y[k][c]) * s.weight[c]) : T(0.0);
     }
-    // (without a lag the period sets v to the command)
-    if (j + 1 < length) ident::Period(m, x, v, s.u[k]);
-  }
+  });
 }
 
 // The model's constants: the rig's, the fitted keys' from theta
@@ -379,6 +389,23 @@ std::array<double, 6> Propagate(const Shared& s, const std::vector<double>& thet
   }
   std::array<double, 6> out{};
   for (int i = 0; i < 6; ++i) out[static_cast<std::size_t>(i)] = x[i];
+  return out;
+}
+
+// Each window's readings as the model predicts them from its start under
+// the keys theta, window after window (LogFitSeries)
+std::vector<Eigen::Vector3d> Predicted(const Shared& s, const std::vector<double>& theta,
+                                       const std::vector<std::size_t>& starts, std::size_t length,
+                                       const WindowStates& states) {
+  const std::array<double, kConstants> p = WithKeys(s, theta.data());
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(starts.size() * length);
+  for (std::size_t w = 0; w < starts.size(); ++w) {
+    SimulateWindow(s, p, starts[w], length, states[w].data(),
+                   [&](std::size_t, const Eigen::Matrix<double, 6, 1>& x) {
+                     out.push_back(x.head<3>() - s.offset);  // (the floor's reading)
+                   });
+  }
   return out;
 }
 
@@ -721,6 +748,15 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
   const int first_iterations = r.iterations;
   r = SolveBounded(s, starts, length, r.states, r.theta, lower, held, o.max_iterations, o.threads,
                    true);
+  if (o.series) {
+    fit.series.fitted = Predicted(s, r.theta, starts, length, r.states);
+    for (std::size_t w = 0; w < starts.size(); ++w) {
+      for (std::size_t j = 0; j < length; ++j) {
+        fit.series.period.push_back(starts[w] + j);
+        fit.series.window.push_back(static_cast<int>(w));
+      }
+    }
+  }
   Eigen::Vector3d rms = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& e : r.residuals) rms += e.cwiseAbs2();
   rms = (rms / static_cast<double>(readings(r))).cwiseSqrt();
@@ -795,6 +831,18 @@ LogFit FitLog(const Rig& start, const RunRecord& run, const LogFitOptions& o) {
       lo = std::min(lo, q.theta[static_cast<std::size_t>(k)] - h);
       hi = std::max(hi, q.theta[static_cast<std::size_t>(k)] + h);
     }
+  }
+
+  if (o.series) {
+    // the start rig at its best over the same windows: its keys, its dead
+    // time, each window's start fitted alone under them
+    shift(d0);
+    std::vector<double> base;
+    for (int k = 0; k < s.n; ++k)
+      base.push_back(s.base[static_cast<std::size_t>(s.index[static_cast<std::size_t>(k)])]);
+    WindowStates from = logged(starts);
+    FitStarts(s, base, starts, length, from, std::vector<bool>(starts.size(), true), o.threads);
+    fit.series.start = Predicted(s, base, starts, length, from);
   }
 
   fit.rig = start;

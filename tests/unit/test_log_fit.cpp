@@ -72,7 +72,7 @@ TEST(LogFit, TheFitsModelIsTheEulerLagrangeModel) {
 // drive, a 4 ms lag, a 2 ms dead time, 0.3 N of Coulomb friction on the
 // rail), its controller the built-in rig's (eq 31's gain), a chirp over
 // 0.2 to 2 Hz added; the run as the controller logged it.
-RunRecord TrueRun(double noise_scale, std::uint64_t seed, double seconds) {
+RunRecord TrueRun(double noise_scale, std::uint64_t seed, double seconds, double coulomb_n = 0.3) {
   SimulationConfig c = Preset(noise_scale > 0.0 ? "fig7" : "fig6");
   c.noise_variance *= noise_scale;
   c.seed = seed;
@@ -83,7 +83,7 @@ RunRecord TrueRun(double noise_scale, std::uint64_t seed, double seconds) {
   c.rig.actuator.newton_per_volt = 0.8;
   c.rig.actuator.lag_s = 0.004;
   c.rig.actuator.delay_s = 0.002;
-  c.rig.cart.coulomb_friction_n = 0.3;
+  c.rig.cart.coulomb_friction_n = coulomb_n;
   ExcitationSpec e;
   e.kind = ExcitationKind::kChirp;
   e.amplitude_v = 3.0;
@@ -289,6 +289,61 @@ TEST(LogFit, BadRequestsNameWhatIsWrong) {
                   "actuator.newton_per_volt, cart.friction not identifiable from this run"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// The report's series (LogFitOptions::series): each window's readings as
+// the fitted rig simulates them. On a run whose rig the fit's model holds
+// exactly (the drive's gain, lag and dead time off the start, no Coulomb
+// friction: the fit's smoothed friction is then none), the residual is
+// the encoders' rounding alone: a reading floors the position to its
+// count and the model reads half a count below, so the residual is
+// uniform over a count, its RMS q / sqrt(12) (closed form; within 5%: the
+// spread of 6 000 readings' mean square is 1.3%, and the fit's 6 starts a
+// window absorb a little of it), and no residual reaches a whole count
+// (half a count of rounding, and the fitted starts' error well under
+// half). Its RMS is also the fit's own residual RMS (Ceres' residuals at
+// the optimum, a second computation of the same numbers, to rounding). The
+// start rig (1 N/V, no lag, no dead time) over the same windows, each
+// start fitted under it, misses by more than three times as much.
+TEST(LogFit, TheSeriesResidualIsTheEncodersRoundingOnAnExactModel) {
+  const RunRecord run = TrueRun(0.0, 1, 6.0, 0.0);
+  LogFitOptions o;
+  o.keys = {"actuator.newton_per_volt", "actuator.lag_s", "actuator.delay_s"};
+  o.max_delay_periods = 4;
+  o.series = true;
+  const Rig start = DefaultRig();
+  const LogFit f = FitLog(start, run, o);
+  const LogFitSeries& s = f.series;
+  ASSERT_EQ(s.period.size(), f.periods);  // (every reading of a simulation is new)
+  ASSERT_EQ(s.fitted.size(), s.period.size());
+  ASSERT_EQ(s.start.size(), s.period.size());
+  ASSERT_EQ(s.window.size(), s.period.size());
+  EXPECT_EQ(s.window.back() + 1, f.windows);
+  Eigen::Vector3d ms = Eigen::Vector3d::Zero(), ms_start = Eigen::Vector3d::Zero();
+  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < s.period.size(); ++i) {
+    const Eigen::Vector3d e = run.measured[s.period[i]] - s.fitted[i];
+    ms += e.cwiseAbs2();
+    worst = worst.cwiseMax(e.cwiseAbs());
+    ms_start += (run.measured[s.period[i]] - s.start[i]).cwiseAbs2();
+  }
+  const double n = static_cast<double>(s.period.size());
+  const Eigen::Vector3d rms = (ms / n).cwiseSqrt(), rms_start = (ms_start / n).cwiseSqrt();
+  for (int c = 0; c < 3; ++c) {
+    const double q =
+        c == 0 ? start.encoders.cart_travel_per_rev_m /
+                     (static_cast<double>(start.encoders.cart_counts_per_rev) * 4.0)
+               : 2.0 * std::acos(-1.0) /
+                     (4.0 * static_cast<double>(c == 1 ? start.encoders.link1_counts_per_rev
+                                                       : start.encoders.link2_counts_per_rev));
+    ASSERT_TRUE(start.encoders.quadrature);
+    EXPECT_NEAR(rms[c], q / std::sqrt(12.0), 0.05 * q / std::sqrt(12.0))
+        << "channel " << c << ", a count " << q;
+    EXPECT_LT(worst[c], q) << "channel " << c << ", a count " << q;
+    EXPECT_NEAR(rms[c], f.residual_rms[c], 1e-9 * q) << "channel " << c;
+    // (the start rig's misses are the drive's 20% in gain and 6 ms in timing)
+    EXPECT_GT(rms_start[c], 3.0 * rms[c]) << "channel " << c;
   }
 }
 

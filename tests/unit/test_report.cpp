@@ -233,6 +233,18 @@ TEST(ReportCommand, RefusesBadOptions) {
   const testing::Result out = RunCli("report --out " + file.string());
   EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.err.find("cannot create the folder"), std::string::npos) << out.err;
+  // a calibration's options: the run's file is what is checked first
+  for (const auto& [args, want] : std::vector<std::pair<std::string, std::string>>{
+           {"--fit actuator.newton_per_volt", "give the logged run too"},
+           {"--calibration /nonexistent.log --fit actuator.newton_per_volt", "/nonexistent.log"},
+           {"--calibration a.log --calibration-csv b.csv --fit actuator.newton_per_volt",
+            "give --calibration or --calibration-csv, not both"},
+           {"--calibration-csv " + file.string(), "--fit KEY,...: expected the rig keys"}}) {
+    const testing::Result r = RunCli("report --out /tmp/cpdip_never " + args);
+    EXPECT_EQ(r.code, 2) << args;
+    EXPECT_NE(r.err.find(want), std::string::npos) << args << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists("/tmp/cpdip_never"));
 }
 
 TEST(PlotCommand, SaysWhichToolIsMissing) {

@@ -18,8 +18,23 @@ import { setup, launchChromium } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('report-test');
 
-// 1. the report, as a user writes it
-const run = spawnSync(cli, ['report', '--out', out, '--json'], { encoding: 'utf8', timeout: 300000 });
+// 1. the report, as a user writes it, with a calibration's section: a run
+// simulated on a rig whose drive is 0.8 N/V with a 2 ms dead time (the
+// built-in rig's controller, a chirp added), its gain and dead time fitted
+// back from the built-in rig
+const scenario = path.join(out, 'excite.toml'), trueRig = path.join(out, 'true.toml');
+fs.mkdirSync(out, { recursive: true });
+fs.writeFileSync(scenario, 'preset = "fig6"\nduration = 4.0\n[estimator]\nkind = "kalman"\n' +
+  '[excitation]\nkind = "chirp"\namplitude_v = 3.0\nband_hz = [0.5, 2.0]\nstart_s = 0.5\nduration_s = 3.5\n');
+{
+  const params = spawnSync(cli, ['params'], { encoding: 'utf8' });
+  assert.equal(params.status, 0, params.stderr);
+  fs.writeFileSync(trueRig, params.stdout.replace('newton_per_volt = 1.0', 'newton_per_volt = 0.8').replace('delay_s = 0.0', 'delay_s = 0.002'));
+  const sim = spawnSync(cli, ['simulate', scenario, '--params', trueRig, '--out', path.join(out, 'excited')], { encoding: 'utf8', timeout: 120000 });
+  assert.equal(sim.status, 0, `cpdip simulate failed: ${sim.stderr}`);
+}
+const run = spawnSync(cli, ['report', '--out', out, '--json', '--calibration-csv', path.join(out, 'excited', 'trajectory.csv'),
+  '--fit', 'actuator.newton_per_volt,actuator.delay_s', '--max-delay', '4', '--scenario', scenario], { encoding: 'utf8', timeout: 300000 });
 assert.equal(run.status, 0, `cpdip report failed: ${run.stderr}`);
 const summary = JSON.parse(run.stdout);
 const page = path.join(out, 'report.html');
@@ -60,8 +75,29 @@ const titles = await tab.$$eval('section h2', (hs) => hs.map((h) => h.textConten
 for (const f of ['Fig. 2', 'Fig. 3', 'Fig. 6', 'Fig. 7', 'Fig. 8', 'Fig. 7 (literal)']) {
   check(titles.some((t) => t.startsWith(f)), `a section titled "${f}..."`);
 }
-for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'estimators', 'robustness', 'identification', 'animation']) {
+for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7', 'fig7-literal', 'fig8', 'swingup', 'basin', 'estimators', 'robustness', 'identification', 'calibration', 'animation']) {
   check(state.sections.includes(want), `section ${want} present`);
+}
+// the calibration's section: its table is the fit's (the command's JSON),
+// its ranges' table the scenario's, its charts checked with the rest below
+{
+  const rows = await tab.$$eval('#calibration-keys tbody tr', (trs) => trs.map((tr) => [...tr.children].map((td) => td.textContent)));
+  const fitted = summary.calibration.fitted;
+  check(rows.length === Object.keys(fitted).length, `the calibration's table has a row per fitted key (${rows.length})`);
+  for (const [key, f] of Object.entries(fitted)) {
+    const row = rows.find((r) => r[0] === key);
+    check(row && Math.abs(parseFloat(row[2]) - f.value) <= 1e-5 * Math.abs(f.value) && row[3].includes(' .. '),
+      `calibration ${key}: the page's ${row ? row[2] : '(no row)'} is the fit's ${f.value}`);
+  }
+  // (the truth the run was made on: the fit's own tests hold it closer)
+  check(Math.abs(fitted['actuator.newton_per_volt'].value - 0.8) < 0.03 * 0.8 && fitted['actuator.delay_s'].value === 0.002,
+    `the drive fitted back: ${fitted['actuator.newton_per_volt'].value} N/V, ${fitted['actuator.delay_s'].value} s`);
+  const ranges = await tab.$$eval('#calibration-ranges tbody tr', (trs) => trs.map((tr) => tr.children[0].textContent));
+  check(ranges.join(',') === 'x_mm,th1_deg,th2_deg', `the calibration's ranges table: ${ranges.join(', ')}`);
+  const ids = await tab.evaluate(() => Object.keys(window.cpdipReport.figures));
+  for (const ch of ['x', 'th1', 'th2']) {
+    for (const id of [`calibration-${ch}`, `calibration-residual-${ch}`]) check(ids.includes(id), `figure ${id} drawn`);
+  }
 }
 // the robustness section's fig6 column: the scores and strips of `cpdip
 // robustness --preset fig6`, run here on its own

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cpdip/ident/log_fit.hpp"
+#include "cpdip/io/scenario_file.hpp"
 
 namespace cpdip::docs {
 
@@ -20,5 +21,18 @@ std::string LogFitText(const LogFit& fit, const std::string& source, std::size_t
 
 /// The assumption line of a fitted rig file: from which run, which keys, how.
 std::string LogFitAssumption(const LogFit& fit, const std::string& source);
+
+/// The loop closed again (`identify --scenario`): the run's ranges as
+/// logged, and as the run's scenario `sc` (resolved for the run's
+/// duration; `scenario_file` names it) simulated on the start rig and on
+/// the fitted one predicts them (the run's controller, the plant replaced),
+/// each channel's range's width against the logged; and the gain designed
+/// on the fitted rig as `cpdip lqr --params FITTED --discrete` designs it.
+/// {"scenario", "duration_s", "ranges": {"logged", "start", "fitted"}:
+///  {"x_mm", "th1_deg", "th2_deg"}, "width_error": {"start", "fitted"},
+///  "fell": {"start", "fitted"}, "gain": {"fitted", "start", "design"}}
+nlohmann::json CalibrationJson(const Scenario& sc, const std::string& scenario_file,
+                               const RunRecord& run, const Rig& start, const Rig& fitted);
+std::string CalibrationText(const nlohmann::json& calibration);
 
 }  // namespace cpdip::docs

@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 #include <vector>
+#include "cpdip/ident/log_fit.hpp"
 #include "cpdip/model/rig.hpp"
 
 namespace cpdip::docs {
@@ -41,13 +42,26 @@ struct ReportAnswer {
   double seconds = 0.0;
   nlohmann::json decimation;
 };
+/// A calibration for the report (`cpdip report --calibration RUN.log`): a
+/// logged run, the fit of rig keys to it (made with LogFitOptions::series)
+/// and, when the run's scenario was given, docs::CalibrationJson's ranges.
+struct ReportCalibration {
+  const RunRecord* run = nullptr;
+  const LogFit* fit = nullptr;
+  std::size_t skipped = 0;          ///< periods outside the loop's run (LoadedRun)
+  nlohmann::json ranges = nullptr;  ///< CalibrationJson, or null
+};
+
 /// `cpdip report`: DIR/report.html (the pipeline of ReproduceDocument as
 /// figures, self-contained) and the CSV of every figure in `dir` (created);
-/// `version` names the build on the page. InputError (naming
+/// `version` names the build on the page; `calibration` (optional) adds its
+/// section (DIR/calibration.csv: each fitted period's reading as logged, on
+/// the fitted and on the start rig, and the residual). InputError (naming
 /// `basin_grid_name`) for a basin grid outside 2..201 or a folder that cannot be written.
 ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
                          const std::string& version,
-                         const std::string& basin_grid_name = "--basin-grid");
+                         const std::string& basin_grid_name = "--basin-grid",
+                         const ReportCalibration* calibration = nullptr);
 
 /// The page: the template with the assets and `data` inlined.
 std::string ReportHtml(const nlohmann::json& data);

@@ -61,6 +61,8 @@ struct LogFitOptions {
   int max_iterations = 50;        ///< Levenberg-Marquardt's
   int substeps = 1;               ///< RK4 steps per period in the fit's model
   int threads = 2;
+  /// also simulate each window on the fitted and on the start rig (LogFit::series)
+  bool series = false;
 };
 
 struct FittedKey {
@@ -81,6 +83,20 @@ struct FittedKey {
   bool at_bound = false;
 };
 
+/// Each fitted period's reading as the model predicts it: each window
+/// simulated from its own start under the logged commands, as the fit's
+/// residuals are (a window's first period is its start's).
+struct LogFitSeries {
+  std::vector<std::size_t> period;  ///< the run's period (RunRecord's index)
+  std::vector<int> window;          ///< which window (0 ..)
+  /// the reading on the fitted rig, from the window's fitted start (m, rad, rad);
+  /// the logged reading less it is the fit's residual
+  std::vector<Eigen::Vector3d> fitted;
+  /// on the start rig, each window's start fitted alone under it (the
+  /// start rig at its best over the same windows)
+  std::vector<Eigen::Vector3d> start;
+};
+
 struct LogFit {
   std::vector<FittedKey> fitted;  ///< in the order asked
   Rig rig;                        ///< the start rig with the fitted values
@@ -99,7 +115,8 @@ struct LogFit {
   int windows = 0;
   int iterations = 0;
   bool converged = false;
-  std::string method;  ///< a sentence
+  std::string method;   ///< a sentence
+  LogFitSeries series;  ///< when LogFitOptions::series; else empty
 };
 
 /// Fits `options.keys` of `start` to `run`. InputError for a key that is not
