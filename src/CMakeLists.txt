@@ -189,7 +189,7 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
   add_library(cpdip_docs STATIC ${CPDIP_ASSETS_CPP} docs/format.cpp docs/simulation.cpp docs/design.cpp
               docs/circuit.cpp docs/identification.cpp docs/reach.cpp docs/run.cpp docs/study.cpp docs/estimator_study.cpp
               docs/reproduce.cpp docs/report.cpp docs/codegen.cpp
-              docs/kalman.cpp docs/excite.cpp docs/log_fit.cpp docs/run_record.cpp)
+              docs/kalman.cpp docs/excite.cpp docs/log_fit.cpp docs/run_record.cpp docs/range_study.cpp)
   set_target_properties(cpdip_docs PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # JSON and text around the library's calls, none of it a hot path: -O1 in
   # Release, as the program's own code (apps/cpdip/CMakeLists.txt), for the
@@ -197,7 +197,8 @@ uplot_js=${CPDIP_UPLOT_JS}|uplot_css=${CPDIP_UPLOT_CSS}")
   if(CMAKE_BUILD_TYPE STREQUAL "Release")
     target_compile_options(cpdip_docs PRIVATE -O1)
   endif()
+  # (NLopt: the range study's Subplex, as the swing fit's Nelder-Mead)
   target_link_libraries(cpdip_docs
     PUBLIC cpdip nlohmann_json::nlohmann_json
-    PRIVATE fmt::fmt cpdip_warnings)
+    PRIVATE fmt::fmt ${CPDIP_NLOPT_TARGET} cpdip_warnings)
 endif()

@@ -745,6 +745,81 @@ TEST(Cli, TheDriveStudysVerdictsAreWhatSimulateSaysOfThatDrive) {
   }
 }
 
+// cpdip study ranges: on the widths of a known drive's own Figs 6 and 7
+// (the built-in rig with a 4 ms lag and 0.3 N of Coulomb friction on the
+// rail, simulated by `cpdip simulate`), the fit from the built-in rig comes
+// within 9% RMS of them (a cost of 0.05 over the six squared log-ratios: the
+// search is local, the cost has many valleys, and the known drive's cost is
+// 0, so this is the search's reach, not the widths' rounding); the best
+// drive's widths are what `cpdip simulate` says of that drive on a rig file;
+// the offset's command is -K1 x at Fig 6's printed centre (closed form);
+// bad options exit 2 naming them.
+TEST(Cli, TheRangeStudyReachesTheWidthsOfAKnownDrive) {
+  std::string rig = RunCli("params --plain").out;
+  const auto set = [&](std::string& text, const std::string& key, const std::string& value) {
+    const std::size_t at = text.find("\n" + key + " = ");
+    ASSERT_NE(at, std::string::npos) << key;
+    const std::size_t end = text.find('\n', at + 1);
+    text.replace(at, end - at, "\n" + key + " = " + value);
+  };
+  std::string truth = rig;
+  set(truth, "lag_s", "0.004");
+  set(truth, "coulomb_friction", "0.3");
+  const auto truth_path = WriteTemp("cpdip_ranges_truth.toml", truth);
+  const auto widths = [&](const std::string& preset, const std::string& params) {
+    const Result sim = RunCli("simulate --preset " + preset + " --json --params " + params);
+    EXPECT_EQ(sim.code, 0) << sim.err;
+    const auto r = nlohmann::json::parse(sim.out)["ranges"];
+    std::vector<double> w;
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"})
+      w.push_back(r[ch][1].get<double>() - r[ch][0].get<double>());
+    return w;
+  };
+  const std::vector<double> w6 = widths("fig6", truth_path.string());
+  const std::vector<double> w7 = widths("fig7", truth_path.string());
+  const Result r = RunCli(
+      fmt::format("study ranges --modes force --max-delay 0 --figures 6,7 --evaluations 200 --json "
+                  "--widths {:.17g},{:.17g},{:.17g} --fig7-widths {:.17g},{:.17g},{:.17g}",
+                  w6[0], w6[1], w6[2], w7[0], w7[1], w7[2]));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["fits"].size(), 4U);  // four starts at one dead time
+  const auto& best = j["best"]["force"];
+  EXPECT_LE(best["cost"].get<double>(), 0.05) << best.dump(1);
+  for (const char* k : {"mode", "delay_s", "keys", "cost", "terms", "widths", "ranges", "fell"}) {
+    EXPECT_TRUE(best.contains(k)) << k;
+  }
+  // the best drive through simulate on a rig file
+  std::string fitted = rig;
+  const auto& keys = best["keys"];
+  set(fitted, "newton_per_volt",
+      fmt::format("{:.17g}", keys["actuator.newton_per_volt"].get<double>()));
+  set(fitted, "lag_s", fmt::format("{:.17g}", keys["actuator.lag_s"].get<double>()));
+  set(fitted, "coulomb_friction",
+      fmt::format("{:.17g}", keys["cart.coulomb_friction"].get<double>()));
+  set(fitted, "friction", fmt::format("{:.17g}", keys["cart.friction"].get<double>()));
+  const auto fitted_path = WriteTemp("cpdip_ranges_fitted.toml", fitted);
+  const std::vector<double> again = widths("fig6", fitted_path.string());
+  for (int c = 0; c < 3; ++c) {
+    // (the JSON's and simulate's to their printed digits)
+    EXPECT_NEAR(again[c], best["widths"]["fig6"][c].get<double>(), 1e-9 * (1.0 + again[c])) << c;
+  }
+  // -K1 x at -71.5 mm, K1 = 31.6228 (eq 31)
+  EXPECT_NEAR(j["offset"]["steady_command_v"].get<double>(), 31.6228 * 0.0715, 1e-4);
+  for (const auto& [args, want] : std::vector<std::pair<std::string, std::string>>{
+           {"--modes fast", "\"fast\" is not a drive mode"},
+           {"--widths 1,2", "--widths"},
+           {"--widths 1,0,2", "three widths above 0"},
+           {"--figures 3,6", "6 and 7 are the fit's"},
+           {"--figures 6,7,9", "9 is not one of"},
+           {"--max-delay -1", "--max-delay -1"},
+           {"--evaluations 0", "--evaluations 0"}}) {
+    const Result bad = RunCli("study ranges " + args);
+    EXPECT_EQ(bad.code, 2) << args;
+    EXPECT_NE(bad.err.find(want), std::string::npos) << args << ": " << bad.err;
+  }
+}
+
 }  // namespace
 }  // namespace cpdip
 

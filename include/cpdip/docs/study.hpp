@@ -4,7 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "cpdip/model/rig.hpp"
 
@@ -35,5 +38,41 @@ namespace cpdip::docs {
 nlohmann::json EstimatorStudy(const Rig& rig);
 /// The study as a table for humans (and the report).
 std::string EstimatorStudyText(const nlohmann::json& study);
+
+}  // namespace cpdip::docs
+
+namespace cpdip::docs {
+
+/// `cpdip study ranges` (docs/paper.md): the drive and the rail fitted to
+/// the paper's printed ranges. Eq 31's gain as run on the rig, the plant's
+/// drive and rail varied: force mode (N/V, lag, rail Coulomb and viscous
+/// friction) and speed mode (m/s per V, the velocity loop's bandwidth, lag,
+/// Coulomb friction), the dead time scanned over whole periods; each fit by
+/// NLopt's Subplex (derivative-free: a range is a peak, piecewise smooth in
+/// the keys) within stated bounds, the cost the squared log-ratios of the
+/// simulated ranges' widths to the printed ones (Fig 6, and Fig 7 whose
+/// ranges the paper calls close to Fig 6's), with Fig 8 at least as wide as
+/// Fig 6 and Fig 3's first movement as printed and its links caught as
+/// penalties.
+struct RangeStudyOptions {
+  std::vector<ActuatorModel> modes = {ActuatorModel::kForce, ActuatorModel::kSpeed};
+  int max_delay_periods = 4;  ///< the scan: 0 .. this
+  int evaluations = 300;      ///< per fit (a delay, a mode, a start)
+  /// the widths to fit (x mm, th1 deg, th2 deg); absent: Fig 6's printed
+  std::optional<std::array<double, 3>> widths;
+  /// Fig 7's; absent: the same as Fig 6's (the paper: "close")
+  std::optional<std::array<double, 3>> fig7_widths;
+  bool with_fig3 = true;  ///< Fig 3's penalties (a test of the fit alone leaves them out)
+  bool with_fig8 = true;
+};
+/// {"printed": {"x_mm", "th1_deg", "th2_deg"}, "widths", "fig7_widths", "fits": [{"mode",
+/// "delay_s", "keys": {KEY: value}, "cost", "terms", "widths": {"fig6",
+/// "fig7", "fig8"}, "ranges": {...}, "fig3": {"first_movement",
+/// "as_printed", "caught"}, "fell", "evaluations"}], "best": {MODE: fit},
+/// "near_best": {MODE: {"fits", KEY: {"range": [lo, hi], "bounds", "unit"}}}
+/// (over the fits within 0.25 of the mode's best cost), "offset": {"x_centre_mm",
+/// "steady_command_v", "note"}, "method"}
+nlohmann::json RangeStudy(const Rig& rig, const RangeStudyOptions& options = {});
+std::string RangeStudyText(const nlohmann::json& study);
 
 }  // namespace cpdip::docs
