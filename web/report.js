@@ -635,6 +635,11 @@
       t.id = 'calibration-ranges';
       s.append(t);
       s.append(el('p', { class: 'note', text: `In brackets: the range's width against the logged. The gain on the fitted rig: K = [${cal.gain.fitted.map((v) => num(v, 5)).join(', ')}] (on the start rig: [${cal.gain.start.map((v) => num(v, 5)).join(', ')}]); ${cal.gain.design}.` }));
+      const loops = cal.gain.on_the_fitted_rig;
+      if (loops) {
+        const say = (w) => `${loops[w].stable ? 'stable' : 'UNSTABLE'} (largest |z| ${num(loops[w].spectral_radius, 6)}, phase margin ${loops[w].phase_margin_deg === null ? 'none' : num(loops[w].phase_margin_deg, 3) + ' deg'})`;
+        s.append(el('p', { class: 'note', id: 'calibration-loops', text: `In the sampled loop on the fitted rig, its drive's lag and dead time inside: the new gain ${say('fitted')}, the run's ${say('start')}.` }));
+      }
     }
     s.append(el('p', { class: 'note', text: `Method: ${c.method}.` }));
   }

@@ -74,6 +74,18 @@ void RunLqr(const LqrOptions& o, const CLI::App& app) {
   if (o.discrete && (!(o.ts > 0.0) || !std::isfinite(o.ts))) {
     throw InputError(fmt::format("--ts {}: expected a finite sample period > 0 s", o.ts));
   }
+  if (o.discrete) {
+    // the rig's drive dynamics, analysed in the sampled loop (the design leaves them out)
+    rq.lag_s = rig.actuator.lag_s;
+    const double periods = rig.actuator.delay_s / o.ts;
+    rq.delay_periods = static_cast<int>(std::llround(periods));
+    if (std::abs(periods - rq.delay_periods) > 1e-9 * std::max(1.0, periods)) {
+      throw InputError(fmt::format(
+          "actuator.delay_s = {} s is not a whole number of --ts {} s periods: the sampled loop "
+          "holds a dead time of whole periods",
+          rig.actuator.delay_s, o.ts));
+    }
+  }
   if (!o.gain.empty()) {
     const std::vector<double> k = ParseNumberList("--gain", o.gain, 6);
     // the given K acts on the mechanical state; in the model's coordinates it is K S

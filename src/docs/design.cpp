@@ -67,6 +67,17 @@ nlohmann::json DesignJson(const DesignReport& r) {
                           {"pbh_min", c.pbh_min},
                           {"singular_values", VectorJson(c.singular_values)}};
   j["cost_to_go"] = {{"x0", VectorJson(r.x0)}, {"value", Optional(r.cost_to_go)}};
+  if (r.drive_dynamics) {
+    const DriveDynamicsLoop& d = *r.drive_dynamics;
+    j["drive_dynamics"] = {{"lag_s", d.lag_s},
+                           {"delay_periods", d.delay_periods},
+                           {"delay_s", d.delay_periods * r.period_s.value_or(0.0)},
+                           {"states", d.A.rows()},
+                           {"closed_loop_eigenvalues", PolesJson(d.closed_loop_poles)},
+                           {"spectral_radius", d.spectral_radius},
+                           {"stable", d.spectral_radius < 1.0},
+                           {"margins", MarginsJson(d.margins)}};
+  }
   return j;
 }
 
@@ -112,6 +123,19 @@ std::string DesignText(const DesignReport& r) {
                      opt(Finite(c.condition), "", "inf"), c.pbh_min);
   out += fmt::format("  cost-to-go x0' P x0 from x0 = [{}]: {}\n", list(r.x0),
                      opt(r.cost_to_go, "", "infinite (unstable)"));
+  if (r.drive_dynamics) {
+    const DriveDynamicsLoop& d = *r.drive_dynamics;
+    const Margins& dm = d.margins;
+    out += fmt::format(
+        "  with the rig's drive ({} ms lag, {} period{} dead time; {} states): closed loop {}, "
+        "largest |z| {:.6g}\n",
+        1e3 * d.lag_s, d.delay_periods, d.delay_periods == 1 ? "" : "s", d.A.rows(),
+        d.spectral_radius < 1.0 ? "stable" : "UNSTABLE", d.spectral_radius);
+    out += fmt::format("    gain margin: upper {}, lower {}; phase margin: {} at {}\n",
+                       opt(Db(dm.gain_upper), " dB", "unbounded"),
+                       opt(Db(dm.gain_lower), " dB", "none"), opt(dm.phase_deg, " deg", "none"),
+                       opt(dm.gain_crossover_rad_s, " rad/s", "-"));
+  }
   return out;
 }
 

@@ -146,9 +146,29 @@ nlohmann::json CalibrationJson(const Scenario& sc, const std::string& scenario_f
       {"start", gain(start)},
       {"design", fmt::format("LQR on the Euler-Lagrange linearisation with the drive folded in, "
                              "the paper's Q and R, sampled at {} s (cpdip lqr --params FITTED "
-                             "--discrete --actuator {}); the drive's lag and dead time left out",
+                             "--discrete --actuator {}); the drive's lag and dead time left out "
+                             "of the design, in the loop on the fitted rig",
                              sc.config.controller.period_s,
                              fitted.actuator.model == ActuatorModel::kSpeed ? "speed" : "force")}};
+  // each gain in the sampled loop on the fitted rig with its drive's lag and
+  // dead time (what `cpdip lqr --params FITTED --discrete --gain K` says)
+  const double ts = sc.config.controller.period_s;
+  const DesignModel m =
+      WithDrive(MakeDesignModel(fitted, "el"), fitted.actuator, fitted.actuator.model);
+  const int delay = static_cast<int>(std::llround(fitted.actuator.delay_s / ts));
+  for (const char* which : {"fitted", "start"}) {
+    const std::vector<double> k = out["gain"][which].get<std::vector<double>>();
+    const DriveDynamicsLoop d =
+        SampledLoopWithDrive(m.A, m.B, Eigen::Map<const Eigen::MatrixXd>(k.data(), 1, 6),
+                             fitted.actuator.lag_s, delay, ts);
+    nlohmann::json loop = {{"stable", d.spectral_radius < 1.0},
+                           {"spectral_radius", d.spectral_radius}};
+    loop["phase_margin_deg"] =
+        d.margins.phase_deg ? nlohmann::json(*d.margins.phase_deg) : nlohmann::json(nullptr);
+    loop["gain_margin_upper"] =
+        d.margins.gain_upper ? nlohmann::json(*d.margins.gain_upper) : nlohmann::json(nullptr);
+    out["gain"]["on_the_fitted_rig"][which] = loop;
+  }
   return out;
 }
 
@@ -178,6 +198,16 @@ std::string CalibrationText(const nlohmann::json& c) {
   t += fmt::format("gain on the fitted rig: K = {}\n  (on the start rig: {}; {})\n",
                    k(c["gain"]["fitted"]), k(c["gain"]["start"]),
                    c["gain"]["design"].get<std::string>());
+  for (const char* which : {"fitted", "start"}) {
+    const auto& l = c["gain"]["on_the_fitted_rig"][which];
+    t += fmt::format(
+        "  the {} rig's gain in the loop on the fitted rig, its drive's lag and dead "
+        "time in it: {} (largest |z| {:.6g}), phase margin {}\n",
+        which, l["stable"].get<bool>() ? "stable" : "UNSTABLE", l["spectral_radius"].get<double>(),
+        l["phase_margin_deg"].is_null()
+            ? std::string("none")
+            : fmt::format("{:.1f} deg", l["phase_margin_deg"].get<double>()));
+  }
   return t;
 }
 

@@ -292,6 +292,24 @@ TEST(CliLqr, BrysonDiscreteAndModels) {
   EXPECT_LT(pc["K"][0].get<double>(), 0.0);  // erratum 9: eq 23's input enters as -E
   const auto ec = nlohmann::json::parse(RunCli("lqr --json --model exact-circuit").out);
   EXPECT_EQ(ec["K_mechanical"].size(), 6u);
+  // a rig without a lag or dead time: no loop with them; a rig with a 2 ms
+  // dead time at --ts 0.004 is refused (half a period), at 0.001 analysed
+  EXPECT_FALSE(d.contains("drive_dynamics"));
+  std::string rig = RunCli("params --plain").out;
+  const std::size_t at = rig.find("delay_s = 0.0");
+  ASSERT_NE(at, std::string::npos);
+  rig.replace(at, 13, "delay_s = 0.002");
+  const auto path = WriteTemp("cpdip_lqr_delay.toml", rig);
+  const Result half = RunCli("lqr --discrete --ts 0.004 --params " + path.string());
+  EXPECT_EQ(half.code, 2);
+  EXPECT_NE(half.err.find("actuator.delay_s = 0.002 s is not a whole number of --ts 0.004"),
+            std::string::npos)
+      << half.err;
+  const auto dd =
+      nlohmann::json::parse(RunCli("lqr --json --discrete --params " + path.string()).out);
+  EXPECT_EQ(dd["drive_dynamics"]["delay_periods"], 2);
+  EXPECT_EQ(dd["drive_dynamics"]["states"], 8);
+  EXPECT_TRUE(dd["drive_dynamics"]["stable"].get<bool>());
 }
 
 TEST(CliLqr, BadInputIsRefused) {

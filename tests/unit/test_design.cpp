@@ -6,8 +6,10 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <string>
+#include <tuple>
 
 #include "cpdip/control/design.hpp"
 #include "cpdip/control/lqr.hpp"
@@ -15,6 +17,8 @@
 #include "cpdip/model/circuit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/numerics/linear_response.hpp"
+#include "cpdip/paper/paper.hpp"
+#include "cpdip/plant/simulated_plant.hpp"
 #include "test_support.hpp"
 
 namespace cpdip {
@@ -163,6 +167,96 @@ TEST(Design, GivenOptimalGainCostsWhatTheRiccatiSolutionSays) {
   EXPECT_FALSE(r.margins.closed_loop_stable);
   EXPECT_FALSE(r.P);
   EXPECT_FALSE(r.cost_to_go);
+}
+
+// The sampled loop with the drive's dead time, on a plant whose closed form
+// is at hand: an integrator xd = u sampled at T (Phi = 1, Gamma = T) under u
+// = -k x with the command acting one period late: x[k+1] = x[k] - T k x[k-1],
+// z^2 - z + T k = 0.
+TEST(DriveDynamics, ADeadTimeIsAShiftOfTheCommand) {
+  const double T = 1e-3, k = 150.0;
+  const DriveDynamicsLoop d = SampledLoopWithDrive(MatrixXd::Zero(1, 1), MatrixXd::Ones(1, 1),
+                                                   MatrixXd::Constant(1, 1, k), 0.0, 1, T);
+  ASSERT_EQ(d.A.rows(), 2);
+  const std::complex<double> disc = std::sqrt(std::complex<double>(1.0 - 4.0 * T * k));
+  const std::complex<double> want[2] = {0.5 * (1.0 + disc), 0.5 * (1.0 - disc)};
+  for (const std::complex<double>& w : want) {
+    double nearest = 1e300;
+    for (const Pole& p : d.closed_loop_poles) nearest = std::min(nearest, std::abs(p.value - w));
+    EXPECT_LT(nearest, 1e-12) << w;
+  }
+}
+
+// The lag, on the same integrator: x' = v, v' = (u - v) / tau, whose
+// zero-order hold is Phi = [[1, tau (1 - e)], [0, e]], Gamma = [T - tau (1 -
+// e), 1 - e] with e = exp(-T / tau) (closed form); the loop's poles are the
+// eigenvalues of Phi - Gamma [k 0].
+TEST(DriveDynamics, ALagIsAStateOfTheDrive) {
+  const double T = 1e-3, tau = 0.004, k = 150.0, e = std::exp(-T / tau);
+  const DriveDynamicsLoop d = SampledLoopWithDrive(MatrixXd::Zero(1, 1), MatrixXd::Ones(1, 1),
+                                                   MatrixXd::Constant(1, 1, k), tau, 0, T);
+  MatrixXd phi(2, 2), gamma(2, 1);
+  phi << 1.0, tau * (1.0 - e), 0.0, e;
+  gamma << T - tau * (1.0 - e), 1.0 - e;
+  const MatrixXd m = phi - gamma * (MatrixXd(1, 2) << k, 0.0).finished();
+  EXPECT_LT((d.A - d.B * d.K - m).cwiseAbs().maxCoeff(), 1e-13);
+  // no lag and no dead time: the design's own sampled loop
+  const DesignModel el =
+      WithDrive(MakeDesignModel(DefaultRig(), "el"), DefaultRig().actuator, ActuatorModel::kForce);
+  const DesignReport r = DesignAndAnalyse(el, Request(el, true));
+  const DriveDynamicsLoop none = SampledLoopWithDrive(el.A, el.B, r.K, 0.0, 0, 1e-3);
+  ASSERT_EQ(none.closed_loop_poles.size(), r.closed_loop_poles.size());
+  for (std::size_t i = 0; i < none.closed_loop_poles.size(); ++i) {
+    EXPECT_LT(std::abs(none.closed_loop_poles[i].value - r.closed_loop_poles[i].value), 1e-12);
+  }
+  EXPECT_THROW(SampledLoopWithDrive(el.A, el.B, r.K, -1.0, 0, 1e-3), InputError);
+  EXPECT_THROW(SampledLoopWithDrive(el.A, el.B, r.K, 0.0, -1, 1e-3), InputError);
+}
+
+// The augmented linear loop against the simulator's nonlinear plant: eq
+// 31's gain on the exact state of the built-in rig with a lag and a dead
+// time in its drive, from 0.1 mrad off upright; the simulated state follows
+// the linear loop's prediction (the augmented A - B K from rest, the lag's
+// voltage and the dead time's commands at 0) to 1e-3 of its largest excursion
+// (the nonlinear terms grow with the excursion's square: 2e-5 of it in the
+// stable run, 3e-4 in the unstable one; a dead time a period off misses by
+// 0.1 and 3.4), for a drive the analysis calls stable (4 ms, 2 periods: it
+// decays) and for one it calls unstable (30 ms: it grows; 1 s, while it is
+// still small).
+TEST(DriveDynamics, TheSampledLoopWithTheDriveIsTheSimulatorsOwn) {
+  const MatrixXd K = paper::Eq31Gain();
+  for (const auto& [lag, delay, stable] :
+       {std::tuple<double, int, bool>{0.004, 2, true}, {0.03, 0, false}}) {
+    Rig rig = DefaultRig();
+    rig.actuator.lag_s = lag;
+    const DesignModel el =
+        WithDrive(MakeDesignModel(rig, "el"), rig.actuator, ActuatorModel::kForce);
+    const DriveDynamicsLoop d = SampledLoopWithDrive(el.A, el.B, K, lag, delay, 1e-3);
+    EXPECT_EQ(d.spectral_radius < 1.0, stable) << lag << " " << d.spectral_radius;
+    SimulatedPlantParams p;
+    p.rig = rig;
+    p.command_delay_periods = delay;
+    State x0 = State::Zero();
+    x0[1] = 1e-4;
+    SimulatedPlant plant(p, x0);
+    const MatrixXd M = d.A - d.B * d.K;
+    VectorXd z = VectorXd::Zero(M.rows());
+    z.head(6) = x0;
+    double worst = 0.0, largest = 0.0;
+    const int periods = stable ? 2000 : 1000;
+    for (int k = 0; k < periods; ++k) {
+      const State x = plant.state();
+      worst = std::max(worst, (x - z.head(6)).cwiseAbs().maxCoeff());
+      largest = std::max(largest, z.head(6).cwiseAbs().maxCoeff());
+      plant.Write(-(K * x)(0, 0));
+      plant.Advance(1e-3);
+      z = M * z;
+    }
+    EXPECT_LT(worst, 1e-3 * largest) << "lag " << lag << ", delay " << delay;
+    // (and the run does what the analysis says)
+    const double end = z.head(6).cwiseAbs().maxCoeff();
+    EXPECT_EQ(end < x0[1], stable) << end;
+  }
 }
 
 }  // namespace

@@ -381,6 +381,13 @@ TEST(LogFit, TheProgramFitsARunAndRefusesWhatItCannot) {
       testing::RunCli("lqr --params " + fitted + " --discrete --actuator force --json");
   ASSERT_EQ(lqr.code, 0) << lqr.err;
   EXPECT_EQ(j["calibration"]["gain"]["fitted"], nlohmann::json::parse(lqr.out)["K_mechanical"]);
+  // and that gain in the loop with the fitted drive's dead time: `cpdip lqr`'s analysis of it
+  const auto loop = nlohmann::json::parse(lqr.out)["drive_dynamics"];
+  ASSERT_EQ(loop["delay_periods"], 2) << loop.dump();
+  EXPECT_EQ(j["calibration"]["gain"]["on_the_fitted_rig"]["fitted"]["spectral_radius"],
+            loop["spectral_radius"]);
+  EXPECT_EQ(j["calibration"]["gain"]["on_the_fitted_rig"]["fitted"]["phase_margin_deg"],
+            loop["margins"]["phase_deg"]);
   for (const char* which : {"logged", "start", "fitted"}) {
     for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
       EXPECT_EQ(j["calibration"]["ranges"][which][ch].size(), 2u) << which << ch;

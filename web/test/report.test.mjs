@@ -94,6 +94,11 @@ for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7',
     `the drive fitted back: ${fitted['actuator.newton_per_volt'].value} N/V, ${fitted['actuator.delay_s'].value} s`);
   const ranges = await tab.$$eval('#calibration-ranges tbody tr', (trs) => trs.map((tr) => tr.children[0].textContent));
   check(ranges.join(',') === 'x_mm,th1_deg,th2_deg', `the calibration's ranges table: ${ranges.join(', ')}`);
+  // the gains in the loop with the fitted drive's dead time: the run's gain
+  // balanced the true rig in the simulation, so its loop there is stable,
+  // and so is the gain designed for it
+  const loops = await tab.$eval('#calibration-loops', (e) => e.textContent).catch(() => '');
+  check(loops.includes('the new gain stable') && loops.includes("the run's stable"), `the loop with the fitted drive: ${loops}`);
   const ids = await tab.evaluate(() => Object.keys(window.cpdipReport.figures));
   for (const ch of ['x', 'th1', 'th2']) {
     for (const id of [`calibration-${ch}`, `calibration-residual-${ch}`]) check(ids.includes(id), `figure ${id} drawn`);

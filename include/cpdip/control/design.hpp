@@ -56,8 +56,34 @@ struct DesignRequest {
   double period_s = 1e-3;  ///< sample period, s (> 0); used only when discrete
   /// analyse this K (1 x n, model coordinates) instead of designing one
   std::optional<Eigen::MatrixXd> given_gain;
+  /// the drive's first-order lag (s) and dead time (whole periods) on the
+  /// model's input (the rig's actuator.lag_s and delay_s); when discrete
+  /// and either is not 0, the report adds the sampled loop with them
+  /// (DesignReport::drive_dynamics). The design itself leaves them out.
+  double lag_s = 0.0;
+  int delay_periods = 0;
   Eigen::VectorXd x0;  ///< initial state for the cost-to-go, model coordinates (n)
 };
+
+/// The sampled closed loop with the drive's lag and dead time, under the
+/// design's K: the plant's state, the lag's voltage v (dv/dt = (w - v) /
+/// lag_s on the input w the dead time lets through; the plant's input is
+/// v) sampled with a zero-order hold, and the dead time's d commands as d
+/// shift states (the command of period k acts through period k + d); u =
+/// -K x on the plant's state alone, as the controller runs.
+struct DriveDynamicsLoop {
+  double lag_s = 0.0;
+  int delay_periods = 0;
+  Eigen::MatrixXd A, B, K;  ///< the augmented open loop (n + lagged + d states) and K padded
+  std::vector<Pole> closed_loop_poles;  ///< of A - B K (z), rightmost first
+  double spectral_radius = 0.0;         ///< the largest |z|
+  Margins margins;                      ///< at the command, the lag and dead time inside the loop
+};
+/// Throws InputError for a negative or non-finite lag, a negative delay, or
+/// a K of the wrong size.
+DriveDynamicsLoop SampledLoopWithDrive(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                       const Eigen::MatrixXd& K, double lag_s, int delay_periods,
+                                       double period_s);
 
 /// A design (or a given K) and its analysis; the fields of `cpdip lqr --json`.
 struct DesignReport {
@@ -78,6 +104,9 @@ struct DesignReport {
   ControllabilityReport controllability;  ///< of (A, B), sampled when discrete
   Eigen::VectorXd x0;                     ///< as requested, model coordinates
   std::optional<double> cost_to_go;       ///< x0' P x0; empty when P is
+  /// the loop with the drive's lag and dead time (DesignRequest), when
+  /// discrete and either is not 0
+  std::optional<DriveDynamicsLoop> drive_dynamics;
 };
 
 /// Designs (or takes) K on the model, continuous or sampled at
