@@ -107,6 +107,13 @@ void RunLqr(const LqrOptions& o, const CLI::App& app) {
     w.Matrix("K_mechanical", report.K_mechanical);
     w.Matrix("to_mechanical", model.to_mechanical);
     if (report.period_s) w.Matrix("Ts", Eigen::MatrixXd::Constant(1, 1, *report.period_s));
+    if (report.drive_dynamics) {
+      // the sampled loop with the drive's lag and dead time: x+ = A_drive x + B_drive u, u =
+      // -K_drive x
+      w.Matrix("A_drive", report.drive_dynamics->A);
+      w.Matrix("B_drive", report.drive_dynamics->B);
+      w.Matrix("K_drive", report.drive_dynamics->K);
+    }
     w.Text("model", report.model);
     w.Close();
   }

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -310,6 +311,19 @@ TEST(CliLqr, BrysonDiscreteAndModels) {
   EXPECT_EQ(dd["drive_dynamics"]["delay_periods"], 2);
   EXPECT_EQ(dd["drive_dynamics"]["states"], 8);
   EXPECT_TRUE(dd["drive_dynamics"]["stable"].get<bool>());
+  // and in the MAT file for MATLAB and Octave, beside A and B (only then)
+  for (const bool drive : {true, false}) {
+    const auto mat = std::filesystem::temp_directory_path() / "cpdip_lqr_drive.mat";
+    const Result m = RunCli("lqr --discrete --mat " + mat.string() +
+                            (drive ? " --params " + path.string() : std::string()));
+    ASSERT_EQ(m.code, 0) << m.err;
+    std::ifstream f(mat, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    for (const char* name : {"A_drive", "B_drive", "K_drive"}) {
+      EXPECT_EQ(bytes.find(name) != std::string::npos, drive) << name;
+    }
+    std::filesystem::remove(mat);
+  }
 }
 
 TEST(CliLqr, BadInputIsRefused) {
