@@ -1365,14 +1365,15 @@ Swing SwingAgainstServe(const std::vector<std::string>& serve_args, const fs::pa
               std::abs(th12) < 2.0 && s.pair.runner["stopped_by"] == "duration";
     s.detail = fmt::format(
         "th1 reached {:.1f} deg; at the end th1 {:.2f} deg, th1 + th2 {:.2f} "
-        "deg; runner: {}",
-        top, th1, th12, s.pair.runner.dump());
+        "deg; runner: {}; the stand-in: {}",
+        top, th1, th12, s.pair.runner.dump(), s.pair.plant.dump());
   }
   return s;
 }
 
 // a swing that failed on the machine's timing alone (periods passed over,
-// the plant's watchdog) is run once more, saying so
+// the plant's watchdog, commands held over a period) is run once more,
+// saying so
 Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log,
                const std::vector<std::string>& scenario = {"--preset", "swingup"}) {
   Swing s = SwingAgainstServe(serve_args, log, scenario);
@@ -1381,17 +1382,21 @@ Swing SwungRun(const std::vector<std::string>& serve_args, const fs::path& log,
       return j.contains(key) && j[key].is_number() ? j[key].get<std::uint64_t>() : 0;
     };
     // without a loss fault, a period the runner bridged by prediction is a
-    // measurement that came after its deadline: the machine's timing too
+    // measurement that came after its deadline: the machine's timing too;
+    // so is a command that reached the stand-in after its period (held over
+    // it, "commands.held": the drive a period late, a swing on a rig 5% off
+    // thrown out of its plan's reach)
     const bool lossless =
         std::find(serve_args.begin(), serve_args.end(), "--loss") == serve_args.end();
     const std::uint64_t stalls =
         count(s.pair.runner, "skipped") + count(s.pair.plant, "skipped") +
         (s.pair.plant.contains("watchdog") ? count(s.pair.plant["watchdog"], "trips") : 0) +
+        (s.pair.plant.contains("commands") ? count(s.pair.plant["commands"], "held") : 0) +
         (lossless ? count(s.pair.runner, "predicted") : 0);
     if (stalls > 0) {
       Retrying(
-          fmt::format("the swing-up did not end balanced ({}), with {} periods passed "
-                      "over, watchdog trips or late measurements",
+          fmt::format("the swing-up did not end balanced ({}), with {} periods passed over, "
+                      "watchdog trips, commands held or late measurements",
                       s.detail, stalls));
       s = SwingAgainstServe(serve_args, log, scenario);
     }
