@@ -61,16 +61,12 @@ double ToUnit(const Key& k, double v) {
   return k.log ? std::log(v / k.lo) / std::log(k.hi / k.lo) : (v - k.lo) / (k.hi - k.lo);
 }
 
-double MovingMass(const Rig& r) { return r.cart.mass_kg + r.link1.mass_kg + r.link2.mass_kg; }
-
 Rig WithKeys(Rig rig, ActuatorModel mode, const std::vector<double>& v, int delay, double ts) {
   rig.actuator.model = mode;
   rig.actuator.delay_s = delay * ts;
   if (mode == ActuatorModel::kSpeed) {
     rig.actuator.speed_per_volt = v[0];
-    // the velocity loop's bandwidth on the whole moving mass, (Kv + c) / (2 pi M)
-    rig.actuator.speed_loop_gain = std::max(
-        1e-9, 2.0 * std::numbers::pi * v[1] * MovingMass(rig) - rig.cart.friction_n_s_per_m);
+    rig.actuator.speed_loop_gain = SpeedLoopGainFor(rig, v[1]);
     rig.actuator.lag_s = v[2];
     rig.cart.coulomb_friction_n = v[3];
     if (rig.actuator.force_limit_n >= 1e6) rig.actuator.force_limit_n = kSpeedForceLimitN;
@@ -87,10 +83,8 @@ Rig WithKeys(Rig rig, ActuatorModel mode, const std::vector<double>& v, int dela
 // the rig's own value of each key (a fit's first start)
 std::vector<double> RigValues(const Rig& r, ActuatorModel mode) {
   if (mode == ActuatorModel::kSpeed) {
-    return {r.actuator.speed_per_volt,
-            (r.actuator.speed_loop_gain + r.cart.friction_n_s_per_m) /
-                (2.0 * std::numbers::pi * MovingMass(r)),
-            r.actuator.lag_s, r.cart.coulomb_friction_n};
+    return {r.actuator.speed_per_volt, SpeedLoopBandwidthHz(r), r.actuator.lag_s,
+            r.cart.coulomb_friction_n};
   }
   return {r.actuator.newton_per_volt, r.actuator.lag_s, r.cart.coulomb_friction_n,
           r.cart.friction_n_s_per_m};

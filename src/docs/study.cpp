@@ -24,19 +24,27 @@
 namespace cpdip::docs {
 namespace {
 
+double MovingMass(const Rig& r) { return r.cart.mass_kg + r.link1.mass_kg + r.link2.mass_kg; }
+
 // the rig with the drive in speed mode: gain from the bandwidth of the loop
-// on the whole moving mass, (Kv + c) / (2 pi M) = f
 Rig WithSpeedDrive(Rig rig, double speed_per_volt, double bandwidth_hz, double force_limit_n) {
-  const double m = rig.cart.mass_kg + rig.link1.mass_kg + rig.link2.mass_kg;
   rig.actuator.model = ActuatorModel::kSpeed;
   rig.actuator.speed_per_volt = speed_per_volt;
-  rig.actuator.speed_loop_gain =
-      std::max(1e-9, 2.0 * std::numbers::pi * bandwidth_hz * m - rig.cart.friction_n_s_per_m);
+  rig.actuator.speed_loop_gain = SpeedLoopGainFor(rig, bandwidth_hz);
   rig.actuator.force_limit_n = force_limit_n;
   return rig;
 }
 
 }  // namespace
+
+double SpeedLoopGainFor(const Rig& rig, double bandwidth_hz) {
+  return std::max(
+      1e-9, 2.0 * std::numbers::pi * bandwidth_hz * MovingMass(rig) - rig.cart.friction_n_s_per_m);
+}
+double SpeedLoopBandwidthHz(const Rig& rig) {
+  return (rig.actuator.speed_loop_gain + rig.cart.friction_n_s_per_m) /
+         (2.0 * std::numbers::pi * MovingMass(rig));
+}
 
 nlohmann::json DriveStudy(const Rig& base) {
   // 400 W through a belt: 0.05..0.5 m/s per V (0.5..5 m/s at 10 V), velocity

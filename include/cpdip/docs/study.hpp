@@ -13,6 +13,12 @@
 
 namespace cpdip::docs {
 
+/// A speed-mode drive's loop stiffness for a velocity loop of `bandwidth_hz`
+/// on the whole moving mass M: (Kv + c) / (2 pi M) = f (docs/simulation.md),
+/// at least 1e-9 N s/m; and the bandwidth of the rig's own loop.
+double SpeedLoopGainFor(const Rig& rig, double bandwidth_hz);
+double SpeedLoopBandwidthHz(const Rig& rig);
+
 /// {"rows": [{"speed_per_volt", "bandwidth_hz", "force_limit_n", "eq31_stable",
 /// "fig3_first_movement", "fig3_as_printed", "fig3_caught", "fig6_ranges",
 /// "all_hold"}], "holding", "chosen" (null if none), "distance_measure",
