@@ -28,6 +28,8 @@ add_library(cpdip
   control/excitation.cpp
   control/design.cpp
   control/kalman.cpp
+  control/loop_analysis.cpp
+  loop/tuning.cpp
   plant/sensors.cpp
   plant/simulated_plant.cpp
   plant/lanes.cpp
@@ -44,6 +46,7 @@ add_library(cpdip
   runtime/realtime.cpp
   runtime/udp.cpp
   runtime/runner.cpp
+  runtime/tuner.cpp
   runtime/planner_thread.cpp
   runtime/plant_server.cpp
   paper/presets.cpp

@@ -257,13 +257,26 @@ KalmanConstants KalmanConstants::Of(const EstimatorModel& e, const Gain& K, cons
     for (int i = 0; i < 6; ++i) l.m[6 * j + i] = M(i, j);
   }
   for (int i = 0; i < 6; ++i) l.n[i] = N[i];
-  const Eigen::Matrix<double, 1, 6> gx = -K * M;
-  const Eigen::Matrix<double, 1, 3> gy = -K * e.L;
-  for (int i = 0; i < 6; ++i) l.gx[i] = gx[i];
-  for (int i = 0; i < 3; ++i) l.gy[i] = gy[i];
-  l.gu = -(K * N)(0, 0);
-  l.c = (K * x_ref)(0, 0);
+  l.Fold(K, x_ref);
   return l;
+}
+
+void KalmanConstants::Fold(const Gain& K, const State& x_ref) noexcept {
+  // gx = -K M, gy = -K L, gu = -K N, c = K x_ref, each sum in index order
+  for (int j = 0; j < 6; ++j) {
+    double s = 0.0;
+    for (int i = 0; i < 6; ++i) s += K[i] * m[6 * j + i];
+    gx[j] = -s;
+  }
+  for (int j = 0; j < 3; ++j) {
+    double s = 0.0;
+    for (int i = 0; i < 6; ++i) s += K[i] * l[6 * j + i];
+    gy[j] = -s;
+  }
+  double s = 0.0;
+  for (int i = 0; i < 6; ++i) s += K[i] * n[i];
+  gu = -s;
+  c = FoldedOffset(K, x_ref);
 }
 
 Controller::Linear Controller::LinearOf(const ControllerParams& p) {
@@ -420,6 +433,47 @@ std::shared_ptr<const TrackingSchedule> Controller::SwitchSchedule(
 }
 
 Controller::Controller(const ControllerParams& params)
-    : params_(Validated(params)), estimator_(MakeEstimator(params_)), law_(MakeLaw(params_)) {}
+    : params_(Validated(params)),
+      estimator_(MakeEstimator(params_)),
+      law_(MakeLaw(params_)),
+      slew_step_v_(params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()
+                       ? params_.max_slew_v_per_s * params_.period_s
+                       : std::numeric_limits<double>::infinity()) {}
+
+void Controller::Retune(const LawTuning& t) noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  slew_step_v_ = t.slew_v_per_s < kInf ? t.slew_v_per_s * params_.period_s : kInf;
+  if (StationaryLaw* law = std::get_if<StationaryLaw>(&law_)) {
+    if (t.transfer_step_v < kInf) {
+      // the old law, for the next Step's offset (a transfer under way: its
+      // offset now is added on, as the command the old law would give)
+      if (!bump_pending_) {
+        bump_K_ = law->K();
+        bump_ref_ = t.x_ref;  // (the reference in effect: Retune is given it)
+        if (!bump_active_) bump_v_ = 0.0;
+      }
+      bump_pending_ = true;
+      bump_active_ = true;
+      bump_step_v_ = std::min(t.transfer_step_v, slew_step_v_);
+    } else {
+      bump_active_ = bump_pending_ = false;
+    }
+    law->Retune(t.K, t.x_ref, t.test_amplitude_v);
+  }
+  if (SteadyKalman* e = std::get_if<SteadyKalman>(&estimator_)) {
+    KalmanConstants k = t.kalman != nullptr ? *t.kalman : e->constants();
+    k.Fold(t.K, t.x_ref);  // (the sums KalmanConstants::Of ends with)
+    e->SetConstants(k);
+  }
+}
+
+void Controller::SetReference(const State& x_ref) noexcept {
+  StationaryLaw* law = std::get_if<StationaryLaw>(&law_);
+  if (law == nullptr) return;
+  law->SetReference(x_ref);
+  if (SteadyKalman* e = std::get_if<SteadyKalman>(&estimator_)) {
+    e->SetOffset(KalmanConstants::FoldedOffset(law->K(), x_ref));
+  }
+}
 
 }  // namespace cpdip

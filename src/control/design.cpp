@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cpdip/control/loop_analysis.hpp"
 #include "cpdip/control/lqr.hpp"
 #include "cpdip/core/error.hpp"
 #include "cpdip/model/circuit.hpp"
@@ -132,51 +133,22 @@ DesignReport DesignAndAnalyse(const DesignModel& model, const DesignRequest& rq)
 DriveDynamicsLoop SampledLoopWithDrive(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                                        const Eigen::MatrixXd& K, double lag_s, int delay_periods,
                                        double period_s) {
-  if (!(lag_s >= 0.0) || !std::isfinite(lag_s)) {
-    throw InputError(fmt::format("the drive's lag {} s: expected a finite lag >= 0", lag_s));
-  }
-  if (delay_periods < 0) {
-    throw InputError(
-        fmt::format("the drive's dead time {} periods: expected 0 or more", delay_periods));
-  }
   const Eigen::Index n = A.rows();
-  if (A.cols() != n || B.rows() != n || B.cols() != 1 || K.rows() != 1 || K.cols() != n) {
-    throw InputError(fmt::format("the loop with the drive: A {}x{}, B {}x{}, K {}x{} do not match",
-                                 A.rows(), A.cols(), B.rows(), B.cols(), K.rows(), K.cols()));
+  if (K.rows() != 1 || K.cols() != n) {
+    throw InputError(fmt::format("the loop with the drive: A {}x{}, K {}x{} do not match", A.rows(),
+                                 A.cols(), K.rows(), K.cols()));
   }
-  // the plant and the lag, continuous, then sampled: [x; v], input w
-  const bool lagged = lag_s > 0.0;
-  const Eigen::Index m = n + (lagged ? 1 : 0);
-  Eigen::MatrixXd Ac = Eigen::MatrixXd::Zero(m, m), Bc = Eigen::MatrixXd::Zero(m, 1);
-  Ac.topLeftCorner(n, n) = A;
-  if (lagged) {
-    Ac.block(0, n, n, 1) = B;
-    Ac(n, n) = -1.0 / lag_s;
-    Bc(n, 0) = 1.0 / lag_s;
-  } else {
-    Bc.topRows(n) = B;
-  }
-  const ZeroOrderHold z = DiscretizeZoh(Ac, Bc, period_s);
-  // the dead time's shift states [w1 .. wd]: w1 <- u, wj <- w(j-1); the plant's input is wd
-  const Eigen::Index d = delay_periods, N = m + d;
+  const SampledDrivePlant p = SampledPlantWithDrive(A, B, lag_s, delay_periods, period_s);
   DriveDynamicsLoop out;
   out.lag_s = lag_s;
   out.delay_periods = delay_periods;
-  out.A = Eigen::MatrixXd::Zero(N, N);
-  out.B = Eigen::MatrixXd::Zero(N, 1);
-  out.A.topLeftCorner(m, m) = z.Phi;
-  if (d == 0) {
-    out.B.topRows(m) = z.Gamma;
-  } else {
-    out.A.block(0, m + d - 1, m, 1) = z.Gamma;
-    out.B(m, 0) = 1.0;
-    for (Eigen::Index j = 1; j < d; ++j) out.A(m + j, m + j - 1) = 1.0;
-  }
-  out.K = Eigen::MatrixXd::Zero(1, N);
+  out.A = p.A;
+  out.B = p.B;
+  out.K = Eigen::MatrixXd::Zero(1, p.A.rows());
   out.K.leftCols(n) = K;
   out.closed_loop_poles = ClosedLoopPoles(out.A, out.B, out.K, period_s);
-  for (const Pole& p : out.closed_loop_poles) {
-    out.spectral_radius = std::max(out.spectral_radius, std::abs(p.value));
+  for (const Pole& pole : out.closed_loop_poles) {
+    out.spectral_radius = std::max(out.spectral_radius, std::abs(pole.value));
   }
   out.margins = LoopMargins(out.A, out.B, out.K, period_s);
   return out;

@@ -124,13 +124,13 @@ EstimatorModel DesignEstimatorModel(const Rig& rig, double period_s, EstimatorKi
   e.Ad = d.Ad;
   e.Bd = d.Bd;
   e.L = d.L;
+  e.W = d.W;  // (what a running loop's tuning reads the noise back from)
+  e.V = d.V;
   if (kind == EstimatorKind::kExtendedKalman || kind == EstimatorKind::kPlanKalman) {
     if (kind == EstimatorKind::kExtendedKalman) {
       e.model = std::make_shared<const EulerLagrangeModel>(rig);
       e.actuator = rig.actuator;
     }
-    e.W = d.W;
-    e.V = d.V;
     e.P0 = d.P_posterior;
   }
   return e;

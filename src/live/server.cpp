@@ -95,14 +95,6 @@ bool Loopback(const asio::ip::address& a) {
          (v6.is_v4_mapped() && asio::ip::make_address_v4(asio::ip::v4_mapped, v6).is_loopback());
 }
 
-// constant-time comparison of a token
-bool SameToken(std::string_view a, std::string_view b) {
-  if (a.size() != b.size() || a.empty()) return false;
-  unsigned char d = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
-  return d == 0;
-}
-
 }  // namespace
 
 struct Server::Impl {
@@ -443,7 +435,7 @@ struct Server::Impl {
           server->Count(&ServerStats::stop_refused);
           return Reply(http::status::forbidden, "this command offers no control (view only)\n");
         }
-        if (!SameToken(std::string(req["X-Cpdip-Token"]), server->o.token)) {
+        if (!rt::SameToken(std::string(req["X-Cpdip-Token"]), server->o.token)) {
           server->Count(&ServerStats::stop_refused);
           return Reply(http::status::forbidden, "a wrong or missing token: view only\n");
         }

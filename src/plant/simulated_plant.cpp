@@ -262,6 +262,13 @@ void SimulatedPlant::Advance(double dt) {
   Tick(dt);
 }
 
+void SimulatedPlant::Place(const State& x) noexcept {
+  x_.head<3>() = x.head<3>();
+  x_.tail<3>().setZero();
+  stuck_ = stick_slip_;
+  left_domain_ = false;
+}
+
 void SimulatedPlant::Hold(double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     throw InputError(fmt::format("plant: hold for {} s: expected a finite step > 0", dt));

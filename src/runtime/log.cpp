@@ -13,10 +13,12 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <thread>
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/loop/supervisor.hpp"
+#include "cpdip/loop/tuning.hpp"
 #include "cpdip/runtime/realtime.hpp"
 #include "wire.hpp"
 
@@ -70,7 +72,39 @@ void EncodePayload(const EventRecord& e, std::uint8_t* p) noexcept {
   wire::PutF64(p + 28, e.limit);
 }
 
+void EncodePayload(const ParamRecord& e, std::uint8_t* p) noexcept {
+  wire::Put64(p, e.cycle);
+  wire::PutF64(p + 8, e.t_s);
+  wire::Put32(p + 16, e.request);
+  wire::Put16(p + 20, e.parameter);
+  p[22] = e.source;
+  p[23] = e.verdict;
+  wire::Put16(p + 24, e.reason);
+  p[26] = e.count;
+  wire::PutF64(p + 27, e.value);
+  wire::PutF64(p + 35, e.limit);
+  for (int i = 0; i < 6; ++i) wire::PutF64(p + 43 + 8 * i, e.old_value[i]);
+  for (int i = 0; i < 6; ++i) wire::PutF64(p + 91 + 8 * i, e.new_value[i]);
+}
+
 namespace {
+
+ParamRecord DecodeParam(const std::uint8_t* p) noexcept {
+  ParamRecord e;
+  e.cycle = wire::Get64(p);
+  e.t_s = wire::GetF64(p + 8);
+  e.request = wire::Get32(p + 16);
+  e.parameter = wire::Get16(p + 20);
+  e.source = p[22];
+  e.verdict = p[23];
+  e.reason = wire::Get16(p + 24);
+  e.count = std::min<std::uint8_t>(p[26], 6);
+  e.value = wire::GetF64(p + 27);
+  e.limit = wire::GetF64(p + 35);
+  for (int i = 0; i < 6; ++i) e.old_value[i] = wire::GetF64(p + 43 + 8 * i);
+  for (int i = 0; i < 6; ++i) e.new_value[i] = wire::GetF64(p + 91 + 8 * i);
+  return e;
+}
 
 CycleRecord DecodeCycle(const std::uint8_t* p) noexcept {
   CycleRecord c;
@@ -198,9 +232,35 @@ void Writer::Push(const EventRecord& e) noexcept {
   if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
 }
 
+void Writer::Push(const ParamRecord& e) noexcept {
+  Ring::Item item;
+  item.type = RecordType::kParam;
+  item.param = e;
+  if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void Writer::PushFromHelper(const ParamRecord& e) noexcept {
+  Ring::Item item;
+  item.type = RecordType::kParam;
+  item.param = e;
+  if (!helper_ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
+}
+
 void Writer::Drain() {
   Ring::Item item;
+  static_assert(kParamPayload <= kCyclePayload && kEventPayload <= kCyclePayload);
   std::uint8_t payload[kCyclePayload];
+  // the tuner's records first: a proposal's is written before the loop's
+  // record of it taking effect, which comes a period or more later
+  while (helper_ring_.Pop(item)) {
+    if (buffer_.size() > kMaxBuffered) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    EncodePayload(item.param, payload);
+    AppendRecord(buffer_, RecordType::kParam, seq_++, {payload, kParamPayload});
+    ++stats_.records;
+  }
   std::uint64_t last_cycle = 0;
   double last_t = 0.0;
   while (ring_.Pop(item)) {
@@ -214,6 +274,9 @@ void Writer::Drain() {
       AppendRecord(buffer_, RecordType::kCycle, seq_++, {payload, kCyclePayload});
       last_cycle = item.cycle.cycle;
       last_t = item.cycle.t_s;
+    } else if (item.type == RecordType::kParam) {
+      EncodePayload(item.param, payload);
+      AppendRecord(buffer_, RecordType::kParam, seq_++, {payload, kParamPayload});
     } else {
       EncodePayload(item.event, payload);
       AppendRecord(buffer_, RecordType::kEvent, seq_++, {payload, kEventPayload});
@@ -350,6 +413,8 @@ Scan ScanBytes(std::span<const std::uint8_t> b) {
       s.cycles.push_back(c);
     } else if (type == RecordType::kEvent && n == kEventPayload) {
       s.events.push_back(DecodeEvent(payload));
+    } else if (type == RecordType::kParam && n == kParamPayload) {
+      s.params.push_back(DecodeParam(payload));
     } else {
       damaged(fmt::format("record type {} with a {}-byte payload", static_cast<int>(type), n),
               false);
@@ -475,6 +540,140 @@ CycleTable Tabulate(const Scan& scan) {
   table.trip = std::move(trip);
   table.true_state = all_true;
   return table;
+}
+
+}  // namespace cpdip::runlog
+
+namespace cpdip::runlog {
+namespace {
+
+std::string_view EventName(EventKind k) {
+  switch (k) {
+    case EventKind::kArm:
+      return "arm";
+    case EventKind::kTrip:
+      return "trip";
+    case EventKind::kOverrun:
+      return "overrun";
+    case EventKind::kDropout:
+      return "dropout";
+    case EventKind::kStop:
+      return "stop";
+    case EventKind::kSilence:
+      return "silence";
+    case EventKind::kReplan:
+      return "replan";
+  }
+  return "unknown";
+}
+
+std::string EventDetail(const EventRecord& e) {
+  switch (e.kind) {
+    case EventKind::kTrip:
+      return std::string(ToString(static_cast<TripReason>(e.reason)));
+    case EventKind::kStop:
+      return e.reason == 0 ? "duration" : e.reason == 1 ? "signal" : "trip";
+    default:
+      return "";
+  }
+}
+
+std::string ParamName(std::uint16_t index) {
+  const auto all = TunableParameters();
+  return index < all.size() ? std::string(all[index].name) : "(unknown name)";
+}
+
+// the rows of both kinds, in the log's order of periods (a proposal before
+// what the loop did in the same period)
+template <class F>
+void EachRow(const Scan& scan, F row) {
+  std::size_t i = 0, j = 0;
+  while (i < scan.events.size() || j < scan.params.size()) {
+    const bool event = j == scan.params.size() ||
+                       (i < scan.events.size() && scan.events[i].cycle < scan.params[j].cycle);
+    if (event) {
+      row(&scan.events[i++], nullptr);
+    } else {
+      row(nullptr, &scan.params[j++]);
+    }
+  }
+}
+
+}  // namespace
+
+std::string_view EventsCsvHeader() {
+  return "t,cycle,kind,detail,parameter,source,verdict,reason,request,value,limit,old_1,old_2,"
+         "old_3,old_4,old_5,old_6,new_1,new_2,new_3,new_4,new_5,new_6";
+}
+
+EventTable TabulateEvents(const Scan& scan) {
+  EventTable t;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EachRow(scan, [&](const EventRecord* e, const ParamRecord* p) {
+    std::array<double, 6> none;
+    none.fill(nan);
+    if (e != nullptr) {
+      t.t.push_back(e->t_s);
+      t.cycle.push_back(static_cast<double>(e->cycle));
+      t.kind.emplace_back(EventName(e->kind));
+      t.detail.push_back(EventDetail(*e));
+      t.parameter.emplace_back();
+      t.source.emplace_back();
+      t.verdict.emplace_back();
+      t.reason.emplace_back();
+      t.request.push_back(nan);
+      t.value.push_back(e->value);
+      t.limit.push_back(e->limit);
+      t.old_value.push_back(none);
+      t.new_value.push_back(none);
+      return;
+    }
+    t.t.push_back(p->t_s);
+    t.cycle.push_back(static_cast<double>(p->cycle));
+    t.kind.emplace_back("param");
+    t.parameter.push_back(ParamName(p->parameter));
+    t.detail.push_back(t.parameter.back());
+    t.source.emplace_back(ToString(static_cast<TuningSource>(p->source)));
+    t.verdict.emplace_back(ToString(static_cast<TuningVerdict>(p->verdict)));
+    t.reason.emplace_back(ToString(static_cast<TuningReason>(p->reason)));
+    t.request.push_back(static_cast<double>(p->request));
+    t.value.push_back(p->value);
+    t.limit.push_back(p->limit);
+    std::array<double, 6> o = none, n = none;
+    for (int i = 0; i < p->count; ++i) {
+      o[static_cast<std::size_t>(i)] = p->old_value[i];
+      n[static_cast<std::size_t>(i)] = p->new_value[i];
+    }
+    t.old_value.push_back(o);
+    t.new_value.push_back(n);
+  });
+  return t;
+}
+
+std::string FormatEventsCsv(const Scan& scan) {
+  const EventTable t = TabulateEvents(scan);
+  std::string out(EventsCsvHeader());
+  out += '\n';
+  auto it = std::back_inserter(out);
+  const auto cell = [&](double v) {
+    if (std::isfinite(v)) {
+      fmt::format_to(it, ",{:.17g}", v);
+    } else {
+      out += ',';
+    }
+  };
+  for (std::size_t r = 0; r < t.t.size(); ++r) {
+    fmt::format_to(it, "{:.6f},{}", t.t[r], static_cast<std::uint64_t>(t.cycle[r]));
+    fmt::format_to(it, ",{},{},{},{},{},{}", t.kind[r], t.detail[r], t.parameter[r], t.source[r],
+                   t.verdict[r], t.kind[r] == "param" ? t.reason[r] : "");
+    cell(t.request[r]);
+    cell(t.value[r]);
+    cell(t.limit[r]);
+    for (double v : t.old_value[r]) cell(v);
+    for (double v : t.new_value[r]) cell(v);
+    out += '\n';
+  }
+  return out;
 }
 
 }  // namespace cpdip::runlog

@@ -132,6 +132,35 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     push(runlog::EventRecord{0, 0.0, runlog::EventKind::kArm});
   }
 
+  // a tuned run: the loop's side of the hand-over, its copies made now
+  std::optional<LoopTuning> tuning;
+  TuningLink* link = cfg.tuner ? &cfg.tuner->link() : nullptr;
+  if (link != nullptr) {
+    tuning.emplace(cfg.tuner->model().initial(), cfg.tuner->model().settings(), ts);
+    link->started.store(true, std::memory_order_release);
+  }
+  // what the loop logs of a change: one record per parameter it changed
+  const auto log_change = [&](const TunedSet& from, const TunedSet& to, std::uint32_t changed,
+                              std::uint32_t request, TuningVerdict verdict, TuningReason reason,
+                              std::uint64_t k, double now) {
+    if (log == nullptr) return;
+    for (int i = 0; i < kTunableCount; ++i) {
+      if ((changed & (1u << i)) == 0) continue;
+      runlog::ParamRecord p;
+      p.cycle = k;
+      p.t_s = now;
+      p.request = request;
+      p.parameter = static_cast<std::uint16_t>(i);
+      p.verdict = static_cast<std::uint8_t>(verdict);
+      p.reason = static_cast<std::uint16_t>(reason);
+      p.count = static_cast<std::uint8_t>(TunableParameters()[static_cast<std::size_t>(i)].size);
+      from.Numbers(i, p.old_value);
+      to.Numbers(i, p.new_value);
+      log->Push(p);
+    }
+  };
+  bool reset_controller = false;  // a session's re-arm: the estimator starts again
+
   const bool tracking = cfg.controller.tracking != nullptr;
   State deviation = State::Zero();       // a swing-up: the last estimate less its plan
   State tracking_error = State::Zero();  // ... its largest, per coordinate
@@ -156,7 +185,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     if (k > 0) {
       try {
         plant.Elapse(static_cast<int>(k - prev_k), ts,
-                     supervisor.state() == SupervisorState::kDisarmed);
+                     supervisor.state() == SupervisorState::kDisarmed ||
+                         (cfg.rearm && supervisor.tripped()));
       } catch (const std::exception&) {
         // the simulated rig could not be advanced (its integrator failed)
         supervisor.TripNow(TripReason::kNonFinite, now_s);
@@ -178,6 +208,20 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
                                  static_cast<std::uint16_t>(o), static_cast<double>(due)});
       }
     }
+    // a tuned set accepted since the last period: whole, before the Step
+    if (link != nullptr) {
+      link->period.store(k, std::memory_order_release);
+      if (const TunedSet* next = link->inbox.Take()) {
+        log_change(tuning->in_force(), *next, next->changed, next->request, TuningVerdict::kApplied,
+                   TuningReason::kNone, k, now_s);
+        tuning->Apply(*next, static_cast<std::int64_t>(k), controller, supervisor);
+        link->in_force.store(next->request, std::memory_order_release);
+        ++r.tuning.applied;
+        r.tuning.in_force = next->request;
+        r.tuning.last_applied_at = static_cast<std::int64_t>(k);
+      }
+      tuning->BeginPeriod(static_cast<std::int64_t>(k), controller);
+    }
     ControllerOutput out;
     bool predicted = false;
     if (fresh) {
@@ -188,8 +232,10 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       silent = 0;
       last_fresh_k = k;
       // (a swing-up waiting to be armed stays at its first period)
-      if (!started || (tracking && supervisor.state() == SupervisorState::kDisarmed)) {
+      if (!started || reset_controller ||
+          (tracking && supervisor.state() == SupervisorState::kDisarmed)) {
         controller.Reset(m);
+        reset_controller = false;
       }
       started = true;
       out = controller.Step(m);
@@ -252,6 +298,24 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     if (tracking && !r.caught_at_s && supervisor.state() != SupervisorState::kDisarmed &&
         controller.caught()) {
       r.caught_at_s = now_s;
+    }
+    // a session's trip cleared once the put-back links pass every check:
+    // the last good set in force, then armed as at the start
+    if (cfg.rearm && was_tripped && fresh && supervisor.Clear(m, out, now_s)) {
+      if (tuning) {
+        tuning->Rearm(static_cast<std::int64_t>(k), controller, supervisor);
+        link->in_force.store(tuning->in_force().request, std::memory_order_release);
+        r.tuning.in_force = tuning->in_force().request;
+      }
+      within_since = -1.0;
+      reset_controller = true;
+      ++r.tuning.rearms;
+    }
+    if (cfg.rearm && cfg.arm == ArmMode::kImmediate &&
+        supervisor.state() == SupervisorState::kDisarmed && r.tuning.rearms > 0 &&
+        !reset_controller) {
+      supervisor.Arm();
+      push(runlog::EventRecord{k, now_s, runlog::EventKind::kArm});
     }
     double u = started ? supervisor.Update(m, out, now_s) : 0.0;
     // a plan from this period's estimate, every replan_every periods of the swing
@@ -317,13 +381,26 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       const Trip& t = supervisor.trip();
       push(runlog::EventRecord{k, now_s, runlog::EventKind::kTrip,
                                static_cast<std::uint16_t>(t.reason), t.value, t.limit});
+      ++r.tuning.trips;
+      r.tuning.last_trip = t;
+      // a trip soon after a change: the change blamed, the last good set next
+      if (tuning) {
+        if (const std::uint32_t blamed = tuning->Tripped(static_cast<std::int64_t>(k))) {
+          log_change(tuning->in_force(), tuning->good(), tuning->in_force().changed, blamed,
+                     TuningVerdict::kReverted, TuningReason::kTrip, k, now_s);
+          link->reverted.store(blamed, std::memory_order_release);
+          ++r.tuning.reverted;
+          r.tuning.last_reverted = blamed;
+        }
+      }
+      if (cfg.rearm) plant.Lift();
     }
     prev_k = k;
     if (stopping) {
       r.stopped_by = StoppedBy::kSignal;
       break;
     }
-    if (supervisor.tripped()) {
+    if (supervisor.tripped() && !cfg.rearm) {
       r.stopped_by = StoppedBy::kTrip;
       break;
     }
@@ -357,7 +434,10 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   // every period from the start: run, or passed over after an overrun
   r.cycles = r.executed + r.skipped;
   if (tracking) r.tracking_error_max = tracking_error;
-  r.trip = supervisor.trip();
+  r.trip = supervisor.tripped() || !cfg.rearm ? supervisor.trip() : Trip{};
+  if (cfg.rearm && supervisor.tripped() && r.stopped_by == StoppedBy::kDuration) {
+    r.stopped_by = StoppedBy::kTrip;
+  }
   plant.Disarm(3);
   r.packets = plant.packets();
   push(runlog::EventRecord{prev_k, static_cast<double>(prev_k) * ts, runlog::EventKind::kStop,

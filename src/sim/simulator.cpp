@@ -158,6 +158,40 @@ SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& c) {
   return l;
 }
 
+TuningModel TuningModelFor(const SimulationConfig& c, const ControllerParams& controller,
+                           const SupervisorLimits& limits) {
+  const Rig& rig = c.controller.model_rig ? *c.controller.model_rig : c.rig;
+  return TuningModel(rig, controller, limits, EffectiveRailLimit(c), rig.actuator.lag_s,
+                     c.ideal ? 0 : EffectivePlantParams(c).command_delay_periods, c.tuning);
+}
+
+std::vector<std::pair<std::int64_t, TunedSet>> CheckedTuning(const SimulationConfig& c,
+                                                             const ControllerParams& controller) {
+  std::vector<std::pair<std::int64_t, TunedSet>> out;
+  if (c.tuning_changes.empty()) return out;
+  const TuningModel model = TuningModelFor(c, controller, EffectiveSupervisorLimits(c));
+  TunedSet in_force = model.initial();
+  const auto steps = std::lround(c.duration_s / c.controller.period_s);
+  std::int64_t last = -1;
+  std::uint32_t request = 0;
+  for (const ScheduledTuning& change : c.tuning_changes) {
+    if (change.period < 0 || change.period > steps || change.period < last) {
+      throw InputError(
+          fmt::format("a change at period {}: expected periods 0 to {} (the run's), in order",
+                      change.period, steps));
+    }
+    last = change.period;
+    const TuningOutcome o = model.Check(in_force, change.set);
+    if (!o.accepted) {
+      throw InputError(fmt::format("the change at period {}: {}", change.period, o.message));
+    }
+    in_force = o.set;
+    in_force.request = ++request;
+    out.emplace_back(change.period, in_force);
+  }
+  return out;
+}
+
 void ValidateSimulation(const SimulationConfig& c) {
   // (the run's shape first: the estimator's design needs a valid period and rig)
   ValidateShape(c);
@@ -289,7 +323,8 @@ class Run {
   // `controller`: EffectiveControllerParams(config), or the same with an
   // estimator model designed once for several runs
   Run(const SimulationConfig& config, const ControllerParams& controller,
-      const PeriodObserver* observer = nullptr)
+      const PeriodObserver* observer = nullptr,
+      std::vector<std::pair<std::int64_t, TunedSet>> changes = {})
       : c_(config),
         observer_(observer),
         source_(config.replanning && config.replanning->make ? config.replanning->make(config)
@@ -300,6 +335,12 @@ class Run {
         supervisor_(EffectiveSupervisorLimits(config)),
         recorder_(config.record, static_cast<std::size_t>(steps_) + 1, config.controller.x_ref) {
     supervisor_.Arm();  // the simulated operator switches on at t = 0
+    if (!changes.empty()) {
+      changes_ = std::move(changes);
+      tuning_.emplace(
+          TuningModelFor(config, controller, EffectiveSupervisorLimits(config)).initial(),
+          config.tuning, config.controller.period_s);
+    }
     if (source_) {
       std::tie(replan_every_, latency_) = config.replanning->InPeriods(config.controller.period_s);
     }
@@ -319,6 +360,13 @@ class Run {
       return false;
     }
     if (pending_ && k_ == pending_at_) SwitchToPending();
+    if (tuning_) {
+      // a scheduled change, as RunLoop takes one: whole, before the Step
+      while (next_change_ < changes_.size() && changes_[next_change_].first == k_) {
+        tuning_->Apply(changes_[next_change_++].second, k_, controller_, supervisor_);
+      }
+      tuning_->BeginPeriod(k_, controller_);
+    }
     const PeriodResult p = StepPeriod(plant_, controller_, supervisor_, k_ == 0, t);
     if (source_ && k_ > 0 && k_ % replan_every_ == 0 && !pending_ && !controller_.caught() &&
         supervisor_.state() == SupervisorState::kRunning) {
@@ -393,6 +441,10 @@ class Run {
   bool done_ = false;
   State tracking_error_ = State::Zero();
   SimulationResult result_;
+  // scheduled tuning (SimulationConfig::tuning_changes), checked
+  std::vector<std::pair<std::int64_t, TunedSet>> changes_;
+  std::size_t next_change_ = 0;
+  std::optional<LoopTuning> tuning_;
 };
 
 // runs that may share a lockstep group (with the same sub-steps and period)
@@ -423,7 +475,7 @@ SimulationResult Simulate(const SimulationConfig& c, const PeriodObserver& obser
   ValidateShape(c);
   const ControllerParams controller = EffectiveControllerParams(c);  // designed once
   controller.Validate();
-  Run run(c, controller, &observer);
+  Run run(c, controller, &observer, CheckedTuning(c, controller));
   while (run.Sample()) run.Advance();
   return run.Finish();
 }
@@ -444,6 +496,9 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
     try {
       const SimulationConfig& c = configs[i];
       ValidateShape(c);
+      if (!c.tuning_changes.empty()) {
+        throw InputError("scheduled tuning changes: only a single simulation applies them");
+      }
       ControllerParams p = ParamsWithoutEstimator(c);
       if (NeedsEstimatorModel(c)) {
         std::shared_ptr<const EstimatorModel>& model = designed[EstimatorKey(c)];

@@ -21,6 +21,7 @@ add_executable(cpdip_tests
   test_swingup.cpp
   test_kalman.cpp
   test_estimator.cpp
+  test_tuning.cpp
 )
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings)

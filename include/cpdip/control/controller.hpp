@@ -112,6 +112,24 @@ struct ControllerParams {
   void Validate() const;
 };
 
+/// A running loop's change to the controller (loop/tuning.hpp checks it
+/// first), taken whole at a period boundary by Controller::Retune.
+struct LawTuning {
+  Gain K = Gain::Zero();          ///< the stationary law's gain
+  State x_ref = State::Zero();    ///< its reference now (a ramp moves it by SetReference)
+  double test_amplitude_v = 0.0;  ///< Fig 8's impulses (0: off)
+  double slew_v_per_s = std::numeric_limits<double>::infinity();  ///< +inf: none
+  /// a steady-state Kalman filter's new constants (its noise redesigned);
+  /// null: its model kept. Either way the law is folded in again with K.
+  const KalmanConstants* kalman = nullptr;
+  /// the bumpless transfer: in the first Step after the change the new
+  /// law's command is offset by the old law's minus the new one's on the
+  /// same estimate (so the command does not jump), and that offset then
+  /// fades by at most this much per period (and no faster than the slew
+  /// limit allows); +inf: no transfer, the new law at once
+  double transfer_step_v = std::numeric_limits<double>::infinity();
+};
+
 /// What one step gives: the command, the estimate it came from, and whether
 /// a limit (range or slew) cut it.
 struct ControllerOutput {
@@ -175,6 +193,20 @@ class Controller {
     return law != nullptr ? law->period() : -1;
   }
 
+  /// A running loop's change (LawTuning), whole, between two Steps: the
+  /// gain, the reference, the impulses' amplitude and the slew limit from
+  /// the next Step on; a steady-state Kalman filter's law refolded (and its
+  /// constants replaced when given); the bumpless transfer of
+  /// LawTuning::transfer_step_v (a change to the same gain and reference
+  /// leaves every command as it was, bit for bit). Noexcept and
+  /// allocation-free.
+  void Retune(const LawTuning& t) noexcept;
+  /// The stationary law's reference from the next Step on (a reference
+  /// ramp's step; a Kalman filter's folded law follows it).
+  void SetReference(const State& x_ref) noexcept;
+  /// Whether a bumpless transfer's offset is still fading.
+  bool transferring() const noexcept { return bump_active_; }
+
   /// The law alone: -K (xh - x_ref), before any limit (StateFeedback's
   /// order). The ideal loop and Step evaluate exactly this expression.
   static double Law(const ControllerParams& p, const State& xh) noexcept {
@@ -220,9 +252,8 @@ class Controller {
   /// the slew and range limits on the law's v: out.u_v, out.saturated
   void Limit(double v, ControllerOutput& out) noexcept {
     double u = v;
-    if (params_.max_slew_v_per_s < std::numeric_limits<double>::infinity()) {
-      const double step = params_.max_slew_v_per_s * params_.period_s;
-      u = std::clamp(u, last_u_v_ - step, last_u_v_ + step);
+    if (slew_step_v_ < std::numeric_limits<double>::infinity()) {
+      u = std::clamp(u, last_u_v_ - slew_step_v_, last_u_v_ + slew_step_v_);
     }
     u = std::clamp(u, -params_.max_voltage_v, params_.max_voltage_v);
     out.u_v = u;
@@ -243,6 +274,38 @@ class Controller {
   Estimator estimator_;
   LawPart law_;
   double last_u_v_ = 0.0;
+  // the slew limit's step per period (+inf: none; a tuned loop changes it)
+  double slew_step_v_;
+  // a retune's bumpless transfer: the old law (for the first Step's
+  // offset), the offset now and how much it fades per period
+  bool bump_active_ = false, bump_pending_ = false;
+  double bump_v_ = 0.0, bump_step_v_ = 0.0;
+  Gain bump_K_ = Gain::Zero();
+  State bump_ref_ = State::Zero();
+  /// v with the transfer's offset (the first Step: the old law's command
+  /// minus the new law's on the estimate e; then faded)
+  template <class L>
+  double Bump(const L& law, double v, const double* e) noexcept {
+    if constexpr (std::is_same_v<L, StationaryLaw>) {
+      if (bump_pending_) {
+        bump_pending_ = false;
+        // (on top of what an earlier transfer had left to fade)
+        // (the new law at the reference in effect at the change: a ramp
+        // moves it on smoothly by itself)
+        bump_v_ += StateFeedback(bump_K_, bump_ref_, e[0], e[1], e[2], e[3], e[4], e[5]) -
+                   StateFeedback(law.K(), bump_ref_, e[0], e[1], e[2], e[3], e[4], e[5]);
+      }
+      const double u = v + bump_v_;
+      // fade: at most bump_step_v_ closer to 0 a period
+      bump_v_ = bump_v_ > 0.0 ? std::max(0.0, bump_v_ - bump_step_v_)
+                              : std::min(0.0, bump_v_ + bump_step_v_);
+      if (bump_v_ == 0.0) bump_active_ = false;
+      return u;
+    } else {
+      bump_active_ = false;
+      return v;
+    }
+  }
 };
 
 inline void Controller::Reset(const Measurement& first) noexcept {
@@ -280,6 +343,8 @@ template <class E, class L>
       out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
       out.planned = p.planned;
       out.u_v = law.Feedback(p, e);
+      if (bump_active_) [[unlikely]]
+        out.u_v = Bump(law, out.u_v, e);
       out.saturated = false;
       last_u_v_ = out.u_v;
       CatchEarly(est, law, e);
@@ -302,6 +367,8 @@ template <class E, class L>
       }
       out.estimate << e[0], e[1], e[2], e[3], e[4], e[5];
       out.planned = p.planned;
+      if (bump_active_) [[unlikely]]
+        v = Bump(law, v, e);
       Limit(law.WithSignal(p, v), out);
       est.Applied(out.u_v);
       CatchEarly(est, law, e);

@@ -174,6 +174,15 @@ struct KalmanConstants {
   double gx[6] = {}, gy[3] = {}, gu = 0.0, c = 0.0;
   /// The constants of `e` with the law u = -K (x - x_ref) folded in.
   static KalmanConstants Of(const EstimatorModel& e, const Gain& K, const State& x_ref);
+  /// The law folded in again (gx, gy, gu, c from m, l, n): what Of ends
+  /// with, and a running loop's retune.
+  void Fold(const Gain& K, const State& x_ref) noexcept;
+  /// c = K x_ref, summed in index order
+  static double FoldedOffset(const Gain& K, const State& x_ref) noexcept {
+    double s = 0.0;
+    for (int i = 0; i < 6; ++i) s += K[i] * x_ref[i];
+    return s;
+  }
 };
 
 /// Shared by the model-based estimators: the first period after Reset is at
@@ -227,6 +236,12 @@ class SteadyKalman : public ModelEstimatorMemory {
     for (int i = 0; i < 6; ++i) xh_[i] = x[i];
     fresh_ = false;
   }
+  /// A running loop's change: the constants replaced whole (a redesigned
+  /// filter, or the law folded in again), between two periods.
+  void SetConstants(const KalmanConstants& k) noexcept { k_ = k; }
+  /// The folded law's offset K x_ref (a reference ramp's step).
+  void SetOffset(double c) noexcept { k_.c = c; }
+  const KalmanConstants& constants() const noexcept { return k_; }
   /// Whether the next Estimate updates (rather than starting at rest): then
   /// FoldedLaw gives the stationary law's command on the update's estimate.
   bool primed() const noexcept { return !fresh_; }

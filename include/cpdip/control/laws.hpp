@@ -146,6 +146,16 @@ class StationaryLaw {
   void Skip(std::int64_t periods) noexcept { period_ += periods; }
   bool caught() const noexcept { return false; }
   const State* upcoming() const noexcept { return nullptr; }
+  /// A running loop's change (Controller::Retune): the gain, the reference,
+  /// the impulses' amplitude (0: off; their timing stays the scenario's).
+  void Retune(const Gain& K, const State& x_ref, double amplitude_v) noexcept {
+    K_ = K;
+    x_ref_ = x_ref;
+    amplitude_v_ = amplitude_v;
+  }
+  void SetReference(const State& x_ref) noexcept { x_ref_ = x_ref; }
+  const Gain& K() const noexcept { return K_; }
+  const State& x_ref() const noexcept { return x_ref_; }
 
  private:
   Gain K_;

@@ -86,6 +86,9 @@ class Supervisor {
   bool tripped() const { return state_ == SupervisorState::kTripped; }
   const Trip& trip() const { return trip_; }
 
+  /// A running loop's change of limits (loop/tuning.hpp, which lets them
+  /// only tighten), from the next Update on.
+  void SetLimits(const SupervisorLimits& limits) noexcept { limits_ = limits; }
   /// disarmed -> armed; nothing otherwise (a trip stays latched).
   void Arm() noexcept;
   /// The first failing check of a measurement and a controller output, as a

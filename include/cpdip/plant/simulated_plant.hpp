@@ -86,6 +86,10 @@ class SimulatedPlant final : public Plant {
   /// Moves the clock by dt with the rig held still where it is (the
   /// operator's hand before a run is armed): positions kept, rates zeroed.
   void Hold(double dt);
+  /// The operator's hand puts the rig at `x`'s positions, at rest (a
+  /// tuning session re-arming after a trip: the links lifted back); the
+  /// clock and the drive go on.
+  void Place(const State& x) noexcept;
 
   const State& state() const { return x_; }
   /// The command the drive applies now, V (after its noise and delay).

@@ -6,7 +6,7 @@
 ///
 ///    0 u32 magic "CPLG"
 ///    4 u32 payload length n (at most kMaxPayload)
-///    8 u16 type: 1 header (JSON text), 2 cycle, 3 event
+///    8 u16 type: 1 header (JSON text), 2 cycle, 3 event, 4 parameter change
 ///   10 u16 0
 ///   12 u64 record sequence number, 0 for the header, then +1 per record
 ///   20 n   payload
@@ -17,6 +17,7 @@
 /// a write) or damage. Nothing before that byte depends on anything after it.
 
 #include <pthread.h>
+#include <array>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -32,7 +33,7 @@ inline constexpr std::uint32_t kMagic = 0x474C5043;  // "CPLG" as bytes in the f
 inline constexpr std::size_t kFrameBytes = 24;       // magic, length, type, 0, seq, CRC
 inline constexpr std::uint32_t kMaxPayload = 1u << 20;
 
-enum class RecordType : std::uint16_t { kHeader = 1, kCycle = 2, kEvent = 3 };
+enum class RecordType : std::uint16_t { kHeader = 1, kCycle = 2, kEvent = 3, kParam = 4 };
 
 /// Flags of a cycle record.
 enum CycleFlags : std::uint8_t {
@@ -83,6 +84,25 @@ struct EventRecord {
 };
 inline constexpr std::uint32_t kEventPayload = 8 + 8 + 2 + 2 + 8 + 8;
 
+/// A running loop's parameter change (loop/tuning.hpp, docs/tuning.md):
+/// proposed (accepted or refused, written by the tuner as it decides),
+/// applied (by the loop, in the period it took effect) or reverted (by the
+/// loop, at the trip that undid it). kParamPayload = 139 bytes.
+struct ParamRecord {
+  std::uint64_t cycle = 0;          ///< the loop's period then (proposals: the last it ran)
+  double t_s = 0.0;                 ///< that period's time from the start
+  std::uint32_t request = 0;        ///< the proposal's number (a set of several shares it)
+  std::uint16_t parameter = 0;      ///< its index in TunableParameters(); 0xFFFF: unknown name
+  std::uint8_t source = 0;          ///< TuningSource
+  std::uint8_t verdict = 0;         ///< TuningVerdict
+  std::uint16_t reason = 0;         ///< TuningReason
+  std::uint8_t count = 0;           ///< the numbers in old and new (at most 6)
+  double value = 0.0, limit = 0.0;  ///< the reason's figure and its floor or bound
+  double old_value[6] = {}, new_value[6] = {};
+};
+inline constexpr std::uint32_t kParamPayload = 8 + 8 + 4 + 2 + 1 + 1 + 2 + 1 + 8 + 8 + 48 + 48;
+inline constexpr std::uint16_t kUnknownParameter = 0xFFFF;
+
 /// CRC-32C (Castagnoli, reflected, init and final xor 0xFFFFFFFF).
 /// "123456789" gives 0xE3069283.
 std::uint32_t Crc32c(std::span<const std::uint8_t> bytes) noexcept;
@@ -92,6 +112,7 @@ void AppendRecord(std::vector<std::uint8_t>& out, RecordType type, std::uint64_t
                   std::span<const std::uint8_t> payload);
 void EncodePayload(const CycleRecord& c, std::uint8_t* out) noexcept;  ///< kCyclePayload bytes
 void EncodePayload(const EventRecord& e, std::uint8_t* out) noexcept;  ///< kEventPayload bytes
+void EncodePayload(const ParamRecord& e, std::uint8_t* out) noexcept;  ///< kParamPayload bytes
 
 /// A single-producer single-consumer ring of records: the real-time thread
 /// pushes, the writer thread pops. Push never blocks: a full ring refuses
@@ -103,6 +124,7 @@ class Ring {
     RecordType type = RecordType::kCycle;
     CycleRecord cycle;
     EventRecord event;
+    ParamRecord param;
   };
   explicit Ring(std::size_t capacity_pow2);
   bool Push(const Item& item) noexcept;
@@ -133,6 +155,10 @@ class Writer {
   /// From the real-time thread: noexcept, no allocation, no lock, no I/O.
   void Push(const CycleRecord& c) noexcept;
   void Push(const EventRecord& e) noexcept;
+  void Push(const ParamRecord& e) noexcept;
+  /// From one thread besides the loop's at a time (the tuner, which holds
+  /// its own lock): a ring of its own, drained by the writer as the loop's.
+  void PushFromHelper(const ParamRecord& e) noexcept;
 
   /// Drains the ring, writes, fdatasyncs and closes (idempotent).
   void Close();
@@ -160,6 +186,7 @@ class Writer {
   std::vector<int> cpus_;
   int fd_ = -1;
   Ring ring_;
+  Ring helper_ring_{256};
   double sync_period_s_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> dropped_{0};
@@ -176,8 +203,9 @@ struct Scan {
   std::string header_json;  ///< empty if the first record is not a header
   std::vector<CycleRecord> cycles;
   std::vector<EventRecord> events;
-  std::uint64_t records = 0;      ///< whole records, the header included
-  std::uint64_t valid_bytes = 0;  ///< the bytes of those records, from the start
+  std::vector<ParamRecord> params;  ///< parameter changes, in the order written
+  std::uint64_t records = 0;        ///< whole records, the header included
+  std::uint64_t valid_bytes = 0;    ///< the bytes of those records, from the start
   std::uint64_t file_bytes = 0;
   /// The first byte not part of a whole valid record; empty when the file is whole.
   std::optional<std::uint64_t> first_damaged_byte;
@@ -210,5 +238,19 @@ struct CycleTable {
 };
 CycleTable Tabulate(const Scan& scan);
 std::string_view CsvHeader();
+/// The events beside the cycles (what `log export` writes as
+/// FILE.events.csv): every event and parameter change in time order,
+/// columns EventsCsvHeader().
+std::string FormatEventsCsv(const Scan& scan);
+std::string_view EventsCsvHeader();
+/// The same by column (`log export --mat`'s event_* variables): numbers
+/// NaN where a row has none, and the kind, detail, source, verdict and
+/// reason as text.
+struct EventTable {
+  std::vector<double> t, cycle, request, value, limit;
+  std::vector<std::array<double, 6>> old_value, new_value;
+  std::vector<std::string> kind, detail, parameter, source, verdict, reason;
+};
+EventTable TabulateEvents(const Scan& scan);
 
 }  // namespace cpdip::runlog

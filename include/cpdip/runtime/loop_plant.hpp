@@ -38,6 +38,9 @@ class LoopPlant : public Plant {
   virtual void Elapse(int periods, double period_s, bool held) {
     (void)periods, (void)period_s, (void)held;
   }
+  /// A tuning session re-arming after a trip: a simulated rig's operator
+  /// puts the links back where the run began (a real rig's does it by hand).
+  virtual void Lift() noexcept {}
   /// The simulated rig's true state; nullptr for a real one.
   virtual const State* true_state() const noexcept { return nullptr; }
   virtual std::uint32_t measurement_sequence() const noexcept { return 0; }
@@ -52,7 +55,9 @@ class LoopPlant : public Plant {
 /// The simulated rig in process, advanced by the loop at real time.
 class SimulatedLoopPlant final : public LoopPlant {
  public:
-  SimulatedLoopPlant(const SimulatedPlantParams& params, const State& x0) : plant_(params, x0) {}
+  SimulatedLoopPlant(const SimulatedPlantParams& params, const State& x0)
+      : plant_(params, x0), x0_(x0) {}
+  void Lift() noexcept override { plant_.Place(x0_); }
   Measurement Read() noexcept override { return plant_.Read(); }
   void Write(double u_v) noexcept override { plant_.Write(u_v); }
   void Elapse(int periods, double period_s, bool held) override {
@@ -69,6 +74,7 @@ class SimulatedLoopPlant final : public LoopPlant {
 
  private:
   SimulatedPlant plant_;
+  State x0_;
 };
 
 }  // namespace cpdip::rt

@@ -48,6 +48,7 @@
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/loop_plant.hpp"
 #include "cpdip/runtime/realtime.hpp"
+#include "cpdip/runtime/tuner.hpp"
 
 namespace cpdip::rt {
 
@@ -80,6 +81,16 @@ struct RunnerConfig {
   std::int64_t replan_every = 0, replan_latency = 0;
   /// the cores the helper threads (the planner) may run on; empty: any
   std::vector<int> helper_cpus;
+  /// Tuning while it runs (docs/tuning.md; null: none): a set the tuner
+  /// accepted is taken before the Step of the next period, whole; a trip
+  /// within [tuning] revert_within_s of it reverts to the last good set.
+  std::shared_ptr<Tuner> tuner;
+  /// A session: a trip latches 0 V as always, then instead of ending the
+  /// run the links are put back (a simulated rig's operator lifts them to
+  /// the run's start; a real rig's does it by hand), the trip is cleared
+  /// once the estimate passes every check, and the loop arms again as
+  /// `arm` says, on the last good set.
+  bool rearm = false;
   /// InputError naming what is wrong.
   void Validate() const;
 };
@@ -117,6 +128,16 @@ struct RunnerResult {
     std::vector<std::int64_t> switched_at;
   } replans;
   State last_estimate = State::Zero();  ///< the controller's estimate at the last period run
+  /// a tuned run (RunnerConfig::tuner): the sets taken, the trips that
+  /// reverted one, the re-arms of a session, the trips of the run (the
+  /// last in `trip`)
+  struct Tuning {
+    std::uint64_t applied = 0, reverted = 0, rearms = 0, trips = 0;
+    std::uint32_t in_force = 0;  ///< the request in force at the end (0: the start's)
+    std::uint32_t last_reverted = 0;
+    std::int64_t last_applied_at = -1;  ///< the period the last set took effect
+    Trip last_trip;                     ///< a session's last trip (reason kNone: none)
+  } tuning;
 };
 
 /// A second consumer of the loop's cycle records besides the log (the live

@@ -36,6 +36,7 @@
 #include "cpdip/core/types.hpp"
 #include "cpdip/loop/recorder.hpp"
 #include "cpdip/loop/supervisor.hpp"
+#include "cpdip/loop/tuning.hpp"
 #include "cpdip/model/rig.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
 
@@ -129,6 +130,13 @@ struct SimulationConfig {
   bool record = true;  ///< keep every sample
   /// a swing-up replanned as it runs; absent: its one schedule throughout
   std::optional<Replanning> replanning;
+  /// a running loop's tuning (docs/tuning.md): the floors and rates of a
+  /// scenario's [tuning]
+  TuningSettings tuning;
+  /// changes proposed in given periods (`simulate --param-at`), each
+  /// checked as a running loop's is (TuningModelFor; a refused one is an
+  /// InputError) and taken before that period's Step, as RunLoop takes one
+  std::vector<ScheduledTuning> tuning_changes;
 };
 
 /// What each part of the loop is built from.
@@ -139,6 +147,18 @@ int DriveDelayPeriods(const SimulationConfig& config);
 SupervisorLimits EffectiveSupervisorLimits(const SimulationConfig& config);
 /// |x| beyond this: off the rail (the scenario's limit, else the rig's half travel)
 double EffectiveRailLimit(const SimulationConfig& config);
+
+/// What a change to this run is checked against (loop/tuning.hpp): the
+/// controller's rig (model_rig, else the plant's), `controller` (its
+/// EffectiveControllerParams), the supervisor's limits, the rail, the
+/// drive's lag and dead time, the scenario's [tuning].
+TuningModel TuningModelFor(const SimulationConfig& config, const ControllerParams& controller,
+                           const SupervisorLimits& limits);
+/// The scheduled changes checked in order, each on the set the one before
+/// made: (period, set), request numbers 1, 2, ...; InputError naming the
+/// change, its period and the reason for the first refused.
+std::vector<std::pair<std::int64_t, TunedSet>> CheckedTuning(const SimulationConfig& config,
+                                                             const ControllerParams& controller);
 
 /// Throws InputError naming what is wrong; Simulate and SimulateBatch call it.
 void ValidateSimulation(const SimulationConfig& config);
