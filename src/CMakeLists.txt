@@ -4,7 +4,7 @@
 # Ninja starts ready jobs in the order they are defined, so it runs beside
 # the library's files rather than alone at the end.
 if(NOT CPDIP_FUZZ)
-  add_library(cpdip_live live/server.cpp)
+  add_library(cpdip_live live/server.cpp live/client.cpp)
   add_library(cpdip::live ALIAS cpdip_live)
   set_target_properties(cpdip_live PROPERTIES EXPORT_NAME live POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(cpdip_live

@@ -45,9 +45,10 @@ find_program(CPDIP_CHROMIUM chromium)
 set(CPDIP_WEB_MODULES ${PROJECT_SOURCE_DIR}/web/node_modules)
 set(cpdip_web_tests)
 if(CPDIP_NODE AND EXISTS ${CPDIP_WEB_MODULES}/@foxglove/ws-protocol AND EXISTS ${CPDIP_WEB_MODULES}/ws)
-  list(APPEND cpdip_web_tests live)
+  list(APPEND cpdip_web_tests live tuning)
 else()
-  message(WARNING "web.live left out: it needs node and web/node_modules (scripts/deps.sh)")
+  message(WARNING "web.live and web.tuning left out: they need node and web/node_modules "
+          "(scripts/deps.sh)")
 endif()
 if(CPDIP_BROWSER_TESTS)
   if(CPDIP_NODE AND CPDIP_CHROMIUM AND EXISTS ${CPDIP_WEB_MODULES}/playwright-core

@@ -29,6 +29,7 @@ add_executable(cpdip_cli
   cmd_codegen.cpp
   cmd_kalman.cpp
   cmd_excite.cpp
+  cmd_param.cpp
 )
 add_dependencies(cpdip_cli cpdip_version)
 # (a unity build parses those headers once per batch: a precompiled header

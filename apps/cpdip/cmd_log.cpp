@@ -26,6 +26,14 @@ nlohmann::json ScanJson(const std::string& path, const runlog::Scan& s) {
   j["records"] = s.records;
   j["cycles"] = s.cycles.size();
   j["events"] = s.events.size();
+  // a tuned run's parameter changes, by verdict
+  std::uint64_t verdicts[5] = {};
+  for (const runlog::ParamRecord& p : s.params) ++verdicts[std::min<std::uint8_t>(p.verdict, 4)];
+  j["parameter_changes"] = {{"records", s.params.size()},
+                            {"accepted", verdicts[1]},
+                            {"refused", verdicts[2]},
+                            {"applied", verdicts[3]},
+                            {"reverted", verdicts[4]}};
   j["bytes"] = s.file_bytes;
   j["valid_bytes"] = s.valid_bytes;
   j["first_damaged_byte"] =
@@ -68,6 +76,13 @@ std::string ScanText(const nlohmann::json& j) {
                        j["skipped_cycles"].get<std::uint64_t>());
   }
   out += fmt::format("  record sequence gaps: {}\n", j["sequence_gaps"].size());
+  if (const auto& p = j["parameter_changes"]; p["records"].get<std::uint64_t>() > 0) {
+    out += fmt::format(
+        "  parameter changes: {} records ({} accepted, {} refused, {} applied, {} reverted)\n",
+        p["records"].get<std::uint64_t>(), p["accepted"].get<std::uint64_t>(),
+        p["refused"].get<std::uint64_t>(), p["applied"].get<std::uint64_t>(),
+        p["reverted"].get<std::uint64_t>());
+  }
   if (!j["whole"].get<bool>()) {
     out += fmt::format("  first damaged byte {}: {}{}\n",
                        j["first_damaged_byte"].get<std::uint64_t>(), j["damage"].get<std::string>(),
@@ -127,7 +142,9 @@ void AddLogCommand(CLI::App& app) {
   });
 
   CLI::App* exp = log->add_subcommand(
-      "export", "The cycle records as CSV (trajectory.csv's columns, then the runtime's)");
+      "export",
+      "The cycle records as CSV (trajectory.csv's columns, then the runtime's), the events "
+      "and parameter changes beside them (FILE.events.csv; in the .mat as event_*)");
   exp->add_option("file", o.file, "the log")->required();
   exp->add_option("--csv", o.csv, "the CSV file to write");
   exp->add_option("--mat", o.mat,
@@ -143,6 +160,16 @@ void AddLogCommand(CLI::App& app) {
       f.close();
       if (!f) throw InputError(fmt::format("--csv {}: cannot write", o.csv));
       std::cout << fmt::format("wrote {} rows to {}{}\n", s.cycles.size(), o.csv, damaged);
+      // the events beside: run.csv -> run.events.csv
+      std::filesystem::path events(o.csv);
+      events.replace_extension();
+      events += ".events.csv";
+      std::ofstream g(events, std::ios::binary);
+      g << runlog::FormatEventsCsv(s);
+      g.close();
+      if (!g) throw InputError(fmt::format("{}: cannot write", events.string()));
+      std::cout << fmt::format("wrote {} events to {}\n", s.events.size() + s.params.size(),
+                               events.string());
     }
     if (!o.mat.empty()) {
       mat::WriteLogMat(o.mat, s);

@@ -58,7 +58,7 @@ struct RunOptions {
   double duration_s = 0.0;  // the scenario's unless given
   double arm_window_deg = 5.0;
   int max_overruns = 20, silence_limit = 20, priority = 80, cpu = -1;
-  bool json = false, no_rt = false;
+  bool json = false, no_rt = false, rearm = false;
 };
 
 void RunRun(const RunOptions& o, const CLI::App& app) {
@@ -77,16 +77,20 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
   rq.silence_limit = o.silence_limit;
   rq.realtime = docs::RealtimeRequestFor(o.no_rt, o.priority, o.cpu);
   rq.program = VersionText();
+  rq.rearm = o.rearm;
   // the live view before real time (its thread then moves off the loop's core)
   InstallStopHandlers();
   std::unique_ptr<live::Server> server;
   if (o.live.on(app)) {
     ValidateSimulation(rq.scenario.config);
     const rt::RunnerConfig cfg = docs::RunnerConfigFor(rq.scenario.config);
-    server = StartLive(o.live, fmt::format("run {} ({})", rq.scenario.name, o.plant),
-                       rq.scenario.config.rig, EffectiveRailLimit(rq.scenario.config),
-                       cfg.controller.period_s, true, &g_stop,
-                       rq.scenario.config.controller.tracking != nullptr);
+    server = StartLive(
+        o.live, fmt::format("run {} ({})", rq.scenario.name, o.plant), rq.scenario.config.rig,
+        EffectiveRailLimit(rq.scenario.config), cfg.controller.period_s, true, &g_stop,
+        rq.scenario.config.controller.tracking != nullptr, [&rq](const std::string& token) {
+          rq.tuner = docs::MakeTuner(rq.scenario, token);
+          return rq.tuner;
+        });
   }
   docs::RunOutcome out = docs::RunRealtime(
       rq, &g_stop, server.get(),
@@ -353,6 +357,9 @@ void AddRunCommands(CLI::App& app) {
   r->add_option("--priority", ro.priority, "SCHED_FIFO priority, 1..99 (80); 0: SCHED_OTHER");
   r->add_option("--cpu", ro.cpu, "the core to pin the loop to (default the last one)");
   r->add_flag("--no-rt", ro.no_rt, "ask for no SCHED_FIFO, no locked memory, no pinning");
+  r->add_flag("--rearm", ro.rearm,
+              "a session: after a trip (0 V, latched) the links are put back and the loop arms "
+              "again on the last good set of parameters (docs/tuning.md)");
   r->add_flag("--json", ro.json, "the summary as JSON on stdout");
   AddLiveOptions(r, ro.live);
   r->callback([r] { RunRun(ro, *r); });

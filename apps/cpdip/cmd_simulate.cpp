@@ -73,7 +73,40 @@ struct SimulateOptions {
   LiveRequest live;
   double speed = 1.0;
   std::string estimator;
+  std::vector<std::string> param_at;  // PERIOD:NAME=VALUE
 };
+
+// `--param-at PERIOD:NAME=VALUE`: a change proposed in that period, as a
+// running loop's (several in one period make one set, in order)
+void AddScheduledChanges(SimulationConfig& c, const std::vector<std::string>& items) {
+  for (const std::string& item : items) {
+    const std::size_t colon = item.find(':');
+    std::int64_t period = -1;
+    if (colon != std::string::npos) {
+      try {
+        std::size_t used = 0;
+        period = std::stoll(item.substr(0, colon), &used);
+        if (used != colon) period = -1;
+      } catch (const std::exception&) {
+        period = -1;
+      }
+    }
+    if (period < 0) {
+      throw InputError(fmt::format(
+          "--param-at {}: expected PERIOD:NAME=VALUE, PERIOD a whole number of periods >= 0",
+          item));
+    }
+    ParameterAssignment a = ParseAssignment(std::string_view(item).substr(colon + 1));
+    if (!c.tuning_changes.empty() && c.tuning_changes.back().period == period) {
+      c.tuning_changes.back().set.push_back(std::move(a));
+    } else {
+      c.tuning_changes.push_back({period, {std::move(a)}});
+    }
+  }
+  std::stable_sort(
+      c.tuning_changes.begin(), c.tuning_changes.end(),
+      [](const ScheduledTuning& a, const ScheduledTuning& b) { return a.period < b.period; });
+}
 
 // the live view's record of one simulated period
 runlog::CycleRecord LiveRecord(const PeriodView& v) {
@@ -102,6 +135,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
     s.assumptions.push_back("rig: from --params " + o.params);
   }
   s.config.record = !o.out.empty();
+  AddScheduledChanges(s.config, o.param_at);
   const bool live = o.live.on(app);
   if (!live && app.count("--speed") > 0)
     throw InputError("--speed: paces a --live run; add --live");
@@ -332,6 +366,9 @@ void AddSimulateCommands(CLI::App& app) {
   s->add_flag("--json", opt.json, "the summary as JSON on stdout");
   AddLiveOptions(s, opt.live);
   s->add_option("--speed", opt.speed, "with --live: X times real time (default 1)");
+  s->add_option("--param-at", opt.param_at,
+                "PERIOD:NAME=VALUE: a running loop's change proposed in that period, checked as "
+                "one is (docs/tuning.md; refused: exit 2), taken before its Step; repeatable");
   s->callback([s] { RunSimulate(opt, *s); });
 
   static BatchOptions b;

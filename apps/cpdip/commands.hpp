@@ -22,5 +22,6 @@ void AddSwingupCommand(CLI::App& app);    // swingup plan
 void AddCodegenCommand(CLI::App& app);    // codegen controller
 void AddKalmanCommand(CLI::App& app);     // kalman
 void AddExciteCommand(CLI::App& app);     // excite
+void AddParamCommand(CLI::App& app);      // param list | get | set
 
 }  // namespace cpdip::cli

@@ -43,9 +43,10 @@ void AddLiveOptions(CLI::App* cmd, LiveRequest& r) {
                   "wait up to S seconds for a viewer of /cpdip/state before starting (default 0)");
 }
 
-std::unique_ptr<live::Server> StartLive(const LiveRequest& q, const std::string& command,
-                                        const Rig& rig, double rail_limit_m, double period_s,
-                                        bool control, std::atomic<bool>* stop, bool swingup) {
+std::unique_ptr<live::Server> StartLive(
+    const LiveRequest& q, const std::string& command, const Rig& rig, double rail_limit_m,
+    double period_s, bool control, std::atomic<bool>* stop, bool swingup,
+    const std::function<std::shared_ptr<rt::Tuner>(const std::string&)>& tuner) {
   if (!(q.rate_hz > 0.0) || q.rate_hz > 1.0 / period_s + 1e-9) {
     throw InputError(
         fmt::format("--live-rate {}: expected more than 0 and at most the loop's {} Hz", q.rate_hz,
@@ -61,6 +62,7 @@ std::unique_ptr<live::Server> StartLive(const LiveRequest& q, const std::string&
   o.page = LivePage();
   o.control = control;
   o.token = Token();
+  if (tuner) o.tuner = tuner(o.token);
   o.epoch_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                    std::chrono::system_clock::now().time_since_epoch())
                    .count();
@@ -69,7 +71,9 @@ std::unique_ptr<live::Server> StartLive(const LiveRequest& q, const std::string&
                 {"link2_length_m", fmt::format("{}", rig.link2.length_m)},
                 {"rail_limit_m", fmt::format("{}", rail_limit_m)},
                 {"swingup", swingup ? "true" : "false"},
-                {"note", control ? "Stopping needs the token the command printed."
+                {"tunable", o.tuner && o.tuner->model().tunable() ? "true" : "false"},
+                {"note", control ? "Stopping and tuning need the token the command printed "
+                                   "(ws://HOST:PORT/?token=T)."
                                  : "A simulation: view only."}};
   auto server = std::make_unique<live::Server>(o, stop);
   std::cerr << fmt::format("live: http://{0}/ (Foxglove: ws://{0}){1}\n", server->address(),

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -28,10 +29,12 @@ void AddLiveOptions(CLI::App* cmd, LiveRequest& request);
 /// stderr where it serves and the control token, and waits up to wait_s for
 /// a subscriber of /cpdip/state. `swingup`: the run starts hanging (the
 /// page draws room below the rail).
-std::unique_ptr<live::Server> StartLive(const LiveRequest& request, const std::string& command,
-                                        const Rig& rig, double rail_limit_m, double period_s,
-                                        bool control, std::atomic<bool>* stop,
-                                        bool swingup = false);
+/// `tuner` (optional): makes the run's tuner for the token the server
+/// prints; the server then offers its parameters (docs/tuning.md).
+std::unique_ptr<live::Server> StartLive(
+    const LiveRequest& request, const std::string& command, const Rig& rig, double rail_limit_m,
+    double period_s, bool control, std::atomic<bool>* stop, bool swingup = false,
+    const std::function<std::shared_ptr<rt::Tuner>(const std::string&)>& tuner = {});
 
 /// The server's counters for a command's JSON.
 nlohmann::json LiveJson(const live::Server& server);

@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddCodegenCommand(app);
   cpdip::cli::AddKalmanCommand(app);
   cpdip::cli::AddExciteCommand(app);
+  cpdip::cli::AddParamCommand(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     std::string names;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <ctime>
 #include <memory>
 #include <optional>
@@ -95,6 +96,29 @@ rt::RunnerConfig RunnerConfigFor(const SimulationConfig& config) {
   return cfg;
 }
 
+std::shared_ptr<rt::Tuner> MakeTuner(const Scenario& s, const std::string& token) {
+  const rt::RunnerConfig cfg = RunnerConfigFor(s.config);
+  return std::make_shared<rt::Tuner>(TuningModelFor(s.config, cfg.controller, cfg.limits), token);
+}
+
+nlohmann::json ParametersJson(const std::vector<rt::ParameterValue>& values) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const rt::ParameterValue& v : values) {
+    bool known = true;
+    for (double x : v.numbers) known = known && std::isfinite(x);
+    if (!known) {
+      j[v.name] = nullptr;
+    } else if (v.boolean) {
+      j[v.name] = v.numbers[0] != 0.0;
+    } else if (v.numbers.size() == 1) {
+      j[v.name] = v.numbers[0];
+    } else {
+      j[v.name] = v.numbers;
+    }
+  }
+  return j;
+}
+
 namespace {
 
 // a replanned swing-up's plans (simulate's "replanning", with what became
@@ -114,10 +138,39 @@ nlohmann::json ReplansJson(const rt::RunnerConfig& cfg, const rt::RunnerResult::
           {"busy", r.busy}};
 }
 
+// what a tuned run changed (null when it could not be tuned)
+nlohmann::json TuningJson(const rt::RunnerConfig& cfg, const rt::RunnerResult& r) {
+  if (!cfg.tuner) return nullptr;
+  const rt::Tuner::Counts n = cfg.tuner->counts();
+  const rt::RunnerResult::Tuning& t = r.tuning;
+  return {{"parameters", ParametersJson(cfg.tuner->Get())},
+          {"accepted", n.accepted},
+          {"refused", n.refused},
+          {"applied", t.applied},
+          {"reverted", t.reverted},
+          {"in_force_request", t.in_force},
+          {"last_reverted_request",
+           t.last_reverted == 0 ? nlohmann::json(nullptr) : nlohmann::json(t.last_reverted)},
+          {"last_applied_at_s",
+           t.last_applied_at < 0
+               ? nlohmann::json(nullptr)
+               : nlohmann::json(static_cast<double>(t.last_applied_at) * cfg.controller.period_s)},
+          {"trips", t.trips},
+          {"rearms", t.rearms},
+          {"last_trip", t.last_trip.reason == TripReason::kNone
+                            ? nlohmann::json(nullptr)
+                            : nlohmann::json(Describe(t.last_trip))},
+          {"floors",
+           {{"min_gain_margin", cfg.tuner->model().settings().min_gain_margin},
+            {"min_phase_margin_deg", cfg.tuner->model().settings().min_phase_margin_deg},
+            {"revert_within_s", cfg.tuner->model().settings().revert_within_s}}}};
+}
+
 nlohmann::json RunJson(const rt::RunnerConfig& cfg, const rt::RunnerResult& r,
                        const rt::RealtimeStatus& rts, const runlog::Writer* log,
                        const std::string& plant, const std::string& arm) {
   nlohmann::json j;
+  j["tuning"] = TuningJson(cfg, r);
   j["cycles"] = r.cycles;
   j["executed"] = r.executed;
   j["overruns"] = r.overruns;
@@ -214,6 +267,8 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
   cfg.arm_window_rad = rq.arm_window_deg / kDegPerRad;
   cfg.max_overruns = rq.max_overruns;
   cfg.silence_limit = rq.silence_limit;
+  cfg.tuner = rq.tuner;
+  cfg.rearm = rq.rearm;
   cfg.Validate();
 
   std::unique_ptr<rt::LoopPlant> plant;
@@ -257,10 +312,19 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
                    {"link_rate_rad_per_s", cfg.limits.link_rate_rad_per_s},
                    {"stale_after_s", cfg.limits.stale_after_s}};
     h["realtime"] = RealtimeJson(rts);
+    if (rq.tuner) {
+      h["tuning"] = {
+          {"parameters", ParametersJson(rq.tuner->Get())},
+          {"floors",
+           {{"min_gain_margin", rq.tuner->model().settings().min_gain_margin},
+            {"min_phase_margin_deg", rq.tuner->model().settings().min_phase_margin_deg}}}};
+    }
     log = std::make_unique<runlog::Writer>(rq.log, h.dump(), writer_cpus);
   }
+  if (rq.tuner) rq.tuner->SetLog(log.get());
   RunOutcome out;
   rt::RunLoop(cfg, *plant, log.get(), stop, out.result, tap);
+  if (rq.tuner) rq.tuner->SetLog(nullptr);  // (a set after the loop: no log to write)
   if (log) log->Close();
   out.doc = RunJson(cfg, out.result, rts, log.get(), rq.plant, arm);
   return out;

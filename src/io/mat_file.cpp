@@ -140,6 +140,27 @@ void WriteLogMat(const std::filesystem::path& path, const runlog::Scan& scan) {
   names.push_back("supervisor");
   names.push_back("trip");
   w.TextColumn("columns", names);
+  // the events and parameter changes beside (FormatEventsCsv's columns)
+  const runlog::EventTable e = runlog::TabulateEvents(scan);
+  w.Column("event_t", e.t);
+  w.Column("event_cycle", e.cycle);
+  w.Column("event_request", e.request);
+  w.Column("event_value", e.value);
+  w.Column("event_limit", e.limit);
+  for (int i = 0; i < 6; ++i) {
+    std::vector<double> o(e.t.size()), n(e.t.size());
+    for (std::size_t r = 0; r < e.t.size(); ++r) {
+      o[r] = e.old_value[r][static_cast<std::size_t>(i)];
+      n[r] = e.new_value[r][static_cast<std::size_t>(i)];
+    }
+    w.Column(fmt::format("event_old_{}", i + 1), o);
+    w.Column(fmt::format("event_new_{}", i + 1), n);
+  }
+  w.TextColumn("event_kind", e.kind);
+  w.TextColumn("event_detail", e.detail);
+  w.TextColumn("event_source", e.source);
+  w.TextColumn("event_verdict", e.verdict);
+  w.TextColumn("event_reason", e.reason);
   w.Close();
 }
 

@@ -120,6 +120,16 @@ swingup::SwingupSpec& Swing(Scenario& s) {
   return *s.swingup;
 }
 
+// a [tuning] number: always present (TuningSettings' defaults)
+template <auto Member>
+ScenarioField TuningNumber(std::string_view key, std::string_view unit, std::string_view meaning,
+                           double min, bool min_open, double max) {
+  ScenarioField f = Number("tuning", key, unit, meaning, min, min_open, max);
+  f.get = [](const Scenario& s) -> std::optional<V> { return V(s.config.tuning.*Member); };
+  f.set = [](Scenario& s, const V& v) { s.config.tuning.*Member = std::get<double>(v); };
+  return f;
+}
+
 ExcitationSpec& Excite(Scenario& s) {
   if (!s.excitation) s.excitation.emplace();
   return *s.excitation;
@@ -865,6 +875,27 @@ std::vector<ScenarioField> MakeSchema() {
     t.push_back(f);
   }
 
+  // [tuning]: what a running loop's changes are checked against (loop/tuning.hpp)
+  t.push_back(TuningNumber<&TuningSettings::min_gain_margin>(
+      "min_gain_margin", "",
+      "a change's floor of gain margin, a factor both ways (the loop's gain may rise by it and "
+      "fall by its inverse; 1.5 = 3.5 dB)",
+      1.0, false, 1e3));
+  t.push_back(TuningNumber<&TuningSettings::min_phase_margin_deg>(
+      "min_phase_margin_deg", "deg", "a change's floor of phase margin", 0.0, false, 89.0));
+  t.push_back(TuningNumber<&TuningSettings::revert_within_s>(
+      "revert_within", "s",
+      "a trip this soon after a change undoes it: the next arm runs the last good set", 0.0, true,
+      3600.0));
+  t.push_back(TuningNumber<&TuningSettings::reference_speed_m_per_s>(
+      "reference_speed", "m/s", "a new reference's cart position is reached along a ramp this fast",
+      0.0, true, 10.0));
+  t.push_back(TuningNumber<&TuningSettings::reference_rate_rad_per_s>(
+      "reference_rate", "rad/s", "... and its angles this fast", 0.0, true, 10.0));
+  t.push_back(TuningNumber<&TuningSettings::transfer_v_per_s>(
+      "transfer_rate", "V/s",
+      "the bumpless transfer: a changed law's offset from the old one's command fades this fast",
+      0.0, true, 1e6));
   // [excitation]: an identification's test signal (control/excitation.hpp)
   {
     ScenarioField f = Field("excitation", "kind", "",
@@ -934,7 +965,7 @@ const std::vector<ScenarioField>& Schema() {
   return schema;
 }
 
-constexpr std::array<ScenarioSection, 9> kSections = {
+constexpr std::array<ScenarioSection, 10> kSections = {
     ScenarioSection{"", "the run as a whole"},
     ScenarioSection{"controller",
                     "the rig's computer: the gain (or its LQR design), eq 32's filters, the "
@@ -957,6 +988,10 @@ constexpr std::array<ScenarioSection, 9> kSections = {
     ScenarioSection{"excitation",
                     "a test signal for identification (docs/identification.md), added to the "
                     "command while the loop balances, inside the supervisor's limits"},
+    ScenarioSection{"tuning",
+                    "tuning the running loop (docs/tuning.md): the floors a change must keep, "
+                    "the time a trip undoes it within, the reference ramp and the bumpless "
+                    "transfer"},
 };
 
 std::string KeyName(const ScenarioField& f) {
@@ -1527,6 +1562,14 @@ Scenario ParseScenario(std::string_view text, std::string_view source,
                                             : std::optional<ActuatorModel>(ParseActuatorModel(
                                                   d.actuator, "controller.actuator")));
           designed = true;
+          // a running loop's Q and R are designed the same way (docs/tuning.md)
+          TuningSettings& t = s.config.tuning;
+          t.design_model = d.model;
+          t.design_drive = d.actuator.empty() ? std::nullopt
+                                              : std::optional<ActuatorModel>(ParseActuatorModel(
+                                                    d.actuator, "controller.actuator"));
+          if (q.rows() == 6) t.q = Eigen::Matrix<double, 6, 1>(q.diagonal());
+          t.r = rr(0, 0);
         } catch (const InputError& e) {
           r.Add(fmt::format("{}: [controller]: {}", r.Where(*controller), e.what()));
         }

@@ -95,6 +95,76 @@ bool Loopback(const asio::ip::address& a) {
          (v6.is_v4_mapped() && asio::ip::make_address_v4(asio::ip::v4_mapped, v6).is_loopback());
 }
 
+// the value of `key` in a request target's query ("" when absent)
+std::string QueryValue(const std::string& target, const std::string& key) {
+  const std::size_t q = target.find('?');
+  if (q == std::string::npos) return "";
+  std::size_t at = q + 1;
+  while (at < target.size()) {
+    const std::size_t end = std::min(target.find('&', at), target.size());
+    const std::string pair = target.substr(at, end - at);
+    const std::size_t eq = pair.find('=');
+    if (pair.substr(0, eq) == key) return eq == std::string::npos ? "" : pair.substr(eq + 1);
+    at = end + 1;
+  }
+  return "";
+}
+
+// a parameter's value as Foxglove's Parameter: a boolean, a number, or an
+// array of numbers (float64_array); a value not known (the weights of a
+// given gain) has no "value" (undefined)
+nlohmann::json ParameterJson(const rt::ParameterValue& v, bool described) {
+  nlohmann::json p = {{"name", v.name}};
+  bool known = true;
+  for (double x : v.numbers) known = known && std::isfinite(x);
+  if (known) {
+    if (v.boolean) {
+      p["value"] = v.numbers[0] != 0.0;
+    } else if (v.numbers.size() == 1) {
+      p["value"] = v.numbers[0];
+      p["type"] = "float64";
+    } else {
+      p["value"] = v.numbers;
+      p["type"] = "float64_array";
+    }
+  }
+  if (described) {
+    const int i = FindTunableParameter(v.name);
+    if (i >= 0) {
+      const TunableParameter& t = TunableParameters()[static_cast<std::size_t>(i)];
+      p["unit"] = std::string(t.unit);
+      p["meaning"] = std::string(t.meaning);
+      p["range"] = std::string(t.range);
+    }
+  }
+  return p;
+}
+
+// a Foxglove Parameter (or the HTTP body's) as an assignment; a value of
+// another type gives one with no numbers, which the check refuses as
+// malformed, naming the parameter
+ParameterAssignment AssignmentOf(const nlohmann::json& p) {
+  ParameterAssignment a;
+  a.name = p.contains("name") && p["name"].is_string() ? p["name"].get<std::string>() : "";
+  if (!p.contains("value")) return a;
+  const nlohmann::json& v = p["value"];
+  if (v.is_boolean()) {
+    a.boolean = true;
+    a.numbers = {v.get<bool>() ? 1.0 : 0.0};
+  } else if (v.is_number()) {
+    a.numbers = {v.get<double>()};
+  } else if (v.is_array()) {
+    for (const auto& x : v) {
+      if (!x.is_number()) {
+        a.numbers.clear();
+        return a;
+      }
+      a.numbers.push_back(x.get<double>());
+    }
+  }
+  return a;
+}
+
 }  // namespace
 
 struct Server::Impl {
@@ -134,12 +204,14 @@ struct Server::Impl {
     for (const auto& [k, v] : o.metadata) meta[k] = v;
     meta["control"] = o.control ? "true" : "false";
     meta["sample_rate_hz"] = fmt::format("{}", o.sample_rate_hz);
-    return nlohmann::json{{"op", "serverInfo"},
-                          {"name", o.name},
-                          {"capabilities", nlohmann::json::array()},
-                          {"supportedEncodings", nlohmann::json::array()},
-                          {"metadata", meta},
-                          {"sessionId", fmt::format("{}", o.epoch_ns)}}
+    return nlohmann::json{
+        {"op", "serverInfo"},
+        {"name", o.name},
+        {"capabilities", o.tuner ? nlohmann::json::array({"parameters", "parametersSubscribe"})
+                                 : nlohmann::json::array()},
+        {"supportedEncodings", nlohmann::json::array()},
+        {"metadata", meta},
+        {"sessionId", fmt::format("{}", o.epoch_ns)}}
         .dump();
   }
 
@@ -175,6 +247,9 @@ struct Server::Impl {
     http::request<http::string_body> upgrade;              // kept while the handshake runs
     std::map<std::uint32_t, std::uint32_t> subscriptions;  // subscription id -> channel
     std::uint64_t every = 20;                              // send every N-th period
+    std::string token;                              // the URL's ?token= (a set needs the run's)
+    TuningSource source = TuningSource::kFoxglove;  // the page says client=page
+    std::set<std::string> parameter_updates;        // names subscribed to
 
     Session(Impl* s, tcp::socket socket) : server(s), ws(std::move(socket)) {}
 
@@ -305,6 +380,10 @@ struct Server::Impl {
           if (it->second == kState) --server->state_subscribers;
           subscriptions.erase(it);
         }
+      } else if (server->o.tuner &&
+                 (op == "getParameters" || op == "setParameters" ||
+                  op == "subscribeParameterUpdates" || op == "unsubscribeParameterUpdates")) {
+        HandleParameters(op, j);
       } else if (op == "advertise" || op == "unadvertise" || op == "getParameters" ||
                  op == "setParameters" || op == "subscribeParameterUpdates" ||
                  op == "unsubscribeParameterUpdates" || op == "subscribeConnectionGraph" ||
@@ -317,6 +396,64 @@ struct Server::Impl {
         server->Count(&ServerStats::unknown_op);
         Send(Status(2, fmt::format("unknown op \"{}\"", op.substr(0, 64))), false);
       }
+    }
+
+    // the parameters' ops (docs/tuning.md): a get answers with every
+    // parameter asked (all for none), a set goes through the run's tuner
+    // (token, check, log) and is answered with the values in force, a
+    // refusal also by a status message naming the parameter and the reason
+    void HandleParameters(const std::string& op, const nlohmann::json& j) {
+      const std::string names_key = op == "setParameters" ? "parameters" : "parameterNames";
+      if (!j.contains(names_key) || !j[names_key].is_array()) {
+        server->Count(&ServerStats::bad_json);
+        return Send(Status(2, fmt::format("{}: expected \"{}\": [...]", op, names_key)), false);
+      }
+      const std::vector<rt::ParameterValue> all = server->o.tuner->Get();
+      const auto values = [&](const std::vector<rt::ParameterValue>& from,
+                              const std::set<std::string>& names) {
+        nlohmann::json list = nlohmann::json::array();
+        for (const rt::ParameterValue& v : from) {
+          if (names.empty() || names.count(v.name)) list.push_back(ParameterJson(v, true));
+        }
+        return list;
+      };
+      std::set<std::string> names;
+      if (op != "setParameters") {
+        for (const auto& n : j[names_key]) {
+          if (n.is_string()) names.insert(n.get<std::string>());
+        }
+      }
+      if (op == "getParameters") {
+        server->Count(&ServerStats::param_gets);
+        nlohmann::json reply = {{"op", "parameterValues"}, {"parameters", values(all, names)}};
+        if (j.contains("id")) reply["id"] = j["id"];
+        return Send(reply.dump(), false);
+      }
+      if (op == "subscribeParameterUpdates") {
+        if (names.empty()) {
+          for (const rt::ParameterValue& v : all) parameter_updates.insert(v.name);
+        } else {
+          parameter_updates.insert(names.begin(), names.end());
+        }
+        return;
+      }
+      if (op == "unsubscribeParameterUpdates") {
+        for (const std::string& n : names) parameter_updates.erase(n);
+        if (names.empty()) parameter_updates.clear();
+        return;
+      }
+      std::vector<ParameterAssignment> changes;
+      for (const auto& p : j["parameters"]) {
+        changes.push_back(p.is_object() ? AssignmentOf(p) : ParameterAssignment{});
+        names.insert(changes.back().name);
+      }
+      const rt::Tuner::SetResult r = server->o.tuner->Set(changes, source, token);
+      server->Count(r.outcome.accepted ? &ServerStats::param_sets : &ServerStats::param_refused);
+      if (!r.outcome.accepted) Send(Status(2, r.outcome.message), false);
+      nlohmann::json reply = {{"op", "parameterValues"}, {"parameters", values(r.values, names)}};
+      if (j.contains("id")) reply["id"] = j["id"];
+      Send(reply.dump(), false);
+      if (r.outcome.accepted) server->BroadcastParameters(r.values, names, this);
     }
 
     void Gone() {
@@ -413,6 +550,8 @@ struct Server::Impl {
         server->Count(&ServerStats::websockets);
         counted = false;  // the WebSocket session owns the connection now
         auto ws = std::make_shared<Session>(server, stream.release_socket());
+        ws->token = QueryValue(target, "token");
+        if (QueryValue(target, "client") == "page") ws->source = TuningSource::kPage;
         server->sessions.insert(ws);
         ws->Start(std::move(req), chosen, rate);
         return;
@@ -426,6 +565,61 @@ struct Server::Impl {
       }
       if (req.method() == http::verb::get && path == "/stats") {
         return Reply(http::status::ok, server->StatsJson(), "application/json");
+      }
+      if (path == "/parameters") {
+        if (!server->o.tuner) {
+          return Reply(http::status::not_found,
+                       "this run has no parameters to tune (cpdip run with --live)\n");
+        }
+        if (req.method() == http::verb::get) {
+          server->Count(&ServerStats::param_gets);
+          nlohmann::json list = nlohmann::json::array();
+          for (const rt::ParameterValue& v : server->o.tuner->Get()) {
+            list.push_back(ParameterJson(v, true));
+          }
+          return Reply(http::status::ok, nlohmann::json{{"parameters", list}}.dump(),
+                       "application/json");
+        }
+        if (req.method() != http::verb::post) {
+          return Reply(http::status::method_not_allowed,
+                       "GET /parameters, or POST /parameters with X-Cpdip-Token\n");
+        }
+        const nlohmann::json body = nlohmann::json::parse(req.body(), nullptr, false);
+        if (body.is_discarded() || !body.is_object() || !body.contains("parameters") ||
+            !body["parameters"].is_array()) {
+          server->Count(&ServerStats::bad_json);
+          return Reply(http::status::bad_request,
+                       "expected {\"parameters\": [{\"name\": ..., \"value\": ...}]}\n");
+        }
+        std::vector<ParameterAssignment> changes;
+        std::set<std::string> names;
+        for (const auto& p : body["parameters"]) {
+          changes.push_back(p.is_object() ? AssignmentOf(p) : ParameterAssignment{});
+          names.insert(changes.back().name);
+        }
+        const rt::Tuner::SetResult r = server->o.tuner->Set(changes, TuningSource::kCommandLine,
+                                                            std::string(req["X-Cpdip-Token"]));
+        server->Count(r.outcome.accepted ? &ServerStats::param_sets : &ServerStats::param_refused);
+        nlohmann::json list = nlohmann::json::array();
+        for (const rt::ParameterValue& v : r.values) {
+          if (names.count(v.name)) list.push_back(ParameterJson(v, false));
+        }
+        nlohmann::json answer = {
+            {"accepted", r.outcome.accepted}, {"request", r.request}, {"parameters", list}};
+        if (!r.outcome.accepted) {
+          answer["reason"] = std::string(ToString(r.outcome.reason));
+          answer["parameter"] = r.outcome.name;
+          answer["message"] = r.outcome.message;
+        } else {
+          server->BroadcastParameters(r.values, names, nullptr);
+        }
+        const bool token_refused = r.outcome.reason == TuningReason::kNoToken ||
+                                   r.outcome.reason == TuningReason::kWrongToken ||
+                                   r.outcome.reason == TuningReason::kNoControl;
+        return Reply(r.outcome.accepted ? http::status::ok
+                     : token_refused    ? http::status::forbidden
+                                        : http::status::unprocessable_entity,
+                     answer.dump(), "application/json");
       }
       if (path == "/stop") {
         if (req.method() != http::verb::post) {
@@ -473,8 +667,29 @@ struct Server::Impl {
                           {"binary_refused", s.binary_refused},
                           {"stop_accepted", s.stop_accepted},
                           {"stop_refused", s.stop_refused},
+                          {"param_gets", s.param_gets},
+                          {"param_sets", s.param_sets},
+                          {"param_refused", s.param_refused},
                           {"max_clients_seen", s.max_clients_seen}}
         .dump();
+  }
+
+  // the values a set changed, to every session subscribed to one of them
+  // (the setter has had its answer)
+  void BroadcastParameters(const std::vector<rt::ParameterValue>& values,
+                           const std::set<std::string>& names, const Session* except) {
+    for (const auto& s : std::vector<std::shared_ptr<Session>>(sessions.begin(), sessions.end())) {
+      if (s.get() == except) continue;
+      nlohmann::json list = nlohmann::json::array();
+      for (const rt::ParameterValue& v : values) {
+        if (names.count(v.name) && s->parameter_updates.count(v.name)) {
+          list.push_back(ParameterJson(v, false));
+        }
+      }
+      if (!list.empty()) {
+        s->Send(nlohmann::json{{"op", "parameterValues"}, {"parameters", list}}.dump(), false);
+      }
+    }
   }
 
   ServerStats Snapshot() const {

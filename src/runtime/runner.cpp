@@ -152,6 +152,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
       p.request = request;
       p.parameter = static_cast<std::uint16_t>(i);
       p.verdict = static_cast<std::uint8_t>(verdict);
+      p.source = static_cast<std::uint8_t>(to.request == request ? to.source : from.source);
       p.reason = static_cast<std::uint16_t>(reason);
       p.count = static_cast<std::uint8_t>(TunableParameters()[static_cast<std::size_t>(i)].size);
       from.Numbers(i, p.old_value);
@@ -439,6 +440,7 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     r.stopped_by = StoppedBy::kTrip;
   }
   plant.Disarm(3);
+  if (link != nullptr) link->ended.store(true, std::memory_order_release);
   r.packets = plant.packets();
   push(runlog::EventRecord{prev_k, static_cast<double>(prev_k) * ts, runlog::EventKind::kStop,
                            static_cast<std::uint16_t>(r.stopped_by)});

@@ -36,6 +36,11 @@ Tuner::Tuner(TuningModel model, std::string token)
 void Tuner::SetLog(runlog::Writer* log) {
   std::lock_guard<std::mutex> lock(mutex_);
   log_ = log;
+  // what was proposed before the log existed (a viewer waited for, say)
+  if (log_ != nullptr) {
+    for (const runlog::ParamRecord& r : early_) log_->PushFromHelper(r);
+    early_.clear();
+  }
 }
 
 std::uint32_t Tuner::BaseLocked() const {
@@ -68,7 +73,6 @@ Tuner::Counts Tuner::counts() const {
 
 void Tuner::LogLocked(const TuningOutcome& o, std::span<const ParameterAssignment> changes,
                       const TunedSet& before, TuningSource source, std::uint32_t request) {
-  if (log_ == nullptr) return;
   const std::uint64_t k = link_.period.load(std::memory_order_acquire);
   for (const ParameterAssignment& a : changes) {
     runlog::ParamRecord r;
@@ -95,7 +99,11 @@ void Tuner::LogLocked(const TuningOutcome& o, std::span<const ParameterAssignmen
         r.new_value[j] = a.numbers[j];
       }
     }
-    log_->PushFromHelper(r);
+    if (log_ != nullptr) {
+      log_->PushFromHelper(r);
+    } else if (early_.size() < kEarlyRecords) {
+      early_.push_back(r);
+    }
   }
 }
 
@@ -110,12 +118,24 @@ Tuner::SetResult Tuner::Set(std::span<const ParameterAssignment> changes, Tuning
     o.reason = token.empty() ? TuningReason::kNoToken : TuningReason::kWrongToken;
     o.name = changes.empty() ? "(none)" : changes[0].name;
     o.parameter = changes.empty() ? -1 : FindTunableParameter(o.name);
-    o.message = token_.empty()  ? "this run accepts no change"
-                : token.empty() ? "a set needs the run's token (the one the command printed)"
-                                : "a wrong token: view only";
+    o.message =
+        fmt::format("{}: {}", o.name,
+                    token_.empty()  ? "this run accepts no change"
+                    : token.empty() ? "a set needs the run's token (the one the command printed)"
+                                    : "a wrong token: view only (nothing applied)");
     if (token_.empty()) o.reason = TuningReason::kNoControl;
     ++counts_.refused;
     LogLocked(o, changes, base, source, 0);
+    r.values = ValuesOf(base);
+    return r;
+  }
+  if (link_.ended.load(std::memory_order_acquire)) {
+    TuningOutcome& o = r.outcome;
+    o.reason = TuningReason::kNoControl;
+    o.name = changes.empty() ? "(none)" : changes[0].name;
+    o.parameter = changes.empty() ? -1 : FindTunableParameter(o.name);
+    o.message = fmt::format("{}: the run has ended", o.name);
+    ++counts_.refused;
     r.values = ValuesOf(base);
     return r;
   }
@@ -130,6 +150,7 @@ Tuner::SetResult Tuner::Set(std::span<const ParameterAssignment> changes, Tuning
   ++counts_.accepted;
   TunedSet s = r.outcome.set;
   s.request = r.request;
+  s.source = source;
   accepted_[r.request] = s;
   last_accepted_ = r.request;
   link_.inbox.Publish(s);

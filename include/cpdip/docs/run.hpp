@@ -52,7 +52,19 @@ struct RunRequest {
   std::string program;  ///< the log header's "program" (the version text)
   /// the names the messages give the options ("--plant" or "plant", ...)
   std::string plant_name = "--plant", arm_name = "--arm";
+  /// tuning while it runs (MakeTuner; null: none): its sets reach the loop,
+  /// its proposals the log, and the run's JSON says what was tuned
+  std::shared_ptr<rt::Tuner> tuner;
+  /// a session: re-armed after a trip (RunnerConfig::rearm)
+  bool rearm = false;
 };
+
+/// The tuner of a run of `scenario` (its rig, controller, supervisor, drive
+/// and [tuning]), whose sets need `token`.
+std::shared_ptr<rt::Tuner> MakeTuner(const Scenario& scenario, const std::string& token);
+/// Parameter values as a JSON object, name: value (a boolean, a number, an
+/// array; null where not known).
+nlohmann::json ParametersJson(const std::vector<rt::ParameterValue>& values);
 
 /// The run: `cpdip run --json`'s document and the loop's result.
 struct RunOutcome {

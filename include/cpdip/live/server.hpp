@@ -22,7 +22,8 @@
 /// A message's timestamp is the sample's own time (ns), from the run's start
 /// at `ServerOptions::epoch_ns`. HTTP: `GET /` the page, `GET /stats` the
 /// counters as JSON, `POST /stop` with header `X-Cpdip-Token: TOKEN` asks the
-/// loop to stop (when the command offers control).
+/// loop to stop (when the command offers control); with a tuner, the
+/// parameters (ServerOptions::tuner).
 
 #include <atomic>
 #include <cstdint>
@@ -53,6 +54,11 @@ struct ServerOptions {
   std::string name = "cpdip";               ///< serverInfo's name
   /// serverInfo's metadata (strings): the command, the rig's link lengths ...
   std::vector<std::pair<std::string, std::string>> metadata;
+  /// A run's tuner (docs/tuning.md; null: no parameters): the Foxglove
+  /// capabilities `parameters` and `parametersSubscribe` (a client whose
+  /// URL carries `?token=T` may set; the page adds `client=page`), and
+  /// `GET /parameters`, `POST /parameters` with X-Cpdip-Token (`cpdip param`).
+  std::shared_ptr<rt::Tuner> tuner;
 };
 
 /// What the server saw. Refusals and protocol errors are counted, never fatal.
@@ -68,6 +74,7 @@ struct ServerStats {
   std::uint64_t bad_json = 0, unknown_op = 0, unsupported_op = 0, bad_channel = 0;
   std::uint64_t oversized = 0, binary_refused = 0;
   std::uint64_t stop_accepted = 0, stop_refused = 0;
+  std::uint64_t param_gets = 0, param_sets = 0, param_refused = 0;
   std::uint64_t max_clients_seen = 0;
 };
 

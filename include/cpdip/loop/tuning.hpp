@@ -147,7 +147,8 @@ struct TunedSet {
   KalmanConstants kalman;
   bool has_kalman = false;
   std::uint32_t request = 0;  ///< the proposal that made it (0: the run's start)
-  std::uint32_t changed = 0;  ///< bit i: TunableParameters()[i] changed by it
+  TuningSource source = TuningSource::kScenario;  ///< who proposed it
+  std::uint32_t changed = 0;                      ///< bit i: TunableParameters()[i] changed by it
 
   /// The numbers of parameter `index` (its size; a boolean 0 or 1; a limit
   /// of none, +inf, as 0).

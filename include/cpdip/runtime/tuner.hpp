@@ -29,6 +29,7 @@ struct TuningLink {
   std::atomic<std::uint32_t> in_force{0};
   std::atomic<std::uint32_t> reverted{0};
   std::atomic<bool> started{false};  ///< the loop runs (a set proposed before waits in the inbox)
+  std::atomic<bool> ended{false};    ///< the loop has ended: no set is taken any more
 };
 
 /// One parameter's value (a get, or the answer to a set).
@@ -84,6 +85,9 @@ class Tuner {
   std::uint32_t last_accepted_ = 0, next_request_ = 1;
   Counts counts_;
   runlog::Writer* log_ = nullptr;
+  // proposals before the log exists, written once it does (at most so many)
+  static constexpr std::size_t kEarlyRecords = 200;
+  std::vector<runlog::ParamRecord> early_;
 };
 
 /// Whether two tokens are the same, in time independent of where they

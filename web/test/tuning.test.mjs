@@ -1,0 +1,168 @@
+// Tuning a running loop through Foxglove's parameters, with a real client
+// (@foxglove/ws-protocol's FoxgloveClient over `ws`): `cpdip run --live`
+// against the simulated rig; getParameters lists the set with units; a set
+// without the token is refused (a status error, the value in force
+// answered); a stable gain change is accepted, an unstable one refused with
+// its reason; the log says when each took effect (within 2 periods of its
+// acceptance) and the run's commands equal, bit for bit, an offline
+// `cpdip simulate --param-at` with the same change in the same period
+// (the refused one changes nothing: the commands after it are the
+// simulation's too). A run that passed periods over (an overrun on a
+// loaded machine: the rig then moves on a held command, which a simulation
+// does not) is compared up to the first one, and run again once when that
+// leaves too little after the change.
+//
+// env: CPDIP_CLI, OUT (a scratch folder)
+import wsProtocol from '@foxglove/ws-protocol';  // CommonJS: its default export
+import WebSocket from 'ws';
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { setup, sleep, withTimeout, track } from './harness.mjs';
+
+const { FoxgloveClient } = wsProtocol;
+const { cli, out, check, finish } = setup('tuning-test');
+
+function csv(file) {
+  const [head, ...rows] = fs.readFileSync(file, 'utf8').trim().split('\n');
+  const names = head.split(',');
+  return rows.map((r) => Object.fromEntries(r.split(',').map((v, i) => [names[i], v])));
+}
+
+// a Foxglove client on the run's URL, its parameterValues and statuses kept
+async function connect(url) {
+  const client = new FoxgloveClient({ ws: new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
+  const got = { info: null, values: [], statuses: [] };
+  client.on('serverInfo', (i) => (got.info = i));
+  client.on('status', (s) => got.statuses.push(s));
+  client.on('parameterValues', (v) => got.values.push(v));
+  await withTimeout(new Promise((resolve) => client.on('open', resolve)), 10000, 'the client opens');
+  for (let i = 0; i < 200 && !got.info; i++) await sleep(10);
+  return { client, got };
+}
+// the next parameterValues with `id`
+async function answer(got, id) {
+  for (let i = 0; i < 500; i++) {
+    const v = got.values.find((m) => m.id === id);
+    if (v) return v;
+    await sleep(10);
+  }
+  throw new Error(`no parameterValues with id ${id}`);
+}
+const valueOf = (v, name) => v.parameters.find((p) => p.name === name)?.value;
+
+async function session(attempt) {
+  const dir = path.join(out, `run${attempt}`);
+  fs.mkdirSync(dir, { recursive: true });
+  const log = path.join(dir, 'run.log');
+  const duration = 10;
+  const proc = spawn(cli, ['run', '--preset', 'fig6', '--duration', String(duration), '--live', '127.0.0.1:0',
+    '--live-wait', '30', '--log', log, '--json', '--max-overruns', '1000000'], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const run = track(proc, `cpdip run --live (attempt ${attempt})`);
+  const m = await withTimeout(new Promise((resolve) => {
+    proc.stderr.on('data', () => {
+      const r = /live: http:\/\/127\.0\.0\.1:(\d+)\/.* token ([0-9a-f]+)/.exec(run.stderr);
+      if (r) resolve(r);
+    });
+  }), 30000, 'the live address and token on stderr');
+  const port = Number(m[1]), token = m[2];
+  const url = `ws://127.0.0.1:${port}/`;
+
+  // a viewer without the token (it also starts the run: --live-wait)
+  const viewer = await connect(url);
+  viewer.client.subscribe(1);  // /cpdip/state
+  check(viewer.got.info.capabilities.includes('parameters') && viewer.got.info.capabilities.includes('parametersSubscribe'),
+    `serverInfo offers ${JSON.stringify(viewer.got.info.capabilities)}`);
+  viewer.client.getParameters([], 'all');
+  const all = await answer(viewer.got, 'all');
+  const names = all.parameters.map((p) => p.name);
+  check(names.includes('/cpdip/controller/K') && names.includes('/cpdip/controller/x_ref') &&
+    names.includes('/cpdip/test_signal/enabled') && names.includes('/cpdip/test_signal/amplitude_v') &&
+    names.includes('/cpdip/limits/slew_v_per_s'), `getParameters lists ${names.length}: ${names.join(' ')}`);
+  const K0 = valueOf(all, '/cpdip/controller/K');
+  const kParam = all.parameters.find((p) => p.name === '/cpdip/controller/K');
+  check(Array.isArray(K0) && K0.length === 6 && kParam.type === 'float64_array' && /V per SI unit/.test(kParam.unit),
+    `K: 6 numbers, ${kParam.type}, unit "${kParam.unit}"`);
+  check(all.parameters.every((p) => typeof p.unit === 'string'), 'every parameter has its unit');
+
+  // a set without the token: refused, the value in force answered
+  viewer.client.setParameters([{ name: '/cpdip/controller/x_ref', value: [0.05, 0, 0, 0, 0, 0] }], 'no-token');
+  const refusedAnswer = await answer(viewer.got, 'no-token');
+  check(viewer.got.statuses.some((s) => s.level === 2 && /x_ref/.test(s.message) && /token/.test(s.message)),
+    `without the token: ${JSON.stringify(viewer.got.statuses.map((s) => s.message))}`);
+  check(JSON.stringify(valueOf(refusedAnswer, '/cpdip/controller/x_ref')) === '[0,0,0,0,0,0]',
+    `... answered with the value in force ${JSON.stringify(valueOf(refusedAnswer, '/cpdip/controller/x_ref'))}`);
+
+  // the operator's client, with the token in the URL
+  const op = await connect(`${url}?token=${token}`);
+  op.client.subscribeParameterUpdates(['/cpdip/controller/K']);
+  viewer.client.subscribeParameterUpdates(['/cpdip/controller/K']);
+  await sleep(1500);  // the rig settles first
+  const K1 = K0.map((k) => k * 1.1);
+  op.client.setParameters([{ name: '/cpdip/controller/K', value: K1 }], 'stable');
+  const stable = await answer(op.got, 'stable');
+  check(JSON.stringify(valueOf(stable, '/cpdip/controller/K')) === JSON.stringify(K1) && op.got.statuses.length === 0,
+    `a stable gain (eq 31 x 1.1) is accepted: ${JSON.stringify(valueOf(stable, '/cpdip/controller/K'))}`);
+  for (let i = 0; i < 100 && !viewer.got.values.some((v) => !v.id); i++) await sleep(10);
+  check(viewer.got.values.some((v) => !v.id && JSON.stringify(valueOf(v, '/cpdip/controller/K')) === JSON.stringify(K1)),
+    'a subscriber of K is told the new value');
+  await sleep(1000);
+  op.client.setParameters([{ name: '/cpdip/controller/K', value: [0, 0, 0, 0, 0, 0] }], 'unstable');
+  const unstable = await answer(op.got, 'unstable');
+  const why = op.got.statuses.find((s) => s.level === 2);
+  check(why && /\/cpdip\/controller\/K/.test(why.message) && /unstable/.test(why.message),
+    `a gain of 0 is refused: "${why?.message}"`);
+  check(JSON.stringify(valueOf(unstable, '/cpdip/controller/K')) === JSON.stringify(K1),
+    '... answered with the gain still in force');
+  const code = await withTimeout(run.exited, (duration + 30) * 1000, 'the run ends');
+  op.client.close();
+  viewer.client.close();
+  check(code === 0, `the run ends at its duration (exit ${code})`);
+  const doc = JSON.parse(run.stdout);
+  check(doc.tuning.accepted === 1 && doc.tuning.refused === 2 && doc.tuning.applied === 1,
+    `the run's JSON: accepted ${doc.tuning.accepted}, refused ${doc.tuning.refused}, applied ${doc.tuning.applied}`);
+
+  // the log: when each took effect
+  const exp = spawnSync(cli, ['log', 'export', log, '--csv', path.join(dir, 'run.csv')], { encoding: 'utf8' });
+  check(exp.status === 0, `log export: ${exp.stdout.trim()} ${exp.stderr.trim()}`);
+  const events = csv(path.join(dir, 'run.events.csv')).filter((e) => e.kind === 'param');
+  const accepted = events.find((e) => e.verdict === 'accepted');
+  const applied = events.find((e) => e.verdict === 'applied');
+  const refused = events.filter((e) => e.verdict === 'refused');
+  check(accepted && applied && accepted.request === applied.request && refused.length === 2,
+    `the log holds the proposals: ${events.map((e) => `${e.cycle} ${e.verdict} ${e.reason} ${e.source}`).join('; ')}`);
+  const lag = Number(applied.cycle) - Number(accepted.cycle);
+  check(lag >= 0 && lag <= 2, `the change took effect ${lag} period(s) after its acceptance (cycle ${applied.cycle})`);
+  check(refused.some((e) => e.reason === 'no token' && e.source === 'foxglove') &&
+    refused.some((e) => e.reason === 'unstable'), 'the refusals are logged with their reasons and sources');
+  check(!events.some((e) => e.verdict === 'applied' && e.request !== accepted.request), 'nothing refused was applied');
+  const check_ = spawnSync(cli, ['log', 'check', log, '--json'], { encoding: 'utf8' });
+  const counts = JSON.parse(check_.stdout).parameter_changes;
+  check(counts.accepted === 1 && counts.refused === 2 && counts.applied === 1, `log check counts ${JSON.stringify(counts)}`);
+
+  // the same change in the same period, offline
+  const k = Number(applied.cycle);
+  const sim = spawnSync(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--out', path.join(dir, 'sim'),
+    '--param-at', `${k}:controller/K=${K1.map(String).join(',')}`], { encoding: 'utf8' });
+  check(sim.status === 0, `simulate --param-at ${k}:controller/K=...: exit ${sim.status} ${sim.stderr.trim()}`);
+  const rows = csv(path.join(dir, 'run.csv'));
+  const simRows = csv(path.join(dir, 'sim', 'trajectory.csv'));
+  // up to the first period passed over (cycles are consecutive until then)
+  let until = rows.length;
+  for (let i = 0; i < rows.length; i++) {
+    if (Number(rows[i].cycle) !== i) { until = i; break; }
+  }
+  let differ = 0;
+  for (let i = 0; i < until; i++) if (Number(rows[i].u) !== Number(simRows[i].u)) differ++;
+  const after = until - k;
+  return { differ, until, after, k, skipped: doc.skipped };
+}
+
+let r = await session(1);
+if (r.after < 1000) {
+  console.log(`(attempt 1 passed a period over at ${r.until}, ${r.after} periods after the change: run again once)`);
+  r = await session(2);
+}
+check(r.after >= 1000, `${r.after} periods after the change compared (the first passed over: ${r.until}; skipped ${r.skipped})`);
+check(r.differ === 0, `the run's commands are the simulation's with the same change at period ${r.k}, bit for bit: ${r.differ} of ${r.until} differ`);
+finish();
