@@ -53,7 +53,7 @@ endif()
 if(CPDIP_BROWSER_TESTS)
   if(CPDIP_NODE AND CPDIP_CHROMIUM AND EXISTS ${CPDIP_WEB_MODULES}/playwright-core
      AND EXISTS ${CPDIP_WEB_MODULES}/pngjs)
-    list(APPEND cpdip_web_tests report plot live_page live_swingup)
+    list(APPEND cpdip_web_tests report plot live_page live_swingup tuning_page)
   else()
     message(WARNING "browser tests left out: they need node, chromium and web/node_modules "
             "(scripts/deps.sh installs all three)")

@@ -3,11 +3,17 @@
 // and scrolls the last 10 s of x, th1, th2, u and the loop's timing. The stop
 // button posts the token the command printed; without it the page only views.
 //
+// With a run that can be tuned (serverInfo's `parameters` capability) a
+// panel sets the gain, the cart's reference and the test signal through
+// POST /parameters with the token (docs/tuning.md), and shows a refusal's
+// reason.
+//
 // window.cpdipLive holds what the browser test reads: counts per topic, the
-// last state, frames drawn, connected, the stop answer, errors.
+// last state, frames drawn, connected, the stop answer, the parameters in
+// force and the last tuning answer, errors.
 (function () {
   'use strict';
-  const L = (window.cpdipLive = { counts: {}, state: null, supervisor: null, frames: 0, connected: false, closed: false, stop: null, errors: [], paused: false });
+  const L = (window.cpdipLive = { counts: {}, state: null, supervisor: null, frames: 0, connected: false, closed: false, stop: null, errors: [], paused: false, parameters: null, tune: null });
   const $ = (id) => document.getElementById(id);
   const params = new URLSearchParams(location.search);
   const WINDOW_S = 10;
@@ -102,7 +108,9 @@
   // ---- the Foxglove WebSocket protocol ----
   const topics = {};  // subscription id -> topic
   const decoder = new TextDecoder();
-  const ws = new WebSocket(`ws://${location.host}/${location.search}`, ['foxglove.websocket.v1']);
+  const query = new URLSearchParams(location.search);
+  query.set('client', 'page');
+  const ws = new WebSocket(`ws://${location.host}/?${query}`, ['foxglove.websocket.v1']);
   ws.binaryType = 'arraybuffer';
   ws.onopen = () => {
     L.connected = true;
@@ -129,10 +137,17 @@
           $('token').value = params.get('token') || '';
         }
         $('note').textContent = md.note || '';
+        if ((m.capabilities || []).includes('parameters') && md.tunable === 'true') {
+          $('tune').hidden = false;
+          ws.send(JSON.stringify({ op: 'getParameters', parameterNames: [], id: 'page' }));
+          ws.send(JSON.stringify({ op: 'subscribeParameterUpdates', parameterNames: [] }));
+        }
       } else if (m.op === 'advertise') {
         const subscriptions = m.channels.map((c, i) => ({ id: i + 1, channelId: c.id }));
         m.channels.forEach((c, i) => (topics[i + 1] = c.topic));
         ws.send(JSON.stringify({ op: 'subscribe', subscriptions }));
+      } else if (m.op === 'parameterValues') {
+        showParameters(m.parameters);
       } else if (m.op === 'status') {
         L.errors.push(`status ${m.level}: ${m.message}`);
       }
@@ -158,6 +173,59 @@
       e.className = 'badge ' + (msg.state === 'running' ? 'ok' : msg.state === 'tripped' ? 'bad' : 'warn');
     }
   };
+
+  // ---- tuning ----
+  const K = '/cpdip/controller/K', XREF = '/cpdip/controller/x_ref';
+  const ENABLED = '/cpdip/test_signal/enabled', AMPLITUDE = '/cpdip/test_signal/amplitude_v';
+  function showParameters(list) {
+    L.parameters = Object.assign(L.parameters || {}, Object.fromEntries(list.map((p) => [p.name, p.value])));
+    const v = L.parameters;
+    if (v[K]) v[K].forEach((k, i) => ($(`k${i}`).value = k));
+    if (v[XREF]) $('xref').value = v[XREF][0];
+    if (v[ENABLED] !== undefined) $('impulses').checked = v[ENABLED];
+    if (v[AMPLITUDE] !== undefined) $('amplitude').value = v[AMPLITUDE];
+  }
+  // what the panel holds that differs from the values in force, as one set
+  function changes() {
+    const v = L.parameters || {};
+    const set = [];
+    const k = [0, 1, 2, 3, 4, 5].map((i) => Number($(`k${i}`).value));
+    if (v[K] && k.some((x, i) => x !== v[K][i])) set.push({ name: K, value: k });
+    const x = Number($('xref').value);
+    if (v[XREF] && x !== v[XREF][0]) set.push({ name: XREF, value: [x, ...v[XREF].slice(1)] });
+    if ($('impulses').checked !== v[ENABLED]) set.push({ name: ENABLED, value: $('impulses').checked });
+    const a = Number($('amplitude').value);
+    if (a !== v[AMPLITUDE]) set.push({ name: AMPLITUDE, value: a });
+    return set;
+  }
+  $('apply').addEventListener('click', async () => {
+    const set = changes();
+    const out = $('tune-result');
+    if (set.length === 0) {
+      out.textContent = 'nothing changed';
+      out.className = '';
+      return;
+    }
+    try {
+      const r = await fetch('/parameters', {
+        method: 'POST',
+        headers: { 'X-Cpdip-Token': $('token').value, 'X-Cpdip-Client': 'page', 'Content-Type': 'application/json' },
+        body: JSON.stringify({ parameters: set }),
+      });
+      L.tune = await r.json();
+    } catch (e) {
+      L.tune = { accepted: false, message: String(e) };
+    }
+    if (L.tune.accepted) {
+      showParameters(L.tune.parameters);
+      out.textContent = `accepted (request ${L.tune.request}): ${set.map((p) => p.name.replace('/cpdip/', '')).join(', ')}`;
+      out.className = 'ok';
+    } else {
+      showParameters(Object.entries(L.parameters || {}).map(([name, value]) => ({ name, value })));
+      out.textContent = `refused (${L.tune.reason || 'error'}): ${L.tune.message}`;
+      out.className = 'bad';
+    }
+  });
 
   // ---- controls ----
   $('pause').addEventListener('click', () => {

@@ -597,8 +597,11 @@ struct Server::Impl {
           changes.push_back(p.is_object() ? AssignmentOf(p) : ParameterAssignment{});
           names.insert(changes.back().name);
         }
-        const rt::Tuner::SetResult r = server->o.tuner->Set(changes, TuningSource::kCommandLine,
-                                                            std::string(req["X-Cpdip-Token"]));
+        // (the live page's panel posts here too, and says so)
+        const TuningSource source =
+            req["X-Cpdip-Client"] == "page" ? TuningSource::kPage : TuningSource::kCommandLine;
+        const rt::Tuner::SetResult r =
+            server->o.tuner->Set(changes, source, std::string(req["X-Cpdip-Token"]));
         server->Count(r.outcome.accepted ? &ServerStats::param_sets : &ServerStats::param_refused);
         nlohmann::json list = nlohmann::json::array();
         for (const rt::ParameterValue& v : r.values) {
@@ -616,10 +619,10 @@ struct Server::Impl {
         const bool token_refused = r.outcome.reason == TuningReason::kNoToken ||
                                    r.outcome.reason == TuningReason::kWrongToken ||
                                    r.outcome.reason == TuningReason::kNoControl;
-        return Reply(r.outcome.accepted ? http::status::ok
-                     : token_refused    ? http::status::forbidden
-                                        : http::status::unprocessable_entity,
-                     answer.dump(), "application/json");
+        // (a refused set is a verdict, answered 200 with accepted false; a
+        // missing or wrong token is 403)
+        return Reply(token_refused ? http::status::forbidden : http::status::ok, answer.dump(),
+                     "application/json");
       }
       if (path == "/stop") {
         if (req.method() != http::verb::post) {
