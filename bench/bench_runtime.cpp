@@ -9,9 +9,13 @@
 #include <vector>
 
 #include "bench_util.hpp"
+#include "cpdip/loop/tuning.hpp"
+#include "cpdip/paper/presets.hpp"
 #include "cpdip/runtime/log.hpp"
+#include "cpdip/runtime/loop_plant.hpp"
 #include "cpdip/runtime/protocol.hpp"
 #include "cpdip/runtime/realtime.hpp"
+#include "cpdip/sim/simulator.hpp"
 
 namespace {
 
@@ -68,6 +72,58 @@ void BM_LogRingPushPop(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_LogRingPushPop);
+
+// One period of the runtime's loop against the simulated rig, without the
+// clock's sleep: the rig advanced a period, read, the controller, the
+// supervisor, the write, one cycle record into the log's ring (popped back
+// here so that it never fills). Tuned: the same with the tuning hooks of
+// RunLoop (the inbox polled, the due check) and a set handed over every
+// 1000th period (the gain kept, x_ref moved 1 mm: the ramp and the
+// transfer run). The target: Tuned at most 1.05x the plain period.
+void RuntimePeriod(benchmark::State& st, bool tuned) {
+  cpdip::SimulationConfig cfg = cpdip::Preset("fig6");
+  const cpdip::ControllerParams p = cpdip::EffectiveControllerParams(cfg);
+  cpdip::Controller c(p);
+  cpdip::Supervisor sup(cpdip::EffectiveSupervisorLimits(cfg));
+  sup.Arm();
+  cpdip::rt::SimulatedLoopPlant plant(cpdip::EffectivePlantParams(cfg), cfg.x0);
+  const cpdip::TuningModel model =
+      cpdip::TuningModelFor(cfg, p, cpdip::EffectiveSupervisorLimits(cfg));
+  cpdip::LoopTuning tuning(model.initial(), cfg.tuning, p.period_s);
+  cpdip::TuningInbox inbox;
+  cpdip::TunedSet sets[2] = {model.initial(), model.initial()};
+  sets[1].x_ref[0] = 1e-3;
+  cpdip::runlog::Ring ring(1u << 14);
+  cpdip::runlog::Ring::Item item, popped;
+  c.Reset(plant.Read());
+  std::int64_t k = 0;
+  for (auto _ : st) {
+    ++k;
+    plant.Elapse(1, p.period_s, false);
+    const cpdip::Measurement m = plant.Read();
+    if (tuned) {
+      if (k % 1000 == 0) inbox.Publish(sets[(k / 1000) & 1]);
+      if (const cpdip::TunedSet* next = inbox.Take()) [[unlikely]] {
+        tuning.Apply(*next, k, c, sup);
+      }
+      tuning.BeginPeriod(k, c);
+    }
+    const cpdip::ControllerOutput out = c.Step(m);
+    const double u = sup.Update(m, out, static_cast<double>(k) * p.period_s);
+    plant.Write(u);
+    c.Applied(u);
+    item.cycle.cycle = static_cast<std::uint64_t>(k);
+    item.cycle.u_v = u;
+    benchmark::DoNotOptimize(ring.Push(item));
+    benchmark::DoNotOptimize(ring.Pop(popped));
+    // (a fallen rig would make the periods cheaper: started again upright)
+    if (sup.tripped()) st.SkipWithError("the rig tripped");
+  }
+}
+void BM_RuntimePeriod(benchmark::State& st) { RuntimePeriod(st, false); }
+BENCHMARK(BM_RuntimePeriod);
+void BM_RuntimePeriodTuned(benchmark::State& st) { RuntimePeriod(st, true); }
+BENCHMARK(BM_RuntimePeriodTuned);
 
 // what the writer's thread does per cycle: encode and frame it (CRC-32C)
 void BM_LogCycleRecordFrame(benchmark::State& st) {

@@ -3,12 +3,14 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
 #include "bench_util.hpp"
 #include "cpdip/control/controller.hpp"
+#include "cpdip/loop/tuning.hpp"
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "plain_from_rig.hpp"
@@ -188,6 +190,71 @@ void BM_ControllerStep(benchmark::State& st) {
   StepLoop(st, c, false);
 }
 BENCHMARK(BM_ControllerStep);
+
+// BM_ControllerStep inside a tuned loop (loop/tuning.hpp, as RunLoop runs
+// it): each period polls the inbox and checks whether the ramp or the
+// settling is due before the Step. Idle: no set ever comes.
+// HandOver: a set (the same gain and x_ref moved 1 mm, so the ramp and the
+// bumpless transfer run too) published and taken every 1000th period, a
+// second of a 1 kHz loop; the publishing is another thread's work in a run,
+// counted here. Both against BM_ControllerStep in the same run: at most
+// 1.05x is the target.
+void ControllerStepTuned(benchmark::State& st, std::int64_t every) {
+  cpdip::SimulationConfig cfg = cpdip::Preset("fig6");
+  // (BM_ControllerStep's controller: the rig's, eq 31's gain)
+  cpdip::ControllerParams p = cpdip::ControllerParams::FromRig(cpdip::DefaultRig());
+  p.K = cfg.controller.K;
+  cpdip::Controller c(p);
+  cpdip::Supervisor sup(cpdip::EffectiveSupervisorLimits(cfg));
+  const cpdip::TuningModel model =
+      cpdip::TuningModelFor(cfg, p, cpdip::EffectiveSupervisorLimits(cfg));
+  cpdip::LoopTuning tuning(model.initial(), cfg.tuning, p.period_s);
+  cpdip::TuningInbox inbox;
+  cpdip::TunedSet sets[2] = {model.initial(), model.initial()};
+  sets[1].x_ref[0] = 1e-3;
+  const std::vector<std::array<double, 3>> y = Readings();
+  cpdip::Measurement m;
+  c.Reset(m);
+  std::size_t i = 0;
+  std::int64_t k = 0;
+  for (auto _ : st) {
+    i = (i + 1) & (y.size() - 1);
+    ++k;
+    if (every > 0 && k % every == 0) inbox.Publish(sets[(k / every) & 1]);
+    if (const cpdip::TunedSet* next = inbox.Take()) [[unlikely]] {
+      tuning.Apply(*next, k, c, sup);
+    }
+    tuning.BeginPeriod(k, c);
+    m.t_s = 1e-3 * static_cast<double>(i);
+    m.positions << y[i][0], y[i][1], y[i][2];
+    cpdip::ControllerOutput out = c.Step(m);
+    cpdip_bench::Opaque(out.u_v);
+  }
+}
+void BM_ControllerStepTuningIdle(benchmark::State& st) { ControllerStepTuned(st, 0); }
+BENCHMARK(BM_ControllerStepTuningIdle);
+void BM_ControllerStepTuningHandOver(benchmark::State& st) { ControllerStepTuned(st, 1000); }
+BENCHMARK(BM_ControllerStepTuningHandOver);
+
+// a change's check off the loop: a new gain from Q and R designed on the
+// run's rig and period (the discrete LQR) and its sampled loop analysed
+// (eq 32's filters, the drive), what a set of /cpdip/controller/Q does
+// (target: within 50 ms)
+void BM_TuningRedesign(benchmark::State& st) {
+  cpdip::SimulationConfig cfg = cpdip::Preset("fig6");
+  const cpdip::ControllerParams p = cpdip::EffectiveControllerParams(cfg);
+  const cpdip::TuningModel model =
+      cpdip::TuningModelFor(cfg, p, cpdip::EffectiveSupervisorLimits(cfg));
+  const std::vector<cpdip::ParameterAssignment> set = {
+      {"/cpdip/controller/Q", {10, 100, 100, 0, 0.1, 0.1}, false},
+      {"/cpdip/controller/R", {0.01}, false}};
+  for (auto _ : st) {
+    const cpdip::TuningOutcome o = model.Check(model.initial(), set);
+    if (!o.accepted) st.SkipWithError(o.message.c_str());
+    cpdip_bench::Opaque(o.set.K[0]);
+  }
+}
+BENCHMARK(BM_TuningRedesign)->Unit(benchmark::kMillisecond);
 
 // the same period with a model-based estimator in place of eq 32's filters
 // (issue 29: the Kalman filter's target is at most 2x BM_ControllerStep):

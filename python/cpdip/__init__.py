@@ -46,7 +46,9 @@ from ._cpdip import (  # noqa: F401
     robustness,
     robustness_criteria,
     run,
+    RunHandle,
     simulate,
+    start,
     study_drive,
     swingup_plan,
     synth_swing,
@@ -60,8 +62,8 @@ from . import env  # noqa: E402,F401
 # wrong type named (cpdip._calls)
 for _name in ("bryson", "c2d", "cluster", "controllability", "cost_matrix", "design", "dlqr", "lqr", "lqrd",
               "margins", "poles", "identify", "montecarlo", "presets", "read_log", "report", "reproduce",
-              "roa", "robustness", "robustness_criteria", "run", "simulate", "study_drive", "swingup_plan",
-              "synth_swing", "tune"):
+              "roa", "robustness", "robustness_criteria", "run", "simulate", "start", "study_drive",
+              "swingup_plan", "synth_swing", "tune"):
     globals()[_name] = _calls.wrap(getattr(_cpdip, _name))
 for _cls in (Circuit, Model, Rig, RigSection, Scenario, SimulationResult):
     _calls.wrap_class(_cls)
@@ -111,7 +113,9 @@ __all__ = [
     "robustness",
     "robustness_criteria",
     "run",
+    "RunHandle",
     "simulate",
+    "start",
     "study_drive",
     "swingup_plan",
     "synth_swing",

@@ -243,6 +243,23 @@ def run(scenario: ScenarioLike = "fig6", *, params: RigLike = None, duration: Op
         max_overruns: int = 20, silence_limit: int = 20, realtime: bool = True, priority: int = 80,
         cpu: int = -1) -> Dict[str, Any]:
     """`cpdip run --json`: the controller in real time; plant 'sim' or 'udp://HOST:PORT', duration s, arm_window deg."""
+class RunHandle:
+    """A real-time run in the background (cpdip.start): tune it while it runs (docs/tuning.md)."""
+    @property
+    def running(self) -> bool: ...
+    def get(self) -> Dict[str, Any]:
+        """The parameters in force, {name: value}."""
+    def set(self, values: Dict[str, Any]) -> Dict[str, Any]:
+        """One change of {name: value}, checked; the values in force; InputError when refused."""
+    def stop(self) -> None:
+        """Asks the loop to stop (0 V)."""
+    def result(self) -> Dict[str, Any]:
+        """Waits for the end; the run's document, as cpdip.run's."""
+def start(scenario: ScenarioLike = "fig6", *, params: RigLike = None, duration: Optional[float] = None,
+          plant: str = "sim", log: Optional[PathLike] = None, arm: str = "", arm_window: float = 5.0,
+          max_overruns: int = 20, silence_limit: int = 20, realtime: bool = True, priority: int = 80,
+          cpu: int = -1, rearm: bool = False) -> RunHandle:
+    """cpdip.run in the background: a RunHandle whose get() and set() tune the running loop."""
 def read_log(path: PathLike) -> Dict[str, Any]:
     """A runtime log's columns as numpy arrays."""
 def swingup_plan(*, rig: RigLike = None, duration: float = 3.0, min_time: bool = False,

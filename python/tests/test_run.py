@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import cpdip
-from conftest import run_json
+from conftest import program, run_json
 
 
 def test_run_against_the_simulated_rig_gives_the_programs_document(tmp_path):
@@ -72,3 +72,41 @@ def test_sigint_stops_a_run_with_its_document():
     doc = json.loads(line[len("result "):])
     assert doc["stopped_by"] == "KeyboardInterrupt"
     assert 0 < doc["cycles"] < 600000
+
+
+def test_a_run_in_the_background_is_tuned_through_the_same_checks(tmp_path):
+    """cpdip.start: the handle's get() lists the parameters, set() takes a
+    good change and refuses a bad one with its reason (InputError, nothing
+    applied), stop() ends the run and result() is its document, which
+    says what was tuned; the log holds the changes as the Python's."""
+    log = tmp_path / "tuned.log"
+    handle = cpdip.start("fig6", duration=30, log=log)
+    try:
+        assert handle.running
+        values = handle.get()
+        assert values["/cpdip/controller/x_ref"] == [0, 0, 0, 0, 0, 0]
+        assert len(values["/cpdip/controller/K"]) == 6
+        now = handle.set({"controller/x_ref": [0.05, 0, 0, 0, 0, 0]})
+        assert now["/cpdip/controller/x_ref"][0] == 0.05
+        with pytest.raises(cpdip.InputError, match=r"refused \(unstable\).*controller/K"):
+            handle.set({"controller/K": [0, 0, 0, 0, 0, 0]})
+        with pytest.raises(cpdip.InputError, match=r"refused \(a limit loosened\)"):
+            handle.set({"limits/angle_window_rad": 3.0})
+        with pytest.raises(cpdip.InputError, match="expected a number"):
+            handle.set({"controller/K": "fast"})
+        assert handle.get()["/cpdip/controller/K"] == values["/cpdip/controller/K"]
+        time.sleep(0.5)
+    finally:
+        handle.stop()
+    doc = handle.result()
+    assert not handle.running
+    assert doc["stopped_by"] == "signal"
+    assert doc["tuning"]["accepted"] == 1 and doc["tuning"]["applied"] == 1
+    # (the text "fast" is refused by the module before it is proposed)
+    assert doc["tuning"]["refused"] == 2
+    assert doc["tuning"]["parameters"]["/cpdip/controller/x_ref"][0] == 0.05
+    sources = subprocess.run([program(), "log", "export", str(log),
+                              "--csv", str(tmp_path / "tuned.csv")], capture_output=True, text=True)
+    assert sources.returncode == 0, sources.stderr
+    events = (tmp_path / "tuned.events.csv").read_text()
+    assert "python,applied" in events and "python,refused,unstable" in events

@@ -643,6 +643,22 @@ void LoopTuning::Apply(const TunedSet& next, std::int64_t k, Controller& control
         std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(along / period_s_)));
     Ramp(k, controller);
   }
+  Schedule();
+}
+
+void LoopTuning::Schedule() noexcept {
+  next_due_ = ramping_    ? ramp_start_  // (every period of the ramp: k >= its start)
+              : settled_ ? std::numeric_limits<std::int64_t>::max()
+                         : changed_at_ + settle_periods_;
+}
+
+void LoopTuning::Due(std::int64_t k, Controller& controller) noexcept {
+  if (ramping_) Ramp(k, controller);
+  if (!settled_ && k - changed_at_ >= settle_periods_) {
+    settled_ = true;
+    good_ = in_force_;
+  }
+  Schedule();
 }
 
 void LoopTuning::Ramp(std::int64_t k, Controller& controller) noexcept {
@@ -668,6 +684,7 @@ void LoopTuning::Rearm(std::int64_t k, Controller& controller, Supervisor& super
   ramping_ = false;
   controller.Retune(good_.Law(std::numeric_limits<double>::infinity()));
   supervisor.SetLimits(good_.limits);
+  Schedule();
 }
 
 }  // namespace cpdip

@@ -137,6 +137,8 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
   TuningLink* link = cfg.tuner ? &cfg.tuner->link() : nullptr;
   if (link != nullptr) {
     tuning.emplace(cfg.tuner->model().initial(), cfg.tuner->model().settings(), ts);
+    link->period_ns.store(period_ns, std::memory_order_release);
+    link->epoch_ns.store(t0, std::memory_order_release);
     link->started.store(true, std::memory_order_release);
   }
   // what the loop logs of a change: one record per parameter it changed
@@ -211,7 +213,6 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     }
     // a tuned set accepted since the last period: whole, before the Step
     if (link != nullptr) {
-      link->period.store(k, std::memory_order_release);
       if (const TunedSet* next = link->inbox.Take()) {
         log_change(tuning->in_force(), *next, next->changed, next->request, TuningVerdict::kApplied,
                    TuningReason::kNone, k, now_s);
@@ -303,11 +304,6 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
     // a session's trip cleared once the put-back links pass every check:
     // the last good set in force, then armed as at the start
     if (cfg.rearm && was_tripped && fresh && supervisor.Clear(m, out, now_s)) {
-      if (tuning) {
-        tuning->Rearm(static_cast<std::int64_t>(k), controller, supervisor);
-        link->in_force.store(tuning->in_force().request, std::memory_order_release);
-        r.tuning.in_force = tuning->in_force().request;
-      }
       within_since = -1.0;
       reset_controller = true;
       ++r.tuning.rearms;
@@ -392,6 +388,11 @@ void RunLoop(const RunnerConfig& cfg, LoopPlant& plant, runlog::Writer* log,
           link->reverted.store(blamed, std::memory_order_release);
           ++r.tuning.reverted;
           r.tuning.last_reverted = blamed;
+          // the last good set in force from now (the trip stays latched):
+          // the next arm runs it, and a session's clearing checks its limits
+          tuning->Rearm(static_cast<std::int64_t>(k), controller, supervisor);
+          link->in_force.store(tuning->in_force().request, std::memory_order_release);
+          r.tuning.in_force = tuning->in_force().request;
         }
       }
       if (cfg.rearm) plant.Lift();

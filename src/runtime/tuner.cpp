@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include "cpdip/runtime/realtime.hpp"
 
 namespace cpdip::rt {
 
@@ -73,7 +76,13 @@ Tuner::Counts Tuner::counts() const {
 
 void Tuner::LogLocked(const TuningOutcome& o, std::span<const ParameterAssignment> changes,
                       const TunedSet& before, TuningSource source, std::uint32_t request) {
-  const std::uint64_t k = link_.period.load(std::memory_order_acquire);
+  // the loop's period now, off its clock (0 before it begins)
+  const std::int64_t epoch = link_.epoch_ns.load(std::memory_order_acquire);
+  const std::int64_t period = link_.period_ns.load(std::memory_order_acquire);
+  const std::uint64_t k =
+      epoch == 0 || period <= 0 ? 0
+                                : static_cast<std::uint64_t>(std::max<std::int64_t>(
+                                      0, (NowNs() - epoch) / period));
   for (const ParameterAssignment& a : changes) {
     runlog::ParamRecord r;
     r.cycle = k;

@@ -533,6 +533,111 @@ class SlowPlant final : public rt::LoopPlant {
   void Write(double) noexcept override {}
 };
 
+// ---------------------------------------------------------------- tuning in real time
+
+// fig6's run with a tuner (its token "t"), and a helper thread that, once the
+// loop has passed period `at`, proposes `set` as the page would
+struct TunedRun {
+  rt::RunnerResult result;
+  runlog::Scan scan;
+  long allocations = 0;
+  rt::Tuner::SetResult answer;
+  std::shared_ptr<rt::Tuner> tuner;
+};
+TunedRun RunTuned(double duration_s, std::uint64_t at, std::vector<ParameterAssignment> set,
+                  bool rearm) {
+  const SimulationConfig c = Preset("fig6");
+  rt::RunnerConfig cfg = Fig6Runner(duration_s);
+  cfg.max_overruns = std::numeric_limits<int>::max();  // a loaded machine's stalls: no trip
+  cfg.rearm = rearm;
+  TunedRun out;
+  out.tuner = std::make_shared<rt::Tuner>(TuningModelFor(c, cfg.controller, cfg.limits), "t");
+  cfg.tuner = out.tuner;
+  rt::SimulatedLoopPlant plant(EffectivePlantParams(c), c.x0);
+  const fs::path path = Temp("cpdip_rt_tuned.log");
+  PeriodCounter counter;
+  {
+    runlog::Writer log(path, "{}");
+    out.tuner->SetLog(&log);
+    std::thread helper([&] {
+      // (bounded: the loop passes `at` within its duration, or the wait ends)
+      const auto until =
+          std::chrono::steady_clock::now() + std::chrono::duration<double>(duration_s + 10);
+      while (counter.cycle.load(std::memory_order_acquire) < at &&
+             std::chrono::steady_clock::now() < until) {
+        std::this_thread::sleep_for(1ms);
+      }
+      out.answer = out.tuner->Set(set, TuningSource::kPage, "t");
+    });
+    t_allocations = 0;
+    rt::RunLoop(cfg, plant, &log, nullptr, out.result, &counter);
+    t_counting = false;
+    out.allocations = t_allocations;
+    helper.join();
+    out.tuner->SetLog(nullptr);
+    log.Close();
+  }
+  out.scan = runlog::ScanFile(path);
+  fs::remove(path);
+  return out;
+}
+
+// A set handed over mid-run: no allocation on the loop's thread across it
+// (the tap counts from the first period on), taken whole within 2 periods
+// of its acceptance, as the log's records say.
+TEST(Runner, AHandOverAllocatesNothingAndTakesEffectWithinTwoPeriods) {
+  const TunedRun r = RunTuned(
+      1.0, 300, {ParameterAssignment{"/cpdip/controller/x_ref", {0.01, 0, 0, 0, 0, 0}, false}},
+      false);
+  ASSERT_TRUE(r.answer.outcome.accepted) << r.answer.outcome.message;
+  EXPECT_EQ(r.allocations, 0);
+  EXPECT_EQ(r.result.tuning.applied, 1u);
+  EXPECT_EQ(r.result.stopped_by, rt::StoppedBy::kDuration);
+  const runlog::ParamRecord* accepted = nullptr;
+  const runlog::ParamRecord* applied = nullptr;
+  for (const runlog::ParamRecord& p : r.scan.params) {
+    if (p.verdict == static_cast<std::uint8_t>(TuningVerdict::kAccepted)) accepted = &p;
+    if (p.verdict == static_cast<std::uint8_t>(TuningVerdict::kApplied)) applied = &p;
+  }
+  ASSERT_TRUE(accepted && applied);
+  EXPECT_EQ(accepted->request, applied->request);
+  EXPECT_LE(applied->cycle - accepted->cycle, 2u);
+  EXPECT_EQ(applied->new_value[0], 0.01);
+  EXPECT_EQ(applied->source, static_cast<std::uint8_t>(TuningSource::kPage));
+}
+
+// The undo: a window tightened to 0.1 mrad (accepted: limits may tighten)
+// trips the loop at once; the change is blamed, and the session puts the
+// links back, clears the trip and arms again on the last good set (the
+// window in force before), which then runs to the end.
+TEST(Runner, ATripSoonAfterAChangeRevertsAndTheNextArmRunsTheLastGoodSet) {
+  const double window = EffectiveSupervisorLimits(Preset("fig6")).angle_window_rad;
+  const TunedRun r = RunTuned(
+      3.0, 500, {ParameterAssignment{"/cpdip/limits/angle_window_rad", {1e-4}, false}}, true);
+  ASSERT_TRUE(r.answer.outcome.accepted) << r.answer.outcome.message;
+  EXPECT_EQ(r.result.tuning.trips, 1u);
+  EXPECT_EQ(r.result.tuning.last_trip.reason, TripReason::kAngleWindow);
+  EXPECT_EQ(r.result.tuning.reverted, 1u);
+  EXPECT_EQ(r.result.tuning.last_reverted, r.answer.request);
+  EXPECT_EQ(r.result.tuning.rearms, 1u);
+  EXPECT_EQ(r.result.tuning.in_force, 0u);  // the run's start: the last good set
+  EXPECT_EQ(r.result.stopped_by, rt::StoppedBy::kDuration);
+  EXPECT_EQ(r.result.trip.reason, TripReason::kNone);  // running at the end
+  EXPECT_EQ(r.tuner->InForce().limits.angle_window_rad, window);
+  int reverted = 0, arms = 0;
+  for (const runlog::ParamRecord& p : r.scan.params) {
+    if (p.verdict == static_cast<std::uint8_t>(TuningVerdict::kReverted)) {
+      ++reverted;
+      EXPECT_EQ(p.request, r.answer.request);
+      EXPECT_EQ(p.old_value[0], 1e-4);
+      EXPECT_EQ(p.new_value[0], window);
+    }
+  }
+  for (const runlog::EventRecord& e : r.scan.events) arms += e.kind == runlog::EventKind::kArm;
+  EXPECT_EQ(reverted, 1);
+  EXPECT_EQ(arms, 2);  // at the start, and again on the last good set
+}
+
 TEST(Runner, ConsecutiveOverrunsSkipWholePeriodsThenTrip) {
   rt::RunnerConfig cfg = Fig6Runner(1.0);
   cfg.max_overruns = 5;

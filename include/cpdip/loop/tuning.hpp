@@ -251,12 +251,8 @@ class LoopTuning {
   /// Before each Step: the ramp's reference of period k; a set that has
   /// run revert_within_s without a trip becomes the last good one.
   void BeginPeriod(std::int64_t k, Controller& controller) noexcept {
-    if (ramping_) [[unlikely]]
-      Ramp(k, controller);
-    if (!settled_ && k - changed_at_ >= settle_periods_) [[unlikely]] {
-      settled_ = true;
-      good_ = in_force_;
-    }
+    // (one comparison a period: the next period anything is due in)
+    if (k >= next_due_) [[unlikely]] Due(k, controller);
   }
   /// A trip in period k: the request blamed (one taken within
   /// revert_within_s; 0: none). Either way the next arm runs good().
@@ -270,7 +266,10 @@ class LoopTuning {
 
  private:
   void Ramp(std::int64_t k, Controller& controller) noexcept;
+  void Due(std::int64_t k, Controller& controller) noexcept;
+  void Schedule() noexcept;
   TunedSet in_force_, good_;
+  std::int64_t next_due_ = std::numeric_limits<std::int64_t>::max();
   double period_s_, transfer_step_v_;
   double speed_m_per_s_, rate_rad_per_s_;
   std::int64_t settle_periods_;

@@ -22,10 +22,13 @@
 namespace cpdip::rt {
 
 /// What the tuner and the loop share: the inbox, and what the loop tells
-/// back (its last period, the set in force, the last set a trip undid).
+/// back (its clock, the set in force, the last set a trip undid).
 struct TuningLink {
   TuningInbox inbox;
-  std::atomic<std::uint64_t> period{0};
+  /// the run's t = 0 on CLOCK_MONOTONIC and its period (ns; 0: not begun):
+  /// the tuner reads the loop's period off the clock, so that the loop
+  /// writes nothing for it each period
+  std::atomic<std::int64_t> epoch_ns{0}, period_ns{0};
   std::atomic<std::uint32_t> in_force{0};
   std::atomic<std::uint32_t> reverted{0};
   std::atomic<bool> started{false};  ///< the loop runs (a set proposed before waits in the inbox)
