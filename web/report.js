@@ -98,6 +98,26 @@
       series.push({ label: lower, stroke: '#999', width: 1, dash: [4, 4] });
       bands.push({ series: [hi, hi + 1], fill: 'rgba(120,120,120,0.15)' });
     }
+    // events on the time axis (a tuned run's changes, its arms and trips):
+    // a vertical line each, drawn over the plot
+    const markers = opts.markers || [];
+    const MARK = { applied: '#2e7d32', refused: '#f9a825', reverted: '#c62828', trip: '#c62828', arm: '#1565c0' };
+    const drawMarkers = (u) => {
+      const ctx = u.ctx;
+      ctx.save();
+      ctx.lineWidth = 1.5 * devicePixelRatio;
+      for (const m of markers) {
+        const x = u.valToPos(m.t, 'x', true);
+        if (x < u.bbox.left || x > u.bbox.left + u.bbox.width) continue;
+        ctx.strokeStyle = MARK[m.kind] || '#555';
+        ctx.setLineDash(m.kind === 'refused' ? [3 * devicePixelRatio, 3 * devicePixelRatio] : []);
+        ctx.beginPath();
+        ctx.moveTo(x, u.bbox.top);
+        ctx.lineTo(x, u.bbox.top + u.bbox.height);
+        ctx.stroke();
+      }
+      ctx.restore();
+    };
     const chart = new uPlot(
       {
         title: opts.title,
@@ -109,6 +129,7 @@
         bands,
         cursor: { sync: { key: opts.sync || id } },
         legend: { live: false },
+        hooks: markers.length ? { draw: [drawMarkers] } : {},
       },
       joined,
       holder,
@@ -118,7 +139,11 @@
       chart,
       points: joined[0].length,
       sources: runs.map((r) => ({ csv: r.csv, column: r.column, scale: opts.scale, t: r.t, y: r.y })),
+      markers,
     };
+    if (markers.length) {
+      holder.append(el('p', { class: 'note', text: `Marked: ${markers.map((m) => `${num(m.t, 4)} s ${m.text}`).join('; ')}.` }));
+    }
     return chart;
   }
 
@@ -604,6 +629,7 @@
       const d = DISPLAY[ch];
       timeChart(s, `calibration-${ch}`, {
         title: `${d.name}: logged, fitted rig, start rig`, yLabel: `${ch} (${d.unit})`, scale: d.scale, height: 240, sync: 'calibration',
+        markers: ch === 'x' ? (c.events || []) : [],
         runs: [
           { label: 'logged', csv: c.csv, column: ch, t: ser.t, y: ser[ch] },
           { label: 'fitted rig', csv: c.csv, column: `${ch}_fitted`, t: ser.t, y: ser[`${ch}_fitted`] },

@@ -24,6 +24,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/docs/log_fit.hpp"
 #include "cpdip/docs/report.hpp"
+#include "cpdip/runtime/log.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -57,6 +58,8 @@ void RunReport(const ReportOptions& o) {
     calibration.run = &logged->loaded.run;
     calibration.fit = &logged->fit;
     calibration.skipped = logged->loaded.skipped;
+    // a log's events (a tuned run's changes) marked on the figures' time axis
+    if (!o.log.empty()) calibration.events = docs::CalibrationEvents(runlog::ScanFile(o.log));
     if (!o.scenario.empty()) {
       const RunRecord& run = logged->loaded.run;
       const double duration = static_cast<double>(run.size()) * run.period_s;

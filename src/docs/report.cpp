@@ -430,6 +430,7 @@ nlohmann::json CalibrationView(const ReportCalibration& c, const fs::path& dir,
   out["series"] =
       PageSeries(dir / name, columns, std::vector<std::string>(columns.begin() + 1, columns.end()));
   if (!c.ranges.is_null()) out["calibration"] = c.ranges;
+  out["events"] = c.events.is_null() ? nlohmann::json::array() : c.events;
   return out;
 }
 
@@ -451,6 +452,30 @@ nlohmann::json CircuitView(const Circuit& c) {
 }
 
 }  // namespace
+
+nlohmann::json CalibrationEvents(const runlog::Scan& scan) {
+  nlohmann::json out = nlohmann::json::array();
+  const runlog::EventTable t = runlog::TabulateEvents(scan);
+  for (std::size_t i = 0; i < t.t.size(); ++i) {
+    std::string kind = t.kind[i];
+    std::string text;
+    if (kind == "param") {
+      if (t.verdict[i] == "accepted") continue;  // (its applied record marks it)
+      kind = t.verdict[i];
+      text = fmt::format("{} {}{}", t.parameter[i], t.verdict[i],
+                         t.verdict[i] == "applied" ? "" : " (" + t.reason[i] + ")");
+      text += " by " + t.source[i];
+    } else if (kind == "trip") {
+      text = "trip: " + t.detail[i];
+    } else if (kind == "arm") {
+      text = "armed";
+    } else {
+      continue;
+    }
+    out.push_back({{"t", t.t[i]}, {"kind", kind}, {"text", text}});
+  }
+  return out;
+}
 
 ReportAnswer WriteReport(const Rig& rig, const std::filesystem::path& dir, int basin_grid,
                          const std::string& version, const std::string& basin_grid_name,

@@ -140,6 +140,20 @@ async function session(attempt) {
   const counts = JSON.parse(check_.stdout).parameter_changes;
   check(counts.accepted === 1 && counts.refused === 2 && counts.applied === 1, `log check counts ${JSON.stringify(counts)}`);
 
+  // the report of the run marks the changes on its time axis
+  const rep = spawnSync(cli, ['report', '--calibration', log, '--fit', 'actuator.newton_per_volt', '--basin-grid', '3',
+    '--out', path.join(dir, 'report')], { encoding: 'utf8' });
+  check(rep.status === 0, `report --calibration: exit ${rep.status} ${rep.stderr.trim().slice(-300)}`);
+  if (rep.status === 0) {
+    const html = fs.readFileSync(path.join(dir, 'report', 'report.html'), 'utf8');
+    const m = /"events":(\[[^\]]*\])/.exec(html);
+    const marks = m ? JSON.parse(m[1]) : [];
+    const mark = marks.find((e) => e.kind === 'applied');
+    check(mark && Math.abs(mark.t - Number(applied.cycle) * 1e-3) < 1e-9 && /controller\/K applied by foxglove/.test(mark.text) &&
+      marks.some((e) => e.kind === 'refused' && /unstable/.test(e.text)),
+      `the report marks them: ${JSON.stringify(marks)}`);
+  }
+
   // the same change in the same period, offline
   const k = Number(applied.cycle);
   const sim = spawnSync(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--out', path.join(dir, 'sim'),

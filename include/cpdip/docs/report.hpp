@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cpdip/runtime/log.hpp"
+
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -50,7 +52,13 @@ struct ReportCalibration {
   const LogFit* fit = nullptr;
   std::size_t skipped = 0;          ///< periods outside the loop's run (LoadedRun)
   nlohmann::json ranges = nullptr;  ///< CalibrationJson, or null
+  /// the run's events on its time axis (a log's: arms, trips, and each
+  /// parameter change applied, refused or reverted; CalibrationEvents), or null
+  nlohmann::json events = nullptr;
 };
+/// The events of a log as the report marks them: [{t, kind, text}], kind
+/// "arm", "trip", "applied", "refused", "reverted".
+nlohmann::json CalibrationEvents(const runlog::Scan& scan);
 
 /// `cpdip report`: DIR/report.html (the pipeline of ReproduceDocument as
 /// figures, self-contained) and the CSV of every figure in `dir` (created);
