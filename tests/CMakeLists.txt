@@ -63,7 +63,7 @@ foreach(t IN LISTS cpdip_web_tests)
   add_test(NAME web.${t} COMMAND ${CPDIP_NODE} ${PROJECT_SOURCE_DIR}/web/test/${t}.test.mjs)
   # alone: a loaded machine would make their real-time runs and timed windows miss
   set_tests_properties(web.${t} PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
-    ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM}")
+    ENVIRONMENT "CPDIP_CLI=$<TARGET_FILE:cpdip_cli>;OUT=${CMAKE_CURRENT_BINARY_DIR}/web-${t};CHROMIUM=${CPDIP_CHROMIUM};CPDIP_SANITIZED=$<BOOL:${CPDIP_SANITIZE}>")
   # (the live view's and the pages' timed waits: scripts/stress.sh repeats them)
   if(NOT t STREQUAL "plot")
     set_tests_properties(web.${t} PROPERTIES LABELS wallclock)

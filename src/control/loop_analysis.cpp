@@ -139,9 +139,10 @@ SampledLoopAnalysis AnalyseSampledLoop(const SampledDrivePlant& plant, const Lin
     a.spectral_radius = std::max(a.spectral_radius, std::abs(p.value));
   }
   a.margins = LoopMargins(a.A, a.B, a.K_loop, period_s);
-  // the gain margins where the loop's largest |z| reaches 1 (the frequency
-  // grid's crossings can be missed near z = 1, where this loop's slowest
-  // poles sit)
+  // the gain margins where the loop's largest |z| reaches 1, by the
+  // eigenvalues themselves (no frequency grid between the check and what
+  // the loop does; LoopMargins', from the frequency response on a grid,
+  // came within 1% on fig6's Kalman loop: 0.2369 against 0.2393)
   a.margins.gain_upper.reset();
   a.margins.gain_lower.reset();
   if (a.spectral_radius < 1.0) {

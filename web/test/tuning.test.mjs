@@ -7,7 +7,8 @@
 // acceptance) and the run's commands equal, bit for bit, an offline
 // `cpdip simulate --param-at` with the same change in the same period
 // (the refused one changes nothing: the commands after it are the
-// simulation's too). A run that passed periods over (an overrun on a
+// simulation's too); `cpdip param set` without the token, with a wrong one,
+// with an unknown name and with malformed values exits 2 naming each. A run that passed periods over (an overrun on a
 // loaded machine: the rig then moves on a held command, which a simulation
 // does not) is compared up to the first one, and run again once when that
 // leaves too little after the change.
@@ -93,6 +94,22 @@ async function session(attempt) {
   check(JSON.stringify(valueOf(refusedAnswer, '/cpdip/controller/x_ref')) === '[0,0,0,0,0,0]',
     `... answered with the value in force ${JSON.stringify(valueOf(refusedAnswer, '/cpdip/controller/x_ref'))}`);
 
+  // cpdip param set: each bad call exits 2 naming the problem, nothing applied
+  const param = (...args) => spawnSync(cli, ['param', 'set', '--live', `127.0.0.1:${port}`, ...args], { encoding: 'utf8' });
+  for (const [args, says, what] of [
+    [['controller/x_ref=0.05,0,0,0,0,0'], /refused \(no token\).*x_ref.*token/, 'without the token'],
+    [['--token', 'f00d', 'controller/x_ref=0.05,0,0,0,0,0'], /refused \(wrong token\)/, 'with a wrong token'],
+    [['--token', token, 'controller/gain=1'], /refused \(unknown parameter\).*controller\/gain/, 'an unknown name'],
+    [['--token', token, 'controller/K=1,2'], /refused \(malformed value\).*expected 6 numbers, got 2/, 'a malformed value (two numbers)'],
+    [['--token', token, 'controller/K=1,x,0,0,0,0'], /controller\/K: 'x' is not a number/, 'a malformed value (not a number)'],
+  ]) {
+    const r = param(...args);
+    check(r.status === 2 && says.test(r.stderr), `cpdip param set ${what}: exit ${r.status}, "${r.stderr.trim()}"`);
+  }
+  const got = spawnSync(cli, ['param', 'get', '--live', `127.0.0.1:${port}`, 'controller/x_ref', '--json'], { encoding: 'utf8' });
+  check(got.status === 0 && JSON.stringify(JSON.parse(got.stdout).parameters[0].value) === '[0,0,0,0,0,0]',
+    `... and cpdip param get shows nothing applied: ${got.stdout.trim()}`);
+
   // the operator's client, with the token in the URL
   const op = await connect(`${url}?token=${token}`);
   op.client.subscribeParameterUpdates(['/cpdip/controller/K']);
@@ -119,7 +136,8 @@ async function session(attempt) {
   viewer.client.close();
   check(code === 0, `the run ends at its duration (exit ${code})`);
   const doc = JSON.parse(run.stdout);
-  check(doc.tuning.accepted === 1 && doc.tuning.refused === 2 && doc.tuning.applied === 1,
+  // (refused: the page's two and cpdip param's four; its fifth never left the command)
+  check(doc.tuning.accepted === 1 && doc.tuning.refused === 6 && doc.tuning.applied === 1,
     `the run's JSON: accepted ${doc.tuning.accepted}, refused ${doc.tuning.refused}, applied ${doc.tuning.applied}`);
 
   // the log: when each took effect
@@ -129,22 +147,27 @@ async function session(attempt) {
   const accepted = events.find((e) => e.verdict === 'accepted');
   const applied = events.find((e) => e.verdict === 'applied');
   const refused = events.filter((e) => e.verdict === 'refused');
-  check(accepted && applied && accepted.request === applied.request && refused.length === 2,
+  check(accepted && applied && accepted.request === applied.request && refused.length === 6,
     `the log holds the proposals: ${events.map((e) => `${e.cycle} ${e.verdict} ${e.reason} ${e.source}`).join('; ')}`);
   const lag = Number(applied.cycle) - Number(accepted.cycle);
   check(lag >= 0 && lag <= 2, `the change took effect ${lag} period(s) after its acceptance (cycle ${applied.cycle})`);
   check(refused.some((e) => e.reason === 'no token' && e.source === 'foxglove') &&
+    refused.some((e) => e.reason === 'no token' && e.source === 'command line') &&
+    refused.some((e) => e.reason === 'wrong token') && refused.some((e) => e.reason === 'unknown parameter') &&
     refused.some((e) => e.reason === 'unstable'), 'the refusals are logged with their reasons and sources');
   check(!events.some((e) => e.verdict === 'applied' && e.request !== accepted.request), 'nothing refused was applied');
   const check_ = spawnSync(cli, ['log', 'check', log, '--json'], { encoding: 'utf8' });
   const counts = JSON.parse(check_.stdout).parameter_changes;
-  check(counts.accepted === 1 && counts.refused === 2 && counts.applied === 1, `log check counts ${JSON.stringify(counts)}`);
+  check(counts.accepted === 1 && counts.refused === 6 && counts.applied === 1, `log check counts ${JSON.stringify(counts)}`);
 
-  // the report of the run marks the changes on its time axis
-  const rep = spawnSync(cli, ['report', '--calibration', log, '--fit', 'actuator.newton_per_volt', '--basin-grid', '3',
+  // the report of the run marks the changes on its time axis (not in the
+  // sanitizer build: its fit there takes a minute, and the report's code
+  // is the Release build's test; the server's is this one's)
+  const sanitized = process.env.CPDIP_SANITIZED === '1';
+  const rep = sanitized ? { status: 0, skipped: true } : spawnSync(cli, ['report', '--calibration', log, '--fit', 'actuator.newton_per_volt', '--basin-grid', '3',
     '--out', path.join(dir, 'report')], { encoding: 'utf8' });
   check(rep.status === 0, `report --calibration: exit ${rep.status} ${rep.stderr.trim().slice(-300)}`);
-  if (rep.status === 0) {
+  if (rep.status === 0 && !rep.skipped) {
     const html = fs.readFileSync(path.join(dir, 'report', 'report.html'), 'utf8');
     const m = /"events":(\[[^\]]*\])/.exec(html);
     const marks = m ? JSON.parse(m[1]) : [];
