@@ -164,7 +164,7 @@ async function session(attempt) {
   // sanitizer build: its fit there takes a minute, and the report's code
   // is the Release build's test; the server's is this one's)
   const sanitized = process.env.CPDIP_SANITIZED === '1';
-  const rep = sanitized ? { status: 0, skipped: true } : spawnSync(cli, ['report', '--calibration', log, '--fit', 'actuator.newton_per_volt', '--basin-grid', '3',
+  const rep = sanitized ? { status: 0, skipped: true, stderr: '' } : spawnSync(cli, ['report', '--calibration', log, '--fit', 'actuator.newton_per_volt', '--basin-grid', '3',
     '--out', path.join(dir, 'report')], { encoding: 'utf8' });
   check(rep.status === 0, `report --calibration: exit ${rep.status} ${rep.stderr.trim().slice(-300)}`);
   if (rep.status === 0 && !rep.skipped) {
