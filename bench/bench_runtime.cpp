@@ -16,6 +16,7 @@
 #include "cpdip/runtime/protocol.hpp"
 #include "cpdip/runtime/realtime.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "tuning_hooks.hpp"
 
 namespace {
 
@@ -87,12 +88,7 @@ void RuntimePeriod(benchmark::State& st, bool tuned) {
   cpdip::Supervisor sup(cpdip::EffectiveSupervisorLimits(cfg));
   sup.Arm();
   cpdip::rt::SimulatedLoopPlant plant(cpdip::EffectivePlantParams(cfg), cfg.x0);
-  const cpdip::TuningModel model =
-      cpdip::TuningModelFor(cfg, p, cpdip::EffectiveSupervisorLimits(cfg));
-  cpdip::LoopTuning tuning(model.initial(), cfg.tuning, p.period_s);
-  cpdip::TuningInbox inbox;
-  cpdip::TunedSet sets[2] = {model.initial(), model.initial()};
-  sets[1].x_ref[0] = 1e-3;
+  cpdip_bench::TuningHooks hooks(cfg, p, 1000);
   cpdip::runlog::Ring ring(1u << 14);
   cpdip::runlog::Ring::Item item, popped;
   c.Reset(plant.Read());
@@ -101,13 +97,7 @@ void RuntimePeriod(benchmark::State& st, bool tuned) {
     ++k;
     plant.Elapse(1, p.period_s, false);
     const cpdip::Measurement m = plant.Read();
-    if (tuned) {
-      if (k % 1000 == 0) inbox.Publish(sets[(k / 1000) & 1]);
-      if (const cpdip::TunedSet* next = inbox.Take()) [[unlikely]] {
-        tuning.Apply(*next, k, c, sup);
-      }
-      tuning.BeginPeriod(k, c);
-    }
+    if (tuned) hooks.Period(k, c, sup);
     const cpdip::ControllerOutput out = c.Step(m);
     const double u = sup.Update(m, out, static_cast<double>(k) * p.period_s);
     plant.Write(u);

@@ -14,6 +14,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "plain_from_rig.hpp"
+#include "tuning_hooks.hpp"
 
 namespace {
 
@@ -206,12 +207,7 @@ void ControllerStepTuned(benchmark::State& st, std::int64_t every) {
   p.K = cfg.controller.K;
   cpdip::Controller c(p);
   cpdip::Supervisor sup(cpdip::EffectiveSupervisorLimits(cfg));
-  const cpdip::TuningModel model =
-      cpdip::TuningModelFor(cfg, p, cpdip::EffectiveSupervisorLimits(cfg));
-  cpdip::LoopTuning tuning(model.initial(), cfg.tuning, p.period_s);
-  cpdip::TuningInbox inbox;
-  cpdip::TunedSet sets[2] = {model.initial(), model.initial()};
-  sets[1].x_ref[0] = 1e-3;
+  cpdip_bench::TuningHooks hooks(cfg, p, every);
   const std::vector<std::array<double, 3>> y = Readings();
   cpdip::Measurement m;
   c.Reset(m);
@@ -220,11 +216,7 @@ void ControllerStepTuned(benchmark::State& st, std::int64_t every) {
   for (auto _ : st) {
     i = (i + 1) & (y.size() - 1);
     ++k;
-    if (every > 0 && k % every == 0) inbox.Publish(sets[(k / every) & 1]);
-    if (const cpdip::TunedSet* next = inbox.Take()) [[unlikely]] {
-      tuning.Apply(*next, k, c, sup);
-    }
-    tuning.BeginPeriod(k, c);
+    hooks.Period(k, c, sup);
     m.t_s = 1e-3 * static_cast<double>(i);
     m.positions << y[i][0], y[i][1], y[i][2];
     cpdip::ControllerOutput out = c.Step(m);

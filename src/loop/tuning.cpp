@@ -647,7 +647,7 @@ void LoopTuning::Apply(const TunedSet& next, std::int64_t k, Controller& control
 }
 
 void LoopTuning::Schedule() noexcept {
-  next_due_ = ramping_    ? ramp_start_  // (every period of the ramp: k >= its start)
+  next_due_ = ramping_   ? ramp_start_  // (every period of the ramp: k >= its start)
               : settled_ ? std::numeric_limits<std::int64_t>::max()
                          : changed_at_ + settle_periods_;
 }

@@ -232,19 +232,16 @@ void Writer::Push(const EventRecord& e) noexcept {
   if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void Writer::Push(const ParamRecord& e) noexcept {
+void Writer::PushParam(Ring& ring, const ParamRecord& e) noexcept {
   Ring::Item item;
   item.type = RecordType::kParam;
   item.param = e;
-  if (!ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
+  if (!ring.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
 }
 
-void Writer::PushFromHelper(const ParamRecord& e) noexcept {
-  Ring::Item item;
-  item.type = RecordType::kParam;
-  item.param = e;
-  if (!helper_ring_.Push(item)) dropped_.fetch_add(1, std::memory_order_relaxed);
-}
+void Writer::Push(const ParamRecord& e) noexcept { PushParam(ring_, e); }
+
+void Writer::PushFromHelper(const ParamRecord& e) noexcept { PushParam(helper_ring_, e); }
 
 void Writer::Drain() {
   Ring::Item item;

@@ -56,8 +56,6 @@ std::uint32_t Tuner::BaseLocked() const {
   return last_accepted_;
 }
 
-std::vector<ParameterValue> Tuner::ValuesOf(const TunedSet& s) const { return rt::ValuesOf(s); }
-
 std::vector<ParameterValue> Tuner::Get() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return ValuesOf(accepted_.at(BaseLocked()));
@@ -70,8 +68,7 @@ TunedSet Tuner::InForce() const {
 
 Tuner::Counts Tuner::counts() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  Counts c = counts_;
-  return c;
+  return counts_;
 }
 
 void Tuner::LogLocked(const TuningOutcome& o, std::span<const ParameterAssignment> changes,
@@ -80,9 +77,9 @@ void Tuner::LogLocked(const TuningOutcome& o, std::span<const ParameterAssignmen
   const std::int64_t epoch = link_.epoch_ns.load(std::memory_order_acquire);
   const std::int64_t period = link_.period_ns.load(std::memory_order_acquire);
   const std::uint64_t k =
-      epoch == 0 || period <= 0 ? 0
-                                : static_cast<std::uint64_t>(std::max<std::int64_t>(
-                                      0, (NowNs() - epoch) / period));
+      epoch == 0 || period <= 0
+          ? 0
+          : static_cast<std::uint64_t>(std::max<std::int64_t>(0, (NowNs() - epoch) / period));
   for (const ParameterAssignment& a : changes) {
     runlog::ParamRecord r;
     r.cycle = k;

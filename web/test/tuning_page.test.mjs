@@ -15,9 +15,9 @@ import { setup, sleep, launchChromium, track } from './harness.mjs';
 
 const { cli, out, check, finish } = setup('tuning-page-test');
 
-// no trip on the angle window, the cart's travel or overruns: a loaded
-// machine's stall leaves the rig moving on a held command, and the test is
-// of the page (the move is judged on the log's true state)
+// no trip on overruns: a loaded machine's stall leaves the rig moving on a
+// held command, which the ideal loop then catches, and the test is of the
+// page (the move is judged on the log's true state)
 const scenario = path.join(out, 'tune.toml');
 fs.writeFileSync(scenario, ['preset = "fig6"', 'ideal = true', ''].join('\n'));
 const log = path.join(out, 'run.log');

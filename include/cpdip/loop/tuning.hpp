@@ -252,7 +252,8 @@ class LoopTuning {
   /// run revert_within_s without a trip becomes the last good one.
   void BeginPeriod(std::int64_t k, Controller& controller) noexcept {
     // (one comparison a period: the next period anything is due in)
-    if (k >= next_due_) [[unlikely]] Due(k, controller);
+    if (k >= next_due_) [[unlikely]]
+      Due(k, controller);
   }
   /// A trip in period k: the request blamed (one taken within
   /// revert_within_s; 0: none). Either way the next arm runs good().

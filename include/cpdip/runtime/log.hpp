@@ -176,6 +176,7 @@ class Writer {
 
  private:
   void Run();
+  void PushParam(Ring& ring, const ParamRecord& e) noexcept;
   void Drain();
   void Write();
   void Sync();

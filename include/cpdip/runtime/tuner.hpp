@@ -35,12 +35,9 @@ struct TuningLink {
   std::atomic<bool> ended{false};    ///< the loop has ended: no set is taken any more
 };
 
-/// One parameter's value (a get, or the answer to a set).
-struct ParameterValue {
-  std::string name;
-  std::vector<double> numbers;
-  bool boolean = false;
-};
+/// One parameter's value (a get, or the answer to a set): the same name,
+/// numbers and boolean flag as a proposal's assignment.
+using ParameterValue = ParameterAssignment;
 
 class Tuner {
  public:
@@ -76,7 +73,6 @@ class Tuner {
 
  private:
   std::uint32_t BaseLocked() const;
-  std::vector<ParameterValue> ValuesOf(const TunedSet& s) const;
   void LogLocked(const TuningOutcome& o, std::span<const ParameterAssignment> changes,
                  const TunedSet& before, TuningSource source, std::uint32_t request);
 
