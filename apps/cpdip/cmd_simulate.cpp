@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <string_view>
 
 #include "cli_util.hpp"
 #include "cluster.hpp"
@@ -74,23 +76,23 @@ struct SimulateOptions {
   double speed = 1.0;
   std::string estimator;
   std::vector<std::string> param_at;  // PERIOD:NAME=VALUE
+  std::vector<std::string> skip_at;   // PERIOD:N
 };
+
+// a whole number >= 0 of an option's item, or -1
+std::int64_t WholeNumber(std::string_view text) {
+  std::int64_t v = -1;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  return ec == std::errc{} && end == text.data() + text.size() && v >= 0 ? v : -1;
+}
 
 // `--param-at PERIOD:NAME=VALUE`: a change proposed in that period, as a
 // running loop's (several in one period make one set, in order)
 void AddScheduledChanges(SimulationConfig& c, const std::vector<std::string>& items) {
   for (const std::string& item : items) {
     const std::size_t colon = item.find(':');
-    std::int64_t period = -1;
-    if (colon != std::string::npos) {
-      try {
-        std::size_t used = 0;
-        period = std::stoll(item.substr(0, colon), &used);
-        if (used != colon) period = -1;
-      } catch (const std::exception&) {
-        period = -1;
-      }
-    }
+    const std::int64_t period =
+        colon == std::string::npos ? -1 : WholeNumber(std::string_view(item).substr(0, colon));
     if (period < 0) {
       throw InputError(fmt::format(
           "--param-at {}: expected PERIOD:NAME=VALUE, PERIOD a whole number of periods >= 0",
@@ -106,6 +108,26 @@ void AddScheduledChanges(SimulationConfig& c, const std::vector<std::string>& it
   std::stable_sort(
       c.tuning_changes.begin(), c.tuning_changes.end(),
       [](const ScheduledTuning& a, const ScheduledTuning& b) { return a.period < b.period; });
+}
+
+// `--skip-at PERIOD:N`: a logged run's overrun, N periods passed over after
+// PERIOD (its log's cycle numbers jump from PERIOD to PERIOD + N + 1)
+void AddPassedOver(SimulationConfig& c, const std::vector<std::string>& items) {
+  for (const std::string& item : items) {
+    const std::size_t colon = item.find(':');
+    const std::string_view text(item);
+    const std::int64_t after = colon == std::string::npos ? -1 : WholeNumber(text.substr(0, colon));
+    const std::int64_t n = colon == std::string::npos ? -1 : WholeNumber(text.substr(colon + 1));
+    if (after < 0 || n < 1) {
+      throw InputError(fmt::format(
+          "--skip-at {}: expected PERIOD:N, whole numbers, PERIOD >= 0 and N >= 1 (the periods "
+          "passed over after PERIOD)",
+          item));
+    }
+    c.passed_over.push_back({after, n});
+  }
+  std::stable_sort(c.passed_over.begin(), c.passed_over.end(),
+                   [](const PassedOver& a, const PassedOver& b) { return a.after < b.after; });
 }
 
 // the live view's record of one simulated period
@@ -136,6 +158,7 @@ void RunSimulate(const SimulateOptions& o, const CLI::App& app) {
   }
   s.config.record = !o.out.empty();
   AddScheduledChanges(s.config, o.param_at);
+  AddPassedOver(s.config, o.skip_at);
   const bool live = o.live.on(app);
   if (!live && app.count("--speed") > 0)
     throw InputError("--speed: paces a --live run; add --live");
@@ -369,6 +392,10 @@ void AddSimulateCommands(CLI::App& app) {
   s->add_option("--param-at", opt.param_at,
                 "PERIOD:NAME=VALUE: a running loop's change proposed in that period, checked as "
                 "one is (docs/tuning.md; refused: exit 2), taken before its Step; repeatable");
+  s->add_option("--skip-at", opt.skip_at,
+                "PERIOD:N: N periods passed over after PERIOD, as a logged run's overrun (its "
+                "cycles jump from PERIOD to PERIOD+N+1): the command held, the rig moving; "
+                "repeatable");
   s->callback([s] { RunSimulate(opt, *s); });
 
   static BatchOptions b;

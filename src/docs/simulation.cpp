@@ -77,6 +77,7 @@ nlohmann::json SummaryJson(const Scenario& s, const SimulationResult& r) {
   j["saturated_fraction"] = m.saturated_fraction;
   j["duration_s"] = s.config.duration_s;
   j["samples"] = m.samples;
+  j["skipped"] = r.skipped_periods;  // passed over as --skip-at asked, as a run's JSON counts them
   j["ideal"] = s.config.ideal;
   j["seed"] = s.config.seed;
   j["gain"] = VectorJson(s.config.controller.K.transpose());

@@ -261,6 +261,22 @@ void ValidateShape(const SimulationConfig& c) {
         fmt::format("computation delay {} s: expected less than the sample period {} s",
                     c.computation_delay_s, ts));
   }
+  const std::int64_t steps = std::lround(c.duration_s / ts);
+  for (std::size_t i = 0; i < c.passed_over.size(); ++i) {
+    const PassedOver& p = c.passed_over[i];
+    if (p.after < 0 || p.after >= steps || p.periods < 1) {
+      throw InputError(fmt::format(
+          "periods passed over: {} after period {}: expected at least 1 after a period from 0 "
+          "to {} (the run's last but one)",
+          p.periods, p.after, steps - 1));
+    }
+    if (i > 0 && p.after <= c.passed_over[i - 1].after + c.passed_over[i - 1].periods) {
+      throw InputError(fmt::format(
+          "periods passed over after period {}: expected a period that runs, after {} + {} "
+          "passed over",
+          p.after, c.passed_over[i - 1].after, c.passed_over[i - 1].periods));
+    }
+  }
 }
 
 }  // namespace
@@ -359,10 +375,11 @@ class Run {
       done_ = true;
       return false;
     }
-    if (pending_ && k_ == pending_at_) SwitchToPending();
+    if (pending_ && k_ >= pending_at_) SwitchToPending();
     if (tuning_) {
       // a scheduled change, as RunLoop takes one: whole, before the Step
-      while (next_change_ < changes_.size() && changes_[next_change_].first == k_) {
+      // (one proposed in a period passed over is taken in the next that runs)
+      while (next_change_ < changes_.size() && changes_[next_change_].first <= k_) {
         tuning_->Apply(changes_[next_change_++].second, k_, controller_, supervisor_);
       }
       tuning_->BeginPeriod(k_, controller_);
@@ -394,11 +411,26 @@ class Run {
       v.saturated = p.output.saturated;
       (*observer_)(v);
     }
-    done_ = k_++ == steps_;
+    done_ = k_ == steps_;
+    // a logged overrun: the command held over the periods passed over (at
+    // most to the run's last sample, as RunLoop's schedule stops at its end)
+    elapse_ = 1;
+    if (next_skip_ < c_.passed_over.size() && c_.passed_over[next_skip_].after == k_) {
+      const std::int64_t n = std::min<std::int64_t>(c_.passed_over[next_skip_++].periods,
+                                                    static_cast<std::int64_t>(steps_) - k_ - 1);
+      if (n > 0) {
+        controller_.Skip(n);
+        result_.skipped_periods += n;
+        elapse_ += n;
+      }
+    }
+    k_ += elapse_;
     return !done_;
   }
 
-  void Advance() { plant_.Advance(c_.controller.period_s); }
+  void Advance() {
+    for (std::int64_t i = 0; i < elapse_; ++i) plant_.Advance(c_.controller.period_s);
+  }
   // the plan of period pending_origin_ takes effect now (or is refused)
   void SwitchToPending() {
     const bool switched = controller_.SwitchSchedule(pending_, pending_origin_) != nullptr;
@@ -432,12 +464,12 @@ class Run {
   std::shared_ptr<const TrackingSchedule> pending_;
   std::int64_t pending_origin_ = 0, pending_at_ = 0;
   std::int64_t replan_every_ = 1, latency_ = 1;  // in periods
-  const long steps_;
+  const std::int64_t steps_;
   SimulatedPlant plant_;
   Controller controller_;
   Supervisor supervisor_;
   Recorder recorder_;
-  long k_ = 0;
+  std::int64_t k_ = 0;
   bool done_ = false;
   State tracking_error_ = State::Zero();
   SimulationResult result_;
@@ -445,6 +477,8 @@ class Run {
   std::vector<std::pair<std::int64_t, TunedSet>> changes_;
   std::size_t next_change_ = 0;
   std::optional<LoopTuning> tuning_;
+  std::size_t next_skip_ = 0;  // in SimulationConfig::passed_over
+  std::int64_t elapse_ = 1;    // periods the plant advances after this sample
 };
 
 // runs that may share a lockstep group (with the same sub-steps and period)
@@ -498,6 +532,9 @@ std::vector<SimulationResult> SimulateBatch(const std::vector<SimulationConfig>&
       ValidateShape(c);
       if (!c.tuning_changes.empty()) {
         throw InputError("scheduled tuning changes: only a single simulation applies them");
+      }
+      if (!c.passed_over.empty()) {
+        throw InputError("periods passed over: only a single simulation replays them");
       }
       ControllerParams p = ParamsWithoutEstimator(c);
       if (NeedsEstimatorModel(c)) {

@@ -461,6 +461,17 @@ TEST(CliSimulate, BadScenariosAndOptionsAreRefused) {
       {"simulate " + bad("s12.toml", "[controller]\nbryson = [1, 1, 0, 1, 1, 1]\n"),
        "s12.toml:2: controller.bryson: Bryson's rule: largest error of state 3"},
       {"simulate " + bad("s13.toml", "[controller]\numax = 5\n"), "only with controller.bryson"},
+      {"simulate --param-at x:controller/K=1,2,3,4,5,6", "--param-at x:controller/K"},
+      {"simulate --skip-at 100", "--skip-at 100: expected PERIOD:N"},
+      {"simulate --skip-at 100:0", "N >= 1"},
+      {"simulate --skip-at -1:2", "--skip-at -1:2"},
+      {"simulate --skip-at 10:x", "--skip-at 10:x"},
+      {"simulate --duration 1 --skip-at 1000:1",
+       "after period 1000: expected at least 1 after a "
+       "period from 0 to 999"},
+      {"simulate --skip-at 10:5 --skip-at 12:1",
+       "periods passed over after period 12: expected a "
+       "period that runs, after 10 + 5"},
       {"batch --th1=0:1:0", "FROM:TO:N"},
       {"batch --gains=1,2,3", "--gains: expected 6"},
   };

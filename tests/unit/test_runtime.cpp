@@ -26,6 +26,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <new>
 #include <numbers>
 #include <optional>
@@ -654,6 +655,91 @@ TEST(Runner, ConsecutiveOverrunsSkipWholePeriodsThenTrip) {
   EXPECT_GE(r.skipped, 4u);
   EXPECT_GE(r.cycles, 9u);
   EXPECT_GE(r.compute.QuantileNs(0.5), 1'600'000);
+}
+
+// The rig in process, with one stall: the Read of period `at` takes 3.5 ms,
+// so that the loop overruns there and passes at least 3 deadlines over
+class StallingPlant final : public rt::LoopPlant {
+ public:
+  StallingPlant(const SimulationConfig& c, std::uint64_t at)
+      : plant_(EffectivePlantParams(c), c.x0), at_(at) {}
+  Measurement Read() noexcept override {
+    if (reads_++ == at_) {
+      const std::int64_t until = rt::NowNs() + 3'500'000;
+      while (rt::NowNs() < until) {
+      }
+    }
+    return plant_.Read();
+  }
+  void Write(double u_v) noexcept override { plant_.Write(u_v); }
+  void Elapse(int periods, double period_s, bool held) override {
+    plant_.Elapse(periods, period_s, held);
+  }
+  const State* true_state() const noexcept override { return plant_.true_state(); }
+
+ private:
+  rt::SimulatedLoopPlant plant_;
+  std::uint64_t at_, reads_ = 0;
+};
+
+// A logged run's overruns replayed offline: the simulator told of the periods
+// the loop passed over (SimulationConfig::passed_over, `simulate --skip-at`,
+// read off the log's cycle numbers) gives every record's true state and
+// command bit for bit, the real-time loop and the simulator being two
+// implementations of the period. Without them the replay parts at the stall.
+TEST(Runner, APeriodPassedOverIsReplayedBySimulateWhenToldOfIt) {
+  SimulationConfig c = Preset("fig6");
+  c.duration_s = 1.0;
+  rt::RunnerConfig cfg = Fig6Runner(c.duration_s);
+  cfg.max_overruns = std::numeric_limits<int>::max();  // a loaded machine's stalls: no trip
+  StallingPlant plant(c, 400);
+  const fs::path path = Temp("cpdip_rt_passed_over.log");
+  rt::RunnerResult r;
+  {
+    runlog::Writer log(path, "{}");
+    rt::RunLoop(cfg, plant, &log, nullptr, r);
+    log.Close();
+    ASSERT_EQ(log.stats().dropped, 0u);
+  }
+  const runlog::Scan scan = runlog::ScanFile(path);
+  fs::remove(path);
+  ASSERT_EQ(r.stopped_by, rt::StoppedBy::kDuration);
+  ASSERT_EQ(scan.cycles.size(), r.executed);
+  std::uint64_t gaps = 0;
+  bool at_stall = false;
+  for (std::size_t i = 1; i < scan.cycles.size(); ++i) {
+    const std::uint64_t a = scan.cycles[i - 1].cycle, b = scan.cycles[i].cycle;
+    if (b == a + 1) continue;
+    c.passed_over.push_back({static_cast<std::int64_t>(a), static_cast<std::int64_t>(b - a - 1)});
+    gaps += b - a - 1;
+    at_stall = at_stall || b - a - 1 >= 3;  // (its period: 400, less any skipped before)
+  }
+  EXPECT_EQ(gaps, r.skipped);  // the log's jumps are the loop's overruns
+  ASSERT_TRUE(at_stall) << "the 3.5 ms stall passed at least 3 deadlines over";
+
+  const auto differing = [&](const SimulationResult& sim) {
+    std::map<std::uint64_t, const Sample*> by_cycle;
+    for (const Sample& x : sim.trajectory) {
+      by_cycle[static_cast<std::uint64_t>(std::llround(x.t / 1e-3))] = &x;
+    }
+    std::size_t differ = 0;
+    for (const runlog::CycleRecord& rec : scan.cycles) {
+      const auto it = by_cycle.find(rec.cycle);
+      if (it == by_cycle.end()) {
+        ++differ;
+        continue;
+      }
+      for (int j = 0; j < 6; ++j) differ += it->second->x[j] != rec.true_state[j] ? 1 : 0;
+      differ += it->second->u != rec.u_v ? 1 : 0;
+    }
+    return differ;
+  };
+  const SimulationResult told = Simulate(c);
+  EXPECT_EQ(told.skipped_periods, static_cast<std::int64_t>(gaps));
+  EXPECT_EQ(told.trajectory.size(), scan.cycles.size() + 1);  // and the sample at the end
+  EXPECT_EQ(differing(told), 0u) << "of " << scan.cycles.size() << " records";
+  c.passed_over.clear();
+  EXPECT_GT(differing(Simulate(c)), 0u);  // the replay must know of them
 }
 
 TEST(RuntimeLog, AFullRingDropsAndTheLogSaysHowMany) {

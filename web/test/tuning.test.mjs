@@ -7,11 +7,10 @@
 // acceptance) and the run's commands equal, bit for bit, an offline
 // `cpdip simulate --param-at` with the same change in the same period
 // (the refused one changes nothing: the commands after it are the
-// simulation's too); `cpdip param set` without the token, with a wrong one,
-// with an unknown name and with malformed values exits 2 naming each. A run that passed periods over (an overrun on a
-// loaded machine: the rig then moves on a held command, which a simulation
-// does not) is compared up to the first one, and run again once when that
-// leaves too little after the change.
+// simulation's too) and, on a loaded machine, the periods the run passed over
+// (`--skip-at`, read off the log's cycle numbers); `cpdip param set` without
+// the token, with a wrong one, with an unknown name and with malformed values
+// exits 2 naming each.
 //
 // env: CPDIP_CLI, OUT (a scratch folder)
 import wsProtocol from '@foxglove/ws-protocol';  // CommonJS: its default export
@@ -52,14 +51,14 @@ async function answer(got, id) {
 }
 const valueOf = (v, name) => v.parameters.find((p) => p.name === name)?.value;
 
-async function session(attempt) {
-  const dir = path.join(out, `run${attempt}`);
+async function session() {
+  const dir = path.join(out, 'run');
   fs.mkdirSync(dir, { recursive: true });
   const log = path.join(dir, 'run.log');
   const duration = 10;
   const proc = spawn(cli, ['run', '--preset', 'fig6', '--duration', String(duration), '--live', '127.0.0.1:0',
     '--live-wait', '30', '--log', log, '--json', '--max-overruns', '1000000'], { stdio: ['ignore', 'pipe', 'pipe'] });
-  const run = track(proc, `cpdip run --live (attempt ${attempt})`);
+  const run = track(proc, 'cpdip run --live');
   const m = await withTimeout(new Promise((resolve) => {
     proc.stderr.on('data', () => {
       const r = /live: http:\/\/127\.0\.0\.1:(\d+)\/.* token ([0-9a-f]+)/.exec(run.stderr);
@@ -177,29 +176,32 @@ async function session(attempt) {
       `the report marks them: ${JSON.stringify(marks)}`);
   }
 
-  // the same change in the same period, offline
+  // the same change in the same period, offline, with the periods the run
+  // passed over (an overrun on a loaded machine: its cycles jump there, and
+  // the rig moved on the held command) replayed by --skip-at
   const k = Number(applied.cycle);
-  const sim = spawnSync(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--out', path.join(dir, 'sim'),
-    '--param-at', `${k}:controller/K=${K1.map(String).join(',')}`], { encoding: 'utf8' });
-  check(sim.status === 0, `simulate --param-at ${k}:controller/K=...: exit ${sim.status} ${sim.stderr.trim()}`);
   const rows = csv(path.join(dir, 'run.csv'));
-  const simRows = csv(path.join(dir, 'sim', 'trajectory.csv'));
-  // up to the first period passed over (cycles are consecutive until then)
-  let until = rows.length;
-  for (let i = 0; i < rows.length; i++) {
-    if (Number(rows[i].cycle) !== i) { until = i; break; }
+  const skipAt = [];
+  let gaps = 0;
+  for (let i = 1; i < rows.length; i++) {
+    const a = Number(rows[i - 1].cycle), b = Number(rows[i].cycle);
+    if (b !== a + 1) {
+      skipAt.push('--skip-at', `${a}:${b - a - 1}`);
+      gaps += b - a - 1;
+    }
   }
+  check(Number(rows[0].cycle) === 0 && gaps === doc.skipped,
+    `the log's cycles jump by the run's ${doc.skipped} period(s) passed over, and only there (${gaps}: ${skipAt.filter((x) => x !== '--skip-at').join(' ')})`);
+  const sim = spawnSync(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--out', path.join(dir, 'sim'),
+    '--param-at', `${k}:controller/K=${K1.map(String).join(',')}`, ...skipAt], { encoding: 'utf8' });
+  check(sim.status === 0, `simulate --param-at ${k}:controller/K=... ${skipAt.join(' ')}: exit ${sim.status} ${sim.stderr.trim()}`);
+  const simU = new Map(csv(path.join(dir, 'sim', 'trajectory.csv')).map((r) => [Math.round(Number(r.t) * 1000), r.u]));
   let differ = 0;
-  for (let i = 0; i < until; i++) if (Number(rows[i].u) !== Number(simRows[i].u)) differ++;
-  const after = until - k;
-  return { differ, until, after, k, skipped: doc.skipped };
+  for (const r of rows) if (Number(r.u) !== Number(simU.get(Number(r.cycle)))) differ++;
+  check(rows.length === doc.executed && rows.length + doc.skipped === 10000 && rows.length > 0,
+    `the log holds every period run: ${rows.length} rows, ${doc.executed} run, ${doc.skipped} passed over`);
+  check(differ === 0, `the run's commands are the simulation's with the same change at period ${k}, bit for bit: ${differ} of ${rows.length} differ`);
 }
 
-let r = await session(1);
-if (r.after < 1000) {
-  console.log(`(attempt 1 passed a period over at ${r.until}, ${r.after} periods after the change: run again once)`);
-  r = await session(2);
-}
-check(r.after >= 1000, `${r.after} periods after the change compared (the first passed over: ${r.until}; skipped ${r.skipped})`);
-check(r.differ === 0, `the run's commands are the simulation's with the same change at period ${r.k}, bit for bit: ${r.differ} of ${r.until} differ`);
+await session();
 finish();

@@ -105,6 +105,12 @@ struct Replanning {
   std::pair<std::int64_t, std::int64_t> InPeriods(double period_s) const;
 };
 
+/// A logged run's overrun: `periods` periods passed over after period `after`.
+struct PassedOver {
+  std::int64_t after = 0;
+  std::int64_t periods = 0;
+};
+
 struct SimulationConfig {
   Rig rig = DefaultRig();  ///< the plant's physics, sensors and drive
   ControllerSettings controller;
@@ -137,6 +143,12 @@ struct SimulationConfig {
   /// checked as a running loop's is (TuningModelFor; a refused one is an
   /// InputError) and taken before that period's Step, as RunLoop takes one
   std::vector<ScheduledTuning> tuning_changes;
+  /// periods the loop passed over (`simulate --skip-at`), as a logged run's
+  /// overruns: after period `after`'s Step the rig moves on `periods` more
+  /// periods under the command held and the controller is told
+  /// (Controller::Skip), as RunLoop does; the next sample is at after +
+  /// periods + 1. Strictly increasing `after`, `periods` >= 1.
+  std::vector<PassedOver> passed_over;
 };
 
 /// What each part of the loop is built from.
@@ -192,6 +204,8 @@ struct SimulationResult {
   /// first whose Step ended caught: the plan's end, or the early catch)
   std::optional<double> caught_at_s;
   int replans = 0;
+  /// periods passed over as SimulationConfig::passed_over asked
+  std::int64_t skipped_periods = 0;
   std::optional<double> trip_at_s;
   std::string trip_reason;  ///< ToString(TripReason), e.g. "angle_window"
   std::string trip_detail;  ///< Describe(trip)
