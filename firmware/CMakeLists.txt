@@ -7,8 +7,9 @@ set(fw ${CMAKE_CURRENT_SOURCE_DIR})
 set(fw_c99 -Wall -Wextra -Wpedantic -Werror)
 
 # the protocol's tests and the period over the stub hardware layer, on the host
-add_executable(cpdip_firmware_host_tests tests/host_main.c tests/protocol_tests.c src/protocol.c
-                                         src/plant.c src/serve.c ports/cortex-m/board.c)
+add_executable(cpdip_firmware_host_tests tests/host_main.c tests/protocol_tests.c tests/check.c
+                                         src/protocol.c src/plant.c src/serve.c
+                                         ports/cortex-m/board.c)
 set_target_properties(cpdip_firmware_host_tests PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                       C_EXTENSIONS OFF)
 target_include_directories(cpdip_firmware_host_tests PRIVATE include tests ports/cortex-m)
@@ -39,7 +40,7 @@ add_custom_command(OUTPUT ${arm_dir}/vectors.c
                    DEPENDS cpdip_codegen_vectors
                    COMMENT "the generated controllers' vectors for the Cortex-M4F")
 set(arm_sources ${fw}/src/protocol.c ${fw}/src/plant.c ${fw}/src/serve.c
-                ${fw}/tests/protocol_tests.c ${fw}/ports/cortex-m/board.c
+                ${fw}/tests/protocol_tests.c ${fw}/tests/check.c ${fw}/ports/cortex-m/board.c
                 ${fw}/ports/cortex-m/startup.c ${fw}/ports/cortex-m/main.c ${arm_dir}/vectors.c
                 ${CPDIP_CODEGEN_FLOAT_SOURCES})
 set(arm_objects)
@@ -51,7 +52,8 @@ foreach(src IN LISTS arm_sources)
     COMMAND ${CPDIP_ARM_GCC} ${arm_flags} -I${fw}/include -I${fw}/tests -I${fw}/ports/cortex-m
             -I${CPDIP_CODEGEN_GEN_DIR} -c ${src} -o ${obj}
     DEPENDS ${src} ${fw}/include/cpdip_fw/protocol.h ${fw}/include/cpdip_fw/plant.h
-            ${fw}/include/cpdip_fw/hal.h ${fw}/ports/cortex-m/vectors.h
+            ${fw}/include/cpdip_fw/hal.h ${fw}/include/cpdip_fw/error.h ${fw}/tests/check.h
+            ${fw}/ports/cortex-m/vectors.h
     COMMENT "arm-none-eabi-gcc ${name}.c"
     VERBATIM)
   list(APPEND arm_objects ${obj})

@@ -49,6 +49,7 @@ add_library(cpdip
   runtime/tuner.cpp
   runtime/planner_thread.cpp
   runtime/plant_server.cpp
+  runtime/plant_faults.cpp
   paper/presets.cpp
   ident/pendulum_fit.cpp
   ident/log_fit.cpp
@@ -69,9 +70,10 @@ add_library(cpdip
   codegen/controller.cpp
   codegen/parts.cpp
   # the rig's side of the protocol, in C99 (firmware/): the one codec and
-  # plant-side logic, over the host port for `plant serve`
+  # plant-side logic and its period, over the host port for `plant serve`
   ../firmware/src/protocol.c
   ../firmware/src/plant.c
+  ../firmware/src/serve.c
   ../firmware/ports/host/udp.c
   swingup/collocation.cpp
   swingup/plan.cpp
@@ -123,7 +125,8 @@ endif()
 # the firmware's C sources: C99, and none of the C++ precompiled headers
 set_target_properties(cpdip PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 set_source_files_properties(../firmware/src/protocol.c ../firmware/src/plant.c
-                            ../firmware/ports/host/udp.c PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+                            ../firmware/src/serve.c ../firmware/ports/host/udp.c
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(cpdip PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
 target_include_directories(cpdip PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

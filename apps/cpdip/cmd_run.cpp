@@ -167,12 +167,15 @@ void RunServe(const ServeOptions& o) {
   j["periods"] = r.periods;
   j["skipped"] = r.skipped;
   j["port"] = r.port;
-  j["commands"] = {{"received", r.commands.received}, {"applied", r.commands.applied},
-                   {"late", r.commands.late},         {"held", r.commands.held},
-                   {"rejected", r.commands.rejected}, {"dropped", r.commands.dropped}};
+  j["commands"] = {
+      {"received", r.commands.received},   {"applied", r.commands.applied},
+      {"late", r.commands.late},           {"held", r.commands.held},
+      {"rejected", r.commands.rejected},   {"dropped", r.commands.dropped},
+      {"truncated", r.commands.truncated}, {"receive_failed", r.commands.receive_failed}};
   j["measurements"] = {{"sent", r.measurements.sent},
                        {"dropped", r.measurements.dropped},
-                       {"duplicated", r.measurements.duplicated}};
+                       {"duplicated", r.measurements.duplicated},
+                       {"send_failed", r.measurements.send_failed}};
   const auto opt = [](const std::optional<double>& v) {
     return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
   };

@@ -10,7 +10,7 @@ static int same_peer(const cpdip_fw_peer* a, const cpdip_fw_peer* b) {
 }
 
 int cpdip_fw_plant_init(cpdip_fw_plant* p, const cpdip_fw_plant_config* config) {
-  if (config->watchdog_periods < 1u || !(config->max_voltage_v > 0.0f)) return -1;
+  if (config->watchdog_periods < 1u || !(config->max_voltage_v > 0.0f)) return CPDIP_FW_E_INVALID;
   p->config = *config;
   p->has_peer = 0;
   p->peer.size = 0;
@@ -22,7 +22,9 @@ int cpdip_fw_plant_init(cpdip_fw_plant* p, const cpdip_fw_plant_config* config) 
   p->last_command_period = 0u;
   p->counts.received = p->counts.applied = p->counts.late = p->counts.rejected = 0u;
   p->counts.watchdog_trips = 0u;
-  return 0;
+  p->counts.truncated = p->counts.receive_failed = p->counts.send_failed = 0u;
+  p->counts.encoder_faults = p->counts.drive_failed = 0u;
+  return CPDIP_FW_OK;
 }
 
 int cpdip_fw_plant_receive(cpdip_fw_plant* p, const uint8_t* bytes, size_t n,
@@ -30,7 +32,7 @@ int cpdip_fw_plant_receive(cpdip_fw_plant* p, const uint8_t* bytes, size_t n,
   cpdip_fw_command c;
   int from_peer, verdict;
   const float vmax = p->config.max_voltage_v;
-  if (cpdip_fw_decode_command(bytes, n, &c) != CPDIP_FW_DECODE_OK) {
+  if (cpdip_fw_decode_command(bytes, n, &c) != CPDIP_FW_OK) {
     ++p->counts.rejected;
     return CPDIP_FW_PLANT_REJECTED;
   }
@@ -84,8 +86,8 @@ int cpdip_fw_plant_watchdog(cpdip_fw_plant* p, uint64_t k) {
   return 0;
 }
 
-void cpdip_fw_plant_measure(cpdip_fw_plant* p, const int32_t counts[3], uint64_t time_ns,
-                            int healthy, uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]) {
+uint32_t cpdip_fw_plant_measure(cpdip_fw_plant* p, const int32_t counts[3], uint64_t time_ns,
+                                int healthy, uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]) {
   cpdip_fw_measurement m;
   m.sequence = ++p->measurement_sequence;
   m.status = (healthy ? CPDIP_FW_STATUS_HEALTHY : 0u) | (p->armed ? CPDIP_FW_STATUS_ARMED : 0u) |
@@ -98,4 +100,5 @@ void cpdip_fw_plant_measure(cpdip_fw_plant* p, const int32_t counts[3], uint64_t
   m.command_sequence = p->applied_sequence;
   m.applied_v = p->drive_v;
   cpdip_fw_encode_measurement(&m, out);
+  return m.status;
 }

@@ -93,69 +93,72 @@ uint32_t cpdip_fw_crc32(const uint8_t* bytes, size_t n) {
 }
 
 static void header(uint8_t* p, uint8_t type, uint16_t size, uint32_t seq) {
-  put32(p, CPDIP_FW_MAGIC);
-  p[4] = (uint8_t)CPDIP_FW_VERSION;
-  p[5] = type;
-  put16(p + 6, size);
-  put32(p + 8, seq);
+  put32(p + CPDIP_FW_AT_MAGIC, CPDIP_FW_MAGIC);
+  p[CPDIP_FW_AT_VERSION] = (uint8_t)CPDIP_FW_VERSION;
+  p[CPDIP_FW_AT_TYPE] = type;
+  put16(p + CPDIP_FW_AT_SIZE, size);
+  put32(p + CPDIP_FW_AT_SEQUENCE, seq);
 }
 
+/* the CRC is each type's last field, of the bytes before it */
 static int check_header(const uint8_t* p, size_t n, uint8_t type, size_t size) {
-  if (n != size) return CPDIP_FW_DECODE_SIZE;
-  if (get32(p) != CPDIP_FW_MAGIC) return CPDIP_FW_DECODE_MAGIC;
-  if (p[4] != CPDIP_FW_VERSION) return CPDIP_FW_DECODE_VERSION;
-  if (p[5] != type) return CPDIP_FW_DECODE_TYPE;
-  if (get16(p + 6) != size) return CPDIP_FW_DECODE_SIZE;
-  if (get32(p + size - 4) != cpdip_fw_crc32(p, size - 4)) return CPDIP_FW_DECODE_CRC;
-  return CPDIP_FW_DECODE_OK;
+  if (n != size) return CPDIP_FW_E_SIZE;
+  if (get32(p + CPDIP_FW_AT_MAGIC) != CPDIP_FW_MAGIC) return CPDIP_FW_E_MAGIC;
+  if (p[CPDIP_FW_AT_VERSION] != CPDIP_FW_VERSION) return CPDIP_FW_E_VERSION;
+  if (p[CPDIP_FW_AT_TYPE] != type) return CPDIP_FW_E_TYPE;
+  if (get16(p + CPDIP_FW_AT_SIZE) != size) return CPDIP_FW_E_SIZE;
+  if (get32(p + size - 4) != cpdip_fw_crc32(p, size - 4)) return CPDIP_FW_E_CRC;
+  return CPDIP_FW_OK;
 }
 
 void cpdip_fw_encode_measurement(const cpdip_fw_measurement* m,
                                  uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]) {
   int i;
   header(out, (uint8_t)CPDIP_FW_TYPE_MEASUREMENT, (uint16_t)CPDIP_FW_MEASUREMENT_SIZE, m->sequence);
-  put32(out + 12, m->status);
-  put64(out + 16, m->plant_time_ns);
-  for (i = 0; i < 3; ++i) put32(out + 24 + 4 * i, (uint32_t)m->counts[i]);
-  put32(out + 36, m->command_sequence);
-  put32(out + 40, float_bits(m->applied_v));
-  put32(out + 44, cpdip_fw_crc32(out, 44));
+  put32(out + CPDIP_FW_MEASUREMENT_AT_STATUS, m->status);
+  put64(out + CPDIP_FW_MEASUREMENT_AT_TIME, m->plant_time_ns);
+  for (i = 0; i < 3; ++i) {
+    put32(out + CPDIP_FW_MEASUREMENT_AT_COUNTS + 4 * i, (uint32_t)m->counts[i]);
+  }
+  put32(out + CPDIP_FW_MEASUREMENT_AT_COMMAND_SEQUENCE, m->command_sequence);
+  put32(out + CPDIP_FW_MEASUREMENT_AT_APPLIED, float_bits(m->applied_v));
+  put32(out + CPDIP_FW_MEASUREMENT_AT_CRC, cpdip_fw_crc32(out, CPDIP_FW_MEASUREMENT_AT_CRC));
 }
 
 void cpdip_fw_encode_command(const cpdip_fw_command* c, uint8_t out[CPDIP_FW_COMMAND_SIZE]) {
   header(out, (uint8_t)CPDIP_FW_TYPE_COMMAND, (uint16_t)CPDIP_FW_COMMAND_SIZE, c->sequence);
-  put32(out + 12, c->flags);
-  put64(out + 16, c->runner_time_ns);
-  put32(out + 24, float_bits(c->command_v));
-  put32(out + 28, cpdip_fw_crc32(out, 28));
+  put32(out + CPDIP_FW_COMMAND_AT_FLAGS, c->flags);
+  put64(out + CPDIP_FW_COMMAND_AT_TIME, c->runner_time_ns);
+  put32(out + CPDIP_FW_COMMAND_AT_VOLTS, float_bits(c->command_v));
+  put32(out + CPDIP_FW_COMMAND_AT_CRC, cpdip_fw_crc32(out, CPDIP_FW_COMMAND_AT_CRC));
 }
 
 int cpdip_fw_decode_measurement(const uint8_t* p, size_t n, cpdip_fw_measurement* out) {
   int i;
   const int e = check_header(p, n, (uint8_t)CPDIP_FW_TYPE_MEASUREMENT, CPDIP_FW_MEASUREMENT_SIZE);
-  if (e != CPDIP_FW_DECODE_OK) return e;
-  out->sequence = get32(p + 8);
-  out->status = get32(p + 12);
-  out->plant_time_ns = get64(p + 16);
+  if (e != CPDIP_FW_OK) return e;
+  out->sequence = get32(p + CPDIP_FW_AT_SEQUENCE);
+  out->status = get32(p + CPDIP_FW_MEASUREMENT_AT_STATUS);
+  out->plant_time_ns = get64(p + CPDIP_FW_MEASUREMENT_AT_TIME);
   /* two's complement on the wire; the conversion of a value above INT32_MAX
    * is implementation-defined in C99, so it is done by arithmetic */
   for (i = 0; i < 3; ++i) {
-    const uint32_t u = get32(p + 24 + 4 * i);
+    const uint32_t u = get32(p + CPDIP_FW_MEASUREMENT_AT_COUNTS + 4 * i);
     out->counts[i] = u <= 0x7FFFFFFFu ? (int32_t)u : -(int32_t)(~u) - 1;
   }
-  out->command_sequence = get32(p + 36);
-  out->applied_v = bits_float(get32(p + 40));
-  return CPDIP_FW_DECODE_OK;
+  out->command_sequence = get32(p + CPDIP_FW_MEASUREMENT_AT_COMMAND_SEQUENCE);
+  out->applied_v = bits_float(get32(p + CPDIP_FW_MEASUREMENT_AT_APPLIED));
+  return CPDIP_FW_OK;
 }
 
 int cpdip_fw_decode_command(const uint8_t* p, size_t n, cpdip_fw_command* out) {
   const int e = check_header(p, n, (uint8_t)CPDIP_FW_TYPE_COMMAND, CPDIP_FW_COMMAND_SIZE);
-  if (e != CPDIP_FW_DECODE_OK) return e;
-  out->sequence = get32(p + 8);
-  out->flags = get32(p + 12);
-  out->runner_time_ns = get64(p + 16);
-  out->command_v = bits_float(get32(p + 24));
-  return CPDIP_FW_DECODE_OK;
+  if (e != CPDIP_FW_OK) return e;
+  out->sequence = get32(p + CPDIP_FW_AT_SEQUENCE);
+  out->flags = get32(p + CPDIP_FW_COMMAND_AT_FLAGS);
+  out->runner_time_ns = get64(p + CPDIP_FW_COMMAND_AT_TIME);
+  out->command_v = bits_float(get32(p + CPDIP_FW_COMMAND_AT_VOLTS));
+  return CPDIP_FW_OK;
 }
 
 void cpdip_fw_window_reset(cpdip_fw_window* w) {

@@ -31,15 +31,15 @@ namespace {
 
 DecodeError FromC(int e) noexcept {
   switch (e) {
-    case CPDIP_FW_DECODE_OK:
+    case CPDIP_FW_OK:
       return DecodeError::kNone;
-    case CPDIP_FW_DECODE_SIZE:
+    case CPDIP_FW_E_SIZE:
       return DecodeError::kSize;
-    case CPDIP_FW_DECODE_MAGIC:
+    case CPDIP_FW_E_MAGIC:
       return DecodeError::kMagic;
-    case CPDIP_FW_DECODE_VERSION:
+    case CPDIP_FW_E_VERSION:
       return DecodeError::kVersion;
-    case CPDIP_FW_DECODE_TYPE:
+    case CPDIP_FW_E_TYPE:
       return DecodeError::kType;
     default:
       return DecodeError::kCrc;

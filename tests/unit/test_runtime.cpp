@@ -45,6 +45,7 @@
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/planner_thread.hpp"
+#include "cpdip/runtime/plant_faults.hpp"
 #include "cpdip/runtime/plant_server.hpp"
 #include "cpdip/runtime/protocol.hpp"
 #include "cpdip/runtime/realtime.hpp"
@@ -891,6 +892,195 @@ void StartServer(InProcessServer& s, const SimulationConfig& c, double duration_
   });
   while (s.port.load() == 0) std::this_thread::sleep_for(1ms);
   s.at = rt::ParseEndpoint("127.0.0.1:" + std::to_string(s.port.load()), "t");
+}
+
+// ---------------------------------------------------------------- plant serve's faults
+
+// A scripted hardware layer for the faults' layer to wrap: a queue of
+// datagrams to receive, the sends it took (or refused), encoders on a ramp.
+struct ScriptedHal {
+  std::vector<std::vector<std::uint8_t>> queue;  // received front first
+  std::vector<std::vector<std::uint8_t>> sent;
+  int receive_error = 0, send_error = 0;  // returned instead, when not 0
+  std::int32_t ramp = 0;
+  cpdip_fw_hal hal{};
+  ScriptedHal() {
+    hal.context = this;
+    hal.read_encoders = [](void* c, std::int32_t counts[3]) {
+      auto& s = *static_cast<ScriptedHal*>(c);
+      ++s.ramp;
+      for (int i = 0; i < 3; ++i) counts[i] = s.ramp * (i + 1);
+      return CPDIP_FW_OK;
+    };
+    hal.write_drive = [](void*, float) { return CPDIP_FW_OK; };
+    hal.receive = [](void* c, std::uint8_t* buf, std::size_t cap, cpdip_fw_peer* from) -> long {
+      auto& s = *static_cast<ScriptedHal*>(c);
+      if (s.receive_error != 0) return s.receive_error;
+      if (s.queue.empty()) return CPDIP_FW_E_EMPTY;
+      const std::vector<std::uint8_t> d = s.queue.front();
+      s.queue.erase(s.queue.begin());
+      std::copy_n(d.begin(), std::min(d.size(), cap), buf);
+      from->size = 1;
+      from->bytes[0] = 7;
+      return static_cast<long>(d.size());
+    };
+    hal.send = [](void* c, const cpdip_fw_peer*, const std::uint8_t* buf, std::size_t n) {
+      auto& s = *static_cast<ScriptedHal*>(c);
+      if (s.send_error != 0) return s.send_error;
+      s.sent.emplace_back(buf, buf + n);
+      return CPDIP_FW_OK;
+    };
+    hal.now_ns = [](void*) -> std::uint64_t { return 42; };
+  }
+};
+
+std::array<std::uint8_t, CPDIP_FW_MEASUREMENT_SIZE> MeasurementBytes(std::uint32_t seq) {
+  std::array<std::uint8_t, CPDIP_FW_MEASUREMENT_SIZE> b{};
+  cpdip_fw_measurement m{};
+  m.sequence = seq;
+  cpdip_fw_encode_measurement(&m, b.data());
+  return b;
+}
+
+// The loss fault on the way in: a dropped datagram is counted and the next
+// one read, every datagram either read or dropped; the layer's own seed
+// makes the draw the same each run (its share is then checked against the
+// binomial's 5 sigma, a statement about the generator, not luck).
+TEST(PlantFaults, LossDropsDatagramsOnTheWayInAndCountsThem) {
+  ScriptedHal inner;
+  for (int i = 0; i < 10000; ++i) inner.queue.push_back({static_cast<std::uint8_t>(i)});
+  rt::PlantFaults f;
+  f.loss = 0.3;
+  rt::FaultyHal faulty(f, inner.hal, 1e-3);
+  faulty.BeginPeriod(0.0);
+  std::uint8_t buf[8];
+  cpdip_fw_peer from{};
+  long read = 0, n = 0;
+  while ((n = faulty.hal()->receive(faulty.hal()->context, buf, sizeof buf, &from)) >= 0) ++read;
+  EXPECT_EQ(n, CPDIP_FW_E_EMPTY);
+  EXPECT_EQ(read + static_cast<long>(faulty.counts().commands_dropped), 10000);
+  EXPECT_NEAR(static_cast<double>(faulty.counts().commands_dropped), 3000.0,
+              5.0 * std::sqrt(10000 * 0.3 * 0.7));
+  inner.receive_error = CPDIP_FW_E_LINK;  // the link's own failure passes through
+  EXPECT_EQ(faulty.hal()->receive(faulty.hal()->context, buf, sizeof buf, &from), CPDIP_FW_E_LINK);
+}
+
+// Duplicates, the delay and a crash on the way out: a measurement leaves no
+// earlier than its delay (guaranteed: the clock is monotonic), twice with
+// duplicate = 1; a crashed plant reads and sends nothing (its queue stays);
+// the link's failure to send is the layer's result.
+TEST(PlantFaults, MeasurementsLeaveAfterTheirDelayDuplicatedAndNotAtAllOnceCrashed) {
+  ScriptedHal inner;
+  rt::PlantFaults f;
+  f.delay_s = 0.005;
+  f.duplicate = 1.0;
+  f.crash_at_s = 1.0;
+  rt::FaultyHal faulty(f, inner.hal, 1e-3);
+  const cpdip_fw_hal& h = *faulty.hal();
+  cpdip_fw_peer to{};
+  faulty.BeginPeriod(0.0);
+  const std::int64_t t0 = rt::NowNs();
+  ASSERT_EQ(h.send(h.context, &to, MeasurementBytes(1).data(), CPDIP_FW_MEASUREMENT_SIZE),
+            CPDIP_FW_OK);
+  if (rt::NowNs() - t0 < 5'000'000) {
+    EXPECT_TRUE(inner.sent.empty());  // not before its delay
+  }
+  std::this_thread::sleep_for(6ms);
+  ASSERT_EQ(h.send(h.context, &to, MeasurementBytes(2).data(), CPDIP_FW_MEASUREMENT_SIZE),
+            CPDIP_FW_OK);
+  // the first's two copies are due; the second's are not (unless this
+  // thread slept 5 ms more)
+  ASSERT_GE(inner.sent.size(), 2u);
+  cpdip_fw_measurement m{};
+  for (std::size_t i = 0; i < 2; ++i) {
+    ASSERT_EQ(cpdip_fw_decode_measurement(inner.sent[i].data(), inner.sent[i].size(), &m),
+              CPDIP_FW_OK);
+    EXPECT_EQ(m.sequence, 1u);
+  }
+  EXPECT_EQ(faulty.counts().measurements_duplicated, 2u);
+  EXPECT_EQ(faulty.counts().measurements_sent, inner.sent.size());
+  // the link refuses: the layer says so
+  std::this_thread::sleep_for(6ms);
+  inner.send_error = CPDIP_FW_E_LINK;
+  EXPECT_EQ(h.send(h.context, &to, MeasurementBytes(3).data(), CPDIP_FW_MEASUREMENT_SIZE),
+            CPDIP_FW_E_LINK);
+  inner.send_error = 0;
+  // crashed: nothing read (the queue stays), nothing sent
+  faulty.BeginPeriod(1.0);
+  EXPECT_TRUE(faulty.crashed());
+  inner.queue.push_back({1, 2, 3});
+  std::uint8_t buf[8];
+  cpdip_fw_peer from{};
+  EXPECT_EQ(h.receive(h.context, buf, sizeof buf, &from), CPDIP_FW_E_EMPTY);
+  EXPECT_EQ(inner.queue.size(), 1u);
+  const std::size_t before = inner.sent.size();
+  std::this_thread::sleep_for(6ms);
+  EXPECT_EQ(h.send(h.context, &to, MeasurementBytes(4).data(), CPDIP_FW_MEASUREMENT_SIZE),
+            CPDIP_FW_OK);
+  EXPECT_EQ(inner.sent.size(), before);
+}
+
+// The encoders' faults: frozen from freeze_at at the first frozen reading
+// while the rig goes on; link 1 jumped by jump_counts from jump_at.
+TEST(PlantFaults, EncodersFreezeAndJumpAtTheirTimes) {
+  ScriptedHal inner;
+  rt::PlantFaults f;
+  f.freeze_at_s = 0.002;
+  f.jump_at_s = 0.001;
+  f.jump_counts = 100;
+  rt::FaultyHal faulty(f, inner.hal, 1e-3);
+  const cpdip_fw_hal& h = *faulty.hal();
+  std::int32_t c[3];
+  faulty.BeginPeriod(0.0);
+  ASSERT_EQ(h.read_encoders(h.context, c), CPDIP_FW_OK);
+  EXPECT_EQ(c[1], 2);  // ramp 1: 1, 2, 3
+  faulty.BeginPeriod(0.001);
+  h.read_encoders(h.context, c);
+  EXPECT_EQ(c[0], 2);
+  EXPECT_EQ(c[1], 4 + 100);
+  faulty.BeginPeriod(0.002);
+  h.read_encoders(h.context, c);  // ramp 3, frozen here
+  faulty.BeginPeriod(0.003);
+  h.read_encoders(h.context, c);  // ramp 4
+  EXPECT_EQ(c[0], 3);
+  EXPECT_EQ(c[1], 6 + 100);
+  EXPECT_EQ(c[2], 9);
+  EXPECT_EQ(inner.ramp, 4);
+}
+
+// The firmware's own period over the faults' layer: a plant crashed after
+// an armed command reads no more, so its watchdog zeroes the drive in the
+// 20th period, as a board's would with its network gone.
+TEST(PlantFaults, TheFirmwaresPeriodOverTheLayerTripsItsWatchdogWhenCrashed) {
+  ScriptedHal inner;
+  std::array<std::uint8_t, CPDIP_FW_COMMAND_SIZE> cmd{};
+  cpdip_fw_command c{1, CPDIP_FW_FLAG_ARM, 0, 2.0f};
+  cpdip_fw_encode_command(&c, cmd.data());
+  inner.queue.emplace_back(cmd.begin(), cmd.end());
+  rt::PlantFaults f;
+  f.crash_at_s = 0.001;
+  rt::FaultyHal faulty(f, inner.hal, 1e-3);
+  cpdip_fw_plant fw;
+  const cpdip_fw_plant_config config{20u, 10.0f};
+  ASSERT_EQ(cpdip_fw_plant_init(&fw, &config), CPDIP_FW_OK);
+  std::uint32_t status = 0;
+  faulty.BeginPeriod(0.0);
+  EXPECT_EQ(cpdip_fw_serve_period(&fw, faulty.hal(), 0, &status), CPDIP_FW_OK);
+  EXPECT_EQ(status, CPDIP_FW_STATUS_HEALTHY | CPDIP_FW_STATUS_ARMED);
+  EXPECT_EQ(inner.sent.size(), 1u);
+  inner.queue.emplace_back(cmd.begin(), cmd.end());  // never read: crashed
+  for (std::uint64_t k = 1; k < 20; ++k) {
+    faulty.BeginPeriod(1e-3 * static_cast<double>(k));
+    cpdip_fw_serve_period(&fw, faulty.hal(), k, &status);
+  }
+  EXPECT_TRUE(fw.armed);
+  faulty.BeginPeriod(0.020);
+  cpdip_fw_serve_period(&fw, faulty.hal(), 20, &status);
+  EXPECT_FALSE(fw.armed);
+  EXPECT_EQ(fw.drive_v, 0.0f);
+  EXPECT_EQ(fw.counts.watchdog_trips, 1u);
+  EXPECT_EQ(inner.sent.size(), 1u);   // nothing sent since the crash
+  EXPECT_EQ(inner.queue.size(), 1u);  // nor read
 }
 
 TEST(PlantServer, GarbageAndReplaysChangeNothingAndTheWatchdogZeroesTheDrive) {

@@ -7,32 +7,46 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "cpdip_fw/error.h"
 #include "cpdip_fw/plant.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
+/* Each function's results follow error.h: 0 or a negative code. A layer may
+ * wrap another (the host's faults wrap its link: runtime/plant_faults.hpp). */
 typedef struct {
   void* context; /* passed to every function */
   /* latch the three quadrature counters (cart, link 1, link 2; counts since
-   * power-up, x4): 1, or 0 when an encoder reports a fault */
+   * power-up, x4): CPDIP_FW_OK, or CPDIP_FW_E_ENCODER when an encoder
+   * reports a fault */
   int (*read_encoders)(void* context, int32_t counts[3]);
-  /* set the drive's command, V (already within its range) */
-  void (*write_drive)(void* context, float volts);
-  /* one queued datagram into buf (its length; more than cap: truncated), or -1 */
+  /* set the drive's command, V (already within its range): CPDIP_FW_OK, or
+   * CPDIP_FW_E_DRIVE */
+  int (*write_drive)(void* context, float volts);
+  /* one queued datagram into buf: its whole length (more than cap: the rest
+   * was cut off), CPDIP_FW_E_EMPTY when none is queued, or CPDIP_FW_E_LINK */
   long (*receive)(void* context, uint8_t* buf, size_t cap, cpdip_fw_peer* from);
-  /* send one datagram: 1 sent, 0 not */
+  /* send one datagram: CPDIP_FW_OK, or CPDIP_FW_E_LINK when it did not go out */
   int (*send)(void* context, const cpdip_fw_peer* to, const uint8_t* buf, size_t n);
   /* a monotonic clock, ns */
   uint64_t (*now_ns)(void* context);
 } cpdip_fw_hal;
 
+/* the longest datagram a period reads whole (a longer one is truncated) */
+#define CPDIP_FW_SERVE_BUFFER 64u
+
 /* One period k of a network plant (docs/protocol.md, "Timing"): every
  * queued command (at most 256), the newest valid one applied; the watchdog;
  * the drive written; the encoders latched and sent to the peer. Called from
- * the board's 1 kHz timer. Returns the measurement's status bits. */
-uint32_t cpdip_fw_serve_period(cpdip_fw_plant* p, const cpdip_fw_hal* hal, uint64_t k);
+ * the board's 1 kHz timer. Each failure of the hardware layer is counted in
+ * p->counts (truncated, receive_failed, send_failed, encoder_faults,
+ * drive_failed) and the period goes on. Returns CPDIP_FW_OK, or the first
+ * negative code a hardware call returned in it (CPDIP_FW_E_EMPTY, the end of
+ * the queue, is none); *status (when not NULL): the status bits of the
+ * measurement sent, 0 when none was (no peer yet). */
+int cpdip_fw_serve_period(cpdip_fw_plant* p, const cpdip_fw_hal* hal, uint64_t k, uint32_t* status);
 
 #ifdef __cplusplus
 }

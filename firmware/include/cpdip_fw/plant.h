@@ -40,6 +40,12 @@ typedef struct {
   uint64_t late;     /* valid, from the peer, older than the newest: counted, not used */
   uint64_t rejected; /* failed a check: size, magic, version, type, CRC, peer, replay, NaN */
   uint64_t watchdog_trips;
+  /* the hardware layer's failures in the period (hal.h's cpdip_fw_serve_period) */
+  uint64_t truncated;      /* datagrams longer than the period's buffer (also rejected) */
+  uint64_t receive_failed; /* receives in error (CPDIP_FW_E_LINK): the period's reading ended */
+  uint64_t send_failed;    /* measurements the link did not send */
+  uint64_t encoder_faults; /* periods whose encoders reported a fault (sent not healthy) */
+  uint64_t drive_failed;   /* periods whose drive did not take the command */
 } cpdip_fw_plant_counts;
 
 typedef struct {
@@ -57,7 +63,7 @@ typedef struct {
   cpdip_fw_plant_counts counts;
 } cpdip_fw_plant;
 
-/* what one datagram did */
+/* what one datagram did (cpdip_fw_plant_receive's verdict, never negative) */
 enum {
   CPDIP_FW_PLANT_APPLIED = 0,  /* the newest valid command: the drive follows it */
   CPDIP_FW_PLANT_LATE = 1,     /* valid but older than one applied */
@@ -65,18 +71,21 @@ enum {
   CPDIP_FW_PLANT_FOREIGN = 3   /* from another sender while the peer is live (rejected) */
 };
 
-/* 0, or -1 when the configuration is invalid (watchdog 0, a range not > 0) */
+/* CPDIP_FW_OK, or CPDIP_FW_E_INVALID when the configuration is (watchdog 0,
+ * a range not > 0); every count zeroed */
 int cpdip_fw_plant_init(cpdip_fw_plant* p, const cpdip_fw_plant_config* config);
-/* One received datagram of n bytes from `from`, in period k. */
+/* One received datagram of n bytes from `from`, in period k: its verdict
+ * (CPDIP_FW_PLANT_APPLIED, _LATE, _REJECTED or _FOREIGN), counted. */
 int cpdip_fw_plant_receive(cpdip_fw_plant* p, const uint8_t* bytes, size_t n,
                            const cpdip_fw_peer* from, uint64_t k);
 /* The watchdog at period k: armed with no valid command since k - watchdog_periods
  * or before: 0 V, disarmed, the watchdog bit set; returns 1 when it fired now. */
 int cpdip_fw_plant_watchdog(cpdip_fw_plant* p, uint64_t k);
-/* The measurement of this period: the counts, the plant's time, the status
- * bits, the command applied; its sequence number is the next. */
-void cpdip_fw_plant_measure(cpdip_fw_plant* p, const int32_t counts[3], uint64_t time_ns,
-                            int healthy, uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]);
+/* The measurement of this period into out: the counts, the plant's time, the
+ * status bits, the command applied; its sequence number is the next. Returns
+ * its status bits (CPDIP_FW_STATUS_*). */
+uint32_t cpdip_fw_plant_measure(cpdip_fw_plant* p, const int32_t counts[3], uint64_t time_ns,
+                                int healthy, uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]);
 
 #ifdef __cplusplus
 }

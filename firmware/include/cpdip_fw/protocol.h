@@ -26,6 +26,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "cpdip_fw/error.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -36,6 +38,24 @@ extern "C" {
 #define CPDIP_FW_TYPE_COMMAND 2u
 #define CPDIP_FW_MEASUREMENT_SIZE 48u
 #define CPDIP_FW_COMMAND_SIZE 32u
+
+/* the fields' byte offsets, the table above's (protocol.c's encoder and
+ * decoder use these and no bare number) */
+#define CPDIP_FW_AT_MAGIC 0u
+#define CPDIP_FW_AT_VERSION 4u
+#define CPDIP_FW_AT_TYPE 5u
+#define CPDIP_FW_AT_SIZE 6u
+#define CPDIP_FW_AT_SEQUENCE 8u
+#define CPDIP_FW_MEASUREMENT_AT_STATUS 12u
+#define CPDIP_FW_MEASUREMENT_AT_TIME 16u
+#define CPDIP_FW_MEASUREMENT_AT_COUNTS 24u /* three, 4 bytes apart */
+#define CPDIP_FW_MEASUREMENT_AT_COMMAND_SEQUENCE 36u
+#define CPDIP_FW_MEASUREMENT_AT_APPLIED 40u
+#define CPDIP_FW_MEASUREMENT_AT_CRC 44u /* of the bytes before it */
+#define CPDIP_FW_COMMAND_AT_FLAGS 12u
+#define CPDIP_FW_COMMAND_AT_TIME 16u
+#define CPDIP_FW_COMMAND_AT_VOLTS 24u
+#define CPDIP_FW_COMMAND_AT_CRC 28u /* of the bytes before it */
 
 /* a measurement's status bits */
 #define CPDIP_FW_STATUS_HEALTHY 0x1u  /* the encoders read without fault */
@@ -61,16 +81,6 @@ typedef struct {
   float command_v; /* V */
 } cpdip_fw_command;
 
-/* the first check a datagram failed */
-enum {
-  CPDIP_FW_DECODE_OK = 0,
-  CPDIP_FW_DECODE_SIZE = 1, /* length not the type's size, or the size field not the length */
-  CPDIP_FW_DECODE_MAGIC = 2,
-  CPDIP_FW_DECODE_VERSION = 3,
-  CPDIP_FW_DECODE_TYPE = 4,
-  CPDIP_FW_DECODE_CRC = 5
-};
-
 /* CRC-32 (IEEE 802.3, reflected, init and final xor 0xFFFFFFFF: zlib's crc32);
  * "123456789" gives 0xCBF43926. A byte at a time by a 256-entry table. */
 uint32_t cpdip_fw_crc32(const uint8_t* bytes, size_t n);
@@ -78,9 +88,9 @@ uint32_t cpdip_fw_crc32(const uint8_t* bytes, size_t n);
 void cpdip_fw_encode_measurement(const cpdip_fw_measurement* m,
                                  uint8_t out[CPDIP_FW_MEASUREMENT_SIZE]);
 void cpdip_fw_encode_command(const cpdip_fw_command* c, uint8_t out[CPDIP_FW_COMMAND_SIZE]);
-/* Decodes n bytes as one whole datagram: CPDIP_FW_DECODE_OK and *out set, or
- * the first check that failed (size, magic, version, type, CRC) and *out
- * untouched. */
+/* Decodes n bytes as one whole datagram: CPDIP_FW_OK and *out set, or the
+ * first check that failed (CPDIP_FW_E_SIZE, _MAGIC, _VERSION, _TYPE, _CRC:
+ * error.h) and *out untouched. */
 int cpdip_fw_decode_measurement(const uint8_t* bytes, size_t n, cpdip_fw_measurement* out);
 int cpdip_fw_decode_command(const uint8_t* bytes, size_t n, cpdip_fw_command* out);
 
@@ -101,7 +111,7 @@ enum {
 };
 
 void cpdip_fw_window_reset(cpdip_fw_window* w);
-/* classifies seq and records it as seen */
+/* classifies seq (CPDIP_FW_SEQ_*, never negative) and records it as seen */
 int cpdip_fw_window_accept(cpdip_fw_window* w, uint32_t seq);
 
 #ifdef __cplusplus

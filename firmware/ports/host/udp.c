@@ -14,14 +14,14 @@ int cpdip_fw_udp_open(cpdip_fw_udp* u, const void* addr, unsigned addr_len) {
   const struct sockaddr* a = (const struct sockaddr*)addr;
   int flags;
   u->fd = socket(a->sa_family, SOCK_DGRAM, 0);
-  if (u->fd < 0) return errno;
+  if (u->fd < 0) return -errno;
   flags = fcntl(u->fd, F_GETFL, 0);
   if (flags < 0 || fcntl(u->fd, F_SETFL, flags | O_NONBLOCK) != 0 ||
       fcntl(u->fd, F_SETFD, FD_CLOEXEC) != 0 || bind(u->fd, a, (socklen_t)addr_len) != 0) {
     const int e = errno;
     close(u->fd);
     u->fd = -1;
-    return e;
+    return -e;
   }
   return 0;
 }
@@ -43,7 +43,7 @@ long cpdip_fw_udp_receive(cpdip_fw_udp* u, uint8_t* buf, size_t cap, cpdip_fw_pe
   struct sockaddr_storage a;
   socklen_t len = sizeof(a);
   const ssize_t n = recvfrom(u->fd, buf, cap, MSG_DONTWAIT | MSG_TRUNC, (struct sockaddr*)&a, &len);
-  if (n < 0) return -1;
+  if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK ? CPDIP_FW_E_EMPTY : CPDIP_FW_E_LINK;
   if (len > sizeof(from->bytes)) len = sizeof(from->bytes);
   memcpy(from->bytes, &a, len);
   from->size = (uint8_t)len;
@@ -54,11 +54,41 @@ int cpdip_fw_udp_send(cpdip_fw_udp* u, const cpdip_fw_peer* to, const uint8_t* b
   struct sockaddr_storage a;
   memset(&a, 0, sizeof(a));
   memcpy(&a, to->bytes, to->size);
-  return sendto(u->fd, buf, n, MSG_DONTWAIT, (const struct sockaddr*)&a, to->size) == (ssize_t)n;
+  return sendto(u->fd, buf, n, MSG_DONTWAIT, (const struct sockaddr*)&a, to->size) == (ssize_t)n
+             ? CPDIP_FW_OK
+             : CPDIP_FW_E_LINK;
 }
 
 uint64_t cpdip_fw_host_now_ns(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return (uint64_t)t.tv_sec * 1000000000u + (uint64_t)t.tv_nsec;
+}
+
+static int link_read_encoders(void* c, int32_t counts[3]) {
+  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
+  return b->read_encoders(b->context, counts);
+}
+static int link_write_drive(void* c, float volts) {
+  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
+  return b->write_drive(b->context, volts);
+}
+static long link_receive(void* c, uint8_t* buf, size_t cap, cpdip_fw_peer* from) {
+  return cpdip_fw_udp_receive(((cpdip_fw_udp_link*)c)->udp, buf, cap, from);
+}
+static int link_send(void* c, const cpdip_fw_peer* to, const uint8_t* buf, size_t n) {
+  return cpdip_fw_udp_send(((cpdip_fw_udp_link*)c)->udp, to, buf, n);
+}
+static uint64_t link_now_ns(void* c) {
+  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
+  return b->now_ns(b->context);
+}
+
+void cpdip_fw_udp_hal(cpdip_fw_udp_link* link, cpdip_fw_hal* hal) {
+  hal->context = link;
+  hal->read_encoders = link_read_encoders;
+  hal->write_drive = link_write_drive;
+  hal->receive = link_receive;
+  hal->send = link_send;
+  hal->now_ns = link_now_ns;
 }

@@ -1,14 +1,15 @@
 /* cpdip firmware, the host port: the hardware layer's link and clock on a
  * POSIX machine (UDP sockets, CLOCK_MONOTONIC). `cpdip plant serve` runs the
- * plant side (plant.h) over it; a Linux board (a Raspberry Pi beside the rig)
- * can too. */
+ * firmware's period (hal.h) over it, with the simulated rig as the encoders
+ * and the drive; a Linux board (a Raspberry Pi beside the rig) can too, with
+ * its own. Results follow error.h: 0 or a negative code. */
 #ifndef CPDIP_FW_HOST_UDP_H_
 #define CPDIP_FW_HOST_UDP_H_
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "cpdip_fw/plant.h"
+#include "cpdip_fw/hal.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -19,18 +20,28 @@ typedef struct {
 } cpdip_fw_udp;
 
 /* A non-blocking UDP socket bound to the sockaddr `addr` (IPv4 or IPv6; port
- * 0: any free port). 0, or the errno of the failed socket() or bind(). */
+ * 0: any free port). 0, or minus the errno of the failed socket() or bind(). */
 int cpdip_fw_udp_open(cpdip_fw_udp* u, const void* addr, unsigned addr_len);
 void cpdip_fw_udp_close(cpdip_fw_udp* u);
 /* the bound port, 0 when unknown */
 uint16_t cpdip_fw_udp_port(const cpdip_fw_udp* u);
 /* One queued datagram into buf: its whole length (more than cap: it was
- * truncated, and fails its size check), or -1 when none is queued. */
+ * truncated), CPDIP_FW_E_EMPTY when none is queued, CPDIP_FW_E_LINK on
+ * another error of the socket. */
 long cpdip_fw_udp_receive(cpdip_fw_udp* u, uint8_t* buf, size_t cap, cpdip_fw_peer* from);
-/* 1 when the whole datagram went out, 0 otherwise (a lost datagram, not an error) */
+/* CPDIP_FW_OK when the whole datagram went out, CPDIP_FW_E_LINK otherwise */
 int cpdip_fw_udp_send(cpdip_fw_udp* u, const cpdip_fw_peer* to, const uint8_t* buf, size_t n);
 /* CLOCK_MONOTONIC in ns */
 uint64_t cpdip_fw_host_now_ns(void);
+
+/* The hardware layer of a host: receive and send over `udp`, the encoders,
+ * the drive and the clock those of `board` (whose receive and send are not
+ * used). Both must outlive the layer, which cpdip_fw_udp_hal fills in. */
+typedef struct {
+  cpdip_fw_udp* udp;
+  const cpdip_fw_hal* board;
+} cpdip_fw_udp_link;
+void cpdip_fw_udp_hal(cpdip_fw_udp_link* link, cpdip_fw_hal* hal);
 
 #ifdef __cplusplus
 }

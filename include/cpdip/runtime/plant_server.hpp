@@ -1,9 +1,10 @@
 #pragma once
 /// @file
-/// `cpdip plant serve`: cpdip's stand-in for the rig's microcontroller. The
-/// simulated rig advanced at real time (1 kHz, absolute deadlines), answering
-/// the network plant protocol (protocol.hpp), with faults to inject. Each
-/// period:
+/// `cpdip plant serve`: cpdip's stand-in for the rig's microcontroller: the
+/// firmware's own period (firmware/src/serve.c) at real time (1 kHz,
+/// absolute deadlines) over a hardware layer of the host's UDP link and the
+/// simulated rig, with the faults (plant_faults.hpp) a layer wrapped around
+/// it. Each period:
 ///
 ///   every queued command is read; the newest valid one from the peer is applied
 ///   no valid command for `watchdog_periods`: the drive goes to 0 V, disarmed,
@@ -64,10 +65,16 @@ struct PlantServerResult {
     /// armed periods in which no new command came in time: the drive held
     /// the last one a period more (the runner's dead time one period longer)
     std::uint64_t held = 0;
+    /// longer than the firmware's buffer (also rejected); receives in error
+    std::uint64_t truncated = 0, receive_failed = 0;
   } commands;  ///< late: older than one applied; dropped: by the loss fault
   struct {
     std::uint64_t sent = 0, dropped = 0, duplicated = 0;
+    std::uint64_t send_failed = 0;  ///< periods whose send the socket refused
   } measurements;
+  /// the last period's cpdip_fw_serve_period result: 0, or its first
+  /// negative code (firmware/include/cpdip_fw/error.h)
+  int last_period_error = 0;
   std::optional<double> first_armed_at_s;  ///< released from the hand
   std::uint64_t watchdog_trips = 0;
   std::optional<double> watchdog_at_s;               ///< the first trip
