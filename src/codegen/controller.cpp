@@ -7,9 +7,12 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/loop/supervisor.hpp"
 #include "parts.hpp"
 
 namespace cpdip::codegen {
@@ -53,6 +56,50 @@ void Comment(std::string& out, std::string_view text, std::string_view indent = 
     pos = next + 1;
   }
   if (!line.empty()) out += fmt::format("{} * {}\n", indent, line);
+}
+
+// The generated C's trip reasons, from the one list (CPDIP_TRIP_REASONS):
+// those it can trip for, their comments aligned in one column
+std::vector<const TripReasonInfo*> GeneratedTrips() {
+  std::vector<const TripReasonInfo*> out;
+  for (const TripReasonInfo& t : kTripReasons) {
+    if (t.c_code >= 0) out.push_back(&t);
+  }
+  return out;
+}
+
+std::string TripEnum(const std::string& P, const std::string& U) {
+  const std::vector<const TripReasonInfo*> trips = GeneratedTrips();
+  std::vector<std::string> heads;
+  std::size_t column = 0;
+  for (std::size_t i = 0; i < trips.size(); ++i) {
+    // "NAME = N," (the last without its comma, in the comma's place)
+    heads.push_back(fmt::format("{}_TRIP_{} = {}{}", U, Upper(std::string(trips[i]->name)),
+                                trips[i]->c_code, i + 1 < trips.size() ? "," : ""));
+    if (!trips[i]->c_comment.empty()) column = std::max(column, heads.back().size() + 1);
+  }
+  std::string out = "enum {\n";
+  for (std::size_t i = 0; i < trips.size(); ++i) {
+    std::string line = "  " + heads[i];
+    if (!trips[i]->c_comment.empty()) {
+      std::string comment(trips[i]->c_comment);
+      if (const std::size_t at = comment.find("PREFIX"); at != std::string::npos) {
+        comment.replace(at, 6, P);
+      }
+      line += std::string(column - heads[i].size(), ' ') + "/* " + comment + " */";
+    }
+    out += line + "\n";
+  }
+  return out + "};\n\n";
+}
+
+std::string TripNames(const std::string& P, const std::string& U) {
+  std::string out = fmt::format("const char *{}_trip_name(int trip) {{\n  switch (trip) {{\n", P);
+  for (const TripReasonInfo* t : GeneratedTrips()) {
+    out += fmt::format("    case {}_TRIP_{}: return \"{}\";\n", U, Upper(std::string(t->name)),
+                       t->name);
+  }
+  return out + "    default: return \"?\";\n  }\n}\n\n";
 }
 
 }  // namespace
@@ -168,16 +215,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "  {0}_TRIPPED = 3   /* 0 V, latched until {1}_reset */\n}};\n\n",
       U, P);
   h += "/* why it tripped (cpdip::TripReason; " + P + "_trip_name gives cpdip's names) */\n";
-  h += fmt::format(
-      "enum {{\n  {0}_TRIP_NONE = 0,\n  {0}_TRIP_UNHEALTHY = 1,    /* the caller said the "
-      "encoders read with a fault */\n  {0}_TRIP_NON_FINITE = 2,   /* the estimate or the "
-      "command was not finite */\n  {0}_TRIP_CART_TRAVEL = 3,  /* |x| passed the travel limit "
-      "*/\n  {0}_TRIP_ANGLE_WINDOW = 4, /* |th1| or |th1 + th2| passed the window */\n"
-      "  {0}_TRIP_CART_RATE = 5,    /* |xd| passed its limit */\n  {0}_TRIP_LINK_RATE = 6,    "
-      "/* |th1d| or |th2d| passed its limit */\n  {0}_TRIP_OPERATOR = 7,     /* {1}_stop */\n"
-      "  {0}_TRIP_TRACKING = 8      /* a swing-up left its plan by more than the bound */\n"
-      "}};\n\n",
-      U, P);
+  h += TripEnum(P, U);
   h += "/* The working memory: the caller owns it (one per controller), nothing else is kept. */\n";
   h += fmt::format(
       "typedef struct {{\n"
@@ -318,19 +356,7 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "void {0}_stop({0}_state *s) {{\n"
       "  if (s->mode != {1}_TRIPPED) {0}_trip(s, {1}_TRIP_OPERATOR, {3}, {3}, -1);\n}}\n\n",
       P, U, real, zero);
-  o += fmt::format(
-      "const char *{0}_trip_name(int trip) {{\n  switch (trip) {{\n"
-      "    case {1}_TRIP_NONE: return \"none\";\n"
-      "    case {1}_TRIP_UNHEALTHY: return \"unhealthy\";\n"
-      "    case {1}_TRIP_NON_FINITE: return \"non_finite\";\n"
-      "    case {1}_TRIP_CART_TRAVEL: return \"cart_travel\";\n"
-      "    case {1}_TRIP_ANGLE_WINDOW: return \"angle_window\";\n"
-      "    case {1}_TRIP_CART_RATE: return \"cart_rate\";\n"
-      "    case {1}_TRIP_LINK_RATE: return \"link_rate\";\n"
-      "    case {1}_TRIP_OPERATOR: return \"operator\";\n"
-      "    case {1}_TRIP_TRACKING: return \"tracking\";\n"
-      "    default: return \"?\";\n  }}\n}}\n\n",
-      P, U);
+  o += TripNames(P, U);
 
   // the step
   o += fmt::format(

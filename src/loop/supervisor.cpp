@@ -25,33 +25,8 @@ std::string_view ToString(SupervisorState s) {
 }
 
 std::string_view ToString(TripReason r) {
-  switch (r) {
-    case TripReason::kNone:
-      return "none";
-    case TripReason::kUnhealthy:
-      return "unhealthy";
-    case TripReason::kStale:
-      return "stale";
-    case TripReason::kNonFinite:
-      return "non_finite";
-    case TripReason::kCartTravel:
-      return "cart_travel";
-    case TripReason::kAngleWindow:
-      return "angle_window";
-    case TripReason::kCartRate:
-      return "cart_rate";
-    case TripReason::kLinkRate:
-      return "link_rate";
-    case TripReason::kOverrun:
-      return "overrun";
-    case TripReason::kOperator:
-      return "operator";
-    case TripReason::kSilent:
-      return "plant_silent";
-    case TripReason::kTracking:
-      return "tracking";
-  }
-  return "?";
+  const auto i = static_cast<std::size_t>(r);
+  return i < std::size(kTripReasons) ? kTripReasons[i].name : "?";
 }
 
 std::string Describe(const Trip& t) {

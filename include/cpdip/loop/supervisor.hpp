@@ -34,19 +34,42 @@ namespace cpdip {
 
 enum class SupervisorState { kDisarmed, kArmed, kRunning, kTripped };
 
+/// The one list of trip reasons, in their order: X(enumerator, cpdip's name,
+/// the generated C's code or -1 where that controller never trips so, what
+/// the generated enum says of it: PREFIX for the generated names' prefix).
+/// The C++ enum and ToString are made from it here, the generated C's enum
+/// and PREFIX_trip_name in codegen/: the lists cannot part.
+#define CPDIP_TRIP_REASONS(X)                                                                \
+  X(kNone, "none", 0, "")                                                                    \
+  X(kUnhealthy, "unhealthy", 1, "the caller said the encoders read with a fault")            \
+  X(kStale, "stale", -1, "") /* no fresh measurement within stale_after_s */                 \
+  X(kNonFinite, "non_finite", 2, "the estimate or the command was not finite")               \
+  X(kCartTravel, "cart_travel", 3, "|x| passed the travel limit")                            \
+  X(kAngleWindow, "angle_window", 4, "|th1| or |th1 + th2| passed the window")               \
+  X(kCartRate, "cart_rate", 5, "|xd| passed its limit")                                      \
+  X(kLinkRate, "link_rate", 6, "|th1d| or |th2d| passed its limit")                          \
+  X(kOverrun, "overrun", -1, "") /* the loop missed its deadlines (the runtime trips it) */  \
+  X(kOperator, "operator", 7, "PREFIX_stop") /* a stop asked for from outside */             \
+  X(kSilent, "plant_silent", -1, "")         /* a network plant sent no valid measurement */ \
+  X(kTracking, "tracking", 8, "a swing-up left its plan by more than the bound")
+
 enum class TripReason {
-  kNone,
-  kUnhealthy,
-  kStale,
-  kNonFinite,
-  kCartTravel,
-  kAngleWindow,
-  kCartRate,
-  kLinkRate,
-  kOverrun,   ///< the loop missed its deadlines (the runtime trips it)
-  kOperator,  ///< a stop asked for from outside
-  kSilent,    ///< a network plant sent no valid measurement for too long
-  kTracking,  ///< during a swing-up, the estimate left the plan by more than its bound
+#define CPDIP_TRIP_ENUMERATOR(e, name, c_code, c_comment) e,
+  CPDIP_TRIP_REASONS(CPDIP_TRIP_ENUMERATOR)
+#undef CPDIP_TRIP_ENUMERATOR
+};
+
+/// A trip reason as the list gives it (kTripReasons: in the enum's order).
+struct TripReasonInfo {
+  TripReason reason;
+  std::string_view name;       ///< ToString's
+  int c_code;                  ///< the generated C's PREFIX_TRIP_*, -1: none there
+  std::string_view c_comment;  ///< its comment there ("PREFIX": the prefix)
+};
+inline constexpr TripReasonInfo kTripReasons[] = {
+#define CPDIP_TRIP_INFO(e, name, c_code, c_comment) {TripReason::e, name, c_code, c_comment},
+    CPDIP_TRIP_REASONS(CPDIP_TRIP_INFO)
+#undef CPDIP_TRIP_INFO
 };
 
 std::string_view ToString(SupervisorState s);
