@@ -114,8 +114,9 @@ void Prepare(Scenario& s, const pyb::object& params, const pyb::object& gain, co
 /// Runs `work` with the GIL released, checking every 50 ms for Ctrl-C
 /// (PyErr_CheckSignals); on KeyboardInterrupt sets *stop, waits for the work
 /// to end and returns true (the KeyboardInterrupt cleared). `tick` runs on
-/// the calling thread with the GIL, between the checks (progress); when it
-/// throws, *stop is set, the work is waited for and the exception rethrown.
+/// the calling thread with the GIL, between the checks (progress); a
+/// KeyboardInterrupt raised in it is the same interruption; any other
+/// exception of it sets *stop, waits for the work and is rethrown.
 template <class Work, class Tick>
 bool RunInterruptible(Work&& work, std::atomic<bool>* stop, Tick&& tick) {
   std::atomic<bool> done{false};
@@ -150,6 +151,19 @@ bool RunInterruptible(Work&& work, std::atomic<bool>* stop, Tick&& tick) {
     }
     try {
       tick();
+    } catch (pyb::error_already_set& e) {
+      // Ctrl-C while the tick ran Python (a progress callback): the same
+      // interruption as one seen between the checks, not the tick's failure
+      if (!e.matches(PyExc_KeyboardInterrupt)) {
+        stop->store(true);
+        {
+          pyb::gil_scoped_release release;
+          worker.join();
+        }
+        throw;
+      }
+      interrupted = true;
+      stop->store(true);
     } catch (...) {
       // the tick's own exception (a progress callback that raised, or was
       // called with the wrong arguments): the workers stopped and joined,

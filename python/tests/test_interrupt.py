@@ -54,6 +54,25 @@ def test_sigint_during_a_batch_returns_the_partial_result():
     assert "stopped:" in err and "partial" in err
 
 
+def test_ctrl_c_while_the_progress_callback_runs_is_the_same_partial_result():
+    # a Ctrl-C that lands while Python runs the callback raises there: the
+    # batch must take it as the interruption it is, not fail with it (the
+    # callback raises it itself, so that the test does not hang on the race)
+    import numpy as np
+    import cpdip
+    calls = []
+
+    def progress(done, total):
+        calls.append(done)
+        raise KeyboardInterrupt
+
+    res = cpdip.batch("fig6", th1=np.linspace(-0.05, 0.05, 40), th2=np.linspace(-0.05, 0.05, 40),
+                      duration=1000, threads=2, progress=progress)
+    assert res.partial is True
+    assert res.skipped > 0 and res.count + res.skipped == 1600
+    assert calls, "the callback ran"
+
+
 def test_progress_counts_every_run_once():
     import cpdip
     calls = []
