@@ -76,6 +76,7 @@ add_library(cpdip
   ../firmware/src/serve.c
   ../firmware/ports/host/udp.c
   swingup/collocation.cpp
+  swingup/problem.cpp
   swingup/plan.cpp
   swingup/tracking.cpp
   swingup/setup.cpp

@@ -8,21 +8,20 @@
 namespace cpdip::swingup {
 namespace {
 
-constexpr int kNx = 6;
 using Jet = Eigen::AutoDiffScalar<Eigen::Matrix<double, kPointVars, 1>>;
-using PointJacobian = Eigen::Matrix<double, kNx, kPointVars>;
+using PointJacobian = Eigen::Matrix<double, kStates, kPointVars>;
 
 State Eval(const DriveModel& drive, const double* z) {
-  return drive.Derivative<double>(Eigen::Map<const State>(z), z[kNx]);
+  return drive.Derivative<double>(Eigen::Map<const State>(z), z[kControl]);
 }
 
 // f(x, u) and d f / d[x, u]
 void EvalWithJacobian(const DriveModel& drive, const double* z, State& f, PointJacobian& J) {
-  Eigen::Matrix<Jet, kNx, 1> x;
-  for (int i = 0; i < kNx; ++i) x[i] = Jet(z[i], kPointVars, i);
-  const Jet u(z[kNx], kPointVars, kNx);
-  const Eigen::Matrix<Jet, kNx, 1> d = drive.Derivative(x, u);
-  for (int i = 0; i < kNx; ++i) {
+  Eigen::Matrix<Jet, kStates, 1> x;
+  for (int i = 0; i < kStates; ++i) x[i] = Jet(z[i], kPointVars, i);
+  const Jet u(z[kControl], kPointVars, kControl);
+  const Eigen::Matrix<Jet, kStates, 1> d = drive.Derivative(x, u);
+  for (int i = 0; i < kStates; ++i) {
     f[i] = d[i].value();
     J.row(i) = d[i].derivatives().transpose();
   }
@@ -37,7 +36,8 @@ void HermiteSimpson::Defects(const double* z, double* g) const {
     const State fc = Eval(drive_, z + Mid(k));
     const State fk1 = Eval(drive_, z + Knot(k + 1));
     const Eigen::Map<const State> xk(z + Knot(k)), xc(z + Mid(k)), xk1(z + Knot(k + 1));
-    Eigen::Map<State> hermite(g + 12 * k), simpson(g + 12 * k + kNx);
+    Eigen::Map<State> hermite(g + kIntervalDefects * k),
+        simpson(g + kIntervalDefects * k + kStates);
     hermite = xc - 0.5 * (xk + xk1) - (h / 8.0) * (fk - fk1);
     simpson = xk1 - xk - (h / 6.0) * (fk + 4.0 * fc + fk1);
     fk = fk1;
@@ -47,8 +47,8 @@ void HermiteSimpson::Defects(const double* z, double* g) const {
 void HermiteSimpson::JacobianPattern(int* rows, int* cols) const {
   int e = 0;
   for (int k = 0; k < n_; ++k) {
-    for (int r = 0; r < 12; ++r) {
-      const int row = 12 * k + r;
+    for (int r = 0; r < kIntervalDefects; ++r) {
+      const int row = kIntervalDefects * k + r;
       for (const int base : {Knot(k), Mid(k), Knot(k + 1)})
         for (int j = 0; j < kPointVars; ++j) rows[e] = row, cols[e] = base + j, ++e;
       if (free_time_) rows[e] = row, cols[e] = TimeIndex(), ++e;
@@ -65,14 +65,14 @@ void HermiteSimpson::JacobianValues(const double* z, double* values) const {
   for (int k = 0; k < n_; ++k) {
     EvalWithJacobian(drive_, z + Mid(k), fc, Jc);
     EvalWithJacobian(drive_, z + Knot(k + 1), fk1, Jk1);
-    for (int i = 0; i < kNx; ++i) {  // Hermite rows
+    for (int i = 0; i < kStates; ++i) {  // Hermite rows
       for (int j = 0; j < kPointVars; ++j) values[e++] = (j == i ? -0.5 : 0.0) - h / 8.0 * Jk(i, j);
       for (int j = 0; j < kPointVars; ++j) values[e++] = j == i ? 1.0 : 0.0;
       for (int j = 0; j < kPointVars; ++j)
         values[e++] = (j == i ? -0.5 : 0.0) + h / 8.0 * Jk1(i, j);
       if (free_time_) values[e++] = -(fk[i] - fk1[i]) / (8.0 * n_);
     }
-    for (int i = 0; i < kNx; ++i) {  // Simpson rows
+    for (int i = 0; i < kStates; ++i) {  // Simpson rows
       for (int j = 0; j < kPointVars; ++j) values[e++] = (j == i ? -1.0 : 0.0) - h / 6.0 * Jk(i, j);
       for (int j = 0; j < kPointVars; ++j) values[e++] = -4.0 * h / 6.0 * Jc(i, j);
       for (int j = 0; j < kPointVars; ++j) values[e++] = (j == i ? 1.0 : 0.0) - h / 6.0 * Jk1(i, j);
@@ -94,18 +94,18 @@ using PointHessian = Eigen::Matrix<double, kPointVars, kPointVars>;
 
 // the Hessian of w . f at a point z
 PointHessian WeightedHessian(const DriveModel& drive, const double* z, const State& w) {
-  Eigen::Matrix<Jet2, kNx, 1> x;
+  Eigen::Matrix<Jet2, kStates, 1> x;
   Jet2 u;
   for (int i = 0; i < kPointVars; ++i) {
     Jet2 v;
     v.value() = Jet(z[i], kPointVars, i);
     v.derivatives().setConstant(Jet(0.0));
     v.derivatives()(i) = Jet(1.0);
-    (i < kNx ? x[i] : u) = v;
+    (i < kStates ? x[i] : u) = v;
   }
-  const Eigen::Matrix<Jet2, kNx, 1> d = drive.Derivative(x, u);
+  const Eigen::Matrix<Jet2, kStates, 1> d = drive.Derivative(x, u);
   PointHessian H = PointHessian::Zero();
-  for (int i = 0; i < kNx; ++i) {
+  for (int i = 0; i < kStates; ++i) {
     if (w[i] == 0.0) continue;
     for (int r = 0; r < kPointVars; ++r)
       H.row(r) += w[i] * d[i].derivatives()(r).derivatives().transpose();
@@ -118,7 +118,7 @@ PointHessian WeightedHessian(const DriveModel& drive, const double* z, const Sta
 double HermiteSimpson::Energy(const double* z) const {
   double sum = 0.0;
   for (int k = 0; k < n_; ++k) {
-    const double a = z[Knot(k) + kNx], c = z[Mid(k) + kNx], b = z[Knot(k + 1) + kNx];
+    const double a = z[Knot(k) + kControl], c = z[Mid(k) + kControl], b = z[Knot(k + 1) + kControl];
     sum += a * a + 4.0 * c * c + b * b;
   }
   return sum * Duration(z) / (6.0 * n_);
@@ -128,9 +128,9 @@ void HermiteSimpson::EnergyGradient(const double* z, double* grad) const {
   std::fill(grad, grad + NumVars(), 0.0);
   const double h6 = Duration(z) / (6.0 * n_);
   for (int k = 0; k < n_; ++k) {
-    grad[Knot(k) + kNx] += 2.0 * h6 * z[Knot(k) + kNx];
-    grad[Mid(k) + kNx] += 8.0 * h6 * z[Mid(k) + kNx];
-    grad[Knot(k + 1) + kNx] += 2.0 * h6 * z[Knot(k + 1) + kNx];
+    grad[Knot(k) + kControl] += 2.0 * h6 * z[Knot(k) + kControl];
+    grad[Mid(k) + kControl] += 8.0 * h6 * z[Mid(k) + kControl];
+    grad[Knot(k + 1) + kControl] += 2.0 * h6 * z[Knot(k + 1) + kControl];
   }
   if (free_time_) grad[TimeIndex()] = Energy(z) / z[TimeIndex()];
 }
@@ -156,13 +156,17 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
     State w = State::Zero();
     const int k = p / 2;
     if (p % 2 == 1) {  // midpoint k: Simpson's 4 h / 6
-      for (int i = 0; i < kNx; ++i) w[i] = -(4.0 * h / 6.0) * lambda[12 * k + kNx + i];
+      for (int i = 0; i < kStates; ++i)
+        w[i] = -(4.0 * h / 6.0) * lambda[kIntervalDefects * k + kStates + i];
       return w;
     }
-    for (int i = 0; i < kNx; ++i) {
-      if (k < n_) w[i] += -(h / 8.0) * lambda[12 * k + i] - (h / 6.0) * lambda[12 * k + kNx + i];
+    for (int i = 0; i < kStates; ++i) {
+      if (k < n_)
+        w[i] += -(h / 8.0) * lambda[kIntervalDefects * k + i] -
+                (h / 6.0) * lambda[kIntervalDefects * k + kStates + i];
       if (k > 0)
-        w[i] += (h / 8.0) * lambda[12 * (k - 1) + i] - (h / 6.0) * lambda[12 * (k - 1) + kNx + i];
+        w[i] += (h / 8.0) * lambda[kIntervalDefects * (k - 1) + i] -
+                (h / 6.0) * lambda[kIntervalDefects * (k - 1) + kStates + i];
     }
     return w;
   };
@@ -177,7 +181,7 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
     // Simpson's energy: d2/du2 of h/6 (u_k^2 + 4 u_c^2 + u_k+1^2)
     const int k = p / 2;
     const double count = p % 2 == 1 ? 8.0 : 2.0 * ((k < n_ ? 1 : 0) + (k > 0 ? 1 : 0));
-    H(kNx, kNx) += sigma * h6 * count;
+    H(kControl, kControl) += sigma * h6 * count;
     for (int r = 0; r < kPointVars; ++r)
       for (int c = 0; c <= r; ++c) values[e++] = H(r, c);
     if (free_time_) {
@@ -187,7 +191,7 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
       PointJacobian J;
       EvalWithJacobian(drive_, zp, f, J);
       time_row[p] = J.transpose() * w / T;
-      time_row[p][kNx] += sigma * count * zp[kNx] / (6.0 * n_);
+      time_row[p][kControl] += sigma * count * zp[kControl] / (6.0 * n_);
     }
   }
   if (free_time_) {

@@ -16,15 +16,13 @@
 #include "cpdip/numerics/rk4.hpp"
 #include "cpdip/swingup/collocation.hpp"
 #include "cpdip/swingup/dynamics.hpp"
+#include "cpdip/swingup/problem.hpp"
 
 namespace cpdip::swingup {
 namespace {
 
 using Ipopt::Index;
 using Ipopt::Number;
-
-constexpr int kNx = 6;
-constexpr double kInf = 1e20;  // IPOPT's infinity (nlp_*_bound_inf is 1e19)
 
 std::string StatusName(Ipopt::ApplicationReturnStatus s) {
   switch (s) {
@@ -70,8 +68,6 @@ std::string StatusName(Ipopt::ApplicationReturnStatus s) {
   return "unknown";
 }
 
-PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t);
-
 // The transcription. Variables: for k = 0..N-1 the block [x_k, u_k, x_c, u_c]
 // (14), then [x_N, u_N], then T when the duration is free. Constraints: per
 // interval 6 Hermite rows then 6 Simpson rows; then, in speed mode with a
@@ -83,22 +79,12 @@ class Transcription : public Ipopt::TNLP {
       : dm_(dm),
         r_(r),
         n_(r.intervals),
-        duration_(duration_s),
         free_time_(free_time),
         warm_(warm),
-        hs_(dm, r.intervals, free_time, duration_s) {
-    const double alpha = std::abs(dm_.alpha);
-    u_max_ = r_.limits.max_voltage_v;
-    // force mode: |F| = alpha |u|, a bound on u; speed mode: a linear row
-    force_rows_ = dm_.beta != 0.0 && r_.limits.force_limit_n < 1e6;
-    if (dm_.beta == 0.0 && alpha > 0.0) u_max_ = std::min(u_max_, r_.limits.force_limit_n / alpha);
-  }
-
-  /// a warm start from part of the way along another plan (or from another
-  /// start): its motion, not its multipliers
-  bool Shifted() const {
-    return warm_ != nullptr &&
-           (r_.start.has_value() || r_.warm_offset_s != 0.0 || warm_->intervals() != n_);
+        hs_(dm, r.intervals, free_time, duration_s),
+        problem_(MakeCollocationProblem(dm, r, duration_s, free_time, warm)) {
+    u_max_ = problem_.u_max_v;
+    force_rows_ = problem_.force_rows;
   }
   Index NumVars() const { return hs_.NumVars(); }
   Index NumDefects() const { return hs_.NumDefects(); }
@@ -119,99 +105,30 @@ class Transcription : public Ipopt::TNLP {
     return true;
   }
 
+  // the problem's bounds and guess (swingup/problem.hpp), as they are
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l,
                        Number* g_u) override {
-    const PlanLimits& L = r_.limits;
-    auto point = [&](Index at) {
-      x_l[at] = -L.MaxCartTravel(), x_u[at] = L.MaxCartTravel();
-      x_l[at + 1] = -kInf, x_u[at + 1] = kInf;
-      x_l[at + 2] = -kInf, x_u[at + 2] = kInf;
-      const double v = std::isfinite(L.max_cart_speed_m_s) ? L.max_cart_speed_m_s : kInf;
-      x_l[at + 3] = -v, x_u[at + 3] = v;
-      const double w = std::isfinite(L.max_link_rate_rad_s) ? L.max_link_rate_rad_s : kInf;
-      x_l[at + 4] = -w, x_u[at + 4] = w;
-      x_l[at + 5] = -w, x_u[at + 5] = w;
-      x_l[at + 6] = -u_max_, x_u[at + 6] = u_max_;
-    };
-    for (int k = 0; k < n_; ++k) point(Knot(k)), point(Mid(k));
-    point(Knot(n_));
-    // the hanging rest with 0 V (or the request's start, its command free),
-    // the upright rest with 0 V
-    const State from = r_.start.value_or(State{0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0});
-    const State to = State{0.0, r_.final_th1_rad, 0.0, 0.0, 0.0, 0.0};
-    for (int i = 0; i < kNx; ++i) {
-      x_l[Knot(0) + i] = x_u[Knot(0) + i] = from[i];
-      x_l[Knot(n_) + i] = x_u[Knot(n_) + i] = to[i];
-    }
-    if (!r_.start) x_l[Knot(0) + kNx] = x_u[Knot(0) + kNx] = 0.0;
-    x_l[Knot(n_) + kNx] = x_u[Knot(n_) + kNx] = 0.0;
-    if (free_time_) x_l[TimeIndex()] = r_.min_duration_s, x_u[TimeIndex()] = r_.max_duration_s;
-    (void)n;
-    for (Index j = 0; j < NumDefects(); ++j) g_l[j] = g_u[j] = 0.0;
-    for (Index j = NumDefects(); j < m; ++j)
-      g_l[j] = -r_.limits.force_limit_n, g_u[j] = r_.limits.force_limit_n;
+    (void)n, (void)m;
+    std::copy(problem_.z_lower.begin(), problem_.z_lower.end(), x_l);
+    std::copy(problem_.z_upper.begin(), problem_.z_upper.end(), x_u);
+    std::copy(problem_.g_lower.begin(), problem_.g_lower.end(), g_l);
+    std::copy(problem_.g_upper.begin(), problem_.g_upper.end(), g_u);
     return true;
   }
 
   bool get_starting_point(Index n, bool init_x, Number* z, bool init_z, Number* z_L, Number* z_U,
                           Index m, bool init_lambda, Number* lambda) override {
-    if (warm_ != nullptr && Shifted()) {
-      // a replan: the warm plan from its offset on, stretched over this
-      // plan's duration, the first knot the start itself
-      const double T = duration_, span = warm_->duration_s - r_.warm_offset_s;
-      auto along = [&](double s, Number* p) {
-        const PlanPoint q = InterpolateWith(
-            dm_, *warm_, std::clamp(r_.warm_offset_s + s * span, 0.0, warm_->duration_s));
-        for (int i = 0; i < kNx; ++i) p[i] = q.x[i];
-        p[kNx] = std::clamp(q.u, -u_max_, u_max_);
-      };
-      for (int k = 0; k <= n_; ++k) {
-        along(static_cast<double>(k) / n_, z + Knot(k));
-        if (k < n_) along((k + 0.5) / n_, z + Mid(k));
-      }
-      if (r_.start) {
-        for (int i = 0; i < kNx; ++i) z[Knot(0) + i] = (*r_.start)[i];
-      }
-      if (free_time_) z[TimeIndex()] = T;
-      return true;
-    }
-    if (warm_ != nullptr && static_cast<Index>(warm_->z.size()) == n) {
-      std::copy(warm_->z.begin(), warm_->z.end(), z);
+    (void)init_x;
+    std::copy(problem_.guess.begin(), problem_.guess.end(), z);
+    // the same problem solved before: IPOPT's multipliers too
+    if (problem_.same_as_warm) {
       if (init_z && static_cast<Index>(warm_->z_lower.size()) == n) {
         std::copy(warm_->z_lower.begin(), warm_->z_lower.end(), z_L);
         std::copy(warm_->z_upper.begin(), warm_->z_upper.end(), z_U);
       }
       if (init_lambda && static_cast<Index>(warm_->lambda.size()) == m)
         std::copy(warm_->lambda.begin(), warm_->lambda.end(), lambda);
-      if (free_time_) z[TimeIndex()] = warm_->duration_s;
-      return true;
     }
-    if (warm_ != nullptr && warm_->intervals() == n_) {
-      // a plan of the same N but another problem size (free T or not)
-      for (int k = 0; k <= n_; ++k) {
-        for (int i = 0; i < kNx; ++i) z[Knot(k) + i] = warm_->x[k][i];
-        z[Knot(k) + kNx] = warm_->u[k];
-        if (k == n_) break;
-        for (int i = 0; i < kNx; ++i) z[Mid(k) + i] = warm_->x_mid[k][i];
-        z[Mid(k) + kNx] = warm_->u_mid[k];
-      }
-      if (free_time_) z[TimeIndex()] = warm_->duration_s;
-      return true;
-    }
-    (void)init_x, (void)init_z, (void)z_L, (void)z_U, (void)m, (void)init_lambda, (void)lambda;
-    // cold: th1 from pi to its end by a smooth step, the rest at 0
-    const double T = duration_;
-    auto guess = [&](double s, Number* p) {
-      const double step = s * s * (3.0 - 2.0 * s), rate = 6.0 * s * (1.0 - s) / T;
-      const double span = r_.final_th1_rad - std::numbers::pi;
-      p[0] = 0.0, p[1] = std::numbers::pi + span * step, p[2] = 0.0;
-      p[3] = 0.0, p[4] = span * rate, p[5] = 0.0, p[6] = 0.0;
-    };
-    for (int k = 0; k <= n_; ++k) {
-      guess(static_cast<double>(k) / n_, z + Knot(k));
-      if (k < n_) guess((k + 0.5) / n_, z + Mid(k));
-    }
-    if (free_time_) z[TimeIndex()] = T;
     return true;
   }
 
@@ -237,8 +154,8 @@ class Transcription : public Ipopt::TNLP {
     if (force_rows_) {
       Index row = NumDefects();
       for (int k = 0; k <= n_; ++k) {
-        g[row++] = dm_.Force(z[Knot(k) + kNx], z[Knot(k) + 3]);
-        if (k < n_) g[row++] = dm_.Force(z[Mid(k) + kNx], z[Mid(k) + 3]);
+        g[row++] = dm_.Force(z[Knot(k) + kControl], z[Knot(k) + 3]);
+        if (k < n_) g[row++] = dm_.Force(z[Mid(k) + kControl], z[Mid(k) + 3]);
       }
     }
     return true;
@@ -255,7 +172,7 @@ class Transcription : public Ipopt::TNLP {
           for (const Index base : {Knot(k), k < n_ ? Mid(k) : Index{-1}}) {
             if (base < 0) continue;
             iRow[e] = row, jCol[e] = base + 3, ++e;
-            iRow[e] = row, jCol[e] = base + kNx, ++e;
+            iRow[e] = row, jCol[e] = base + kControl, ++e;
             ++row;
           }
         }
@@ -292,10 +209,10 @@ class Transcription : public Ipopt::TNLP {
     c.u_mid.assign(n_, 0.0);
     for (int k = 0; k <= n_; ++k) {
       c.x[k] = Eigen::Map<const State>(z + Knot(k));
-      c.u[k] = z[Knot(k) + kNx];
+      c.u[k] = z[Knot(k) + kControl];
       if (k == n_) break;
       c.x_mid[k] = Eigen::Map<const State>(z + Mid(k));
-      c.u_mid[k] = z[Mid(k) + kNx];
+      c.u_mid[k] = z[Mid(k) + kControl];
     }
     c.z.assign(z, z + n);
     c.z_lower.assign(z_L, z_L + n);
@@ -304,18 +221,19 @@ class Transcription : public Ipopt::TNLP {
   }
 
   const Collocation& result() const { return result_; }
+  bool SameAsWarm() const { return problem_.same_as_warm; }
   double u_max() const { return u_max_; }
 
  private:
   DriveModel dm_;
   PlanRequest r_;
   int n_;
-  double duration_;
   bool free_time_;
   const Collocation* warm_;
   double u_max_ = 0.0;
   bool force_rows_ = false;
   HermiteSimpson hs_;
+  CollocationProblem problem_;
   Collocation result_;
 };
 
@@ -346,7 +264,7 @@ Solve RunIpopt(const DriveModel& dm, const PlanRequest& r, double duration_s, bo
   // IPOPT relaxes every bound, the defects' zero among them, by 1e-8 unless told
   // not to: the defects then stay within constr_viol_tol
   o.SetNumericValue("bound_relax_factor", 0.0);
-  if (warm != nullptr && !nlp->Shifted() && static_cast<Index>(warm->z.size()) == nlp->NumVars()) {
+  if (nlp->SameAsWarm()) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("warm_start_bound_push", 1e-9);
     o.SetNumericValue("warm_start_mult_bound_push", 1e-9);
@@ -407,28 +325,6 @@ void Check(const PlanRequest& r) {
     bad("warm offset", r.warm_offset_s, "expected a finite offset >= 0 s");
 }
 
-PlanPoint InterpolateWith(const DriveModel& dm, const Collocation& c, double t) {
-  const int n = c.intervals();
-  if (n < 1 || !(t >= 0.0 && t <= c.duration_s))
-    throw InputError(
-        fmt::format("swing-up plan: time {} s outside the plan's 0 .. {} s", t, c.duration_s));
-  const double h = c.duration_s / n;
-  const int k = std::min(static_cast<int>(t / h), n - 1);
-  const double s = (t - k * h) / h;
-  const State fk = dm.Derivative<double>(c.x[k], c.u[k]);
-  const State fk1 = dm.Derivative<double>(c.x[k + 1], c.u[k + 1]);
-  // cubic Hermite on [0, 1] with end slopes h f
-  const double s2 = s * s, s3 = s2 * s;
-  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
-               h11 = s3 - s2;
-  PlanPoint p;
-  p.x = h00 * c.x[k] + h10 * h * fk + h01 * c.x[k + 1] + h11 * h * fk1;
-  // the quadratic through (0, u_k), (1/2, u_c), (1, u_k+1)
-  p.u =
-      c.u[k] * (2 * s - 1) * (s - 1) + c.u_mid[k] * 4 * s * (1 - s) + c.u[k + 1] * s * (2 * s - 1);
-  return p;
-}
-
 // the 1 ms samples of a converged collocation, and its figures
 void Sample(const Rig& rig, Plan& plan, double max_voltage_v) {
   const Collocation& c = plan.collocation;
@@ -445,10 +341,11 @@ void Sample(const Rig& rig, Plan& plan, double max_voltage_v) {
   // the last sample (the upright rest) holds 0 V
   for (int j = 0; j <= samples; ++j) {
     plan.t[j] = j * Ts;
-    plan.u[j] = j == samples
-                    ? 0.0
-                    : std::clamp(InterpolateWith(dm, c, std::min((j + 0.5) * Ts, c.duration_s)).u,
-                                 -max_voltage_v, max_voltage_v);
+    plan.u[j] =
+        j == samples
+            ? 0.0
+            : std::clamp(InterpolateCollocation(dm, c, std::min((j + 0.5) * Ts, c.duration_s)).u,
+                         -max_voltage_v, max_voltage_v);
   }
   // the states: within each interval the model itself, integrated from the
   // interval's knot under the held commands (classical RK4, 0.125 ms steps:
@@ -505,7 +402,7 @@ PlanLimits LimitsOf(const Rig& rig) {
 }
 
 PlanPoint Interpolate(const Rig& rig, const Collocation& c, double t) {
-  return InterpolateWith(DriveModel::Of(EulerLagrangeModel(rig)), c, t);
+  return InterpolateCollocation(DriveModel::Of(EulerLagrangeModel(rig)), c, t);
 }
 
 double MaxDefect(const Rig& rig, const Collocation& c) {
@@ -514,10 +411,10 @@ double MaxDefect(const Rig& rig, const Collocation& c) {
   std::vector<double> z(hs.NumVars()), g(hs.NumDefects());
   for (int k = 0; k <= n; ++k) {
     std::copy(c.x[k].begin(), c.x[k].end(), z.begin() + HermiteSimpson::Knot(k));
-    z[HermiteSimpson::Knot(k) + kNx] = c.u[k];
+    z[HermiteSimpson::Knot(k) + kControl] = c.u[k];
     if (k == n) break;
     std::copy(c.x_mid[k].begin(), c.x_mid[k].end(), z.begin() + HermiteSimpson::Mid(k));
-    z[HermiteSimpson::Mid(k) + kNx] = c.u_mid[k];
+    z[HermiteSimpson::Mid(k) + kControl] = c.u_mid[k];
   }
   hs.Defects(z.data(), g.data());
   double worst = 0.0;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -31,6 +32,7 @@
 #include "cpdip/swingup/collocation.hpp"
 #include "cpdip/swingup/dynamics.hpp"
 #include "cpdip/swingup/plan.hpp"
+#include "cpdip/swingup/problem.hpp"
 #include "cpdip/swingup/replan.hpp"
 #include "cpdip/swingup/setup.hpp"
 #include "cpdip/swingup/tracking.hpp"
@@ -203,6 +205,76 @@ TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFreeDuration) {
 
 namespace cpdip {
 namespace {
+
+// The collocation problem as the planner hands it to IPOPT, built and read
+// without IPOPT: its layout (14 N + 7 variables, + 1 for a free T), the
+// hanging start and the upright end at 0 V pinned by equal bounds, every
+// other point within the limits (LimitsOf's cart travel and drive range),
+// T's range when free, the 12 N defect rows bounded to 0, and the cold
+// guess (a smooth step of th1 from pi to 0, within its bounds).
+TEST(SwingupProblem, ItsBoundsLayoutAndGuessAreTheRequestsWithoutASolver) {
+  const Rig rig = DefaultRig();
+  const swingup::DriveModel dm = swingup::DriveModel::Of(EulerLagrangeModel(rig));
+  swingup::PlanRequest r;
+  r.limits = swingup::LimitsOf(rig);
+  r.intervals = 20;
+  r.min_duration_s = 1.5;
+  r.max_duration_s = 6.0;
+  for (const bool free_time : {false, true}) {
+    SCOPED_TRACE(free_time ? "free T" : "fixed T");
+    const swingup::CollocationProblem p =
+        swingup::MakeCollocationProblem(dm, r, 3.0, free_time, nullptr);
+    const int n = r.intervals;
+    ASSERT_EQ(p.NumVars(), 14 * n + 7 + (free_time ? 1 : 0));
+    EXPECT_EQ(static_cast<int>(p.guess.size()), p.NumVars());
+    EXPECT_EQ(p.NumRows(), 12 * n + (p.force_rows ? 2 * n + 1 : 0));
+    for (int j = 0; j < 12 * n; ++j) {
+      EXPECT_EQ(p.g_lower[j], 0.0);
+      EXPECT_EQ(p.g_upper[j], 0.0);
+    }
+    // knot k at 14 k, midpoint k at 14 k + 7, the last knot at 14 N
+    const double hanging[7] = {0.0, std::numbers::pi, 0.0, 0.0, 0.0, 0.0, 0.0};
+    for (int i = 0; i < 7; ++i) {
+      EXPECT_EQ(p.z_lower[i], hanging[i]) << i;
+      EXPECT_EQ(p.z_upper[i], hanging[i]) << i;
+      EXPECT_EQ(p.z_lower[14 * n + i], 0.0) << i;  // upright at rest, 0 V
+      EXPECT_EQ(p.z_upper[14 * n + i], 0.0) << i;
+    }
+    const double travel = r.limits.MaxCartTravel();
+    for (int point = 1; point < 2 * n; ++point) {  // every knot and midpoint between
+      const int at = 7 * point;
+      EXPECT_EQ(p.z_lower[at], -travel);
+      EXPECT_EQ(p.z_upper[at], travel);
+      EXPECT_EQ(p.z_upper[at + 6], p.u_max_v);
+      EXPECT_EQ(p.z_lower[at + 6], -p.u_max_v);
+      EXPECT_GE(p.z_upper[at + 1], 1e19);  // the angles free (IPOPT's infinity)
+    }
+    EXPECT_LE(p.u_max_v, r.limits.max_voltage_v);
+    if (free_time) {
+      EXPECT_EQ(p.time_index, 14 * n + 7);
+      EXPECT_EQ(p.z_lower[p.time_index], 1.5);
+      EXPECT_EQ(p.z_upper[p.time_index], 6.0);
+      EXPECT_EQ(p.guess[p.time_index], 3.0);
+    } else {
+      EXPECT_EQ(p.time_index, -1);
+    }
+    // the cold guess: th1 from pi down to 0 without a turn back, the rest 0,
+    // every value within its bounds
+    double previous = std::numbers::pi + 1e-12;
+    for (int point = 0; point <= 2 * n; ++point) {
+      const double th1 = p.guess[7 * point + 1];
+      EXPECT_LE(th1, previous);
+      previous = th1;
+    }
+    EXPECT_EQ(p.guess[1], std::numbers::pi);
+    EXPECT_EQ(p.guess[14 * n + 1], 0.0);
+    for (int j = 0; j < p.NumVars(); ++j) {
+      EXPECT_GE(p.guess[j], p.z_lower[j]) << j;
+      EXPECT_LE(p.guess[j], p.z_upper[j]) << j;
+    }
+    EXPECT_FALSE(p.same_as_warm);
+  }
+}
 
 // the built-in rig's plan the tests share: 3 s, the links' rates within
 // 10 rad/s (a plan the eq 32 filters and the tracking feedback can follow)

@@ -22,8 +22,11 @@
 
 namespace cpdip::swingup {
 
-inline constexpr int kPointVars = 7;                  ///< a point's variables: x (6), u
+inline constexpr int kStates = 6;                     ///< x, th1, th2, xd, th1d, th2d
+inline constexpr int kControl = kStates;              ///< the command's offset in a point
+inline constexpr int kPointVars = kStates + 1;        ///< a point's variables: the states, u
 inline constexpr int kIntervalVars = 2 * kPointVars;  ///< a knot and a midpoint
+inline constexpr int kIntervalDefects = 2 * kStates;  ///< six Hermite rows, six Simpson rows
 
 class HermiteSimpson {
  public:
@@ -34,7 +37,7 @@ class HermiteSimpson {
   int intervals() const { return n_; }
   bool free_time() const { return free_time_; }
   int NumVars() const { return kIntervalVars * n_ + kPointVars + (free_time_ ? 1 : 0); }
-  int NumDefects() const { return 12 * n_; }
+  int NumDefects() const { return kIntervalDefects * n_; }
   /// the offset of knot k (0 .. N) and of midpoint k (0 .. N-1)
   static int Knot(int k) { return kIntervalVars * k; }
   static int Mid(int k) { return kIntervalVars * k + kPointVars; }
