@@ -12,7 +12,8 @@
 #define CPDIP_FW_E_ENCODER (-4) /* an encoder reports a fault (its counts are then stale) */
 #define CPDIP_FW_E_DRIVE (-5)   /* the drive did not take the command */
 /* a datagram's decode: the first check it failed, in docs/protocol.md's order */
-#define CPDIP_FW_E_SIZE (-6)  /* its length not its type's size, or the size field not its length \
+#define CPDIP_FW_E_SIZE                                                                           \
+  (-6)                        /* its length not its type's size, or the size field not its length \
                                */
 #define CPDIP_FW_E_MAGIC (-7) /* not "CPDP" */
 #define CPDIP_FW_E_VERSION (-8) /* not this protocol's version */
