@@ -658,14 +658,17 @@ TEST(Runner, ConsecutiveOverrunsSkipWholePeriodsThenTrip) {
   EXPECT_GE(r.compute.QuantileNs(0.5), 1'600'000);
 }
 
-// The rig in process, with one stall: the Read of period `at` takes 3.5 ms,
-// so that the loop overruns there and passes at least 3 deadlines over
+// The rig in process, with stalls: the first Read at or after each of the
+// periods `at` takes 3.5 ms, so that the loop overruns there and passes at
+// least 3 deadlines over (the period counted through Elapse, which is told of
+// every period since the last Read, run or passed over)
 class StallingPlant final : public rt::LoopPlant {
  public:
-  StallingPlant(const SimulationConfig& c, std::uint64_t at)
-      : plant_(EffectivePlantParams(c), c.x0), at_(at) {}
+  StallingPlant(const SimulationConfig& c, std::vector<std::uint64_t> at)
+      : plant_(EffectivePlantParams(c), c.x0), at_(std::move(at)) {}
   Measurement Read() noexcept override {
-    if (reads_++ == at_) {
+    if (next_ < at_.size() && period_ >= at_[next_]) {
+      ++next_;
       const std::int64_t until = rt::NowNs() + 3'500'000;
       while (rt::NowNs() < until) {
       }
@@ -674,13 +677,16 @@ class StallingPlant final : public rt::LoopPlant {
   }
   void Write(double u_v) noexcept override { plant_.Write(u_v); }
   void Elapse(int periods, double period_s, bool held) override {
+    period_ += static_cast<std::uint64_t>(periods);
     plant_.Elapse(periods, period_s, held);
   }
   const State* true_state() const noexcept override { return plant_.true_state(); }
 
  private:
   rt::SimulatedLoopPlant plant_;
-  std::uint64_t at_, reads_ = 0;
+  std::vector<std::uint64_t> at_;
+  std::size_t next_ = 0;
+  std::uint64_t period_ = 0;
 };
 
 // A logged run's overruns replayed offline: the simulator told of the periods
@@ -693,7 +699,8 @@ TEST(Runner, APeriodPassedOverIsReplayedBySimulateWhenToldOfIt) {
   c.duration_s = 1.0;
   rt::RunnerConfig cfg = Fig6Runner(c.duration_s);
   cfg.max_overruns = std::numeric_limits<int>::max();  // a loaded machine's stalls: no trip
-  StallingPlant plant(c, 400);
+  // one stall mid-run, one that runs past the end (periods 996.. of 1000)
+  StallingPlant plant(c, {400, 996});
   const fs::path path = Temp("cpdip_rt_passed_over.log");
   rt::RunnerResult r;
   {
@@ -713,9 +720,21 @@ TEST(Runner, APeriodPassedOverIsReplayedBySimulateWhenToldOfIt) {
     if (b == a + 1) continue;
     c.passed_over.push_back({static_cast<std::int64_t>(a), static_cast<std::int64_t>(b - a - 1)});
     gaps += b - a - 1;
-    at_stall = at_stall || b - a - 1 >= 3;  // (its period: 400, less any skipped before)
+    at_stall = at_stall || b - a - 1 >= 3;  // (the stall at period 400)
   }
-  EXPECT_EQ(gaps, r.skipped);  // the log's jumps are the loop's overruns
+  // a loaded machine may overrun in the last periods too: those passed over
+  // after the last one logged, to the run's end, leave no jump in the log
+  const std::uint64_t periods = static_cast<std::uint64_t>(std::lround(c.duration_s / 1e-3));
+  ASSERT_FALSE(scan.cycles.empty());
+  const std::uint64_t last = scan.cycles.back().cycle;
+  ASSERT_LT(last, periods);
+  if (last + 1 < periods) {
+    c.passed_over.push_back(
+        {static_cast<std::int64_t>(last), static_cast<std::int64_t>(periods - last - 1)});
+    gaps += periods - last - 1;
+  }
+  EXPECT_EQ(scan.cycles.front().cycle, 0u);  // the first period always runs
+  EXPECT_EQ(gaps, r.skipped);                // the log's jumps are the loop's overruns
   ASSERT_TRUE(at_stall) << "the 3.5 ms stall passed at least 3 deadlines over";
 
   const auto differing = [&](const SimulationResult& sim) {

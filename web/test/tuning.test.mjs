@@ -190,8 +190,16 @@ async function session() {
       gaps += b - a - 1;
     }
   }
+  // an overrun in the last periods passes over the rest of the run: no jump
+  // in the log shows it, but the run's end does
+  const last = rows.length > 0 ? Number(rows[rows.length - 1].cycle) : 0;
+  const periods = Math.round(duration * 1000);
+  if (rows.length > 0 && last + 1 < periods) {
+    skipAt.push('--skip-at', `${last}:${periods - last - 1}`);
+    gaps += periods - last - 1;
+  }
   check(Number(rows[0].cycle) === 0 && gaps === doc.skipped,
-    `the log's cycles jump by the run's ${doc.skipped} period(s) passed over, and only there (${gaps}: ${skipAt.filter((x) => x !== '--skip-at').join(' ')})`);
+    `the log's cycles jump by the run's ${doc.skipped} period(s) passed over, and only there or at the end (${gaps}: ${skipAt.filter((x) => x !== '--skip-at').join(' ')})`);
   const sim = spawnSync(cli, ['simulate', '--preset', 'fig6', '--duration', String(duration), '--out', path.join(dir, 'sim'),
     '--param-at', `${k}:controller/K=${K1.map(String).join(',')}`, ...skipAt], { encoding: 'utf8' });
   check(sim.status === 0, `simulate --param-at ${k}:controller/K=... ${skipAt.join(' ')}: exit ${sim.status} ${sim.stderr.trim()}`);
