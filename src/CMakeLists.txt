@@ -56,7 +56,10 @@ add_library(cpdip
   ident/rig_update.cpp
   io/toml_input.cpp
   io/rig_file.cpp
-  io/scenario_file.cpp
+  io/scenario_schema.cpp
+  io/scenario_read.cpp
+  io/scenario_resolve.cpp
+  io/scenario_print.cpp
   io/swing_file.cpp
   io/trajectory_file.cpp
   io/plan_file.cpp
@@ -117,7 +120,8 @@ if(CPDIP_FUZZ_BESIDE)
   # coverage for libFuzzer in what the fuzz targets exercise, and only there
   # (the simulation the other tests run stays as fast as the sanitizers let
   # it); without libFuzzer linked, the sanitizer runtime's no-op hooks serve
-  set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/rig_file.cpp io/scenario_file.cpp model/rig.cpp
+  set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/rig_file.cpp io/scenario_schema.cpp io/scenario_read.cpp
+                           io/scenario_resolve.cpp io/scenario_print.cpp model/rig.cpp
                            runtime/protocol.cpp runtime/log.cpp
                            ../firmware/src/protocol.c ../firmware/src/plant.c)
   set_source_files_properties(${CPDIP_PARSER_SOURCES} PROPERTIES

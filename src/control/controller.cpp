@@ -151,23 +151,27 @@ void ControllerParams::Validate() const {
     if (estimator != EstimatorKind::kFiltersThenKalman) return;  // the filters are not used
   }
   const double nyquist = 0.5 / period_s;
-  const auto cutoff = [&](double fc, const char* which) {
+  const auto cutoff = [&](double fc, const char* which, const char* subject) {
     if (!(fc > 0.0) || !std::isfinite(fc)) {
-      throw InputError(fmt::format(
-          "controller: {} filter cutoff {} Hz: expected a finite value > 0", which, fc));
+      throw InputError(
+          fmt::format("controller: {} filter cutoff {} Hz: expected a finite value > 0", which, fc),
+          subject);
     }
     if (fc >= nyquist) {
-      throw InputError(fmt::format(
-          "controller: {} filter cutoff {} Hz is at or above the Nyquist frequency {} Hz of the "
-          "{} s sample period: expected a cutoff below it (or a shorter period)",
-          which, fc, nyquist, period_s));
+      throw InputError(
+          fmt::format(
+              "controller: {} filter cutoff {} Hz is at or above the Nyquist frequency {} Hz of "
+              "the {} s sample period: expected a cutoff below it (or a shorter period)",
+              which, fc, nyquist, period_s),
+          subject);
     }
   };
-  cutoff(filters.cart_cutoff_hz, "cart");
-  cutoff(filters.link_cutoff_hz, "link");
+  cutoff(filters.cart_cutoff_hz, "cart", "filters.cart_cutoff_hz");
+  cutoff(filters.link_cutoff_hz, "link", "filters.link_cutoff_hz");
   if (!(filters.damping > 0.0) || !std::isfinite(filters.damping)) {
     throw InputError(
-        fmt::format("controller: filter damping {}: expected a finite value > 0", filters.damping));
+        fmt::format("controller: filter damping {}: expected a finite value > 0", filters.damping),
+        "filters.damping");
   }
 }
 

@@ -35,31 +35,38 @@ void ExcitationSpec::Validate(double period_s) const {
   }
   if (!std::isfinite(amplitude_v) || !(amplitude_v >= 0.0) || amplitude_v > 1e4) {
     throw InputError(
-        fmt::format("excitation.amplitude_v = {}: expected 0 to 1e4 V (0: none)", amplitude_v));
+        fmt::format("excitation.amplitude_v = {}: expected 0 to 1e4 V (0: none)", amplitude_v),
+        "amplitude_v");
   }
   const double nyquist = 0.5 / period_s;
   if (!(f0_hz > 0.0) || !(f1_hz > f0_hz) || !(f1_hz <= nyquist) || !std::isfinite(f1_hz)) {
-    throw InputError(fmt::format(
-        "excitation.band_hz = [{}, {}]: expected 0 < f0 < f1 <= {} Hz (the Nyquist frequency "
-        "at the {} s period)",
-        f0_hz, f1_hz, nyquist, period_s));
+    throw InputError(
+        fmt::format(
+            "excitation.band_hz = [{}, {}]: expected 0 < f0 < f1 <= {} Hz (the Nyquist frequency "
+            "at the {} s period)",
+            f0_hz, f1_hz, nyquist, period_s),
+        "f0_hz");
   }
   if (!std::isfinite(start_s) || !(start_s >= 0.0) || start_s > 1e6) {
-    throw InputError(fmt::format("excitation.start_s = {}: expected 0 to 1e6 s", start_s));
+    throw InputError(fmt::format("excitation.start_s = {}: expected 0 to 1e6 s", start_s),
+                     "start_s");
   }
   if (!std::isfinite(duration_s) || !(duration_s * f0_hz >= 1.0) ||
       !(duration_s / period_s <= kMaxSamples)) {
-    throw InputError(fmt::format(
-        "excitation.duration_s = {}: expected at least one cycle of f0 ({} s) and at most {:.0e} "
-        "periods",
-        duration_s, 1.0 / f0_hz, kMaxSamples));
+    throw InputError(fmt::format("excitation.duration_s = {}: expected at least one cycle of f0 "
+                                 "({} s) and at most {:.0e} "
+                                 "periods",
+                                 duration_s, 1.0 / f0_hz, kMaxSamples),
+                     "duration_s");
   }
   if (kind == ExcitationKind::kMultisine &&
       std::floor(f1_hz * duration_s) < std::max(1.0, std::ceil(f0_hz * duration_s))) {
-    throw InputError(fmt::format(
-        "excitation.band_hz = [{}, {}]: a multisine needs a whole number of cycles over "
-        "duration_s = {} s within the band; widen the band or lengthen the duration",
-        f0_hz, f1_hz, duration_s));
+    throw InputError(
+        fmt::format(
+            "excitation.band_hz = [{}, {}]: a multisine needs a whole number of cycles over "
+            "duration_s = {} s within the band; widen the band or lengthen the duration",
+            f0_hz, f1_hz, duration_s),
+        "f0_hz");
   }
 }
 

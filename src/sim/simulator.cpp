@@ -204,19 +204,24 @@ void ValidateShape(const SimulationConfig& c) {
   const auto finite_pos = [](double v) { return v > 0.0 && std::isfinite(v); };
   if (!finite_pos(c.duration_s) || c.duration_s > 1e6) {
     throw InputError(
-        fmt::format("duration {} s: expected a finite duration > 0 (at most 1e6 s)", c.duration_s));
+        fmt::format("duration {} s: expected a finite duration > 0 (at most 1e6 s)", c.duration_s),
+        "duration_s");
   }
   const double ts = c.controller.period_s;
   if (!finite_pos(ts) || ts > c.duration_s) {
-    throw InputError(fmt::format("sample period {} s: expected > 0 and at most the duration", ts));
+    // (a period longer than the run: the duration's, as the message reads)
+    throw InputError(fmt::format("sample period {} s: expected > 0 and at most the duration", ts),
+                     finite_pos(ts) ? "duration_s" : "controller.period_s");
   }
   // a recorded run keeps every sample (~150 bytes): refuse what no memory holds
   constexpr double kMaxRecorded = 5e7;
   if (c.record && c.duration_s / ts + 1.0 > kMaxRecorded) {
-    throw InputError(fmt::format(
-        "recording {:.3g} samples ({} s at {} s): expected at most {:.0e} (about 7.5 GB); "
-        "shorten the run, or run it without recording the trajectory",
-        c.duration_s / ts + 1.0, c.duration_s, ts, kMaxRecorded));
+    throw InputError(
+        fmt::format(
+            "recording {:.3g} samples ({} s at {} s): expected at most {:.0e} (about 7.5 GB); "
+            "shorten the run, or run it without recording the trajectory",
+            c.duration_s / ts + 1.0, c.duration_s, ts, kMaxRecorded),
+        "duration_s");
   }
   if (!c.x0.allFinite()) throw InputError("the initial state must be finite");
   if (!finite_pos(c.angle_limit_rad) || !finite_pos(EffectiveRailLimit(c))) {
@@ -228,13 +233,16 @@ void ValidateShape(const SimulationConfig& c) {
         "|th1 + th2| < pi/2 only");
   }
   if (!(c.drive_delay_s >= 0.0) || !(c.drive_delay_s <= 0.1)) {
-    throw InputError(fmt::format("drive delay {} s: expected 0 to 0.1 s", c.drive_delay_s));
+    throw InputError(fmt::format("drive delay {} s: expected 0 to 0.1 s", c.drive_delay_s),
+                     "drive_delay_s");
   }
   if (const double n = c.drive_delay_s / ts;
       std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n)) {
-    throw InputError(fmt::format(
-        "drive delay {} s: expected a whole number of sample periods ({} s): {:.4g} is not",
-        c.drive_delay_s, ts, n));
+    throw InputError(
+        fmt::format(
+            "drive delay {} s: expected a whole number of sample periods ({} s): {:.4g} is not",
+            c.drive_delay_s, ts, n),
+        "drive_delay_s");
   }
   if (const double n = c.rig.actuator.delay_s / ts;
       std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n)) {
@@ -245,7 +253,8 @@ void ValidateShape(const SimulationConfig& c) {
   }
   if (!(c.command_noise_v >= 0.0) || !std::isfinite(c.command_noise_v)) {
     throw InputError(fmt::format("command noise {} V: expected a finite standard deviation >= 0 V",
-                                 c.command_noise_v));
+                                 c.command_noise_v),
+                     "command_noise_v");
   }
   EffectivePlantParams(c).Validate();
   EffectiveSupervisorLimits(c).Validate();
@@ -259,7 +268,8 @@ void ValidateShape(const SimulationConfig& c) {
   if (c.computation_delay_s >= ts) {
     throw InputError(
         fmt::format("computation delay {} s: expected less than the sample period {} s",
-                    c.computation_delay_s, ts));
+                    c.computation_delay_s, ts),
+        "computation_delay_s");
   }
   const std::int64_t steps = std::lround(c.duration_s / ts);
   for (std::size_t i = 0; i < c.passed_over.size(); ++i) {
@@ -288,20 +298,25 @@ std::pair<std::int64_t, std::int64_t> Replanning::InPeriods(double period_s) con
     const double n = s / period_s;
     if (!std::isfinite(n) || !(n >= 1.0 - 1e-6) || n > 1e9 ||
         std::abs(n - std::round(n)) > 1e-6 * std::max(1.0, n)) {
-      throw InputError(fmt::format(
-          "[swingup] {} = {} s: expected a whole number of the controller's periods ({} s), at "
-          "least one",
-          key, s, period_s));
+      throw InputError(
+          fmt::format(
+              "[swingup] {} = {} s: expected a whole number of the controller's periods ({} s), at "
+              "least one",
+              key, s, period_s),
+          key == std::string_view("replan_interval") ? "replanning.interval_s"
+                                                     : "replanning.latency_s");
     }
     return static_cast<std::int64_t>(std::llround(n));
   };
   const std::int64_t every = whole("replan_interval", interval_s);
   const std::int64_t latency = whole("replan_latency", latency_s);
   if (latency > every) {
-    throw InputError(fmt::format(
-        "[swingup] replan_latency = {} s: expected at most replan_interval = {} s (one plan "
-        "at a time)",
-        latency_s, interval_s));
+    throw InputError(
+        fmt::format(
+            "[swingup] replan_latency = {} s: expected at most replan_interval = {} s (one plan "
+            "at a time)",
+            latency_s, interval_s),
+        "replanning.latency_s");
   }
   return {every, latency};
 }

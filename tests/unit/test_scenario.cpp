@@ -449,6 +449,66 @@ TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
       << message("period = 0.001\ndrive_delay = 0.0025\n");
 }
 
+// Reading is apart from what is made of the read: a swing-up IPOPT cannot
+// plan (T = 0.3 s from hanging, far inside what +-10 V can do: the solver
+// says Infeasible_Problem_Detected) reads, its spec as written and nothing
+// planned; the resolve step refuses it on [swingup]'s line
+TEST(ScenarioFile, ASwingupIpoptCannotPlanStillReads) {
+  const std::string text = "seed = 3\n[swingup]\nduration = 0.3\nintervals = 20\n";
+  ScenarioRead read = ReadScenario(text, "s.toml", ".");
+  ASSERT_TRUE(read.scenario.swingup.has_value());
+  EXPECT_EQ(read.scenario.swingup->duration_s, 0.3);
+  EXPECT_EQ(read.scenario.swingup->intervals, 20);
+  EXPECT_EQ(read.scenario.config.controller.tracking, nullptr);  // nothing planned
+  EXPECT_EQ(read.given.count("swingup.duration"), 1u);
+  EXPECT_EQ(read.where.at("[swingup]"), "s.toml:2");
+  EXPECT_EQ(read.where.at("swingup.intervals"), "s.toml:4");
+  try {
+    (void)ResolveScenario(std::move(read));
+    FAIL() << "a swing-up in 0.3 s was planned";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_TRUE(m.starts_with("s.toml:2: [swingup]: swing-up: no plan")) << m;
+    EXPECT_NE(m.find("IPOPT: Infeasible_Problem_Detected"), std::string::npos) << m;
+  }
+}
+
+// The checks of a whole configuration name the value they refuse
+// (InputError::subject), which the resolve step maps to its key
+TEST(ScenarioFile, AWholeConfigurationsCheckNamesTheValueAtFault) {
+  const auto subject = [](SimulationConfig c) {
+    try {
+      ValidateSimulation(c);
+    } catch (const InputError& e) {
+      return e.subject();
+    }
+    return std::string("(accepted)");
+  };
+  SimulationConfig c = Preset("fig6");
+  EXPECT_EQ(subject(c), "(accepted)");
+  SimulationConfig d = c;
+  d.drive_delay_s = 0.0015;  // half a period
+  EXPECT_EQ(subject(d), "drive_delay_s");
+  d = c;
+  d.command_noise_v = -1.0;
+  EXPECT_EQ(subject(d), "command_noise_v");
+  d = c;
+  d.computation_delay_s = 2e-3;  // two periods
+  EXPECT_EQ(subject(d), "computation_delay_s");
+  d = c;
+  d.controller.link_cutoff_hz = 600.0;  // above 500 Hz, Nyquist at 1 ms
+  EXPECT_EQ(subject(d), "filters.link_cutoff_hz");
+  d = c;
+  d.duration_s = -1.0;
+  EXPECT_EQ(subject(d), "duration_s");
+  // and the file's line is that key's, the other keys' lines before it
+  EXPECT_NE(ParseMessage("seed = 1\nduration = 2.0\n[noise]\ncommand = 0.1\n"
+                         "[controller]\nlink_cutoff = 600.0\n",
+                         "e.toml")
+                .find("e.toml:6: controller: link filter cutoff 600 Hz"),
+            std::string::npos);
+}
+
 // A replanned swing-up's interval and latency: whole periods, the latency
 // at least one and at most the interval; the horizon one of two policies
 TEST(ScenarioFile, AReplanOfPartOfAPeriodNamesItsKey) {

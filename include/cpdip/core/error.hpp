@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace cpdip {
 
@@ -15,9 +16,21 @@ namespace cpdip {
 ///
 /// The message is complete and meant to be printed as is, for example
 /// `rig.toml:7: link1.com = 0.5: must be at most link1.length = 0.32 m`.
+///
+/// A check that knows which value it refused names it as the `subject`: the
+/// member of the structure it checked, e.g. "controller.period_s" or
+/// "filters.cart_cutoff_hz", so that a file reader can blame the key (and its
+/// line) that set it without reading the message's words.
 class InputError : public std::runtime_error {
  public:
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
+  InputError(const std::string& message, std::string subject)
+      : std::runtime_error(message), subject_(std::move(subject)) {}
+  /// The value at fault, "" when the check did not name one.
+  const std::string& subject() const noexcept { return subject_; }
+
+ private:
+  std::string subject_;
 };
 
 /// A numerical result that cannot be trusted (non-finite, outside the domain of

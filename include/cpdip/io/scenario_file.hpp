@@ -24,7 +24,9 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <string_view>
@@ -92,9 +94,34 @@ struct ScenarioOverrides {
 /// and positive or a state or gain that is not finite.
 void ApplyOverrides(Scenario& s, const ScenarioOverrides& o);
 
-/// Parses scenario text; `source` names it in messages, `base_dir` resolves a
-/// relative `rig` path. Throws InputError listing every problem found, one
-/// `FILE:LINE: KEY = VALUE: expected WHAT` per line.
+/// A scenario file as read, before anything is computed from it: every key's
+/// value set on the preset and the rig (a design's weights, not its gain; a
+/// swing-up's spec, not its plan; an excitation's spec, not its samples).
+struct ScenarioRead {
+  Scenario scenario;
+  SimulationConfig preset;      ///< the preset's configuration, before the file's keys
+  std::set<std::string> given;  ///< the keys the file set, "controller.q", "duration", "rig"
+  /// "FILE:LINE" of every key the file holds ("controller.q") and of its
+  /// tables ("[swingup]"), for the messages of the resolve step
+  std::map<std::string, std::string> where;
+  bool designs = false;  ///< [controller] designs the gain (a design key, or an empty table)
+  std::string source;    ///< the file's name in messages
+};
+
+/// Reads scenario text: TOML, every key's type and range, the preset, the
+/// rig file, the keys that exclude each other. `source` names it in messages,
+/// `base_dir` resolves a relative `rig` path. Throws InputError listing every
+/// problem found, one `FILE:LINE: KEY = VALUE: expected WHAT` per line.
+ScenarioRead ReadScenario(std::string_view text, std::string_view source,
+                          const std::filesystem::path& base_dir);
+
+/// The run a scenario read makes: the gain designed, the swing-up planned
+/// (an IPOPT solve), the excitation sampled, the configuration checked as a
+/// whole (ValidateSimulation), the assumptions said. A refusal is blamed on
+/// the line of the key that set the value at fault (InputError::subject).
+Scenario ResolveScenario(ScenarioRead read);
+
+/// ResolveScenario(ReadScenario(text, source, base_dir)).
 Scenario ParseScenario(std::string_view text, std::string_view source,
                        const std::filesystem::path& base_dir);
 Scenario LoadScenarioFile(const std::filesystem::path& path);

@@ -1,17 +1,13 @@
-#include "cpdip/io/scenario_file.hpp"
+#include "scenario_schema.hpp"
 
-// GCC 12 misreads std::optional<std::variant<..., std::vector<...>>> returns
-// as possibly uninitialised under -O2 -fsanitize (a false positive: GCC
-// PR 107919); every such value here is constructed in place.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+#include "cpdip/io/scenario_file.hpp"
 
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -30,8 +26,23 @@
 #include "toml_input.hpp"
 
 namespace cpdip {
+
+namespace io_detail {
+
+ControllerDesignSpec& Design(Scenario& s) {
+  if (!s.design) {
+    s.design.emplace();
+    s.design->q = Eigen::Map<const Eigen::VectorXd>(paper::kQDiagonal.data(), 6);  // Section 3
+    s.design->r = paper::kR;
+  }
+  return *s.design;
+}
+
+}  // namespace io_detail
+
 namespace {
 
+using io_detail::Design;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using V = ScenarioValue;
@@ -43,15 +54,6 @@ using Kind = ScenarioKind;
 std::vector<double> ToList(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
 Eigen::VectorXd FromList(const std::vector<double>& v) {
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
-
-ControllerDesignSpec& Design(Scenario& s) {
-  if (!s.design) {
-    s.design.emplace();
-    s.design->q = Eigen::Map<const Eigen::VectorXd>(paper::kQDiagonal.data(), 6);  // Section 3
-    s.design->r = paper::kR;
-  }
-  return *s.design;
 }
 
 // builders for the table
@@ -960,10 +962,31 @@ std::vector<ScenarioField> MakeSchema() {
   return t;
 }
 
+}  // namespace
+
+namespace io_detail {
+
 const std::vector<ScenarioField>& Schema() {
   static const std::vector<ScenarioField> schema = MakeSchema();
   return schema;
 }
+std::string KeyName(const ScenarioField& f) {
+  return f.section.empty() ? std::string(f.key) : fmt::format("{}.{}", f.section, f.key);
+}
+
+const ScenarioField& SchemaField(std::string_view section, std::string_view key) {
+  const std::vector<ScenarioField>& schema = Schema();
+  const auto at = std::find_if(schema.begin(), schema.end(),
+                               [&](const auto& f) { return f.section == section && f.key == key; });
+  assert(at != schema.end());
+  return *at;
+}
+
+}  // namespace io_detail
+
+namespace {
+
+using io_detail::Schema;
 
 constexpr std::array<ScenarioSection, 10> kSections = {
     ScenarioSection{"", "the run as a whole"},
@@ -993,230 +1016,6 @@ constexpr std::array<ScenarioSection, 10> kSections = {
                     "the time a trip undoes it within, the reference ramp and the bumpless "
                     "transfer"},
 };
-
-std::string KeyName(const ScenarioField& f) {
-  return f.section.empty() ? std::string(f.key) : fmt::format("{}.{}", f.section, f.key);
-}
-
-// --------------------------------------------------------------------------
-// reading
-
-class ScenarioReader {
- public:
-  ScenarioReader(const toml::table& root, std::string_view source) : root_(root), source_(source) {}
-
-  std::string Where(const toml::node& n) const {
-    return n.source().begin.line ? fmt::format("{}:{}", source_, n.source().begin.line)
-                                 : std::string(source_);
-  }
-  void Add(const std::string& message) { errors_.push_back(message); }
-  void Fail(const toml::node& n, const std::string& key, const std::string& what) {
-    Add(fmt::format("{}: {} = {}: expected {}", Where(n), key, io_detail::NodeText(n), what));
-  }
-  bool ok() const { return errors_.empty(); }
-  void Throw() const {
-    if (errors_.empty()) return;
-    std::vector<std::string> sorted = errors_;
-    io_detail::SortByLine(sorted, source_);
-    std::string m;
-    for (const std::string& e : sorted) m += (m.empty() ? "" : "\n") + e;
-    throw InputError(m);
-  }
-
-  const toml::node* Node(const ScenarioField& f) const {
-    if (f.section.empty()) return root_.get(f.key);
-    const toml::node* t = root_.get(f.section);
-    return t && t->is_table() ? t->as_table()->get(f.key) : nullptr;
-  }
-
-  // unknown sections and keys, with hints; sections that are not tables
-  void CheckKnown() {
-    std::vector<std::string> root_known;
-    for (const ScenarioField& f : Schema()) {
-      if (f.section.empty()) root_known.emplace_back(f.key);
-    }
-    for (const ScenarioSection& s : kSections) {
-      if (!s.name.empty()) root_known.push_back(fmt::format("[{}]", s.name));
-    }
-    for (auto&& [key, node] : root_) {
-      const std::string k(key.str());
-      const ScenarioSection* section = nullptr;
-      for (const ScenarioSection& s : kSections) {
-        if (!s.name.empty() && s.name == k) section = &s;
-      }
-      const bool root_key = std::any_of(Schema().begin(), Schema().end(), [&](const auto& f) {
-        return f.section.empty() && f.key == k;
-      });
-      if (!section && !root_key) {
-        Add(fmt::format("{}: unknown {} \"{}\": {}", Where(node),
-                        node.is_table() ? "section" : "key", k,
-                        io_detail::Hint(node.is_table() ? "[" + k + "]" : k, root_known)));
-        continue;
-      }
-      if (!section) continue;
-      if (!node.is_table()) {
-        Add(fmt::format("{}: {} = {}: expected a table [{}]", Where(node), k,
-                        io_detail::NodeText(node), k));
-        continue;
-      }
-      std::vector<std::string> known;
-      for (const ScenarioField& f : Schema()) {
-        if (f.section == k) known.emplace_back(f.key);
-      }
-      for (auto&& [sub, subnode] : *node.as_table()) {
-        if (std::find(known.begin(), known.end(), std::string(sub.str())) == known.end()) {
-          Add(fmt::format("{}: unknown key \"{}.{}\": {}", Where(subnode), k, sub.str(),
-                          io_detail::Hint(sub.str(), known)));
-        }
-      }
-    }
-  }
-
-  // the node as the field's kind, checked against its range; nullopt (and an
-  // error recorded) when it is not
-  std::optional<V> Read(const ScenarioField& f, const toml::node& n) {
-    const std::string key = KeyName(f);
-    const auto number = [](const toml::node& e) -> std::optional<double> {
-      if (const auto* d = e.as_floating_point()) return d->get();
-      if (const auto* i = e.as_integer()) return static_cast<double>(i->get());
-      return std::nullopt;
-    };
-    const auto in_range = [&f](double v) {
-      if (std::isnan(v)) return false;
-      if (std::isinf(v) && !f.allow_inf) return false;
-      const bool below = f.min_open ? !(v > f.min) : !(v >= f.min);
-      return !below && v <= f.max;
-    };
-    switch (f.kind) {
-      case Kind::kNumber: {
-        const std::optional<double> v = number(n);
-        if (!v || !in_range(*v)) {
-          Fail(n, key, DescribeScenarioRange(f));
-          return std::nullopt;
-        }
-        return V(*v);
-      }
-      case Kind::kInteger: {
-        const auto* i = n.as_integer();
-        if (!i || !in_range(static_cast<double>(i->get()))) {
-          Fail(n, key, DescribeScenarioRange(f));
-          return std::nullopt;
-        }
-        return V(static_cast<std::int64_t>(i->get()));
-      }
-      case Kind::kBoolean:
-        if (!n.as_boolean()) {
-          Fail(n, key, "true or false");
-          return std::nullopt;
-        }
-        return V(n.as_boolean()->get());
-      case Kind::kChoice:
-      case Kind::kText: {
-        const auto* s = n.as_string();
-        if (!s || (f.kind == Kind::kText && s->get().empty())) {
-          Fail(n, key, DescribeScenarioRange(f));
-          return std::nullopt;
-        }
-        if (f.kind == Kind::kChoice &&
-            std::find(f.choices.begin(), f.choices.end(), s->get()) == f.choices.end()) {
-          Fail(n, key, DescribeScenarioRange(f));
-          return std::nullopt;
-        }
-        return V(std::string(s->get()));
-      }
-      case Kind::kTextList: {
-        const auto* a = n.as_array();
-        std::vector<std::string> items;
-        if (a) {
-          for (const toml::node& e : *a) {
-            if (!e.as_string()) {
-              a = nullptr;
-              break;
-            }
-            items.push_back(e.as_string()->get());
-          }
-        }
-        if (!a) {
-          Fail(n, key, "an array of strings");
-          return std::nullopt;
-        }
-        return V(items);
-      }
-      case Kind::kVector: {
-        const auto* a = n.as_array();
-        if (!a || static_cast<int>(a->size()) != f.size) {
-          Fail(n, key, fmt::format("an array of {}", DescribeScenarioRange(f)));
-          return std::nullopt;
-        }
-        std::vector<double> items;
-        for (std::size_t i = 0; i < a->size(); ++i) {
-          const std::optional<double> v = number(*a->get(i));
-          if (!v) {
-            Fail(n, key, fmt::format("an array of {} numbers (item {} is not one)", f.size, i + 1));
-            return std::nullopt;
-          }
-          if (!in_range(*v)) {
-            Fail(n, key, fmt::format("{} (item {} is not)", DescribeScenarioRange(f), i + 1));
-            return std::nullopt;
-          }
-          items.push_back(*v);
-        }
-        return V(items);
-      }
-    }
-    return std::nullopt;
-  }
-
- private:
-  const toml::table& root_;
-  std::string_view source_;
-  std::vector<std::string> errors_;
-};
-
-// --------------------------------------------------------------------------
-// writing
-
-// the value's text; a number in a derived unit (degrees) gets the fewest
-// digits that give back the same stored value
-std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value) {
-  switch (f.kind) {
-    case Kind::kNumber: {
-      const double v = std::get<double>(value);
-      if (f.converted && f.set && std::isfinite(v)) {
-        Scenario exact = s, copy = s;
-        f.set(exact, V(v));
-        for (int digits = 15; digits <= 17; ++digits) {
-          const double shorter = std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
-          f.set(copy, V(shorter));
-          if (f.get(copy) == f.get(exact)) return TomlFloat(shorter);
-        }
-      }
-      return TomlFloat(v);
-    }
-    case Kind::kInteger:
-      return fmt::format("{}", std::get<std::int64_t>(value));
-    case Kind::kBoolean:
-      return std::get<bool>(value) ? "true" : "false";
-    case Kind::kChoice:
-    case Kind::kText:
-      return TomlString(std::get<std::string>(value));
-    case Kind::kTextList: {
-      const auto& items = std::get<std::vector<std::string>>(value);
-      if (items.empty()) return "[]";
-      std::string out = "[\n";
-      for (const std::string& i : items) out += fmt::format("  {},\n", TomlString(i));
-      return out + "]";
-    }
-    case Kind::kVector: {
-      std::string out = "[";
-      for (double v : std::get<std::vector<double>>(value)) {
-        out += (out.size() > 1 ? ", " : "") + TomlFloat(v);
-      }
-      return out + "]";
-    }
-  }
-  return "";
-}
 
 }  // namespace
 
@@ -1257,152 +1056,6 @@ std::string DescribeScenarioRange(const ScenarioField& f) {
   }
   return "";
 }
-
-namespace {
-// the drive the scenario runs, in place of the line that said another
-void RefreshDriveAssumption(Scenario& s) {
-  if (s.own_assumptions) return;  // the file's own words stand
-  const auto at = std::find_if(s.assumptions.begin(), s.assumptions.end(),
-                               [](const std::string& a) { return a.starts_with("actuator"); });
-  if (at != s.assumptions.end()) {
-    *at = DriveAssumption(s.config);
-  } else {
-    s.assumptions.push_back(DriveAssumption(s.config));
-  }
-}
-}  // namespace
-
-Scenario PresetScenario(const std::string& name) { return PresetScenario(name, DefaultRig()); }
-
-Scenario PresetScenario(const std::string& name, const Rig& rig, bool plan) {
-  Scenario s;
-  s.config = Preset(name, rig, plan);
-  s.name = name;
-  s.preset = name;
-  s.assumptions = PresetAssumptions(name);
-  RefreshDriveAssumption(s);
-  if (name == "swingup") s.swingup.emplace();  // Preset's spec: the defaults
-  return s;
-}
-
-void ReplaceRig(Scenario& s, const Rig& rig) {
-  s.config.rig = rig;
-  if (s.swingup) swingup::ReplanSwingup(s.config, *s.swingup);
-  RefreshDriveAssumption(s);
-}
-
-void ApplyOverrides(Scenario& s, const ScenarioOverrides& o) {
-  if (o.gain) {
-    if (!AllFinite(*o.gain))
-      throw InputError(fmt::format("{}: expected 6 finite numbers", o.gain_name));
-    s.config.controller.K = *o.gain;
-    s.design.reset();
-    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("gain"); });
-    s.assumptions.push_back(fmt::format("gain: from {}", o.gain_name));
-  }
-  if (o.x0) {
-    if (!AllFinite(*o.x0))
-      throw InputError(fmt::format("{}: expected 6 finite numbers", o.x0_name));
-    s.config.x0 = *o.x0;
-    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("switch-on"); });
-    s.assumptions.push_back(fmt::format("switch-on at {}", o.x0_name));
-  }
-  if (o.duration_s) {
-    const double d = *o.duration_s;
-    if (!(d > 0.0) || !std::isfinite(d)) {
-      throw InputError(fmt::format("{} {}: expected a finite duration > 0 s", o.duration_name, d));
-    }
-    s.config.duration_s = d;
-  }
-  if (o.estimator) {
-    s.config.controller.estimator = *o.estimator;
-    std::erase_if(s.assumptions, [](const std::string& a) { return a.starts_with("estimator"); });
-    if (*o.estimator != EstimatorKind::kFilters && !o.ideal && !s.config.ideal) {
-      s.assumptions.push_back(
-          fmt::format("estimator: {} (from {})", ToString(*o.estimator), o.estimator_name));
-    }
-  }
-  if (o.ideal) {
-    s.config.ideal = true;
-    s.config.substeps = 4;
-    s.assumptions.push_back(
-        fmt::format("{}: exact full-state feedback, no sensors, filters, saturation or disturbance",
-                    o.ideal_name));
-  }
-}
-
-namespace {
-
-// The preset's assumptions by topic: when the file changes what one says, it
-// is replaced by a line saying so (an assumption never describes a value the
-// run does not use).
-void RefreshAssumptions(Scenario& s, const SimulationConfig& preset, bool designed) {
-  const SimulationConfig& c = s.config;
-  const auto replace = [&s](std::string_view topic, std::string text) {
-    std::erase_if(s.assumptions, [&](const std::string& a) { return a.starts_with(topic); });
-    s.assumptions.push_back(std::move(text));
-  };
-  if (designed) {
-    const ControllerDesignSpec& d = *s.design;
-    replace("gain", fmt::format("gain: LQR on the {} model{}{}", d.model,
-                                d.discrete ? ", discrete" : "", d.bryson ? ", Bryson's rule" : ""));
-  } else if (c.controller.K != preset.controller.K) {
-    replace("gain", "gain: given in the scenario");
-  }
-  if (c.x0 != preset.x0) replace("switch-on", "switch-on at the scenario's initial_state");
-  if (c.noise_variance != preset.noise_variance) {
-    replace("noise",
-            fmt::format("noise variances {}, {}, {} (the scenario's)",
-                        FormatNumber(c.noise_variance[0]), FormatNumber(c.noise_variance[1]),
-                        FormatNumber(c.noise_variance[2])));
-  }
-  if (c.drive_delay_s != preset.drive_delay_s) {
-    std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("drive delay"); });
-    if (c.drive_delay_s > 0.0) {
-      s.assumptions.push_back(fmt::format(
-          "drive delay {} s: the drive applies each command this much later (the scenario's)",
-          FormatNumber(c.drive_delay_s)));
-    }
-  }
-  if (c.command_noise_v != preset.command_noise_v) {
-    std::erase_if(s.assumptions,
-                  [](const std::string& x) { return x.starts_with("command noise"); });
-    if (c.command_noise_v > 0.0) {
-      s.assumptions.push_back(fmt::format(
-          "command noise {} V (standard deviation) on the drive's input (the scenario's)",
-          FormatNumber(c.command_noise_v)));
-    }
-  }
-  if (c.controller.estimator != preset.controller.estimator ||
-      c.controller.process_noise != preset.controller.process_noise ||
-      c.controller.measurement_noise != preset.controller.measurement_noise) {
-    if (c.controller.estimator == EstimatorKind::kFilters || c.ideal) {
-      // (the ideal loop reads the exact state: no estimator runs)
-      std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("estimator"); });
-    } else {
-      replace("estimator",
-              fmt::format("estimator: {}, W {}, V {} (the scenario's)",
-                          ToString(c.controller.estimator),
-                          c.controller.process_noise ? "given" : "the default",
-                          c.controller.measurement_noise ? "given" : "from the noise"));
-    }
-  }
-  const TestSignal &a = c.controller.test_signal, &b = preset.controller.test_signal;
-  if (a.impulse_amplitude_v != b.impulse_amplitude_v || a.impulse_period_s != b.impulse_period_s ||
-      a.impulse_width_s != b.impulse_width_s || a.impulse_start_s != b.impulse_start_s) {
-    if (a.impulse_amplitude_v == 0.0) {
-      std::erase_if(s.assumptions, [](const std::string& x) { return x.starts_with("impulses"); });
-    } else {
-      replace("impulses",
-              fmt::format("impulses of {} V for {} s every {} s from t = {} s, added "
-                          "to the command (the scenario's)",
-                          FormatNumber(a.impulse_amplitude_v), FormatNumber(a.impulse_width_s),
-                          FormatNumber(a.impulse_period_s), FormatNumber(a.impulse_start_s)));
-    }
-  }
-}
-
-}  // namespace
 
 namespace io_detail {
 
@@ -1456,248 +1109,5 @@ void RefuseOtherKind(const toml::table& root, std::string_view source, FileKind 
 }
 
 }  // namespace io_detail
-
-Scenario ParseScenario(std::string_view text, std::string_view source,
-                       const std::filesystem::path& base_dir) {
-  const toml::table root = io_detail::ParseToml(text, source);
-  ScenarioReader r(root, source);
-  io_detail::RefuseOtherKind(root, source, io_detail::FileKind::kScenario);
-  r.CheckKnown();
-  const std::vector<ScenarioField>& schema = Schema();
-  const auto field = [&](std::string_view section, std::string_view key) -> const ScenarioField& {
-    return *std::find_if(schema.begin(), schema.end(),
-                         [&](const auto& f) { return f.section == section && f.key == key; });
-  };
-  const auto node = [&](std::string_view section, std::string_view key) {
-    return r.Node(field(section, key));
-  };
-
-  // the preset first, then the rig: the other keys override what they bring
-  Scenario s = PresetScenario("fig6");
-  s.preset.clear();
-  if (const toml::node* n = node("", "preset")) {
-    if (!n->as_string()) {
-      r.Read(field("", "preset"), *n);  // records the error
-    } else {
-      try {
-        s = PresetScenario(n->as_string()->get());  // refuses an unknown name, naming the presets
-      } catch (const InputError& e) {
-        r.Add(fmt::format("{}: {}", r.Where(*n), e.what()));
-      }
-    }
-  }
-  const SimulationConfig preset = s.config;
-  s.name = std::string(source);
-  if (const toml::node* n = node("", "rig")) {
-    if (const std::optional<V> v = r.Read(field("", "rig"), *n)) {
-      s.rig = std::get<std::string>(*v);
-      const std::filesystem::path p = std::filesystem::path(s.rig).is_absolute()
-                                          ? std::filesystem::path(s.rig)
-                                          : base_dir / s.rig;
-      try {
-        s.config.rig = LoadRigFile(p);
-        s.assumptions.push_back("rig: " + p.string());
-      } catch (const InputError& e) {
-        r.Add(fmt::format("{}: rig = \"{}\": {}", r.Where(*n), s.rig, e.what()));
-      }
-    }
-  }
-
-  // every other key, in the schema's order
-  std::set<std::string> given;
-  for (const ScenarioField& f : schema) {
-    if (!f.set) continue;  // preset, rig: read above
-    const toml::node* n = r.Node(f);
-    if (!n) continue;
-    if (const std::optional<V> v = r.Read(f, *n)) {
-      f.set(s, *v);
-      given.insert(KeyName(f));
-    }
-  }
-
-  // the gain, or its design: any design key, or an empty [controller] (the
-  // paper's Q and R on the mechanical model)
-  const toml::node* controller = root.get("controller");
-  const bool empty_controller =
-      controller && controller->is_table() && controller->as_table()->empty();
-  const bool has_gain = given.count("controller.gain") > 0;
-  const bool has_design =
-      empty_controller || std::any_of(given.begin(), given.end(), [](const std::string& k) {
-        return k == "controller.model" || k == "controller.actuator" || k == "controller.q" ||
-               k == "controller.r" || k == "controller.bryson" || k == "controller.umax" ||
-               k == "controller.discrete";
-      });
-  if (has_design) Design(s);
-  bool designed = false;
-  if (has_gain && has_design) {
-    r.Fail(*node("controller", "gain"), "controller.gain",
-           "either a gain or an LQR design (model, q, r, discrete), not both");
-  } else if (has_design) {
-    ControllerDesignSpec& d = *s.design;
-    const bool qr = given.count("controller.q") || given.count("controller.r");
-    if (d.bryson && qr) {
-      r.Fail(*node("controller", "bryson"), "controller.bryson",
-             "Bryson's errors or q and r, not both");
-    } else if (!d.bryson && given.count("controller.umax")) {
-      r.Fail(*node("controller", "umax"), "controller.umax", "it only with controller.bryson");
-    } else if (r.ok()) {
-      Eigen::MatrixXd q = d.q.asDiagonal(), rr = Eigen::MatrixXd::Constant(1, 1, d.r);
-      bool weights = true;
-      if (d.bryson) {
-        try {
-          const BrysonWeights w = Bryson(*d.bryson, d.umax);
-          q = w.Q;
-          rr = w.R;
-        } catch (const InputError& e) {
-          r.Add(fmt::format("{}: controller.bryson: {}", r.Where(*node("controller", "bryson")),
-                            e.what()));
-          weights = false;
-        }
-      }
-      if (weights) {
-        try {
-          s.config.controller.K =
-              DesignGain(s.config.rig, d.model, q, rr, d.discrete, s.config.controller.period_s,
-                         d.actuator.empty() ? std::nullopt
-                                            : std::optional<ActuatorModel>(ParseActuatorModel(
-                                                  d.actuator, "controller.actuator")));
-          designed = true;
-          // a running loop's Q and R are designed the same way (docs/tuning.md)
-          TuningSettings& t = s.config.tuning;
-          t.design_model = d.model;
-          t.design_drive = d.actuator.empty() ? std::nullopt
-                                              : std::optional<ActuatorModel>(ParseActuatorModel(
-                                                    d.actuator, "controller.actuator"));
-          if (q.rows() == 6) t.q = Eigen::Matrix<double, 6, 1>(q.diagonal());
-          t.r = rr(0, 0);
-        } catch (const InputError& e) {
-          r.Add(fmt::format("{}: [controller]: {}", r.Where(*controller), e.what()));
-        }
-      }
-    }
-  }
-  if (!has_design) s.design.reset();
-  if (!s.own_assumptions) {
-    RefreshAssumptions(s, preset, designed);
-    RefreshDriveAssumption(s);
-  }
-
-  // a swing-up: any [swingup] key (their set makes the spec), or the
-  // preset; the plan for the final rig and spec, the start hanging and the
-  // duration T + settle unless the file gives them (the preset's own plan
-  // stands when the file changes neither its rig nor its spec)
-  const bool replan = node("", "rig") != nullptr ||
-                      std::any_of(given.begin(), given.end(),
-                                  [](const std::string& k) { return k.starts_with("swingup."); });
-  if (s.swingup && r.ok() && (replan || !s.config.controller.tracking)) {
-    try {
-      swingup::SwingupBuild b = swingup::BuildSwingup(s.config.rig, *s.swingup);
-      swingup::UseSwingup(s.config, *s.swingup, b);
-      if (!given.count("initial_state")) s.config.x0 = b.plan.x.front();
-      if (!given.count("duration")) s.config.duration_s = b.plan.duration_s + s.swingup->settle_s;
-    } catch (const InputError& e) {
-      const toml::node* sw = root.get("swingup");
-      r.Add(fmt::format("{}: [swingup]: {}", sw ? r.Where(*sw) : std::string(source), e.what()));
-    }
-  }
-
-  // an [excitation]: sampled at the run's period (its keys' errors on their lines)
-  if (s.excitation && r.ok()) {
-    try {
-      s.config.controller.test_signal.excitation =
-          MakeExcitation(*s.excitation, s.config.controller.period_s);
-    } catch (const InputError& e) {
-      const std::string what = e.what();
-      const toml::node* at = nullptr;
-      for (const std::string_view key : {"amplitude_v", "band_hz", "start_s", "duration_s"}) {
-        if (what.starts_with(fmt::format("excitation.{} =", key))) at = node("excitation", key);
-      }
-      if (at == nullptr) at = root.get("excitation");
-      r.Add(fmt::format("{}: {}", at ? r.Where(*at) : std::string(source), what));
-    }
-  }
-
-  // what no single key can see: the configuration as a whole
-  if (r.ok()) {
-    try {
-      ValidateSimulation(s.config);
-    } catch (const InputError& e) {
-      // the line of the key most likely at fault
-      const std::string what = e.what();
-      const toml::node* blame = nullptr;
-      const auto about = [&what](const char* words) {
-        return what.find(words) != std::string::npos;
-      };
-      if (about("cart filter")) blame = node("controller", "cart_cutoff");
-      if (about("link filter")) blame = node("controller", "link_cutoff");
-      if (about("damping")) blame = node("controller", "damping");
-      if (about("computation delay")) blame = node("", "computation_delay");
-      if (about("drive delay")) blame = node("", "drive_delay");
-      if (about("command noise")) blame = node("noise", "command");
-      if (about("replan_interval =")) blame = node("swingup", "replan_interval");
-      if (about("replan_latency =")) blame = node("swingup", "replan_latency");
-      if (!blame && about("duration")) blame = node("", "duration");
-      if (!blame) blame = node("", "period");
-      if (!blame) blame = node("", "duration");
-      r.Add(fmt::format("{}: {}", blame ? r.Where(*blame) : std::string(source), what));
-    }
-  }
-  r.Throw();
-  return s;
-}
-
-Scenario LoadScenarioFile(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(fmt::format("{}: is a directory, not a scenario file", path.string()));
-  }
-  return ParseScenario(io_detail::ReadText(path, "scenario"), path.string(), path.parent_path());
-}
-
-std::string FormatScenario(const Scenario& s, bool commented) {
-  std::string out;
-  if (commented) {
-    out +=
-        "# cpdip scenario file: one simulated experiment (docs/scenario-files.md).\n"
-        "# SI units unless a key's name says otherwise; every key is optional, an absent key\n"
-        "# keeps the preset's value. State order [x, th1, th2, xd, th1d, th2d]; u = -K (x - "
-        "x_ref).\n";
-  }
-  for (const ScenarioSection& section : kSections) {
-    if (!section.name.empty()) {
-      out += "\n";
-      if (commented) out += CommentBlock(section.meaning);
-      out += fmt::format("[{}]\n", section.name);
-    }
-    for (const ScenarioField& f : Schema()) {
-      if (f.section != section.name) continue;
-      const std::optional<V> value = f.get(s);
-      if (commented) {
-        std::string head = f.unit.empty() ? "" : fmt::format("[{}] ", f.unit);
-        out += CommentBlock(fmt::format("{}{}; {}", head, f.meaning, DescribeScenarioRange(f)));
-      }
-      if (value) {
-        out += fmt::format("{} = {}\n", f.key, ValueText(f, s, *value));
-        continue;
-      }
-      if (!commented) continue;
-      // absent: commented out, with the value it takes
-      const std::optional<V> taken = f.effective ? f.effective(s) : std::nullopt;
-      if (!taken) {
-        out += fmt::format("# {} = ...  (absent: {})\n", f.key, f.unset);
-        continue;
-      }
-      std::string text = ValueText(f, s, *taken);
-      std::string lines;
-      for (std::size_t start = 0; start < text.size();) {
-        const std::size_t end = std::min(text.find('\n', start), text.size());
-        lines += (lines.empty() ? "" : "\n# ") + text.substr(start, end - start);
-        start = end + 1;
-      }
-      out += fmt::format("# {} = {}  (absent: {})\n", f.key, lines, f.unset);
-    }
-  }
-  return out;
-}
 
 }  // namespace cpdip
