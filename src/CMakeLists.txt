@@ -15,6 +15,7 @@ endif()
 
 add_library(cpdip
   core/error.cpp
+  core/schema.cpp
   numerics/linear_response.cpp
   numerics/riccati.cpp
   numerics/spectral.cpp
@@ -55,6 +56,7 @@ add_library(cpdip
   ident/log_fit.cpp
   ident/rig_update.cpp
   io/toml_input.cpp
+  io/schema.cpp
   io/rig_file.cpp
   io/scenario_schema.cpp
   io/scenario_read.cpp
@@ -120,7 +122,7 @@ if(CPDIP_FUZZ_BESIDE)
   # coverage for libFuzzer in what the fuzz targets exercise, and only there
   # (the simulation the other tests run stays as fast as the sanitizers let
   # it); without libFuzzer linked, the sanitizer runtime's no-op hooks serve
-  set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/rig_file.cpp io/scenario_schema.cpp io/scenario_read.cpp
+  set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/schema.cpp io/rig_file.cpp io/scenario_schema.cpp io/scenario_read.cpp
                            io/scenario_resolve.cpp io/scenario_print.cpp model/rig.cpp
                            runtime/protocol.cpp runtime/log.cpp
                            ../firmware/src/protocol.c ../firmware/src/plant.c)

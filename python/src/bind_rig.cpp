@@ -110,6 +110,8 @@ FieldValue FromPython(const Key& k, const pyb::handle& v) {
       }
       return out;
     }
+    case FieldKind::kVector:
+      break;  // (no rig key holds one)
   }
   throw bad("a value");
 }

@@ -8,6 +8,7 @@
 
 #include "cpdip/io/scenario_file.hpp"
 #include "scenario_schema.hpp"
+#include "schema.hpp"
 #include "toml_input.hpp"
 
 // The scenario as a file: every key in the schema's order, commented with its
@@ -20,48 +21,21 @@ using V = ScenarioValue;
 using Kind = ScenarioKind;
 using io_detail::CommentBlock;
 using io_detail::TomlFloat;
-using io_detail::TomlString;
 
 // the value's text; a number in a derived unit (degrees) gets the fewest
 // digits that give back the same stored value
 std::string ValueText(const ScenarioField& f, const Scenario& s, const V& value) {
-  switch (f.kind) {
-    case Kind::kNumber: {
-      const double v = std::get<double>(value);
-      if (f.converted && f.set && std::isfinite(v)) {
-        Scenario exact = s, copy = s;
-        f.set(exact, V(v));
-        for (int digits = 15; digits <= 17; ++digits) {
-          const double shorter = std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
-          f.set(copy, V(shorter));
-          if (f.get(copy) == f.get(exact)) return TomlFloat(shorter);
-        }
-      }
-      return TomlFloat(v);
-    }
-    case Kind::kInteger:
-      return fmt::format("{}", std::get<std::int64_t>(value));
-    case Kind::kBoolean:
-      return std::get<bool>(value) ? "true" : "false";
-    case Kind::kChoice:
-    case Kind::kText:
-      return TomlString(std::get<std::string>(value));
-    case Kind::kTextList: {
-      const auto& items = std::get<std::vector<std::string>>(value);
-      if (items.empty()) return "[]";
-      std::string out = "[\n";
-      for (const std::string& i : items) out += fmt::format("  {},\n", TomlString(i));
-      return out + "]";
-    }
-    case Kind::kVector: {
-      std::string out = "[";
-      for (double v : std::get<std::vector<double>>(value)) {
-        out += (out.size() > 1 ? ", " : "") + TomlFloat(v);
-      }
-      return out + "]";
+  if (f.kind == Kind::kNumber && f.converted && f.set && std::isfinite(std::get<double>(value))) {
+    const double v = std::get<double>(value);
+    Scenario exact = s, copy = s;
+    f.set(exact, V(v));
+    for (int digits = 15; digits <= 17; ++digits) {
+      const double shorter = std::strtod(fmt::format("{:.{}g}", v, digits).c_str(), nullptr);
+      f.set(copy, V(shorter));
+      if (f.get(copy) == f.get(exact)) return TomlFloat(shorter);
     }
   }
-  return "";
+  return io_detail::ValueText(f.kind, value);
 }
 
 }  // namespace

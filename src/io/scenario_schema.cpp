@@ -60,6 +60,7 @@ Eigen::VectorXd FromList(const std::vector<double>& v) {
 ScenarioField Field(std::string_view section, std::string_view key, std::string_view unit,
                     std::string_view meaning, Kind kind) {
   ScenarioField f;
+  f.required = false;  // every key of a scenario is optional
   f.section = section;
   f.key = key;
   f.unit = unit;
@@ -1021,41 +1022,6 @@ constexpr std::array<ScenarioSection, 10> kSections = {
 
 std::span<const ScenarioSection> ScenarioSections() { return kSections; }
 std::span<const ScenarioField> ScenarioSchema() { return Schema(); }
-
-std::string DescribeScenarioRange(const ScenarioField& f) {
-  const std::string unit = f.unit.empty() ? std::string() : fmt::format(" {}", f.unit);
-  switch (f.kind) {
-    case Kind::kNumber:
-    case Kind::kInteger:
-    case Kind::kVector: {
-      std::string what = f.kind == Kind::kInteger ? "a whole number"
-                         : f.allow_inf            ? "a number"
-                                                  : "a finite number";
-      if (f.min > -kInf) {
-        what += fmt::format(" {} {}", f.min_open ? ">" : ">=", FormatNumber(f.min));
-      }
-      if (f.max < kInf) what += fmt::format(" and <= {}", FormatNumber(f.max));
-      if (f.kind != Kind::kVector) what += unit;
-      if (f.allow_inf && f.max == kInf) what += " (inf: none)";
-      if (f.kind == Kind::kVector) return fmt::format("{} numbers, each {}", f.size, what);
-      return what;
-    }
-    case Kind::kBoolean:
-      return "true or false";
-    case Kind::kChoice: {
-      std::string s = "one of";
-      for (std::size_t i = 0; i < f.choices.size(); ++i) {
-        s += fmt::format("{} \"{}\"", i == 0 ? "" : ",", f.choices[i]);
-      }
-      return s;
-    }
-    case Kind::kText:
-      return "a non-empty string";
-    case Kind::kTextList:
-      return "an array of strings";
-  }
-  return "";
-}
 
 namespace io_detail {
 

@@ -312,32 +312,6 @@ std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field) {
                               : fmt::format("{}.{}", section.name, field.key);
 }
 
-std::string DescribeRange(const FieldSpec& field) {
-  const std::string unit = field.unit.empty() ? "" : fmt::format(" {}", field.unit);
-  switch (field.kind) {
-    case FieldKind::kNumber:
-    case FieldKind::kInteger:
-      return fmt::format("a {} {} {} and <= {}{}",
-                         field.kind == FieldKind::kInteger ? "whole number" : "finite number",
-                         field.min_open ? ">" : ">=", FormatNumber(field.min),
-                         FormatNumber(field.max), unit);
-    case FieldKind::kBoolean:
-      return "true or false";
-    case FieldKind::kChoice: {
-      std::string s = "one of";
-      for (std::size_t i = 0; i < field.choices.size(); ++i) {
-        s += fmt::format("{} \"{}\"", i == 0 ? "" : ",", field.choices[i]);
-      }
-      return s;
-    }
-    case FieldKind::kText:
-      return "a non-empty string";
-    case FieldKind::kTextList:
-      return "an array of strings";
-  }
-  return "";
-}
-
 std::array<double, 3> EncoderParams::ZeroCounts() const {
   const double x4 = quadrature ? 4.0 : 1.0;
   const double half1 = 0.5 * static_cast<double>(link1_counts_per_rev) * x4;

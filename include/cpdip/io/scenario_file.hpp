@@ -33,6 +33,7 @@
 #include <variant>
 #include <vector>
 
+#include "cpdip/core/schema.hpp"
 #include "cpdip/sim/simulator.hpp"
 #include "cpdip/swingup/setup.hpp"
 
@@ -136,23 +137,14 @@ std::string FormatScenario(const Scenario& scenario, bool commented = true);
 // ---------------------------------------------------------------------------
 // The schema
 
-using ScenarioValue = std::variant<double, std::int64_t, bool, std::string,
-                                   std::vector<std::string>, std::vector<double>>;
+/// A scenario key's value in its file form (core/schema.hpp).
+using ScenarioValue = FieldValue;
+using ScenarioKind = FieldKind;
 
-enum class ScenarioKind { kNumber, kInteger, kBoolean, kChoice, kText, kTextList, kVector };
-
-/// One key of a scenario file.
-struct ScenarioField {
+/// One key of a scenario file: what it holds (core/schema.hpp; none is
+/// required) and the Scenario members it reads and sets.
+struct ScenarioField : FieldInfo {
   std::string_view section;  ///< "" for the root table
-  std::string_view key;
-  std::string_view unit;  ///< as printed, e.g. "s" (empty if none)
-  std::string_view meaning;
-  ScenarioKind kind = ScenarioKind::kNumber;
-  double min = 0.0, max = 0.0;  ///< kNumber, kInteger; every item of a kVector
-  bool min_open = false;        ///< the lower bound itself is refused
-  int size = 0;                 ///< kVector: the number of items
-  bool allow_inf = false;       ///< kNumber, kVector: +inf accepted (no limit, no weight)
-  std::span<const std::string_view> choices = {};  ///< kChoice
   /// The value to print; nullopt: the key is absent and is printed commented
   /// out, with `unset` and the value it takes then (`effective`).
   std::optional<ScenarioValue> (*get)(const Scenario&) = nullptr;
@@ -174,7 +166,10 @@ struct ScenarioSection {
 std::span<const ScenarioSection> ScenarioSections();
 /// Every key, section by section in the order a scenario file prints them.
 std::span<const ScenarioField> ScenarioSchema();
-/// Human text for a key's valid values, e.g. "a finite number > 0 and <= 1e6 s".
-std::string DescribeScenarioRange(const ScenarioField& field);
+/// Human text for a key's valid values, e.g. "a finite number > 0 and <= 1e6 s"
+/// (core/schema.hpp's DescribeRange).
+inline std::string DescribeScenarioRange(const ScenarioField& field) {
+  return DescribeRange(field);
+}
 
 }  // namespace cpdip

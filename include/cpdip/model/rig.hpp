@@ -25,6 +25,8 @@
 #include <variant>
 #include <vector>
 
+#include "cpdip/core/schema.hpp"
+
 namespace cpdip {
 
 /// How joint friction enters the equations of motion (generalised forces
@@ -171,30 +173,9 @@ Rig DefaultRig();
 // ---------------------------------------------------------------------------
 // The schema: what each rig-file key means and which values it accepts.
 
-/// The value a field holds, in its file form.
-using FieldValue = std::variant<double, std::int64_t, bool, std::string, std::vector<std::string>>;
-
-enum class FieldKind {
-  kNumber,    ///< a finite real in [min, max] (TOML float or integer)
-  kInteger,   ///< a whole number in [min, max]
-  kBoolean,   ///< true or false
-  kChoice,    ///< one string out of `choices`
-  kText,      ///< a non-empty string
-  kTextList,  ///< an array of strings
-};
-
-/// One key of a rig file.
-struct FieldSpec {
-  std::string_view key;      ///< the key inside its section, e.g. "mass"
-  std::string_view symbol;   ///< the paper's symbol, e.g. "m0" (may be empty)
-  std::string_view unit;     ///< SI unit as printed, e.g. "kg" (empty if none)
-  std::string_view meaning;  ///< one line for humans
-  FieldKind kind = FieldKind::kNumber;
-  double min = 0.0;                                ///< kNumber/kInteger: lower bound
-  double max = 0.0;                                ///< kNumber/kInteger: upper bound
-  bool min_open = false;                           ///< the lower bound itself is refused
-  bool required = true;                            ///< a file without it is refused
-  std::span<const std::string_view> choices = {};  ///< kChoice: accepted strings
+/// One key of a rig file: what it holds (core/schema.hpp) and the Rig member
+/// it reads and sets.
+struct FieldSpec : FieldInfo {
   FieldValue (*get)(const Rig&) = nullptr;
   void (*set)(Rig&, const FieldValue&) = nullptr;
 };
@@ -212,9 +193,6 @@ std::span<const SectionSpec> RigSchema();
 
 /// "link1.com" for a field of a named section, "gravity" for the root.
 std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field);
-
-/// Human text for a field's valid range, e.g. "> 0 and <= 1000 kg".
-std::string DescribeRange(const FieldSpec& field);
 
 /// One thing wrong with a rig: which key, which value, what was expected.
 struct RigViolation {
