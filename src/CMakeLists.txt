@@ -13,6 +13,21 @@ if(NOT CPDIP_FUZZ)
             $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 endif()
 
+# the generated controller's fixed C (codegen/fixed.c), embedded as the
+# report's assets are (cmake/embed.cmake, when CMake configures) for the
+# generator to copy in
+set(CPDIP_CODEGEN_FIXED_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/codegen_fixed.cpp)
+execute_process(COMMAND ${CMAKE_COMMAND}
+                        "-DASSETS=fixed_c=${CMAKE_CURRENT_SOURCE_DIR}/codegen/fixed.c"
+                        -DNAMESPACE=cpdip::codegen::detail -DFUNCTION=EmbeddedSource
+                        -DOUT=${CPDIP_CODEGEN_FIXED_CPP} -P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+                RESULT_VARIABLE cpdip_embed_fixed_result)
+if(NOT cpdip_embed_fixed_result EQUAL 0)
+  message(FATAL_ERROR "cmake/embed.cmake could not write ${CPDIP_CODEGEN_FIXED_CPP}")
+endif()
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/codegen/fixed.c ${PROJECT_SOURCE_DIR}/cmake/embed.cmake)
+
 add_library(cpdip
   core/error.cpp
   core/schema.cpp
@@ -74,6 +89,8 @@ add_library(cpdip
   reach/robustness.cpp
   codegen/controller.cpp
   codegen/parts.cpp
+  codegen/fixed.cpp
+  ${CPDIP_CODEGEN_FIXED_CPP}
   # the rig's side of the protocol, in C99 (firmware/): the one codec and
   # plant-side logic and its period, over the host port for `plant serve`
   ../firmware/src/protocol.c

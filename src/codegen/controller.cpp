@@ -13,6 +13,7 @@
 
 #include "cpdip/core/error.hpp"
 #include "cpdip/loop/supervisor.hpp"
+#include "fixed.hpp"
 #include "parts.hpp"
 
 namespace cpdip::codegen {
@@ -326,17 +327,9 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
 
   // the code: each expression as the C++'s (control/controller.hpp,
   // loop/supervisor.hpp), in its order
-  o += fmt::format(
-      "static {0} {1}_abs({0} v) {{ return v < {2} ? -v : v; }}\n"
-      "/* false for an infinity and for NaN (no isfinite: no libm) */\n"
-      "static int {1}_finite({0} v) {{ return v - v == {2}; }}\n\n",
-      real, P, zero);
-  o += fmt::format(
-      "/* counts to m or rad: (counts + zero) * resolution, the sum exact in integers */\n"
-      "static {0} {1}_position(const int32_t counts[3], int i) {{\n"
-      "  return ({0})((int64_t)counts[i] + {1}_zero_counts[i]) * {1}_resolution[i];\n"
-      "}}\n\n",
-      real, P);
+  // (the fixed parts: src/codegen/fixed.c)
+  o += detail::FixedC("abs_finite", P, U, zero);
+  o += detail::FixedC("position", P, U, zero);
   estimator->Functions(x, o);
   o += fmt::format("void {0}_reset({0}_state *s, const int32_t counts[3]) {{\n  int i;\n", P);
   estimator->Reset(x, *law, o);
@@ -345,17 +338,8 @@ GeneratedController GenerateController(const ControllerSpec& spec, Precision pre
       "  s->mode = {2}_DISARMED;\n  s->trip = {2}_TRIP_NONE;\n  s->trip_coordinate = -1;\n"
       "  s->trip_value = s->trip_limit = {1};\n  s->trip_period = 0u;\n}}\n\n",
       P, zero, U);
-  o += fmt::format(
-      "void {0}_arm({0}_state *s) {{\n  if (s->mode == {1}_DISARMED) s->mode = {1}_ARMED;\n}}\n\n",
-      P, U);
-  o += fmt::format(
-      "static void {0}_trip({0}_state *s, int reason, {2} value, {2} limit, int coordinate) {{\n"
-      "  s->mode = {1}_TRIPPED;\n  s->trip = reason;\n  s->trip_value = value;\n"
-      "  s->trip_limit = limit;\n  s->trip_coordinate = coordinate;\n"
-      "  s->trip_period = s->steps == 0u ? 0u : s->steps - 1u;\n}}\n\n"
-      "void {0}_stop({0}_state *s) {{\n"
-      "  if (s->mode != {1}_TRIPPED) {0}_trip(s, {1}_TRIP_OPERATOR, {3}, {3}, -1);\n}}\n\n",
-      P, U, real, zero);
+  o += detail::FixedC("arm", P, U, zero);
+  o += detail::FixedC("trip_stop", P, U, zero);
   o += TripNames(P, U);
 
   // the step

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "cpdip/core/error.hpp"
+#include "fixed.hpp"
 
 namespace cpdip::codegen::detail {
 
@@ -52,15 +53,7 @@ class FiltersCode final : public EstimatorCode {
     x.Array(o, x.P + "_a2", a2, 3, "a2");
   }
   void Functions(const Context& x, std::string& o) const override {
-    o += fmt::format(
-        "/* eq 32's filter i, direct form II transposed (DerivativeFilter::Step) */\n"
-        "static {0} {1}_filter({1}_state *s, int i, {0} u) {{\n"
-        "  const {0} y = {1}_b0[i] * u + s->s1[i];\n"
-        "  s->s1[i] = -{1}_a1[i] * y + s->s2[i];\n"
-        "  s->s2[i] = {1}_b2[i] * u - {1}_a2[i] * y;\n"
-        "  return y;\n"
-        "}}\n\n",
-        x.real, x.P);
+    o += FixedC("filter", x.P, x.U, x.zero);  // (src/codegen/fixed.c)
   }
   void Reset(const Context& x, const LawCode&, std::string& o) const override {
     o += "  for (i = 0; i < 3; ++i) {\n";

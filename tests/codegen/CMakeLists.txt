@@ -133,3 +133,10 @@ target_link_libraries(cpdip_codegen_vectors PRIVATE cpdip_codegen_cc cpdip::cpdi
                       fmt::fmt cpdip_warnings)
 set(CPDIP_CODEGEN_FLOAT_SOURCES ${float_sources} PARENT_SCOPE)
 set(CPDIP_CODEGEN_GEN_DIR ${gen_dir} PARENT_SCOPE)
+
+# the generated controller's fixed C (src/codegen/fixed.c, copied into every
+# generated source) compiles on its own: C99, every warning an error
+add_library(cpdip_codegen_fixed_c OBJECT ${PROJECT_SOURCE_DIR}/src/codegen/fixed.c)
+set_target_properties(cpdip_codegen_fixed_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                                                       C_EXTENSIONS OFF)
+target_compile_options(cpdip_codegen_fixed_c PRIVATE -Wall -Wextra -Wpedantic -Werror)
