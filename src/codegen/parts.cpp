@@ -22,8 +22,8 @@ class FiltersCode final : public EstimatorCode {
  public:
   explicit FiltersCode(bool on_error) : on_error_(on_error) {}
   std::string Fields(const Context& x) const override {
-    return fmt::format(
-        "  {0} s1[3], s2[3];  /* eq 32 filters' delay states: cart, link 1, link 2 */\n", x.real);
+    return x.Code(
+        "  {real} s1[3], s2[3];  /* eq 32 filters' delay states: cart, link 1, link 2 */\n");
   }
   void Constants(const Context& x, const LawCode&, std::string& o) const override {
     const ControllerParams& c = x.c;
@@ -40,13 +40,15 @@ class FiltersCode final : public EstimatorCode {
       a2[i] = filters[i].a2();
     }
     o += fmt::format(
-        "/* The estimator (cpdip::{}): eq 32's derivative filters\n"
+        "/* The estimator (cpdip::{kind}): eq 32's derivative filters\n"
         " * H(s) = Wc^2 s / (s^2 + 2 zeta Wc s + Wc^2), Tustin at Ts\n"
-        " * (cart: fc = {} Hz; links: fc = {} Hz; zeta = {}; {} [filters] or the scenario's):\n"
+        " * (cart: fc = {cart} Hz; links: fc = {link} Hz; zeta = {zeta}; {rig} [filters] or the "
+        "scenario's):\n"
         " * y_k = b0 u_k + s1, s1 = -a1 y_k + s2, s2 = b2 u_k - a2 y_k; per filter: cart, link 1,\n"
         " * link 2. Units: b0, b2 in 1/s; a1, a2 none. */\n",
-        on_error_ ? "ErrorRateFilters, on the tracking error" : "RateFilters",
-        c.filters.cart_cutoff_hz, c.filters.link_cutoff_hz, c.filters.damping, Safe(x.rig));
+        fmt::arg("kind", on_error_ ? "ErrorRateFilters, on the tracking error" : "RateFilters"),
+        fmt::arg("cart", c.filters.cart_cutoff_hz), fmt::arg("link", c.filters.link_cutoff_hz),
+        fmt::arg("zeta", c.filters.damping), fmt::arg("rig", Safe(x.rig)));
     x.Array(o, x.P + "_b0", b0, 3, "b0, 1/s");
     x.Array(o, x.P + "_b2", b2, 3, "b2 = -b0, 1/s");
     x.Array(o, x.P + "_a1", a1, 3, "a1");
@@ -58,16 +60,14 @@ class FiltersCode final : public EstimatorCode {
   void Reset(const Context& x, const LawCode&, std::string& o) const override {
     o += "  for (i = 0; i < 3; ++i) {\n";
     if (on_error_) {
-      o += fmt::format("    const {0} y = {1}_position(counts, i) - {1}_plan_x[0][i];\n", x.real,
-                       x.P);
+      o += x.Code("    const {real} y = {P}_position(counts, i) - {P}_plan_x[0][i];\n");
     } else {
-      o += fmt::format("    const {0} y = {1}_position(counts, i);\n", x.real, x.P);
+      o += x.Code("    const {real} y = {P}_position(counts, i);\n");
     }
-    o += fmt::format(
+    o += x.Code(
         "    /* at rest on y: s1 = s2 = b2 y */\n"
-        "    s->s1[i] = s->s2[i] = {0}_b2[i] * y;\n"
-        "  }}\n",
-        x.P);
+        "    s->s1[i] = s->s2[i] = {P}_b2[i] * y;\n"
+        "  }}\n");
   }
   void Estimate(const Context& x, const LawCode& law, std::string& o) const override {
     EstimateOnly(x, o);
@@ -76,18 +76,16 @@ class FiltersCode final : public EstimatorCode {
   /// the rates into e[3..5], without the law
   void EstimateOnly(const Context& x, std::string& o) const {
     if (on_error_) {
-      o += fmt::format(
+      o += x.Code(
           "  /* the estimator: the rates on the tracking error (ErrorRateFilters) */\n"
-          "  e[3] = r[3] + {0}_filter(s, 0, e[0] - r[0]);\n"
-          "  e[4] = r[4] + {0}_filter(s, 1, e[1] - r[1]);\n"
-          "  e[5] = r[5] + {0}_filter(s, 2, e[2] - r[2]);\n",
-          x.P);
+          "  e[3] = r[3] + {P}_filter(s, 0, e[0] - r[0]);\n"
+          "  e[4] = r[4] + {P}_filter(s, 1, e[1] - r[1]);\n"
+          "  e[5] = r[5] + {P}_filter(s, 2, e[2] - r[2]);\n");
     } else {
-      o += fmt::format(
+      o += x.Code(
           "  /* the estimator: the rates of the readings (RateFilters) */\n"
-          "  e[3] = {0}_filter(s, 0, e[0]);\n  e[4] = {0}_filter(s, 1, e[1]);\n"
-          "  e[5] = {0}_filter(s, 2, e[2]);\n",
-          x.P);
+          "  e[3] = {P}_filter(s, 0, e[0]);\n  e[4] = {P}_filter(s, 1, e[1]);\n"
+          "  e[5] = {P}_filter(s, 2, e[2]);\n");
     }
   }
   void Applied(const Context&, std::string&) const override {}
@@ -101,11 +99,10 @@ class FiltersCode final : public EstimatorCode {
 class KalmanCode final : public EstimatorCode {
  public:
   std::string Fields(const Context& x) const override {
-    return fmt::format(
-        "  {0} xh[6];        /* the Kalman filter's estimate x_k|k, SI */\n"
-        "  {0} applied_u_v;   /* the command the drive got last period, V */\n"
-        "  int fresh;         /* the next step is the first after reset */\n",
-        x.real);
+    return x.Code(
+        "  {real} xh[6];        /* the Kalman filter's estimate x_k|k, SI */\n"
+        "  {real} applied_u_v;   /* the command the drive got last period, V */\n"
+        "  int fresh;         /* the next step is the first after reset */\n");
   }
   void Constants(const Context& x, const LawCode& law, std::string& o) const override {
     // the Controller's own numbers (Controller::LinearOf)
@@ -120,12 +117,12 @@ class KalmanCode final : public EstimatorCode {
     std::copy(k.gx, k.gx + 6, gx.begin());
     std::copy(k.gy, k.gy + 3, gy.begin());
     o += fmt::format(
-        "/* The estimator (cpdip::SteadyKalman): the steady-state Kalman filter of {}'s\n"
+        "/* The estimator (cpdip::SteadyKalman): the steady-state Kalman filter of {rig}'s\n"
         " * upright linearisation sampled with a zero-order hold at Ts (control/kalman.hpp;\n"
         " * `cpdip kalman` prints its design): x_k|k = M x_k-1|k-1 + L y_k + N u_k-1,\n"
         " * M = (I - L C) Ad, N = (I - L C) Bd, C = [I3 0], u_k-1 the command the drive got.\n"
         " * Column-major: M[6 j + i] = M(i, j). Units: M and L map SI to SI; N in SI per V. */\n",
-        Safe(x.rig));
+        fmt::arg("rig", Safe(x.rig)));
     x.Array(o, x.P + "_kf_m", m, 36, "M = (I - L C) Ad");
     x.Array(o, x.P + "_kf_l", lv, 18, "L, the measurement update's gain");
     x.Array(o, x.P + "_kf_n", n, 6, "N = (I - L C) Bd, per V");
@@ -136,19 +133,18 @@ class KalmanCode final : public EstimatorCode {
           "*/\n";
       x.Array(o, x.P + "_kf_gx", gx, 6, "gx = -K M, V per SI unit");
       x.Array(o, x.P + "_kf_gy", gy, 3, "gy = -K L, V per m, rad, rad");
-      o += fmt::format("static const {} {}_kf_gu = {}; /* gu = -K N: {} */\n", x.real, x.P,
-                       x.lit(k.gu), x.lit.Decimal(k.gu));
-      o += fmt::format("static const {} {}_kf_c = {}; /* c = K x_ref, V: {} */\n", x.real, x.P,
-                       x.lit(k.c), x.lit.Decimal(k.c));
+      o += x.Code("static const {real} {P}_kf_gu = {v}; /* gu = -K N: {decimal} */\n",
+                  fmt::arg("v", x.lit(k.gu)), fmt::arg("decimal", x.lit.Decimal(k.gu)));
+      o += x.Code("static const {real} {P}_kf_c = {v}; /* c = K x_ref, V: {decimal} */\n",
+                  fmt::arg("v", x.lit(k.c)), fmt::arg("decimal", x.lit.Decimal(k.c)));
     }
   }
   void Functions(const Context&, std::string&) const override {}
   void Reset(const Context& x, const LawCode&, std::string& o) const override {
-    o += fmt::format(
+    o += x.Code(
         "  /* at rest on the readings (the first step takes its own) */\n"
-        "  for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? {0}_position(counts, i) : {1};\n"
-        "  s->applied_u_v = {1};\n  s->fresh = 1;\n",
-        x.P, x.zero);
+        "  for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? {P}_position(counts, i) : {zero};\n"
+        "  s->applied_u_v = {zero};\n  s->fresh = 1;\n");
   }
   void Estimate(const Context& x, const LawCode& law, std::string& o) const override {
     EstimateOnly(x, law, o);
@@ -157,47 +153,50 @@ class KalmanCode final : public EstimatorCode {
   /// the estimate into e (and, folded, the law's v)
   void EstimateOnly(const Context& x, const LawCode& law, std::string& o) const {
     const bool folds = Folds(law);
-    o += fmt::format(
+    // folded, the law before the update; in the first period on the readings
+    const std::string first_law =
+        folds ? x.Code(
+                    "    for (i = 0; i < 6; ++i) e[i] = s->xh[i];\n"
+                    "    /* the law u = -K (xh - x_ref), its terms summed as the C++'s */\n"
+                    "    v = {law};\n",
+                    fmt::arg("law", LawCode::StationaryExpression(x)))
+              : std::string();
+    const std::string folded_law =
+        folds ? x.Code(
+                    "    /* the law folded into the update, before it (SteadyKalman::FoldedLaw) "
+                    "*/\n"
+                    "    v = ((((({P}_kf_c + {P}_kf_gy[0] * e[0]) + {P}_kf_gy[1] * e[1]) + "
+                    "{P}_kf_gy[2] "
+                    "* e[2]) +\n"
+                    "         (({P}_kf_gx[0] * x[0] + {P}_kf_gx[1] * x[1]) + {P}_kf_gx[2] * x[2])) "
+                    "+\n"
+                    "         (({P}_kf_gx[3] * x[3] + {P}_kf_gx[4] * x[4]) + {P}_kf_gx[5] * x[5])) "
+                    "+\n"
+                    "        {P}_kf_gu * u0;\n")
+              : std::string();
+    o += x.Code(
         "  /* the estimator (SteadyKalman) */\n"
         "  if (s->fresh) {{\n"
         "    /* the first period: at rest on the readings */\n"
         "    s->fresh = 0;\n"
-        "    for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? e[i] : {1};\n"
-        "{3}"
+        "    for (i = 0; i < 6; ++i) s->xh[i] = i < 3 ? e[i] : {zero};\n"
+        "{first_law}"
         "  }} else {{\n"
-        "    {2} a[6], b[6];\n"
-        "    const {2} *x = s->xh, u0 = s->applied_u_v;\n"
-        "{4}"
+        "    {real} a[6], b[6];\n"
+        "    const {real} *x = s->xh, u0 = s->applied_u_v;\n"
+        "{folded_law}"
         "    /* the update in the C++'s order (SteadyKalman::Update) */\n"
         "    for (i = 0; i < 6; ++i) {{\n"
-        "      a[i] = (({0}_kf_l[i] * e[0] + {0}_kf_l[6 + i] * e[1]) + {0}_kf_l[12 + i] * e[2]) +\n"
-        "             (({0}_kf_m[i] * x[0] + {0}_kf_m[6 + i] * x[1]) + {0}_kf_m[12 + i] * x[2]);\n"
+        "      a[i] = (({P}_kf_l[i] * e[0] + {P}_kf_l[6 + i] * e[1]) + {P}_kf_l[12 + i] * e[2]) +\n"
+        "             (({P}_kf_m[i] * x[0] + {P}_kf_m[6 + i] * x[1]) + {P}_kf_m[12 + i] * x[2]);\n"
         "    }}\n"
         "    for (i = 0; i < 6; ++i)\n"
-        "      b[i] = ({0}_kf_m[18 + i] * x[3] + {0}_kf_m[24 + i] * x[4]) + {0}_kf_m[30 + i] * "
+        "      b[i] = ({P}_kf_m[18 + i] * x[3] + {P}_kf_m[24 + i] * x[4]) + {P}_kf_m[30 + i] * "
         "x[5];\n"
-        "    for (i = 0; i < 6; ++i) s->xh[i] = (a[i] + b[i]) + {0}_kf_n[i] * u0;\n"
+        "    for (i = 0; i < 6; ++i) s->xh[i] = (a[i] + b[i]) + {P}_kf_n[i] * u0;\n"
         "  }}\n"
         "  for (i = 0; i < 6; ++i) e[i] = s->xh[i];\n",
-        x.P, x.zero, x.real,
-        folds ? fmt::format("    for (i = 0; i < 6; ++i) e[i] = s->xh[i];\n"
-                            "    /* the law u = -K (xh - x_ref), its terms summed as the C++'s */\n"
-                            "    v = {};\n",
-                            LawCode::StationaryExpression(x))
-              : std::string(),
-        folds
-            ? fmt::format(
-                  "    /* the law folded into the update, before it (SteadyKalman::FoldedLaw) */\n"
-                  "    v = ((((({0}_kf_c + {0}_kf_gy[0] * e[0]) + {0}_kf_gy[1] * e[1]) + "
-                  "{0}_kf_gy[2] "
-                  "* e[2]) +\n"
-                  "         (({0}_kf_gx[0] * x[0] + {0}_kf_gx[1] * x[1]) + {0}_kf_gx[2] * x[2])) "
-                  "+\n"
-                  "         (({0}_kf_gx[3] * x[3] + {0}_kf_gx[4] * x[4]) + {0}_kf_gx[5] * x[5])) "
-                  "+\n"
-                  "        {0}_kf_gu * u0;\n",
-                  x.P)
-            : std::string());
+        fmt::arg("first_law", first_law), fmt::arg("folded_law", folded_law));
   }
   void Applied(const Context&, std::string& o) const override {
     o += "  /* what the drive got: the next period's prediction (Controller::Applied) */\n"
@@ -260,17 +259,20 @@ class StationaryCode final : public LawCode {
     if (d.impulse_amplitude_v == 0.0) return;
     const TestSignal::Periods sig = d.InPeriods(x.c.period_s);
     o += fmt::format(
-        "/* the test signal (Fig 8): {} V added to the command for periods k (from reset) with\n"
+        "/* the test signal (Fig 8): {v} V added to the command for periods k (from reset) with\n"
         " * k >= start and (k - start) mod period < width; the scenario's [disturbance]\n"
-        " * impulse (start {} s, period {} s, width {} s) rounded to whole periods, as the\n"
+        " * impulse (start {start} s, period {period} s, width {width} s) rounded to whole "
+        "periods, as the\n"
         " * C++ Controller counts them */\n",
-        d.impulse_amplitude_v, d.impulse_start_s, d.impulse_period_s, d.impulse_width_s);
-    o += fmt::format("static const {} {}_impulse_v = {}; /* {} */\n", x.real, x.P,
-                     x.lit(d.impulse_amplitude_v), x.lit.Decimal(d.impulse_amplitude_v));
-    o += fmt::format(
-        "static const int64_t {0}_impulse_start = {1}, {0}_impulse_period = {2}, "
-        "{0}_impulse_width = {3};\n",
-        x.P, sig.start, sig.period, sig.width);
+        fmt::arg("v", d.impulse_amplitude_v), fmt::arg("start", d.impulse_start_s),
+        fmt::arg("period", d.impulse_period_s), fmt::arg("width", d.impulse_width_s));
+    o += x.Code("static const {real} {P}_impulse_v = {v}; /* {decimal} */\n",
+                fmt::arg("v", x.lit(d.impulse_amplitude_v)),
+                fmt::arg("decimal", x.lit.Decimal(d.impulse_amplitude_v)));
+    o += x.Code(
+        "static const int64_t {P}_impulse_start = {start}, {P}_impulse_period = {period}, "
+        "{P}_impulse_width = {width};\n",
+        fmt::arg("start", sig.start), fmt::arg("period", sig.period), fmt::arg("width", sig.width));
   }
   void Begin(const Context&, std::string& o) const override {
     o += "  const uint64_t k = s->period; /* the period's index since reset */\n"
@@ -278,19 +280,18 @@ class StationaryCode final : public LawCode {
   }
   void Feedback(const Context& x, std::string& o) const override {
     o += "  /* the law u = -K (xh - x_ref), its terms summed as the C++ sums them */\n";
-    o += fmt::format("  v = {};\n", StationaryExpression(x));
+    o += fmt::format("  v = {law};\n", fmt::arg("law", StationaryExpression(x)));
   }
   void WithSignal(const Context& x, std::string& o) const override {
     if (x.c.test_signal.impulse_amplitude_v != 0.0) {
-      o += fmt::format(
+      o += x.Code(
           "  /* plus the test signal (0 V outside its impulses: the sum as the C++'s) */\n"
-          "  v = v + (((int64_t)k >= {0}_impulse_start &&\n"
-          "            ((int64_t)k - {0}_impulse_start) % {0}_impulse_period < {0}_impulse_width)\n"
-          "               ? {0}_impulse_v\n"
-          "               : {1});\n",
-          x.P, x.zero);
+          "  v = v + (((int64_t)k >= {P}_impulse_start &&\n"
+          "            ((int64_t)k - {P}_impulse_start) % {P}_impulse_period < {P}_impulse_width)\n"
+          "               ? {P}_impulse_v\n"
+          "               : {zero});\n");
     } else {
-      o += fmt::format("  v = v + {}; /* no test signal: 0 V (as the C++'s sum) */\n", x.zero);
+      o += x.Code("  v = v + {zero}; /* no test signal: 0 V (as the C++'s sum) */\n");
       o += "  (void)k;\n";
     }
     o += "  out->planned = 0;\n";
@@ -310,7 +311,7 @@ class ScheduleCode final : public LawCode {
     bool any = false;
     for (const double b : bound) any = any || b < kInf;
     if (any) {
-      o += fmt::format("static const {} {}_tracking_bound[6] = {{", x.real, x.P);
+      o += x.Code("static const {real} {P}_tracking_bound[6] = {{");
       for (int i = 0; i < 6; ++i) {
         // an absent bound is none: the largest finite value stands for it
         o += fmt::format("{}{}", i ? ", " : "",
@@ -320,28 +321,25 @@ class ScheduleCode final : public LawCode {
       }
       o += "};\n";
     }
-    o += fmt::format(
+    o += x.Code(
         "/* The law (cpdip::ScheduleLaw): the swing-up's plan (swingup::PlanSwingup, its rig,\n"
-        " * sampled at Ts) and the time-varying LQR along it: period k < {0}_PLAN_SAMPLES gives\n"
+        " * sampled at Ts) and the time-varying LQR along it: period k < {U}_PLAN_SAMPLES gives\n"
         " * u_k = plan_u[k] - plan_K[k] (xh_k - plan_x[k]); plan_x has one state more (where\n"
-        " * the plan ends: the filters' reference once caught). Rates estimated {1}. */\n",
-        x.U,
-        plan_.filter_tracking_error ? "on the tracking error, plan_xd + H(y - plan_y)"
-                                    : "by eq 32's filters on the readings");
-    o += fmt::format("static const {} {}_plan_x[{} + 1][6] = {{\n", x.real, x.P,
-                     x.U + "_PLAN_SAMPLES");
+        " * the plan ends: the filters' reference once caught). Rates estimated {rates}. */\n",
+        fmt::arg("rates", plan_.filter_tracking_error
+                              ? "on the tracking error, plan_xd + H(y - plan_y)"
+                              : "by eq 32's filters on the readings"));
+    o += x.Code("static const {real} {P}_plan_x[{U}_PLAN_SAMPLES + 1][6] = {{\n");
     for (int k = 0; k <= n; ++k) {
       o += "  {";
       for (int i = 0; i < 6; ++i) o += (i ? ", " : "") + x.lit(plan_.x[k][i]);
       o += k < n ? "},\n" : "}\n";
     }
     o += "};\n";
-    o += fmt::format("/* V */\nstatic const {} {}_plan_u[{}] = {{\n", x.real, x.P,
-                     x.U + "_PLAN_SAMPLES");
+    o += x.Code("/* V */\nstatic const {real} {P}_plan_u[{U}_PLAN_SAMPLES] = {{\n");
     for (int k = 0; k < n; ++k) o += "  " + x.lit(plan_.u[k]) + (k + 1 < n ? ",\n" : "\n");
     o += "};\n";
-    o += fmt::format("/* V per SI unit */\nstatic const {} {}_plan_K[{}][6] = {{\n", x.real, x.P,
-                     x.U + "_PLAN_SAMPLES");
+    o += x.Code("/* V per SI unit */\nstatic const {real} {P}_plan_K[{U}_PLAN_SAMPLES][6] = {{\n");
     for (int k = 0; k < n; ++k) {
       o += "  {";
       for (int i = 0; i < 6; ++i) o += (i ? ", " : "") + x.lit(plan_.K[k][i]);
@@ -350,30 +348,29 @@ class ScheduleCode final : public LawCode {
     o += "};\n";
   }
   void Begin(const Context& x, std::string& o) const override {
-    o += fmt::format(
+    o += x.Code(
         "  /* the period's sample of the plan; from its end on, its last state and the law */\n"
-        "  const uint64_t n = {0}_PLAN_SAMPLES;\n"
+        "  const uint64_t n = {U}_PLAN_SAMPLES;\n"
         "  const uint64_t k = s->period < n ? s->period : n;\n"
-        "  const {1} *r = {2}_plan_x[k];\n"
+        "  const {real} *r = {P}_plan_x[k];\n"
         "  s->caught = k >= n;\n"
-        "  if (s->period <= n) ++s->period;\n",
-        x.U, x.real, x.P);
+        "  if (s->period <= n) ++s->period;\n");
   }
   void Feedback(const Context& x, std::string& o) const override {
-    o += fmt::format(
+    o += x.Code(
         "  out->planned = 0;\n"
         "  if (s->caught) {{\n"
         "    /* the law that catches, u = -K (xh - x_ref): even and odd terms as the C++ */\n"
-        "    v = {1};\n"
+        "    v = {law};\n"
         "  }} else {{\n"
-        "    const {2} *K = {0}_plan_K[k];\n"
-        "    v = {0}_plan_u[k] - (((K[4] * (e[4] - r[4]) + K[2] * (e[2] - r[2])) +\n"
+        "    const {real} *K = {P}_plan_K[k];\n"
+        "    v = {P}_plan_u[k] - (((K[4] * (e[4] - r[4]) + K[2] * (e[2] - r[2])) +\n"
         "                         K[0] * (e[0] - r[0])) +\n"
         "                        ((K[5] * (e[5] - r[5]) + K[3] * (e[3] - r[3])) +\n"
         "                         K[1] * (e[1] - r[1])));\n"
         "    out->planned = r;\n"
         "  }}\n",
-        x.P, StationaryExpression(x), x.real);
+        fmt::arg("law", StationaryExpression(x)));
   }
   void WithSignal(const Context&, std::string&) const override {}
 
@@ -384,12 +381,11 @@ class ScheduleCode final : public LawCode {
 }  // namespace
 
 std::string LawCode::StationaryExpression(const Context& x) {
-  return fmt::format(
-      "-((({0}_K[4] * (e[4] - {0}_x_ref[4]) + {0}_K[2] * (e[2] - {0}_x_ref[2])) +\n"
-      "          {0}_K[0] * (e[0] - {0}_x_ref[0])) +\n"
-      "         (({0}_K[5] * (e[5] - {0}_x_ref[5]) + {0}_K[3] * (e[3] - {0}_x_ref[3])) +\n"
-      "          {0}_K[1] * (e[1] - {0}_x_ref[1])))",
-      x.P);
+  return x.Code(
+      "-((({P}_K[4] * (e[4] - {P}_x_ref[4]) + {P}_K[2] * (e[2] - {P}_x_ref[2])) +\n"
+      "          {P}_K[0] * (e[0] - {P}_x_ref[0])) +\n"
+      "         (({P}_K[5] * (e[5] - {P}_x_ref[5]) + {P}_K[3] * (e[3] - {P}_x_ref[3])) +\n"
+      "          {P}_K[1] * (e[1] - {P}_x_ref[1])))");
 }
 
 std::unique_ptr<EstimatorCode> EstimatorCodeFor(const ControllerParams& c) {

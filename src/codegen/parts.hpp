@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "cpdip/codegen/controller.hpp"
 #include "cpdip/control/controller.hpp"
@@ -46,6 +47,13 @@ struct Context {
   std::string zero;  ///< 0 as a literal of it
   std::string rig;   ///< where the rig came from, for the comments
   bool dbl = true;
+  /// `text` with its names {P}, {U}, {real} and {zero} (and `extra`,
+  /// fmt::arg("name", value)) put in: the generated code's named arguments
+  template <class... Extra>
+  std::string Code(std::string_view text, const Extra&... extra) const {
+    return fmt::format(fmt::runtime(text), fmt::arg("P", P), fmt::arg("U", U),
+                       fmt::arg("real", real), fmt::arg("zero", zero), extra...);
+  }
   /// `static const real name[n] = {...};` under the comment `what`
   template <class Values>
   void Array(std::string& o, const std::string& name, const Values& values, std::size_t n,
