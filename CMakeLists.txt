@@ -89,7 +89,7 @@ find_library(CPDIP_SLEEF_LIBRARY NAMES sleef REQUIRED)
 find_package(xsimd REQUIRED)
 
 # IPOPT (Debian's coinor-libipopt-dev, with MUMPS) solves the swing-up plan's
-# collocation (swingup/plan.cpp); its headers in include/coin
+# collocation (swingup/ipopt_adapter.cpp); its headers in include/coin
 find_path(CPDIP_IPOPT_INCLUDE_DIR IpTNLP.hpp PATH_SUFFIXES coin coin-or REQUIRED)
 find_library(CPDIP_IPOPT_LIBRARY NAMES ipopt REQUIRED)
 

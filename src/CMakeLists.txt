@@ -100,6 +100,9 @@ add_library(cpdip
   swingup/collocation.cpp
   swingup/problem.cpp
   swingup/plan.cpp
+  swingup/ipopt_adapter.cpp
+  swingup/ipopt_status.cpp
+  swingup/sample.cpp
   swingup/tracking.cpp
   swingup/setup.cpp
   swingup/replan.cpp
@@ -121,8 +124,8 @@ get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(cpdip PRIVATE ${CPDIP_SLEEF_INCLUDE_DIR} ${CPDIP_XSIMD_INCLUDE}
                            ${CPDIP_MATIO_INCLUDE_DIR})
 # IPOPT's headers as system headers (they do not compile warning-free), in the
-# planner's source alone
-set_source_files_properties(swingup/plan.cpp PROPERTIES
+# planner's adapter alone
+set_source_files_properties(swingup/ipopt_adapter.cpp swingup/ipopt_status.cpp PROPERTIES
   COMPILE_DEFINITIONS HAVE_CSTDDEF COMPILE_OPTIONS "-isystem;${CPDIP_IPOPT_INCLUDE_DIR}")
 if(CPDIP_PCH)
   target_precompile_headers(cpdip PRIVATE <Eigen/Core> <Eigen/Dense> <fmt/format.h> <string>

@@ -51,7 +51,7 @@ void HermiteSimpson::JacobianPattern(int* rows, int* cols) const {
       const int row = kIntervalDefects * k + r;
       for (const int base : {Knot(k), Mid(k), Knot(k + 1)})
         for (int j = 0; j < kPointVars; ++j) rows[e] = row, cols[e] = base + j, ++e;
-      if (free_time_) rows[e] = row, cols[e] = TimeIndex(), ++e;
+      rows[e] = row, cols[e] = TimeIndex(), ++e;
     }
   }
 }
@@ -70,13 +70,13 @@ void HermiteSimpson::JacobianValues(const double* z, double* values) const {
       for (int j = 0; j < kPointVars; ++j) values[e++] = j == i ? 1.0 : 0.0;
       for (int j = 0; j < kPointVars; ++j)
         values[e++] = (j == i ? -0.5 : 0.0) + h / 8.0 * Jk1(i, j);
-      if (free_time_) values[e++] = -(fk[i] - fk1[i]) / (8.0 * n_);
+      values[e++] = -(fk[i] - fk1[i]) / (8.0 * n_);
     }
     for (int i = 0; i < kStates; ++i) {  // Simpson rows
       for (int j = 0; j < kPointVars; ++j) values[e++] = (j == i ? -1.0 : 0.0) - h / 6.0 * Jk(i, j);
       for (int j = 0; j < kPointVars; ++j) values[e++] = -4.0 * h / 6.0 * Jc(i, j);
       for (int j = 0; j < kPointVars; ++j) values[e++] = (j == i ? 1.0 : 0.0) - h / 6.0 * Jk1(i, j);
-      if (free_time_) values[e++] = -(fk[i] + 4.0 * fc[i] + fk1[i]) / (6.0 * n_);
+      values[e++] = -(fk[i] + 4.0 * fc[i] + fk1[i]) / (6.0 * n_);
     }
     fk = fk1, Jk = Jk1;
   }
@@ -92,8 +92,10 @@ namespace {
 using Jet2 = Eigen::AutoDiffScalar<Eigen::Matrix<Jet, kPointVars, 1>>;
 using PointHessian = Eigen::Matrix<double, kPointVars, kPointVars>;
 
-// the Hessian of w . f at a point z
-PointHessian WeightedHessian(const DriveModel& drive, const double* z, const State& w) {
+// the Hessian of w . f at a point z, and its gradient J^T w (the inner
+// Jets' derivatives: the same forward pass as EvalWithJacobian's)
+PointHessian WeightedHessian(const DriveModel& drive, const double* z, const State& w,
+                             Eigen::Matrix<double, kPointVars, 1>& gradient) {
   Eigen::Matrix<Jet2, kStates, 1> x;
   Jet2 u;
   for (int i = 0; i < kPointVars; ++i) {
@@ -105,11 +107,14 @@ PointHessian WeightedHessian(const DriveModel& drive, const double* z, const Sta
   }
   const Eigen::Matrix<Jet2, kStates, 1> d = drive.Derivative(x, u);
   PointHessian H = PointHessian::Zero();
+  PointJacobian J;
   for (int i = 0; i < kStates; ++i) {
+    J.row(i) = d[i].value().derivatives().transpose();
     if (w[i] == 0.0) continue;
     for (int r = 0; r < kPointVars; ++r)
       H.row(r) += w[i] * d[i].derivatives()(r).derivatives().transpose();
   }
+  gradient = J.transpose() * w;
   return H;
 }
 
@@ -132,7 +137,7 @@ void HermiteSimpson::EnergyGradient(const double* z, double* grad) const {
     grad[Mid(k) + kControl] += 8.0 * h6 * z[Mid(k) + kControl];
     grad[Knot(k + 1) + kControl] += 2.0 * h6 * z[Knot(k + 1) + kControl];
   }
-  if (free_time_) grad[TimeIndex()] = Energy(z) / z[TimeIndex()];
+  grad[TimeIndex()] = Energy(z) / z[TimeIndex()];
 }
 
 void HermiteSimpson::HessianPattern(int* rows, int* cols) const {
@@ -141,11 +146,9 @@ void HermiteSimpson::HessianPattern(int* rows, int* cols) const {
     for (int r = 0; r < kPointVars; ++r)
       for (int c = 0; c <= r; ++c) rows[e] = kPointVars * p + r, cols[e] = kPointVars * p + c, ++e;
   }
-  if (free_time_) {
-    for (int p = 0; p <= 2 * n_; ++p)
-      for (int c = 0; c < kPointVars; ++c) rows[e] = TimeIndex(), cols[e] = kPointVars * p + c, ++e;
-    rows[e] = cols[e] = TimeIndex(), ++e;
-  }
+  for (int p = 0; p <= 2 * n_; ++p)
+    for (int c = 0; c < kPointVars; ++c) rows[e] = TimeIndex(), cols[e] = kPointVars * p + c, ++e;
+  rows[e] = cols[e] = TimeIndex(), ++e;
 }
 
 void HermiteSimpson::HessianValues(const double* z, double sigma, const double* lambda,
@@ -172,33 +175,26 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
   };
   const double h6 = T / (6.0 * n_);
   int e = 0;
-  std::vector<Eigen::Matrix<double, kPointVars, 1>> time_row;
-  if (free_time_) time_row.resize(2 * n_ + 1);
+  std::vector<Eigen::Matrix<double, kPointVars, 1>> time_row(2 * n_ + 1);
   for (int p = 0; p <= 2 * n_; ++p) {
     const double* zp = z + kPointVars * p;
     const State w = weights(p);
-    PointHessian H = WeightedHessian(drive_, zp, w);
+    Eigen::Matrix<double, kPointVars, 1> jtw;
+    PointHessian H = WeightedHessian(drive_, zp, w, jtw);
     // Simpson's energy: d2/du2 of h/6 (u_k^2 + 4 u_c^2 + u_k+1^2)
     const int k = p / 2;
     const double count = p % 2 == 1 ? 8.0 : 2.0 * ((k < n_ ? 1 : 0) + (k > 0 ? 1 : 0));
     H(kControl, kControl) += sigma * h6 * count;
     for (int r = 0; r < kPointVars; ++r)
       for (int c = 0; c <= r; ++c) values[e++] = H(r, c);
-    if (free_time_) {
-      // d/dT of the gradient: the defects are linear in h = T / N, so J^T w / T;
-      // the energy's u-gradient is linear in T
-      State f;
-      PointJacobian J;
-      EvalWithJacobian(drive_, zp, f, J);
-      time_row[p] = J.transpose() * w / T;
-      time_row[p][kControl] += sigma * count * zp[kControl] / (6.0 * n_);
-    }
+    // d/dT of the gradient: the defects are linear in h = T / N, so J^T w / T;
+    // the energy's u-gradient is linear in T
+    time_row[p] = jtw / T;
+    time_row[p][kControl] += sigma * count * zp[kControl] / (6.0 * n_);
   }
-  if (free_time_) {
-    for (int p = 0; p <= 2 * n_; ++p)
-      for (int c = 0; c < kPointVars; ++c) values[e++] = time_row[p][c];
-    values[e++] = 0.0;  // g and E are linear in T
-  }
+  for (int p = 0; p <= 2 * n_; ++p)
+    for (int c = 0; c < kPointVars; ++c) values[e++] = time_row[p][c];
+  values[e++] = 0.0;  // g and E are linear in T
 }
 
 }  // namespace cpdip::swingup

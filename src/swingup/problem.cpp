@@ -47,8 +47,9 @@ void Bounds(const PlanRequest& r, CollocationProblem& p) {
   }
   if (!r.start) p.z_lower[first + kControl] = p.z_upper[first + kControl] = 0.0;
   p.z_lower[last + kControl] = p.z_upper[last + kControl] = 0.0;
-  if (p.free_time)
-    p.z_lower[p.time_index] = r.min_duration_s, p.z_upper[p.time_index] = r.max_duration_s;
+  // T within the range searched, or fixed by equal bounds
+  p.z_lower[p.time_index] = p.free_time ? r.min_duration_s : p.duration_s;
+  p.z_upper[p.time_index] = p.free_time ? r.max_duration_s : p.duration_s;
   const int defects = kIntervalDefects * n;
   for (int j = 0; j < p.NumRows(); ++j) {
     const bool force = j >= defects;
@@ -79,17 +80,20 @@ void Guess(const DriveModel& dm, const PlanRequest& r, const Collocation* warm,
     if (r.start) {
       for (int i = 0; i < kStates; ++i) z[HermiteSimpson::Knot(0) + i] = (*r.start)[i];
     }
-    if (p.free_time) z[time] = T;
+    z[time] = T;
     return;
   }
-  if (warm != nullptr && static_cast<int>(warm->z.size()) == p.NumVars()) {
+  // (a fixed T's guess is its bound; a free one starts from the warm plan's)
+  if (warm != nullptr && static_cast<int>(warm->z.size()) == p.NumVars() &&
+      warm->free_time == p.free_time) {
     std::copy(warm->z.begin(), warm->z.end(), z);
     p.same_as_warm = true;
-    if (p.free_time) z[time] = warm->duration_s;
+    z[time] = p.free_time ? warm->duration_s : p.duration_s;
     return;
   }
   if (warm != nullptr && warm->intervals() == n) {
-    // a plan of the same N but another problem size (free T or not)
+    // a plan of the same N but another problem (T free where it was fixed,
+    // or fixed where it was free)
     for (int k = 0; k <= n; ++k) {
       for (int i = 0; i < kStates; ++i) z[HermiteSimpson::Knot(k) + i] = warm->x[k][i];
       z[HermiteSimpson::Knot(k) + kControl] = warm->u[k];
@@ -97,7 +101,7 @@ void Guess(const DriveModel& dm, const PlanRequest& r, const Collocation* warm,
       for (int i = 0; i < kStates; ++i) z[HermiteSimpson::Mid(k) + i] = warm->x_mid[k][i];
       z[HermiteSimpson::Mid(k) + kControl] = warm->u_mid[k];
     }
-    if (p.free_time) z[time] = warm->duration_s;
+    z[time] = p.free_time ? warm->duration_s : p.duration_s;
     return;
   }
   // cold: th1 from pi to its end by a smooth step, the rest at 0
@@ -112,7 +116,7 @@ void Guess(const DriveModel& dm, const PlanRequest& r, const Collocation* warm,
     guess(static_cast<double>(k) / n, z + HermiteSimpson::Knot(k));
     if (k < n) guess((k + 0.5) / n, z + HermiteSimpson::Mid(k));
   }
-  if (p.free_time) z[time] = T;
+  z[time] = T;
 }
 
 }  // namespace
@@ -130,8 +134,12 @@ CollocationProblem MakeCollocationProblem(const DriveModel& dm, const PlanReques
   p.force_rows = dm.beta != 0.0 && r.limits.force_limit_n < 1e6;
   if (dm.beta == 0.0 && alpha > 0.0)
     p.u_max_v = std::min(p.u_max_v, r.limits.force_limit_n / alpha);
-  const HermiteSimpson hs(dm, r.intervals, free_time, duration_s);
-  p.time_index = free_time ? hs.TimeIndex() : -1;
+  if (free_time) {
+    p.time_weight = 1.0;
+    p.energy_weight = 0.01 / (p.u_max_v * p.u_max_v);
+  }
+  const HermiteSimpson hs(dm, r.intervals);
+  p.time_index = hs.TimeIndex();
   p.z_lower.assign(static_cast<std::size_t>(hs.NumVars()), 0.0);
   p.z_upper.assign(p.z_lower.size(), 0.0);
   p.guess.assign(p.z_lower.size(), 0.0);

@@ -80,7 +80,7 @@ TEST(SwingupDynamics, EqualsTheModelWithTheDrivesLaw) {
   }
 }
 
-// the transcription's variables at random states and commands (T when free)
+// the transcription's variables at random states and commands, and T
 std::vector<double> RandomVariables(const HermiteSimpson& hs, std::mt19937& rng, double duration) {
   std::vector<double> z(hs.NumVars());
   for (int k = 0; k <= hs.intervals(); ++k) {
@@ -92,17 +92,15 @@ std::vector<double> RandomVariables(const HermiteSimpson& hs, std::mt19937& rng,
       z[base + 6] = std::uniform_real_distribution<double>(-10, 10)(rng);
     }
   }
-  if (hs.NumVars() > HermiteSimpson::Knot(hs.intervals()) + swingup::kPointVars) {
-    z[hs.TimeIndex()] = duration;  // free T
-  }
+  z[hs.TimeIndex()] = duration;
   return z;
 }
 
 // the Jacobian IPOPT gets against central differences of the defects
-void ExpectJacobianMatchesCentralDifferences(bool free_time) {
+void ExpectJacobianMatchesCentralDifferences() {
   const Rig rig = testing::RichRig();
   const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
-  const HermiteSimpson hs(drive, 12, free_time, 2.5);
+  const HermiteSimpson hs(drive, 12);
   std::mt19937 rng(11);
   const std::vector<double> z = RandomVariables(hs, rng, 2.5);
 
@@ -131,16 +129,16 @@ void ExpectJacobianMatchesCentralDifferences(bool free_time) {
   }
   // every entry of the dense matrix is compared, so a dependence outside
   // the pattern fails too
-  EXPECT_LT(worst, 1e-6) << (free_time ? "free T" : "fixed T");
+  EXPECT_LT(worst, 1e-6);
 }
 
 // The Hessian of the Lagrangian IPOPT gets, sigma E + lambda' g, against
 // central differences of its gradient, sigma grad E + J' lambda (the
 // gradient from the Jacobian the test above checks)
-void ExpectHessianMatchesCentralDifferences(bool free_time) {
+void ExpectHessianMatchesCentralDifferences() {
   const Rig rig = testing::RichRig();
   const DriveModel drive = DriveModel::Of(EulerLagrangeModel(rig));
-  const HermiteSimpson hs(drive, 6, free_time, 2.0);
+  const HermiteSimpson hs(drive, 6);
   std::mt19937 rng(23);
   const std::vector<double> z = RandomVariables(hs, rng, 2.0);
   const double sigma = 0.7;
@@ -185,19 +183,17 @@ void ExpectHessianMatchesCentralDifferences(bool free_time) {
     }
   }
   // the whole dense matrix is compared, so an entry outside the pattern fails
-  EXPECT_LT(worst, 1e-5) << (free_time ? "free T" : "fixed T");
+  EXPECT_LT(worst, 1e-5);
 }
 
+// (T is a variable of every problem, fixed by its bounds or free: its
+// column and row are checked with the rest)
 TEST(SwingupCollocation, HessianEqualsCentralDifferencesOfTheGradient) {
-  ExpectHessianMatchesCentralDifferences(false);
-  ExpectHessianMatchesCentralDifferences(true);
+  ExpectHessianMatchesCentralDifferences();
 }
 
-TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFixedDuration) {
-  ExpectJacobianMatchesCentralDifferences(false);
-}
-TEST(SwingupCollocation, JacobianEqualsCentralDifferencesFreeDuration) {
-  ExpectJacobianMatchesCentralDifferences(true);
+TEST(SwingupCollocation, JacobianEqualsCentralDifferences) {
+  ExpectJacobianMatchesCentralDifferences();
 }
 
 }  // namespace
@@ -225,7 +221,7 @@ TEST(SwingupProblem, ItsBoundsLayoutAndGuessAreTheRequestsWithoutASolver) {
     const swingup::CollocationProblem p =
         swingup::MakeCollocationProblem(dm, r, 3.0, free_time, nullptr);
     const int n = r.intervals;
-    ASSERT_EQ(p.NumVars(), 14 * n + 7 + (free_time ? 1 : 0));
+    ASSERT_EQ(p.NumVars(), 14 * n + 8);  // the points, then T (free or fixed alike)
     EXPECT_EQ(static_cast<int>(p.guess.size()), p.NumVars());
     EXPECT_EQ(p.NumRows(), 12 * n + (p.force_rows ? 2 * n + 1 : 0));
     for (int j = 0; j < 12 * n; ++j) {
@@ -250,14 +246,14 @@ TEST(SwingupProblem, ItsBoundsLayoutAndGuessAreTheRequestsWithoutASolver) {
       EXPECT_GE(p.z_upper[at + 1], 1e19);  // the angles free (IPOPT's infinity)
     }
     EXPECT_LE(p.u_max_v, r.limits.max_voltage_v);
-    if (free_time) {
-      EXPECT_EQ(p.time_index, 14 * n + 7);
-      EXPECT_EQ(p.z_lower[p.time_index], 1.5);
-      EXPECT_EQ(p.z_upper[p.time_index], 6.0);
-      EXPECT_EQ(p.guess[p.time_index], 3.0);
-    } else {
-      EXPECT_EQ(p.time_index, -1);
-    }
+    // T the last variable: within the range searched, or fixed by equal bounds
+    EXPECT_EQ(p.time_index, 14 * n + 7);
+    EXPECT_EQ(p.z_lower[p.time_index], free_time ? 1.5 : 3.0);
+    EXPECT_EQ(p.z_upper[p.time_index], free_time ? 6.0 : 3.0);
+    EXPECT_EQ(p.guess[p.time_index], 3.0);
+    // the objective: E for a fixed T; T, with E a tie-break, for the shortest
+    EXPECT_EQ(p.time_weight, free_time ? 1.0 : 0.0);
+    EXPECT_EQ(p.energy_weight, free_time ? 0.01 / (p.u_max_v * p.u_max_v) : 1.0);
     // the cold guess: th1 from pi down to 0 without a turn back, the rest 0,
     // every value within its bounds
     double previous = std::numbers::pi + 1e-12;

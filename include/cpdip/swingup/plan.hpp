@@ -84,6 +84,7 @@ struct Collocation {
   std::vector<double> z_lower;  ///< its bound multipliers
   std::vector<double> z_upper;
   std::vector<double> lambda;  ///< its constraint multipliers
+  bool free_time = false;      ///< solved for the shortest T (a warm start's problem)
   int intervals() const { return static_cast<int>(u_mid.size()); }
 };
 

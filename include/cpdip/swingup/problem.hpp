@@ -2,11 +2,13 @@
 /// @file
 /// The swing-up's collocation problem, apart from any solver: the bounds on
 /// every variable (the limits, the start and the end, the range of T), the
-/// bounds on every constraint row, and the first guess. swingup/plan.cpp
-/// hands it to IPOPT; a test builds it and checks it without one.
+/// bounds on every constraint row, the objective's weights and the first
+/// guess. swingup/ipopt_adapter.cpp hands it to IPOPT; a test builds it and
+/// checks it without one.
 ///
 /// The variables are HermiteSimpson's (collocation.hpp: per point the six
-/// states then the command, kPointVars; then T when free). The rows are the
+/// states then the command, kPointVars; then T, fixed by equal bounds or
+/// free within the range searched: one layout). The rows are the
 /// 12 N defects (kIntervalDefects per interval), each bounded to 0, then in
 /// speed mode with a force limit the drive's force at every knot and
 /// midpoint (2 N + 1 rows, within +-force_limit_n).
@@ -21,9 +23,15 @@ namespace cpdip::swingup {
 /// What the solver is given (infinity: kUnbounded).
 struct CollocationProblem {
   int intervals = 0;
-  bool free_time = false;   ///< T a variable, within [z_lower, z_upper] at time_index
-  int time_index = -1;      ///< HermiteSimpson::TimeIndex() when free, else -1
+  /// T free within [min_duration_s, max_duration_s]; else fixed, by its
+  /// equal bounds (the layout, the derivatives and the guess's T are alike)
+  bool free_time = false;
+  int time_index = -1;      ///< HermiteSimpson::TimeIndex(): T's bounds and guess
   double duration_s = 0.0;  ///< T when fixed; the guess's T when free
+  /// the objective, time_weight T + energy_weight E: E alone for a fixed T;
+  /// for the shortest T, T with E a tie-break (at most 1% of T at full
+  /// voltage throughout: energy_weight = 0.01 / u_max^2)
+  double time_weight = 0.0, energy_weight = 1.0;
   double u_max_v = 0.0;     ///< the command's bound (force mode: the force limit over alpha)
   bool force_rows = false;  ///< speed mode with a force limit: the force rows follow the defects
   std::vector<double> z_lower, z_upper;  ///< per variable
@@ -40,7 +48,8 @@ struct CollocationProblem {
 inline constexpr double kUnbounded = 1e20;
 
 /// The problem of `request` on `drive` with T = duration_s (the guess's T
-/// when free_time), its guess from `warm` when given: part of the way along
+/// when free_time, T free within the request's min_duration_s ..
+/// max_duration_s), its guess from `warm` when given: part of the way along
 /// it or from another start (its motion stretched over this plan), its
 /// solution as it stands for the same problem, or its knots and midpoints
 /// for the same N; a smooth step of th1 from pi to its end otherwise.
