@@ -24,7 +24,6 @@ namespace cpdip {
 namespace {
 
 using V = ScenarioValue;
-using Kind = ScenarioKind;
 using io_detail::KeyName;
 using io_detail::Schema;
 

@@ -13,6 +13,7 @@
 #include "cpdip/paper/presets.hpp"
 #include "cpdip/swingup/setup.hpp"
 #include "scenario_schema.hpp"
+#include "schema.hpp"
 #include "toml_input.hpp"
 
 // A scenario as read made into the run: the gain designed, the swing-up
@@ -220,14 +221,7 @@ class Resolver {
     errors_.push_back(fmt::format("{}: {}", where, what));
   }
   bool ok() const { return errors_.empty(); }
-  void Throw() const {
-    if (errors_.empty()) return;
-    std::vector<std::string> sorted = errors_;
-    io_detail::SortByLine(sorted, read_.source);
-    std::string m;
-    for (const std::string& e : sorted) m += (m.empty() ? "" : "\n") + e;
-    throw InputError(m);
-  }
+  void Throw() const { io_detail::ThrowSorted(errors_, read_.source); }
 
  private:
   const ScenarioRead& read_;

@@ -32,14 +32,15 @@ void SchemaReader::Fail(const toml::node& node, std::string_view key, std::strin
                                got.empty() ? "" : ", got ", got));
 }
 
-void SchemaReader::Throw() const {
-  if (errors_.empty()) return;
-  std::vector<std::string> sorted = errors_;
-  SortByLine(sorted, source_);
+void ThrowSorted(std::vector<std::string> errors, std::string_view source) {
+  if (errors.empty()) return;
+  SortByLine(errors, source);
   std::string message;
-  for (const std::string& e : sorted) message += (message.empty() ? "" : "\n") + e;
+  for (const std::string& e : errors) message += (message.empty() ? "" : "\n") + e;
   throw InputError(message);
 }
+
+void SchemaReader::Throw() const { ThrowSorted(errors_, source_); }
 
 void SchemaReader::CheckUnknown(std::span<const SchemaSection> sections) {
   const auto find = [&](std::string_view name) -> const SchemaSection* {

@@ -60,6 +60,10 @@ class SchemaReader {
   std::vector<std::string> errors_;
 };
 
+/// InputError listing `errors` ("SOURCE:LINE: ..."), one per line, in the
+/// order of their lines; nothing when there are none.
+void ThrowSorted(std::vector<std::string> errors, std::string_view source);
+
 /// A value as TOML text: the shortest float that reads back (TomlFloat), a
 /// quoted string, an array (of strings, one per line).
 std::string ValueText(FieldKind kind, const FieldValue& value);

@@ -1,7 +1,6 @@
 #include "cpdip/swingup/collocation.hpp"
 
 #include <algorithm>
-#include <vector>
 
 #include <unsupported/Eigen/AutoDiff>
 
@@ -175,7 +174,8 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
   };
   const double h6 = T / (6.0 * n_);
   int e = 0;
-  std::vector<Eigen::Matrix<double, kPointVars, 1>> time_row(2 * n_ + 1);
+  // T's row follows every point's block: point p's 7 entries at time_at + 7 p
+  const int time_at = (2 * n_ + 1) * 28;
   for (int p = 0; p <= 2 * n_; ++p) {
     const double* zp = z + kPointVars * p;
     const State w = weights(p);
@@ -189,12 +189,11 @@ void HermiteSimpson::HessianValues(const double* z, double sigma, const double* 
       for (int c = 0; c <= r; ++c) values[e++] = H(r, c);
     // d/dT of the gradient: the defects are linear in h = T / N, so J^T w / T;
     // the energy's u-gradient is linear in T
-    time_row[p] = jtw / T;
-    time_row[p][kControl] += sigma * count * zp[kControl] / (6.0 * n_);
+    double* time_row = values + time_at + kPointVars * p;
+    for (int c = 0; c < kPointVars; ++c) time_row[c] = jtw[c] / T;
+    time_row[kControl] += sigma * count * zp[kControl] / (6.0 * n_);
   }
-  for (int p = 0; p <= 2 * n_; ++p)
-    for (int c = 0; c < kPointVars; ++c) values[e++] = time_row[p][c];
-  values[e++] = 0.0;  // g and E are linear in T
+  values[time_at + kPointVars * (2 * n_ + 1)] = 0.0;  // g and E are linear in T
 }
 
 }  // namespace cpdip::swingup

@@ -28,12 +28,10 @@ class Transcription : public Ipopt::TNLP {
   Transcription(const DriveModel& dm, const PlanRequest& r, double duration_s, bool free_time,
                 const Collocation* warm)
       : dm_(dm),
-        r_(r),
         n_(r.intervals),
         warm_(warm),
         hs_(dm, r.intervals),
         problem_(MakeCollocationProblem(dm, r, duration_s, free_time, warm)) {
-    u_max_ = problem_.u_max_v;
     force_rows_ = problem_.force_rows;
   }
   Index NumVars() const { return hs_.NumVars(); }
@@ -171,14 +169,11 @@ class Transcription : public Ipopt::TNLP {
 
   const Collocation& result() const { return result_; }
   bool SameAsWarm() const { return problem_.same_as_warm; }
-  double u_max() const { return u_max_; }
 
  private:
   DriveModel dm_;
-  PlanRequest r_;
   int n_;
   const Collocation* warm_;
-  double u_max_ = 0.0;
   bool force_rows_ = false;
   HermiteSimpson hs_;
   CollocationProblem problem_;
