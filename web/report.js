@@ -650,17 +650,23 @@
     for (const [a, b] of c.indistinguishable) s.append(el('p', { class: 'note', text: `${a} and ${b}: correlated past 0.99, this run cannot tell them apart.` }));
     const cal = c.calibration;
     if (cal) {
+      const pct = (v) => ` (${100 * v >= 0 ? '+' : ''}${(100 * v).toFixed(1)}%)`;
       const cell = (which, ch) => {
+        if (!cal.ranges[which]) return 'fell before the logged stretch';
         const r = cal.ranges[which][ch];
-        const w = which === 'logged' ? '' : ` (${(100 * cal.width_error[which][ch] >= 0 ? '+' : '')}${(100 * cal.width_error[which][ch]).toFixed(1)}%)`;
-        return `${num(r[0], 4)} .. ${num(r[1], 4)}${w}`;
+        const w = which === 'logged' ? '' : pct(cal.width_error[which][ch]);
+        const rms = cal.rms && cal.rms[which] ? `; RMS ${num(cal.rms[which][ch], 4)}${which === 'logged' ? '' : pct(cal.rms_error[which][ch])}` : '';
+        return `${num(r[0], 4)} .. ${num(r[1], 4)}${w}${rms}`;
       };
       const rr = ['x_mm', 'th1_deg', 'th2_deg'].map((ch) => [ch, cell('logged', ch), cell('start', ch), cell('fitted', ch)]);
       s.append(el('h3', { text: `The run's ranges: logged, and ${cal.scenario} simulated on the start and the fitted rig` }));
       const t = table(['channel', 'logged', 'start rig', 'fitted rig'], rr, 'data mono');
       t.id = 'calibration-ranges';
       s.append(t);
-      s.append(el('p', { class: 'note', text: `In brackets: the range's width against the logged. The gain on the fitted rig: K = [${cal.gain.fitted.map((v) => num(v, 5)).join(', ')}] (on the start rig: [${cal.gain.start.map((v) => num(v, 5)).join(', ')}]); ${cal.gain.design}.` }));
+      const sp = cal.spread;
+      const spread = sp && sp.draws > 0 && sp.width_error.x_mm ? ` On the fitted rig and ${sp.draws} rigs drawn from the fit's intervals, the widths: ${['x_mm', 'th1_deg', 'th2_deg'].map((ch) => `${ch} ${(100 * sp.width_error[ch][0]).toFixed(1)} .. ${(100 * sp.width_error[ch][1]).toFixed(1)}%`).join(', ')} (a range is a peak: the loop's peaks move with changes of the rig a fit cannot tell).` : '';
+      s.append(el('p', { class: 'note', id: 'calibration-spread', text: `The encoders' readings over ${num(cal.window_s[0], 4)} .. ${num(cal.window_s[1], 4)} s of the run. In brackets: the range's width, and the RMS, against the logged.${spread}` }));
+      s.append(el('p', { class: 'note', text: `The gain on the fitted rig: K = [${cal.gain.fitted.map((v) => num(v, 5)).join(', ')}] (on the start rig: [${cal.gain.start.map((v) => num(v, 5)).join(', ')}]); ${cal.gain.design}.` }));
       const loops = cal.gain.on_the_fitted_rig;
       if (loops) {
         const say = (w) => `${loops[w].stable ? 'stable' : 'UNSTABLE'} (largest |z| ${num(loops[w].spectral_radius, 6)}, phase margin ${loops[w].phase_margin_deg === null ? 'none' : num(loops[w].phase_margin_deg, 3) + ' deg'})`;

@@ -73,10 +73,10 @@ void RunLogFit(const IdentifyOptions& o) {
   }
   nlohmann::json calibration = nullptr;
   if (!o.scenario.empty()) {
-    const double duration = static_cast<double>(loaded.run.size()) * loaded.run.period_s;
+    const double duration = docs::CalibrationDuration(loaded.run);
     calibration =
         docs::CalibrationJson(ResolveScenario(o.scenario, "", "", "", duration, true, false),
-                              o.scenario, loaded.run, start, fit.rig);
+                              o.scenario, loaded.run, start, fit);
   }
   if (o.json) {
     nlohmann::json j = docs::LogFitJson(fit, source, loaded.skipped);

@@ -62,10 +62,10 @@ void RunReport(const ReportOptions& o) {
     if (!o.log.empty()) calibration.events = docs::CalibrationEvents(runlog::ScanFile(o.log));
     if (!o.scenario.empty()) {
       const RunRecord& run = logged->loaded.run;
-      const double duration = static_cast<double>(run.size()) * run.period_s;
+      const double duration = docs::CalibrationDuration(run);
       calibration.ranges =
           docs::CalibrationJson(ResolveScenario(o.scenario, "", "", "", duration, true, false),
-                                o.scenario, run, logged->start, logged->fit.rig);
+                                o.scenario, run, logged->start, logged->fit);
     }
   }
   const docs::ReportAnswer a =

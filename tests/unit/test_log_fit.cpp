@@ -17,6 +17,7 @@
 #include "cpdip/control/controller.hpp"
 #include "cpdip/control/excitation.hpp"
 #include "cpdip/core/error.hpp"
+#include "cpdip/docs/log_fit.hpp"
 #include "cpdip/ident/log_fit.hpp"
 #include "cpdip/model/euler_lagrange.hpp"
 #include "cpdip/paper/presets.hpp"
@@ -393,6 +394,35 @@ TEST(LogFit, TheProgramFitsARunAndRefusesWhatItCannot) {
       EXPECT_EQ(j["calibration"]["ranges"][which][ch].size(), 2u) << which << ch;
     }
   }
+  // like with like: the run calibrated on its own rig (the start rig the
+  // true one) is the same simulation over the same periods of the same
+  // readings, so its ranges and RMS are the logged exactly (a comparison of
+  // the true state, or of a window a period off, is not)
+  const testing::Result own =
+      testing::RunCli("identify --csv " + (dir / "run" / "trajectory.csv").string() + " --params " +
+                      rig + " --fit actuator.newton_per_volt --json --scenario " + scenario);
+  ASSERT_EQ(own.code, 0) << own.err;
+  {
+    const nlohmann::json c = nlohmann::json::parse(own.out)["calibration"];
+    for (const char* ch : {"x_mm", "th1_deg", "th2_deg"}) {
+      EXPECT_EQ(c["width_error"]["start"][ch].get<double>(), 0.0) << ch << "\n" << c.dump(1);
+      EXPECT_EQ(c["rms_error"]["start"][ch].get<double>(), 0.0) << ch << "\n" << c.dump(1);
+      EXPECT_EQ(c["ranges"]["start"][ch], c["ranges"]["logged"][ch]) << ch;
+      // the fitted rig among the draws' predictions
+      const auto& w = c["spread"]["width_error"][ch];
+      EXPECT_LE(w[0].get<double>(), c["width_error"]["fitted"][ch].get<double>()) << ch;
+      EXPECT_GE(w[1].get<double>(), c["width_error"]["fitted"][ch].get<double>()) << ch;
+    }
+    EXPECT_EQ(c["spread"]["draws"], docs::kCalibrationDraws);
+  }
+  // a scenario of another period than the log's is not the run's
+  const std::string slow = (dir / "slow.toml").string();
+  std::ofstream(slow) << "preset = \"fig6\"\nperiod = 0.002\n";
+  const testing::Result other =
+      testing::RunCli("identify --csv " + (dir / "run" / "trajectory.csv").string() +
+                      " --fit actuator.newton_per_volt --scenario " + slow);
+  EXPECT_EQ(other.code, 2) << other.err;
+  EXPECT_NE(other.err.find("the log's period is 0.001 s"), std::string::npos) << other.err;
   const testing::Result no_scenario =
       testing::RunCli("identify --csv " + (dir / "run" / "trajectory.csv").string() +
                       " --fit actuator.newton_per_volt --scenario " + (dir / "none.toml").string());

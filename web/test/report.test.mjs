@@ -94,6 +94,11 @@ for (const want of ['rig', 'fig2', 'poles', 'frequency', 'fig3', 'fig6', 'fig7',
     `the drive fitted back: ${fitted['actuator.newton_per_volt'].value} N/V, ${fitted['actuator.delay_s'].value} s`);
   const ranges = await tab.$$eval('#calibration-ranges tbody tr', (trs) => trs.map((tr) => tr.children[0].textContent));
   check(ranges.join(',') === 'x_mm,th1_deg,th2_deg', `the calibration's ranges table: ${ranges.join(', ')}`);
+  // each cell its range and RMS, the note the draws' spread (the command's 8)
+  const cells = await tab.$$eval('#calibration-ranges tbody tr', (trs) => trs.map((tr) => tr.children[3].textContent));
+  check(cells.length === 3 && cells.every((c) => /RMS [-0-9.]+ \([+-][0-9.]+%\)/.test(c)), `the fitted rig's cells with their RMS: ${cells.join(' | ')}`);
+  const spread = await tab.$eval('#calibration-spread', (e) => e.textContent).catch(() => '');
+  check(spread.includes('8 rigs drawn from the fit') && !spread.includes('NaN'), `the calibration's spread: ${spread}`);
   // the gains in the loop with the fitted drive's dead time: the run's gain
   // balanced the true rig in the simulation, so its loop there is stable,
   // and so is the gain designed for it
