@@ -15,19 +15,20 @@ fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 
 # Ninja (scripts/configure.sh) and unity builds of the program and the tests
 # (CPDIP_UNITY): the two builds below are most of this command's time
-echo "== 1/3 Release build and tests =="
+echo "== 1/3 Release build and tests (at ${SECONDS} s) =="
 # (the benchmarks are scripts/bench.sh's: nothing here runs them, and they
 # are a minute of the budget; build/ is scripts/reproduce.sh's too, so what
 # it built is not built again)
 bash scripts/configure.sh build -DCMAKE_BUILD_TYPE=Release -DCPDIP_BUILD_TESTS=ON \
   -DCPDIP_BUILD_BENCH=OFF -DCPDIP_UNITY=ON
 cmake --build build -j2
+echo "-- build/ built (at ${SECONDS} s)"
 # the Python module installed as users install it (pip into .venv; what
 # build/ built is used, nothing compiled again): python.installed checks it
 bash scripts/python.sh build
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
-echo "== 2/3 ASan+UBSan build and tests =="
+echo "== 2/3 ASan+UBSan build and tests (at ${SECONDS} s) =="
 # clang, -O1 -g1: what the sanitizers need (line tables for their reports) at
 # a fraction of -O2 -g's compile time; clang's build also makes the libFuzzer
 # targets of stage 3 (CPDIP_FUZZ_BESIDE), so one build serves both stages
@@ -35,6 +36,7 @@ CC=clang CXX=clang++ bash scripts/configure.sh build-asan -DCMAKE_BUILD_TYPE=Rel
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCPDIP_SANITIZE=ON -DCPDIP_UNITY=ON -DCPDIP_BUILD_TESTS=ON \
       -DCPDIP_BUILD_BENCH=OFF -DCPDIP_PACKAGE_TEST=OFF -DCPDIP_BROWSER_TESTS=OFF -DCPDIP_PYTHON=OFF
 cmake --build build-asan -j2
+echo "-- build-asan/ built (at ${SECONDS} s)"
 # (simd.* are the Release suite's lockstep test again with the process capped
 # at AVX2 and SSE2: the same code under the sanitizers as the default run;
 # LogFit.TheTruthLiesInTheIntervalsWithFig7sNoise and the coverage test's 20
@@ -46,7 +48,7 @@ cmake --build build-asan -j2
   -E '^simd\.|^LogFit\.(TheTruthLiesInTheIntervalsWithFig7sNoise|TheIntervalsHoldTheTruthAbout95PercentOfTheTime)$') \
   | tee build-asan/ctest.log
 
-echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each) =="
+echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each; at ${SECONDS} s) =="
 for target in rig_file scenario_file datagram log; do
   case "$target" in
     rig_file) corpus=fuzz/corpus ;;
@@ -66,4 +68,4 @@ done
 # (set -o pipefail stopped us on any failure)
 count() { sed -n 's/.* tests failed out of \([0-9]*\).*/\1/p' "$1" | tail -n 1; }
 total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 4 ))
-echo "all: ${total} passed, 0 failed"
+echo "all: ${total} passed, 0 failed (in ${SECONDS} s)"

@@ -148,25 +148,7 @@ void RunPlan(const PlanOptions& o) {
       if (!o.out.empty()) std::cout << fmt::format("  wrote {}\n", o.out);
     } else {
       std::cout << "  no plan within these limits\n";
-      if (needed) {
-        // each figure with the other limit as the rig has it
-        std::cout << "  what would make one (found by the planner, to 2%), each with the other "
-                     "limit as it is:\n";
-        std::cout << (needed->max_voltage_v
-                          ? fmt::format("    actuator.max_voltage >= {:.3g} V (with the rig's "
-                                        "rail, {:g} m)\n",
-                                        *needed->max_voltage_v, L.rail_half_travel_m)
-                          : fmt::format("    no actuator.max_voltage up to {:g} V does (with the "
-                                        "rig's rail, {:g} m)\n",
-                                        needed->max_voltage_searched_v, L.rail_half_travel_m));
-        std::cout << (needed->rail_half_travel_m
-                          ? fmt::format("    rail.half_travel >= {:.3g} m (with the rig's {:g} "
-                                        "V)\n",
-                                        *needed->rail_half_travel_m, L.max_voltage_v)
-                          : fmt::format("    no rail.half_travel up to {:g} m does (with the "
-                                        "rig's {:g} V)\n",
-                                        needed->rail_searched_m, L.max_voltage_v));
-      }
+      if (needed) std::cout << swingup::NeededLimitsText(*needed, L);
     }
   }
   if (!plan.feasible) {

@@ -76,7 +76,9 @@ ScenarioRead ReadScenario(std::string_view text, std::string_view source,
       r.Read(field("", "preset"), *n);  // records the error
     } else {
       try {
-        s = PresetScenario(n->as_string()->get());  // refuses an unknown name, naming the presets
+        // (refuses an unknown name, naming the presets; a swing-up's plan is
+        // the resolve step's, made once the file has read without a fault)
+        s = PresetScenario(n->as_string()->get(), DefaultRig(), false);
       } catch (const InputError& e) {
         r.Add(r.Where(*n), e.what());
       }

@@ -283,6 +283,17 @@ Scenario ResolveScenario(ScenarioRead read) {
   const bool replan = given.count("rig") > 0 ||
                       std::any_of(given.begin(), given.end(),
                                   [](const std::string& k) { return k.starts_with("swingup."); });
+  // what is checked without the plan first (a replan's interval and
+  // latency in whole periods), so that a file wrong there is told so
+  // without an IPOPT solve
+  if (s.swingup && r.ok() && s.swingup->replan_interval_s > 0.0) {
+    try {
+      Replanning{s.swingup->replan_interval_s, s.swingup->replan_latency_s, {}}.InPeriods(
+          s.config.controller.period_s);
+    } catch (const InputError& e) {
+      r.Add(r.Where({Resolver::KeyOf(e, kSimulationKeys), "[swingup]"}), e.what());
+    }
+  }
   if (s.swingup && r.ok() && (replan || !s.config.controller.tracking)) {
     try {
       swingup::SwingupBuild b = swingup::BuildSwingup(s.config.rig, *s.swingup);

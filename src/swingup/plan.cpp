@@ -162,4 +162,22 @@ NeededLimits FindNeededLimits(const Rig& rig, const PlanRequest& request) {
   return needed;
 }
 
+std::string NeededLimitsText(const NeededLimits& needed, const PlanLimits& limits) {
+  std::string t =
+      "  what would make one (found by the planner, to 2%), each with the other limit as it is:\n";
+  t += needed.max_voltage_v
+           ? fmt::format("    actuator.max_voltage >= {:.3g} V (with the rig's rail, {:g} m)\n",
+                         *needed.max_voltage_v, limits.rail_half_travel_m)
+           : fmt::format(
+                 "    no actuator.max_voltage up to {:g} V does (with the rig's rail, {:g} "
+                 "m)\n",
+                 needed.max_voltage_searched_v, limits.rail_half_travel_m);
+  t += needed.rail_half_travel_m
+           ? fmt::format("    rail.half_travel >= {:.3g} m (with the rig's {:g} V)\n",
+                         *needed.rail_half_travel_m, limits.max_voltage_v)
+           : fmt::format("    no rail.half_travel up to {:g} m does (with the rig's {:g} V)\n",
+                         needed.rail_searched_m, limits.max_voltage_v);
+  return t;
+}
+
 }  // namespace cpdip::swingup

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -726,14 +727,26 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   at_3v.limits = swingup::LimitsOf(long_rail);
   at_3v.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
   EXPECT_FALSE(swingup::PlanSwingUp(long_rail, at_3v).feasible);
-  // and the text form says it too
-  const testing::Result t = testing::RunCli("swingup plan --params " + weak_file.string());
-  EXPECT_EQ(t.code, 3);
-  EXPECT_NE(t.out.find("actuator.max_voltage >="), std::string::npos) << t.out;
-  EXPECT_NE(t.out.find("no rail.half_travel up to 5 m does (with the rig's 3 V)"),
+  // and the text form says it too: the search's figures as the command
+  // prints them (the same search again through the program would be a
+  // minute under the sanitizers), and the command's text form, exit 3
+  // without the search
+  swingup::NeededLimits n;
+  n.max_voltage_v = needed;
+  n.max_voltage_searched_v = j["needed"]["max_voltage_searched_v"].get<double>();
+  n.rail_searched_m = j["needed"]["rail_searched_m"].get<double>();
+  const std::string text = swingup::NeededLimitsText(n, swingup::LimitsOf(weak));
+  EXPECT_NE(text.find(fmt::format("actuator.max_voltage >= {:.3g} V (with the rig's rail, 0.5 m)",
+                                  needed)),
             std::string::npos)
-      << t.out;
-  EXPECT_EQ(t.out.find("the rig's, with that voltage"), std::string::npos) << t.out;
+      << text;
+  EXPECT_NE(text.find("no rail.half_travel up to 5 m does (with the rig's 3 V)"), std::string::npos)
+      << text;
+  const testing::Result t =
+      testing::RunCli("swingup plan --no-needed --params " + weak_file.string());
+  EXPECT_EQ(t.code, 3) << t.err;
+  EXPECT_NE(t.out.find("no plan within these limits"), std::string::npos) << t.out;
+  EXPECT_EQ(t.out.find("what would make one"), std::string::npos) << t.out;
 }
 
 TEST(CliSwingup, BadOptionsExitTwo) {

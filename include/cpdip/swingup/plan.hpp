@@ -152,4 +152,9 @@ struct NeededLimits {
 };
 NeededLimits FindNeededLimits(const Rig& rig, const PlanRequest& request);
 
+/// `needed` as `cpdip swingup plan` says it (its lines after "no plan
+/// within these limits"), each figure with the other limit as `limits`
+/// (the request's) has it.
+std::string NeededLimitsText(const NeededLimits& needed, const PlanLimits& limits);
+
 }  // namespace cpdip::swingup
