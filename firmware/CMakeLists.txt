@@ -8,13 +8,29 @@ set(fw_c99 -Wall -Wextra -Wpedantic -Werror)
 
 # the protocol's tests and the period over the stub hardware layer, on the host
 add_executable(cpdip_firmware_host_tests tests/host_main.c tests/protocol_tests.c tests/check.c
-                                         src/protocol.c src/plant.c src/serve.c
+                                         tests/framing_tests.c src/protocol.c src/plant.c
+                                         src/serve.c src/framing.c
                                          ports/cortex-m/board.c)
 set_target_properties(cpdip_firmware_host_tests PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                       C_EXTENSIONS OFF)
 target_include_directories(cpdip_firmware_host_tests PRIVATE include tests ports/cortex-m)
 target_compile_options(cpdip_firmware_host_tests PRIVATE ${fw_c99})
 add_test(NAME firmware.protocol.host COMMAND cpdip_firmware_host_tests)
+
+# the serial framing against docs/protocol.md's rules written out in Python
+# (tests/test_framing.py): the page's worked example, random datagrams built
+# by struct, damaged lines
+add_executable(cpdip_firmware_frame_tool tests/frame_tool.c src/framing.c)
+set_target_properties(cpdip_firmware_frame_tool PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                      C_EXTENSIONS OFF)
+target_include_directories(cpdip_firmware_frame_tool PRIVATE include)
+target_compile_options(cpdip_firmware_frame_tool PRIVATE ${fw_c99})
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME firmware.framing.python
+           COMMAND ${Python3_EXECUTABLE} ${fw}/tests/test_framing.py
+                   $<TARGET_FILE:cpdip_firmware_frame_tool> ${PROJECT_SOURCE_DIR}/docs/protocol.md)
+endif()
 
 find_program(CPDIP_ARM_GCC arm-none-eabi-gcc)
 find_program(CPDIP_ARM_SIZE arm-none-eabi-size)
@@ -39,8 +55,8 @@ add_custom_command(OUTPUT ${arm_dir}/vectors.c
                    COMMAND cpdip_codegen_vectors ${arm_dir}/vectors.c
                    DEPENDS cpdip_codegen_vectors
                    COMMENT "the generated controllers' vectors for the Cortex-M4F")
-set(arm_sources ${fw}/src/protocol.c ${fw}/src/plant.c ${fw}/src/serve.c
-                ${fw}/tests/protocol_tests.c ${fw}/tests/check.c ${fw}/ports/cortex-m/board.c
+set(arm_sources ${fw}/src/protocol.c ${fw}/src/plant.c ${fw}/src/serve.c ${fw}/src/framing.c
+                ${fw}/tests/protocol_tests.c ${fw}/tests/framing_tests.c ${fw}/tests/check.c ${fw}/ports/cortex-m/board.c
                 ${fw}/ports/cortex-m/startup.c ${fw}/ports/cortex-m/main.c ${arm_dir}/vectors.c
                 ${CPDIP_CODEGEN_FLOAT_SOURCES})
 set(arm_objects)
@@ -52,7 +68,8 @@ foreach(src IN LISTS arm_sources)
     COMMAND ${CPDIP_ARM_GCC} ${arm_flags} -I${fw}/include -I${fw}/tests -I${fw}/ports/cortex-m
             -I${CPDIP_CODEGEN_GEN_DIR} -c ${src} -o ${obj}
     DEPENDS ${src} ${fw}/include/cpdip_fw/protocol.h ${fw}/include/cpdip_fw/plant.h
-            ${fw}/include/cpdip_fw/hal.h ${fw}/include/cpdip_fw/error.h ${fw}/tests/check.h
+            ${fw}/include/cpdip_fw/hal.h ${fw}/include/cpdip_fw/error.h
+            ${fw}/include/cpdip_fw/framing.h ${fw}/tests/check.h ${fw}/tests/framing_tests.h
             ${fw}/ports/cortex-m/vectors.h
     COMMENT "arm-none-eabi-gcc ${name}.c"
     VERBATIM)

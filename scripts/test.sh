@@ -5,7 +5,8 @@
 #      files, the notebook executed);
 #   2. the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer;
 #   3. the parsers under libFuzzer (clang): the rig file, the scenario file,
-#      the network protocol's datagrams and the runtime log's records, each
+#      the network protocol's datagrams, their serial framing and the runtime
+#      log's records, each
 #      for a bounded time (CPDIP_FUZZ_SECONDS, default 5).
 # Exits non-zero on the first failure.
 set -euo pipefail
@@ -48,8 +49,8 @@ echo "-- build-asan/ built (at ${SECONDS} s)"
   -E '^simd\.|^LogFit\.(TheTruthLiesInTheIntervalsWithFig7sNoise|TheIntervalsHoldTheTruthAbout95PercentOfTheTime)$') \
   | tee build-asan/ctest.log
 
-echo "== 3/3 libFuzzer on four parsers (${fuzz_seconds} s each; at ${SECONDS} s) =="
-for target in rig_file scenario_file datagram log; do
+echo "== 3/3 libFuzzer on five parsers (${fuzz_seconds} s each; at ${SECONDS} s) =="
+for target in rig_file scenario_file datagram framing log; do
   case "$target" in
     rig_file) corpus=fuzz/corpus ;;
     *) corpus=fuzz/${target}_corpus ;;
@@ -67,5 +68,5 @@ done
 # one closing line over all three stages, each fuzz target counted as one
 # (set -o pipefail stopped us on any failure)
 count() { sed -n 's/.* tests failed out of \([0-9]*\).*/\1/p' "$1" | tail -n 1; }
-total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 4 ))
+total=$(( $(count build/ctest.log) + $(count build-asan/ctest.log) + 5 ))
 echo "all: ${total} passed, 0 failed (in ${SECONDS} s)"

@@ -61,6 +61,8 @@ add_library(cpdip
   runtime/log.cpp
   runtime/realtime.cpp
   runtime/udp.cpp
+  runtime/protocol_plant.cpp
+  runtime/serial.cpp
   runtime/runner.cpp
   runtime/tuner.cpp
   runtime/planner_thread.cpp
@@ -96,7 +98,9 @@ add_library(cpdip
   ../firmware/src/protocol.c
   ../firmware/src/plant.c
   ../firmware/src/serve.c
+  ../firmware/src/framing.c
   ../firmware/ports/host/udp.c
+  ../firmware/ports/host/serial.c
   swingup/collocation.cpp
   swingup/problem.cpp
   swingup/plan.cpp
@@ -145,14 +149,16 @@ if(CPDIP_FUZZ_BESIDE)
   set(CPDIP_PARSER_SOURCES io/toml_input.cpp io/schema.cpp io/rig_file.cpp io/scenario_schema.cpp io/scenario_read.cpp
                            io/scenario_resolve.cpp io/scenario_print.cpp model/rig.cpp
                            runtime/protocol.cpp runtime/log.cpp
-                           ../firmware/src/protocol.c ../firmware/src/plant.c)
+                           ../firmware/src/protocol.c ../firmware/src/plant.c
+                           ../firmware/src/framing.c)
   set_source_files_properties(${CPDIP_PARSER_SOURCES} PROPERTIES
                               COMPILE_OPTIONS -fsanitize=fuzzer-no-link SKIP_PRECOMPILE_HEADERS ON)
 endif()
 # the firmware's C sources: C99, and none of the C++ precompiled headers
 set_target_properties(cpdip PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 set_source_files_properties(../firmware/src/protocol.c ../firmware/src/plant.c
-                            ../firmware/src/serve.c ../firmware/ports/host/udp.c
+                            ../firmware/src/serve.c ../firmware/src/framing.c
+                            ../firmware/ports/host/udp.c ../firmware/ports/host/serial.c
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(cpdip PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
 target_include_directories(cpdip PUBLIC

@@ -24,6 +24,7 @@
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/plant_server.hpp"
 #include "cpdip/runtime/runner.hpp"
+#include "cpdip/runtime/serial.hpp"
 #include "cpdip/runtime/udp.hpp"
 #include "live_view.hpp"
 
@@ -119,7 +120,8 @@ void RunRun(const RunOptions& o, const CLI::App& app) {
 // ---------------------------------------------------------------- plant serve
 
 struct ServeOptions {
-  std::string params, scenario, preset, listen = "127.0.0.1:9000";
+  std::string params, scenario, preset, listen = "127.0.0.1:9000", serial;
+  long baud = rt::SerialLine::kDefaultBaud;
   double loss = 0, delay_ms = 0, jitter_ms = 0, duplicate = 0, duration_s = 0;
   double freeze_at = -1, jump_at = -1, crash_at = -1;
   int jump_counts = 100, watchdog = 20, priority = 70, cpu = -1;
@@ -140,8 +142,17 @@ void RunServe(const ServeOptions& o) {
   cfg.plant = EffectivePlantParams(s.config);
   cfg.plant.ideal = false;
   cfg.x0 = s.config.x0;
-  cfg.listen = rt::ParseEndpoint(o.listen, "--listen");
   cfg.period_s = s.config.controller.period_s;
+  if (!o.serial.empty()) {
+    rt::SerialLine line;
+    line.path = o.serial;
+    line.baud = o.baud;
+    line.text = fmt::format("--serial {} --baud {}", o.serial, o.baud);
+    rt::CheckSerialLine(line, cfg.period_s, "plant serve");
+    cfg.serial = line;
+  } else {
+    cfg.listen = rt::ParseEndpoint(o.listen, "--listen");
+  }
   cfg.duration_s = o.duration_s;
   cfg.watchdog_periods = o.watchdog;
   cfg.faults.loss = o.loss;
@@ -160,8 +171,14 @@ void RunServe(const ServeOptions& o) {
   InstallStopHandlers();
   rt::PlantServerResult r;
   rt::ServePlant(cfg, &g_stop, r, [&](std::uint16_t port) {
-    std::cerr << fmt::format("cpdip plant serve: listening on {} port {}\n", o.listen, port)
-              << std::flush;
+    if (cfg.serial) {
+      std::cerr << fmt::format("cpdip plant serve: on {} at {} baud\n", cfg.serial->path,
+                               cfg.serial->baud)
+                << std::flush;
+    } else {
+      std::cerr << fmt::format("cpdip plant serve: listening on {} port {}\n", o.listen, port)
+                << std::flush;
+    }
   });
   nlohmann::json j;
   j["periods"] = r.periods;
@@ -172,6 +189,11 @@ void RunServe(const ServeOptions& o) {
       {"late", r.commands.late},           {"held", r.commands.held},
       {"rejected", r.commands.rejected},   {"dropped", r.commands.dropped},
       {"truncated", r.commands.truncated}, {"receive_failed", r.commands.receive_failed}};
+  j["link"] = cfg.serial ? nlohmann::json{{"serial", cfg.serial->path},
+                                          {"baud", cfg.serial->baud},
+                                          {"framing_errors", r.framing_errors},
+                                          {"link_failures", r.link_failures}}
+                         : nlohmann::json{{"udp", o.listen}};
   j["measurements"] = {{"sent", r.measurements.sent},
                        {"dropped", r.measurements.dropped},
                        {"duplicated", r.measurements.duplicated},
@@ -346,7 +368,8 @@ void AddRunCommands(CLI::App& app) {
   r->add_option("--params", ro.params,
                 "rig parameter file (TOML), over the scenario's rig: the simulated rig's "
                 "physics, and for any plant the encoders, filters and voltage limit");
-  r->add_option("--plant", ro.plant, "sim (in process, default) or udp://HOST:PORT");
+  r->add_option("--plant", ro.plant,
+                "sim (in process, default), udp://HOST:PORT or serial:PATH[?baud=N]");
   AddEstimatorOption(r, ro.estimator);
   r->add_option("--duration", ro.duration_s, "length of the run, s (default the scenario's)");
   r->add_option("--log", ro.log, "the crash-safe log to write (cpdip log check|recover|export)");
@@ -372,12 +395,15 @@ void AddRunCommands(CLI::App& app) {
   p->require_subcommand(1);
   CLI::App* s =
       p->add_subcommand("serve",
-                        "Serve the simulated rig at real time over UDP (cpdip's stand-in for the "
-                        "rig's microcontroller), with faults to inject");
+                        "Serve the simulated rig at real time over UDP or a serial line (cpdip's "
+                        "stand-in for the rig's microcontroller), with faults to inject");
   s->add_option("scenario", so.scenario, "scenario file (TOML): the rig, x0, noise; default fig6");
   s->add_option("--preset", so.preset, "fig3, fig6 (default), fig7, fig7-literal, fig8, swingup");
   s->add_option("--params", so.params, "rig parameter file (TOML), over the scenario's rig");
   s->add_option("--listen", so.listen, "address to bind (default 127.0.0.1:9000; port 0: any)");
+  s->add_option("--serial", so.serial,
+                "serve on this serial line instead (a UART, USB-CDC, a pty; docs/protocol.md)");
+  s->add_option("--baud", so.baud, "the serial line's rate, bits/s (921600)");
   s->add_option("--duration", so.duration_s, "serve this long, s (default 0: until a signal)");
   s->add_option("--loss", so.loss, "drop each datagram, either way, with this probability");
   s->add_option("--delay-ms", so.delay_ms, "delay each measurement by this much, ms");

@@ -16,6 +16,7 @@
 #include "cpdip/io/rig_file.hpp"
 #include "cpdip/runtime/log.hpp"
 #include "cpdip/runtime/loop_plant.hpp"
+#include "cpdip/runtime/serial.hpp"
 #include "cpdip/runtime/udp.hpp"
 
 namespace cpdip::docs {
@@ -194,7 +195,9 @@ nlohmann::json RunJson(const rt::RunnerConfig& cfg, const rt::RunnerResult& r,
                   {"late", p.late},
                   {"rejected", p.rejected},
                   {"lost_measurements", p.lost_measurements},
-                  {"send_failed", p.send_failed}};
+                  {"send_failed", p.send_failed},
+                  {"framing_errors", p.framing_errors},
+                  {"link_failures", p.link_failures}};
   // a network plant that never sent one valid measurement: nothing ran
   j["plant_answered"] = plant == "sim" || p.received > 0;
   j["ranges"] = {{"x_mm", RangeJson(r.x_m, 1e3)},
@@ -245,17 +248,23 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
   ValidateSimulation(s.config);
   const bool sim = rq.plant == "sim";
   std::optional<rt::Endpoint> peer;
+  std::optional<rt::SerialLine> line;
   if (!sim) {
-    if (!rq.plant.starts_with("udp://")) {
+    if (rq.plant.starts_with("udp://")) {
+      peer = rt::ParseEndpoint(std::string_view(rq.plant).substr(6), rq.plant_name);
+    } else if (rq.plant.starts_with("serial:")) {
+      line = rt::ParseSerialTarget(rq.plant, rq.plant_name);
+      rt::CheckSerialLine(*line, s.config.controller.period_s, rq.plant_name);
+    } else {
       throw InputError(
-          fmt::format("{} {}: expected sim or udp://HOST:PORT", rq.plant_name, rq.plant));
+          fmt::format("{} {}: expected sim or udp://HOST:PORT (or serial:PATH[?baud=N])",
+                      rq.plant_name, rq.plant));
     }
-    peer = rt::ParseEndpoint(std::string_view(rq.plant).substr(6), rq.plant_name);
     if (s.config.ideal) {
       throw InputError(fmt::format(
-          "{} udp: the scenario is ideal (full-state feedback); a network plant sends encoder "
+          "{} {}: the scenario is ideal (full-state feedback); a rig on a link sends encoder "
           "counts",
-          rq.plant_name));
+          rq.plant_name, rq.plant));
     }
   }
   rt::RunnerConfig cfg = RunnerConfigFor(s.config);
@@ -274,6 +283,9 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
   std::unique_ptr<rt::LoopPlant> plant;
   if (sim) {
     plant = std::make_unique<rt::SimulatedLoopPlant>(EffectivePlantParams(s.config), s.config.x0);
+  } else if (line) {
+    plant = std::make_unique<rt::SerialPlant>(*line);
+    if (ready) ready(fmt::format("on {} at {} baud", line->path, line->baud));
   } else {
     auto p = std::make_unique<rt::UdpPlant>(*peer);
     if (ready) ready(fmt::format("to {} from local port {}", peer->text, p->local_port()));

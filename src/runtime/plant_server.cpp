@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -10,7 +11,8 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/runtime/plant_faults.hpp"
 #include "cpdip_fw/hal.h"
-#include "udp.h"  // the firmware's host port (firmware/ports/host)
+#include "serial.h"  // the firmware's host port (firmware/ports/host)
+#include "udp.h"
 
 namespace cpdip::rt {
 
@@ -124,18 +126,44 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
         "plant serve: max_voltage {} V of the rig: expected a range a float holds (> 1e-38 V)",
         cfg.plant.rig.actuator.max_voltage_v));
   }
-  struct Socket {
-    cpdip_fw_udp u{-1};
-    ~Socket() { cpdip_fw_udp_close(&u); }
-  } socket;
-  if (const int e = cpdip_fw_udp_open(&socket.u, &cfg.listen.addr, cfg.listen.len); e != 0) {
-    throw InputError(fmt::format("cannot bind {}: {}", cfg.listen.text, std::strerror(-e)));
-  }
-  r.port = cpdip_fw_udp_port(&socket.u);
+  // the host port's link: a UDP socket, or a serial line
+  struct Link {
+    cpdip_fw_udp udp{-1};
+    cpdip_fw_udp_link udp_link{};
+    cpdip_fw_serial serial{};
+    cpdip_fw_serial_link serial_link{};
+    bool on_serial = false;
+    ~Link() {
+      if (on_serial) {
+        cpdip_fw_serial_close(&serial);
+      } else {
+        cpdip_fw_udp_close(&udp);
+      }
+    }
+  } link;
   RigHal rig(cfg, fw);
-  cpdip_fw_udp_link link{&socket.u, rig.hal()};
   cpdip_fw_hal host;
-  cpdip_fw_udp_hal(&link, &host);
+  if (cfg.serial) {
+    link.on_serial = true;
+    const int e = cpdip_fw_serial_open(&link.serial, cfg.serial->path.c_str(), cfg.serial->baud);
+    if (e != 0) {
+      throw InputError(
+          fmt::format("{}: cannot open {} as a serial line: {}", cfg.serial->text, cfg.serial->path,
+                      e == CPDIP_FW_E_INVALID
+                          ? fmt::format("{} baud is not a rate this host can set", cfg.serial->baud)
+                      : e == -ENOTTY ? std::string("it is not a terminal")
+                                     : std::string(std::strerror(-e))));
+    }
+    link.serial_link = {&link.serial, rig.hal()};
+    cpdip_fw_serial_hal(&link.serial_link, &host);
+  } else {
+    if (const int e = cpdip_fw_udp_open(&link.udp, &cfg.listen.addr, cfg.listen.len); e != 0) {
+      throw InputError(fmt::format("cannot bind {}: {}", cfg.listen.text, std::strerror(-e)));
+    }
+    r.port = cpdip_fw_udp_port(&link.udp);
+    link.udp_link = {&link.udp, rig.hal()};
+    cpdip_fw_udp_hal(&link.udp_link, &host);
+  }
   FaultyHal faulty(cfg.faults, host, cfg.period_s);
   r.realtime = ApplyRealtime(cfg.realtime);
   announce(context, r.port);
@@ -194,6 +222,11 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     r.measurements.duplicated = faulty.counts().measurements_duplicated;
     r.measurements.send_failed = fw.counts.send_failed;
     r.watchdog_trips = fw.counts.watchdog_trips;
+    if (link.on_serial) {
+      r.framing_errors = static_cast<std::uint64_t>(link.serial.deframer.truncated) +
+                         link.serial.deframer.oversize;
+      r.link_failures = link.serial.receive_failed;
+    }
 
     // the next deadline still ahead: a stall passes missed ones over
     prev_k = k;

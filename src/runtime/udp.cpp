@@ -139,73 +139,34 @@ std::uint16_t UdpSocket::local_port() const {
 
 // ---------------------------------------------------------------- UdpPlant
 
-UdpPlant::UdpPlant(const Endpoint& peer) : peer_(peer), socket_(UdpSocket::ForPeer(peer)) {
-  measurement_.healthy = false;  // nothing heard yet
-  measurement_.in_counts = true;
-}
+namespace {
 
-Measurement UdpPlant::Read() noexcept {
-  fresh_ = false;
-  std::array<std::uint8_t, 256> buffer;
-  Endpoint from;
-  // every queued datagram, up to a bound: a flood must not hold the loop
-  // (what is left waits for the next period)
-  for (int reads = 0; reads < kMaxReadsPerPeriod; ++reads) {
+// the socket, and the rig's address: datagrams from any other are foreign
+class UdpLink final : public DatagramLink {
+ public:
+  explicit UdpLink(const Endpoint& peer) : peer_(peer), socket_(UdpSocket::ForPeer(peer)) {}
+  bool Send(std::span<const std::uint8_t> datagram) noexcept override {
+    return socket_.SendTo(peer_, datagram);
+  }
+  long Receive(std::span<std::uint8_t> buffer) noexcept override {
+    Endpoint from;
     const long n = socket_.Receive(buffer, from);
-    if (n < 0) break;
-    protocol::MeasurementDatagram d;
-    const bool sized = n <= static_cast<long>(buffer.size());
-    if (!sized || !(from == peer_) ||
-        protocol::Decode(std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)),
-                         d) != protocol::DecodeError::kNone) {
-      ++counts_.rejected;
-      continue;
-    }
-    switch (window_.Accept(d.sequence)) {
-      case protocol::SequenceWindow::Verdict::kNewest:
-        ++counts_.received;
-        last_ = d;
-        fresh_ = true;
-        break;
-      case protocol::SequenceWindow::Verdict::kLate:
-        ++counts_.received;
-        ++counts_.late;
-        break;
-      default:
-        ++counts_.rejected;
-        break;
-    }
+    if (n < 0) return kNone;
+    return from == peer_ ? n : kForeign;
   }
-  if (fresh_) {
-    measurement_.t_s = static_cast<double>(NowNs() - epoch_ns_) * 1e-9;
-    for (int i = 0; i < 3; ++i) measurement_.positions[i] = last_.counts[i];
-    measurement_.in_counts = true;
-    measurement_.healthy = (last_.status & protocol::kStatusHealthy) != 0;
-  }
-  return measurement_;
-}
+  const UdpSocket& socket() const { return socket_; }
 
-void UdpPlant::Write(double u_v) noexcept {
-  protocol::CommandDatagram c;
-  c.sequence = ++command_seq_;
-  c.flags = armed_ ? protocol::kFlagArm : 0u;
-  c.runner_time_ns = static_cast<std::uint64_t>(NowNs() - epoch_ns_);
-  c.command_v = static_cast<float>(u_v);
-  std::array<std::uint8_t, protocol::kCommandSize> bytes;
-  protocol::Encode(c, bytes);
-  if (socket_.SendTo(peer_, bytes)) {
-    ++counts_.sent;
-  } else {
-    ++counts_.send_failed;
-  }
-}
+ private:
+  Endpoint peer_;
+  UdpSocket socket_;
+};
 
-PacketCounts UdpPlant::packets() const noexcept {
-  PacketCounts c = counts_;
-  const std::uint64_t unique = c.received;  // newest and late ones are each seen once
-  c.lost_measurements = window_.span() > unique ? window_.span() - unique : 0;
-  c.lost = c.lost_measurements + c.send_failed;
-  return c;
+}  // namespace
+
+UdpPlant::UdpPlant(const Endpoint& peer) : ProtocolPlant(std::make_unique<UdpLink>(peer)) {}
+
+std::uint16_t UdpPlant::local_port() const {
+  return static_cast<const UdpLink&>(link()).socket().local_port();
 }
 
 }  // namespace cpdip::rt

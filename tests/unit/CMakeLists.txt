@@ -22,9 +22,11 @@ add_executable(cpdip_tests
   test_kalman.cpp
   test_estimator.cpp
   test_tuning.cpp
+  test_serial.cpp
 )
+# (util: openpty, for the serial line's tests on pseudo-terminals)
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
-                      nlohmann_json::nlohmann_json cpdip_warnings)
+                      nlohmann_json::nlohmann_json cpdip_warnings util)
 target_compile_definitions(cpdip_tests PRIVATE
   CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -45,7 +47,7 @@ gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 # against a hang: each test bounds its own waits)
 add_executable(cpdip_runtime_tests test_runtime.cpp)
 target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip cpdip_docs GTest::gtest_main fmt::fmt
-                      nlohmann_json::nlohmann_json cpdip_warnings)
+                      nlohmann_json::nlohmann_json cpdip_warnings util)
 target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60

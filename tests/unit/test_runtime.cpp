@@ -10,14 +10,18 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -27,6 +31,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <new>
 #include <numbers>
 #include <optional>
@@ -1577,6 +1582,243 @@ Pair BalancedRun(Run run) {
     p = run();
   }
   return p;
+}
+
+// A serial line between the runner and the stand-in: two pseudo-terminal
+// pairs, `plant serve --serial` on one's terminal end, `run --plant serial:`
+// on the other's, and this thread between their masters as the wire, which
+// drops, flips and inserts bytes at the given rates (seeded) and counts
+// what it did in each direction.
+class SerialWire {
+ public:
+  struct Damage {
+    std::uint64_t bytes = 0, dropped = 0, flipped = 0, inserted = 0;
+    std::uint64_t events() const { return dropped + flipped + inserted; }
+  };
+  SerialWire(double drop, double flip, double insert, std::uint64_t seed)
+      : drop_(drop), flip_(flip), insert_(insert), rng_(seed) {
+    for (End& e : ends_) {
+      std::array<char, 128> name{};
+      EXPECT_EQ(openpty(&e.master, &e.slave, name.data(), nullptr, nullptr), 0);
+      e.name = name.data();
+      termios t{};
+      tcgetattr(e.slave, &t);
+      cfmakeraw(&t);  // raw before either program opens it: no echo of the other's bytes
+      tcsetattr(e.slave, TCSANOW, &t);
+      fcntl(e.master, F_SETFL, fcntl(e.master, F_GETFL) | O_NONBLOCK);
+      // (not inherited by the programs the test spawns: a master a child
+      // held open would keep the line up after UnplugRunner)
+      fcntl(e.master, F_SETFD, FD_CLOEXEC);
+      fcntl(e.slave, F_SETFD, FD_CLOEXEC);
+    }
+    thread_ = std::thread([this] { Carry(); });
+  }
+  ~SerialWire() {
+    stop_ = true;
+    thread_.join();
+    for (End& e : ends_) {
+      if (e.master >= 0) close(e.master);
+      close(e.slave);
+    }
+  }
+  /// The runner's end pulled out: its master closed, so the runner's reads
+  /// of its terminal fail from now on (a USB-CDC board unplugged).
+  void UnplugRunner() {
+    unplug_ = true;
+    while (!unplugged_) std::this_thread::sleep_for(1ms);
+  }
+  const std::string& plant_end() const { return ends_[0].name; }
+  const std::string& runner_end() const { return ends_[1].name; }
+  /// 0: towards the runner (measurements), 1: towards the plant (commands)
+  Damage damage(int towards) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return damage_[towards];
+  }
+
+ private:
+  struct End {
+    int master = -1, slave = -1;
+    std::string name;
+  };
+  void Carry() {
+    std::array<std::uint8_t, 1024> buf;
+    while (!stop_) {
+      if (unplug_ && !unplugged_) {
+        close(ends_[1].master);
+        ends_[1].master = -1;
+        unplugged_ = true;
+      }
+      if (unplugged_) {
+        std::this_thread::sleep_for(1ms);
+        continue;
+      }
+      pollfd fds[2] = {{ends_[0].master, POLLIN, 0}, {ends_[1].master, POLLIN, 0}};
+      if (poll(fds, 2, 1) <= 0) continue;
+      for (int from = 0; from < 2; ++from) {
+        if (!(fds[from].revents & POLLIN)) continue;
+        const ssize_t n = read(ends_[from].master, buf.data(), buf.size());
+        if (n <= 0) continue;
+        std::vector<std::uint8_t> out;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          Damage& d = damage_[from == 0 ? 0 : 1];
+          for (ssize_t i = 0; i < n; ++i) {
+            ++d.bytes;
+            std::uint8_t b = buf[static_cast<std::size_t>(i)];
+            if (uniform_(rng_) < insert_) {
+              out.push_back(static_cast<std::uint8_t>(rng_()));
+              ++d.inserted;
+            }
+            if (uniform_(rng_) < drop_) {
+              ++d.dropped;
+              continue;
+            }
+            if (uniform_(rng_) < flip_) {
+              b ^= static_cast<std::uint8_t>(1u << (rng_() % 8u));
+              ++d.flipped;
+            }
+            out.push_back(b);
+          }
+        }
+        // (a wire is never full here: the other end reads every period)
+        if (!out.empty()) (void)!write(ends_[1 - from].master, out.data(), out.size());
+      }
+    }
+  }
+  double drop_, flip_, insert_;
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  std::array<End, 2> ends_;
+  std::array<Damage, 2> damage_{};
+  mutable std::mutex mutex_;
+  std::atomic<bool> stop_{false}, unplug_{false}, unplugged_{false};
+  std::thread thread_;
+};
+
+// `cpdip run` against `cpdip plant serve` over the wire above (kUntimed, as
+// RunAgainstServe)
+Pair RunOverSerial(const SerialWire& wire, double run_s) {
+  const Proc plant = Spawn("serve_serial", {"plant", "serve", "--serial", wire.plant_end(),
+                                            "--baud", "921600", "--json"});
+  // (the stand-in is ready once it has said so; the runner's first commands
+  // would otherwise reach a line no one reads yet, which is harmless)
+  for (int i = 0; i < 24000 && Slurp(plant.err).find(" baud\n") == std::string::npos; ++i) {
+    if (Exited(plant)) break;
+    std::this_thread::sleep_for(5ms);
+  }
+  const Proc runner =
+      Spawn("runner_serial", Args({"run", "--plant", "serial:" + wire.runner_end() + "?baud=921600",
+                                   "--duration", std::to_string(run_s), "--json"},
+                                  kUntimed));
+  Pair r;
+  r.runner_code = Wait(runner);
+  std::this_thread::sleep_for(1000ms);
+  kill(plant.pid, SIGTERM);
+  r.plant_code = Wait(plant);
+  r.runner = Json(runner);
+  r.plant = Json(plant);
+  r.runner_err = Slurp(runner.err);
+  r.plant_err = Slurp(plant.err);
+  return r;
+}
+
+// The protocol over a serial line (docs/protocol.md, "Over a serial line"),
+// end to end through the program: fig6 balances over a wire that damages
+// about one byte in 700 each way; each damaged frame is dropped and counted
+// by the end it reached (cut short or too long by its deframer, or failing
+// its checks), no more than two frames per damage (a lost or an inserted
+// zero spoils the frames on both sides of it) and at least one frame per
+// direction that saw damage
+TEST(CliRun, ASerialLineCarriesTheLoopAndCountsEveryDamagedFrame) {
+  std::optional<SerialWire> wire;
+  const Pair p = BalancedRun([&] {
+    wire.reset();
+    wire.emplace(5e-4, 5e-4, 5e-4, 42);
+    return RunOverSerial(*wire, 4.0);
+  });
+  ExpectBalanced(p);
+  ASSERT_TRUE(p.plant.contains("link")) << p.plant.dump();
+  EXPECT_EQ(p.plant["link"]["baud"], 921600);
+  const SerialWire::Damage to_runner = wire->damage(0), to_plant = wire->damage(1);
+  const auto n = [](const nlohmann::json& j, const char* key) {
+    return j[key].get<std::uint64_t>();
+  };
+  const std::uint64_t runner_lost =
+      n(p.runner["packets"], "framing_errors") + n(p.runner["packets"], "rejected");
+  const std::uint64_t plant_lost =
+      n(p.plant["link"], "framing_errors") + n(p.plant["commands"], "rejected");
+  std::cout << "[ NOTE     ] towards the runner " << to_runner.bytes << " bytes, "
+            << to_runner.events() << " damaged, " << runner_lost << " frames lost; towards the "
+            << "plant " << to_plant.bytes << " bytes, " << to_plant.events() << " damaged, "
+            << plant_lost << " frames lost\n"
+            << p.runner["packets"].dump() << "\n"
+            << p.plant["link"].dump() << "\n";
+  // (4 s at 1 kHz: some 200 000 bytes towards the runner, 136 000 back,
+  // so damage each way is all but certain; the checks hold either way)
+  EXPECT_LE(runner_lost, 2 * to_runner.events());
+  EXPECT_LE(plant_lost, 2 * to_plant.events());
+  if (to_runner.events() > 0) {
+    EXPECT_GE(runner_lost, 1u);
+  }
+  if (to_plant.events() > 0) {
+    EXPECT_GE(plant_lost, 1u);
+  }
+  EXPECT_EQ(n(p.runner["packets"], "link_failures"), 0u);
+  EXPECT_EQ(n(p.plant["link"], "link_failures"), 0u);
+}
+
+// A serial line unplugged mid-run (the runner's end gone): its reads fail
+// and are counted, the plant is silent, and the runner trips at its silence
+// limit as it does when a UDP plant dies (100 periods here: the default 20
+// would let a loaded machine's own stalls trip it first)
+TEST(CliRun, ASerialLineUnpluggedMidRunTripsTheRunnerAsASilentPlant) {
+  const fs::path log = Temp("cpdip_rt_unplugged.log");
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    SerialWire wire(0.0, 0.0, 0.0, 1);
+    const Proc plant =
+        Spawn("serve_unplug", {"plant", "serve", "--serial", wire.plant_end(), "--json"});
+    for (int i = 0; i < 24000 && Slurp(plant.err).find(" baud\n") == std::string::npos; ++i) {
+      if (Exited(plant)) break;
+      std::this_thread::sleep_for(5ms);
+    }
+    fs::remove(log);
+    const Proc runner =
+        Spawn("runner_unplug", {"run", "--plant", "serial:" + wire.runner_end(), "--duration", "30",
+                                "--max-overruns", "1000000000", "--silence-limit", "100", "--log",
+                                log.string(), "--json"});
+    const bool armed = WaitForLog(runner, log, ArmedFor(200));
+    if (armed) wire.UnplugRunner();
+    const int code = Wait(runner);
+    kill(plant.pid, SIGTERM);
+    Wait(plant);
+    const nlohmann::json j = Json(runner);
+    if (!armed && attempt == 0) {
+      Retrying("the run ended before it had run armed for 200 periods: " + j.dump());
+      continue;
+    }
+    ASSERT_TRUE(armed) << Slurp(runner.err);
+    EXPECT_EQ(code, 5) << Slurp(runner.err);
+    EXPECT_EQ(j["trip_reason"], "plant_silent") << j.dump();
+    EXPECT_GE(j["packets"]["link_failures"].get<std::uint64_t>(), 1u) << j["packets"].dump();
+    break;
+  }
+  fs::remove(log);
+}
+
+// the runner on a serial line that is not one, or too slow: exit 2, said
+TEST(CliRun, ASerialPlantThatCannotCarryTheLoopIsRefused) {
+  for (const auto& [plant, want] : std::vector<std::pair<std::string, std::string>>{
+           {"serial:/dev/null", "it is not a terminal"},
+           {"serial:/nonexistent/tty0", "No such file or directory"},
+           {"serial:/dev/null?baud=115200", "at least 500000 baud"},
+           {"serial:/dev/null?baud=1234", "1234 baud is not a rate this host can set"}}) {
+    const Proc r = Spawn("runner_bad_serial", {"run", "--plant", plant, "--duration", "1"});
+    EXPECT_EQ(Wait(r), 2) << plant;
+    EXPECT_NE(Slurp(r.err).find(want), std::string::npos) << plant << ": " << Slurp(r.err);
+  }
+  const Proc s = Spawn("serve_bad_serial", {"plant", "serve", "--serial", "/dev/null"});
+  EXPECT_EQ(Wait(s), 2);
+  EXPECT_NE(Slurp(s.err).find("it is not a terminal"), std::string::npos) << Slurp(s.err);
 }
 
 TEST(CliRun, ANetworkPlantBalancesAndAtTenPercentLossTheCountsAddUp) {

@@ -452,7 +452,8 @@ TEST(ScenarioFile, AnErrorNamesTheLineOfTheKeyAtFault) {
 // Reading is apart from what is made of the read: a swing-up IPOPT cannot
 // plan (T = 0.3 s from hanging, far inside what +-10 V can do: the solver
 // says Infeasible_Problem_Detected) reads, its spec as written and nothing
-// planned; the resolve step refuses it on [swingup]'s line
+// planned (the swing-up preset's plan neither); the resolve step refuses it
+// on [swingup]'s line
 TEST(ScenarioFile, ASwingupIpoptCannotPlanStillReads) {
   const std::string text = "seed = 3\n[swingup]\nduration = 0.3\nintervals = 20\n";
   ScenarioRead read = ReadScenario(text, "s.toml", ".");
@@ -463,6 +464,14 @@ TEST(ScenarioFile, ASwingupIpoptCannotPlanStillReads) {
   EXPECT_EQ(read.given.count("swingup.duration"), 1u);
   EXPECT_EQ(read.where.at("[swingup]"), "s.toml:2");
   EXPECT_EQ(read.where.at("swingup.intervals"), "s.toml:4");
+  // nor does the swing-up preset's plan come with the read: the resolve
+  // step makes it
+  {
+    const ScenarioRead preset = ReadScenario("preset = \"swingup\"\n", "p.toml", ".");
+    ASSERT_TRUE(preset.scenario.swingup.has_value());
+    EXPECT_EQ(preset.scenario.config.controller.tracking, nullptr);
+    EXPECT_EQ(preset.preset.controller.tracking, nullptr);
+  }
   try {
     (void)ResolveScenario(std::move(read));
     FAIL() << "a swing-up in 0.3 s was planned";

@@ -694,7 +694,10 @@ TEST(CliSwingup, PlanJsonAndCsvContract) {
 }
 
 // no plan within 3 V: exit 3, the limits that would do, and the planner
-// finds a plan at the voltage it names
+// finds a plan at the voltage it names. On 50 intervals (the default 150's
+// search is ten solves of a problem three times the size, minutes under the
+// sanitizers): what is checked is the search and what it reports, for
+// whatever grid the plan is on, and the checks below plan on the same one
 TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   const auto dir = std::filesystem::temp_directory_path() / "cpdip_swingup_cli";
   std::filesystem::create_directories(dir);
@@ -702,7 +705,8 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   weak.actuator.max_voltage_v = 3.0;
   const auto weak_file = dir / "weak.toml";
   std::ofstream(weak_file) << FormatRig(weak);
-  const testing::Result r = testing::RunCli("swingup plan --json --params " + weak_file.string());
+  const testing::Result r =
+      testing::RunCli("swingup plan --json --intervals 50 --params " + weak_file.string());
   ASSERT_EQ(r.code, 3) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_FALSE(j["feasible"].get<bool>());
@@ -713,6 +717,7 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   Rig enough = weak;
   enough.actuator.max_voltage_v = needed;
   swingup::PlanRequest req;
+  req.intervals = 50;
   req.limits = swingup::LimitsOf(enough);
   req.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
   EXPECT_TRUE(swingup::PlanSwingUp(enough, req).feasible);
@@ -724,6 +729,7 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   Rig long_rail = weak;
   long_rail.rail.half_travel_m = 5.0;
   swingup::PlanRequest at_3v;
+  at_3v.intervals = 50;
   at_3v.limits = swingup::LimitsOf(long_rail);
   at_3v.limits.max_link_rate_rad_s = swingup::kTrackableLinkRate;
   EXPECT_FALSE(swingup::PlanSwingUp(long_rail, at_3v).feasible);
@@ -743,7 +749,7 @@ TEST(CliSwingup, InfeasibleExitsThreeWithTheNeededLimits) {
   EXPECT_NE(text.find("no rail.half_travel up to 5 m does (with the rig's 3 V)"), std::string::npos)
       << text;
   const testing::Result t =
-      testing::RunCli("swingup plan --no-needed --params " + weak_file.string());
+      testing::RunCli("swingup plan --no-needed --intervals 50 --params " + weak_file.string());
   EXPECT_EQ(t.code, 3) << t.err;
   EXPECT_NE(t.out.find("no plan within these limits"), std::string::npos) << t.out;
   EXPECT_EQ(t.out.find("what would make one"), std::string::npos) << t.out;

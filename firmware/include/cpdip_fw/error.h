@@ -20,5 +20,8 @@
 #define CPDIP_FW_E_TYPE \
   (-9) /* not the type expected (a command at the rig, a measurement at the runner) */
 #define CPDIP_FW_E_CRC (-10) /* the CRC-32 does not match */
+/* a serial frame malformed (framing.h): cut short by a delimiter, no
+ * datagram in it, or longer than the longest datagram */
+#define CPDIP_FW_E_FRAME (-11)
 
 #endif /* CPDIP_FW_ERROR_H_ */

@@ -1,6 +1,7 @@
 /* The Cortex-M port's test image (CTest firmware.cortex_m4f.qemu): under
  * qemu-system-arm -M mps2-an386 (a Cortex-M4F) with semihosting, it runs
  *   - the firmware's protocol tests (firmware/tests/protocol_tests.c);
+ *   - the serial framing's tests (firmware/tests/framing_tests.c);
  *   - the protocol's period over this port's stub hardware layer (board.c):
  *     a scripted link and encoders where a board's timers and Ethernet go;
  *   - the generated float controllers on the recorded vectors (vectors.c):
@@ -14,6 +15,7 @@
 #include <string.h>
 
 #include "board.h"
+#include "framing_tests.h"
 #include "protocol_tests.h"
 #include "vectors.h"
 
@@ -70,6 +72,8 @@ int main(void) {
   printf("cpdip firmware on a Cortex-M4F (qemu mps2-an386)\n");
   printf("protocol:\n");
   failures += cpdip_fw_protocol_tests(say);
+  printf("serial framing:\n");
+  failures += cpdip_fw_framing_tests(say);
   printf("the protocol's period over the stub hardware layer:\n");
   failures += cpdip_board_tests(say);
   printf("generated controllers (float) on the recorded vectors:\n");

@@ -22,6 +22,10 @@ struct PacketCounts {
   std::uint64_t send_failed = 0;
   std::uint64_t late = 0;      ///< valid but older than one already used
   std::uint64_t rejected = 0;  ///< bad size, magic, version, type, CRC, peer; replays
+  /// frames a serial line dropped as malformed before the checks (cut
+  /// short, too long); 0 over UDP
+  std::uint64_t framing_errors = 0;
+  std::uint64_t link_failures = 0;  ///< the link's own failures (a serial device gone)
 };
 
 class LoopPlant : public Plant {

@@ -2,8 +2,8 @@
 /// @file
 /// `cpdip plant serve`: cpdip's stand-in for the rig's microcontroller: the
 /// firmware's own period (firmware/src/serve.c) at real time (1 kHz,
-/// absolute deadlines) over a hardware layer of the host's UDP link and the
-/// simulated rig, with the faults (plant_faults.hpp) a layer wrapped around
+/// absolute deadlines) over a hardware layer of the host's UDP link (or its
+/// serial line) and the simulated rig, with the faults (plant_faults.hpp) a layer wrapped around
 /// it. Each period:
 ///
 ///   every queued command is read; the newest valid one from the peer is applied
@@ -27,6 +27,7 @@
 
 #include "cpdip/plant/simulated_plant.hpp"
 #include "cpdip/runtime/realtime.hpp"
+#include "cpdip/runtime/serial.hpp"
 #include "cpdip/runtime/udp.hpp"
 
 namespace cpdip::rt {
@@ -50,6 +51,9 @@ struct PlantServerConfig {
   SimulatedPlantParams plant;
   State x0 = State::Zero();
   Endpoint listen;
+  /// a serial line instead of UDP (the firmware's host port on it; the
+  /// rate checked by the caller: CheckSerialLine)
+  std::optional<SerialLine> serial;
   double period_s = 1e-3;
   double duration_s = 0.0;  ///< 0: until a signal
   int watchdog_periods = 20;
@@ -86,7 +90,10 @@ struct PlantServerResult {
   std::optional<double> crashed_at_s;
   Range x_m, th1_rad, th2_rad, u_v;  ///< the true state and the command, while armed
   RealtimeStatus realtime;
-  std::uint16_t port = 0;
+  std::uint16_t port = 0;  ///< UDP's bound port (0 on a serial line)
+  /// a serial line's frames dropped as malformed (cut short, too long)
+  /// before any check, and its reads in error (the device gone)
+  std::uint64_t framing_errors = 0, link_failures = 0;
 };
 
 /// Serves until the duration or `stop`. `on_listening(port)` is called once

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// UDP sockets for the network plant protocol (protocol.hpp): an address,
-/// a non-blocking socket, and the runner's side of the link (UdpPlant).
+/// a non-blocking socket, and the runner's side of the link over one
+/// (UdpPlant, a ProtocolPlant).
 
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -12,8 +13,8 @@
 #include <string>
 #include <string_view>
 
-#include "cpdip/runtime/loop_plant.hpp"
 #include "cpdip/runtime/protocol.hpp"
+#include "cpdip/runtime/protocol_plant.hpp"
 
 namespace cpdip::rt {
 
@@ -55,32 +56,13 @@ class UdpSocket {
   int fd_ = -1;
 };
 
-/// The runner's side of a network plant: reads every queued measurement each
-/// period (the newest valid one is used), sends one command per period.
-class UdpPlant final : public LoopPlant {
+/// The runner's side of a network plant over UDP (ProtocolPlant): the
+/// rig at `peer`, from any free local port; datagrams from another address
+/// are rejected.
+class UdpPlant final : public ProtocolPlant {
  public:
-  static constexpr int kMaxReadsPerPeriod = 256;
-  /// The measurements arrive in counts (the controller's resolutions apply).
   explicit UdpPlant(const Endpoint& peer);
-  void Begin(std::int64_t epoch_ns) override { epoch_ns_ = epoch_ns; }
-  Measurement Read() noexcept override;
-  void Write(double u_v) noexcept override;
-  void SetArmed(bool armed) noexcept override { armed_ = armed; }
-  bool fresh() const noexcept override { return fresh_; }
-  std::uint32_t measurement_sequence() const noexcept override { return last_.sequence; }
-  PacketCounts packets() const noexcept override;
-  std::uint16_t local_port() const { return socket_.local_port(); }
-
- private:
-  Endpoint peer_;
-  UdpSocket socket_;
-  std::int64_t epoch_ns_ = 0;
-  protocol::SequenceWindow window_;
-  protocol::MeasurementDatagram last_;
-  Measurement measurement_;
-  bool fresh_ = false, armed_ = false;
-  std::uint32_t command_seq_ = 0;
-  PacketCounts counts_;
+  std::uint16_t local_port() const;
 };
 
 }  // namespace cpdip::rt
