@@ -122,6 +122,13 @@ set_source_files_properties(plant/lanes_avx2.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
 set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma;-ffp-contract=off")
+if(CPDIP_SANITIZE)
+  # the sanitizer build's -O1 (scripts/test.sh) is clang's slowest case for
+  # the AVX-512 kernels: 130 s to compile (26 s at -O2) and xsimd's calls
+  # left out of line; -O2 there, still instrumented
+  set_property(SOURCE plant/lanes_sse2.cpp plant/lanes_avx2.cpp plant/lanes_avx512.cpp
+               APPEND PROPERTY COMPILE_OPTIONS "-O2")
+endif()
 # xsimd's headers only: Debian's xsimd target also asks for xtl, which the
 # kernels do not use
 get_target_property(CPDIP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
