@@ -46,8 +46,10 @@ TEST(SerialLine, TheTargetNamesADeviceAndItsRate) {
            {"serial:/dev/x?baud=fast", "baud \"fast\" is not a whole number"},
            {"serial:/dev/x?baud=-5", "baud \"-5\" is not a whole number"},
            {"tty:/dev/x", "not a serial line"}}) {
-    const std::string m = ErrorOf([&] { rt::ParseSerialTarget(text, "--plant"); });
-    EXPECT_NE(m.find("--plant " + text + ": " + why), std::string::npos) << m;
+    const std::string given =
+        text;  // (a structured binding is not captured before C++20's P1091 in clang)
+    const std::string m = ErrorOf([&] { rt::ParseSerialTarget(given, "--plant"); });
+    EXPECT_NE(m.find("--plant " + given + ": " + why), std::string::npos) << m;
   }
 }
 
