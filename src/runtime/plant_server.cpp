@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -146,14 +145,7 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   if (cfg.serial) {
     link.on_serial = true;
     const int e = cpdip_fw_serial_open(&link.serial, cfg.serial->path.c_str(), cfg.serial->baud);
-    if (e != 0) {
-      throw InputError(
-          fmt::format("{}: cannot open {} as a serial line: {}", cfg.serial->text, cfg.serial->path,
-                      e == CPDIP_FW_E_INVALID
-                          ? fmt::format("{} baud is not a rate this host can set", cfg.serial->baud)
-                      : e == -ENOTTY ? std::string("it is not a terminal")
-                                     : std::string(std::strerror(-e))));
-    }
+    if (e != 0) throw InputError(SerialOpenError(*cfg.serial, e));
     link.serial_link = {&link.serial, rig.hal()};
     cpdip_fw_serial_hal(&link.serial_link, &host);
   } else {

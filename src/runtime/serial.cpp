@@ -31,14 +31,7 @@ class SerialLink final : public DatagramLink {
  public:
   explicit SerialLink(const SerialLine& line) {
     const int e = cpdip_fw_serial_open(&s_, line.path.c_str(), line.baud);
-    if (e == CPDIP_FW_E_INVALID) {
-      throw InputError(fmt::format("{}: {} baud is not a rate this host can set (one of {})",
-                                   line.text, line.baud, kRates));
-    }
-    if (e != 0) {
-      throw InputError(fmt::format("{}: cannot open {} as a serial line: {}", line.text, line.path,
-                                   e == -ENOTTY ? "it is not a terminal" : std::strerror(-e)));
-    }
+    if (e != 0) throw InputError(SerialOpenError(line, e));
   }
   ~SerialLink() override { cpdip_fw_serial_close(&s_); }
   SerialLink(const SerialLink&) = delete;
@@ -125,6 +118,15 @@ void CheckSerialLine(const SerialLine& line, double period_s, std::string_view w
         enough > 0 ? fmt::format("{} does", enough)
                    : std::string("no rate this host can set does: a longer period")));
   }
+}
+
+std::string SerialOpenError(const SerialLine& line, int code) {
+  return fmt::format(
+      "{}: cannot open {} as a serial line: {}", line.text, line.path,
+      code == CPDIP_FW_E_INVALID
+          ? fmt::format("{} baud is not a rate this host can set (one of {})", line.baud, kRates)
+      : code == -ENOTTY ? std::string("it is not a terminal")
+                        : std::string(std::strerror(-code)));
 }
 
 SerialPlant::SerialPlant(const SerialLine& line)

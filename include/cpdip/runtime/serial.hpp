@@ -40,6 +40,10 @@ SerialBudget SerialBudgetOf(long baud, double period_s);
 /// set the line to `line.baud` and it carries the protocol at `period_s`.
 void CheckSerialLine(const SerialLine& line, double period_s, std::string_view what);
 
+/// What a failed cpdip_fw_serial_open (firmware/ports/host/serial.h) of
+/// `line` means: "TEXT: cannot open PATH as a serial line: WHY".
+std::string SerialOpenError(const SerialLine& line, int code);
+
 /// The runner's side over a serial line: the other end is the rig.
 class SerialPlant final : public ProtocolPlant {
  public:
