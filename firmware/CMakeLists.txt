@@ -59,22 +59,35 @@ set(arm_sources ${fw}/src/protocol.c ${fw}/src/plant.c ${fw}/src/serve.c ${fw}/s
                 ${fw}/tests/protocol_tests.c ${fw}/tests/framing_tests.c ${fw}/tests/check.c ${fw}/ports/cortex-m/board.c
                 ${fw}/ports/cortex-m/startup.c ${fw}/ports/cortex-m/main.c ${arm_dir}/vectors.c
                 ${CPDIP_CODEGEN_FLOAT_SOURCES})
-set(arm_objects)
-foreach(src IN LISTS arm_sources)
-  get_filename_component(name ${src} NAME_WE)
-  set(obj ${arm_dir}/${name}.o)
-  add_custom_command(
-    OUTPUT ${obj}
-    COMMAND ${CPDIP_ARM_GCC} ${arm_flags} -I${fw}/include -I${fw}/tests -I${fw}/ports/cortex-m
-            -I${CPDIP_CODEGEN_GEN_DIR} -c ${src} -o ${obj}
-    DEPENDS ${src} ${fw}/include/cpdip_fw/protocol.h ${fw}/include/cpdip_fw/plant.h
-            ${fw}/include/cpdip_fw/hal.h ${fw}/include/cpdip_fw/error.h
-            ${fw}/include/cpdip_fw/framing.h ${fw}/tests/check.h ${fw}/tests/framing_tests.h
-            ${fw}/ports/cortex-m/vectors.h
-    COMMENT "arm-none-eabi-gcc ${name}.c"
-    VERBATIM)
-  list(APPEND arm_objects ${obj})
-endforeach()
+# cpdip_arm_objects(OUT DIR SOURCES INCLUDES DEPENDS): each source compiled
+# by arm-none-eabi-gcc with arm_flags into DIR/NAME.o, the objects' paths
+# into OUT; each depends on its source and on DEPENDS (the headers)
+function(cpdip_arm_objects out dir sources includes depends)
+  set(objects)
+  set(include_flags)
+  foreach(inc IN LISTS includes)
+    list(APPEND include_flags -I${inc})
+  endforeach()
+  foreach(src IN LISTS sources)
+    get_filename_component(name ${src} NAME_WE)
+    set(obj ${dir}/${name}.o)
+    add_custom_command(
+      OUTPUT ${obj}
+      COMMAND ${CPDIP_ARM_GCC} ${arm_flags} ${include_flags} -c ${src} -o ${obj}
+      DEPENDS ${src} ${depends}
+      COMMENT "arm-none-eabi-gcc ${name}.c"
+      VERBATIM)
+    list(APPEND objects ${obj})
+  endforeach()
+  set(${out} ${objects} PARENT_SCOPE)
+endfunction()
+set(fw_headers ${fw}/include/cpdip_fw/protocol.h ${fw}/include/cpdip_fw/plant.h
+               ${fw}/include/cpdip_fw/hal.h ${fw}/include/cpdip_fw/error.h
+               ${fw}/include/cpdip_fw/framing.h ${fw}/include/cpdip_fw/pil.h ${fw}/src/bytes.h
+               ${fw}/ports/cortex-m/systick.h ${fw}/ports/cortex-m/uart.h)
+cpdip_arm_objects(arm_objects ${arm_dir} "${arm_sources}"
+                  "${fw}/include;${fw}/tests;${fw}/ports/cortex-m;${CPDIP_CODEGEN_GEN_DIR}"
+                  "${fw_headers};${fw}/tests/check.h;${fw}/tests/framing_tests.h;${fw}/ports/cortex-m/vectors.h")
 add_custom_command(
   OUTPUT ${arm_dir}/cpdip_firmware_tests.elf
   COMMAND ${CPDIP_ARM_GCC} -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
@@ -99,3 +112,47 @@ add_test(NAME firmware.cortex_m4f.size
          COMMAND ${CPDIP_ARM_SIZE} ${arm_dir}/cc_f_fig6.o ${arm_dir}/cc_f_swingup.o
                  ${arm_dir}/protocol.o ${arm_dir}/plant.o ${arm_dir}/serve.o
                  ${arm_dir}/cpdip_firmware_tests.elf)
+
+# Processor in the loop over the UART (docs/codegen.md): the fig6 float
+# controller, generated under the PIL image's name (cpdip_ctl), in the image
+# that answers the host's steps over UART0 (ports/cortex-m/pil_main.c), and
+# the same generated C built for this host as a shared library. The test
+# (tests/test_pil_uart.py) speaks the PIL messages from Python's own COBS,
+# struct and zlib: every period's command from the emulated target bit for
+# bit the host build's, a damaged frame dropped. The sanitizer build leaves
+# it out: none of its code runs sanitized.
+if(NOT CPDIP_SANITIZE AND Python3_Interpreter_FOUND)
+  set(pil_dir ${CMAKE_CURRENT_BINARY_DIR}/pil)
+  file(MAKE_DIRECTORY ${pil_dir})
+  add_custom_command(
+    OUTPUT ${pil_dir}/cpdip_ctl.c ${pil_dir}/cpdip_ctl.h
+    COMMAND $<TARGET_FILE:cpdip_cli> codegen controller --preset fig6 --precision float
+            --name cpdip_ctl --out ${pil_dir}
+    DEPENDS cpdip_cli
+    COMMENT "cpdip codegen controller --preset fig6 --precision float --name cpdip_ctl"
+    VERBATIM)
+  set(pil_sources ${fw}/src/protocol.c ${fw}/src/framing.c ${fw}/src/pil.c
+                  ${fw}/ports/cortex-m/uart.c ${fw}/ports/cortex-m/startup.c
+                  ${fw}/ports/cortex-m/pil_main.c ${pil_dir}/cpdip_ctl.c)
+  cpdip_arm_objects(pil_objects ${pil_dir} "${pil_sources}"
+                    "${fw}/include;${fw}/ports/cortex-m;${pil_dir}"
+                    "${fw_headers};${pil_dir}/cpdip_ctl.h")
+  add_custom_command(
+    OUTPUT ${pil_dir}/cpdip_pil_fig6.elf
+    COMMAND ${CPDIP_ARM_GCC} -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+            -T ${fw}/ports/cortex-m/mps2_an386.ld -nostartfiles --specs=rdimon.specs
+            -Wl,--gc-sections ${pil_objects} -lm -o ${pil_dir}/cpdip_pil_fig6.elf
+    DEPENDS ${pil_objects} ${fw}/ports/cortex-m/mps2_an386.ld
+    COMMENT "the PIL image (fig6, float)"
+    VERBATIM)
+  add_custom_target(cpdip_firmware_pil ALL DEPENDS ${pil_dir}/cpdip_pil_fig6.elf)
+  add_library(cpdip_pil_host_fig6 SHARED ${pil_dir}/cpdip_ctl.c)
+  set_target_properties(cpdip_pil_host_fig6 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                        C_EXTENSIONS OFF)
+  target_compile_options(cpdip_pil_host_fig6 PRIVATE ${fw_c99})
+  target_link_libraries(cpdip_pil_host_fig6 PRIVATE m)
+  add_test(NAME firmware.pil.uart
+           COMMAND ${Python3_EXECUTABLE} ${fw}/tests/test_pil_uart.py ${CPDIP_QEMU_ARM}
+                   ${pil_dir}/cpdip_pil_fig6.elf $<TARGET_FILE:cpdip_pil_host_fig6>)
+  set_tests_properties(firmware.pil.uart PROPERTIES TIMEOUT 300)
+endif()

@@ -1,6 +1,7 @@
-// libFuzzer target: any bytes given to the protocol's decoders either decode
-// (and then re-encode to exactly the same bytes: the format has no slack) or
-// are rejected with a reason; the sequence window takes any sequence. Anything
+// libFuzzer target: any bytes given to the protocol's decoders, and to the
+// processor-in-the-loop messages' (cpdip_fw/pil.h), either decode (and then
+// re-encode to exactly the same bytes: the formats have no slack) or are
+// rejected with a reason; the sequence window takes any sequence. Anything
 // else (a crash, a sanitizer report) is a bug.
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <cstring>
 
 #include "cpdip/runtime/protocol.hpp"
+#include "cpdip_fw/pil.h"
 #include "cpdip_fw/plant.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -27,6 +29,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::array<std::uint8_t, p::kCommandSize> again;
     p::Encode(c, again);
     if (std::memcmp(again.data(), data, size) != 0) std::abort();
+  }
+  cpdip_fw_pil_message pil;
+  if (cpdip_fw_pil_decode(data, size, &pil) == CPDIP_FW_OK) {
+    std::array<std::uint8_t, CPDIP_FW_PIL_MAX_SIZE> again{};
+    if (cpdip_fw_pil_encode(&pil, again.data(), again.size()) != static_cast<long>(size) ||
+        std::memcmp(again.data(), data, size) != 0) {
+      std::abort();
+    }
   }
   // the bytes as a stream of sequence numbers: each verdict is one of four,
   // and one seen once is never new again

@@ -99,6 +99,8 @@ add_library(cpdip
   ../firmware/src/plant.c
   ../firmware/src/serve.c
   ../firmware/src/framing.c
+  ../firmware/src/hal.c
+  ../firmware/src/pil.c
   ../firmware/ports/host/udp.c
   ../firmware/ports/host/serial.c
   swingup/collocation.cpp
@@ -157,15 +159,15 @@ if(CPDIP_FUZZ_BESIDE)
                            io/scenario_resolve.cpp io/scenario_print.cpp model/rig.cpp
                            runtime/protocol.cpp runtime/log.cpp
                            ../firmware/src/protocol.c ../firmware/src/plant.c
-                           ../firmware/src/framing.c)
+                           ../firmware/src/framing.c ../firmware/src/pil.c)
   set_source_files_properties(${CPDIP_PARSER_SOURCES} PROPERTIES
                               COMPILE_OPTIONS -fsanitize=fuzzer-no-link SKIP_PRECOMPILE_HEADERS ON)
 endif()
 # the firmware's C sources: C99, and none of the C++ precompiled headers
 set_target_properties(cpdip PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 set_source_files_properties(../firmware/src/protocol.c ../firmware/src/plant.c
-                            ../firmware/src/serve.c ../firmware/src/framing.c
-                            ../firmware/ports/host/udp.c ../firmware/ports/host/serial.c
+                            ../firmware/src/serve.c ../firmware/src/framing.c ../firmware/src/hal.c
+                            ../firmware/src/pil.c ../firmware/ports/host/udp.c ../firmware/ports/host/serial.c
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(cpdip PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
 target_include_directories(cpdip PUBLIC

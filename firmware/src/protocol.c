@@ -1,48 +1,7 @@
 /* The network plant protocol's codec (protocol.h). */
 #include "cpdip_fw/protocol.h"
 
-static void put16(uint8_t* p, uint16_t v) {
-  p[0] = (uint8_t)v;
-  p[1] = (uint8_t)(v >> 8);
-}
-static void put32(uint8_t* p, uint32_t v) {
-  int i;
-  for (i = 0; i < 4; ++i) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void put64(uint8_t* p, uint64_t v) {
-  int i;
-  for (i = 0; i < 8; ++i) p[i] = (uint8_t)(v >> (8 * i));
-}
-static uint16_t get16(const uint8_t* p) { return (uint16_t)(p[0] | (p[1] << 8)); }
-static uint32_t get32(const uint8_t* p) {
-  uint32_t v = 0;
-  int i;
-  for (i = 0; i < 4; ++i) v |= (uint32_t)p[i] << (8 * i);
-  return v;
-}
-static uint64_t get64(const uint8_t* p) {
-  uint64_t v = 0;
-  int i;
-  for (i = 0; i < 8; ++i) v |= (uint64_t)p[i] << (8 * i);
-  return v;
-}
-/* a float's bits through a union (C99 TC3 6.5.2.3: the bytes reinterpreted) */
-static uint32_t float_bits(float f) {
-  union {
-    float f;
-    uint32_t u;
-  } x;
-  x.f = f;
-  return x.u;
-}
-static float bits_float(uint32_t u) {
-  union {
-    float f;
-    uint32_t u;
-  } x;
-  x.u = u;
-  return x.f;
-}
+#include "bytes.h"
 
 /* the reflected polynomial 0xEDB88320's remainders of each byte (Sarwate's
  * table: one lookup a byte; 1 KB of flash on a board) */

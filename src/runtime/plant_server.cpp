@@ -128,9 +128,8 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
   // the host port's link: a UDP socket, or a serial line
   struct Link {
     cpdip_fw_udp udp{-1};
-    cpdip_fw_udp_link udp_link{};
     cpdip_fw_serial serial{};
-    cpdip_fw_serial_link serial_link{};
+    cpdip_fw_joined joined{};
     bool on_serial = false;
     ~Link() {
       if (on_serial) {
@@ -146,15 +145,13 @@ void ServePlantImpl(const PlantServerConfig& cfg, const std::atomic<bool>* stop,
     link.on_serial = true;
     const int e = cpdip_fw_serial_open(&link.serial, cfg.serial->path.c_str(), cfg.serial->baud);
     if (e != 0) throw InputError(SerialOpenError(*cfg.serial, e));
-    link.serial_link = {&link.serial, rig.hal()};
-    cpdip_fw_serial_hal(&link.serial_link, &host);
+    cpdip_fw_hal_join(&link.joined, cpdip_fw_serial_as_link(&link.serial), rig.hal(), &host);
   } else {
     if (const int e = cpdip_fw_udp_open(&link.udp, &cfg.listen.addr, cfg.listen.len); e != 0) {
       throw InputError(fmt::format("cannot bind {}: {}", cfg.listen.text, std::strerror(-e)));
     }
     r.port = cpdip_fw_udp_port(&link.udp);
-    link.udp_link = {&link.udp, rig.hal()};
-    cpdip_fw_udp_hal(&link.udp_link, &host);
+    cpdip_fw_hal_join(&link.joined, cpdip_fw_udp_as_link(&link.udp), rig.hal(), &host);
   }
   FaultyHal faulty(cfg.faults, host, cfg.period_s);
   r.realtime = ApplyRealtime(cfg.realtime);

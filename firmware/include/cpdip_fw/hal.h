@@ -34,6 +34,27 @@ typedef struct {
   uint64_t (*now_ns)(void* context);
 } cpdip_fw_hal;
 
+/* A link: the receive and send of a hardware layer (a UDP socket, a serial
+ * line, a board's UART), as in cpdip_fw_hal, apart from the board's
+ * encoders, drive and clock. The ports make one of each of theirs
+ * (cpdip_fw_udp_as_link, cpdip_fw_serial_as_link, cpdip_fw_cmsdk_uart_as_link). */
+typedef struct {
+  void* context; /* passed to both functions */
+  long (*receive)(void* context, uint8_t* buf, size_t cap, cpdip_fw_peer* from);
+  int (*send)(void* context, const cpdip_fw_peer* to, const uint8_t* buf, size_t n);
+} cpdip_fw_link;
+
+/* A hardware layer joined from a link and a board: receive and send those of
+ * `link`, the encoders, the drive and the clock those of `board` (whose
+ * receive and send are not used). cpdip_fw_hal_join fills *hal in, its
+ * context `j`; j and board must outlive it. */
+typedef struct {
+  cpdip_fw_link link;
+  const cpdip_fw_hal* board;
+} cpdip_fw_joined;
+void cpdip_fw_hal_join(cpdip_fw_joined* j, cpdip_fw_link link, const cpdip_fw_hal* board,
+                       cpdip_fw_hal* hal);
+
 /* the longest datagram a period reads whole (a longer one is truncated) */
 #define CPDIP_FW_SERVE_BUFFER 64u
 

@@ -17,6 +17,7 @@
 #include "board.h"
 #include "framing_tests.h"
 #include "protocol_tests.h"
+#include "systick.h"
 #include "vectors.h"
 
 extern uint32_t __flash_end, __data_start, __data_end, __bss_start__, __bss_end__;
@@ -47,24 +48,6 @@ int cpdip_vector_check(const cpdip_vector* v, float u, float u_controller, int s
 }
 
 static void say(const char* line) { printf("  %s\n", line); }
-
-/* SysTick, the core's 24-bit down-counter, on the processor clock */
-#define SYST_CSR (*(volatile uint32_t*)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t*)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t*)0xE000E018u)
-
-static uint32_t now(void) { return SYST_CVR; }
-static uint32_t elapsed(uint32_t from, uint32_t to) { return (from - to) & 0xFFFFFFu; }
-
-/* n iterations of two instructions (subs, bne): the calibration */
-static void spin(uint32_t n) {
-  __asm volatile(
-      "1: subs %0, %0, #1\n\t"
-      "bne 1b"
-      : "+r"(n)
-      :
-      : "cc");
-}
 
 int main(void) {
   int failures = 0, i;
@@ -103,23 +86,21 @@ int main(void) {
         break;
       }
     }
-    SYST_RVR = 0xFFFFFFu;
-    SYST_CVR = 0u;
-    SYST_CSR = 5u; /* enabled, processor clock, no interrupt */
-    t0 = now();
-    spin(400000u);
-    t1 = now();
-    t2 = now();
+    cpdip_systick_start();
+    t0 = cpdip_systick_now();
+    cpdip_spin(400000u);
+    t1 = cpdip_systick_now();
+    t2 = cpdip_systick_now();
     s->time(s->vectors, 2000);
-    t3 = now();
-    per_period_x100 = (unsigned long)((uint64_t)elapsed(t2, t3) * 80000000u /
-                                      ((uint64_t)elapsed(t0, t1) * 2000u));
+    t3 = cpdip_systick_now();
+    per_period_x100 = (unsigned long)((uint64_t)cpdip_systick_elapsed(t2, t3) * 80000000u /
+                                      ((uint64_t)cpdip_systick_elapsed(t0, t1) * 2000u));
     printf("%s: its state %lu bytes of RAM (the caller's)\n", s->controller, s->state_size);
     printf(
         "%s: %lu.%02lu instructions per period (%lu SysTick ticks for 2000 periods, %lu for "
         "800000 instructions)\n",
         s->controller, per_period_x100 / 100u, per_period_x100 % 100u,
-        (unsigned long)elapsed(t2, t3), (unsigned long)elapsed(t0, t1));
+        (unsigned long)cpdip_systick_elapsed(t2, t3), (unsigned long)cpdip_systick_elapsed(t0, t1));
   }
   printf(
       "image: flash %lu bytes (code, constants, vectors), RAM %lu bytes (data %lu, bss %lu) "

@@ -14,13 +14,64 @@ void cpdip_fault(void);
 
 /* the initial stack pointer, then the 15 system exceptions (reset, NMI, hard
  * fault, memory, bus and usage faults, reserved, SVC, debug monitor,
- * reserved, PendSV, SysTick): any but reset stops the image as a fault (the
- * tests use no interrupt; a board adds its timer's and Ethernet's after these) */
-__attribute__((section(".vectors"), used)) const uintptr_t cpdip_vector_table[16] = {
-    (uintptr_t)&__stack,    (uintptr_t)cpdip_reset, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
-    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
-    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault,
-    (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault, (uintptr_t)cpdip_fault};
+ * reserved, PendSV, SysTick): any but reset stops the image as a fault; then
+ * the first 32 external interrupts, each a weak alias of the fault that an
+ * image defines when it uses the line (the MPS2 boards' UART0 receive is
+ * line 0: cpdip_irq0; a board adds its timer's and Ethernet's) */
+#define CPDIP_IRQ(n) void cpdip_irq##n(void) __attribute__((weak, alias("cpdip_fault")))
+CPDIP_IRQ(0);
+CPDIP_IRQ(1);
+#define F ((uintptr_t)cpdip_fault)
+__attribute__((section(".vectors"), used))
+const uintptr_t cpdip_vector_table[48] = {(uintptr_t)&__stack,
+                                          (uintptr_t)cpdip_reset,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          (uintptr_t)cpdip_irq0,
+                                          (uintptr_t)cpdip_irq1,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F,
+                                          F};
+#undef F
 
 /* newlib's __libc_init_array calls these (crti.o's, left out with -nostartfiles) */
 void _init(void) {}

@@ -156,33 +156,20 @@ int cpdip_fw_serial_send(cpdip_fw_serial* s, const uint8_t* buf, size_t n) {
   return CPDIP_FW_OK;
 }
 
-static int link_read_encoders(void* c, int32_t counts[3]) {
-  const cpdip_fw_hal* b = ((cpdip_fw_serial_link*)c)->board;
-  return b->read_encoders(b->context, counts);
-}
-static int link_write_drive(void* c, float volts) {
-  const cpdip_fw_hal* b = ((cpdip_fw_serial_link*)c)->board;
-  return b->write_drive(b->context, volts);
-}
 static long link_receive(void* c, uint8_t* buf, size_t cap, cpdip_fw_peer* from) {
-  const long n = cpdip_fw_serial_receive(((cpdip_fw_serial_link*)c)->serial, buf, cap);
+  const long n = cpdip_fw_serial_receive((cpdip_fw_serial*)c, buf, cap);
   if (n >= 0) from->size = 0u; /* the one peer: the line's other end */
   return n;
 }
 static int link_send(void* c, const cpdip_fw_peer* to, const uint8_t* buf, size_t n) {
   (void)to;
-  return cpdip_fw_serial_send(((cpdip_fw_serial_link*)c)->serial, buf, n);
-}
-static uint64_t link_now_ns(void* c) {
-  const cpdip_fw_hal* b = ((cpdip_fw_serial_link*)c)->board;
-  return b->now_ns(b->context);
+  return cpdip_fw_serial_send((cpdip_fw_serial*)c, buf, n);
 }
 
-void cpdip_fw_serial_hal(cpdip_fw_serial_link* link, cpdip_fw_hal* hal) {
-  hal->context = link;
-  hal->read_encoders = link_read_encoders;
-  hal->write_drive = link_write_drive;
-  hal->receive = link_receive;
-  hal->send = link_send;
-  hal->now_ns = link_now_ns;
+cpdip_fw_link cpdip_fw_serial_as_link(cpdip_fw_serial* s) {
+  cpdip_fw_link l;
+  l.context = s;
+  l.receive = link_receive;
+  l.send = link_send;
+  return l;
 }

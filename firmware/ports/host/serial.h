@@ -49,14 +49,11 @@ long cpdip_fw_serial_receive(cpdip_fw_serial* s, uint8_t* buf, size_t cap);
  * end drops as malformed). Never blocks. */
 int cpdip_fw_serial_send(cpdip_fw_serial* s, const uint8_t* buf, size_t n);
 
-/* The hardware layer of a host on a serial line: receive and send over
- * `serial` (one peer, the other end: an empty address), the encoders, the
- * drive and the clock those of `board`. Both must outlive the layer. */
-typedef struct {
-  cpdip_fw_serial* serial;
-  const cpdip_fw_hal* board;
-} cpdip_fw_serial_link;
-void cpdip_fw_serial_hal(cpdip_fw_serial_link* link, cpdip_fw_hal* hal);
+/* The serial line as a hardware layer's link (hal.h): its receive and send,
+ * one peer (the line's other end: an empty address). Join it to a board's
+ * encoders, drive and clock with cpdip_fw_hal_join. `s` must outlive the
+ * link. */
+cpdip_fw_link cpdip_fw_serial_as_link(cpdip_fw_serial* s);
 
 #ifdef __cplusplus
 }

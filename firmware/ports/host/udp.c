@@ -65,30 +65,17 @@ uint64_t cpdip_fw_host_now_ns(void) {
   return (uint64_t)t.tv_sec * 1000000000u + (uint64_t)t.tv_nsec;
 }
 
-static int link_read_encoders(void* c, int32_t counts[3]) {
-  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
-  return b->read_encoders(b->context, counts);
-}
-static int link_write_drive(void* c, float volts) {
-  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
-  return b->write_drive(b->context, volts);
-}
 static long link_receive(void* c, uint8_t* buf, size_t cap, cpdip_fw_peer* from) {
-  return cpdip_fw_udp_receive(((cpdip_fw_udp_link*)c)->udp, buf, cap, from);
+  return cpdip_fw_udp_receive((cpdip_fw_udp*)c, buf, cap, from);
 }
 static int link_send(void* c, const cpdip_fw_peer* to, const uint8_t* buf, size_t n) {
-  return cpdip_fw_udp_send(((cpdip_fw_udp_link*)c)->udp, to, buf, n);
-}
-static uint64_t link_now_ns(void* c) {
-  const cpdip_fw_hal* b = ((cpdip_fw_udp_link*)c)->board;
-  return b->now_ns(b->context);
+  return cpdip_fw_udp_send((cpdip_fw_udp*)c, to, buf, n);
 }
 
-void cpdip_fw_udp_hal(cpdip_fw_udp_link* link, cpdip_fw_hal* hal) {
-  hal->context = link;
-  hal->read_encoders = link_read_encoders;
-  hal->write_drive = link_write_drive;
-  hal->receive = link_receive;
-  hal->send = link_send;
-  hal->now_ns = link_now_ns;
+cpdip_fw_link cpdip_fw_udp_as_link(cpdip_fw_udp* u) {
+  cpdip_fw_link l;
+  l.context = u;
+  l.receive = link_receive;
+  l.send = link_send;
+  return l;
 }

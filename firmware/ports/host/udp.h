@@ -34,14 +34,10 @@ int cpdip_fw_udp_send(cpdip_fw_udp* u, const cpdip_fw_peer* to, const uint8_t* b
 /* CLOCK_MONOTONIC in ns */
 uint64_t cpdip_fw_host_now_ns(void);
 
-/* The hardware layer of a host: receive and send over `udp`, the encoders,
- * the drive and the clock those of `board` (whose receive and send are not
- * used). Both must outlive the layer, which cpdip_fw_udp_hal fills in. */
-typedef struct {
-  cpdip_fw_udp* udp;
-  const cpdip_fw_hal* board;
-} cpdip_fw_udp_link;
-void cpdip_fw_udp_hal(cpdip_fw_udp_link* link, cpdip_fw_hal* hal);
+/* The socket as a hardware layer's link (hal.h): its receive and send, with
+ * the sender's address as the peer. Join it to a board's encoders, drive and
+ * clock with cpdip_fw_hal_join. `u` must outlive the link. */
+cpdip_fw_link cpdip_fw_udp_as_link(cpdip_fw_udp* u);
 
 #ifdef __cplusplus
 }
