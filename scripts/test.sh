@@ -16,6 +16,16 @@ fuzz_seconds="${CPDIP_FUZZ_SECONDS:-5}"
 
 # Ninja (scripts/configure.sh) and unity builds of the program and the tests
 # (CPDIP_UNITY): the two builds below are most of this command's time
+# ctest starts the tests it knows to be longest first, from the times of its
+# last run in the build folder; a fresh one starts from tests/costs/ (the
+# times of a measured run), so that no long test starts last and leaves one
+# core idle at the end
+seed_costs() {
+  mkdir -p "$1/Testing/Temporary"
+  [ -f "$1/Testing/Temporary/CTestCostData.txt" ] \
+    || cp "tests/costs/$2.txt" "$1/Testing/Temporary/CTestCostData.txt"
+}
+
 echo "== 1/3 Release build and tests (at ${SECONDS} s) =="
 # (the benchmarks are scripts/bench.sh's: nothing here runs them, and they
 # are a minute of the budget; build/ is scripts/reproduce.sh's too, so what
@@ -27,6 +37,7 @@ echo "-- build/ built (at ${SECONDS} s)"
 # the Python module installed as users install it (pip into .venv; what
 # build/ built is used, nothing compiled again): python.installed checks it
 bash scripts/python.sh build
+seed_costs build release
 ctest --test-dir build --output-on-failure -j2 | tee build/ctest.log
 
 echo "== 2/3 ASan+UBSan build and tests (at ${SECONDS} s) =="
@@ -45,6 +56,7 @@ echo "-- build-asan/ built (at ${SECONDS} s)"
 # code, minutes under the sanitizers)
 # (the sanitizers' options, and Open MPI's own leaks suppressed by library
 # name: scripts/sanitizer-env.sh)
+seed_costs build-asan asan
 (source scripts/sanitizer-env.sh && ctest --test-dir build-asan --output-on-failure -j2 \
   -E '^simd\.|^LogFit\.(TheTruthLiesInTheIntervalsWithFig7sNoise|TheIntervalsHoldTheTruthAbout95PercentOfTheTime)$') \
   | tee build-asan/ctest.log

@@ -127,9 +127,14 @@ set_source_files_properties(plant/lanes_avx512.cpp PROPERTIES
 if(CPDIP_SANITIZE)
   # the sanitizer build's -O1 (scripts/test.sh) is clang's slowest case for
   # the AVX-512 kernels: 130 s to compile (26 s at -O2) and xsimd's calls
-  # left out of line; -O2 there, still instrumented
+  # left out of line; -O2 there, still instrumented. And UBSan's
+  # pointer-overflow check, on every load and store of the registers' arrays,
+  # keeps clang from holding them in registers: a range study's batches ran
+  # 60 s instead of 14 s, 85% of it in the kernel. The kernels index fixed
+  # arrays at constant offsets; ASan still checks each access and the rest
+  # of UBSan each operation
   set_property(SOURCE plant/lanes_sse2.cpp plant/lanes_avx2.cpp plant/lanes_avx512.cpp
-               APPEND PROPERTY COMPILE_OPTIONS "-O2")
+               APPEND PROPERTY COMPILE_OPTIONS "-O2;-fno-sanitize=pointer-overflow")
 endif()
 # xsimd's headers only: Debian's xsimd target also asks for xtl, which the
 # kernels do not use
