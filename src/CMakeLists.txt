@@ -90,6 +90,7 @@ add_library(cpdip
   reach/tune.cpp
   reach/robustness.cpp
   codegen/controller.cpp
+  codegen/float_bound.cpp
   codegen/parts.cpp
   codegen/fixed.cpp
   ${CPDIP_CODEGEN_FIXED_CPP}

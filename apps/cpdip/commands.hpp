@@ -20,6 +20,7 @@ void AddStudyCommand(CLI::App& app);      // study drive
 void AddReachCommands(CLI::App& app);     // roa, montecarlo, tune
 void AddSwingupCommand(CLI::App& app);    // swingup plan
 void AddCodegenCommand(CLI::App& app);    // codegen controller
+void AddPilCommand(CLI::App& app);        // pil
 void AddKalmanCommand(CLI::App& app);     // kalman
 void AddExciteCommand(CLI::App& app);     // excite
 void AddParamCommand(CLI::App& app);      // param list | get | set

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
   cpdip::cli::AddReachCommands(app);
   cpdip::cli::AddSwingupCommand(app);
   cpdip::cli::AddCodegenCommand(app);
+  cpdip::cli::AddPilCommand(app);
   cpdip::cli::AddKalmanCommand(app);
   cpdip::cli::AddExciteCommand(app);
   cpdip::cli::AddParamCommand(app);

@@ -1,11 +1,7 @@
 #include "plot.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -18,8 +14,7 @@
 #include "cpdip/core/error.hpp"
 #include "cpdip/io/csv_table.hpp"
 #include "cpdip/io/decimate.hpp"
-
-extern char** environ;
+#include "tools.hpp"
 
 namespace cpdip::cli {
 namespace {
@@ -28,64 +23,6 @@ namespace fs = std::filesystem;
 
 bool EndsWith(const std::string& s, std::string_view tail) {
   return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
-}
-
-// A temporary folder, removed with everything in it when this goes.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "cpdip-plot-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) {
-      throw InputError(fmt::format("cannot create a temporary folder in {}",
-                                   fs::temp_directory_path().string()));
-    }
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// Runs argv[0] (looked up on PATH) with stdout and stderr into `log`; the exit
-// status, or throws ToolError naming `package` when the program is missing.
-int RunTool(const std::vector<std::string>& argv, const fs::path& log, std::string_view package) {
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    throw ToolError(fmt::format("{} is needed and was not found (Debian: apt-get install {})",
-                                argv[0], package));
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw ToolError(fmt::format("{}: cannot wait for it", argv[0]));
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-    throw ToolError(fmt::format("{} is needed and was not found (Debian: apt-get install {})",
-                                argv[0], package));
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // a gnuplot single-quoted string: '' stands for '
@@ -227,7 +164,7 @@ PlotResult PlotCsv(const PlotRequest& q) {
   }
   result.panels = panel_units;
 
-  TempDir tmp;
+  TempDir tmp("plot");
   {
     std::ofstream data(tmp.path() / "data.csv");
     for (std::size_t i : keep) {
@@ -301,7 +238,7 @@ PlotResult PlotCsv(const PlotRequest& q) {
 
 void PlotBasin(const std::string& csv, const std::string& out, const std::string& first,
                const std::string& second, const std::string& title) {
-  TempDir tmp;
+  TempDir tmp("plot");
   std::ostringstream gp;
   gp << "set terminal svg size 720,640 dynamic noenhanced font 'sans,12' background '#ffffff'\n";
   gp << "set output " << Quote((tmp.path() / "figure.svg").string()) << '\n';

@@ -3,17 +3,12 @@
 // runtime log): gnuplot draws the SVG, librsvg's rsvg-convert rasterises it
 // to PNG. Shared by `cpdip plot` and `cpdip simulate --out`.
 
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-namespace cpdip::cli {
+#include "tools.hpp"  // ToolError
 
-/// An outside program the command needs is missing or failed (exit code 6).
-class ToolError : public std::runtime_error {
- public:
-  explicit ToolError(const std::string& message) : std::runtime_error(message) {}
-};
+namespace cpdip::cli {
 
 struct PlotRequest {
   std::string csv;                   ///< the input file

@@ -140,3 +140,15 @@ add_library(cpdip_codegen_fixed_c OBJECT ${PROJECT_SOURCE_DIR}/src/codegen/fixed
 set_target_properties(cpdip_codegen_fixed_c PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                                                        C_EXTENSIONS OFF)
 target_compile_options(cpdip_codegen_fixed_c PRIVATE -Wall -Wextra -Wpedantic -Werror)
+
+# `cpdip pil` as users run it: the generated controller on the emulated board,
+# in the loop with the simulated rig (test_pil.cpp; docs/codegen.md)
+add_executable(cpdip_pil_tests test_pil.cpp)
+target_link_libraries(cpdip_pil_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json
+                      cpdip_warnings)
+target_compile_definitions(cpdip_pil_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>")
+add_dependencies(cpdip_pil_tests cpdip_cli)
+gtest_discover_tests(cpdip_pil_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+if(CPDIP_SANITIZE)
+  target_compile_definitions(cpdip_pil_tests PRIVATE CPDIP_SANITIZED=1)
+endif()
