@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "cpdip/core/error.hpp"
+#include "cpdip/docs/codegen.hpp"
 #include "cpdip/io/rig_file.hpp"
 
 namespace cpdip::cli {
@@ -77,6 +78,28 @@ LoggedRunFit FitLoggedRun(const std::string& log, const std::string& csv, const 
   }
   out.fit = FitLog(out.start, out.loaded.run, options);
   return out;
+}
+
+CodegenInputs ResolveCodegenInputs(const std::string& file, const std::string& preset,
+                                   const std::string& params, const std::string& estimator,
+                                   const std::string& precision, const std::string& tail) {
+  Scenario s = ResolveScenario(file, preset, "", "", 0.0, false, false, estimator, params);
+  if (s.config.replanning) {
+    throw InputError(fmt::format(
+        "scenario {}: [swingup] replan_interval = {} s: a board cannot run the planner (IPOPT); "
+        "generate the fixed plan (replan_interval = 0) and replan on the host, or not at all",
+        s.name, s.config.replanning->interval_s));
+  }
+  // the command that gives this code again, from the options (not argv: the
+  // same inputs always print the same line)
+  std::string command = "cpdip codegen controller";
+  if (!file.empty()) command += " " + file;
+  if (!preset.empty()) command += " --preset " + preset;
+  if (!params.empty()) command += " --params " + params;
+  if (!estimator.empty()) command += " --estimator " + estimator;
+  command += " --precision " + precision + tail;
+  codegen::ControllerSpec spec = docs::CodegenSpecFor(s, params, command, VersionText());
+  return {std::move(s), std::move(spec)};
 }
 
 }  // namespace cpdip::cli

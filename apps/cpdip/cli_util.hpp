@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cpdip/codegen/controller.hpp"
 #include "cpdip/docs/format.hpp"
 #include "cpdip/docs/run_record.hpp"
 #include "cpdip/ident/log_fit.hpp"
@@ -45,6 +46,17 @@ Scenario ResolveScenario(const std::string& file, const std::string& preset,
                          const std::string& gain, const std::string& x0, double duration,
                          bool duration_given, bool ideal, const std::string& estimator = "",
                          const std::string& params = "");
+/// What a generated controller is made from (`codegen controller`, `pil`):
+/// ResolveScenario's scenario, refused when it replans (a board runs no
+/// IPOPT), and its spec, whose command line is `cpdip codegen controller`
+/// with these options, `--precision PRECISION` and then `tail`.
+struct CodegenInputs {
+  Scenario scenario;
+  codegen::ControllerSpec spec;
+};
+CodegenInputs ResolveCodegenInputs(const std::string& file, const std::string& preset,
+                                   const std::string& params, const std::string& estimator,
+                                   const std::string& precision, const std::string& tail);
 /// --estimator filters|kalman|ekf|tvkf on a command that runs the controller
 void AddEstimatorOption(CLI::App* command, std::string& estimator);
 

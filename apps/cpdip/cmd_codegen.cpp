@@ -31,23 +31,11 @@ void WriteFile(const std::filesystem::path& path, const std::string& text) {
 
 void RunCodegenController(const CodegenOptions& o) {
   codegen::ValidatePrefix(o.name);
-  Scenario s =
-      ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator, o.params);
-  if (s.config.replanning) {
-    throw InputError(fmt::format(
-        "scenario {}: [swingup] replan_interval = {} s: a board cannot run the planner (IPOPT); "
-        "generate the fixed plan (replan_interval = 0) and replan on the host, or not at all",
-        s.name, s.config.replanning->interval_s));
-  }
-  // the command that gives this code again, from the options (not argv: the
-  // same inputs always print the same line)
-  std::string command = "cpdip codegen controller";
-  if (!o.scenario.empty()) command += " " + o.scenario;
-  if (!o.preset.empty()) command += " --preset " + o.preset;
-  if (!o.params.empty()) command += " --params " + o.params;
-  if (!o.estimator.empty()) command += " --estimator " + o.estimator;
-  command += " --precision " + o.precision + " --name " + o.name + " --out " + o.out;
-  const codegen::ControllerSpec spec = CodegenSpecFor(s, o.params, command, VersionText());
+  const CodegenInputs in =
+      ResolveCodegenInputs(o.scenario, o.preset, o.params, o.estimator, o.precision,
+                           " --name " + o.name + " --out " + o.out);
+  const Scenario& s = in.scenario;
+  const codegen::ControllerSpec& spec = in.spec;
   const codegen::GeneratedController g = codegen::GenerateController(
       spec, o.precision == "float" ? codegen::Precision::kFloat : codegen::Precision::kDouble,
       o.name);

@@ -10,7 +10,6 @@
 #include "cli_util.hpp"
 #include "commands.hpp"
 #include "cpdip/core/error.hpp"
-#include "cpdip/docs/codegen.hpp"
 #include "cpdip/io/trajectory_file.hpp"
 #include "pil.hpp"
 
@@ -60,30 +59,18 @@ nlohmann::json ResultJson(const Scenario& s, const PilResult& r) {
 }
 
 void RunPilCommand(const PilOptions& o) {
-  Scenario s =
-      ResolveScenario(o.scenario, o.preset, "", "", 0.0, false, false, o.estimator, o.params);
-  if (s.config.replanning) {
-    throw InputError(fmt::format(
-        "pil: scenario {}: [swingup] replan_interval = {} s: the target cannot run the planner "
-        "(IPOPT); run the fixed plan (replan_interval = 0)",
-        s.name, s.config.replanning->interval_s));
-  }
-  std::string command = "cpdip codegen controller";
-  if (!o.scenario.empty()) command += " " + o.scenario;
-  if (!o.preset.empty()) command += " --preset " + o.preset;
-  if (!o.params.empty()) command += " --params " + o.params;
-  if (!o.estimator.empty()) command += " --estimator " + o.estimator;
-  command += " --precision " + o.precision + " --name cpdip_ctl";
+  CodegenInputs in = ResolveCodegenInputs(o.scenario, o.preset, o.params, o.estimator, o.precision,
+                                          " --name cpdip_ctl");
   PilRequest q;
-  q.spec = docs::CodegenSpecFor(s, o.params, command, VersionText());
+  q.spec = std::move(in.spec);
   q.precision = o.precision == "double" ? codegen::Precision::kDouble : codegen::Precision::kFloat;
   q.board = o.board;
   {
     std::istringstream words(o.target_cflags);
     for (std::string w; words >> w;) q.target_cflags.push_back(w);
   }
-  q.duration_s = o.duration_given ? o.duration_s : s.config.duration_s;
-  q.scenario = std::move(s);
+  q.duration_s = o.duration_given ? o.duration_s : in.scenario.config.duration_s;
+  q.scenario = std::move(in.scenario);
   const PilResult r = RunPil(q);
   if (!o.out.empty()) {
     std::error_code ec;
