@@ -1,7 +1,7 @@
 // The real-time runtime's per-period work besides the controller (issue 11):
 // the protocol's CRC-32 against zlib's (the strongest common implementation),
-// a datagram's encode and decode, a cycle record into the log's ring and its
-// framing, a latency into the histogram.
+// a datagram's encode and decode (and over a serial line, framed), a cycle record into the log's
+// ring and its framing, a latency into the histogram.
 #include <benchmark/benchmark.h>
 #include <zlib.h>
 
@@ -16,6 +16,7 @@
 #include "cpdip/runtime/protocol.hpp"
 #include "cpdip/runtime/realtime.hpp"
 #include "cpdip/sim/simulator.hpp"
+#include "cpdip_fw/framing.h"
 #include "tuning_hooks.hpp"
 
 namespace {
@@ -60,6 +61,34 @@ void BM_DatagramRoundTrip(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_DatagramRoundTrip);
+
+// The same over a serial line (docs/protocol.md, "Over a serial line"): the
+// measurement encoded, COBS-framed, taken off the line a byte at a time by
+// the deframer, decoded. Read as a ratio to BM_DatagramRoundTrip in the same
+// run: what the framing adds to a period (the frame's 50 bytes take 540 us
+// on the wire at 921600 baud, so the CPU's share is small either way).
+void BM_SerialFrameRoundTrip(benchmark::State& st) {
+  cpdip::protocol::MeasurementDatagram m;
+  m.counts = {123, -456, 789};
+  std::array<std::uint8_t, cpdip::protocol::kMeasurementSize> b;
+  std::array<std::uint8_t, CPDIP_FW_FRAME_MAX> line;
+  cpdip_fw_deframer deframer;
+  cpdip_fw_deframer_reset(&deframer);
+  cpdip::protocol::MeasurementDatagram d;
+  for (auto _ : st) {
+    ++m.sequence;
+    cpdip::protocol::Encode(m, b);
+    const long framed = cpdip_fw_frame_encode(b.data(), b.size(), line.data(), line.size());
+    std::size_t n = 0;
+    for (long i = 0; i < framed; ++i) {
+      if (cpdip_fw_deframer_push(&deframer, line[static_cast<std::size_t>(i)], &n) == 1) {
+        benchmark::DoNotOptimize(cpdip::protocol::Decode(std::span(deframer.buf, n), d));
+      }
+    }
+    benchmark::DoNotOptimize(d.counts[1]);
+  }
+}
+BENCHMARK(BM_SerialFrameRoundTrip);
 
 // what the loop's thread does for the log: one cycle record into the ring
 // (the consumer pops it back in the same thread, so the ring never fills)

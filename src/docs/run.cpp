@@ -339,6 +339,9 @@ RunOutcome RunRealtime(const RunRequest& rq, const std::atomic<bool>* stop, rt::
   if (rq.tuner) rq.tuner->SetLog(nullptr);  // (a set after the loop: no log to write)
   if (log) log->Close();
   out.doc = RunJson(cfg, out.result, rts, log.get(), rq.plant, arm);
+  const rt::Histogram* age = plant->measurement_age();
+  out.doc["measurement_age_us"] =
+      age != nullptr && age->count() > 0 ? LatencyJson(*age, true) : nlohmann::json(nullptr);
   return out;
 }
 
@@ -373,6 +376,12 @@ std::string RunText(const nlohmann::json& j) {
                        p["sent"].get<std::uint64_t>(), p["received"].get<std::uint64_t>(),
                        p["lost"].get<std::uint64_t>(), p["late"].get<std::uint64_t>(),
                        p["rejected"].get<std::uint64_t>());
+    if (const auto& a = j["measurement_age_us"]; a.is_object()) {
+      out += fmt::format(
+          "  measurement age (since the command it reports applied went out)  p50 {:.1f} us, "
+          "p99 {:.1f} us, max {:.1f} us\n",
+          a["p50"].get<double>(), a["p99"].get<double>(), a["max"].get<double>());
+    }
   }
   const auto range = [&](const char* key, const char* unit) {
     const auto& r = j["ranges"][key];

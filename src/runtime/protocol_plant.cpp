@@ -42,7 +42,14 @@ Measurement ProtocolPlant::Read() noexcept {
     }
   }
   if (fresh_) {
-    measurement_.t_s = static_cast<double>(NowNs() - epoch_ns_) * 1e-9;
+    const std::int64_t now = NowNs();
+    measurement_.t_s = static_cast<double>(now - epoch_ns_) * 1e-9;
+    // (a command the rig reports applied that this side sent within the
+    // last 64; 0: none applied yet)
+    const std::uint32_t applied = last_.command_sequence;
+    if (applied != 0 && command_seq_ - applied < sent_ns_.size()) {
+      age_.Add(now - sent_ns_[applied % sent_ns_.size()]);
+    }
     for (int i = 0; i < 3; ++i) measurement_.positions[i] = last_.counts[i];
     measurement_.in_counts = true;
     measurement_.healthy = (last_.status & protocol::kStatusHealthy) != 0;
@@ -54,7 +61,9 @@ void ProtocolPlant::Write(double u_v) noexcept {
   protocol::CommandDatagram c;
   c.sequence = ++command_seq_;
   c.flags = armed_ ? protocol::kFlagArm : 0u;
-  c.runner_time_ns = static_cast<std::uint64_t>(NowNs() - epoch_ns_);
+  const std::int64_t now = NowNs();
+  sent_ns_[c.sequence % sent_ns_.size()] = now;
+  c.runner_time_ns = static_cast<std::uint64_t>(now - epoch_ns_);
   c.command_v = static_cast<float>(u_v);
   std::array<std::uint8_t, protocol::kCommandSize> bytes;
   protocol::Encode(c, bytes);

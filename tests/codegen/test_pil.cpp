@@ -76,6 +76,21 @@ TEST(Pil, Fig6FloatOnTheCortexM4FIsTheHostBuildAndWithinTheBound) {
   fs::remove_all(d);
 }
 
+// Fig 8's float controller on the Cortex-M4F: 2 s of its run, every command
+// equal as fig6's above. (Not under the sanitizers: fig6's host path with
+// another scenario.)
+TEST(Pil, Fig8FloatOnTheCortexM4FIsTheHostBuildAndWithinTheBound) {
+  if (!HaveTools()) GTEST_SKIP() << "no qemu-system-arm or arm-none-eabi-gcc";
+#ifdef CPDIP_SANITIZED
+  GTEST_SKIP() << "fig6's path again with another scenario";
+#endif
+  const auto r = RunCli("pil --preset fig8 --duration 2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["precision"], "float");
+  ExpectAllEqual(j, 2000);
+}
+
 // The double controller on the Cortex-M7 with its double-precision FPU: bit
 // for bit the C++ controller in the loop
 TEST(Pil, DoubleOnTheCortexM7IsTheCppBitForBit) {

@@ -45,9 +45,16 @@ gtest_discover_tests(cpdip_tests DISCOVERY_TIMEOUT 60)
 # time (two real-time loops must not share a core); label `wallclock`, the
 # tests scripts/stress.sh repeats on a loaded machine (TIMEOUT only guards
 # against a hang: each test bounds its own waits)
-add_executable(cpdip_runtime_tests test_runtime.cpp)
+# (test_lockstep.cpp: the serial and the UDP loop stepped by the test, on
+# the firmware's host port directly: its headers)
+add_executable(cpdip_runtime_tests test_runtime.cpp test_lockstep.cpp)
 target_link_libraries(cpdip_runtime_tests PRIVATE cpdip::cpdip cpdip_docs GTest::gtest_main fmt::fmt
                       nlohmann_json::nlohmann_json cpdip_warnings util)
+target_include_directories(cpdip_runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
+if(CPDIP_SANITIZE)
+  # (the 30 s serial line at 1% damage runs in Release only)
+  target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_SANITIZED=1)
+endif()
 target_compile_definitions(cpdip_runtime_tests PRIVATE CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CPDIP_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(cpdip_runtime_tests DISCOVERY_TIMEOUT 60

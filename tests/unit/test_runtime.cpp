@@ -1593,6 +1593,11 @@ class SerialWire {
  public:
   struct Damage {
     std::uint64_t bytes = 0, dropped = 0, flipped = 0, inserted = 0;
+    /// the runs of damaged frames the receiver must see as bad: frames (of
+    /// the sender's, each ending at its zero) with a byte damaged, those
+    /// whose delimiter was dropped or flipped counted with the next one
+    /// (the receiver sees them as one)
+    std::uint64_t damaged_runs = 0;
     std::uint64_t events() const { return dropped + flipped + inserted; }
   };
   SerialWire(double drop, double flip, double insert, std::uint64_t seed)
@@ -1627,6 +1632,9 @@ class SerialWire {
     unplug_ = true;
     while (!unplugged_) std::this_thread::sleep_for(1ms);
   }
+  /// From now on the bytes pass unharmed and uncounted (the runner has
+  /// stopped reading: what reaches it now is never judged).
+  void Freeze() const { frozen_ = true; }
   const std::string& plant_end() const { return ends_[0].name; }
   const std::string& runner_end() const { return ends_[1].name; }
   /// 0: towards the runner (measurements), 1: towards the plant (commands)
@@ -1662,22 +1670,38 @@ class SerialWire {
         {
           std::lock_guard<std::mutex> lock(mutex_);
           Damage& d = damage_[from == 0 ? 0 : 1];
+          bool& run = in_damaged_run_[from == 0 ? 0 : 1];
           for (ssize_t i = 0; i < n; ++i) {
-            ++d.bytes;
             std::uint8_t b = buf[static_cast<std::size_t>(i)];
+            if (frozen_) {
+              out.push_back(b);
+              continue;
+            }
+            ++d.bytes;
+            const bool delimiter = b == 0;
+            bool harmed = false, delimiter_lost = false;
             if (uniform_(rng_) < insert_) {
               out.push_back(static_cast<std::uint8_t>(rng_()));
               ++d.inserted;
+              harmed = true;
             }
             if (uniform_(rng_) < drop_) {
               ++d.dropped;
+              run = true;  // (a lost delimiter: the run goes on into the next frame)
               continue;
             }
             if (uniform_(rng_) < flip_) {
               b ^= static_cast<std::uint8_t>(1u << (rng_() % 8u));
               ++d.flipped;
+              harmed = true;
+              delimiter_lost = delimiter;  // a zero no longer
             }
+            run = run || harmed;
             out.push_back(b);
+            if (delimiter && !delimiter_lost) {
+              if (run) ++d.damaged_runs;
+              run = false;
+            }
           }
         }
         // (a wire is never full here: the other end reads every period)
@@ -1690,28 +1714,36 @@ class SerialWire {
   std::uniform_real_distribution<double> uniform_{0.0, 1.0};
   std::array<End, 2> ends_;
   std::array<Damage, 2> damage_{};
+  std::array<bool, 2> in_damaged_run_{};
   mutable std::mutex mutex_;
   std::atomic<bool> stop_{false}, unplug_{false}, unplugged_{false};
+  mutable std::atomic<bool> frozen_{false};
   std::thread thread_;
 };
 
 // `cpdip run` against `cpdip plant serve` over the wire above (kUntimed, as
-// RunAgainstServe)
-Pair RunOverSerial(const SerialWire& wire, double run_s) {
-  const Proc plant = Spawn("serve_serial", {"plant", "serve", "--serial", wire.plant_end(),
-                                            "--baud", "921600", "--json"});
+// RunAgainstServe); `runner_more` and `plant_more` go on each one's line
+Pair RunOverSerial(const SerialWire& wire, double run_s,
+                   const std::vector<std::string>& runner_more = {},
+                   const std::vector<std::string>& plant_more = {}) {
+  const Proc plant =
+      Spawn("serve_serial",
+            Args({"plant", "serve", "--serial", wire.plant_end(), "--baud", "921600", "--json"},
+                 plant_more));
   // (the stand-in is ready once it has said so; the runner's first commands
   // would otherwise reach a line no one reads yet, which is harmless)
   for (int i = 0; i < 24000 && Slurp(plant.err).find(" baud\n") == std::string::npos; ++i) {
     if (Exited(plant)) break;
     std::this_thread::sleep_for(5ms);
   }
-  const Proc runner =
-      Spawn("runner_serial", Args({"run", "--plant", "serial:" + wire.runner_end() + "?baud=921600",
-                                   "--duration", std::to_string(run_s), "--json"},
-                                  kUntimed));
+  const Proc runner = Spawn(
+      "runner_serial", Args(Args({"run", "--plant", "serial:" + wire.runner_end() + "?baud=921600",
+                                  "--duration", std::to_string(run_s), "--json"},
+                                 kUntimed),
+                            runner_more));
   Pair r;
   r.runner_code = Wait(runner);
+  wire.Freeze();
   std::this_thread::sleep_for(1000ms);
   kill(plant.pid, SIGTERM);
   r.plant_code = Wait(plant);
@@ -1720,6 +1752,31 @@ Pair RunOverSerial(const SerialWire& wire, double run_s) {
   r.runner_err = Slurp(runner.err);
   r.plant_err = Slurp(plant.err);
   return r;
+}
+
+// what each end of a serial run counted as bad frames (cut short or too
+// long by its deframer, or failing the protocol's checks), printed beside
+// what the wire did
+struct SerialLosses {
+  std::uint64_t runner = 0, plant = 0;
+};
+SerialLosses CountedLosses(const Pair& p, const SerialWire& wire) {
+  const auto n = [](const nlohmann::json& j, const char* key) {
+    return j[key].get<std::uint64_t>();
+  };
+  SerialLosses l;
+  l.runner = n(p.runner["packets"], "framing_errors") + n(p.runner["packets"], "rejected");
+  l.plant = n(p.plant["link"], "framing_errors") + n(p.plant["commands"], "rejected");
+  const SerialWire::Damage to_runner = wire.damage(0), to_plant = wire.damage(1);
+  std::cout << "[ NOTE     ] towards the runner " << to_runner.bytes << " bytes, "
+            << to_runner.events() << " damaged in " << to_runner.damaged_runs << " runs of frames, "
+            << l.runner << " frames counted bad; towards the plant " << to_plant.bytes << " bytes, "
+            << to_plant.events() << " damaged in " << to_plant.damaged_runs << " runs, " << l.plant
+            << " counted bad\n"
+            << p.runner["packets"].dump() << "\n"
+            << p.plant["link"].dump() << "\n"
+            << "measurement_age_us " << p.runner["measurement_age_us"].dump() << "\n";
+  return l;
 }
 
 // The protocol over a serial line (docs/protocol.md, "Over a serial line"),
@@ -1740,19 +1797,7 @@ TEST(CliRun, ASerialLineCarriesTheLoopAndCountsEveryDamagedFrame) {
   ASSERT_TRUE(p.plant.contains("link")) << p.plant.dump();
   EXPECT_EQ(p.plant["link"]["baud"], 921600);
   const SerialWire::Damage to_runner = wire->damage(0), to_plant = wire->damage(1);
-  const auto n = [](const nlohmann::json& j, const char* key) {
-    return j[key].get<std::uint64_t>();
-  };
-  const std::uint64_t runner_lost =
-      n(p.runner["packets"], "framing_errors") + n(p.runner["packets"], "rejected");
-  const std::uint64_t plant_lost =
-      n(p.plant["link"], "framing_errors") + n(p.plant["commands"], "rejected");
-  std::cout << "[ NOTE     ] towards the runner " << to_runner.bytes << " bytes, "
-            << to_runner.events() << " damaged, " << runner_lost << " frames lost; towards the "
-            << "plant " << to_plant.bytes << " bytes, " << to_plant.events() << " damaged, "
-            << plant_lost << " frames lost\n"
-            << p.runner["packets"].dump() << "\n"
-            << p.plant["link"].dump() << "\n";
+  const auto [runner_lost, plant_lost] = CountedLosses(p, *wire);
   // (4 s at 1 kHz: some 200 000 bytes towards the runner, 136 000 back,
   // so damage each way is all but certain; the checks hold either way)
   EXPECT_LE(runner_lost, 2 * to_runner.events());
@@ -1763,8 +1808,66 @@ TEST(CliRun, ASerialLineCarriesTheLoopAndCountsEveryDamagedFrame) {
   if (to_plant.events() > 0) {
     EXPECT_GE(plant_lost, 1u);
   }
-  EXPECT_EQ(n(p.runner["packets"], "link_failures"), 0u);
-  EXPECT_EQ(n(p.plant["link"], "link_failures"), 0u);
+  EXPECT_EQ(p.runner["packets"]["link_failures"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(p.plant["link"]["link_failures"].get<std::uint64_t>(), 0u);
+}
+
+// The serial line's target (docs/protocol.md, "Over a serial line"): fig6
+// balances for 30 s over a wire that drops 1% of the bytes and flips a bit
+// in another 1%, each way. About 64% of the 50-byte measurement frames and
+// half the 34-byte command frames are spoiled (0.98^50, 0.98^34), so:
+//  - the runner's stale limit is 0.2 s instead of 10 periods: the chance of
+//    11 measurements lost in a row is 0.64^11 = 0.7% a period, which the
+//    default would trip on within a second; 200 in a row is 1e-39;
+//  - the stand-in's watchdog is 200 periods instead of 20, for the same
+//    reason: 20 commands lost in a row is 0.51^20 = 1.4e-6 a period, a few
+//    percent over 30 000 periods;
+// and the loop runs on the estimator's prediction between the
+// measurements that get through. Every damaged frame is counted by the end
+// it reached, as in the test above. Release only: the sanitizer build runs
+// the same code in the test above (4 s, fewer faults).
+TEST(CliRun, FigSixBalancesThirtySecondsOverASerialLineWithOnePercentOfItsBytesDroppedAndFlipped) {
+#ifdef CPDIP_SANITIZED
+  GTEST_SKIP() << "the 4 s serial test above covers this code under the sanitizers";
+#endif
+  const fs::path scenario = Temp("cpdip_rt_serial_lossy.toml");
+  {
+    const Proc p = Spawn("scenario_fig6", {"scenario", "--preset", "fig6", "--plain"});
+    ASSERT_EQ(Wait(p), 0) << Slurp(p.err);
+    std::string text = Slurp(p.out);
+    const std::string section = "[supervisor]\n";
+    const std::size_t at = text.find(section);
+    ASSERT_NE(at, std::string::npos) << text;
+    text.insert(at + section.size(), "stale_after = 0.2\n");
+    std::ofstream(scenario) << text;
+  }
+  std::optional<SerialWire> wire;
+  const Pair p = BalancedRun([&] {
+    wire.reset();
+    wire.emplace(0.01, 0.01, 0.0, 7);
+    return RunOverSerial(*wire, 30.0, {scenario.string()}, {"--watchdog", "200"});
+  });
+  ExpectBalanced(p);
+  const SerialWire::Damage to_runner = wire->damage(0), to_plant = wire->damage(1);
+  const auto [runner_lost, plant_lost] = CountedLosses(p, *wire);
+  // (30 s: some 1.5 MB towards the runner, 1 MB back; 1% of each is
+  // damage by the thousand)
+  ASSERT_GT(to_runner.events(), 1000u);
+  ASSERT_GT(to_plant.events(), 1000u);
+  // every run of damaged frames (frames run together where a delimiter was
+  // lost) reaches its receiver as at least one bad frame, and is counted
+  // there: a CRC-32 misses no error of 3 bits or fewer in a frame this
+  // short, and a byte dropped changes the size. Towards the runner, up to 4
+  // runs may go uncounted: those on the wire when it stopped reading, and
+  // the stand-in's opening zero, flushed when the runner opened its end.
+  // Each damage spoils at most the two frames it splits or joins.
+  EXPECT_GE(runner_lost + 4, to_runner.damaged_runs);
+  EXPECT_GE(plant_lost, to_plant.damaged_runs);
+  EXPECT_LE(runner_lost, 2 * to_runner.events());
+  EXPECT_LE(plant_lost, 2 * to_plant.events());
+  EXPECT_EQ(p.runner["packets"]["link_failures"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(p.plant["link"]["link_failures"].get<std::uint64_t>(), 0u);
+  fs::remove(scenario);
 }
 
 // A serial line unplugged mid-run (the runner's end gone): its reads fail

@@ -10,6 +10,7 @@
 
 #include "cpdip/plant/plant.hpp"
 #include "cpdip/plant/simulated_plant.hpp"
+#include "cpdip/runtime/realtime.hpp"
 
 namespace cpdip::rt {
 
@@ -49,6 +50,12 @@ class LoopPlant : public Plant {
   virtual const State* true_state() const noexcept { return nullptr; }
   virtual std::uint32_t measurement_sequence() const noexcept { return 0; }
   virtual PacketCounts packets() const noexcept { return {}; }
+  /// A link's measurement age: each period that brought a new measurement,
+  /// the time since the runner sent the command that measurement reports
+  /// applied (its `command_sequence`). The rig measured after that command
+  /// reached it, so this bounds the measurement's age from above with no
+  /// clock shared between the two ends. nullptr for an in-process plant.
+  virtual const Histogram* measurement_age() const noexcept { return nullptr; }
   /// The end of a run: 0 V, disarmed, sent `times` times on a lossy link.
   void Disarm(int times) noexcept {
     SetArmed(false);

@@ -7,6 +7,7 @@
 /// command; what the link drops, the checks reject and the sequence window
 /// misses is counted (PacketCounts).
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -47,6 +48,7 @@ class ProtocolPlant : public LoopPlant {
   bool fresh() const noexcept override { return fresh_; }
   std::uint32_t measurement_sequence() const noexcept override { return last_.sequence; }
   PacketCounts packets() const noexcept override;
+  const Histogram* measurement_age() const noexcept override { return &age_; }
 
  protected:
   DatagramLink& link() const noexcept { return *link_; }
@@ -60,6 +62,9 @@ class ProtocolPlant : public LoopPlant {
   bool fresh_ = false, armed_ = false;
   std::uint32_t command_seq_ = 0;
   PacketCounts counts_;
+  /// when each of the last 64 commands went out (by sequence, modulo 64)
+  std::array<std::int64_t, 64> sent_ns_{};
+  Histogram age_;
 };
 
 }  // namespace cpdip::rt
