@@ -136,6 +136,16 @@ if(CPDIP_SANITIZE)
   # of UBSan each operation
   set_property(SOURCE plant/lanes_sse2.cpp plant/lanes_avx2.cpp plant/lanes_avx512.cpp
                APPEND PROPERTY COMPILE_OPTIONS "-O2;-fno-sanitize=pointer-overflow")
+  # The automatic derivatives (Ceres' Jets in the log fit, Eigen's
+  # AutoDiffScalar in the swing-up's collocation and tracking) are Eigen
+  # expressions over small fixed vectors, left out of line at -O1: each
+  # temporary on the stack got ASan's red zones and each address UBSan's
+  # pointer-overflow check. Without those two (heap and global accesses still
+  # checked by ASan, every operation by the rest of UBSan) two LogFit tests
+  # ran 25 s instead of 45 s and the scenario's swing-up section 37 s instead
+  # of 48 s
+  set_property(SOURCE ident/log_fit.cpp swingup/collocation.cpp swingup/tracking.cpp
+               APPEND PROPERTY COMPILE_OPTIONS "-fno-sanitize=pointer-overflow;-mllvm;-asan-stack=0")
 endif()
 # xsimd's headers only: Debian's xsimd target also asks for xtl, which the
 # kernels do not use
