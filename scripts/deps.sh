@@ -38,6 +38,7 @@ if [ "$only_program" = 0 ]; then
     libgtest-dev libgmock-dev  # the unit tests
     libbenchmark-dev           # cpdip_bench
     libslicot-dev zlib1g-dev   # the benchmarks' baselines: SLICOT's SB02OD, zlib's crc32
+    libssl-dev                 # OpenSSL's BLAKE2SMAC: an outside reference of the firmware's MAC
     python3-scipy              # SciPy: an outside reference of the Riccati tests
     python3-pytest             # the Python module's tests (python/tests)
     python3-matplotlib jupyter-nbconvert python3-ipykernel python3-nbformat  # the notebook, executed by the tests

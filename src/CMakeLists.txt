@@ -102,6 +102,7 @@ add_library(cpdip
   ../firmware/src/framing.c
   ../firmware/src/hal.c
   ../firmware/src/pil.c
+  ../firmware/src/blake2s.c
   ../firmware/ports/host/udp.c
   ../firmware/ports/host/serial.c
   swingup/collocation.cpp
@@ -183,7 +184,8 @@ endif()
 set_target_properties(cpdip PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 set_source_files_properties(../firmware/src/protocol.c ../firmware/src/plant.c
                             ../firmware/src/serve.c ../firmware/src/framing.c ../firmware/src/hal.c
-                            ../firmware/src/pil.c ../firmware/ports/host/udp.c ../firmware/ports/host/serial.c
+                            ../firmware/src/pil.c ../firmware/src/blake2s.c
+                            ../firmware/ports/host/udp.c ../firmware/ports/host/serial.c
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(cpdip PRIVATE ${PROJECT_SOURCE_DIR}/firmware/ports/host)
 target_include_directories(cpdip PUBLIC

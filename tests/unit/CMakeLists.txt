@@ -23,10 +23,13 @@ add_executable(cpdip_tests
   test_estimator.cpp
   test_tuning.cpp
   test_serial.cpp
+  test_blake2s.cpp
 )
-# (util: openpty, for the serial line's tests on pseudo-terminals)
+# (util: openpty, for the serial line's tests on pseudo-terminals; OpenSSL's
+# libcrypto: the outside reference of the firmware's BLAKE2s)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 target_link_libraries(cpdip_tests PRIVATE cpdip::cpdip GTest::gtest_main fmt::fmt
-                      nlohmann_json::nlohmann_json cpdip_warnings util)
+                      nlohmann_json::nlohmann_json cpdip_warnings util OpenSSL::Crypto)
 target_compile_definitions(cpdip_tests PRIVATE
   CPDIP_CLI_PATH="$<TARGET_FILE:cpdip_cli>"
   CPDIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
