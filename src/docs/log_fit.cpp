@@ -173,14 +173,7 @@ std::vector<Rig> DrawnRigs(const LogFit& fit, const Rig& base, int n, std::uint6
       eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
   std::vector<const FieldSpec*> fields;
   for (const FittedKey* k : keys) {
-    const FieldSpec* found = nullptr;
-    for (const SectionSpec& section : RigSchema()) {
-      for (const FieldSpec& field : section.fields) {
-        if (field.kind == FieldKind::kNumber && QualifiedKey(section, field) == k->key) {
-          found = &field;
-        }
-      }
-    }
+    const FieldSpec* found = FindNumberField(k->key);
     if (found == nullptr || found->set == nullptr) return out;
     fields.push_back(found);
   }

@@ -312,6 +312,15 @@ std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field) {
                               : fmt::format("{}.{}", section.name, field.key);
 }
 
+const FieldSpec* FindNumberField(std::string_view key) {
+  for (const SectionSpec& section : RigSchema()) {
+    for (const FieldSpec& field : section.fields) {
+      if (field.kind == FieldKind::kNumber && QualifiedKey(section, field) == key) return &field;
+    }
+  }
+  return nullptr;
+}
+
 std::array<double, 3> EncoderParams::ZeroCounts() const {
   const double x4 = quadrature ? 4.0 : 1.0;
   const double half1 = 0.5 * static_cast<double>(link1_counts_per_rev) * x4;

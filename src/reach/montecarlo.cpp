@@ -15,16 +15,6 @@ namespace {
 
 constexpr std::string_view kNoiseKey = "noise.variance";
 
-// the numeric field of a dotted rig key, or null
-const FieldSpec* FindField(std::string_view key) {
-  for (const SectionSpec& section : RigSchema()) {
-    for (const FieldSpec& field : section.fields) {
-      if (field.kind == FieldKind::kNumber && QualifiedKey(section, field) == key) return &field;
-    }
-  }
-  return nullptr;
-}
-
 std::string NumericKeys() {
   std::vector<std::string> keys;
   for (const SectionSpec& section : RigSchema()) {
@@ -81,7 +71,7 @@ void ValidateUncertainties(const SimulationConfig& base, const std::vector<Uncer
           fmt::format("{} {}={}: expected a finite relative half-width >= 0", what, u.key, u.rel));
     }
     if (u.key == kNoiseKey) continue;  // variances stay >= 0 for rel <= 1
-    const FieldSpec* f = FindField(u.key);
+    const FieldSpec* f = FindNumberField(u.key);
     if (f == nullptr) {
       throw InputError(fmt::format("{} {}: not a numeric rig key; expected one of: {}", what, u.key,
                                    NumericKeys()));
@@ -121,7 +111,7 @@ SimulationConfig Perturbed(const SimulationConfig& base, const std::vector<Uncer
       c.noise_variance = base.noise_variance * factor;
       continue;
     }
-    const FieldSpec* f = FindField(us[k].key);
+    const FieldSpec* f = FindNumberField(us[k].key);
     if (f == nullptr) throw InputError(fmt::format("uncertainty {}: not a rig key", us[k].key));
     f->set(c.rig, FieldValue(std::get<double>(f->get(base.rig)) * factor));
   }

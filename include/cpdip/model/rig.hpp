@@ -194,6 +194,10 @@ std::span<const SectionSpec> RigSchema();
 /// "link1.com" for a field of a named section, "gravity" for the root.
 std::string QualifiedKey(const SectionSpec& section, const FieldSpec& field);
 
+/// The numeric field whose qualified key is `key` ("link1.com"); nullptr
+/// when there is none (an unknown key, or one that is not a number).
+const FieldSpec* FindNumberField(std::string_view key);
+
 /// One thing wrong with a rig: which key, which value, what was expected.
 struct RigViolation {
   std::string key;       ///< qualified key, e.g. "link1.com"
